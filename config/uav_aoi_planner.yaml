@@ -1,0 +1,54 @@
+# Parameters of uav_aoi_planner, in ROS 2 parameter-file form. The CLI (`--params-file`) and the
+# ROS 2 node (`--ros-args --params-file`) read the same file; every key is optional and the
+# values below are the built-in defaults (the paper's Table I). `/**:` may replace the node name.
+uav_aoi_planner:
+  ros__parameters:
+    # --- Scene ---
+    height_m: 100.0                 # H, constant flight height
+    start_x_m: 0.0                  # base station / take-off and landing point, map frame
+    start_y_m: 0.0
+
+    # --- Channel (paper eqs. 1-5) ---
+    los_a: 12.08                    # beta, Al-Hourani environment constant a
+    los_b: 0.11                     # beta~, Al-Hourani environment constant b
+    ch_tx_power_w: 0.1              # P_CH, cluster-head transmit power (0.1 W = 20 dBm)
+    snr_threshold_db: 20.0          # gamma_th; sets the hover radius R* (440.56 m here)
+    excess_loss_los_db: 1.0         # xi_LoS
+    excess_loss_nlos_db: 20.0       # xi_NLoS
+    noise_power_dbm: -110.0         # sigma^2
+    carrier_frequency_hz: 2.0e9     # f_c
+    bandwidth_hz: 1.0e6             # B
+    speed_of_light_mps: 3.0e8       # c
+
+    # --- Data collection ---
+    packet_size_bit: 5.0e6          # L_data, one node's packet (5 Mb)
+    node_collection_time_s: 0.1     # tau, head gathers one node's packet
+    grid_cells_per_side: 5          # L_sub: L_sub^2 candidate hover points per cluster (1..6)
+
+    # --- UAV and energy (paper eqs. 6-12) ---
+    speed_mps: 15.0                 # v_UAV
+    comm_power_w: 0.1               # P_com
+    blade_profile_power_w: 99.66    # P0
+    induced_power_w: 120.16         # P1
+    rotor_tip_speed_mps: 120.0      # U_tip
+    mean_induced_velocity_mps: 0.002  # v0 (the paper's value; its induced term is tiny)
+    fuselage_drag_ratio: 0.48       # d0
+    air_density_kg_per_m3: 1.225    # rho
+    rotor_solidity: 0.0001          # s0
+    rotor_disk_area_m2: 0.5         # delta
+
+    # --- Planning ---
+    strategy: "ls"                  # exact | ls | ga | sa
+    seed: 0                         # seeds every random choice of the strategy
+    hover_selection: "astar"        # astar (paper's weighted A*) | dp (exact layered DP)
+    astar_weight: 1.0               # w in f = g + w h; 1 is optimal, > 1 trades quality for speed
+    exact_max_clusters: 13          # exact refuses larger M (memory ~ 2^M M 25 x 10 bytes)
+    ga_population: 0                # 0: the number of candidate hover points (paper)
+    ga_iterations: 10000            # generations (paper)
+    ga_crossover_rate: 0.1          # (paper)
+    ga_mutation_rate: 0.8           # (paper)
+    sa_initial_temperature: 100.0   # in seconds of total AoI (paper)
+    sa_cooling: 0.99                # per iteration (paper)
+    sa_iterations: 1000             # (paper)
+    ls_time_limit_s: 1.0            # local search wall-clock cap
+    ls_max_stall: 300               # local search stops after this many fruitless kicks

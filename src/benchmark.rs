@@ -1,0 +1,255 @@
+//! Strategy comparison on seeded test sets: every strategy plans every instance, one CSV row per
+//! (size, instance, strategy), and a summary of mean AoI, gap to the best reference and time.
+//!
+//! Runs resume: rows already in the CSV are read back and not planned again.
+
+use std::collections::{BTreeMap, HashSet};
+use std::io::{BufRead, Write};
+use std::path::Path;
+
+use crate::instance::InstanceDistribution;
+use crate::params::Params;
+use crate::plan::{PlanStatus, Planner};
+use crate::progress::Progress;
+use crate::solvers::Strategy;
+
+#[derive(Debug, Clone)]
+pub struct BenchConfig {
+    pub cluster_counts: Vec<usize>,
+    pub instances: usize,
+    pub seed: u64,
+    pub strategies: Vec<Strategy>,
+    pub params: Params,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchRow {
+    pub clusters: usize,
+    /// Instance i of a size is `gen --clusters M --seed (seed + i)`.
+    pub instance_seed: u64,
+    pub strategy: Strategy,
+    pub total_aoi_s: f64,
+    pub oldest_aoi_s: f64,
+    pub effective_energy_j: f64,
+    pub planning_time_s: f64,
+}
+
+pub const CSV_HEADER: &str =
+    "clusters,instance_seed,strategy,total_aoi_s,oldest_aoi_s,effective_energy_j,planning_time_s";
+
+impl BenchRow {
+    fn to_csv(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{}",
+            self.clusters,
+            self.instance_seed,
+            self.strategy,
+            self.total_aoi_s,
+            self.oldest_aoi_s,
+            self.effective_energy_j,
+            self.planning_time_s
+        )
+    }
+
+    fn from_csv(line: &str) -> anyhow::Result<Self> {
+        let fields: Vec<&str> = line.split(',').collect();
+        anyhow::ensure!(fields.len() == 7, "expected 7 fields, found {}", fields.len());
+        Ok(Self {
+            clusters: fields[0].parse()?,
+            instance_seed: fields[1].parse()?,
+            strategy: fields[2].parse()?,
+            total_aoi_s: fields[3].parse()?,
+            oldest_aoi_s: fields[4].parse()?,
+            effective_energy_j: fields[5].parse()?,
+            planning_time_s: fields[6].parse()?,
+        })
+    }
+}
+
+/// Reads the rows of an earlier run; a missing file is an empty run.
+pub fn read_rows(csv_path: &Path) -> anyhow::Result<Vec<BenchRow>> {
+    let file = match std::fs::File::open(csv_path) {
+        Ok(file) => file,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(anyhow::anyhow!("{}: {e}", csv_path.display())),
+    };
+    let mut rows = Vec::new();
+    for (number, line) in std::io::BufReader::new(file).lines().enumerate() {
+        let line = line?;
+        if number == 0 || line.trim().is_empty() {
+            continue;
+        }
+        rows.push(BenchRow::from_csv(&line).map_err(|e| {
+            anyhow::anyhow!("{}:{}: {e}", csv_path.display(), number + 1)
+        })?);
+    }
+    Ok(rows)
+}
+
+/// Plans every missing (size, instance, strategy) and appends it to `csv_path`; returns all rows.
+pub fn run(config: &BenchConfig, csv_path: &Path) -> anyhow::Result<Vec<BenchRow>> {
+    let mut rows = read_rows(csv_path)?;
+    let done: HashSet<(usize, u64, Strategy)> = rows
+        .iter()
+        .map(|r| (r.clusters, r.instance_seed, r.strategy))
+        .collect();
+    let fresh = rows.is_empty();
+    let mut csv = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(csv_path)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", csv_path.display()))?;
+    if fresh {
+        writeln!(csv, "{CSV_HEADER}")?;
+    }
+    let planners: Vec<Planner> = config
+        .strategies
+        .iter()
+        .map(|strategy| {
+            Planner::new(Params {
+                strategy: strategy.name().to_owned(),
+                ..config.params.clone()
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let total = config.cluster_counts.len() * config.instances * planners.len();
+    let progress = Progress::stderr("bench", total as u64);
+    let distribution = InstanceDistribution::default();
+    for &clusters in &config.cluster_counts {
+        for i in 0..config.instances as u64 {
+            let instance_seed = config.seed + i;
+            let instance = distribution.generate(clusters, instance_seed);
+            for planner in &planners {
+                progress.inc(1);
+                if done.contains(&(clusters, instance_seed, planner.strategy())) {
+                    continue;
+                }
+                progress.set_message(format!("M={clusters} {}", planner.strategy()));
+                let plan = planner.plan(&instance, &Progress::hidden())?;
+                anyhow::ensure!(
+                    plan.status == PlanStatus::Ok,
+                    "M={clusters} seed {instance_seed}: {:?}",
+                    plan.reason
+                );
+                let row = BenchRow {
+                    clusters,
+                    instance_seed,
+                    strategy: planner.strategy(),
+                    total_aoi_s: plan.total_aoi,
+                    oldest_aoi_s: plan.oldest_aoi,
+                    effective_energy_j: plan.effective_energy,
+                    planning_time_s: plan.planning_time,
+                };
+                writeln!(csv, "{}", row.to_csv())?;
+                csv.flush()?;
+                rows.push(row);
+            }
+        }
+    }
+    progress.finish();
+    Ok(rows)
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    pub clusters: usize,
+    pub strategy: Strategy,
+    pub instances: usize,
+    pub mean_total_aoi_s: f64,
+    /// Mean and largest relative excess over the best strategy on the same instance (%).
+    pub mean_gap_percent: f64,
+    pub max_gap_percent: f64,
+    pub mean_planning_time_s: f64,
+}
+
+/// Per size and strategy, the gap of each instance to the best total AoI any strategy found
+/// on it (the optimum wherever `exact` ran).
+pub fn summarize(rows: &[BenchRow]) -> Vec<Summary> {
+    let mut best: BTreeMap<(usize, u64), f64> = BTreeMap::new();
+    for row in rows {
+        let entry = best
+            .entry((row.clusters, row.instance_seed))
+            .or_insert(f64::INFINITY);
+        *entry = entry.min(row.total_aoi_s);
+    }
+    let mut groups: BTreeMap<(usize, usize), Vec<&BenchRow>> = BTreeMap::new();
+    for row in rows {
+        let rank = Strategy::ALL.iter().position(|s| *s == row.strategy).unwrap_or(usize::MAX);
+        groups.entry((row.clusters, rank)).or_default().push(row);
+    }
+    groups
+        .into_values()
+        .map(|group| {
+            let n = group.len() as f64;
+            let gaps: Vec<f64> = group
+                .iter()
+                .map(|r| 100.0 * (r.total_aoi_s / best[&(r.clusters, r.instance_seed)] - 1.0))
+                .collect();
+            Summary {
+                clusters: group[0].clusters,
+                strategy: group[0].strategy,
+                instances: group.len(),
+                mean_total_aoi_s: group.iter().map(|r| r.total_aoi_s).sum::<f64>() / n,
+                mean_gap_percent: gaps.iter().sum::<f64>() / n,
+                max_gap_percent: gaps.iter().copied().fold(0.0, f64::max),
+                mean_planning_time_s: group.iter().map(|r| r.planning_time_s).sum::<f64>() / n,
+            }
+        })
+        .collect()
+}
+
+/// The summary as a Markdown table.
+pub fn summary_table(summaries: &[Summary]) -> String {
+    let mut table = String::from(
+        "| M | strategy | instances | mean total AoI (s) | mean gap to best (%) | max gap (%) | mean time (s) |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    for s in summaries {
+        table.push_str(&format!(
+            "| {} | {} | {} | {:.1} | {:.3} | {:.3} | {:.4} |\n",
+            s.clusters,
+            s.strategy,
+            s.instances,
+            s.mean_total_aoi_s,
+            s.mean_gap_percent,
+            s.max_gap_percent,
+            s.mean_planning_time_s
+        ));
+    }
+    table
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn runs_resume_and_exact_is_never_beaten() {
+        let dir = tempfile::tempdir().unwrap();
+        let csv = dir.path().join("bench.csv");
+        let config = BenchConfig {
+            cluster_counts: vec![5, 7],
+            instances: 3,
+            seed: 40,
+            strategies: Strategy::ALL.to_vec(),
+            params: Params {
+                ga_iterations: 300,
+                ls_max_stall: 30,
+                ..Params::default()
+            },
+        };
+        let rows = run(&config, &csv).unwrap();
+        assert_eq!(rows.len(), 2 * 3 * 4);
+        assert_eq!(read_rows(&csv).unwrap(), rows);
+        // A second run finds everything done and plans nothing.
+        assert_eq!(run(&config, &csv).unwrap(), rows);
+        assert_eq!(read_rows(&csv).unwrap().len(), rows.len());
+        for summary in summarize(&rows) {
+            if summary.strategy == Strategy::Exact {
+                assert!(summary.max_gap_percent < 1e-9);
+            }
+            assert!(summary.mean_gap_percent >= 0.0);
+        }
+        assert!(summary_table(&summarize(&rows)).contains("| 7 | ga | 3 |"));
+    }
+}

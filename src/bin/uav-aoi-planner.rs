@@ -1,0 +1,186 @@
+//! The `uav-aoi-planner` command: generate instances, plan flights, compare strategies.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use uav_aoi_planner::benchmark::{self, BenchConfig};
+use uav_aoi_planner::instance::InstanceDistribution;
+use uav_aoi_planner::progress::Progress;
+use uav_aoi_planner::{Instance, Params, PlanStatus, Planner, Strategy};
+
+/// Plans AoI-minimal data-collection flights for a UAV over a clustered IoT network.
+///
+/// Instances are JSON: {"start": {"x": 0.0, "y": 0.0}, "clusters": [{"id": 7, "x": 1200.5,
+/// "y": 330.0, "node_count": 15}, ...]} with metres in one planar map frame. Parameters (the
+/// paper's Table I, the strategy and its knobs) come from a ROS 2 parameter file; see
+/// config/uav_aoi_planner.yaml for every key with its default.
+#[derive(Parser)]
+#[command(version, about, long_about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Write a random instance from the paper's distribution (heads uniform on [0, 3000]^2 m,
+    /// node counts uniform on {5, 10, ..., 30}, base at the origin). The same seed gives the
+    /// same file on every machine.
+    Gen {
+        /// Number of clusters M.
+        #[arg(long)]
+        clusters: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Give every cluster this many nodes instead of drawing them.
+        #[arg(long)]
+        node_count: Option<u32>,
+        /// Output file (default: stdout).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Plan a flight over every cluster of an instance and write the plan as JSON.
+    ///
+    /// Exit status: 0 with a plan (also for an empty instance, status "no_clusters"); 3 when the
+    /// SNR threshold cannot be met anywhere (status "infeasible", the plan is still written);
+    /// 1 on bad input; 2 on bad command-line usage.
+    Plan {
+        /// Instance JSON file.
+        #[arg(long)]
+        instance: PathBuf,
+        /// exact (optimal, M <= 13), ls (local search, the yardstick for large M), ga or sa
+        /// (the paper's baselines). Overrides the parameter file.
+        #[arg(long)]
+        strategy: Option<Strategy>,
+        /// ROS 2 parameter file (default: built-in defaults).
+        #[arg(long)]
+        params_file: Option<PathBuf>,
+        /// Seed of the strategy's random choices. Overrides the parameter file.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Output file (default: stdout).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Compare strategies on seeded test sets; appends to a CSV (resuming an earlier run) and
+    /// prints a Markdown summary. Instance i of size M is `gen --clusters M --seed (SEED + i)`.
+    Bench {
+        /// Comma-separated sizes M.
+        #[arg(long, value_delimiter = ',', default_value = "10")]
+        clusters: Vec<usize>,
+        /// Instances per size.
+        #[arg(long, default_value_t = 100)]
+        instances: usize,
+        #[arg(long, default_value_t = 1000)]
+        seed: u64,
+        /// Comma-separated strategies.
+        #[arg(long, value_delimiter = ',', default_value = "exact,ls,ga,sa")]
+        strategies: Vec<Strategy>,
+        #[arg(long)]
+        params_file: Option<PathBuf>,
+        /// The CSV to append to.
+        #[arg(long, default_value = "results/bench.csv")]
+        csv: PathBuf,
+    },
+}
+
+/// Exit status of `plan` when no hover point can meet the SNR threshold.
+const EXIT_INFEASIBLE: u8 = 3;
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Gen {
+            clusters,
+            seed,
+            node_count,
+            out,
+        } => {
+            let distribution = InstanceDistribution {
+                fixed_node_count: node_count,
+                ..InstanceDistribution::default()
+            };
+            let instance = distribution.generate(clusters, seed);
+            write_output(out.as_deref(), &instance.to_json_pretty())?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Plan {
+            instance,
+            strategy,
+            params_file,
+            seed,
+            out,
+        } => {
+            let mut params = load_params(params_file.as_deref())?;
+            if let Some(strategy) = strategy {
+                params.strategy = strategy.name().to_owned();
+            }
+            if let Some(seed) = seed {
+                params.seed = seed;
+            }
+            let instance = Instance::from_json_file(&instance)?;
+            let planner = Planner::new(params)?;
+            let progress = Progress::stderr(planner.strategy().name(), 1);
+            let plan = planner.plan(&instance, &progress)?;
+            let json = serde_json::to_string_pretty(&plan).expect("a plan always serialises");
+            write_output(out.as_deref(), &json)?;
+            if plan.status == PlanStatus::Infeasible {
+                eprintln!("{}", plan.reason.as_deref().unwrap_or("infeasible"));
+                return Ok(ExitCode::from(EXIT_INFEASIBLE));
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Bench {
+            clusters,
+            instances,
+            seed,
+            strategies,
+            params_file,
+            csv,
+        } => {
+            if let Some(dir) = csv.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("{}: cannot create", dir.display()))?;
+            }
+            let config = BenchConfig {
+                cluster_counts: clusters,
+                instances,
+                seed,
+                strategies,
+                params: load_params(params_file.as_deref())?,
+            };
+            let rows = benchmark::run(&config, &csv)?;
+            print!("{}", benchmark::summary_table(&benchmark::summarize(&rows)));
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn load_params(path: Option<&Path>) -> anyhow::Result<Params> {
+    Ok(match path {
+        Some(path) => Params::from_yaml_file(path)?,
+        None => Params::default(),
+    })
+}
+
+fn write_output(path: Option<&Path>, text: &str) -> anyhow::Result<()> {
+    match path {
+        Some(path) => std::fs::write(path, format!("{text}\n"))
+            .with_context(|| format!("{}: cannot write", path.display())),
+        None => {
+            println!("{text}");
+            Ok(())
+        }
+    }
+}

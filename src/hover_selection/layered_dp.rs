@@ -1,0 +1,53 @@
+//! The exact layered dynamic programme: O(M K^2) for M layers of K candidates.
+
+use super::{leg_cost, SelectedTour};
+use crate::evaluation::Tour;
+use crate::model::Problem;
+
+pub fn select_layered_dp(problem: &Problem, order: &[usize]) -> SelectedTour {
+    let k = problem.candidates_per_cluster;
+    let Some((&last_cluster, _)) = order.split_last() else {
+        return SelectedTour {
+            tour: Tour { points: Vec::new() },
+            total_aoi_s: 0.0,
+        };
+    };
+    let packets = problem.cumulative_packets(order.iter().copied());
+    // cost[p]: the cheapest way to arrive at candidate p of the current layer.
+    let mut cost = vec![0.0; k];
+    let mut next_cost = vec![0.0; k];
+    let mut parent = vec![0u8; order.len() * k];
+    for (layer, pair) in order.windows(2).enumerate() {
+        let (from_base, to_base) = (pair[0] * k, pair[1] * k);
+        next_cost.fill(f64::INFINITY);
+        let layer_parent = &mut parent[(layer + 1) * k..(layer + 2) * k];
+        for (p, &arrived) in cost.iter().enumerate() {
+            for q in 0..k {
+                let c = arrived + leg_cost(problem, packets[layer], from_base + p, Some(to_base + q));
+                if c < next_cost[q] {
+                    next_cost[q] = c;
+                    layer_parent[q] = p as u8;
+                }
+            }
+        }
+        std::mem::swap(&mut cost, &mut next_cost);
+    }
+    let last_packets = packets[order.len() - 1];
+    let (mut point, best) = cost
+        .iter()
+        .enumerate()
+        .map(|(p, &arrived)| {
+            (p, arrived + leg_cost(problem, last_packets, last_cluster * k + p, None))
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .expect("a layer has at least one candidate");
+    let mut points = vec![0; order.len()];
+    for layer in (0..order.len()).rev() {
+        points[layer] = order[layer] * k + point;
+        point = parent[layer * k + point] as usize;
+    }
+    SelectedTour {
+        tour: Tour { points },
+        total_aoi_s: best - problem.aoi_offset_s,
+    }
+}

@@ -1,0 +1,165 @@
+//! Choosing one hover point per cluster once the visiting order is fixed (paper section III-C).
+//!
+//! The clusters in visiting order form the layers of a graph; the edge from candidate `p` of
+//! layer `g` to candidate `q` of layer `g + 1` costs `W_g (T_hov(p) + |p - q| / v)`, and the last
+//! layer connects back to the start. The first flight carries no packet and costs nothing.
+//! `astar` is the paper's weighted A*; `dp` is the exact layered dynamic programme.
+
+mod astar;
+mod layered_dp;
+
+pub use astar::select_weighted_astar;
+pub use layered_dp::select_layered_dp;
+
+use crate::evaluation::Tour;
+use crate::model::Problem;
+use crate::params::Params;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum HoverSelection {
+    /// Weighted A* with f = g + weight * h; weight 1 is optimal.
+    WeightedAStar { weight: f64 },
+    /// The exact layered dynamic programme.
+    LayeredDp,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown hover selection {0:?} (expected `astar` or `dp`)")]
+pub struct UnknownHoverSelection(pub String);
+
+/// A tour with its hover points chosen, and its total AoI (s).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SelectedTour {
+    pub tour: Tour,
+    pub total_aoi_s: f64,
+}
+
+impl HoverSelection {
+    pub fn from_name(name: &str) -> Result<fn(f64) -> Self, UnknownHoverSelection> {
+        match name {
+            "astar" => Ok(|weight| HoverSelection::WeightedAStar { weight }),
+            "dp" => Ok(|_| HoverSelection::LayeredDp),
+            other => Err(UnknownHoverSelection(other.to_owned())),
+        }
+    }
+
+    /// The selection the parameters configure (`hover_selection`, `astar_weight`).
+    pub fn from_params(params: &Params) -> Self {
+        let make = Self::from_name(&params.hover_selection)
+            .expect("validated parameters name a known hover selection");
+        make(params.astar_weight)
+    }
+
+    /// Chooses the hover points for the visiting order `order` (cluster indices).
+    pub fn select(&self, problem: &Problem, order: &[usize]) -> SelectedTour {
+        match *self {
+            HoverSelection::WeightedAStar { weight } => {
+                select_weighted_astar(problem, order, weight)
+            }
+            HoverSelection::LayeredDp => select_layered_dp(problem, order),
+        }
+    }
+}
+
+/// Cost of the edge leaving candidate `from` of a layer that carries `packets`, towards `to`
+/// (`None`: back to the start). Both searches use this one expression, so they add identical
+/// floating-point numbers along the same path.
+#[inline]
+fn leg_cost(problem: &Problem, packets: f64, from: usize, to: Option<usize>) -> f64 {
+    let flight_s = match to {
+        Some(to) => problem.flight_time_s(from, to),
+        None => problem.return_time_s(from),
+    };
+    packets * (problem.candidate_hover_s[from] + flight_s)
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+    use rand::seq::SliceRandom;
+    use rand::SeedableRng;
+
+    use super::*;
+    use crate::instance::InstanceDistribution;
+
+    fn random_problem_and_order(clusters: usize, seed: u64) -> (Problem, Vec<usize>) {
+        let instance = InstanceDistribution::default().generate(clusters, seed);
+        let problem = Problem::new(&instance, &Params::default()).unwrap();
+        let mut order: Vec<usize> = (0..clusters).collect();
+        order.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x5eed));
+        (problem, order)
+    }
+
+    fn assert_consistent(problem: &Problem, order: &[usize], selected: &SelectedTour) {
+        assert_eq!(selected.tour.order(problem), order);
+        let evaluated = selected.tour.total_aoi_s(problem);
+        assert!(
+            (evaluated - selected.total_aoi_s).abs() <= 1e-9 * evaluated.abs().max(1.0),
+            "claimed {} evaluated {evaluated}",
+            selected.total_aoi_s
+        );
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        #[test]
+        fn astar_with_weight_one_equals_the_dp(clusters in 1usize..30, seed in any::<u64>()) {
+            let (problem, order) = random_problem_and_order(clusters, seed);
+            let dp = select_layered_dp(&problem, &order);
+            let astar = select_weighted_astar(&problem, &order, 1.0);
+            assert_consistent(&problem, &order, &dp);
+            assert_consistent(&problem, &order, &astar);
+            prop_assert!((astar.total_aoi_s - dp.total_aoi_s).abs() <= 1e-9 * dp.total_aoi_s);
+        }
+
+        #[test]
+        fn weighted_astar_is_never_better_than_the_dp(
+            clusters in 1usize..30,
+            seed in any::<u64>(),
+            weight in 1.0f64..5.0,
+        ) {
+            let (problem, order) = random_problem_and_order(clusters, seed);
+            let dp = select_layered_dp(&problem, &order);
+            let astar = select_weighted_astar(&problem, &order, weight);
+            assert_consistent(&problem, &order, &astar);
+            prop_assert!(astar.total_aoi_s >= dp.total_aoi_s * (1.0 - 1e-12));
+            // The classic bound of weighted A* with a consistent heuristic.
+            prop_assert!(
+                astar.total_aoi_s + problem.aoi_offset_s
+                    <= weight * (dp.total_aoi_s + problem.aoi_offset_s) * (1.0 + 1e-12)
+            );
+        }
+    }
+
+    #[test]
+    fn dp_beats_every_single_choice_by_brute_force() {
+        // Two clusters, 25 x 25 point pairs: the DP must find the cheapest pair.
+        let (problem, order) = random_problem_and_order(2, 3);
+        let dp = select_layered_dp(&problem, &order);
+        let k = problem.candidates_per_cluster;
+        let mut best = f64::INFINITY;
+        for p in 0..k {
+            for q in 0..k {
+                let tour = Tour {
+                    points: vec![order[0] * k + p, order[1] * k + q],
+                };
+                best = best.min(tour.total_aoi_s(&problem));
+            }
+        }
+        assert!((dp.total_aoi_s - best).abs() < 1e-9 * best);
+    }
+
+    #[test]
+    fn empty_order_selects_nothing() {
+        let (problem, _) = random_problem_and_order(0, 1);
+        for selection in [
+            HoverSelection::LayeredDp,
+            HoverSelection::WeightedAStar { weight: 1.5 },
+        ] {
+            let selected = selection.select(&problem, &[]);
+            assert!(selected.tour.points.is_empty());
+            assert_eq!(selected.total_aoi_s, 0.0);
+        }
+    }
+}

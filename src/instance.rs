@@ -1,0 +1,276 @@
+//! Planning instances: the start point and the cluster heads, as read from and written to JSON,
+//! and the paper's random instance generator (section IV-A).
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// A planar position in the map frame (m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanarPoint {
+    pub x: f64,
+    pub y: f64,
+}
+
+/// One cluster: its head's ground position (map frame, m) and its number of ordinary nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Cluster {
+    pub id: u32,
+    pub x: f64,
+    pub y: f64,
+    pub node_count: u32,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Instance {
+    pub start: PlanarPoint,
+    pub clusters: Vec<Cluster>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum InstanceError {
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Json { path: PathBuf, message: String },
+    #[error("{field} = {value}: {reason}")]
+    Invalid {
+        field: String,
+        value: String,
+        reason: &'static str,
+    },
+}
+
+impl InstanceError {
+    /// Prefixes an `Invalid` error with the file it came from.
+    fn in_file(self, path: &Path) -> Self {
+        match self {
+            InstanceError::Invalid { .. } => InstanceError::Json {
+                path: path.to_owned(),
+                message: self.to_string(),
+            },
+            other => other,
+        }
+    }
+}
+
+/// The largest node count a cluster may report; far beyond any real cluster, small enough that
+/// packet weights stay exact in f64.
+pub const MAX_NODE_COUNT: u32 = 1_000_000;
+
+impl Instance {
+    pub fn from_json_file(path: &Path) -> Result<Self, InstanceError> {
+        let text = std::fs::read_to_string(path).map_err(|source| InstanceError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_json_str(&text).map_err(|e| e.in_file(path))
+    }
+
+    /// Parses and validates; messages name the field path, line and column.
+    pub fn from_json_str(text: &str) -> Result<Self, InstanceError> {
+        let deserializer = &mut serde_json::Deserializer::from_str(text);
+        let instance: Instance =
+            serde_path_to_error::deserialize(deserializer).map_err(|e| InstanceError::Json {
+                path: PathBuf::from("<instance>"),
+                message: e.to_string(),
+            })?;
+        instance.validate()?;
+        Ok(instance)
+    }
+
+    /// Checks what JSON's types cannot: unique ids, finite coordinates, sane counts.
+    pub fn validate(&self) -> Result<(), InstanceError> {
+        let invalid = |field: String, value: String, reason| InstanceError::Invalid {
+            field,
+            value,
+            reason,
+        };
+        for (name, value) in [("start.x", self.start.x), ("start.y", self.start.y)] {
+            if !value.is_finite() {
+                return Err(invalid(name.to_owned(), value.to_string(), "must be finite"));
+            }
+        }
+        let mut seen = HashSet::with_capacity(self.clusters.len());
+        for (i, cluster) in self.clusters.iter().enumerate() {
+            for (name, value) in [("x", cluster.x), ("y", cluster.y)] {
+                if !value.is_finite() {
+                    return Err(invalid(
+                        format!("clusters[{i}].{name}"),
+                        value.to_string(),
+                        "must be finite",
+                    ));
+                }
+            }
+            if cluster.node_count == 0 || cluster.node_count > MAX_NODE_COUNT {
+                return Err(invalid(
+                    format!("clusters[{i}].node_count"),
+                    cluster.node_count.to_string(),
+                    "must lie in 1..=1000000",
+                ));
+            }
+            if !seen.insert(cluster.id) {
+                return Err(invalid(
+                    format!("clusters[{i}].id"),
+                    cluster.id.to_string(),
+                    "duplicate cluster id",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    pub fn to_json_pretty(&self) -> String {
+        serde_json::to_string_pretty(self).expect("an instance always serialises")
+    }
+}
+
+/// The paper's distribution: heads uniform on [0, 3000]^2 m, node counts uniform on
+/// {5, 10, ..., 30}, base at the origin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InstanceDistribution {
+    pub side_m: f64,
+    /// `None`: each count uniform from {5, 10, 15, 20, 25, 30}; `Some(n)`: every cluster has n.
+    pub fixed_node_count: Option<u32>,
+}
+
+pub const PAPER_NODE_COUNTS: [u32; 6] = [5, 10, 15, 20, 25, 30];
+
+impl Default for InstanceDistribution {
+    fn default() -> Self {
+        Self {
+            side_m: 3000.0,
+            fixed_node_count: None,
+        }
+    }
+}
+
+impl InstanceDistribution {
+    /// Draws an instance with `clusters` clusters. ChaCha8 and rand's uniform sampling are
+    /// platform-independent, so the same seed gives the same instance everywhere; the stream
+    /// depends on the size too, so instances of different sizes from one seed are unrelated.
+    pub fn generate(&self, clusters: usize, seed: u64) -> Instance {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(clusters as u64);
+        self.generate_with(clusters, &mut rng)
+    }
+
+    pub fn generate_with(&self, clusters: usize, rng: &mut impl Rng) -> Instance {
+        let clusters = (0..clusters)
+            .map(|id| Cluster {
+                id: id as u32,
+                x: rng.gen_range(0.0..=self.side_m),
+                y: rng.gen_range(0.0..=self.side_m),
+                node_count: self
+                    .fixed_node_count
+                    .unwrap_or_else(|| PAPER_NODE_COUNTS[rng.gen_range(0..PAPER_NODE_COUNTS.len())]),
+            })
+            .collect();
+        Instance {
+            start: PlanarPoint { x: 0.0, y: 0.0 },
+            clusters,
+        }
+    }
+
+    /// A seeded test set: instance `i` is drawn from seed `seed + i`, so sets of different
+    /// sizes share their first instances.
+    pub fn test_set(&self, clusters: usize, count: usize, seed: u64) -> Vec<Instance> {
+        (0..count as u64)
+            .map(|i| self.generate(clusters, seed.wrapping_add(i)))
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn generator_is_reproducible_and_in_range() {
+        let distribution = InstanceDistribution::default();
+        let a = distribution.generate(20, 7);
+        assert_eq!(a, distribution.generate(20, 7));
+        assert_ne!(a, distribution.generate(20, 8));
+        assert_eq!(a.clusters.len(), 20);
+        for cluster in &a.clusters {
+            assert!((0.0..=3000.0).contains(&cluster.x) && (0.0..=3000.0).contains(&cluster.y));
+            assert!(PAPER_NODE_COUNTS.contains(&cluster.node_count));
+        }
+        a.validate().unwrap();
+    }
+
+    #[test]
+    fn generator_output_is_pinned() {
+        // Guards the "same seed, same file on every machine" promise against dependency drift.
+        let instance = InstanceDistribution::default().generate(2, 42);
+        assert_eq!(
+            serde_json::to_string(&instance.clusters).unwrap(),
+            r#"[{"id":0,"x":550.8310609136146,"y":883.077865450744,"node_count":20},{"id":1,"x":362.0761440865162,"y":822.1016703941845,"node_count":20}]"#
+        );
+    }
+
+    #[test]
+    fn round_trips_through_json() {
+        let instance = InstanceDistribution::default().generate(5, 1);
+        assert_eq!(
+            Instance::from_json_str(&instance.to_json_pretty()).unwrap(),
+            instance
+        );
+    }
+
+    fn error_of(text: &str) -> String {
+        Instance::from_json_str(text).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn bad_inputs_name_the_problem() {
+        let start = r#""start": {"x": 0.0, "y": 0.0}"#;
+        let cases = [
+            ("not json".to_owned(), "expected"),
+            (format!("{{{start}}}"), "missing field `clusters`"),
+            (
+                format!(r#"{{{start}, "clusters": [{{"id": 1, "x": "far", "y": 0, "node_count": 5}}]}}"#),
+                "clusters[0].x: invalid type: string \"far\"",
+            ),
+            (
+                format!(r#"{{{start}, "clusters": [{{"id": 1, "x": 0, "y": 0, "node_count": -5}}]}}"#),
+                "clusters[0].node_count: invalid value: integer `-5`",
+            ),
+            (
+                format!(
+                    r#"{{{start}, "clusters": [{{"id": 1, "x": 0, "y": 0, "node_count": 5}}, {{"id": 1, "x": 9, "y": 0, "node_count": 5}}]}}"#
+                ),
+                "clusters[1].id = 1: duplicate cluster id",
+            ),
+            (
+                format!(r#"{{{start}, "clusters": [{{"id": 1, "x": 0, "y": 0, "node_count": 0}}]}}"#),
+                "clusters[0].node_count = 0",
+            ),
+            (
+                format!(r#"{{{start}, "clusters": [{{"id": 1, "x": 0, "y": 0, "nodes": 5}}]}}"#),
+                "unknown field `nodes`",
+            ),
+        ];
+        for (text, expected) in cases {
+            let message = error_of(&text);
+            assert!(message.contains(expected), "{text}\n -> {message}");
+        }
+    }
+
+    #[test]
+    fn non_finite_coordinate_is_rejected() {
+        // JSON has no NaN literal; overflowing numbers are the way a non-finite value arrives.
+        let text = r#"{"start": {"x": 0.0, "y": 0.0}, "clusters": [{"id": 3, "x": 1e999, "y": 0, "node_count": 5}]}"#;
+        let message = error_of(text);
+        assert!(message.contains("clusters[0].x"), "{message}");
+    }
+}

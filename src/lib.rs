@@ -1,0 +1,23 @@
+//! uav_aoi_planner: plans the data-collection flight of a UAV over a clustered IoT network so
+//! that the collected data is as fresh as possible (minimal total Age of Information).
+//!
+//! The modules follow the data: `params` (every tunable value) and `instance` (what is to be
+//! planned) feed `model` (the paper's physical model, precomputed per instance as a `Problem`);
+//! `hover_selection` picks one hover point per cluster for a visiting order; `solvers` choose the
+//! order; `evaluation` scores a trajectory; `plan` turns a tour into what users receive;
+//! `benchmark` compares strategies on seeded test sets.
+
+pub mod benchmark;
+pub mod evaluation;
+pub mod hover_selection;
+pub mod instance;
+pub mod model;
+pub mod params;
+pub mod plan;
+pub mod progress;
+pub mod solvers;
+
+pub use instance::Instance;
+pub use params::Params;
+pub use plan::{Plan, PlanStatus, Planner};
+pub use solvers::Strategy;

@@ -1,0 +1,193 @@
+//! One instance with every per-cluster quantity precomputed: candidate points, their hover times
+//! and the constants of the objective.
+
+use nalgebra::Point2;
+
+use super::candidates::candidate_offsets;
+use super::channel::Channel;
+use super::energy::PowerModel;
+use crate::instance::Instance;
+use crate::params::Params;
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ProblemError {
+    #[error(
+        "infeasible: the SNR straight above a cluster head is {snr_at_head_db:.2} dB, below \
+         snr_threshold_db = {threshold_db} dB, so no hover point can receive its data"
+    )]
+    Infeasible {
+        snr_at_head_db: f64,
+        threshold_db: f64,
+    },
+}
+
+/// A cluster as the solvers see it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClusterSite {
+    pub id: u32,
+    pub head_in_map: Point2<f64>,
+    pub node_count: u32,
+}
+
+#[derive(Debug, Clone)]
+pub struct Problem {
+    pub start_in_map: Point2<f64>,
+    pub height_m: f64,
+    pub speed_mps: f64,
+    /// R*, the radius of every hover disk (m).
+    pub hover_radius_m: f64,
+    /// The largest distance of any candidate from its head (< R*), for search bounds.
+    pub candidate_reach_m: f64,
+    pub clusters: Vec<ClusterSite>,
+    /// Candidates per cluster; candidate `c` of cluster `m` has the global index `m * K + c`.
+    pub candidates_per_cluster: usize,
+    /// Global candidate positions, x and y apart so inner loops vectorise.
+    pub candidate_x_m: Vec<f64>,
+    pub candidate_y_m: Vec<f64>,
+    /// Hover time T_hov of each global candidate (s).
+    pub candidate_hover_s: Vec<f64>,
+    /// The constant tau * sum N (N - 1) / 2 that the total AoI subtracts (s).
+    pub aoi_offset_s: f64,
+    pub channel: Channel,
+    pub power: PowerModel,
+    pub node_collection_time_s: f64,
+    pub packet_size_bit: f64,
+}
+
+impl Problem {
+    pub fn new(instance: &Instance, params: &Params) -> Result<Self, ProblemError> {
+        let channel = Channel::new(params);
+        let hover_radius_m = channel
+            .hover_radius_m()
+            .ok_or(ProblemError::Infeasible {
+                snr_at_head_db: channel.snr_db(0.0),
+                threshold_db: params.snr_threshold_db,
+            })?;
+        let offsets = candidate_offsets(hover_radius_m, params.grid_cells_per_side);
+        let clusters: Vec<ClusterSite> = instance
+            .clusters
+            .iter()
+            .map(|c| ClusterSite {
+                id: c.id,
+                head_in_map: Point2::new(c.x, c.y),
+                node_count: c.node_count,
+            })
+            .collect();
+        let mut problem = Self {
+            start_in_map: Point2::new(instance.start.x, instance.start.y),
+            height_m: params.height_m,
+            speed_mps: params.speed_mps,
+            hover_radius_m,
+            candidate_reach_m: offsets.iter().map(|o| o.norm()).fold(0.0, f64::max),
+            candidates_per_cluster: offsets.len(),
+            candidate_x_m: Vec::with_capacity(clusters.len() * offsets.len()),
+            candidate_y_m: Vec::with_capacity(clusters.len() * offsets.len()),
+            candidate_hover_s: Vec::with_capacity(clusters.len() * offsets.len()),
+            aoi_offset_s: 0.0,
+            channel,
+            power: PowerModel::new(params),
+            node_collection_time_s: params.node_collection_time_s,
+            packet_size_bit: params.packet_size_bit,
+            clusters,
+        };
+        for site in &problem.clusters {
+            for offset in &offsets {
+                let hover_s = problem.hover_time_s_at_distance(site.node_count, offset.norm());
+                problem.candidate_x_m.push(site.head_in_map.x + offset.x);
+                problem.candidate_y_m.push(site.head_in_map.y + offset.y);
+                problem.candidate_hover_s.push(hover_s);
+            }
+        }
+        problem.aoi_offset_s = params.node_collection_time_s
+            * problem
+                .clusters
+                .iter()
+                .map(|c| {
+                    let n = f64::from(c.node_count);
+                    n * (n - 1.0) / 2.0
+                })
+                .sum::<f64>();
+        Ok(problem)
+    }
+
+    pub fn cluster_count(&self) -> usize {
+        self.clusters.len()
+    }
+
+    pub fn candidate_count(&self) -> usize {
+        self.candidate_x_m.len()
+    }
+
+    /// The cluster a global candidate index belongs to.
+    pub fn cluster_of(&self, candidate: usize) -> usize {
+        candidate / self.candidates_per_cluster
+    }
+
+    pub fn candidate_in_map(&self, candidate: usize) -> Point2<f64> {
+        Point2::new(self.candidate_x_m[candidate], self.candidate_y_m[candidate])
+    }
+
+    /// Flight time between two global candidates (s).
+    pub fn flight_time_s(&self, from: usize, to: usize) -> f64 {
+        let dx = self.candidate_x_m[from] - self.candidate_x_m[to];
+        let dy = self.candidate_y_m[from] - self.candidate_y_m[to];
+        (dx * dx + dy * dy).sqrt() / self.speed_mps
+    }
+
+    /// Flight time from a global candidate back to the start point (s).
+    pub fn return_time_s(&self, from: usize) -> f64 {
+        (self.candidate_in_map(from) - self.start_in_map).norm() / self.speed_mps
+    }
+
+    /// Time to move `node_count` packets up from a head at horizontal distance `horizontal_m`.
+    pub fn upload_time_s_at_distance(&self, node_count: u32, horizontal_m: f64) -> f64 {
+        f64::from(node_count) * self.packet_size_bit / self.channel.rate_bps(horizontal_m)
+    }
+
+    /// Hover time T_hov = N tau + N L / r(R) (eq. 6).
+    pub fn hover_time_s_at_distance(&self, node_count: u32, horizontal_m: f64) -> f64 {
+        f64::from(node_count) * self.node_collection_time_s
+            + self.upload_time_s_at_distance(node_count, horizontal_m)
+    }
+
+    /// The packets on board after each visit of `order`: W_g = N_pi(1) + ... + N_pi(g).
+    pub fn cumulative_packets(&self, order: impl IntoIterator<Item = usize>) -> Vec<f64> {
+        order
+            .into_iter()
+            .scan(0.0, |packets, cluster| {
+                *packets += f64::from(self.clusters[cluster].node_count);
+                Some(*packets)
+            })
+            .collect()
+    }
+
+    /// Whether `point_in_map` lies in the hover disk of `cluster` (with a micrometre of slack).
+    pub fn is_in_disk(&self, cluster: usize, point_in_map: Point2<f64>) -> bool {
+        (point_in_map - self.clusters[cluster].head_in_map).norm() <= self.hover_radius_m + 1e-6
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::instance::{Cluster, PlanarPoint};
+
+    #[test]
+    fn infeasible_threshold_is_reported() {
+        let instance = Instance {
+            start: PlanarPoint { x: 0.0, y: 0.0 },
+            clusters: vec![Cluster {
+                id: 0,
+                x: 10.0,
+                y: 0.0,
+                node_count: 5,
+            }],
+        };
+        let params = Params {
+            snr_threshold_db: 60.0,
+            ..Params::default()
+        };
+        let err = Problem::new(&instance, &params).unwrap_err();
+        assert!(err.to_string().contains("snr_threshold_db = 60"), "{err}");
+    }
+}

@@ -1,0 +1,392 @@
+//! Every tunable value of the planner, read from a ROS 2 parameter file.
+//!
+//! The file has the form `uav_aoi_planner: {ros__parameters: {...}}` (the `/**:` wildcard key is
+//! accepted too), so the CLI and the ROS 2 node read the same file. Every key is optional: a
+//! missing key keeps its built-in default (`Params::default()`, the paper's Table I). Unknown keys,
+//! wrong types and physically impossible values are errors that name the key.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// The node name under which the parameter file holds its `ros__parameters`.
+pub const NODE_NAME: &str = "uav_aoi_planner";
+
+/// All parameters. Field names carry their unit; the defaults are the paper's Table I.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Params {
+    // --- Scene ---
+    /// Flight height H of the UAV above ground (m).
+    pub height_m: f64,
+    /// Base station / start and end point, x in the map frame (m).
+    pub start_x_m: f64,
+    /// Base station / start and end point, y in the map frame (m).
+    pub start_y_m: f64,
+
+    // --- Channel (eqs. 1-5) ---
+    /// Environment constant a (beta) of the Al-Hourani LoS model.
+    pub los_a: f64,
+    /// Environment constant b (beta~) of the Al-Hourani LoS model.
+    pub los_b: f64,
+    /// Transmit power P_CH of a cluster head (W).
+    pub ch_tx_power_w: f64,
+    /// SNR threshold gamma_th the hover point must meet (dB).
+    pub snr_threshold_db: f64,
+    /// Excess path loss xi_LoS of a line-of-sight link (dB).
+    pub excess_loss_los_db: f64,
+    /// Excess path loss xi_NLoS of a non-line-of-sight link (dB).
+    pub excess_loss_nlos_db: f64,
+    /// Noise power sigma^2 at the UAV receiver (dBm).
+    pub noise_power_dbm: f64,
+    /// Carrier frequency f_c (Hz).
+    pub carrier_frequency_hz: f64,
+    /// Channel bandwidth B (Hz).
+    pub bandwidth_hz: f64,
+    /// Speed of light c (m/s).
+    pub speed_of_light_mps: f64,
+
+    // --- Data collection ---
+    /// Size L_data of one sensor node's packet (bit).
+    pub packet_size_bit: f64,
+    /// Time tau for a cluster head to gather one node's packet (s).
+    pub node_collection_time_s: f64,
+    /// L_sub: the disk's bounding square is cut into L_sub x L_sub cells, one candidate each.
+    pub grid_cells_per_side: u32,
+
+    // --- UAV and energy (eqs. 6-12) ---
+    /// Horizontal flight speed v_UAV (m/s).
+    pub speed_mps: f64,
+    /// Communication power P_com of the UAV receiver (W).
+    pub comm_power_w: f64,
+    /// Blade profile power P0 in hover (W).
+    pub blade_profile_power_w: f64,
+    /// Induced power P1 in hover (W).
+    pub induced_power_w: f64,
+    /// Rotor blade tip speed U_tip (m/s).
+    pub rotor_tip_speed_mps: f64,
+    /// Mean rotor induced velocity in hover v0 (m/s).
+    pub mean_induced_velocity_mps: f64,
+    /// Fuselage drag ratio d0 (dimensionless).
+    pub fuselage_drag_ratio: f64,
+    /// Air density rho (kg/m^3).
+    pub air_density_kg_per_m3: f64,
+    /// Rotor solidity s0 (dimensionless).
+    pub rotor_solidity: f64,
+    /// Rotor disk area delta (m^2).
+    pub rotor_disk_area_m2: f64,
+
+    // --- Planning ---
+    /// Planning strategy: one of `Strategy::NAMES`.
+    pub strategy: String,
+    /// Seed of every random choice the strategy makes.
+    pub seed: u64,
+    /// How hover points are chosen for a visiting order: `astar` (the paper's weighted A*) or
+    /// `dp` (the exact layered dynamic programme).
+    pub hover_selection: String,
+    /// Weight w of weighted A* (f = g + w h); 1 is optimal, larger is greedier.
+    pub astar_weight: f64,
+    /// Largest M the `exact` strategy accepts (its memory grows as 2^M M K).
+    pub exact_max_clusters: u32,
+    /// Genetic algorithm population; 0 means the paper's choice, the number of candidate points.
+    pub ga_population: u32,
+    /// Genetic algorithm generations.
+    pub ga_iterations: u32,
+    /// Genetic algorithm crossover probability.
+    pub ga_crossover_rate: f64,
+    /// Genetic algorithm mutation probability.
+    pub ga_mutation_rate: f64,
+    /// Simulated annealing initial temperature (s of total AoI).
+    pub sa_initial_temperature: f64,
+    /// Simulated annealing cooling factor per iteration.
+    pub sa_cooling: f64,
+    /// Simulated annealing iterations.
+    pub sa_iterations: u32,
+    /// Local search wall-clock limit (s).
+    pub ls_time_limit_s: f64,
+    /// Local search stops after this many perturbations in a row that found nothing better.
+    pub ls_max_stall: u32,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            height_m: 100.0,
+            start_x_m: 0.0,
+            start_y_m: 0.0,
+            los_a: 12.08,
+            los_b: 0.11,
+            ch_tx_power_w: 0.1,
+            snr_threshold_db: 20.0,
+            excess_loss_los_db: 1.0,
+            excess_loss_nlos_db: 20.0,
+            noise_power_dbm: -110.0,
+            carrier_frequency_hz: 2e9,
+            bandwidth_hz: 1e6,
+            speed_of_light_mps: 3e8,
+            packet_size_bit: 5e6,
+            node_collection_time_s: 0.1,
+            grid_cells_per_side: 5,
+            speed_mps: 15.0,
+            comm_power_w: 0.1,
+            blade_profile_power_w: 99.66,
+            induced_power_w: 120.16,
+            rotor_tip_speed_mps: 120.0,
+            mean_induced_velocity_mps: 0.002,
+            fuselage_drag_ratio: 0.48,
+            air_density_kg_per_m3: 1.225,
+            rotor_solidity: 0.0001,
+            rotor_disk_area_m2: 0.5,
+            strategy: "ls".to_owned(),
+            seed: 0,
+            hover_selection: "astar".to_owned(),
+            astar_weight: 1.0,
+            exact_max_clusters: 13,
+            ga_population: 0,
+            ga_iterations: 10_000,
+            ga_crossover_rate: 0.1,
+            ga_mutation_rate: 0.8,
+            sa_initial_temperature: 100.0,
+            sa_cooling: 0.99,
+            sa_iterations: 1000,
+            ls_time_limit_s: 1.0,
+            ls_max_stall: 300,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ParamsError {
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: not valid YAML: {message}")]
+    Yaml { path: PathBuf, message: String },
+    #[error("{path}: expected a top-level key `{NODE_NAME}:` or `/**:` holding `ros__parameters:`")]
+    MissingSection { path: PathBuf },
+    #[error("{path}: {message}")]
+    Field { path: PathBuf, message: String },
+    #[error("parameter `{key}` = {value}: {reason}")]
+    Invalid {
+        key: &'static str,
+        value: String,
+        reason: &'static str,
+    },
+}
+
+impl Params {
+    /// Reads a ROS 2 parameter file; keys it does not set keep their defaults.
+    pub fn from_yaml_file(path: &Path) -> Result<Self, ParamsError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ParamsError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_yaml_str(&text, path)
+    }
+
+    /// Parses the text of a ROS 2 parameter file; `origin` names it in errors.
+    pub fn from_yaml_str(text: &str, origin: &Path) -> Result<Self, ParamsError> {
+        let yaml_error = |e: serde_yaml::Error| ParamsError::Yaml {
+            path: origin.to_owned(),
+            message: e.to_string(),
+        };
+        let document: serde_yaml::Value = serde_yaml::from_str(text).map_err(yaml_error)?;
+        let section = [NODE_NAME, "/**"]
+            .iter()
+            .find_map(|node| document.get(node)?.get("ros__parameters"))
+            .ok_or_else(|| ParamsError::MissingSection {
+                path: origin.to_owned(),
+            })?;
+        let params: Params = if section.is_null() {
+            Params::default()
+        } else {
+            serde_path_to_error::deserialize(section.clone()).map_err(|e| ParamsError::Field {
+                path: origin.to_owned(),
+                message: format!("ros__parameters: {e}"),
+            })?
+        };
+        params.validate()?;
+        Ok(params)
+    }
+
+    /// Checks every value for physical sense; the error names the first offending key.
+    pub fn validate(&self) -> Result<(), ParamsError> {
+        let positive = [
+            ("height_m", self.height_m),
+            ("los_a", self.los_a),
+            ("los_b", self.los_b),
+            ("ch_tx_power_w", self.ch_tx_power_w),
+            ("carrier_frequency_hz", self.carrier_frequency_hz),
+            ("bandwidth_hz", self.bandwidth_hz),
+            ("speed_of_light_mps", self.speed_of_light_mps),
+            ("packet_size_bit", self.packet_size_bit),
+            ("speed_mps", self.speed_mps),
+            ("rotor_tip_speed_mps", self.rotor_tip_speed_mps),
+            ("mean_induced_velocity_mps", self.mean_induced_velocity_mps),
+            ("air_density_kg_per_m3", self.air_density_kg_per_m3),
+            ("sa_initial_temperature", self.sa_initial_temperature),
+            ("ls_time_limit_s", self.ls_time_limit_s),
+        ];
+        for (key, value) in positive {
+            check(key, value, value.is_finite() && value > 0.0, "must be finite and > 0")?;
+        }
+        let non_negative = [
+            ("node_collection_time_s", self.node_collection_time_s),
+            ("comm_power_w", self.comm_power_w),
+            ("blade_profile_power_w", self.blade_profile_power_w),
+            ("induced_power_w", self.induced_power_w),
+            ("fuselage_drag_ratio", self.fuselage_drag_ratio),
+            ("rotor_solidity", self.rotor_solidity),
+            ("rotor_disk_area_m2", self.rotor_disk_area_m2),
+            ("excess_loss_los_db", self.excess_loss_los_db),
+            ("excess_loss_nlos_db", self.excess_loss_nlos_db),
+        ];
+        for (key, value) in non_negative {
+            check(key, value, value.is_finite() && value >= 0.0, "must be finite and >= 0")?;
+        }
+        let finite = [
+            ("start_x_m", self.start_x_m),
+            ("start_y_m", self.start_y_m),
+            ("snr_threshold_db", self.snr_threshold_db),
+            ("noise_power_dbm", self.noise_power_dbm),
+        ];
+        for (key, value) in finite {
+            check(key, value, value.is_finite(), "must be finite")?;
+        }
+        let probabilities = [
+            ("ga_crossover_rate", self.ga_crossover_rate),
+            ("ga_mutation_rate", self.ga_mutation_rate),
+        ];
+        for (key, value) in probabilities {
+            check(key, value, (0.0..=1.0).contains(&value), "must lie in [0, 1]")?;
+        }
+        check(
+            "sa_cooling",
+            self.sa_cooling,
+            self.sa_cooling > 0.0 && self.sa_cooling < 1.0,
+            "must lie in (0, 1)",
+        )?;
+        check(
+            "astar_weight",
+            self.astar_weight,
+            self.astar_weight >= 1.0,
+            "must be >= 1 (w < 1 only slows the search down)",
+        )?;
+        let cells = self.grid_cells_per_side;
+        check(
+            "grid_cells_per_side",
+            cells,
+            (1..=MAX_GRID_CELLS_PER_SIDE).contains(&cells),
+            "must lie in 1..=6 (from 7 on, corner cells miss the disk)",
+        )?;
+        check(
+            "exact_max_clusters",
+            self.exact_max_clusters,
+            self.exact_max_clusters <= 20,
+            "must be <= 20 (the exact DP needs 2^M M K states)",
+        )?;
+        check(
+            "ga_iterations",
+            self.ga_iterations,
+            self.ga_iterations >= 1,
+            "must be >= 1",
+        )?;
+        check(
+            "sa_iterations",
+            self.sa_iterations,
+            self.sa_iterations >= 1,
+            "must be >= 1",
+        )?;
+        crate::solvers::Strategy::from_name(&self.strategy).map_err(|_| ParamsError::Invalid {
+            key: "strategy",
+            value: format!("{:?}", self.strategy),
+            reason: crate::solvers::Strategy::EXPECTED,
+        })?;
+        crate::hover_selection::HoverSelection::from_name(&self.hover_selection).map_err(|_| {
+            ParamsError::Invalid {
+                key: "hover_selection",
+                value: format!("{:?}", self.hover_selection),
+                reason: "expected `astar` or `dp`",
+            }
+        })?;
+        Ok(())
+    }
+}
+
+/// With at most this many cells per side every cell meets the disk, so each cluster has exactly
+/// `cells^2` candidates (the corner cell's inner corner lies at sqrt(2) (1 - 2/L) R < R).
+pub const MAX_GRID_CELLS_PER_SIDE: u32 = 6;
+
+fn check(
+    key: &'static str,
+    value: impl std::fmt::Display,
+    ok: bool,
+    reason: &'static str,
+) -> Result<(), ParamsError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(ParamsError::Invalid {
+            key,
+            value: value.to_string(),
+            reason,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Params, ParamsError> {
+        Params::from_yaml_str(text, Path::new("test.yaml"))
+    }
+
+    #[test]
+    fn shipped_config_equals_built_in_defaults() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/uav_aoi_planner.yaml");
+        assert_eq!(Params::from_yaml_file(&path).unwrap(), Params::default());
+    }
+
+    #[test]
+    fn wildcard_section_and_partial_keys() {
+        let params = parse("/**:\n  ros__parameters:\n    speed_mps: 20.0\n").unwrap();
+        assert_eq!(params.speed_mps, 20.0);
+        assert_eq!(params.height_m, 100.0);
+    }
+
+    #[test]
+    fn unknown_key_is_named() {
+        let err = parse("uav_aoi_planner:\n  ros__parameters:\n    spead_mps: 20.0\n").unwrap_err();
+        assert!(err.to_string().contains("spead_mps"), "{err}");
+    }
+
+    #[test]
+    fn wrong_type_is_named() {
+        let err = parse("uav_aoi_planner:\n  ros__parameters:\n    speed_mps: fast\n").unwrap_err();
+        assert!(err.to_string().contains("speed_mps"), "{err}");
+    }
+
+    #[test]
+    fn impossible_values_are_named() {
+        for (key, value) in [
+            ("speed_mps", "0.0"),
+            ("bandwidth_hz", "-1.0"),
+            ("grid_cells_per_side", "7"),
+            ("sa_cooling", "1.5"),
+            ("strategy", "magic"),
+        ] {
+            let text = format!("uav_aoi_planner:\n  ros__parameters:\n    {key}: {value}\n");
+            let err = parse(&text).unwrap_err();
+            assert!(err.to_string().contains(key), "{key}: {err}");
+        }
+    }
+
+    #[test]
+    fn missing_section_is_an_error() {
+        let err = parse("other_node:\n  ros__parameters: {}\n").unwrap_err();
+        assert!(matches!(err, ParamsError::MissingSection { .. }), "{err}");
+    }
+}

@@ -1,0 +1,300 @@
+//! A plan as users receive it (JSON from the CLI, a message from the node), the `Planner` that
+//! makes plans from instances, and the check that a plan is valid for its instance.
+
+use std::time::Instant;
+
+use nalgebra::Point2;
+use serde::{Deserialize, Serialize};
+
+use crate::evaluation::{arrival_times_s, evaluate, Metrics, Visit};
+use crate::instance::Instance;
+use crate::model::{Problem, ProblemError};
+use crate::params::{Params, ParamsError};
+use crate::progress::Progress;
+use crate::solvers::{build_solver, SolveContext, SolveError, Solver, Strategy};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanStatus {
+    Ok,
+    NoClusters,
+    Infeasible,
+}
+
+/// A position in the map frame (m); z is the flight height.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Position {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Waypoint {
+    pub cluster_id: u32,
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    /// Time spent hovering here to collect the cluster's data (s).
+    pub hover_duration: f64,
+    /// Arrival here, counted from take-off at the start (s).
+    pub time_from_start: f64,
+    pub node_count: u32,
+}
+
+/// Waypoints in visiting order; times in seconds, energy in joules.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    pub status: PlanStatus,
+    pub strategy: String,
+    pub start: Position,
+    pub waypoints: Vec<Waypoint>,
+    pub total_aoi: f64,
+    pub oldest_aoi: f64,
+    pub mission_time: f64,
+    pub energy: f64,
+    pub effective_energy: f64,
+    /// Wall-clock time the planner took (s).
+    pub planning_time: f64,
+    /// Why there is no plan, when the status is not `ok`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    #[error(transparent)]
+    Params(#[from] ParamsError),
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+}
+
+/// A configured strategy, built once and used for any number of instances.
+pub struct Planner {
+    params: Params,
+    solver: Box<dyn Solver>,
+}
+
+impl Planner {
+    pub fn new(params: Params) -> Result<Self, PlanError> {
+        params.validate()?;
+        let strategy = Strategy::from_name(&params.strategy)
+            .expect("validated parameters name a known strategy");
+        Ok(Self {
+            solver: build_solver(strategy, &params),
+            params,
+        })
+    }
+
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    pub fn strategy(&self) -> Strategy {
+        self.solver.strategy()
+    }
+
+    /// Plans a flight over every cluster of `instance`, seeded by `params.seed`.
+    pub fn plan(&self, instance: &Instance, progress: &Progress) -> Result<Plan, PlanError> {
+        let started = Instant::now();
+        let start = Position {
+            x: instance.start.x,
+            y: instance.start.y,
+            z: self.params.height_m,
+        };
+        let empty = |status, reason: Option<String>| Plan {
+            status,
+            strategy: self.strategy().name().to_owned(),
+            start,
+            waypoints: Vec::new(),
+            total_aoi: 0.0,
+            oldest_aoi: 0.0,
+            mission_time: 0.0,
+            energy: 0.0,
+            effective_energy: 0.0,
+            planning_time: started.elapsed().as_secs_f64(),
+            reason,
+        };
+        if instance.clusters.is_empty() {
+            return Ok(empty(
+                PlanStatus::NoClusters,
+                Some("the instance has no clusters".to_owned()),
+            ));
+        }
+        let problem = match Problem::new(instance, &self.params) {
+            Ok(problem) => problem,
+            Err(err @ ProblemError::Infeasible { .. }) => {
+                return Ok(empty(PlanStatus::Infeasible, Some(err.to_string())))
+            }
+        };
+        let mut context = SolveContext::new(&self.params, progress);
+        let tour = self.solver.solve(&problem, &mut context)?;
+        progress.finish();
+        let visits: Vec<Visit> = tour
+            .points
+            .iter()
+            .map(|&p| Visit::at_point(&problem, problem.cluster_of(p), problem.candidate_in_map(p)))
+            .collect();
+        let waypoints = waypoints_of(&problem, &visits);
+        let metrics = evaluate(&problem, visits);
+        Ok(Plan {
+            waypoints,
+            ..with_metrics(empty(PlanStatus::Ok, None), metrics, started)
+        })
+    }
+}
+
+fn waypoints_of(problem: &Problem, visits: &[Visit]) -> Vec<Waypoint> {
+    visits
+        .iter()
+        .zip(arrival_times_s(problem, visits))
+        .map(|(visit, arrival_s)| {
+            let site = &problem.clusters[visit.cluster];
+            Waypoint {
+                cluster_id: site.id,
+                x: visit.point_in_map.x,
+                y: visit.point_in_map.y,
+                z: problem.height_m,
+                hover_duration: visit.hover_s,
+                time_from_start: arrival_s,
+                node_count: site.node_count,
+            }
+        })
+        .collect()
+}
+
+fn with_metrics(plan: Plan, metrics: Metrics, started: Instant) -> Plan {
+    Plan {
+        total_aoi: metrics.total_aoi_s,
+        oldest_aoi: metrics.oldest_aoi_s,
+        mission_time: metrics.mission_time_s,
+        energy: metrics.energy_j,
+        effective_energy: metrics.effective_energy_j,
+        planning_time: started.elapsed().as_secs_f64(),
+        ..plan
+    }
+}
+
+impl Plan {
+    /// Checks that this `ok` plan visits every cluster of `instance` once, at a point inside its
+    /// hover disk at the flight height, and that every figure it claims is what the model gives
+    /// for the waypoints it lists. Returns the first discrepancy.
+    pub fn check_against(&self, instance: &Instance, params: &Params) -> Result<(), String> {
+        let problem = Problem::new(instance, params).map_err(|e| e.to_string())?;
+        let index_of_id: std::collections::HashMap<u32, usize> = problem
+            .clusters
+            .iter()
+            .enumerate()
+            .map(|(i, c)| (c.id, i))
+            .collect();
+        if self.waypoints.len() != problem.cluster_count() {
+            return Err(format!(
+                "{} waypoints for {} clusters",
+                self.waypoints.len(),
+                problem.cluster_count()
+            ));
+        }
+        let mut seen = vec![false; problem.cluster_count()];
+        let mut visits = Vec::with_capacity(self.waypoints.len());
+        for (g, waypoint) in self.waypoints.iter().enumerate() {
+            let &cluster = index_of_id
+                .get(&waypoint.cluster_id)
+                .ok_or_else(|| format!("waypoint {g}: unknown cluster id {}", waypoint.cluster_id))?;
+            if std::mem::replace(&mut seen[cluster], true) {
+                return Err(format!("waypoint {g}: cluster {} visited twice", waypoint.cluster_id));
+            }
+            let point_in_map = Point2::new(waypoint.x, waypoint.y);
+            if !problem.is_in_disk(cluster, point_in_map) {
+                return Err(format!("waypoint {g}: outside the hover disk of its cluster"));
+            }
+            if waypoint.z != params.height_m || waypoint.node_count != problem.clusters[cluster].node_count {
+                return Err(format!("waypoint {g}: wrong height or node count"));
+            }
+            visits.push(Visit::at_point(&problem, cluster, point_in_map));
+        }
+        let arrivals = arrival_times_s(&problem, &visits);
+        for (g, (waypoint, (visit, arrival_s))) in
+            self.waypoints.iter().zip(visits.iter().zip(arrivals)).enumerate()
+        {
+            if waypoint.hover_duration != visit.hover_s || waypoint.time_from_start != arrival_s {
+                return Err(format!("waypoint {g}: hover duration or arrival time differ"));
+            }
+        }
+        let metrics = evaluate(&problem, visits);
+        let claimed = [
+            ("total_aoi", self.total_aoi, metrics.total_aoi_s),
+            ("oldest_aoi", self.oldest_aoi, metrics.oldest_aoi_s),
+            ("mission_time", self.mission_time, metrics.mission_time_s),
+            ("energy", self.energy, metrics.energy_j),
+            ("effective_energy", self.effective_energy, metrics.effective_energy_j),
+        ];
+        for (name, claimed, evaluated) in claimed {
+            if claimed != evaluated {
+                return Err(format!("{name}: plan claims {claimed}, the waypoints give {evaluated}"));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evaluation::tests::worked_example;
+
+    fn plan_with(params: Params, instance: &Instance) -> Plan {
+        Planner::new(params).unwrap().plan(instance, &Progress::hidden()).unwrap()
+    }
+
+    #[test]
+    fn plans_survive_json_and_check_out() {
+        for strategy in ["exact", "ls", "ga", "sa"] {
+            let params = Params {
+                strategy: strategy.to_owned(),
+                ga_iterations: 100,
+                ..Params::default()
+            };
+            let plan = plan_with(params.clone(), &worked_example());
+            assert_eq!(plan.status, PlanStatus::Ok);
+            let parsed: Plan = serde_json::from_str(&serde_json::to_string(&plan).unwrap()).unwrap();
+            parsed.check_against(&worked_example(), &params).unwrap();
+        }
+    }
+
+    #[test]
+    fn tampered_plans_fail_the_check() {
+        let params = Params {
+            strategy: "exact".to_owned(),
+            ..Params::default()
+        };
+        let plan = plan_with(params.clone(), &worked_example());
+        let mut cheaper = plan.clone();
+        cheaper.total_aoi -= 1.0;
+        assert!(cheaper.check_against(&worked_example(), &params).is_err());
+        let mut outside = plan.clone();
+        outside.waypoints[0].x += 500.0;
+        assert!(outside.check_against(&worked_example(), &params).is_err());
+        let mut twice = plan;
+        twice.waypoints[1].cluster_id = twice.waypoints[0].cluster_id;
+        assert!(twice.check_against(&worked_example(), &params).is_err());
+    }
+
+    #[test]
+    fn empty_and_infeasible_instances() {
+        let empty = Instance {
+            start: crate::instance::PlanarPoint { x: 1.0, y: 2.0 },
+            clusters: Vec::new(),
+        };
+        let plan = plan_with(Params::default(), &empty);
+        assert_eq!(plan.status, PlanStatus::NoClusters);
+        assert_eq!(plan.start, Position { x: 1.0, y: 2.0, z: 100.0 });
+        let params = Params {
+            snr_threshold_db: 60.0,
+            ..Params::default()
+        };
+        let plan = plan_with(params, &worked_example());
+        assert_eq!(plan.status, PlanStatus::Infeasible);
+        assert!(plan.waypoints.is_empty());
+        assert!(plan.reason.unwrap().contains("snr_threshold_db"));
+    }
+}

@@ -1,0 +1,89 @@
+//! Progress reports on stderr for long runs; silent for runs that end within a second.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+/// Runs shorter than this never show a bar.
+const SHOW_AFTER: Duration = Duration::from_secs(1);
+
+/// A progress bar from 0 to `total` that appears on stderr once its run has lasted a second.
+pub struct Progress {
+    bar: ProgressBar,
+    started: Instant,
+    visible: AtomicBool,
+    enabled: bool,
+}
+
+impl Progress {
+    /// Reports nothing; for tests, libraries and the ROS node.
+    pub fn hidden() -> Self {
+        Self::with(false, "", 1)
+    }
+
+    /// A bar labelled `label` over `total` steps, shown on stderr after a second.
+    pub fn stderr(label: &str, total: u64) -> Self {
+        Self::with(true, label, total)
+    }
+
+    fn with(enabled: bool, label: &str, total: u64) -> Self {
+        let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} eta {eta} {msg}",
+            )
+            .expect("the template is valid"),
+        );
+        bar.set_prefix(label.to_owned());
+        Self {
+            bar,
+            started: Instant::now(),
+            visible: AtomicBool::new(false),
+            enabled,
+        }
+    }
+
+    /// Restarts the bar for a new phase of `total` steps.
+    pub fn reset(&self, label: &str, total: u64) {
+        self.bar.set_prefix(label.to_owned());
+        self.bar.set_length(total);
+        self.bar.set_position(0);
+    }
+
+    pub fn set_position(&self, position: u64) {
+        self.show_if_slow();
+        self.bar.set_position(position);
+    }
+
+    pub fn inc(&self, steps: u64) {
+        self.show_if_slow();
+        self.bar.inc(steps);
+    }
+
+    pub fn set_message(&self, message: String) {
+        self.bar.set_message(message);
+    }
+
+    /// Sets position to `fraction` of the bar's length.
+    pub fn set_fraction(&self, fraction: f64) {
+        let length = self.bar.length().unwrap_or(1);
+        self.set_position((fraction.clamp(0.0, 1.0) * length as f64) as u64);
+    }
+
+    pub fn finish(&self) {
+        if self.visible.load(Ordering::Relaxed) {
+            self.bar.finish();
+        }
+    }
+
+    fn show_if_slow(&self) {
+        if self.enabled
+            && !self.visible.load(Ordering::Relaxed)
+            && self.started.elapsed() >= SHOW_AFTER
+        {
+            self.visible.store(true, Ordering::Relaxed);
+            self.bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
+    }
+}

@@ -1,0 +1,185 @@
+//! The exact optimum: a Held-Karp style dynamic programme over (visited set, last cluster, hover
+//! point). The weight of the leg leaving the last cluster is the number of packets collected so
+//! far, which depends only on the visited set, so the programme is exact.
+
+use super::{SolveContext, SolveError, Solver, Strategy};
+use crate::evaluation::Tour;
+use crate::model::Problem;
+
+pub struct ExactSolver {
+    pub max_clusters: u32,
+}
+
+/// Bytes per state: the cost (f64) and the parent (u16).
+const BYTES_PER_STATE: u64 = 10;
+
+impl Solver for ExactSolver {
+    fn strategy(&self) -> Strategy {
+        Strategy::Exact
+    }
+
+    fn solve(&self, problem: &Problem, context: &mut SolveContext) -> Result<Tour, SolveError> {
+        let m = problem.cluster_count();
+        let k = problem.candidates_per_cluster;
+        if m > self.max_clusters as usize {
+            let states = (1u64 << m.min(63)) * (m * k) as u64;
+            return Err(SolveError::TooLargeForExact {
+                clusters: m,
+                limit: self.max_clusters,
+                states,
+                memory_mib: states * BYTES_PER_STATE >> 20,
+                transitions: states / 2 * (m * k) as u64,
+            });
+        }
+        Ok(held_karp(problem, context))
+    }
+}
+
+fn held_karp(problem: &Problem, context: &SolveContext) -> Tour {
+    let m = problem.cluster_count();
+    let k = problem.candidates_per_cluster;
+    let points = m * k;
+    let flight_s: Vec<f64> = (0..points * points)
+        .map(|i| problem.flight_time_s(i / points, i % points))
+        .collect();
+    let packets_of_set: Vec<f64> = (0..1usize << m)
+        .map(|set| {
+            (0..m)
+                .filter(|&c| set & (1 << c) != 0)
+                .map(|c| f64::from(problem.clusters[c].node_count))
+                .sum()
+        })
+        .collect();
+    // cost[set * points + p]: cheapest arrival at global candidate p (whose cluster is in `set`
+    // and visited last) having visited exactly `set`.
+    let mut cost = vec![f64::INFINITY; (1 << m) * points];
+    let mut parent = vec![u16::MAX; (1 << m) * points];
+    for c in 0..m {
+        cost[(1 << c) * points + c * k..(1 << c) * points + (c + 1) * k].fill(0.0);
+    }
+    context.progress.reset("exact", 1 << m);
+    for set in 1..(1usize << m) {
+        if set % 4096 == 0 {
+            context.progress.set_position(set as u64);
+        }
+        let packets = packets_of_set[set];
+        for last in (0..m).filter(|&c| set & (1 << c) != 0) {
+            for p in last * k..(last + 1) * k {
+                let arrived = cost[set * points + p];
+                if arrived == f64::INFINITY {
+                    continue;
+                }
+                let departing = arrived + packets * problem.candidate_hover_s[p];
+                for next in (0..m).filter(|&c| set & (1 << c) == 0) {
+                    let row = &flight_s[p * points + next * k..p * points + (next + 1) * k];
+                    let target = (set | 1 << next) * points + next * k;
+                    let target_cost = &mut cost[target..target + k];
+                    let target_parent = &mut parent[target..target + k];
+                    for q in 0..k {
+                        let c = departing + packets * row[q];
+                        if c < target_cost[q] {
+                            target_cost[q] = c;
+                            target_parent[q] = p as u16;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let full = (1usize << m) - 1;
+    let packets = packets_of_set[full];
+    let mut point = (0..points)
+        .min_by(|&a, &b| {
+            let finish = |p: usize| {
+                cost[full * points + p]
+                    + packets * (problem.candidate_hover_s[p] + problem.return_time_s(p))
+            };
+            finish(a).total_cmp(&finish(b))
+        })
+        .expect("at least one cluster");
+    let mut set = full;
+    let mut tour = Vec::with_capacity(m);
+    loop {
+        tour.push(point);
+        let previous = parent[set * points + point];
+        set &= !(1 << problem.cluster_of(point));
+        if set == 0 {
+            break;
+        }
+        point = previous as usize;
+    }
+    tour.reverse();
+    Tour { points: tour }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evaluation::tests::worked_example;
+    use crate::hover_selection::select_layered_dp;
+    use crate::instance::InstanceDistribution;
+    use crate::params::Params;
+    use crate::solvers::tests::{assert_valid_tour, solve_with};
+
+    fn permutations(items: Vec<usize>) -> Vec<Vec<usize>> {
+        if items.len() <= 1 {
+            return vec![items];
+        }
+        let mut all = Vec::new();
+        for i in 0..items.len() {
+            let mut rest = items.clone();
+            let head = rest.remove(i);
+            for mut tail in permutations(rest) {
+                tail.insert(0, head);
+                all.push(tail);
+            }
+        }
+        all
+    }
+
+    #[test]
+    fn matches_brute_force_over_all_orders() {
+        let params = Params::default();
+        for (clusters, seed) in [(1, 1), (2, 2), (3, 3), (4, 4), (5, 5), (6, 6), (6, 7)] {
+            let instance = InstanceDistribution::default().generate(clusters, seed);
+            let problem = Problem::new(&instance, &params).unwrap();
+            let exact = solve_with(Strategy::Exact, &params, &problem).unwrap();
+            assert_valid_tour(&problem, &exact);
+            let brute = permutations((0..clusters).collect())
+                .into_iter()
+                .map(|order| select_layered_dp(&problem, &order).total_aoi_s)
+                .fold(f64::INFINITY, f64::min);
+            let found = exact.total_aoi_s(&problem);
+            assert!(
+                (found - brute).abs() <= 1e-9 * brute,
+                "M={clusters}: exact {found} brute force {brute}"
+            );
+        }
+    }
+
+    #[test]
+    fn worked_example_optimum() {
+        let params = Params::default();
+        let problem = Problem::new(&worked_example(), &params).unwrap();
+        let tour = solve_with(Strategy::Exact, &params, &problem).unwrap();
+        assert_eq!(tour.order(&problem), vec![0, 1, 2]);
+        // The spec rounds to 6021.53 s and 7181.93 s; this closed-form geometry and an
+        // independent numeric integration (docs/MODEL.md) both give 6021.5404 s and 7181.968 s.
+        let aoi = tour.total_aoi_s(&problem);
+        assert!((aoi - 6021.53).abs() < 0.05, "total AoI {aoi}");
+        assert!((aoi - 6021.5404).abs() < 1e-3, "total AoI {aoi}");
+        let reverse = select_layered_dp(&problem, &[2, 1, 0]).total_aoi_s;
+        assert!((reverse - 7181.93).abs() < 0.05, "reverse {reverse}");
+        assert!((reverse - 7181.968).abs() < 1e-3, "reverse {reverse}");
+    }
+
+    #[test]
+    fn refuses_too_large_instances() {
+        let params = Params::default();
+        let instance = InstanceDistribution::default().generate(14, 1);
+        let problem = Problem::new(&instance, &params).unwrap();
+        let err = solve_with(Strategy::Exact, &params, &problem).unwrap_err();
+        let message = err.to_string();
+        assert!(message.contains("M = 14") && message.contains("exact_max_clusters = 13"));
+    }
+}

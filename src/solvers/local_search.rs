@@ -1,0 +1,283 @@
+//! `ls`: iterated local search over the visiting order, with the exact layered DP for the hover
+//! points. The yardstick for instances too large for `exact`.
+//!
+//! A descent alternates two steps until neither improves: with the hover points fixed, it applies
+//! improving order moves (relocating a stretch of 1-3 visits, forwards or reversed; swapping two
+//! visits; 2-opt reversal); then the DP re-chooses every hover point for the new order. The total
+//! AoI is `sum_g W_g c_g` with `W_g` the packets on board and `c_g` the hover-and-fly time of leg
+//! g. A move only permutes visits inside a window `[lo, hi]`, so legs before `lo - 1` and after
+//! `hi` keep both `W_g` and `c_g`: each move costs O(hi - lo) from prefix sums, not O(M).
+//! Between descents a double-bridge kick perturbs the current tour, and every so often the
+//! search restarts from a random tour (multi-start). It stops after `max_stall` kicks in a row
+//! without a new best, or at the time limit.
+
+use std::time::{Duration, Instant};
+
+use super::tour_moves::{double_bridge, random_tour};
+use super::{SolveContext, SolveError, Solver, Strategy};
+use crate::evaluation::Tour;
+use crate::hover_selection::select_layered_dp;
+use crate::model::Problem;
+
+pub struct LocalSearchSolver {
+    pub time_limit: Duration,
+    pub max_stall: u32,
+}
+
+/// Kicks without a new best after which the search restarts from a random tour.
+const RESTART_AFTER_STALL: u32 = 50;
+
+/// A move must gain at least this share of the cost, so rounding cannot cycle.
+const RELATIVE_GAIN: f64 = 1e-10;
+
+/// The longest stretch that one relocation moves (or-opt).
+const MAX_STRETCH: usize = 3;
+
+impl Solver for LocalSearchSolver {
+    fn strategy(&self) -> Strategy {
+        Strategy::LocalSearch
+    }
+
+    fn solve(&self, problem: &Problem, context: &mut SolveContext) -> Result<Tour, SolveError> {
+        let deadline = Instant::now() + self.time_limit;
+        let mut search = Descent::new(problem.cluster_count());
+        let mut best = search.run(problem, nearest_neighbour_tour(problem));
+        let mut current = best.clone();
+        let mut stall = 0;
+        context.progress.reset("ls", u64::from(self.max_stall));
+        while stall < self.max_stall && Instant::now() < deadline {
+            let restart = stall > 0 && stall % RESTART_AFTER_STALL == 0;
+            let start = if restart {
+                random_tour(problem, &mut context.rng)
+            } else {
+                let mut kicked = current.0.clone();
+                double_bridge(&mut kicked, &mut context.rng);
+                kicked
+            };
+            let found = search.run(problem, start);
+            if restart || found.1 < current.1 {
+                current = found;
+            }
+            if current.1 < best.1 * (1.0 - RELATIVE_GAIN) {
+                best = current.clone();
+                stall = 0;
+            } else {
+                stall += 1;
+            }
+            context.progress.set_position(u64::from(stall));
+        }
+        Ok(Tour { points: best.0 })
+    }
+}
+
+/// Visits the heads nearest-first from the start, each at the candidate closest to its head.
+fn nearest_neighbour_tour(problem: &Problem) -> Vec<usize> {
+    let k = problem.candidates_per_cluster;
+    let mut left: Vec<usize> = (0..problem.cluster_count()).collect();
+    let mut position = problem.start_in_map;
+    let mut tour = Vec::with_capacity(left.len());
+    while !left.is_empty() {
+        let nearest = (0..left.len())
+            .min_by(|&a, &b| {
+                let distance = |i: usize| (problem.clusters[left[i]].head_in_map - position).norm();
+                distance(a).total_cmp(&distance(b))
+            })
+            .expect("clusters are left");
+        let cluster = left.swap_remove(nearest);
+        let head = problem.clusters[cluster].head_in_map;
+        let closest = (cluster * k..(cluster + 1) * k)
+            .min_by(|&a, &b| {
+                let offset = |p: usize| (problem.candidate_in_map(p) - head).norm();
+                offset(a).total_cmp(&offset(b))
+            })
+            .expect("a cluster has candidates");
+        tour.push(closest);
+        position = head;
+    }
+    tour
+}
+
+/// Scratch state of one descent, reused across descents.
+struct Descent {
+    /// packets[g]: W_g, the packets on board when leaving visit g.
+    packets: Vec<f64>,
+    /// prefix[g]: sum of W_i c_i over the legs i < g.
+    prefix: Vec<f64>,
+    window: Vec<usize>,
+}
+
+impl Descent {
+    fn new(clusters: usize) -> Self {
+        Self {
+            packets: Vec::with_capacity(clusters),
+            prefix: Vec::with_capacity(clusters + 1),
+            window: Vec::with_capacity(clusters),
+        }
+    }
+
+    /// Descends from `tour` to a local optimum; returns it with its total AoI.
+    fn run(&mut self, problem: &Problem, mut tour: Vec<usize>) -> (Vec<usize>, f64) {
+        loop {
+            let order: Vec<usize> = tour.iter().map(|&p| problem.cluster_of(p)).collect();
+            let selected = select_layered_dp(problem, &order);
+            tour = selected.tour.points;
+            if !self.improve_order(problem, &mut tour) {
+                return (tour, selected.total_aoi_s);
+            }
+        }
+    }
+
+    /// Applies improving order moves with the hover points fixed; whether any applied.
+    fn improve_order(&mut self, problem: &Problem, tour: &mut [usize]) -> bool {
+        let n = tour.len();
+        let mut improved_any = false;
+        self.rebuild(problem, tour);
+        let mut improved = true;
+        while improved {
+            improved = false;
+            for lo in 0..n {
+                for hi in lo + 1..n {
+                    if self.try_window_moves(problem, tour, lo, hi) {
+                        improved = true;
+                        improved_any = true;
+                    }
+                }
+            }
+        }
+        improved_any
+    }
+
+    /// Tries every move confined to positions `lo..=hi` and applies the first that improves.
+    fn try_window_moves(&mut self, problem: &Problem, tour: &mut [usize], lo: usize, hi: usize) -> bool {
+        let span = hi - lo + 1;
+        // Stretch [lo, lo + len) moved to the end of the window, and [hi + 1 - len, hi] to its
+        // front, each as it is and reversed; a stretch of the whole window is a 2-opt reversal.
+        for len in 1..=MAX_STRETCH.min(span - 1) {
+            for reversed in [false, true] {
+                for to_back in [true, false] {
+                    self.window.clear();
+                    let old = &tour[lo..=hi];
+                    let (moved, rest) = if to_back {
+                        (&old[..len], &old[len..])
+                    } else {
+                        (&old[span - len..], &old[..span - len])
+                    };
+                    let moved_iter = |w: &mut Vec<usize>| {
+                        if reversed {
+                            w.extend(moved.iter().rev());
+                        } else {
+                            w.extend_from_slice(moved);
+                        }
+                    };
+                    if to_back {
+                        self.window.extend_from_slice(rest);
+                        moved_iter(&mut self.window);
+                    } else {
+                        moved_iter(&mut self.window);
+                        self.window.extend_from_slice(rest);
+                    }
+                    if self.apply_if_better(problem, tour, lo, hi) {
+                        return true;
+                    }
+                }
+            }
+        }
+        // Swap the window's ends.
+        self.window.clear();
+        self.window.extend_from_slice(&tour[lo..=hi]);
+        self.window.swap(0, span - 1);
+        if self.apply_if_better(problem, tour, lo, hi) {
+            return true;
+        }
+        // 2-opt: reverse the whole window.
+        self.window.clear();
+        self.window.extend(tour[lo..=hi].iter().rev());
+        self.apply_if_better(problem, tour, lo, hi)
+    }
+
+    fn apply_if_better(&mut self, problem: &Problem, tour: &mut [usize], lo: usize, hi: usize) -> bool {
+        let current = self.prefix[tour.len()];
+        let candidate = self.cost_with_window(problem, tour, lo, hi);
+        if candidate < current * (1.0 - RELATIVE_GAIN) {
+            tour[lo..=hi].copy_from_slice(&self.window);
+            self.rebuild(problem, tour);
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Hover at `from`, then fly to `to` (`None`: home).
+    fn leg_s(problem: &Problem, from: usize, to: Option<usize>) -> f64 {
+        problem.candidate_hover_s[from]
+            + match to {
+                Some(to) => problem.flight_time_s(from, to),
+                None => problem.return_time_s(from),
+            }
+    }
+
+    fn rebuild(&mut self, problem: &Problem, tour: &[usize]) {
+        self.packets.clear();
+        self.packets.extend(problem.cumulative_packets(tour.iter().map(|&p| problem.cluster_of(p))));
+        self.prefix.clear();
+        self.prefix.push(0.0);
+        for (g, &p) in tour.iter().enumerate() {
+            let leg = self.packets[g] * Self::leg_s(problem, p, tour.get(g + 1).copied());
+            self.prefix.push(self.prefix[g] + leg);
+        }
+    }
+
+    /// The weighted cost (without the AoI offset) of `tour` with `lo..=hi` replaced by `window`.
+    fn cost_with_window(&self, problem: &Problem, tour: &[usize], lo: usize, hi: usize) -> f64 {
+        let mut total = 0.0;
+        let mut packets = 0.0;
+        if lo > 0 {
+            packets = self.packets[lo - 1];
+            total += self.prefix[lo - 1] + packets * Self::leg_s(problem, tour[lo - 1], Some(self.window[0]));
+        }
+        for (i, &p) in self.window.iter().enumerate() {
+            packets += f64::from(problem.clusters[problem.cluster_of(p)].node_count);
+            let next = self.window.get(i + 1).or(tour.get(hi + 1)).copied();
+            total += packets * Self::leg_s(problem, p, next);
+        }
+        total + (self.prefix[tour.len()] - self.prefix[hi + 1])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evaluation::total_aoi_of_points_s;
+    use crate::instance::InstanceDistribution;
+    use crate::params::Params;
+    use crate::solvers::tests::{assert_valid_tour, solve_with};
+
+    #[test]
+    fn window_cost_equals_full_evaluation() {
+        let instance = InstanceDistribution::default().generate(12, 21);
+        let problem = Problem::new(&instance, &Params::default()).unwrap();
+        let tour = random_tour(&problem, &mut rand::SeedableRng::seed_from_u64(1u64) as &mut rand_chacha::ChaCha8Rng);
+        let mut descent = Descent::new(12);
+        descent.rebuild(&problem, &tour);
+        for (lo, hi) in [(0, 11), (0, 3), (4, 9), (10, 11), (3, 4)] {
+            descent.window.clear();
+            descent.window.extend(tour[lo..=hi].iter().rev());
+            let mut changed = tour.clone();
+            changed[lo..=hi].reverse();
+            let full = total_aoi_of_points_s(&problem, &changed) + problem.aoi_offset_s;
+            let windowed = descent.cost_with_window(&problem, &tour, lo, hi);
+            assert!((full - windowed).abs() < 1e-9 * full, "{lo}..={hi}: {full} vs {windowed}");
+        }
+    }
+
+    #[test]
+    fn beats_the_nearest_neighbour_start() {
+        let params = Params::default();
+        let instance = InstanceDistribution::default().generate(25, 5);
+        let problem = Problem::new(&instance, &params).unwrap();
+        let tour = solve_with(Strategy::LocalSearch, &params, &problem).unwrap();
+        assert_valid_tour(&problem, &tour);
+        let start = total_aoi_of_points_s(&problem, &nearest_neighbour_tour(&problem));
+        assert!(tour.total_aoi_s(&problem) < start);
+    }
+}
