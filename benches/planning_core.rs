@@ -1,1 +1,67 @@
-fn main() {}
+//! Speed of the planning core: `cargo bench --bench planning_core` (figures in docs/BENCHMARKS.md).
+
+use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use uav_aoi_planner::hover_selection::{select_layered_dp, select_weighted_astar};
+use uav_aoi_planner::instance::InstanceDistribution;
+use uav_aoi_planner::model::Problem;
+use uav_aoi_planner::progress::Progress;
+use uav_aoi_planner::solvers::{build_solver, SolveContext};
+use uav_aoi_planner::{Params, Strategy};
+
+const SEED: u64 = 2024;
+
+fn problem(clusters: usize) -> Problem {
+    let instance = InstanceDistribution::default().generate(clusters, SEED);
+    Problem::new(&instance, &Params::default()).expect("default parameters are feasible")
+}
+
+fn bench_strategy(c: &mut Criterion, strategy: Strategy, sizes: &[usize], samples: usize) {
+    let params = Params::default();
+    let solver = build_solver(strategy, &params);
+    let progress = Progress::hidden();
+    let mut group = c.benchmark_group(format!("solve/{strategy}"));
+    group.sample_size(samples);
+    for &clusters in sizes {
+        let problem = problem(clusters);
+        group.bench_with_input(
+            BenchmarkId::from_parameter(clusters),
+            &problem,
+            |b, problem| {
+                b.iter(|| {
+                    let mut context = SolveContext::new(&params, &progress);
+                    black_box(solver.solve(problem, &mut context).expect("solvable"))
+                })
+            },
+        );
+    }
+    group.finish();
+}
+
+fn hover_selection(c: &mut Criterion) {
+    let problem = problem(45);
+    let mut order: Vec<usize> = (0..45).collect();
+    order.shuffle(&mut ChaCha8Rng::seed_from_u64(SEED));
+    let mut group = c.benchmark_group("hover_selection/M=45");
+    group.bench_function("layered_dp", |b| {
+        b.iter(|| black_box(select_layered_dp(&problem, &order)))
+    });
+    for weight in [1.0, 1.5, 3.0] {
+        group.bench_function(format!("astar_w={weight}"), |b| {
+            b.iter(|| black_box(select_weighted_astar(&problem, &order, weight)))
+        });
+    }
+    group.finish();
+}
+
+fn solvers(c: &mut Criterion) {
+    bench_strategy(c, Strategy::Exact, &[10, 12], 10);
+    bench_strategy(c, Strategy::LocalSearch, &[10, 25, 45], 10);
+    bench_strategy(c, Strategy::SimulatedAnnealing, &[10, 25, 45], 20);
+    bench_strategy(c, Strategy::Genetic, &[10, 25, 45], 10);
+}
+
+criterion_group!(benches, hover_selection, solvers);
+criterion_main!(benches);

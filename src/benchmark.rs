@@ -53,7 +53,11 @@ impl BenchRow {
 
     fn from_csv(line: &str) -> anyhow::Result<Self> {
         let fields: Vec<&str> = line.split(',').collect();
-        anyhow::ensure!(fields.len() == 7, "expected 7 fields, found {}", fields.len());
+        anyhow::ensure!(
+            fields.len() == 7,
+            "expected 7 fields, found {}",
+            fields.len()
+        );
         Ok(Self {
             clusters: fields[0].parse()?,
             instance_seed: fields[1].parse()?,
@@ -79,9 +83,10 @@ pub fn read_rows(csv_path: &Path) -> anyhow::Result<Vec<BenchRow>> {
         if number == 0 || line.trim().is_empty() {
             continue;
         }
-        rows.push(BenchRow::from_csv(&line).map_err(|e| {
-            anyhow::anyhow!("{}:{}: {e}", csv_path.display(), number + 1)
-        })?);
+        rows.push(
+            BenchRow::from_csv(&line)
+                .map_err(|e| anyhow::anyhow!("{}:{}: {e}", csv_path.display(), number + 1))?,
+        );
     }
     Ok(rows)
 }
@@ -174,7 +179,10 @@ pub fn summarize(rows: &[BenchRow]) -> Vec<Summary> {
     }
     let mut groups: BTreeMap<(usize, usize), Vec<&BenchRow>> = BTreeMap::new();
     for row in rows {
-        let rank = Strategy::ALL.iter().position(|s| *s == row.strategy).unwrap_or(usize::MAX);
+        let rank = Strategy::ALL
+            .iter()
+            .position(|s| *s == row.strategy)
+            .unwrap_or(usize::MAX);
         groups.entry((row.clusters, rank)).or_default().push(row);
     }
     groups

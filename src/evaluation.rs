@@ -29,7 +29,11 @@ impl Tour {
 
 /// The total AoI (s) of visiting the global candidates `points` in this order.
 pub fn total_aoi_of_points_s(problem: &Problem, points: &[usize]) -> f64 {
-    evaluate(problem, points.iter().map(|&p| Visit::at_candidate(problem, p))).total_aoi_s
+    evaluate(
+        problem,
+        points.iter().map(|&p| Visit::at_candidate(problem, p)),
+    )
+    .total_aoi_s
 }
 
 /// One stop of a trajectory at an arbitrary point (not necessarily a candidate).

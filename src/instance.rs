@@ -97,7 +97,11 @@ impl Instance {
         };
         for (name, value) in [("start.x", self.start.x), ("start.y", self.start.y)] {
             if !value.is_finite() {
-                return Err(invalid(name.to_owned(), value.to_string(), "must be finite"));
+                return Err(invalid(
+                    name.to_owned(),
+                    value.to_string(),
+                    "must be finite",
+                ));
             }
         }
         let mut seen = HashSet::with_capacity(self.clusters.len());
@@ -170,9 +174,9 @@ impl InstanceDistribution {
                 id: id as u32,
                 x: rng.gen_range(0.0..=self.side_m),
                 y: rng.gen_range(0.0..=self.side_m),
-                node_count: self
-                    .fixed_node_count
-                    .unwrap_or_else(|| PAPER_NODE_COUNTS[rng.gen_range(0..PAPER_NODE_COUNTS.len())]),
+                node_count: self.fixed_node_count.unwrap_or_else(|| {
+                    PAPER_NODE_COUNTS[rng.gen_range(0..PAPER_NODE_COUNTS.len())]
+                }),
             })
             .collect();
         Instance {
@@ -238,11 +242,15 @@ mod tests {
             ("not json".to_owned(), "expected"),
             (format!("{{{start}}}"), "missing field `clusters`"),
             (
-                format!(r#"{{{start}, "clusters": [{{"id": 1, "x": "far", "y": 0, "node_count": 5}}]}}"#),
+                format!(
+                    r#"{{{start}, "clusters": [{{"id": 1, "x": "far", "y": 0, "node_count": 5}}]}}"#
+                ),
                 "clusters[0].x: invalid type: string \"far\"",
             ),
             (
-                format!(r#"{{{start}, "clusters": [{{"id": 1, "x": 0, "y": 0, "node_count": -5}}]}}"#),
+                format!(
+                    r#"{{{start}, "clusters": [{{"id": 1, "x": 0, "y": 0, "node_count": -5}}]}}"#
+                ),
                 "clusters[0].node_count: invalid value: integer `-5`",
             ),
             (
@@ -252,7 +260,9 @@ mod tests {
                 "clusters[1].id = 1: duplicate cluster id",
             ),
             (
-                format!(r#"{{{start}, "clusters": [{{"id": 1, "x": 0, "y": 0, "node_count": 0}}]}}"#),
+                format!(
+                    r#"{{{start}, "clusters": [{{"id": 1, "x": 0, "y": 0, "node_count": 0}}]}}"#
+                ),
                 "clusters[0].node_count = 0",
             ),
             (

@@ -164,7 +164,9 @@ pub enum ParamsError {
     },
     #[error("{path}: not valid YAML: {message}")]
     Yaml { path: PathBuf, message: String },
-    #[error("{path}: expected a top-level key `{NODE_NAME}:` or `/**:` holding `ros__parameters:`")]
+    #[error(
+        "{path}: expected a top-level key `{NODE_NAME}:` or `/**:` holding `ros__parameters:`"
+    )]
     MissingSection { path: PathBuf },
     #[error("{path}: {message}")]
     Field { path: PathBuf, message: String },
@@ -230,7 +232,12 @@ impl Params {
             ("ls_time_limit_s", self.ls_time_limit_s),
         ];
         for (key, value) in positive {
-            check(key, value, value.is_finite() && value > 0.0, "must be finite and > 0")?;
+            check(
+                key,
+                value,
+                value.is_finite() && value > 0.0,
+                "must be finite and > 0",
+            )?;
         }
         let non_negative = [
             ("node_collection_time_s", self.node_collection_time_s),
@@ -244,7 +251,12 @@ impl Params {
             ("excess_loss_nlos_db", self.excess_loss_nlos_db),
         ];
         for (key, value) in non_negative {
-            check(key, value, value.is_finite() && value >= 0.0, "must be finite and >= 0")?;
+            check(
+                key,
+                value,
+                value.is_finite() && value >= 0.0,
+                "must be finite and >= 0",
+            )?;
         }
         let finite = [
             ("start_x_m", self.start_x_m),
@@ -260,7 +272,12 @@ impl Params {
             ("ga_mutation_rate", self.ga_mutation_rate),
         ];
         for (key, value) in probabilities {
-            check(key, value, (0.0..=1.0).contains(&value), "must lie in [0, 1]")?;
+            check(
+                key,
+                value,
+                (0.0..=1.0).contains(&value),
+                "must lie in [0, 1]",
+            )?;
         }
         check(
             "sa_cooling",

@@ -197,27 +197,39 @@ impl Plan {
         let mut seen = vec![false; problem.cluster_count()];
         let mut visits = Vec::with_capacity(self.waypoints.len());
         for (g, waypoint) in self.waypoints.iter().enumerate() {
-            let &cluster = index_of_id
-                .get(&waypoint.cluster_id)
-                .ok_or_else(|| format!("waypoint {g}: unknown cluster id {}", waypoint.cluster_id))?;
+            let &cluster = index_of_id.get(&waypoint.cluster_id).ok_or_else(|| {
+                format!("waypoint {g}: unknown cluster id {}", waypoint.cluster_id)
+            })?;
             if std::mem::replace(&mut seen[cluster], true) {
-                return Err(format!("waypoint {g}: cluster {} visited twice", waypoint.cluster_id));
+                return Err(format!(
+                    "waypoint {g}: cluster {} visited twice",
+                    waypoint.cluster_id
+                ));
             }
             let point_in_map = Point2::new(waypoint.x, waypoint.y);
             if !problem.is_in_disk(cluster, point_in_map) {
-                return Err(format!("waypoint {g}: outside the hover disk of its cluster"));
+                return Err(format!(
+                    "waypoint {g}: outside the hover disk of its cluster"
+                ));
             }
-            if waypoint.z != params.height_m || waypoint.node_count != problem.clusters[cluster].node_count {
+            if waypoint.z != params.height_m
+                || waypoint.node_count != problem.clusters[cluster].node_count
+            {
                 return Err(format!("waypoint {g}: wrong height or node count"));
             }
             visits.push(Visit::at_point(&problem, cluster, point_in_map));
         }
         let arrivals = arrival_times_s(&problem, &visits);
-        for (g, (waypoint, (visit, arrival_s))) in
-            self.waypoints.iter().zip(visits.iter().zip(arrivals)).enumerate()
+        for (g, (waypoint, (visit, arrival_s))) in self
+            .waypoints
+            .iter()
+            .zip(visits.iter().zip(arrivals))
+            .enumerate()
         {
             if waypoint.hover_duration != visit.hover_s || waypoint.time_from_start != arrival_s {
-                return Err(format!("waypoint {g}: hover duration or arrival time differ"));
+                return Err(format!(
+                    "waypoint {g}: hover duration or arrival time differ"
+                ));
             }
         }
         let metrics = evaluate(&problem, visits);
@@ -226,11 +238,17 @@ impl Plan {
             ("oldest_aoi", self.oldest_aoi, metrics.oldest_aoi_s),
             ("mission_time", self.mission_time, metrics.mission_time_s),
             ("energy", self.energy, metrics.energy_j),
-            ("effective_energy", self.effective_energy, metrics.effective_energy_j),
+            (
+                "effective_energy",
+                self.effective_energy,
+                metrics.effective_energy_j,
+            ),
         ];
         for (name, claimed, evaluated) in claimed {
             if claimed != evaluated {
-                return Err(format!("{name}: plan claims {claimed}, the waypoints give {evaluated}"));
+                return Err(format!(
+                    "{name}: plan claims {claimed}, the waypoints give {evaluated}"
+                ));
             }
         }
         Ok(())
@@ -243,7 +261,10 @@ mod tests {
     use crate::evaluation::tests::worked_example;
 
     fn plan_with(params: Params, instance: &Instance) -> Plan {
-        Planner::new(params).unwrap().plan(instance, &Progress::hidden()).unwrap()
+        Planner::new(params)
+            .unwrap()
+            .plan(instance, &Progress::hidden())
+            .unwrap()
     }
 
     #[test]
@@ -256,7 +277,8 @@ mod tests {
             };
             let plan = plan_with(params.clone(), &worked_example());
             assert_eq!(plan.status, PlanStatus::Ok);
-            let parsed: Plan = serde_json::from_str(&serde_json::to_string(&plan).unwrap()).unwrap();
+            let parsed: Plan =
+                serde_json::from_str(&serde_json::to_string(&plan).unwrap()).unwrap();
             parsed.check_against(&worked_example(), &params).unwrap();
         }
     }
@@ -287,7 +309,14 @@ mod tests {
         };
         let plan = plan_with(Params::default(), &empty);
         assert_eq!(plan.status, PlanStatus::NoClusters);
-        assert_eq!(plan.start, Position { x: 1.0, y: 2.0, z: 100.0 });
+        assert_eq!(
+            plan.start,
+            Position {
+                x: 1.0,
+                y: 2.0,
+                z: 100.0
+            }
+        );
         let params = Params {
             snr_threshold_db: 60.0,
             ..Params::default()

@@ -56,7 +56,10 @@ pub fn select_weighted_astar(problem: &Problem, order: &[usize], weight: f64) ->
     let mut frontier = BinaryHeap::with_capacity(4 * k);
     for c in 0..k {
         best[c] = 0.0;
-        frontier.push(Reverse((Priority(weight * heuristic(0, order[0] * k + c)), c)));
+        frontier.push(Reverse((
+            Priority(weight * heuristic(0, order[0] * k + c)),
+            c,
+        )));
     }
     while let Some(Reverse((_, node))) = frontier.pop() {
         if closed[node] {

@@ -23,7 +23,8 @@ pub fn select_layered_dp(problem: &Problem, order: &[usize]) -> SelectedTour {
         let layer_parent = &mut parent[(layer + 1) * k..(layer + 2) * k];
         for (p, &arrived) in cost.iter().enumerate() {
             for q in 0..k {
-                let c = arrived + leg_cost(problem, packets[layer], from_base + p, Some(to_base + q));
+                let c =
+                    arrived + leg_cost(problem, packets[layer], from_base + p, Some(to_base + q));
                 if c < next_cost[q] {
                     next_cost[q] = c;
                     layer_parent[q] = p as u8;
@@ -37,7 +38,10 @@ pub fn select_layered_dp(problem: &Problem, order: &[usize]) -> SelectedTour {
         .iter()
         .enumerate()
         .map(|(p, &arrived)| {
-            (p, arrived + leg_cost(problem, last_packets, last_cluster * k + p, None))
+            (
+                p,
+                arrived + leg_cost(problem, last_packets, last_cluster * k + p, None),
+            )
         })
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .expect("a layer has at least one candidate");

@@ -249,7 +249,10 @@ mod tests {
                 }
             }
             let disk = std::f64::consts::PI * R * R;
-            assert!((area - disk).abs() < 1e-9 * disk, "{cells}: {area} vs {disk}");
+            assert!(
+                (area - disk).abs() < 1e-9 * disk,
+                "{cells}: {area} vs {disk}"
+            );
             assert!(x_moment.abs() < 1e-6 * disk * R);
         }
     }

@@ -57,12 +57,10 @@ pub struct Problem {
 impl Problem {
     pub fn new(instance: &Instance, params: &Params) -> Result<Self, ProblemError> {
         let channel = Channel::new(params);
-        let hover_radius_m = channel
-            .hover_radius_m()
-            .ok_or(ProblemError::Infeasible {
-                snr_at_head_db: channel.snr_db(0.0),
-                threshold_db: params.snr_threshold_db,
-            })?;
+        let hover_radius_m = channel.hover_radius_m().ok_or(ProblemError::Infeasible {
+            snr_at_head_db: channel.snr_db(0.0),
+            threshold_db: params.snr_threshold_db,
+        })?;
         let offsets = candidate_offsets(hover_radius_m, params.grid_cells_per_side);
         let clusters: Vec<ClusterSite> = instance
             .clusters

@@ -28,7 +28,8 @@ impl Solver for GeneticSolver {
         }
         .max(2);
         let rng = &mut context.rng;
-        let mut population: Vec<Vec<usize>> = (0..size).map(|_| random_tour(problem, rng)).collect();
+        let mut population: Vec<Vec<usize>> =
+            (0..size).map(|_| random_tour(problem, rng)).collect();
         let mut fitness: Vec<f64> = population
             .iter()
             .map(|tour| total_aoi_of_points_s(problem, tour))
@@ -82,7 +83,10 @@ fn argmin(values: &[f64]) -> usize {
 
 /// The fitter of two random individuals.
 fn tournament(fitness: &[f64], rng: &mut impl Rng) -> usize {
-    let (a, b) = (rng.gen_range(0..fitness.len()), rng.gen_range(0..fitness.len()));
+    let (a, b) = (
+        rng.gen_range(0..fitness.len()),
+        rng.gen_range(0..fitness.len()),
+    );
     if fitness[a] <= fitness[b] {
         a
     } else {

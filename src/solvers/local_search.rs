@@ -25,7 +25,7 @@ pub struct LocalSearchSolver {
 }
 
 /// Kicks without a new best after which the search restarts from a random tour.
-const RESTART_AFTER_STALL: u32 = 50;
+const RESTART_AFTER_STALL: u32 = 150;
 
 /// A move must gain at least this share of the cost, so rounding cannot cycle.
 const RELATIVE_GAIN: f64 = 1e-10;
@@ -97,12 +97,40 @@ fn nearest_neighbour_tour(problem: &Problem) -> Vec<usize> {
     tour
 }
 
+/// A stretch `first..=last` of the current tour, placed into a new window as it is or reversed.
+#[derive(Debug, Clone, Copy)]
+struct Stretch {
+    first: usize,
+    last: usize,
+    reversed: bool,
+}
+
+impl Stretch {
+    fn forward(first: usize, last: usize) -> Self {
+        Self {
+            first,
+            last,
+            reversed: false,
+        }
+    }
+
+    fn new(first: usize, last: usize, reversed: bool) -> Self {
+        Self {
+            first,
+            last,
+            reversed,
+        }
+    }
+}
+
 /// Scratch state of one descent, reused across descents.
 struct Descent {
     /// packets[g]: W_g, the packets on board when leaving visit g.
     packets: Vec<f64>,
-    /// prefix[g]: sum of W_i c_i over the legs i < g.
-    prefix: Vec<f64>,
+    /// weighted[g]: sum of W_i c_i over the legs i < g (c_i: hover at visit i, fly on).
+    weighted: Vec<f64>,
+    /// unweighted[g]: sum of c_i over the legs i < g.
+    unweighted: Vec<f64>,
     window: Vec<usize>,
 }
 
@@ -110,7 +138,8 @@ impl Descent {
     fn new(clusters: usize) -> Self {
         Self {
             packets: Vec::with_capacity(clusters),
-            prefix: Vec::with_capacity(clusters + 1),
+            weighted: Vec::with_capacity(clusters + 1),
+            unweighted: Vec::with_capacity(clusters + 1),
             window: Vec::with_capacity(clusters),
         }
     }
@@ -147,64 +176,71 @@ impl Descent {
         improved_any
     }
 
-    /// Tries every move confined to positions `lo..=hi` and applies the first that improves.
-    fn try_window_moves(&mut self, problem: &Problem, tour: &mut [usize], lo: usize, hi: usize) -> bool {
+    /// Tries the moves that rearrange positions `lo..=hi` and applies the first that improves.
+    fn try_window_moves(
+        &mut self,
+        problem: &Problem,
+        tour: &mut [usize],
+        lo: usize,
+        hi: usize,
+    ) -> bool {
         let span = hi - lo + 1;
-        // Stretch [lo, lo + len) moved to the end of the window, and [hi + 1 - len, hi] to its
-        // front, each as it is and reversed; a stretch of the whole window is a 2-opt reversal.
         for len in 1..=MAX_STRETCH.min(span - 1) {
             for reversed in [false, true] {
-                for to_back in [true, false] {
-                    self.window.clear();
-                    let old = &tour[lo..=hi];
-                    let (moved, rest) = if to_back {
-                        (&old[..len], &old[len..])
-                    } else {
-                        (&old[span - len..], &old[..span - len])
-                    };
-                    let moved_iter = |w: &mut Vec<usize>| {
-                        if reversed {
-                            w.extend(moved.iter().rev());
-                        } else {
-                            w.extend_from_slice(moved);
-                        }
-                    };
-                    if to_back {
-                        self.window.extend_from_slice(rest);
-                        moved_iter(&mut self.window);
-                    } else {
-                        moved_iter(&mut self.window);
-                        self.window.extend_from_slice(rest);
-                    }
-                    if self.apply_if_better(problem, tour, lo, hi) {
-                        return true;
-                    }
+                // The stretch at the window's front moves to its back, and vice versa.
+                let to_back = [
+                    Stretch::forward(lo + len, hi),
+                    Stretch::new(lo, lo + len - 1, reversed),
+                ];
+                let to_front = [
+                    Stretch::new(hi + 1 - len, hi, reversed),
+                    Stretch::forward(lo, hi - len),
+                ];
+                if self.apply_if_better(problem, tour, lo, hi, &to_back)
+                    || self.apply_if_better(problem, tour, lo, hi, &to_front)
+                {
+                    return true;
                 }
             }
         }
-        // Swap the window's ends.
-        self.window.clear();
-        self.window.extend_from_slice(&tour[lo..=hi]);
-        self.window.swap(0, span - 1);
-        if self.apply_if_better(problem, tour, lo, hi) {
+        let swap_ends = [
+            Stretch::forward(hi, hi),
+            Stretch::forward(lo + 1, hi - 1),
+            Stretch::forward(lo, lo),
+        ];
+        let adjacent = [swap_ends[0], swap_ends[2]];
+        let swap: &[Stretch] = if span > 2 { &swap_ends } else { &adjacent };
+        if self.apply_if_better(problem, tour, lo, hi, swap) {
             return true;
         }
-        // 2-opt: reverse the whole window.
-        self.window.clear();
-        self.window.extend(tour[lo..=hi].iter().rev());
-        self.apply_if_better(problem, tour, lo, hi)
+        // 2-opt: the whole window reversed.
+        self.apply_if_better(problem, tour, lo, hi, &[Stretch::new(lo, hi, true)])
     }
 
-    fn apply_if_better(&mut self, problem: &Problem, tour: &mut [usize], lo: usize, hi: usize) -> bool {
-        let current = self.prefix[tour.len()];
-        let candidate = self.cost_with_window(problem, tour, lo, hi);
-        if candidate < current * (1.0 - RELATIVE_GAIN) {
-            tour[lo..=hi].copy_from_slice(&self.window);
-            self.rebuild(problem, tour);
-            true
-        } else {
-            false
+    fn apply_if_better(
+        &mut self,
+        problem: &Problem,
+        tour: &mut [usize],
+        lo: usize,
+        hi: usize,
+        stretches: &[Stretch],
+    ) -> bool {
+        let current = self.weighted[tour.len()];
+        let candidate = self.cost_with_window(problem, tour, lo, hi, stretches);
+        if candidate >= current * (1.0 - RELATIVE_GAIN) {
+            return false;
         }
+        self.window.clear();
+        for s in stretches {
+            if s.reversed {
+                self.window.extend(tour[s.first..=s.last].iter().rev());
+            } else {
+                self.window.extend_from_slice(&tour[s.first..=s.last]);
+            }
+        }
+        tour[lo..=hi].copy_from_slice(&self.window);
+        self.rebuild(problem, tour);
+        true
     }
 
     /// Hover at `from`, then fly to `to` (`None`: home).
@@ -218,29 +254,69 @@ impl Descent {
 
     fn rebuild(&mut self, problem: &Problem, tour: &[usize]) {
         self.packets.clear();
-        self.packets.extend(problem.cumulative_packets(tour.iter().map(|&p| problem.cluster_of(p))));
-        self.prefix.clear();
-        self.prefix.push(0.0);
+        self.packets
+            .extend(problem.cumulative_packets(tour.iter().map(|&p| problem.cluster_of(p))));
+        self.weighted.clear();
+        self.weighted.push(0.0);
+        self.unweighted.clear();
+        self.unweighted.push(0.0);
         for (g, &p) in tour.iter().enumerate() {
-            let leg = self.packets[g] * Self::leg_s(problem, p, tour.get(g + 1).copied());
-            self.prefix.push(self.prefix[g] + leg);
+            let leg = Self::leg_s(problem, p, tour.get(g + 1).copied());
+            self.weighted.push(self.weighted[g] + self.packets[g] * leg);
+            self.unweighted.push(self.unweighted[g] + leg);
         }
     }
 
-    /// The weighted cost (without the AoI offset) of `tour` with `lo..=hi` replaced by `window`.
-    fn cost_with_window(&self, problem: &Problem, tour: &[usize], lo: usize, hi: usize) -> f64 {
-        let mut total = 0.0;
-        let mut packets = 0.0;
-        if lo > 0 {
-            packets = self.packets[lo - 1];
-            total += self.prefix[lo - 1] + packets * Self::leg_s(problem, tour[lo - 1], Some(self.window[0]));
+    /// The weighted cost (without the AoI offset) of `tour` with positions `lo..=hi` replaced by
+    /// `stretches` of it, in O(number of stretches + length of the reversed ones): the legs inside
+    /// a forward stretch keep their times and all gain the same number of packets.
+    fn cost_with_window(
+        &self,
+        problem: &Problem,
+        tour: &[usize],
+        lo: usize,
+        hi: usize,
+        stretches: &[Stretch],
+    ) -> f64 {
+        let node_count =
+            |g: usize| f64::from(problem.clusters[problem.cluster_of(tour[g])].node_count);
+        let (mut total, mut packets, mut previous) = match lo {
+            0 => (0.0, 0.0, None),
+            _ => (
+                self.weighted[lo - 1],
+                self.packets[lo - 1],
+                Some(tour[lo - 1]),
+            ),
+        };
+        for s in stretches {
+            let entry = tour[if s.reversed { s.last } else { s.first }];
+            if let Some(previous) = previous {
+                total += packets * Self::leg_s(problem, previous, Some(entry));
+            }
+            if s.reversed {
+                for g in (s.first..=s.last).rev() {
+                    packets += node_count(g);
+                    if g > s.first {
+                        total += packets * Self::leg_s(problem, tour[g], Some(tour[g - 1]));
+                    }
+                }
+                previous = Some(tour[s.first]);
+            } else {
+                let packets_before = if s.first == 0 {
+                    0.0
+                } else {
+                    self.packets[s.first - 1]
+                };
+                let shift = packets - packets_before;
+                total += self.weighted[s.last] - self.weighted[s.first]
+                    + shift * (self.unweighted[s.last] - self.unweighted[s.first]);
+                packets = self.packets[s.last] + shift;
+                previous = Some(tour[s.last]);
+            }
         }
-        for (i, &p) in self.window.iter().enumerate() {
-            packets += f64::from(problem.clusters[problem.cluster_of(p)].node_count);
-            let next = self.window.get(i + 1).or(tour.get(hi + 1)).copied();
-            total += packets * Self::leg_s(problem, p, next);
-        }
-        total + (self.prefix[tour.len()] - self.prefix[hi + 1])
+        let last = previous.expect("a window holds at least one visit");
+        total += packets * Self::leg_s(problem, last, tour.get(hi + 1).copied());
+        total + (self.weighted[tour.len()] - self.weighted[hi + 1])
     }
 }
 
@@ -256,17 +332,50 @@ mod tests {
     fn window_cost_equals_full_evaluation() {
         let instance = InstanceDistribution::default().generate(12, 21);
         let problem = Problem::new(&instance, &Params::default()).unwrap();
-        let tour = random_tour(&problem, &mut rand::SeedableRng::seed_from_u64(1u64) as &mut rand_chacha::ChaCha8Rng);
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+        let tour = random_tour(&problem, &mut rng);
         let mut descent = Descent::new(12);
         descent.rebuild(&problem, &tour);
-        for (lo, hi) in [(0, 11), (0, 3), (4, 9), (10, 11), (3, 4)] {
-            descent.window.clear();
-            descent.window.extend(tour[lo..=hi].iter().rev());
-            let mut changed = tour.clone();
-            changed[lo..=hi].reverse();
+        let cases = [
+            (0, 11, vec![Stretch::new(0, 11, true)]),
+            (0, 3, vec![Stretch::forward(2, 3), Stretch::new(0, 1, true)]),
+            (
+                4,
+                9,
+                vec![Stretch::new(8, 9, false), Stretch::forward(4, 7)],
+            ),
+            (
+                10,
+                11,
+                vec![Stretch::forward(11, 11), Stretch::forward(10, 10)],
+            ),
+            (
+                3,
+                7,
+                vec![
+                    Stretch::forward(7, 7),
+                    Stretch::forward(4, 6),
+                    Stretch::forward(3, 3),
+                ],
+            ),
+        ];
+        for (lo, hi, stretches) in cases {
+            let mut changed = tour[..lo].to_vec();
+            for s in &stretches {
+                let part = &tour[s.first..=s.last];
+                if s.reversed {
+                    changed.extend(part.iter().rev());
+                } else {
+                    changed.extend_from_slice(part);
+                }
+            }
+            changed.extend_from_slice(&tour[hi + 1..]);
             let full = total_aoi_of_points_s(&problem, &changed) + problem.aoi_offset_s;
-            let windowed = descent.cost_with_window(&problem, &tour, lo, hi);
-            assert!((full - windowed).abs() < 1e-9 * full, "{lo}..={hi}: {full} vs {windowed}");
+            let windowed = descent.cost_with_window(&problem, &tour, lo, hi, &stretches);
+            assert!(
+                (full - windowed).abs() < 1e-9 * full,
+                "{lo}..={hi}: {full} vs {windowed}"
+            );
         }
     }
 

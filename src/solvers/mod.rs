@@ -6,9 +6,9 @@
 
 mod exact;
 mod genetic;
-mod tour_moves;
 mod local_search;
 mod simulated_annealing;
+mod tour_moves;
 
 pub use exact::ExactSolver;
 pub use genetic::GeneticSolver;

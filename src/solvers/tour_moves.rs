@@ -72,7 +72,11 @@ pub fn double_bridge(tour: &mut Vec<usize>, rng: &mut impl Rng) {
         tour.shuffle(rng);
         return;
     }
-    let mut cuts = [rng.gen_range(1..n), rng.gen_range(1..n), rng.gen_range(1..n)];
+    let mut cuts = [
+        rng.gen_range(1..n),
+        rng.gen_range(1..n),
+        rng.gen_range(1..n),
+    ];
     cuts.sort_unstable();
     let [i, j, l] = cuts;
     let mut kicked = Vec::with_capacity(n);
@@ -107,7 +111,12 @@ mod tests {
             double_bridge(&mut a, &mut rng);
             order_crossover(&problem, &a, &b, &mut child, &mut taken, &mut rng);
             for tour in [&a, &child] {
-                assert_valid_tour(&problem, &Tour { points: tour.clone() });
+                assert_valid_tour(
+                    &problem,
+                    &Tour {
+                        points: tour.clone(),
+                    },
+                );
             }
         }
     }
