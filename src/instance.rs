@@ -73,18 +73,22 @@ impl Instance {
             path: path.to_owned(),
             source,
         })?;
-        Self::from_json_str(&text).map_err(|e| e.in_file(path))
+        Self::parse(&text, path)
     }
 
-    /// Parses and validates; messages name the field path, line and column.
     pub fn from_json_str(text: &str) -> Result<Self, InstanceError> {
+        Self::parse(text, Path::new("<instance>"))
+    }
+
+    /// Parses and validates; messages name `origin`, the field path, line and column.
+    fn parse(text: &str, origin: &Path) -> Result<Self, InstanceError> {
         let deserializer = &mut serde_json::Deserializer::from_str(text);
         let instance: Instance =
             serde_path_to_error::deserialize(deserializer).map_err(|e| InstanceError::Json {
-                path: PathBuf::from("<instance>"),
+                path: origin.to_owned(),
                 message: e.to_string(),
             })?;
-        instance.validate()?;
+        instance.validate().map_err(|e| e.in_file(origin))?;
         Ok(instance)
     }
 

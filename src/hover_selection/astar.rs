@@ -54,8 +54,9 @@ pub fn select_weighted_astar(problem: &Problem, order: &[usize], weight: f64) ->
     let mut parent = vec![usize::MAX; goal + 1];
     let mut closed = vec![false; goal + 1];
     let mut frontier = BinaryHeap::with_capacity(4 * k);
+    // The first flight carries no packet: every first-layer candidate is reached at no cost.
+    best[..k].fill(0.0);
     for c in 0..k {
-        best[c] = 0.0;
         frontier.push(Reverse((
             Priority(weight * heuristic(0, order[0] * k + c)),
             c,

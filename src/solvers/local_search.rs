@@ -5,12 +5,19 @@
 //! improving order moves (relocating a stretch of 1-3 visits, forwards or reversed; swapping two
 //! visits; 2-opt reversal); then the DP re-chooses every hover point for the new order. The total
 //! AoI is `sum_g W_g c_g` with `W_g` the packets on board and `c_g` the hover-and-fly time of leg
-//! g. A move only permutes visits inside a window `[lo, hi]`, so legs before `lo - 1` and after
-//! `hi` keep both `W_g` and `c_g`: each move costs O(hi - lo) from prefix sums, not O(M).
-//! Between descents a double-bridge kick perturbs the current tour, and every so often the
-//! search restarts from a random tour (multi-start). It stops after `max_stall` kicks in a row
-//! without a new best, or at the time limit.
+//! g. A move rearranges the visits inside a window `[lo, hi]` as a few stretches of the old tour;
+//! legs outside the window keep `W_g` and `c_g`, and legs inside a forward stretch keep `c_g` and
+//! all gain the same packets, so prefix sums of `W_g c_g` and `c_g` price a move in O(1) (a
+//! reversed stretch costs its length).
+//!
+//! Up to M = 16, a descent that ends within 1 % of the best is polished once: every relocation
+//! and 2-opt is tried with all hover points re-chosen by the DP.
+//!
+//! Between descents a double-bridge kick perturbs the current tour; up to M = 16 the search also
+//! restarts from a random tour after 50 fruitless kicks (multi-start). It stops after
+//! `max_stall` kicks in a row without a new best, or at the time limit.
 
+use std::collections::HashSet;
 use std::time::{Duration, Instant};
 
 use super::tour_moves::{double_bridge, random_tour};
@@ -24,14 +31,21 @@ pub struct LocalSearchSolver {
     pub max_stall: u32,
 }
 
-/// Kicks without a new best after which the search restarts from a random tour.
-const RESTART_AFTER_STALL: u32 = 150;
+/// Kicks without a new best after which a small instance restarts from a random tour.
+const RESTART_AFTER_STALL: u32 = 50;
 
 /// A move must gain at least this share of the cost, so rounding cannot cycle.
 const RELATIVE_GAIN: f64 = 1e-10;
 
 /// The longest stretch that one relocation moves (or-opt).
 const MAX_STRETCH: usize = 3;
+
+/// Descents that end within this share of the best cost are polished with re-optimised moves.
+const POLISH_WITHIN: f64 = 0.01;
+
+/// Up to this size, a fixed-point local optimum is also tried against every relocation and
+/// 2-opt move with all hover points re-chosen by the DP (M^2 DPs of O(M K^2) each: a few ms).
+const REOPTIMISED_MOVES_MAX_CLUSTERS: usize = 16;
 
 impl Solver for LocalSearchSolver {
     fn strategy(&self) -> Strategy {
@@ -41,12 +55,16 @@ impl Solver for LocalSearchSolver {
     fn solve(&self, problem: &Problem, context: &mut SolveContext) -> Result<Tour, SolveError> {
         let deadline = Instant::now() + self.time_limit;
         let mut search = Descent::new(problem.cluster_count());
-        let mut best = search.run(problem, nearest_neighbour_tour(problem));
+        let mut best = search.run(problem, nearest_neighbour_tour(problem), true);
         let mut current = best.clone();
         let mut stall = 0;
+        let mut polished = HashSet::new();
+        // On small instances descents are cheap and restarts add diversity; on large ones the
+        // time limit binds first, and kicks from the current optimum use it better (measured).
+        let small = problem.cluster_count() <= REOPTIMISED_MOVES_MAX_CLUSTERS;
         context.progress.reset("ls", u64::from(self.max_stall));
         while stall < self.max_stall && Instant::now() < deadline {
-            let restart = stall > 0 && stall % RESTART_AFTER_STALL == 0;
+            let restart = small && stall > 0 && stall % RESTART_AFTER_STALL == 0;
             let start = if restart {
                 random_tour(problem, &mut context.rng)
             } else {
@@ -54,7 +72,11 @@ impl Solver for LocalSearchSolver {
                 double_bridge(&mut kicked, &mut context.rng);
                 kicked
             };
-            let found = search.run(problem, start);
+            let mut found = search.run(problem, start, false);
+            // Kicks often fall back into an optimum polished before; polish each one once.
+            if found.1 < best.1 * (1.0 + POLISH_WITHIN) && polished.insert(found.0.clone()) {
+                found = search.run(problem, found.0, true);
+            }
             if restart || found.1 < current.1 {
                 current = found;
             }
@@ -95,6 +117,42 @@ fn nearest_neighbour_tour(problem: &Problem) -> Vec<usize> {
         position = head;
     }
     tour
+}
+
+/// The first relocation or 2-opt move of `order` that lowers `total_aoi_s` once the DP has
+/// re-chosen every hover point, as a tour; `None` if there is none. These moves catch what the
+/// fixed-point moves miss: an order that only pays off with other hover points.
+fn improve_with_reoptimised_points(
+    problem: &Problem,
+    order: &[usize],
+    total_aoi_s: f64,
+) -> Option<Vec<usize>> {
+    let n = order.len();
+    let threshold = total_aoi_s - RELATIVE_GAIN * total_aoi_s.abs();
+    let mut candidate = order.to_vec();
+    for from in 0..n {
+        for to in 0..n {
+            if from == to {
+                continue;
+            }
+            candidate.copy_from_slice(order);
+            let cluster = candidate.remove(from);
+            candidate.insert(to, cluster);
+            let relocated = select_layered_dp(problem, &candidate);
+            if relocated.total_aoi_s < threshold {
+                return Some(relocated.tour.points);
+            }
+            if from < to {
+                candidate.copy_from_slice(order);
+                candidate[from..=to].reverse();
+                let reversed = select_layered_dp(problem, &candidate);
+                if reversed.total_aoi_s < threshold {
+                    return Some(reversed.tour.points);
+                }
+            }
+        }
+    }
+    None
 }
 
 /// A stretch `first..=last` of the current tour, placed into a new window as it is or reversed.
@@ -144,14 +202,28 @@ impl Descent {
         }
     }
 
-    /// Descends from `tour` to a local optimum; returns it with its total AoI.
-    fn run(&mut self, problem: &Problem, mut tour: Vec<usize>) -> (Vec<usize>, f64) {
+    /// Descends from `tour` to a local optimum; returns it with its total AoI. With
+    /// `reoptimised_moves` (and M small enough), the optimum also resists the moves of
+    /// `improve_with_reoptimised_points`.
+    fn run(
+        &mut self,
+        problem: &Problem,
+        mut tour: Vec<usize>,
+        reoptimised_moves: bool,
+    ) -> (Vec<usize>, f64) {
         loop {
             let order: Vec<usize> = tour.iter().map(|&p| problem.cluster_of(p)).collect();
             let selected = select_layered_dp(problem, &order);
             tour = selected.tour.points;
-            if !self.improve_order(problem, &mut tour) {
+            if self.improve_order(problem, &mut tour) {
+                continue;
+            }
+            if !reoptimised_moves || order.len() > REOPTIMISED_MOVES_MAX_CLUSTERS {
                 return (tour, selected.total_aoi_s);
+            }
+            match improve_with_reoptimised_points(problem, &order, selected.total_aoi_s) {
+                Some(better) => tour = better,
+                None => return (tour, selected.total_aoi_s),
             }
         }
     }

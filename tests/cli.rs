@@ -1,0 +1,305 @@
+//! The `uav-aoi-planner` binary end to end: generation, planning, and every kind of bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use uav_aoi_planner::{Instance, Params, Plan, PlanStatus};
+
+fn binary() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_uav-aoi-planner"))
+}
+
+fn run(args: &[&str]) -> Output {
+    binary().args(args).output().expect("the binary starts")
+}
+
+fn stderr_of(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn generate(dir: &Path, clusters: usize, seed: u64) -> PathBuf {
+    let path = dir.join(format!("m{clusters}_s{seed}.json"));
+    let output = run(&[
+        "gen",
+        "--clusters",
+        &clusters.to_string(),
+        "--seed",
+        &seed.to_string(),
+        "--out",
+        path.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", stderr_of(&output));
+    path
+}
+
+#[test]
+fn gen_is_reproducible() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = std::fs::read(generate(dir.path(), 12, 5)).unwrap();
+    let stdout = run(&["gen", "--clusters", "12", "--seed", "5"]).stdout;
+    assert_eq!(a, stdout);
+    let other = std::fs::read(generate(dir.path(), 12, 6)).unwrap();
+    assert_ne!(a, other);
+    let instance = Instance::from_json_str(std::str::from_utf8(&a).unwrap()).unwrap();
+    assert_eq!(instance.clusters.len(), 12);
+}
+
+#[test]
+fn every_strategy_plans_a_valid_flight() {
+    let dir = tempfile::tempdir().unwrap();
+    let instance_path = generate(dir.path(), 9, 77);
+    let instance = Instance::from_json_file(&instance_path).unwrap();
+    let params_path = write(
+        dir.path(),
+        "params.yaml",
+        "uav_aoi_planner:\n  ros__parameters:\n    ga_iterations: 500\n",
+    );
+    let mut totals = Vec::new();
+    for strategy in ["exact", "ls", "ga", "sa"] {
+        let out = dir.path().join(format!("plan_{strategy}.json"));
+        let output = run(&[
+            "plan",
+            "--instance",
+            instance_path.to_str().unwrap(),
+            "--strategy",
+            strategy,
+            "--params-file",
+            params_path.to_str().unwrap(),
+            "--seed",
+            "3",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            output.status.success(),
+            "{strategy}: {}",
+            stderr_of(&output)
+        );
+        let plan: Plan = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        assert_eq!(plan.status, PlanStatus::Ok);
+        assert_eq!(plan.strategy, strategy);
+        let params = Params {
+            ga_iterations: 500,
+            ..Params::default()
+        };
+        plan.check_against(&instance, &params)
+            .unwrap_or_else(|e| panic!("{strategy}: {e}"));
+        totals.push(plan.total_aoi);
+    }
+    // exact is optimal: nothing beats it.
+    assert!(
+        totals.iter().all(|&t| t >= totals[0] * (1.0 - 1e-12)),
+        "{totals:?}"
+    );
+}
+
+#[test]
+fn plan_goes_to_stdout_without_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let instance_path = generate(dir.path(), 4, 1);
+    let output = run(&["plan", "--instance", instance_path.to_str().unwrap()]);
+    assert!(output.status.success());
+    let plan: Plan = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(plan.waypoints.len(), 4);
+    assert_eq!(plan.strategy, "ls");
+}
+
+#[test]
+fn empty_instance_gives_no_clusters() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(
+        dir.path(),
+        "empty.json",
+        r#"{"start": {"x": 5.0, "y": 0.0}, "clusters": []}"#,
+    );
+    let output = run(&["plan", "--instance", path.to_str().unwrap()]);
+    assert!(output.status.success());
+    let plan: Plan = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(plan.status, PlanStatus::NoClusters);
+    assert!(plan.waypoints.is_empty());
+}
+
+#[test]
+fn impossible_snr_threshold_is_reported_infeasible() {
+    let dir = tempfile::tempdir().unwrap();
+    let instance_path = generate(dir.path(), 3, 1);
+    let params = write(
+        dir.path(),
+        "p.yaml",
+        "/**:\n  ros__parameters:\n    snr_threshold_db: 70.0\n",
+    );
+    let output = run(&[
+        "plan",
+        "--instance",
+        instance_path.to_str().unwrap(),
+        "--params-file",
+        params.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(3));
+    let plan: Plan = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(plan.status, PlanStatus::Infeasible);
+    assert!(stderr_of(&output).contains("snr_threshold_db"));
+}
+
+/// Runs `plan` on a file holding `text` and checks for a clean failure whose single stderr line
+/// names the file and contains every string of `expected`.
+fn assert_rejected(file_name: &str, text: &str, extra_args: &[&str], expected: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), file_name, text);
+    let mut args = vec!["plan", "--instance", path.to_str().unwrap()];
+    args.extend_from_slice(extra_args);
+    let output = run(&args);
+    let stderr = stderr_of(&output);
+    assert_eq!(output.status.code(), Some(1), "{file_name}: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {stderr}");
+    assert!(stderr.contains(file_name), "names the file: {stderr}");
+    for fragment in expected {
+        assert!(
+            stderr.contains(fragment),
+            "{file_name}: wanted {fragment:?} in {stderr}"
+        );
+    }
+    assert!(output.stdout.is_empty());
+}
+
+const START: &str = r#""start": {"x": 0.0, "y": 0.0}"#;
+
+#[test]
+fn bad_instances_are_rejected_with_a_clear_line() {
+    let cluster = |body: &str| format!(r#"{{{START}, "clusters": [{body}]}}"#);
+    assert_rejected("not_json.json", "this is not json", &[], &["line 1 column"]);
+    assert_rejected(
+        "missing.json",
+        &format!("{{{START}}}"),
+        &[],
+        &["missing field `clusters`"],
+    );
+    assert_rejected(
+        "string.json",
+        &cluster(r#"{"id": 1, "x": "east", "y": 0.0, "node_count": 5}"#),
+        &[],
+        &["clusters[0].x", "\"east\""],
+    );
+    assert_rejected(
+        "negative.json",
+        &cluster(r#"{"id": 1, "x": 1.0, "y": 0.0, "node_count": -3}"#),
+        &[],
+        &["clusters[0].node_count", "-3"],
+    );
+    assert_rejected(
+        "duplicate.json",
+        &cluster(
+            r#"{"id": 4, "x": 1.0, "y": 0.0, "node_count": 3}, {"id": 4, "x": 2.0, "y": 0.0, "node_count": 3}"#,
+        ),
+        &[],
+        &["clusters[1].id = 4", "duplicate"],
+    );
+    assert_rejected(
+        "infinite.json",
+        &cluster(r#"{"id": 1, "x": 1e400, "y": 0.0, "node_count": 3}"#),
+        &[],
+        &["clusters[0].x", "number out of range"],
+    );
+    assert_rejected(
+        "missing_field.json",
+        &cluster(r#"{"id": 1, "x": 1.0, "node_count": 3}"#),
+        &[],
+        &["clusters[0]", "missing field `y`"],
+    );
+}
+
+#[test]
+fn bad_parameter_files_are_rejected_with_a_clear_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let instance = generate(dir.path(), 3, 1);
+    for (name, body, expected) in [
+        ("unknown.yaml", "    spede_mps: 3.0\n", "spede_mps"),
+        ("type.yaml", "    height_m: high\n", "height_m"),
+        ("speed.yaml", "    speed_mps: -1.0\n", "speed_mps"),
+        ("bandwidth.yaml", "    bandwidth_hz: 0.0\n", "bandwidth_hz"),
+        ("strategy.yaml", "    strategy: quantum\n", "strategy"),
+    ] {
+        let path = write(
+            dir.path(),
+            name,
+            &format!("uav_aoi_planner:\n  ros__parameters:\n{body}"),
+        );
+        let output = run(&[
+            "plan",
+            "--instance",
+            instance.to_str().unwrap(),
+            "--params-file",
+            path.to_str().unwrap(),
+        ]);
+        let stderr = stderr_of(&output);
+        assert_eq!(output.status.code(), Some(1), "{name}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+        assert!(stderr.contains(expected), "{name}: {stderr}");
+        assert!(!stderr.contains("panicked"));
+    }
+}
+
+#[test]
+fn unknown_strategy_and_missing_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let instance = generate(dir.path(), 3, 1);
+    let output = run(&[
+        "plan",
+        "--instance",
+        instance.to_str().unwrap(),
+        "--strategy",
+        "magic",
+    ]);
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = stderr_of(&output);
+    assert!(
+        stderr.contains("magic") && stderr.contains("exact, ls, ga, sa"),
+        "{stderr}"
+    );
+
+    let missing = dir.path().join("nowhere.json");
+    let output = run(&["plan", "--instance", missing.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = stderr_of(&output);
+    assert!(
+        stderr.contains("nowhere.json") && stderr.contains("cannot read"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn exact_refuses_large_instances_clearly() {
+    let dir = tempfile::tempdir().unwrap();
+    let instance = generate(dir.path(), 20, 1);
+    let output = run(&[
+        "plan",
+        "--instance",
+        instance.to_str().unwrap(),
+        "--strategy",
+        "exact",
+    ]);
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = stderr_of(&output);
+    assert!(
+        stderr.contains("M = 20") && stderr.contains("exact_max_clusters"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn help_explains_the_commands() {
+    let output = run(&["--help"]);
+    let help = String::from_utf8_lossy(&output.stdout);
+    for word in ["gen", "plan", "bench"] {
+        assert!(help.contains(word), "{help}");
+    }
+    let plan_help = String::from_utf8_lossy(&run(&["plan", "--help"]).stdout).into_owned();
+    assert!(plan_help.contains("--strategy") && plan_help.contains("infeasible"));
+}
