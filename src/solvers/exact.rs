@@ -163,8 +163,9 @@ mod tests {
         let problem = Problem::new(&worked_example(), &params).unwrap();
         let tour = solve_with(Strategy::Exact, &params, &problem).unwrap();
         assert_eq!(tour.order(&problem), vec![0, 1, 2]);
-        // The spec rounds to 6021.53 s and 7181.93 s; this closed-form geometry and an
-        // independent numeric integration (tests/reference/worked_example.py) both give 6021.5404 s and 7181.968 s.
+        // The spec rounds to 6021.53 s and 7181.93 s; this closed-form geometry and the
+        // independent numeric integration of tests/reference/worked_example.py both give
+        // 6021.5404 s and 7181.968 s.
         let aoi = tour.total_aoi_s(&problem);
         assert!((aoi - 6021.53).abs() < 0.05, "total AoI {aoi}");
         assert!((aoi - 6021.5404).abs() < 1e-3, "total AoI {aoi}");
