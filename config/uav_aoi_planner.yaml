@@ -52,3 +52,10 @@ uav_aoi_planner:
     sa_iterations: 1000             # (paper)
     ls_time_limit_s: 1.0            # local search wall-clock cap
     ls_max_stall: 300               # local search stops after this many fruitless kicks
+
+    # --- ROS 2 node (the CLI ignores these) ---
+    frame_id: "map"                 # frame of cluster reports and plans; "" in a report means this
+    replan_debounce_ms: 200         # gather a burst of reports this long before planning
+    log_enabled: true               # record every input and output to MCAP
+    log_dir: "uav_aoi_logs"         # one recording folder per run is created in here
+    log_max_file_mib: 256           # start a new MCAP file of the recording at this size

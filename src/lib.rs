@@ -15,6 +15,7 @@ pub mod model;
 pub mod params;
 pub mod plan;
 pub mod progress;
+pub mod ros;
 pub mod solvers;
 
 pub use instance::Instance;

@@ -106,6 +106,18 @@ pub struct Params {
     pub ls_time_limit_s: f64,
     /// Local search stops after this many perturbations in a row that found nothing better.
     pub ls_max_stall: u32,
+
+    // --- ROS 2 node ---
+    /// Frame of cluster reports and plans (reports with an empty frame_id are taken as in it).
+    pub frame_id: String,
+    /// After a change of the cluster set, wait this long for more reports before planning (ms).
+    pub replan_debounce_ms: u64,
+    /// Whether the node records its inputs and outputs to MCAP.
+    pub log_enabled: bool,
+    /// Folder that receives one MCAP recording folder per run.
+    pub log_dir: String,
+    /// A recording starts a new MCAP file when the current one reaches this size (MiB).
+    pub log_max_file_mib: u64,
 }
 
 impl Default for Params {
@@ -151,6 +163,11 @@ impl Default for Params {
             sa_iterations: 1000,
             ls_time_limit_s: 1.0,
             ls_max_stall: 300,
+            frame_id: "map".to_owned(),
+            replan_debounce_ms: 200,
+            log_enabled: true,
+            log_dir: "uav_aoi_logs".to_owned(),
+            log_max_file_mib: 256,
         }
     }
 }
@@ -190,27 +207,81 @@ impl Params {
 
     /// Parses the text of a ROS 2 parameter file; `origin` names it in errors.
     pub fn from_yaml_str(text: &str, origin: &Path) -> Result<Self, ParamsError> {
+        Self::default().overlay_yaml_str(text, origin, &[NODE_NAME])
+    }
+
+    /// These parameters with the keys that the file sets for any of `node_names` (the first
+    /// present wins) or for `/**` replaced; keys it does not set keep their value here.
+    pub fn overlay_yaml_file(&self, path: &Path, node_names: &[&str]) -> Result<Self, ParamsError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ParamsError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        self.overlay_yaml_str(&text, path, node_names)
+    }
+
+    fn overlay_yaml_str(
+        &self,
+        text: &str,
+        origin: &Path,
+        node_names: &[&str],
+    ) -> Result<Self, ParamsError> {
         let yaml_error = |e: serde_yaml::Error| ParamsError::Yaml {
             path: origin.to_owned(),
             message: e.to_string(),
         };
         let document: serde_yaml::Value = serde_yaml::from_str(text).map_err(yaml_error)?;
-        let section = [NODE_NAME, "/**"]
+        let section = node_names
             .iter()
+            .chain(&["/**"])
             .find_map(|node| document.get(node)?.get("ros__parameters"))
             .ok_or_else(|| ParamsError::MissingSection {
                 path: origin.to_owned(),
             })?;
-        let params: Params = if section.is_null() {
-            Params::default()
-        } else {
-            serde_path_to_error::deserialize(section.clone()).map_err(|e| ParamsError::Field {
+        let mut merged = serde_json::to_value(self).expect("parameters always serialise");
+        if let Some(keys) = section.as_mapping() {
+            for (key, value) in keys {
+                let key = key.as_str().unwrap_or_default().to_owned();
+                let value = serde_json::to_value(value).map_err(|e| ParamsError::Field {
+                    path: origin.to_owned(),
+                    message: format!("ros__parameters.{key}: {e}"),
+                })?;
+                merged[key] = value;
+            }
+        }
+        let params: Params =
+            serde_path_to_error::deserialize(merged).map_err(|e| ParamsError::Field {
                 path: origin.to_owned(),
                 message: format!("ros__parameters: {e}"),
-            })?
-        };
+            })?;
         params.validate()?;
         Ok(params)
+    }
+
+    /// These parameters with `key` set to `value` (JSON, as from `-p key:=value` or
+    /// `ros2 param set`), validated; the error names the key.
+    pub fn with_value(&self, key: &str, value: serde_json::Value) -> Result<Self, ParamsError> {
+        let mut merged = serde_json::to_value(self).expect("parameters always serialise");
+        let slot = merged.get_mut(key).ok_or_else(|| ParamsError::Field {
+            path: PathBuf::from("<parameter>"),
+            message: format!("unknown parameter `{key}`"),
+        })?;
+        *slot = value;
+        let params: Params =
+            serde_path_to_error::deserialize(merged).map_err(|e| ParamsError::Field {
+                path: PathBuf::from("<parameter>"),
+                message: e.to_string(),
+            })?;
+        params.validate()?;
+        Ok(params)
+    }
+
+    /// Every parameter by name, as JSON values (for declaring them on a node and logging).
+    pub fn to_json_map(&self) -> serde_json::Map<String, serde_json::Value> {
+        match serde_json::to_value(self).expect("parameters always serialise") {
+            serde_json::Value::Object(map) => map,
+            _ => unreachable!("a struct serialises to an object"),
+        }
     }
 
     /// Checks every value for physical sense; the error names the first offending key.
@@ -316,6 +387,26 @@ impl Params {
             self.sa_iterations >= 1,
             "must be >= 1",
         )?;
+        check(
+            "replan_debounce_ms",
+            self.replan_debounce_ms,
+            self.replan_debounce_ms <= 60_000,
+            "must be <= 60000",
+        )?;
+        check(
+            "log_max_file_mib",
+            self.log_max_file_mib,
+            self.log_max_file_mib >= 1,
+            "must be >= 1",
+        )?;
+        for (key, value) in [("frame_id", &self.frame_id), ("log_dir", &self.log_dir)] {
+            check(
+                key,
+                format!("{value:?}"),
+                !value.is_empty(),
+                "must not be empty",
+            )?;
+        }
         crate::solvers::Strategy::from_name(&self.strategy).map_err(|_| ParamsError::Invalid {
             key: "strategy",
             value: format!("{:?}", self.strategy),
@@ -399,6 +490,31 @@ mod tests {
             let err = parse(&text).unwrap_err();
             assert!(err.to_string().contains(key), "{key}: {err}");
         }
+    }
+
+    #[test]
+    fn overlays_and_single_values() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.yaml");
+        std::fs::write(&path, "planner_3:\n  ros__parameters:\n    seed: 9\n").unwrap();
+        let base = Params {
+            speed_mps: 20.0,
+            ..Params::default()
+        };
+        let overlaid = base.overlay_yaml_file(&path, &["planner_3"]).unwrap();
+        assert_eq!((overlaid.seed, overlaid.speed_mps), (9, 20.0));
+        let set = overlaid
+            .with_value("speed_mps", serde_json::json!(12))
+            .unwrap();
+        assert_eq!(set.speed_mps, 12.0);
+        for (key, value) in [
+            ("speed_mps", serde_json::json!(-1.0)),
+            ("nope", serde_json::json!(1)),
+        ] {
+            let err = overlaid.with_value(key, value).unwrap_err();
+            assert!(err.to_string().contains(key), "{err}");
+        }
+        assert_eq!(base.to_json_map()["strategy"], serde_json::json!("ls"));
     }
 
     #[test]

@@ -2,12 +2,16 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use uav_aoi_planner::benchmark::{self, BenchConfig};
 use uav_aoi_planner::instance::InstanceDistribution;
 use uav_aoi_planner::progress::Progress;
+use uav_aoi_planner::ros::args::RosArgs;
+use uav_aoi_planner::ros::node::{self, NodeSetup};
 use uav_aoi_planner::{Instance, Params, PlanStatus, Planner, Strategy};
 
 /// Plans AoI-minimal data-collection flights for a UAV over a clustered IoT network.
@@ -63,6 +67,19 @@ enum Command {
         /// Output file (default: stdout).
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Run the ROS 2 node: subscribes `cluster_reports`, publishes `plan`, serves `~/replan` and
+    /// `~/clear`, in namespace /uav unless remapped. Takes ROS arguments:
+    /// `node --ros-args -r __ns:=/uav3 -r __node:=NAME --params-file FILE -p NAME:=VALUE`.
+    /// Honours ROS_DOMAIN_ID, ROS_LOCALHOST_ONLY=1 and ROS_AUTOMATIC_DISCOVERY_RANGE. Stops
+    /// cleanly on SIGINT and SIGTERM.
+    Node {
+        #[arg(
+            trailing_var_arg = true,
+            allow_hyphen_values = true,
+            value_name = "ROS_ARGS"
+        )]
+        ros_args: Vec<String>,
     },
     /// Compare strategies on seeded test sets; appends to a CSV (resuming an earlier run) and
     /// prints a Markdown summary. Instance i of size M is `gen --clusters M --seed (SEED + i)`.
@@ -139,6 +156,16 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 eprintln!("{}", plan.reason.as_deref().unwrap_or("infeasible"));
                 return Ok(ExitCode::from(EXIT_INFEASIBLE));
             }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Node { ros_args } => {
+            let setup = NodeSetup::from_args(&RosArgs::parse(&ros_args)?)?;
+            let shutdown = Arc::new(AtomicBool::new(false));
+            for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+                signal_hook::flag::register(signal, Arc::clone(&shutdown))
+                    .context("cannot install the signal handler")?;
+            }
+            node::run(setup, shutdown)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Bench {

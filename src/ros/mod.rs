@@ -1,0 +1,7 @@
+//! The ROS 2 side: the node (`node`), its messages (`messages`, matching `msg/*.msg`), the
+//! cluster set it maintains from reports (`cluster_set`) and the ROS arguments it parses (`args`).
+
+pub mod args;
+pub mod cluster_set;
+pub mod messages;
+pub mod node;

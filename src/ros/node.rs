@@ -1,0 +1,377 @@
+//! The ROS 2 node: cluster reports in, plans out.
+//!
+//! One thread runs the DDS spinner (discovery, parameter services), one plans, and the node's own
+//! loop takes reports and service requests, keeps the cluster set, and publishes plans. Planning
+//! requests go through a one-slot mailbox, so a burst of reports queues at most one plan: the
+//! newest cluster set wins.
+
+use std::net::{IpAddr, Ipv4Addr};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::{Duration as StdDuration, Instant};
+
+use ros2_client::log::LogLevel;
+use ros2_client::qos::{Durability, History, WhenFull};
+use ros2_client::{
+    rosout, Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue,
+    QosProfile, ServiceMapping, ServiceTypeName,
+};
+use rustdds::DomainParticipantBuilder;
+
+use super::args::RosArgs;
+use super::cluster_set::ClusterSet;
+use super::messages::{
+    ClusterReport, Header, Plan as PlanMessage, Time, TriggerRequest, TriggerResponse,
+};
+use crate::instance::{Instance, PlanarPoint};
+use crate::params::{Params, NODE_NAME};
+use crate::plan::Planner;
+use crate::progress::Progress;
+
+/// The namespace the node runs in unless `-r __ns:=` says otherwise.
+pub const DEFAULT_NAMESPACE: &str = "/uav";
+
+/// How often the node's loop looks for reports, requests and finished plans.
+const POLL_PERIOD: StdDuration = StdDuration::from_millis(2);
+
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    #[error(transparent)]
+    Params(#[from] crate::params::ParamsError),
+    #[error("`-p {key}:={value}`: not YAML: {message}")]
+    OverrideYaml {
+        key: String,
+        value: String,
+        message: String,
+    },
+    #[error("ROS_DOMAIN_ID={0:?}: expected an integer in 0..=232")]
+    DomainId(String),
+    #[error("invalid ROS name: {0}")]
+    Name(String),
+    #[error("DDS: {0}")]
+    Dds(String),
+}
+
+fn dds_error(e: impl std::fmt::Debug) -> NodeError {
+    NodeError::Dds(format!("{e:?}"))
+}
+
+/// Where the node lives on the ROS graph and how it is configured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeSetup {
+    pub namespace: String,
+    pub node_name: String,
+    pub params: Params,
+}
+
+impl NodeSetup {
+    /// Defaults, then every `--params-file` in order, then every `-p name:=value`.
+    pub fn from_args(args: &RosArgs) -> Result<Self, NodeError> {
+        let namespace = args
+            .namespace
+            .clone()
+            .unwrap_or_else(|| DEFAULT_NAMESPACE.to_owned());
+        let node_name = args
+            .node_name
+            .clone()
+            .unwrap_or_else(|| NODE_NAME.to_owned());
+        let qualified = format!("{}/{node_name}", namespace.trim_end_matches('/'));
+        let mut params = Params::default();
+        for file in &args.params_files {
+            params = params.overlay_yaml_file(file, &[&qualified, &node_name])?;
+        }
+        for (key, yaml) in &args.overrides {
+            let value: serde_json::Value =
+                serde_yaml::from_str(yaml).map_err(|e| NodeError::OverrideYaml {
+                    key: key.clone(),
+                    value: yaml.clone(),
+                    message: e.to_string(),
+                })?;
+            params = params.with_value(key, value)?;
+        }
+        Ok(Self {
+            namespace,
+            node_name,
+            params,
+        })
+    }
+}
+
+/// A planning job: the instance and the parameters it is to be planned with.
+struct Job {
+    instance: Instance,
+    params: Params,
+}
+
+/// The one-slot mailbox between the node's loop and the planner thread.
+#[derive(Default)]
+struct Mailbox {
+    slot: Mutex<(Option<Job>, bool)>,
+    wake: Condvar,
+}
+
+impl Mailbox {
+    /// Replaces any job not yet taken.
+    fn post(&self, job: Job) {
+        self.slot.lock().expect("mailbox lock").0 = Some(job);
+        self.wake.notify_one();
+    }
+
+    fn close(&self) {
+        self.slot.lock().expect("mailbox lock").1 = true;
+        self.wake.notify_one();
+    }
+
+    /// The next job, or `None` once closed.
+    fn take(&self) -> Option<Job> {
+        let mut slot = self.slot.lock().expect("mailbox lock");
+        loop {
+            if let Some(job) = slot.0.take() {
+                return Some(job);
+            }
+            if slot.1 {
+                return None;
+            }
+            slot = self.wake.wait(slot).expect("mailbox lock");
+        }
+    }
+}
+
+/// A DDS participant on `ROS_DOMAIN_ID`, confined to loopback when `ROS_LOCALHOST_ONLY=1` or
+/// `ROS_AUTOMATIC_DISCOVERY_RANGE` is `LOCALHOST` or `OFF`.
+fn participant() -> Result<rustdds::DomainParticipant, NodeError> {
+    let domain = match std::env::var("ROS_DOMAIN_ID") {
+        Ok(text) if !text.trim().is_empty() => text
+            .trim()
+            .parse::<u16>()
+            .ok()
+            .filter(|d| *d <= 232)
+            .ok_or(NodeError::DomainId(text))?,
+        _ => 0,
+    };
+    let localhost_only = std::env::var("ROS_LOCALHOST_ONLY").is_ok_and(|v| v == "1")
+        || std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE")
+            .is_ok_and(|v| matches!(v.as_str(), "LOCALHOST" | "OFF"));
+    let mut builder = DomainParticipantBuilder::new(domain);
+    if localhost_only {
+        builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+    }
+    builder.build().map_err(dds_error)
+}
+
+fn parameter_value(value: &serde_json::Value) -> ParameterValue {
+    match value {
+        serde_json::Value::Bool(b) => ParameterValue::Boolean(*b),
+        serde_json::Value::Number(n) if n.is_f64() => {
+            ParameterValue::Double(n.as_f64().unwrap_or_default())
+        }
+        serde_json::Value::Number(n) => ParameterValue::Integer(n.as_i64().unwrap_or(i64::MAX)),
+        serde_json::Value::String(s) => ParameterValue::String(s.clone()),
+        other => ParameterValue::String(other.to_string()),
+    }
+}
+
+fn json_value(value: &ParameterValue) -> Option<serde_json::Value> {
+    Some(match value {
+        ParameterValue::Boolean(b) => serde_json::json!(b),
+        ParameterValue::Integer(i) => serde_json::json!(i),
+        ParameterValue::Double(d) => serde_json::json!(d),
+        ParameterValue::String(s) => serde_json::json!(s),
+        _ => return None,
+    })
+}
+
+type TriggerServer = ros2_client::Server<TriggerRequest, TriggerResponse>;
+
+/// A `std_srvs/Trigger` service named `namespace/base` (a `~/base` private service).
+fn trigger_server(
+    node: &mut Node,
+    namespace: &str,
+    base: &str,
+) -> Result<TriggerServer, NodeError> {
+    let name =
+        Name::new(namespace, base).map_err(|e| NodeError::Name(format!("~/{base}: {e:?}")))?;
+    node.create_server(
+        ServiceMapping::Enhanced,
+        &name,
+        &ServiceTypeName::new("std_srvs", "Trigger"),
+        QosProfile::publisher_default(),
+        QosProfile::publisher_default(),
+    )
+    .map_err(dds_error)
+}
+
+/// Runs the node until `shutdown` is set (by SIGINT or SIGTERM in the binary).
+pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError> {
+    let context = Context::from_domain_participant(participant()?).map_err(dds_error)?;
+    let params = Arc::new(Mutex::new(setup.params.clone()));
+    let params_changed = Arc::new(AtomicBool::new(false));
+
+    let mut options = NodeOptions::new().enable_rosout(true);
+    for (name, value) in setup.params.to_json_map() {
+        options = options.declare_parameter(&name, parameter_value(&value));
+    }
+    let validated = Arc::clone(&params);
+    options = options.parameter_validator(Box::new(move |name, value| {
+        let value =
+            json_value(value).ok_or_else(|| format!("{name}: unsupported parameter type"))?;
+        let current = validated.lock().expect("params lock").clone();
+        current
+            .with_value(name, value)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    }));
+    let applied = Arc::clone(&params);
+    let changed = Arc::clone(&params_changed);
+    options = options.parameter_set_action(Box::new(move |name, value| {
+        let value =
+            json_value(value).ok_or_else(|| format!("{name}: unsupported parameter type"))?;
+        let mut current = applied.lock().expect("params lock");
+        *current = current.with_value(name, value).map_err(|e| e.to_string())?;
+        changed.store(true, Ordering::SeqCst);
+        Ok(())
+    }));
+
+    let node_name = NodeName::new(&setup.namespace, &setup.node_name)
+        .map_err(|e| NodeError::Name(format!("{}/{}: {e:?}", setup.namespace, setup.node_name)))?;
+    let mut node = context.new_node(node_name, options).map_err(dds_error)?;
+
+    let reports_qos = QosProfile::subscription_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 100 });
+    let latched_qos = QosProfile::publisher_default()
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 });
+    let relative =
+        |base: &str| Name::new("", base).map_err(|e| NodeError::Name(format!("{base}: {e:?}")));
+    let reports_topic = node
+        .create_topic(
+            &relative("cluster_reports")?,
+            MessageTypeName::new("uav_aoi_planner", "ClusterReport"),
+            &reports_qos,
+        )
+        .map_err(dds_error)?;
+    let reports = node
+        .create_subscription::<ClusterReport>(&reports_topic, Some(reports_qos))
+        .map_err(dds_error)?;
+    let plan_topic = node
+        .create_topic(
+            &relative("plan")?,
+            MessageTypeName::new("uav_aoi_planner", "Plan"),
+            &latched_qos,
+        )
+        .map_err(dds_error)?;
+    let plan_publisher = node
+        .create_publisher::<PlanMessage>(&plan_topic, Some(latched_qos))
+        .map_err(dds_error)?;
+
+    let private_namespace = format!(
+        "{}/{}",
+        setup.namespace.trim_end_matches('/'),
+        setup.node_name
+    );
+    let replan_server = trigger_server(&mut node, &private_namespace, "replan")?;
+    let clear_server = trigger_server(&mut node, &private_namespace, "clear")?;
+
+    let spinner = node.spinner().map_err(dds_error)?;
+    let spinner_thread = std::thread::Builder::new()
+        .name("dds-spinner".into())
+        .spawn(move || smol::block_on(spinner.spin()))
+        .expect("a thread starts");
+
+    let mailbox = Arc::new(Mailbox::default());
+    let (plans_tx, plans_rx) = std::sync::mpsc::channel();
+    let planner_mailbox = Arc::clone(&mailbox);
+    let planner_thread = std::thread::Builder::new()
+        .name("planner".into())
+        .spawn(move || {
+            while let Some(job) = planner_mailbox.take() {
+                let result = Planner::new(job.params.clone())
+                    .and_then(|planner| planner.plan(&job.instance, &Progress::hidden()));
+                if plans_tx.send((job, result)).is_err() {
+                    break;
+                }
+            }
+        })
+        .expect("a thread starts");
+
+    rosout!(
+        node,
+        LogLevel::Info,
+        "uav_aoi_planner ready in {private_namespace}"
+    );
+    let mut clusters = ClusterSet::new(&setup.params.frame_id);
+    let mut replan_due: Option<Instant> = None;
+    let mut plan_seq: u32 = 0;
+    while !shutdown.load(Ordering::SeqCst) {
+        let current = params.lock().expect("params lock").clone();
+        let debounce = StdDuration::from_millis(current.replan_debounce_ms);
+        let mut changed = params_changed.swap(false, Ordering::SeqCst);
+        while let Ok(Some((report, _info))) = reports.take() {
+            match clusters.apply(&report) {
+                Ok(applied) => changed |= applied,
+                Err(e) => rosout!(node, LogLevel::Warn, "dropped cluster report: {e}"),
+            }
+        }
+        let mut replan_now = false;
+        while let Ok(Some((id, _))) = replan_server.receive_request() {
+            replan_now = true;
+            let response = TriggerResponse {
+                success: true,
+                message: format!("replanning {} clusters", clusters.len()),
+            };
+            let _ = replan_server.send_response(id, response);
+        }
+        while let Ok(Some((id, _))) = clear_server.receive_request() {
+            let had = clusters.len();
+            changed |= clusters.clear();
+            let response = TriggerResponse {
+                success: true,
+                message: format!("cleared {had} clusters"),
+            };
+            let _ = clear_server.send_response(id, response);
+        }
+        if changed && replan_due.is_none() {
+            replan_due = Some(Instant::now() + debounce);
+        }
+        if replan_now || replan_due.is_some_and(|due| Instant::now() >= due) {
+            replan_due = None;
+            let start = PlanarPoint {
+                x: current.start_x_m,
+                y: current.start_y_m,
+            };
+            mailbox.post(Job {
+                instance: clusters.instance(start),
+                params: current.clone(),
+            });
+        }
+        while let Ok((job, result)) = plans_rx.try_recv() {
+            match result {
+                Ok(plan) => {
+                    plan_seq = plan_seq.wrapping_add(1);
+                    let header = Header {
+                        stamp: Time::now(),
+                        frame_id: job.params.frame_id.clone(),
+                    };
+                    let message = PlanMessage::from_plan(&plan, header, plan_seq);
+                    if let Err(e) = plan_publisher.publish(message) {
+                        rosout!(
+                            node,
+                            LogLevel::Error,
+                            "cannot publish plan {plan_seq}: {e:?}"
+                        );
+                    }
+                }
+                Err(e) => rosout!(node, LogLevel::Error, "planning failed: {e}"),
+            }
+        }
+        std::thread::sleep(POLL_PERIOD);
+    }
+    rosout!(node, LogLevel::Info, "uav_aoi_planner shutting down");
+    mailbox.close();
+    let _ = planner_thread.join();
+    node.stop_spinner();
+    let _ = spinner_thread.join();
+    Ok(())
+}
