@@ -11,6 +11,7 @@ pub mod benchmark;
 pub mod evaluation;
 pub mod hover_selection;
 pub mod instance;
+pub mod logging;
 pub mod model;
 pub mod params;
 pub mod plan;

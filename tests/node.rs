@@ -11,6 +11,7 @@ use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, QosProfile};
 use uav_aoi_planner::evaluation::{evaluate, Visit};
 use uav_aoi_planner::instance::{Instance, PlanarPoint};
+use uav_aoi_planner::logging::replay;
 use uav_aoi_planner::model::Problem;
 use uav_aoi_planner::ros::messages::{ClusterReport, Header, Plan, Point};
 use uav_aoi_planner::ros::node::{self, NodeSetup};
@@ -23,6 +24,79 @@ fn node_params() -> Params {
         log_enabled: false,
         ..Params::default()
     }
+}
+
+/// The one `.mcap` file of the one recording under `log_dir`.
+fn recorded_file(log_dir: &std::path::Path) -> std::path::PathBuf {
+    let folders: Vec<_> = std::fs::read_dir(log_dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(folders.len(), 1, "{folders:?}");
+    assert!(folders[0].join("metadata.yaml").exists());
+    let files: Vec<_> = std::fs::read_dir(&folders[0])
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
+        .collect();
+    assert_eq!(files.len(), 1, "{files:?}");
+    files[0].clone()
+}
+
+/// A copy of `source` in which every logged plan input has its first cluster moved 300 m, so
+/// that replaying it must give other plans.
+fn tampered_copy(source: &std::path::Path, target: &std::path::Path) {
+    use mcap::records::Record;
+    let bytes = std::fs::read(source).unwrap();
+    let mut writer = mcap::WriteOptions::new()
+        .profile("ros2")
+        .create(std::io::BufWriter::new(
+            std::fs::File::create(target).unwrap(),
+        ))
+        .unwrap();
+    let mut schemas = std::collections::HashMap::new();
+    let mut channels = std::collections::HashMap::new();
+    for record in mcap::read::ChunkFlattener::new(&bytes).unwrap() {
+        match record.unwrap() {
+            Record::Schema { header, data } => {
+                let id = writer
+                    .add_schema(&header.name, &header.encoding, &data)
+                    .unwrap();
+                schemas.insert(header.id, id);
+            }
+            Record::Channel(channel) => {
+                let id = writer
+                    .add_channel(
+                        schemas[&channel.schema_id],
+                        &channel.topic,
+                        &channel.message_encoding,
+                        &channel.metadata,
+                    )
+                    .unwrap();
+                channels.insert(channel.id, id);
+            }
+            Record::Message { header, data } => {
+                let header = mcap::records::MessageHeader {
+                    channel_id: channels[&header.channel_id],
+                    ..header
+                };
+                writer.write_to_known_channel(&header, &data).unwrap();
+            }
+            Record::Metadata(mut metadata) if metadata.name == "uav_aoi_planner/plan_input" => {
+                let mut instance: Instance =
+                    serde_json::from_str(&metadata.metadata["instance"]).unwrap();
+                if let Some(first) = instance.clusters.first_mut() {
+                    first.x += 300.0;
+                }
+                metadata
+                    .metadata
+                    .insert("instance".into(), serde_json::to_string(&instance).unwrap());
+                writer.write_metadata(&metadata).unwrap();
+            }
+            _ => {}
+        }
+    }
+    writer.finish().unwrap();
 }
 
 struct Peer {
@@ -54,7 +128,9 @@ impl Peer {
                 &report_qos,
             )
             .unwrap();
-        let reports = node.create_publisher(&reports_topic, Some(report_qos)).unwrap();
+        let reports = node
+            .create_publisher(&reports_topic, Some(report_qos))
+            .unwrap();
         let plans = Self::subscribe_plans(&mut node, namespace);
         Self {
             node,
@@ -63,7 +139,10 @@ impl Peer {
         }
     }
 
-    fn subscribe_plans(node: &mut ros2_client::Node, namespace: &str) -> ros2_client::Subscription<Plan> {
+    fn subscribe_plans(
+        node: &mut ros2_client::Node,
+        namespace: &str,
+    ) -> ros2_client::Subscription<Plan> {
         let topic = node
             .create_topic(
                 &Name::new(namespace, "plan").unwrap(),
@@ -89,7 +168,11 @@ impl Peer {
     }
 
     /// The newest plan that satisfies `wanted`, waiting up to 20 s.
-    fn plan_where(&self, subscription: &ros2_client::Subscription<Plan>, wanted: impl Fn(&Plan) -> bool) -> Plan {
+    fn plan_where(
+        &self,
+        subscription: &ros2_client::Subscription<Plan>,
+        wanted: impl Fn(&Plan) -> bool,
+    ) -> Plan {
         let deadline = Instant::now() + Duration::from_secs(20);
         let mut newest = None;
         while Instant::now() < deadline {
@@ -111,7 +194,14 @@ fn assert_valid(plan: &Plan, heads: &[(u32, f64, f64, u32)]) {
         start: PlanarPoint { x: 0.0, y: 0.0 },
         clusters: heads
             .iter()
-            .map(|&(id, x, y, node_count)| uav_aoi_planner::instance::Cluster { id, x, y, node_count })
+            .map(
+                |&(id, x, y, node_count)| uav_aoi_planner::instance::Cluster {
+                    id,
+                    x,
+                    y,
+                    node_count,
+                },
+            )
             .collect(),
     };
     let problem = Problem::new(&instance, &node_params()).unwrap();
@@ -142,10 +232,15 @@ fn reports_in_plans_out() {
         return;
     }
     let shutdown = Arc::new(AtomicBool::new(false));
+    let log_dir = tempfile::tempdir().unwrap();
     let setup = NodeSetup {
         namespace: "/uav".into(),
         node_name: "uav_aoi_planner".into(),
-        params: node_params(),
+        params: Params {
+            log_enabled: true,
+            log_dir: log_dir.path().to_string_lossy().into_owned(),
+            ..node_params()
+        },
     };
     let node_shutdown = Arc::clone(&shutdown);
     let node_thread = std::thread::spawn(move || node::run(setup, node_shutdown));
@@ -155,7 +250,12 @@ fn reports_in_plans_out() {
     let executor_node_spinner = peer.node.spinner().unwrap();
     std::thread::spawn(move || smol::block_on(executor_node_spinner.spin()));
 
-    let heads = [(3, 1000.0, 0.0, 10), (8, 1000.0, 1000.0, 20), (5, 0.0, 1000.0, 30), (9, 2500.0, 400.0, 5)];
+    let heads = [
+        (3, 1000.0, 0.0, 10),
+        (8, 1000.0, 1000.0, 20),
+        (5, 0.0, 1000.0, 30),
+        (9, 2500.0, 400.0, 5),
+    ];
     // Reports sent before discovery completes may be lost; resend until the plan covers them.
     let deadline = Instant::now() + Duration::from_secs(20);
     let first = loop {
@@ -196,4 +296,19 @@ fn reports_in_plans_out() {
 
     shutdown.store(true, Ordering::SeqCst);
     node_thread.join().unwrap().unwrap();
+
+    // The recording replays exactly; a tampered one does not; a truncated one is refused.
+    let recording = recorded_file(log_dir.path());
+    let report = replay::replay(&recording).unwrap();
+    assert!(report.plans_checked >= 3, "{report:?}");
+    assert!(report.differences.is_empty(), "{:?}", report.differences);
+    let tampered = log_dir.path().join("tampered.mcap");
+    tampered_copy(&recording, &tampered);
+    let report = replay::replay(&tampered).unwrap();
+    assert!(!report.differences.is_empty());
+    let bytes = std::fs::read(&recording).unwrap();
+    let truncated = log_dir.path().join("truncated.mcap");
+    std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    let err = replay::replay(&truncated).unwrap_err();
+    assert!(err.to_string().contains("truncated or corrupt"), "{err}");
 }

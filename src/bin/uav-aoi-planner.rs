@@ -9,6 +9,7 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use uav_aoi_planner::benchmark::{self, BenchConfig};
 use uav_aoi_planner::instance::InstanceDistribution;
+use uav_aoi_planner::logging::replay;
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::ros::args::RosArgs;
 use uav_aoi_planner::ros::node::{self, NodeSetup};
@@ -81,6 +82,12 @@ enum Command {
         )]
         ros_args: Vec<String>,
     },
+    /// Re-plan every plan of a node's MCAP recording from the inputs and parameters logged with
+    /// it and compare with the logged plan. Exit 0 when all match; otherwise a diff and exit 4.
+    Replay {
+        /// An `.mcap` file of a recording folder.
+        file: PathBuf,
+    },
     /// Compare strategies on seeded test sets; appends to a CSV (resuming an earlier run) and
     /// prints a Markdown summary. Instance i of size M is `gen --clusters M --seed (SEED + i)`.
     Bench {
@@ -105,6 +112,9 @@ enum Command {
 
 /// Exit status of `plan` when no hover point can meet the SNR threshold.
 const EXIT_INFEASIBLE: u8 = 3;
+
+/// Exit status of `replay` when a plan differs from its replay (or there was none to replay).
+const EXIT_REPLAY_MISMATCH: u8 = 4;
 
 fn main() -> ExitCode {
     match run(Cli::parse()) {
@@ -167,6 +177,25 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             node::run(setup, shutdown)?;
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Replay { file } => {
+            let report = replay::replay(&file)?;
+            for difference in &report.differences {
+                println!("{difference}");
+            }
+            println!(
+                "{}: {} plans replayed, {} differ",
+                file.display(),
+                report.plans_checked,
+                report.differences.len()
+            );
+            Ok(
+                if report.differences.is_empty() && report.plans_checked > 0 {
+                    ExitCode::SUCCESS
+                } else {
+                    ExitCode::from(EXIT_REPLAY_MISMATCH)
+                },
+            )
         }
         Command::Bench {
             clusters,

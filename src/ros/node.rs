@@ -6,6 +6,7 @@
 //! newest cluster set wins.
 
 use std::net::{IpAddr, Ipv4Addr};
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration as StdDuration, Instant};
@@ -24,12 +25,17 @@ use super::messages::{
     ClusterReport, Header, Plan as PlanMessage, Time, TriggerRequest, TriggerResponse,
 };
 use crate::instance::{Instance, PlanarPoint};
+use crate::logging::recorder::{cdr_bytes, offered_qos_yaml, Recorder, RecorderError, TopicSpec};
+use crate::logging::schemas;
 use crate::params::{Params, NODE_NAME};
 use crate::plan::Planner;
 use crate::progress::Progress;
 
 /// The namespace the node runs in unless `-r __ns:=` says otherwise.
 pub const DEFAULT_NAMESPACE: &str = "/uav";
+
+/// Reports the subscription buffers between two turns of the node's loop.
+const REPORTS_DEPTH: usize = 100;
 
 /// How often the node's loop looks for reports, requests and finished plans.
 const POLL_PERIOD: StdDuration = StdDuration::from_millis(2);
@@ -50,6 +56,8 @@ pub enum NodeError {
     Name(String),
     #[error("DDS: {0}")]
     Dds(String),
+    #[error("MCAP log: {0}")]
+    Recorder(#[from] RecorderError),
 }
 
 fn dds_error(e: impl std::fmt::Debug) -> NodeError {
@@ -201,6 +209,47 @@ fn trigger_server(
     .map_err(dds_error)
 }
 
+/// Indices of the recorded topics in `open_recorder`'s specs.
+const REPORTS_TOPIC: usize = 0;
+const PLAN_TOPIC: usize = 1;
+
+fn now_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
+}
+
+/// A new recording folder `log_dir/<node>_<unix seconds>_<pid>` for this run.
+fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Recorder, NodeError> {
+    let topics = vec![
+        TopicSpec {
+            name: format!("{namespace}/cluster_reports"),
+            type_name: "uav_aoi_planner/msg/ClusterReport".into(),
+            schema: schemas::cluster_report(),
+            offered_qos: offered_qos_yaml(REPORTS_DEPTH, false),
+        },
+        TopicSpec {
+            name: format!("{namespace}/plan"),
+            type_name: "uav_aoi_planner/msg/Plan".into(),
+            schema: schemas::plan(),
+            offered_qos: offered_qos_yaml(1, true),
+        },
+    ];
+    let stem = format!(
+        "{}_{}_{}",
+        setup.node_name,
+        now_ns() / 1_000_000_000,
+        std::process::id()
+    );
+    let max_bytes = setup.params.log_max_file_mib.saturating_mul(1 << 20);
+    Ok(Recorder::create(
+        Path::new(&setup.params.log_dir),
+        &stem,
+        topics,
+        max_bytes,
+    )?)
+}
+
 /// Runs the node until `shutdown` is set (by SIGINT or SIGTERM in the binary).
 pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError> {
     let context = Context::from_domain_participant(participant()?).map_err(dds_error)?;
@@ -239,7 +288,9 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
     let reports_qos = QosProfile::subscription_default()
         .reliability_reliable(WhenFull::DEFAULT)
         .durability(Durability::Volatile)
-        .history(History::KeepLast { depth: 100 });
+        .history(History::KeepLast {
+            depth: REPORTS_DEPTH,
+        });
     let latched_qos = QosProfile::publisher_default()
         .durability(Durability::TransientLocal)
         .history(History::KeepLast { depth: 1 });
@@ -301,6 +352,12 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
         LogLevel::Info,
         "uav_aoi_planner ready in {private_namespace}"
     );
+    let namespace = setup.namespace.trim_end_matches('/');
+    let mut recorder = if setup.params.log_enabled {
+        Some(open_recorder(&setup, namespace)?)
+    } else {
+        None
+    };
     let mut clusters = ClusterSet::new(&setup.params.frame_id);
     let mut replan_due: Option<Instant> = None;
     let mut plan_seq: u32 = 0;
@@ -309,6 +366,13 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
         let debounce = StdDuration::from_millis(current.replan_debounce_ms);
         let mut changed = params_changed.swap(false, Ordering::SeqCst);
         while let Ok(Some((report, _info))) = reports.take() {
+            if let Some(recorder) = recorder.as_mut() {
+                let recorded = cdr_bytes(&report)
+                    .and_then(|cdr| recorder.record(REPORTS_TOPIC, now_ns(), &cdr));
+                if let Err(e) = recorded {
+                    rosout!(node, LogLevel::Error, "cannot record a report: {e}");
+                }
+            }
             match clusters.apply(&report) {
                 Ok(applied) => changed |= applied,
                 Err(e) => rosout!(node, LogLevel::Warn, "dropped cluster report: {e}"),
@@ -355,6 +419,16 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
                         frame_id: job.params.frame_id.clone(),
                     };
                     let message = PlanMessage::from_plan(&plan, header, plan_seq);
+                    if let Some(recorder) = recorder.as_mut() {
+                        let recorded = recorder
+                            .record_plan_input(plan_seq, &job.instance, &job.params)
+                            .and_then(|()| cdr_bytes(&message))
+                            .and_then(|cdr| recorder.record(PLAN_TOPIC, now_ns(), &cdr))
+                            .and_then(|()| recorder.checkpoint());
+                        if let Err(e) = recorded {
+                            rosout!(node, LogLevel::Error, "cannot record plan {plan_seq}: {e}");
+                        }
+                    }
                     if let Err(e) = plan_publisher.publish(message) {
                         rosout!(
                             node,
@@ -369,6 +443,9 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
         std::thread::sleep(POLL_PERIOD);
     }
     rosout!(node, LogLevel::Info, "uav_aoi_planner shutting down");
+    if let Some(recorder) = recorder {
+        recorder.finish()?;
+    }
     mailbox.close();
     let _ = planner_thread.join();
     node.stop_spinner();

@@ -25,6 +25,9 @@ pub fn in_loopback_namespace(name: &str) -> bool {
         .env("ROS_LOCALHOST_ONLY", "1")
         .status()
         .expect("unshare runs (util-linux)");
-    assert!(status.success(), "{name} failed inside the loopback namespace");
+    assert!(
+        status.success(),
+        "{name} failed inside the loopback namespace"
+    );
     false
 }

@@ -1,0 +1,357 @@
+//! The node's MCAP recording: a rosbag2-style folder (`metadata.yaml` plus numbered `.mcap`
+//! files, ROS 2 profile, `ros2msg` schemas, CDR messages, zstd chunks, statistics and summary)
+//! holding every report received and every plan published, and, as MCAP metadata records, the
+//! instance and parameters of each plan so that `replay` can reproduce it.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::instance::Instance;
+use crate::params::Params;
+
+/// Name of the metadata record that carries one plan's inputs.
+pub const PLAN_INPUT_RECORD: &str = "uav_aoi_planner/plan_input";
+
+/// MCAP chunks of at most this many bytes: a chunk is the unit that survives a crash.
+const CHUNK_BYTES: u64 = 256 * 1024;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RecorderError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: MCAP: {source}")]
+    Mcap {
+        path: PathBuf,
+        source: mcap::McapError,
+    },
+    #[error("cannot encode a message as CDR: {0}")]
+    Cdr(String),
+}
+
+/// One recorded topic.
+#[derive(Debug, Clone)]
+pub struct TopicSpec {
+    /// Fully qualified topic name (`/uav/plan`).
+    pub name: String,
+    /// ROS type (`uav_aoi_planner/msg/Plan`).
+    pub type_name: String,
+    /// `ros2msg` schema text with dependencies.
+    pub schema: String,
+    /// rosbag2's `offered_qos_profiles` YAML for the topic.
+    pub offered_qos: String,
+}
+
+/// rosbag2's YAML for one offered QoS profile (history keep-last, reliable, the durability
+/// given, everything else at ROS defaults).
+pub fn offered_qos_yaml(depth: usize, transient_local: bool) -> String {
+    let infinite = "\n    sec: 2147483647\n    nsec: 4294967295";
+    format!(
+        "- history: 1\n  depth: {depth}\n  reliability: 1\n  durability: {}\n  deadline:{infinite}\n  \
+         lifespan:{infinite}\n  liveliness: 1\n  liveliness_lease_duration:{infinite}\n  \
+         avoid_ros_namespace_conventions: false",
+        if transient_local { 1 } else { 2 }
+    )
+}
+
+/// CDR bytes of a message as they travel on the wire: the little-endian encapsulation header,
+/// then the body.
+pub fn cdr_bytes<T: Serialize>(message: &T) -> Result<Vec<u8>, RecorderError> {
+    let body = cdr_encoding::to_vec::<T, byteorder::LittleEndian>(message)
+        .map_err(|e| RecorderError::Cdr(e.to_string()))?;
+    let mut bytes = Vec::with_capacity(body.len() + 4);
+    bytes.extend_from_slice(&[0x00, 0x01, 0x00, 0x00]);
+    bytes.extend_from_slice(&body);
+    Ok(bytes)
+}
+
+struct OpenFile {
+    path: PathBuf,
+    writer: mcap::Writer<BufWriter<File>>,
+    channels: Vec<u16>,
+    payload_bytes: u64,
+    first_ns: Option<u64>,
+    last_ns: u64,
+    messages: u64,
+}
+
+struct FileSummary {
+    name: String,
+    first_ns: u64,
+    last_ns: u64,
+    messages: u64,
+}
+
+pub struct Recorder {
+    folder: PathBuf,
+    stem: String,
+    topics: Vec<TopicSpec>,
+    max_file_bytes: u64,
+    current: Option<OpenFile>,
+    closed: Vec<FileSummary>,
+    per_topic_messages: Vec<u64>,
+    sequence: u32,
+}
+
+impl Recorder {
+    /// Creates `log_dir/<stem>/` and its first file `<stem>_0.mcap`.
+    pub fn create(
+        log_dir: &Path,
+        stem: &str,
+        topics: Vec<TopicSpec>,
+        max_file_bytes: u64,
+    ) -> Result<Self, RecorderError> {
+        let folder = log_dir.join(stem);
+        std::fs::create_dir_all(&folder).map_err(|source| RecorderError::Io {
+            path: folder.clone(),
+            source,
+        })?;
+        let mut recorder = Self {
+            folder,
+            stem: stem.to_owned(),
+            per_topic_messages: vec![0; topics.len()],
+            topics,
+            max_file_bytes,
+            current: None,
+            closed: Vec::new(),
+            sequence: 0,
+        };
+        recorder.open_next()?;
+        recorder.write_metadata_yaml()?;
+        Ok(recorder)
+    }
+
+    pub fn folder(&self) -> &Path {
+        &self.folder
+    }
+
+    fn open_next(&mut self) -> Result<(), RecorderError> {
+        let path = self
+            .folder
+            .join(format!("{}_{}.mcap", self.stem, self.closed.len()));
+        let mcap_error = |source| RecorderError::Mcap {
+            path: path.clone(),
+            source,
+        };
+        let file = File::create(&path).map_err(|source| RecorderError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        let mut writer = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library(concat!("uav_aoi_planner ", env!("CARGO_PKG_VERSION")))
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(CHUNK_BYTES))
+            .create(BufWriter::new(file))
+            .map_err(mcap_error)?;
+        let mut channels = Vec::with_capacity(self.topics.len());
+        for topic in &self.topics {
+            let schema = writer
+                .add_schema(&topic.type_name, "ros2msg", topic.schema.as_bytes())
+                .map_err(mcap_error)?;
+            let metadata =
+                BTreeMap::from([("offered_qos_profiles".to_owned(), topic.offered_qos.clone())]);
+            channels.push(
+                writer
+                    .add_channel(schema, &topic.name, "cdr", &metadata)
+                    .map_err(mcap_error)?,
+            );
+        }
+        self.current = Some(OpenFile {
+            path,
+            writer,
+            channels,
+            payload_bytes: 0,
+            first_ns: None,
+            last_ns: 0,
+            messages: 0,
+        });
+        Ok(())
+    }
+
+    /// Records one message of topic `topic` (an index into the specs) received or sent at
+    /// `time_ns` (ns since the epoch).
+    pub fn record(&mut self, topic: usize, time_ns: u64, cdr: &[u8]) -> Result<(), RecorderError> {
+        self.sequence = self.sequence.wrapping_add(1);
+        let file = self
+            .current
+            .as_mut()
+            .expect("a recorder always has an open file");
+        let header = mcap::records::MessageHeader {
+            channel_id: file.channels[topic],
+            sequence: self.sequence,
+            log_time: time_ns,
+            publish_time: time_ns,
+        };
+        file.writer
+            .write_to_known_channel(&header, cdr)
+            .map_err(|source| RecorderError::Mcap {
+                path: file.path.clone(),
+                source,
+            })?;
+        file.payload_bytes += cdr.len() as u64;
+        file.first_ns.get_or_insert(time_ns);
+        file.last_ns = file.last_ns.max(time_ns);
+        file.messages += 1;
+        self.per_topic_messages[topic] += 1;
+        Ok(())
+    }
+
+    /// Records the inputs of plan `plan_seq`, then closes the current chunk so that everything
+    /// up to this plan survives a crash; starts a new file once this one is full.
+    pub fn record_plan_input(
+        &mut self,
+        plan_seq: u32,
+        instance: &Instance,
+        params: &Params,
+    ) -> Result<(), RecorderError> {
+        let file = self
+            .current
+            .as_mut()
+            .expect("a recorder always has an open file");
+        let metadata = mcap::records::Metadata {
+            name: PLAN_INPUT_RECORD.to_owned(),
+            metadata: BTreeMap::from([
+                ("plan_seq".to_owned(), plan_seq.to_string()),
+                (
+                    "instance".to_owned(),
+                    serde_json::to_string(instance).expect("serialises"),
+                ),
+                (
+                    "params".to_owned(),
+                    serde_json::to_string(params).expect("serialises"),
+                ),
+                (
+                    "planner".to_owned(),
+                    concat!("uav_aoi_planner ", env!("CARGO_PKG_VERSION")).to_owned(),
+                ),
+            ]),
+        };
+        let path = file.path.clone();
+        file.writer
+            .write_metadata(&metadata)
+            .map_err(|source| RecorderError::Mcap { path, source })?;
+        Ok(())
+    }
+
+    /// Makes what was recorded durable: closes the chunk, flushes the file, rotates if full,
+    /// and rewrites `metadata.yaml`.
+    pub fn checkpoint(&mut self) -> Result<(), RecorderError> {
+        let file = self
+            .current
+            .as_mut()
+            .expect("a recorder always has an open file");
+        file.writer.flush().map_err(|source| RecorderError::Mcap {
+            path: file.path.clone(),
+            source,
+        })?;
+        if file.payload_bytes >= self.max_file_bytes {
+            self.close_current()?;
+            self.open_next()?;
+        }
+        self.write_metadata_yaml()
+    }
+
+    fn close_current(&mut self) -> Result<(), RecorderError> {
+        if let Some(mut file) = self.current.take() {
+            file.writer.finish().map_err(|source| RecorderError::Mcap {
+                path: file.path.clone(),
+                source,
+            })?;
+            self.closed.push(FileSummary {
+                name: file_name(&file.path),
+                first_ns: file.first_ns.unwrap_or(0),
+                last_ns: file.last_ns,
+                messages: file.messages,
+            });
+        }
+        Ok(())
+    }
+
+    /// Finishes the last file (summary, statistics, footer) and writes `metadata.yaml`.
+    pub fn finish(mut self) -> Result<PathBuf, RecorderError> {
+        self.close_current()?;
+        self.write_metadata_yaml()?;
+        Ok(self.folder.clone())
+    }
+
+    /// rosbag2's `metadata.yaml`, so `ros2 bag info` and `ros2 bag play` accept the folder.
+    fn write_metadata_yaml(&self) -> Result<(), RecorderError> {
+        let mut files: Vec<FileSummary> = self
+            .closed
+            .iter()
+            .map(|f| FileSummary {
+                name: f.name.clone(),
+                ..*f
+            })
+            .collect();
+        if let Some(file) = &self.current {
+            files.push(FileSummary {
+                name: file_name(&file.path),
+                first_ns: file.first_ns.unwrap_or(0),
+                last_ns: file.last_ns,
+                messages: file.messages,
+            });
+        }
+        let starts = files.iter().filter(|f| f.messages > 0).map(|f| f.first_ns);
+        let start_ns = starts.min().unwrap_or(0);
+        let end_ns = files
+            .iter()
+            .map(|f| f.last_ns)
+            .max()
+            .unwrap_or(0)
+            .max(start_ns);
+        let total: u64 = files.iter().map(|f| f.messages).sum();
+        let mut yaml = format!(
+            "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n  duration:\n    \
+             nanoseconds: {}\n  starting_time:\n    nanoseconds_since_epoch: {start_ns}\n  \
+             message_count: {total}\n  topics_with_message_count:\n",
+            end_ns - start_ns
+        );
+        for (topic, count) in self.topics.iter().zip(&self.per_topic_messages) {
+            let qos = topic.offered_qos.replace('\n', "\\n");
+            yaml.push_str(&format!(
+                "    - topic_metadata:\n        name: {}\n        type: {}\n        \
+                 serialization_format: cdr\n        offered_qos_profiles: \"{qos}\"\n      \
+                 message_count: {count}\n",
+                topic.name, topic.type_name
+            ));
+        }
+        yaml.push_str(
+            "  compression_format: \"\"\n  compression_mode: \"\"\n  relative_file_paths:\n",
+        );
+        for file in &files {
+            yaml.push_str(&format!("    - {}\n", file.name));
+        }
+        yaml.push_str("  files:\n");
+        for file in &files {
+            let first = if file.messages > 0 {
+                file.first_ns
+            } else {
+                start_ns
+            };
+            yaml.push_str(&format!(
+                "    - path: {}\n      starting_time:\n        nanoseconds_since_epoch: {first}\n      \
+                 duration:\n        nanoseconds: {}\n      message_count: {}\n",
+                file.name,
+                file.last_ns.max(first) - first,
+                file.messages
+            ));
+        }
+        let path = self.folder.join("metadata.yaml");
+        std::fs::write(&path, yaml).map_err(|source| RecorderError::Io { path, source })
+    }
+}
+
+fn file_name(path: &Path) -> String {
+    path.file_name()
+        .expect("recording files have names")
+        .to_string_lossy()
+        .into_owned()
+}
