@@ -55,10 +55,8 @@ pub fn replay(path: &Path) -> Result<ReplayReport, ReplayError> {
     let mut logged_plans: BTreeMap<u32, PlanMessage> = BTreeMap::new();
     for record in mcap::read::ChunkFlattener::new(&bytes).map_err(corrupt)? {
         match record.map_err(corrupt)? {
-            mcap::records::Record::Channel(channel) => {
-                if channel.topic.ends_with("/plan") {
-                    plan_channels.insert(channel.id, channel.topic);
-                }
+            mcap::records::Record::Channel(channel) if channel.topic.ends_with("/plan") => {
+                plan_channels.insert(channel.id, channel.topic);
             }
             mcap::records::Record::Message { header, data }
                 if plan_channels.contains_key(&header.channel_id) =>

@@ -1,0 +1,205 @@
+#!/usr/bin/env python3
+"""Independent peers for the ROS 2 node, run by CI after `cargo test`.
+
+Inside a network namespace whose only interface is loopback (the script re-runs itself under
+`unshare -rn`), it starts `uav-aoi-planner node`, then:
+
+1. Eclipse Cyclone DDS publishes ClusterReports and reads Plans through the ROS 2 DDS mapping
+   (`rt/uav/cluster_reports`, `uav_aoi_planner::msg::dds_::ClusterReport_`), field by field;
+2. SIGINT stops the node, which must leave a complete recording;
+3. the recording is decoded by `mcap-ros2-support` and by `rosbags`, and
+   `uav-aoi-planner replay` must pass on it.
+
+Usage: tests/python/interop.py [PATH_TO_BINARY]   (default target/release/uav-aoi-planner)
+Needs: pip install cyclonedds mcap mcap-ros2-support rosbags
+"""
+import glob
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+
+INSIDE = "UAV_AOI_PLANNER_LOOPBACK_NETNS"
+
+if os.environ.get(INSIDE) is None:
+    script = (
+        "ip link set lo up && ip link set lo multicast on && "
+        "ip route add 224.0.0.0/4 dev lo && exec python3 \"$0\" \"$@\""
+    )
+    env = dict(os.environ, **{INSIDE: "1"})
+    sys.exit(subprocess.call(["unshare", "-rn", "sh", "-c", script, __file__, *sys.argv[1:]], env=env))
+
+# Cyclone on loopback only, unicast discovery to 127.0.0.1 (no multicast needed).
+os.environ["CYCLONEDDS_URI"] = (
+    "<CycloneDDS><Domain id='any'><General><Interfaces><NetworkInterface name='lo'/></Interfaces>"
+    "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
+    "<Peers><Peer address='127.0.0.1'/></Peers></Discovery></Domain></CycloneDDS>"
+)
+
+from cyclonedds.core import Qos, Policy  # noqa: E402
+from cyclonedds.domain import DomainParticipant  # noqa: E402
+from cyclonedds.idl import IdlStruct  # noqa: E402
+from cyclonedds.idl.types import float64, int32, sequence, uint8, uint32  # noqa: E402
+from cyclonedds.pub import DataWriter  # noqa: E402
+from cyclonedds.sub import DataReader  # noqa: E402
+from cyclonedds.topic import Topic  # noqa: E402
+from cyclonedds.util import duration  # noqa: E402
+
+
+@dataclass
+class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32
+    nanosec: uint32
+
+
+@dataclass
+class Duration(IdlStruct, typename="builtin_interfaces::msg::dds_::Duration_"):
+    sec: int32
+    nanosec: uint32
+
+
+@dataclass
+class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time
+    frame_id: str
+
+
+@dataclass
+class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
+    x: float64
+    y: float64
+    z: float64
+
+
+@dataclass
+class ClusterReport(IdlStruct, typename="uav_aoi_planner::msg::dds_::ClusterReport_"):
+    header: Header
+    cluster_id: uint32
+    position: Point
+    node_count: uint32
+    action: uint8
+
+
+@dataclass
+class Waypoint(IdlStruct, typename="uav_aoi_planner::msg::dds_::Waypoint_"):
+    cluster_id: uint32
+    position: Point
+    hover_duration: Duration
+    time_from_start: Duration
+    node_count: uint32
+
+
+@dataclass
+class Plan(IdlStruct, typename="uav_aoi_planner::msg::dds_::Plan_"):
+    header: Header
+    plan_seq: uint32
+    status: uint8
+    strategy: str
+    start: Point
+    waypoints: sequence[Waypoint]
+    total_aoi: float64
+    oldest_aoi: float64
+    mission_time: float64
+    energy: float64
+    planning_time: Duration
+
+
+HEADS = {3: (1000.0, 0.0, 10), 8: (1000.0, 1000.0, 20), 5: (0.0, 1000.0, 30)}
+
+
+def check(condition, message):
+    if not condition:
+        print(f"FAIL: {message}", file=sys.stderr)
+        sys.exit(1)
+    print(f"ok: {message}")
+
+
+def exchange_with_cyclone():
+    participant = DomainParticipant(0)
+    report_qos = Qos(
+        Policy.Reliability.Reliable(duration(seconds=1)),
+        Policy.Durability.Volatile,
+        Policy.History.KeepLast(10),
+    )
+    plan_qos = Qos(
+        Policy.Reliability.Reliable(duration(seconds=1)),
+        Policy.Durability.TransientLocal,
+        Policy.History.KeepLast(1),
+    )
+    writer = DataWriter(participant, Topic(participant, "rt/uav/cluster_reports", ClusterReport), report_qos)
+    reader = DataReader(participant, Topic(participant, "rt/uav/plan", Plan), plan_qos)
+    deadline = time.time() + 30
+    plan = None
+    while time.time() < deadline:
+        for cluster_id, (x, y, n) in HEADS.items():
+            writer.write(ClusterReport(Header(Time(0, 0), "map"), cluster_id, Point(x, y, 0.0), n, 0))
+        time.sleep(0.5)
+        for sample in reader.take(N=10):
+            plan = sample
+        if plan is not None and len(plan.waypoints) == len(HEADS):
+            break
+    check(plan is not None and len(plan.waypoints) == len(HEADS), "Cyclone DDS receives a plan for its reports")
+    check(plan.status == 0 and plan.strategy == "exact", "plan status OK from strategy exact")
+    check(sorted(w.cluster_id for w in plan.waypoints) == sorted(HEADS), "every cluster exactly once")
+    check([w.node_count for w in plan.waypoints] == [HEADS[w.cluster_id][2] for w in plan.waypoints],
+          "node counts carried byte-exact")
+    check([w.cluster_id for w in plan.waypoints] == [3, 8, 5], "the optimum of the spec's worked example")
+    check(abs(plan.total_aoi - 6021.5404) < 1e-3, f"total AoI {plan.total_aoi:.4f} s (spec: 6021.53)")
+    check(plan.header.frame_id == "map" and plan.start.z == 100.0, "header frame and flight height")
+    return plan.plan_seq
+
+
+def check_recording(binary, log_dir):
+    files = glob.glob(os.path.join(log_dir, "*", "*.mcap"))
+    check(len(files) == 1, f"one recording file: {files}")
+    folder = os.path.dirname(files[0])
+    check(os.path.exists(os.path.join(folder, "metadata.yaml")), "metadata.yaml beside it")
+
+    from mcap_ros2.reader import read_ros2_messages
+    decoded = {}
+    for message in read_ros2_messages(files[0]):
+        decoded.setdefault(message.channel.topic, []).append(message.ros_msg)
+    check(len(decoded.get("/uav/cluster_reports", [])) >= len(HEADS), "mcap-ros2-support decodes the reports")
+    plans = decoded.get("/uav/plan", [])
+    check(plans and len(plans[-1].waypoints) == len(HEADS), "mcap-ros2-support decodes the plans")
+
+    from pathlib import Path
+    from rosbags.highlevel import AnyReader
+    with AnyReader([Path(folder)]) as reader:
+        topics = {c.topic: c.msgtype for c in reader.connections}
+        check(topics.get("/uav/plan") == "uav_aoi_planner/msg/Plan", f"rosbags sees the topics: {topics}")
+        count = 0
+        for connection, _, raw in reader.messages():
+            msg = reader.deserialize(raw, connection.msgtype)
+            count += 1
+            if connection.topic == "/uav/plan":
+                last_plan = msg
+        check(count >= len(HEADS) + 1 and len(last_plan.waypoints) == len(HEADS), "rosbags decodes every message")
+
+    replay = subprocess.run([binary, "replay", files[0]], capture_output=True, text=True)
+    print(replay.stdout.strip())
+    check(replay.returncode == 0, "replay of the node's own recording passes")
+
+
+def main():
+    binary = sys.argv[1] if len(sys.argv) > 1 else "target/release/uav-aoi-planner"
+    with tempfile.TemporaryDirectory() as log_dir:
+        node = subprocess.Popen(
+            [binary, "node", "--ros-args", "-p", f"log_dir:={log_dir}", "-p", "strategy:=exact",
+             "-p", "replan_debounce_ms:=50"],
+            env=dict(os.environ, ROS_LOCALHOST_ONLY="1"),
+        )
+        try:
+            exchange_with_cyclone()
+        finally:
+            node.send_signal(signal.SIGINT)
+            code = node.wait(timeout=20)
+        check(code == 0, "the node exits cleanly on SIGINT")
+        check_recording(binary, log_dir)
+    print("interop: all checks passed")
+
+
+main()
