@@ -1,17 +1,72 @@
-//! `ros2msg` schema texts for the MCAP log: each type's definition followed by the definitions
-//! of every type it uses, the way rosbag2 writes them.
+//! `ros2msg` definitions of every message type the node records: each schema is the type's own
+//! definition followed by the definitions of every type it uses, the way rosbag2 writes them.
+//! The Rust types in `ros::messages` are checked against these texts (and `msg/*.msg`) by tests.
 
 /// The separator rosbag2 puts before each dependency's definition.
 const SEPARATOR: &str =
     "================================================================================\n";
 
-const HEADER: &str = "builtin_interfaces/Time stamp\nstring frame_id\n";
-const TIME: &str = "int32 sec\nuint32 nanosec\n";
-const DURATION: &str = "int32 sec\nuint32 nanosec\n";
-const POINT: &str = "float64 x\nfloat64 y\nfloat64 z\n";
+pub const TIME: (&str, &str) = ("builtin_interfaces/Time", "int32 sec\nuint32 nanosec\n");
+pub const DURATION: (&str, &str) = ("builtin_interfaces/Duration", "int32 sec\nuint32 nanosec\n");
+pub const HEADER: (&str, &str) = (
+    "std_msgs/Header",
+    "builtin_interfaces/Time stamp\nstring frame_id\n",
+);
+pub const POINT: (&str, &str) = ("geometry_msgs/Point", "float64 x\nfloat64 y\nfloat64 z\n");
+pub const QUATERNION: (&str, &str) = (
+    "geometry_msgs/Quaternion",
+    "float64 x\nfloat64 y\nfloat64 z\nfloat64 w\n",
+);
+pub const POSE: (&str, &str) = (
+    "geometry_msgs/Pose",
+    "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n",
+);
+pub const POSE_STAMPED: (&str, &str) = (
+    "geometry_msgs/PoseStamped",
+    "std_msgs/Header header\ngeometry_msgs/Pose pose\n",
+);
+pub const PATH: (&str, &str) = (
+    "nav_msgs/Path",
+    "std_msgs/Header header\ngeometry_msgs/PoseStamped[] poses\n",
+);
+pub const VECTOR3: (&str, &str) = ("geometry_msgs/Vector3", "float64 x\nfloat64 y\nfloat64 z\n");
+pub const COLOR_RGBA: (&str, &str) = (
+    "std_msgs/ColorRGBA",
+    "float32 r\nfloat32 g\nfloat32 b\nfloat32 a\n",
+);
+pub const COMPRESSED_IMAGE: (&str, &str) = (
+    "sensor_msgs/CompressedImage",
+    "std_msgs/Header header\nstring format\nuint8[] data\n",
+);
+pub const UV_COORDINATE: (&str, &str) =
+    ("visualization_msgs/UVCoordinate", "float32 u\nfloat32 v\n");
+pub const MESH_FILE: (&str, &str) = (
+    "visualization_msgs/MeshFile",
+    "string filename\nuint8[] data\n",
+);
+/// As of ROS 2 Iron and Jazzy.
+pub const MARKER: (&str, &str) = (
+    "visualization_msgs/Marker",
+    "std_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\n\
+     geometry_msgs/Pose pose\ngeometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\n\
+     builtin_interfaces/Duration lifetime\nbool frame_locked\ngeometry_msgs/Point[] points\n\
+     std_msgs/ColorRGBA[] colors\nstring texture_resource\nsensor_msgs/CompressedImage texture\n\
+     UVCoordinate[] uv_coordinates\nstring text\nstring mesh_resource\nMeshFile mesh_file\n\
+     bool mesh_use_embedded_materials\n",
+);
+pub const MARKER_ARRAY: (&str, &str) = ("visualization_msgs/MarkerArray", "Marker[] markers\n");
+pub const CLUSTER_REPORT: (&str, &str) = (
+    "uav_aoi_planner/ClusterReport",
+    include_str!("../../msg/ClusterReport.msg"),
+);
+pub const WAYPOINT: (&str, &str) = (
+    "uav_aoi_planner/Waypoint",
+    include_str!("../../msg/Waypoint.msg"),
+);
+pub const PLAN: (&str, &str) = ("uav_aoi_planner/Plan", include_str!("../../msg/Plan.msg"));
 
-fn with_dependencies(main: &str, dependencies: &[(&str, &str)]) -> String {
-    let mut text = main.to_owned();
+fn with_dependencies(main: (&str, &str), dependencies: &[(&str, &str)]) -> String {
+    let mut text = main.1.to_owned();
     for (name, definition) in dependencies {
         text.push_str(SEPARATOR);
         text.push_str(&format!("MSG: {name}\n"));
@@ -20,31 +75,34 @@ fn with_dependencies(main: &str, dependencies: &[(&str, &str)]) -> String {
     text
 }
 
-/// `uav_aoi_planner/msg/ClusterReport` with its dependencies.
 pub fn cluster_report() -> String {
-    with_dependencies(
-        include_str!("../../msg/ClusterReport.msg"),
-        &[
-            ("std_msgs/Header", HEADER),
-            ("builtin_interfaces/Time", TIME),
-            ("geometry_msgs/Point", POINT),
-        ],
-    )
+    with_dependencies(CLUSTER_REPORT, &[HEADER, TIME, POINT])
 }
 
-/// `uav_aoi_planner/msg/Plan` with its dependencies.
 pub fn plan() -> String {
+    with_dependencies(PLAN, &[HEADER, TIME, POINT, WAYPOINT, DURATION])
+}
+
+pub fn path() -> String {
+    with_dependencies(PATH, &[HEADER, TIME, POSE_STAMPED, POSE, POINT, QUATERNION])
+}
+
+pub fn marker_array() -> String {
     with_dependencies(
-        include_str!("../../msg/Plan.msg"),
+        MARKER_ARRAY,
         &[
-            ("std_msgs/Header", HEADER),
-            ("builtin_interfaces/Time", TIME),
-            ("geometry_msgs/Point", POINT),
-            (
-                "uav_aoi_planner/Waypoint",
-                include_str!("../../msg/Waypoint.msg"),
-            ),
-            ("builtin_interfaces/Duration", DURATION),
+            MARKER,
+            HEADER,
+            TIME,
+            POSE,
+            POINT,
+            QUATERNION,
+            VECTOR3,
+            COLOR_RGBA,
+            DURATION,
+            COMPRESSED_IMAGE,
+            UV_COORDINATE,
+            MESH_FILE,
         ],
     )
 }

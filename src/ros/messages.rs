@@ -150,6 +150,125 @@ impl Plan {
     }
 }
 
+/// `geometry_msgs/Quaternion`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Quaternion {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub w: f64,
+}
+
+impl Default for Quaternion {
+    /// The identity rotation.
+    fn default() -> Self {
+        Self {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }
+    }
+}
+
+/// `geometry_msgs/Pose`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    pub position: Point,
+    pub orientation: Quaternion,
+}
+
+/// `geometry_msgs/PoseStamped`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct PoseStamped {
+    pub header: Header,
+    pub pose: Pose,
+}
+
+/// `nav_msgs/Path`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Path {
+    pub header: Header,
+    pub poses: Vec<PoseStamped>,
+}
+
+/// `geometry_msgs/Vector3`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Vector3 {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+/// `std_msgs/ColorRGBA`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct ColorRgba {
+    pub r: f32,
+    pub g: f32,
+    pub b: f32,
+    pub a: f32,
+}
+
+/// `sensor_msgs/CompressedImage`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct CompressedImage {
+    pub header: Header,
+    pub format: String,
+    pub data: Vec<u8>,
+}
+
+/// `visualization_msgs/UVCoordinate`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct UvCoordinate {
+    pub u: f32,
+    pub v: f32,
+}
+
+/// `visualization_msgs/MeshFile`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct MeshFile {
+    pub filename: String,
+    pub data: Vec<u8>,
+}
+
+/// `visualization_msgs/Marker` as of ROS 2 Iron/Jazzy (the distribution ros2-client targets).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Marker {
+    pub header: Header,
+    pub ns: String,
+    pub id: i32,
+    pub r#type: i32,
+    pub action: i32,
+    pub pose: Pose,
+    pub scale: Vector3,
+    pub color: ColorRgba,
+    pub lifetime: Duration,
+    pub frame_locked: bool,
+    pub points: Vec<Point>,
+    pub colors: Vec<ColorRgba>,
+    pub texture_resource: String,
+    pub texture: CompressedImage,
+    pub uv_coordinates: Vec<UvCoordinate>,
+    pub text: String,
+    pub mesh_resource: String,
+    pub mesh_file: MeshFile,
+    pub mesh_use_embedded_materials: bool,
+}
+
+impl Marker {
+    pub const LINE_STRIP: i32 = 4;
+    pub const CYLINDER: i32 = 3;
+    pub const SPHERE_LIST: i32 = 7;
+    pub const ADD: i32 = 0;
+    pub const DELETEALL: i32 = 3;
+}
+
+/// `visualization_msgs/MarkerArray`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct MarkerArray {
+    pub markers: Vec<Marker>,
+}
+
 /// `std_srvs/Trigger` request: empty, so CDR carries ROS's one-byte placeholder.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct TriggerRequest {
@@ -167,15 +286,17 @@ impl ros2_client::Message for ClusterReport {}
 impl ros2_client::Message for Plan {}
 impl ros2_client::Message for TriggerRequest {}
 impl ros2_client::Message for TriggerResponse {}
+impl ros2_client::Message for Path {}
+impl ros2_client::Message for MarkerArray {}
 
 #[cfg(test)]
 mod tests {
     use std::collections::BTreeMap;
-    use std::path::Path;
 
     use serde_reflection::{ContainerFormat, Format, Named, Samples, Tracer, TracerConfig};
 
     use super::*;
+    use crate::logging::schemas;
 
     /// A `.msg` file: fields as (name, type) in order, constants as (name, type, value).
     struct MsgFile {
@@ -204,24 +325,49 @@ mod tests {
         MsgFile { fields, constants }
     }
 
-    /// The `.msg` spelling of a traced serde format.
+    /// The `.msg` spelling of a traced serde format, with package-qualified type names.
     fn msg_type(format: &Format) -> String {
         match format {
+            Format::Bool => "bool".into(),
             Format::U8 => "uint8".into(),
             Format::U32 => "uint32".into(),
             Format::I32 => "int32".into(),
+            Format::F32 => "float32".into(),
             Format::F64 => "float64".into(),
             Format::Str => "string".into(),
             Format::Seq(inner) => format!("{}[]", msg_type(inner)),
-            Format::TypeName(name) => match name.as_str() {
-                "Header" => "std_msgs/Header".into(),
-                "Point" => "geometry_msgs/Point".into(),
-                "Time" => "builtin_interfaces/Time".into(),
-                "Duration" => "builtin_interfaces/Duration".into(),
-                own => own.to_owned(),
-            },
+            Format::TypeName(name) => ros_name(name).to_owned(),
             other => panic!("no .msg type for {other:?}"),
         }
+    }
+
+    /// The ROS type of each Rust message type.
+    fn ros_name(rust_name: &str) -> &'static str {
+        let definitions = [
+            ("Time", schemas::TIME),
+            ("Duration", schemas::DURATION),
+            ("Header", schemas::HEADER),
+            ("Point", schemas::POINT),
+            ("Quaternion", schemas::QUATERNION),
+            ("Pose", schemas::POSE),
+            ("PoseStamped", schemas::POSE_STAMPED),
+            ("Path", schemas::PATH),
+            ("Vector3", schemas::VECTOR3),
+            ("ColorRgba", schemas::COLOR_RGBA),
+            ("CompressedImage", schemas::COMPRESSED_IMAGE),
+            ("UvCoordinate", schemas::UV_COORDINATE),
+            ("MeshFile", schemas::MESH_FILE),
+            ("Marker", schemas::MARKER),
+            ("MarkerArray", schemas::MARKER_ARRAY),
+            ("ClusterReport", schemas::CLUSTER_REPORT),
+            ("Waypoint", schemas::WAYPOINT),
+            ("Plan", schemas::PLAN),
+        ];
+        definitions
+            .iter()
+            .find(|(rust, _)| *rust == rust_name)
+            .map(|(_, (ros, _))| *ros)
+            .unwrap_or_else(|| panic!("no ROS type for {rust_name}"))
     }
 
     fn traced() -> BTreeMap<String, ContainerFormat> {
@@ -229,6 +375,8 @@ mod tests {
         let samples = Samples::new();
         tracer.trace_type::<ClusterReport>(&samples).unwrap();
         tracer.trace_type::<Plan>(&samples).unwrap();
+        tracer.trace_type::<Path>(&samples).unwrap();
+        tracer.trace_type::<MarkerArray>(&samples).unwrap();
         tracer.registry().unwrap()
     }
 
@@ -245,10 +393,67 @@ mod tests {
         }
     }
 
+    /// The fields of a definition in package `package`, with relative type names qualified.
+    fn qualified_fields(definition: &str, package: &str) -> Vec<(String, String)> {
+        const PRIMITIVES: [&str; 7] = [
+            "bool", "uint8", "uint32", "int32", "float32", "float64", "string",
+        ];
+        parse_msg(definition)
+            .fields
+            .into_iter()
+            .map(|(name, field_type)| {
+                let base = field_type.trim_end_matches("[]");
+                let qualified = if PRIMITIVES.contains(&base) || base.contains('/') {
+                    field_type
+                } else {
+                    format!("{package}/{field_type}")
+                };
+                (name, qualified)
+            })
+            .collect()
+    }
+
     #[test]
-    fn rust_types_match_the_msg_files() {
+    fn rust_types_match_their_definitions() {
         let registry = traced();
-        let msg_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("msg");
+        for rust_name in registry.keys() {
+            let ros = ros_name(rust_name);
+            let (_, definition) = [
+                schemas::TIME,
+                schemas::DURATION,
+                schemas::HEADER,
+                schemas::POINT,
+                schemas::QUATERNION,
+                schemas::POSE,
+                schemas::POSE_STAMPED,
+                schemas::PATH,
+                schemas::VECTOR3,
+                schemas::COLOR_RGBA,
+                schemas::COMPRESSED_IMAGE,
+                schemas::UV_COORDINATE,
+                schemas::MESH_FILE,
+                schemas::MARKER,
+                schemas::MARKER_ARRAY,
+                schemas::CLUSTER_REPORT,
+                schemas::WAYPOINT,
+                schemas::PLAN,
+            ]
+            .into_iter()
+            .find(|(name, _)| *name == ros)
+            .unwrap();
+            let package = ros.split('/').next().unwrap();
+            assert_eq!(
+                fields_of(&registry, rust_name),
+                qualified_fields(definition, package),
+                "{ros}"
+            );
+        }
+    }
+
+    #[test]
+    fn own_types_match_the_msg_files() {
+        let registry = traced();
+        let msg_dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("msg");
         let constants_in_rust: BTreeMap<&str, u8> = [
             ("ACTION_UPSERT", ClusterReport::ACTION_UPSERT),
             ("ACTION_REMOVE", ClusterReport::ACTION_REMOVE),
@@ -260,8 +465,12 @@ mod tests {
         .collect();
         for name in ["ClusterReport", "Waypoint", "Plan"] {
             let text = std::fs::read_to_string(msg_dir.join(format!("{name}.msg"))).unwrap();
-            let MsgFile { fields, constants } = parse_msg(&text);
-            assert_eq!(fields_of(&registry, name), fields, "{name}.msg");
+            assert_eq!(
+                fields_of(&registry, name),
+                qualified_fields(&text, "uav_aoi_planner"),
+                "{name}.msg"
+            );
+            let MsgFile { constants, .. } = parse_msg(&text);
             for (constant, constant_type, value) in constants {
                 assert_eq!(constant_type, "uint8");
                 assert_eq!(
@@ -271,28 +480,6 @@ mod tests {
                 );
             }
         }
-    }
-
-    #[test]
-    fn standard_types_have_their_ros_fields() {
-        let registry = traced();
-        let expect = |name: &str, fields: &[(&str, &str)]| {
-            let wanted: Vec<(String, String)> = fields
-                .iter()
-                .map(|(n, t)| ((*n).to_owned(), (*t).to_owned()))
-                .collect();
-            assert_eq!(fields_of(&registry, name), wanted, "{name}");
-        };
-        expect(
-            "Header",
-            &[("stamp", "builtin_interfaces/Time"), ("frame_id", "string")],
-        );
-        expect("Time", &[("sec", "int32"), ("nanosec", "uint32")]);
-        expect("Duration", &[("sec", "int32"), ("nanosec", "uint32")]);
-        expect(
-            "Point",
-            &[("x", "float64"), ("y", "float64"), ("z", "float64")],
-        );
     }
 
     #[test]

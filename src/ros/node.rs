@@ -22,11 +22,14 @@ use rustdds::DomainParticipantBuilder;
 use super::args::RosArgs;
 use super::cluster_set::ClusterSet;
 use super::messages::{
-    ClusterReport, Header, Plan as PlanMessage, Time, TriggerRequest, TriggerResponse,
+    ClusterReport, Header, MarkerArray, Path as PathMessage, Plan as PlanMessage, Time,
+    TriggerRequest, TriggerResponse,
 };
+use super::visualization;
 use crate::instance::{Instance, PlanarPoint};
 use crate::logging::recorder::{cdr_bytes, offered_qos_yaml, Recorder, RecorderError, TopicSpec};
 use crate::logging::schemas;
+use crate::model::channel::Channel;
 use crate::params::{Params, NODE_NAME};
 use crate::plan::Planner;
 use crate::progress::Progress;
@@ -212,6 +215,62 @@ fn trigger_server(
 /// Indices of the recorded topics in `open_recorder`'s specs.
 const REPORTS_TOPIC: usize = 0;
 const PLAN_TOPIC: usize = 1;
+const PATH_TOPIC: usize = 2;
+const MARKERS_TOPIC: usize = 3;
+
+struct Publishers {
+    plan: ros2_client::Publisher<PlanMessage>,
+    path: ros2_client::Publisher<PathMessage>,
+    markers: ros2_client::Publisher<MarkerArray>,
+}
+
+/// The three messages that announce one plan.
+struct Outputs {
+    plan: PlanMessage,
+    path: PathMessage,
+    markers: MarkerArray,
+}
+
+impl Outputs {
+    fn of(job: &Job, plan: &crate::plan::Plan, plan_seq: u32) -> Self {
+        let header = Header {
+            stamp: Time::now(),
+            frame_id: job.params.frame_id.clone(),
+        };
+        let hover_radius_m = Channel::new(&job.params).hover_radius_m();
+        Self {
+            plan: PlanMessage::from_plan(plan, header.clone(), plan_seq),
+            path: visualization::path(plan, &header),
+            markers: visualization::markers(plan, &job.instance, hover_radius_m, &header),
+        }
+    }
+
+    /// Records the plan's inputs and the three messages, then makes them durable.
+    fn record(&self, recorder: &mut Recorder, job: &Job) -> Result<(), RecorderError> {
+        let time_ns = now_ns();
+        recorder.record_plan_input(self.plan.plan_seq, &job.instance, &job.params)?;
+        recorder.record(PLAN_TOPIC, time_ns, &cdr_bytes(&self.plan)?)?;
+        recorder.record(PATH_TOPIC, time_ns, &cdr_bytes(&self.path)?)?;
+        recorder.record(MARKERS_TOPIC, time_ns, &cdr_bytes(&self.markers)?)?;
+        recorder.checkpoint()
+    }
+
+    fn publish(self, publishers: &Publishers) -> Result<(), String> {
+        publishers
+            .path
+            .publish(self.path)
+            .map_err(|e| format!("plan_path: {e:?}"))?;
+        publishers
+            .markers
+            .publish(self.markers)
+            .map_err(|e| format!("plan_markers: {e:?}"))?;
+        publishers
+            .plan
+            .publish(self.plan)
+            .map_err(|e| format!("plan: {e:?}"))?;
+        Ok(())
+    }
+}
 
 fn now_ns() -> u64 {
     std::time::SystemTime::now()
@@ -232,6 +291,18 @@ fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Recorder, NodeErr
             name: format!("{namespace}/plan"),
             type_name: "uav_aoi_planner/msg/Plan".into(),
             schema: schemas::plan(),
+            offered_qos: offered_qos_yaml(1, true),
+        },
+        TopicSpec {
+            name: format!("{namespace}/plan_path"),
+            type_name: "nav_msgs/msg/Path".into(),
+            schema: schemas::path(),
+            offered_qos: offered_qos_yaml(1, true),
+        },
+        TopicSpec {
+            name: format!("{namespace}/plan_markers"),
+            type_name: "visualization_msgs/msg/MarkerArray".into(),
+            schema: schemas::marker_array(),
             offered_qos: offered_qos_yaml(1, true),
         },
     ];
@@ -306,16 +377,30 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
     let reports = node
         .create_subscription::<ClusterReport>(&reports_topic, Some(reports_qos))
         .map_err(dds_error)?;
-    let plan_topic = node
-        .create_topic(
-            &relative("plan")?,
-            MessageTypeName::new("uav_aoi_planner", "Plan"),
-            &latched_qos,
-        )
-        .map_err(dds_error)?;
-    let plan_publisher = node
-        .create_publisher::<PlanMessage>(&plan_topic, Some(latched_qos))
-        .map_err(dds_error)?;
+    let latched_topic = |base: &str, package: &str, type_name: &str| {
+        let topic = node
+            .create_topic(
+                &relative(base)?,
+                MessageTypeName::new(package, type_name),
+                &latched_qos,
+            )
+            .map_err(dds_error)?;
+        Ok::<_, NodeError>(topic)
+    };
+    let plan_topic = latched_topic("plan", "uav_aoi_planner", "Plan")?;
+    let path_topic = latched_topic("plan_path", "nav_msgs", "Path")?;
+    let markers_topic = latched_topic("plan_markers", "visualization_msgs", "MarkerArray")?;
+    let publishers = Publishers {
+        plan: node
+            .create_publisher(&plan_topic, Some(latched_qos.clone()))
+            .map_err(dds_error)?,
+        path: node
+            .create_publisher(&path_topic, Some(latched_qos.clone()))
+            .map_err(dds_error)?,
+        markers: node
+            .create_publisher(&markers_topic, Some(latched_qos))
+            .map_err(dds_error)?,
+    };
 
     let private_namespace = format!(
         "{}/{}",
@@ -414,27 +499,14 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
             match result {
                 Ok(plan) => {
                     plan_seq = plan_seq.wrapping_add(1);
-                    let header = Header {
-                        stamp: Time::now(),
-                        frame_id: job.params.frame_id.clone(),
-                    };
-                    let message = PlanMessage::from_plan(&plan, header, plan_seq);
+                    let outputs = Outputs::of(&job, &plan, plan_seq);
                     if let Some(recorder) = recorder.as_mut() {
-                        let recorded = recorder
-                            .record_plan_input(plan_seq, &job.instance, &job.params)
-                            .and_then(|()| cdr_bytes(&message))
-                            .and_then(|cdr| recorder.record(PLAN_TOPIC, now_ns(), &cdr))
-                            .and_then(|()| recorder.checkpoint());
-                        if let Err(e) = recorded {
+                        if let Err(e) = outputs.record(recorder, &job) {
                             rosout!(node, LogLevel::Error, "cannot record plan {plan_seq}: {e}");
                         }
                     }
-                    if let Err(e) = plan_publisher.publish(message) {
-                        rosout!(
-                            node,
-                            LogLevel::Error,
-                            "cannot publish plan {plan_seq}: {e:?}"
-                        );
+                    if let Err(e) = outputs.publish(&publishers) {
+                        rosout!(node, LogLevel::Error, "cannot publish plan {plan_seq}: {e}");
                     }
                 }
                 Err(e) => rosout!(node, LogLevel::Error, "planning failed: {e}"),

@@ -107,6 +107,32 @@ class Plan(IdlStruct, typename="uav_aoi_planner::msg::dds_::Plan_"):
     planning_time: Duration
 
 
+@dataclass
+class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+    x: float64
+    y: float64
+    z: float64
+    w: float64
+
+
+@dataclass
+class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
+    position: Point
+    orientation: Quaternion
+
+
+@dataclass
+class PoseStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"):
+    header: Header
+    pose: Pose
+
+
+@dataclass
+class Path(IdlStruct, typename="nav_msgs::msg::dds_::Path_"):
+    header: Header
+    poses: sequence[PoseStamped]
+
+
 HEADS = {3: (1000.0, 0.0, 10), 8: (1000.0, 1000.0, 20), 5: (0.0, 1000.0, 30)}
 
 
@@ -131,6 +157,7 @@ def exchange_with_cyclone():
     )
     writer = DataWriter(participant, Topic(participant, "rt/uav/cluster_reports", ClusterReport), report_qos)
     reader = DataReader(participant, Topic(participant, "rt/uav/plan", Plan), plan_qos)
+    path_reader = DataReader(participant, Topic(participant, "rt/uav/plan_path", Path), plan_qos)
     deadline = time.time() + 30
     plan = None
     while time.time() < deadline:
@@ -149,6 +176,13 @@ def exchange_with_cyclone():
     check([w.cluster_id for w in plan.waypoints] == [3, 8, 5], "the optimum of the spec's worked example")
     check(abs(plan.total_aoi - 6021.5404) < 1e-3, f"total AoI {plan.total_aoi:.4f} s (spec: 6021.53)")
     check(plan.header.frame_id == "map" and plan.start.z == 100.0, "header frame and flight height")
+    path = None
+    while time.time() < deadline and (path is None or len(path.poses) != len(HEADS) + 2):
+        for sample in path_reader.take(N=10):
+            path = sample
+        time.sleep(0.05)
+    check(path is not None and [p.pose.position.x for p in path.poses[1:-1]] == [w.position.x for w in plan.waypoints],
+          "nav_msgs/Path on plan_path follows the plan")
     return plan.plan_seq
 
 
@@ -177,7 +211,10 @@ def check_recording(binary, log_dir):
             count += 1
             if connection.topic == "/uav/plan":
                 last_plan = msg
+            if connection.topic == "/uav/plan_markers":
+                last_markers = msg
         check(count >= len(HEADS) + 1 and len(last_plan.waypoints) == len(HEADS), "rosbags decodes every message")
+        check(len(last_markers.markers) == 1 + len(HEADS) + 2, "markers: clear, one disk per cluster, points, route")
 
     replay = subprocess.run([binary, "replay", files[0]], capture_output=True, text=True)
     print(replay.stdout.strip())
