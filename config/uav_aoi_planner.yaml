@@ -56,6 +56,7 @@ uav_aoi_planner:
     # --- ROS 2 node (the CLI ignores these) ---
     frame_id: "map"                 # frame of cluster reports and plans; "" in a report means this
     replan_debounce_ms: 200         # gather a burst of reports this long before planning
+    max_clusters: 1000              # reports of further new clusters are dropped (bounded memory)
     log_enabled: true               # record every input and output to MCAP
     log_dir: "uav_aoi_logs"         # one recording folder per run is created in here
     log_max_file_mib: 256           # start a new MCAP file of the recording at this size

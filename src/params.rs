@@ -112,6 +112,9 @@ pub struct Params {
     pub frame_id: String,
     /// After a change of the cluster set, wait this long for more reports before planning (ms).
     pub replan_debounce_ms: u64,
+    /// The most clusters the node keeps; reports of further new clusters are dropped, so that
+    /// a flood of ids cannot exhaust memory.
+    pub max_clusters: u32,
     /// Whether the node records its inputs and outputs to MCAP.
     pub log_enabled: bool,
     /// Folder that receives one MCAP recording folder per run.
@@ -165,6 +168,7 @@ impl Default for Params {
             ls_max_stall: 300,
             frame_id: "map".to_owned(),
             replan_debounce_ms: 200,
+            max_clusters: 1000,
             log_enabled: true,
             log_dir: "uav_aoi_logs".to_owned(),
             log_max_file_mib: 256,
@@ -392,6 +396,12 @@ impl Params {
             self.replan_debounce_ms,
             self.replan_debounce_ms <= 60_000,
             "must be <= 60000",
+        )?;
+        check(
+            "max_clusters",
+            self.max_clusters,
+            self.max_clusters >= 1,
+            "must be >= 1",
         )?;
         check(
             "log_max_file_mib",

@@ -8,12 +8,17 @@ use std::time::{Duration, Instant};
 
 use nalgebra::Point2;
 use ros2_client::qos::{Durability, History, WhenFull};
-use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, QosProfile};
+use ros2_client::{
+    Context, MessageTypeName, Name, NodeName, NodeOptions, QosProfile, ServiceMapping,
+    ServiceTypeName,
+};
 use uav_aoi_planner::evaluation::{evaluate, Visit};
 use uav_aoi_planner::instance::{Instance, PlanarPoint};
-use uav_aoi_planner::logging::replay;
+use uav_aoi_planner::logging::{recover, replay};
 use uav_aoi_planner::model::Problem;
-use uav_aoi_planner::ros::messages::{ClusterReport, Header, Plan, Point};
+use uav_aoi_planner::ros::messages::{
+    ClusterReport, Header, Plan, Point, TriggerRequest, TriggerResponse,
+};
 use uav_aoi_planner::ros::node::{self, NodeSetup};
 use uav_aoi_planner::Params;
 
@@ -46,57 +51,18 @@ fn recorded_file(log_dir: &std::path::Path) -> std::path::PathBuf {
 /// A copy of `source` in which every logged plan input has its first cluster moved 300 m, so
 /// that replaying it must give other plans.
 fn tampered_copy(source: &std::path::Path, target: &std::path::Path) {
-    use mcap::records::Record;
-    let bytes = std::fs::read(source).unwrap();
-    let mut writer = mcap::WriteOptions::new()
-        .profile("ros2")
-        .create(std::io::BufWriter::new(
-            std::fs::File::create(target).unwrap(),
-        ))
-        .unwrap();
-    let mut schemas = std::collections::HashMap::new();
-    let mut channels = std::collections::HashMap::new();
-    for record in mcap::read::ChunkFlattener::new(&bytes).unwrap() {
-        match record.unwrap() {
-            Record::Schema { header, data } => {
-                let id = writer
-                    .add_schema(&header.name, &header.encoding, &data)
-                    .unwrap();
-                schemas.insert(header.id, id);
+    recover::copy_recording(source, target, |metadata| {
+        if metadata.name == "uav_aoi_planner/plan_input" {
+            let mut instance: Instance =
+                serde_json::from_str(&metadata.metadata["instance"]).unwrap();
+            if let Some(first) = instance.clusters.first_mut() {
+                first.x += 300.0;
             }
-            Record::Channel(channel) => {
-                let id = writer
-                    .add_channel(
-                        schemas[&channel.schema_id],
-                        &channel.topic,
-                        &channel.message_encoding,
-                        &channel.metadata,
-                    )
-                    .unwrap();
-                channels.insert(channel.id, id);
-            }
-            Record::Message { header, data } => {
-                let header = mcap::records::MessageHeader {
-                    channel_id: channels[&header.channel_id],
-                    ..header
-                };
-                writer.write_to_known_channel(&header, &data).unwrap();
-            }
-            Record::Metadata(mut metadata) if metadata.name == "uav_aoi_planner/plan_input" => {
-                let mut instance: Instance =
-                    serde_json::from_str(&metadata.metadata["instance"]).unwrap();
-                if let Some(first) = instance.clusters.first_mut() {
-                    first.x += 300.0;
-                }
-                metadata
-                    .metadata
-                    .insert("instance".into(), serde_json::to_string(&instance).unwrap());
-                writer.write_metadata(&metadata).unwrap();
-            }
-            _ => {}
+            let edited = serde_json::to_string(&instance).unwrap();
+            metadata.metadata.insert("instance".into(), edited);
         }
-    }
-    writer.finish().unwrap();
+    })
+    .unwrap();
 }
 
 struct Peer {
@@ -311,4 +277,185 @@ fn reports_in_plans_out() {
     std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
     let err = replay::replay(&truncated).unwrap_err();
     assert!(err.to_string().contains("truncated or corrupt"), "{err}");
+}
+
+/// A node process, killed if the test ends before it does.
+struct NodeProcess(std::process::Child);
+
+impl Drop for NodeProcess {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn node_process(log_dir: &std::path::Path, strategy: &str) -> NodeProcess {
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_uav-aoi-planner"))
+        .args(["node", "--ros-args", "-p"])
+        .arg(format!("log_dir:={}", log_dir.display()))
+        .args([
+            "-p",
+            &format!("strategy:={strategy}"),
+            "-p",
+            "replan_debounce_ms:=20",
+        ])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    NodeProcess(child)
+}
+
+fn resident_kib(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    let line = status.lines().find(|l| l.starts_with("VmRSS:")).unwrap();
+    line.split_whitespace().nth(1).unwrap().parse().unwrap()
+}
+
+type Trigger = ros2_client::Client<TriggerRequest, TriggerResponse>;
+
+fn trigger_client(node: &mut ros2_client::Node, service: &str) -> Trigger {
+    let qos = QosProfile::publisher_default();
+    node.create_client(
+        ServiceMapping::Enhanced,
+        &Name::new("/uav/uav_aoi_planner", service).unwrap(),
+        &ServiceTypeName::new("std_srvs", "Trigger"),
+        qos.clone(),
+        qos,
+    )
+    .unwrap()
+}
+
+/// Calls a Trigger service, retrying until the server has been discovered.
+fn call(client: &Trigger) -> TriggerResponse {
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while Instant::now() < deadline {
+        let id = client.send_request(TriggerRequest::default()).unwrap();
+        let answered_by = Instant::now() + Duration::from_millis(500);
+        while Instant::now() < answered_by {
+            if let Ok(Some((reply_to, response))) = client.receive_response() {
+                if reply_to == id {
+                    return response;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+    panic!("no response from the service");
+}
+
+#[test]
+fn node_process_services_burst_and_crash_recovery() {
+    if !support::in_loopback_namespace("node_process_services_burst_and_crash_recovery") {
+        return;
+    }
+    let log_dir = tempfile::tempdir().unwrap();
+    let mut node = node_process(log_dir.path(), "ls");
+    let context = Context::new().unwrap();
+    let mut peer = Peer::new(&context, "/uav");
+    let clear = trigger_client(&mut peer.node, "clear");
+    let replan = trigger_client(&mut peer.node, "replan");
+    let spinner = peer.node.spinner().unwrap();
+    std::thread::spawn(move || smol::block_on(spinner.spin()));
+
+    // The services answer; an empty set plans to NO_CLUSTERS.
+    assert!(call(&replan).success);
+    let empty = peer.plan_where(&peer.plans, |p| p.status == Plan::STATUS_NO_CLUSTERS);
+
+    // A burst of 10 000 reports over 10 clusters: the newest report of each cluster wins, the
+    // node plans a handful of times, not 10 000, and its memory stays flat.
+    let before_kib = resident_kib(node.0.id());
+    let final_count = |id: u32| 5 + id;
+    for i in 0..10_000u32 {
+        let id = i % 10;
+        let count = if i >= 9_990 {
+            final_count(id)
+        } else {
+            1 + i % 29
+        };
+        let x = 300.0 * f64::from(id) + f64::from(i % 7);
+        peer.send(id, x, 1500.0, count, ClusterReport::ACTION_UPSERT);
+    }
+    let settled = peer.plan_where(&peer.plans, |p| {
+        p.waypoints.len() == 10
+            && p.waypoints
+                .iter()
+                .all(|w| w.node_count == final_count(w.cluster_id))
+    });
+    assert!(
+        settled.plan_seq - empty.plan_seq < 200,
+        "{} plans",
+        settled.plan_seq - empty.plan_seq
+    );
+    let growth_kib = resident_kib(node.0.id()).saturating_sub(before_kib);
+    assert!(
+        growth_kib < 64 * 1024,
+        "resident memory grew by {growth_kib} KiB"
+    );
+
+    // ~/clear empties the set.
+    let cleared = call(&clear);
+    assert!(
+        cleared.success && cleared.message.contains("10"),
+        "{cleared:?}"
+    );
+    let empty_again = peer.plan_where(&peer.plans, |p| {
+        p.status == Plan::STATUS_NO_CLUSTERS && p.plan_seq > settled.plan_seq
+    });
+    assert!(empty_again.waypoints.is_empty());
+
+    // kill -9: the recording up to the last plan survives, via `recover`.
+    node.0.kill().unwrap();
+    node.0.wait().unwrap();
+    let recording = recorded_file(log_dir.path());
+    let rescued = log_dir.path().join("rescued.mcap");
+    let recovered = recover::recover(&recording, &rescued).unwrap();
+    assert!(
+        recovered.messages > 0 && recovered.metadata_records >= 3,
+        "{recovered:?}"
+    );
+    let report = replay::replay(&rescued).unwrap();
+    assert!(
+        report.plans_checked >= 3 && report.differences.is_empty(),
+        "{report:?}"
+    );
+}
+
+#[test]
+fn node_process_stops_cleanly_on_sigterm() {
+    if !support::in_loopback_namespace("node_process_stops_cleanly_on_sigterm") {
+        return;
+    }
+    let log_dir = tempfile::tempdir().unwrap();
+    let mut node = node_process(log_dir.path(), "exact");
+    let context = Context::new().unwrap();
+    let peer = Peer::new(&context, "/uav");
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        peer.send(1, 800.0, 200.0, 10, ClusterReport::ACTION_UPSERT);
+        std::thread::sleep(Duration::from_millis(200));
+        if let Ok(Some((plan, _))) = peer.plans.take() {
+            if plan.waypoints.len() == 1 {
+                break;
+            }
+        }
+        assert!(Instant::now() < deadline, "no plan");
+    }
+    let status = std::process::Command::new("kill")
+        .args(["-TERM", &node.0.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let exit = node.0.wait().unwrap();
+    assert!(exit.success(), "exit status {exit:?}");
+    let recording = recorded_file(log_dir.path());
+    let bytes = std::fs::read(&recording).unwrap();
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("a finished file has a summary");
+    assert!(summary.stats.is_some_and(|s| s.message_count >= 2));
+    let report = replay::replay(&recording).unwrap();
+    assert!(
+        report.plans_checked >= 1 && report.differences.is_empty(),
+        "{report:?}"
+    );
 }

@@ -9,7 +9,7 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use uav_aoi_planner::benchmark::{self, BenchConfig};
 use uav_aoi_planner::instance::InstanceDistribution;
-use uav_aoi_planner::logging::replay;
+use uav_aoi_planner::logging::{recover, replay};
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::ros::args::RosArgs;
 use uav_aoi_planner::ros::node::{self, NodeSetup};
@@ -88,6 +88,9 @@ enum Command {
         /// An `.mcap` file of a recording folder.
         file: PathBuf,
     },
+    /// Rescue a recording cut short (kill -9, power loss): copy every record up to the last
+    /// complete chunk of IN into a new, finished MCAP file OUT.
+    Recover { input: PathBuf, output: PathBuf },
     /// Compare strategies on seeded test sets; appends to a CSV (resuming an earlier run) and
     /// prints a Markdown summary. Instance i of size M is `gen --clusters M --seed (SEED + i)`.
     Bench {
@@ -196,6 +199,20 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     ExitCode::from(EXIT_REPLAY_MISMATCH)
                 },
             )
+        }
+        Command::Recover { input, output } => {
+            let recovered = recover::recover(&input, &output)?;
+            println!(
+                "{}: {} messages and {} metadata records recovered{}",
+                output.display(),
+                recovered.messages,
+                recovered.metadata_records,
+                match &recovered.cut_short_by {
+                    Some(reason) => format!("; the input was cut short ({reason})"),
+                    None => "; the input was complete".to_owned(),
+                }
+            );
+            Ok(ExitCode::SUCCESS)
         }
         Command::Bench {
             clusters,

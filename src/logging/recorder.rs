@@ -35,6 +35,15 @@ pub enum RecorderError {
     Cdr(String),
 }
 
+/// How every MCAP file of the project is written: ROS 2 profile, zstd chunks, full summary.
+pub fn mcap_options() -> mcap::WriteOptions {
+    mcap::WriteOptions::new()
+        .profile("ros2")
+        .library(concat!("uav_aoi_planner ", env!("CARGO_PKG_VERSION")))
+        .compression(Some(mcap::Compression::Zstd))
+        .chunk_size(Some(CHUNK_BYTES))
+}
+
 /// One recorded topic.
 #[derive(Debug, Clone)]
 pub struct TopicSpec {
@@ -143,11 +152,7 @@ impl Recorder {
             path: path.clone(),
             source,
         })?;
-        let mut writer = mcap::WriteOptions::new()
-            .profile("ros2")
-            .library(concat!("uav_aoi_planner ", env!("CARGO_PKG_VERSION")))
-            .compression(Some(mcap::Compression::Zstd))
-            .chunk_size(Some(CHUNK_BYTES))
+        let mut writer = mcap_options()
             .create(BufWriter::new(file))
             .map_err(mcap_error)?;
         let mut channels = Vec::with_capacity(self.topics.len());

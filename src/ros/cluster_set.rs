@@ -19,6 +19,8 @@ pub enum ReportError {
     },
     #[error("cluster {id}: action {action} is neither UPSERT (0) nor REMOVE (1)")]
     Action { id: u32, action: u8 },
+    #[error("cluster {id}: the set already holds max_clusters = {limit} clusters")]
+    Full { id: u32, limit: usize },
 }
 
 /// Clusters by id; planning sees them in id order, so a set gives the same instance however
@@ -27,14 +29,17 @@ pub enum ReportError {
 pub struct ClusterSet {
     clusters: BTreeMap<u32, Cluster>,
     frame_id: String,
+    max_clusters: usize,
 }
 
 impl ClusterSet {
-    /// An empty set whose reports must be in `frame_id` (an empty frame_id is taken as it).
-    pub fn new(frame_id: &str) -> Self {
+    /// An empty set of at most `max_clusters` whose reports must be in `frame_id` (an empty
+    /// frame_id is taken as it).
+    pub fn new(frame_id: &str, max_clusters: usize) -> Self {
         Self {
             clusters: BTreeMap::new(),
             frame_id: frame_id.to_owned(),
+            max_clusters,
         }
     }
 
@@ -59,6 +64,12 @@ impl ClusterSet {
                 let count = report.node_count;
                 if count == 0 || count > MAX_NODE_COUNT {
                     return Err(ReportError::NodeCount { id, count });
+                }
+                if self.clusters.len() >= self.max_clusters && !self.clusters.contains_key(&id) {
+                    return Err(ReportError::Full {
+                        id,
+                        limit: self.max_clusters,
+                    });
                 }
                 let cluster = Cluster {
                     id,
@@ -119,7 +130,7 @@ mod tests {
 
     #[test]
     fn upsert_replace_and_remove() {
-        let mut set = ClusterSet::new("map");
+        let mut set = ClusterSet::new("map", 10);
         assert_eq!(set.apply(&report(4, 10.0, 5, UPSERT)), Ok(true));
         assert_eq!(set.apply(&report(2, 20.0, 5, UPSERT)), Ok(true));
         assert_eq!(
@@ -148,7 +159,7 @@ mod tests {
 
     #[test]
     fn bad_reports_change_nothing() {
-        let mut set = ClusterSet::new("map");
+        let mut set = ClusterSet::new("map", 10);
         set.apply(&report(1, 10.0, 5, UPSERT)).unwrap();
         let before = set.clone();
         let mut wrong_frame = report(1, 99.0, 5, UPSERT);
@@ -169,8 +180,21 @@ mod tests {
     }
 
     #[test]
+    fn a_full_set_takes_updates_but_no_new_clusters() {
+        let mut set = ClusterSet::new("map", 2);
+        set.apply(&report(1, 10.0, 5, UPSERT)).unwrap();
+        set.apply(&report(2, 10.0, 5, UPSERT)).unwrap();
+        assert!(matches!(
+            set.apply(&report(3, 10.0, 5, UPSERT)),
+            Err(ReportError::Full { .. })
+        ));
+        assert_eq!(set.apply(&report(2, 20.0, 5, UPSERT)), Ok(true));
+        assert_eq!(set.len(), 2);
+    }
+
+    #[test]
     fn empty_frame_means_the_planning_frame() {
-        let mut set = ClusterSet::new("map");
+        let mut set = ClusterSet::new("map", 10);
         let mut r = report(1, 10.0, 5, UPSERT);
         r.header.frame_id.clear();
         assert_eq!(set.apply(&r), Ok(true));

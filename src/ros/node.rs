@@ -443,8 +443,9 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
     } else {
         None
     };
-    let mut clusters = ClusterSet::new(&setup.params.frame_id);
-    let mut replan_due: Option<Instant> = None;
+    let mut clusters = ClusterSet::new(&setup.params.frame_id, setup.params.max_clusters as usize);
+    // Plan once at start-up, so that late joiners learn the (empty) state at once.
+    let mut replan_due = Some(Instant::now());
     let mut plan_seq: u32 = 0;
     while !shutdown.load(Ordering::SeqCst) {
         let current = params.lock().expect("params lock").clone();
