@@ -8,9 +8,12 @@ use std::time::{Duration, Instant};
 
 use nalgebra::Point2;
 use ros2_client::qos::{Durability, History, WhenFull};
+use ros2_client::rcl_interfaces::{
+    GetParametersRequest, GetParametersResponse, SetParametersRequest, SetParametersResponse,
+};
 use ros2_client::{
-    Context, MessageTypeName, Name, NodeName, NodeOptions, QosProfile, ServiceMapping,
-    ServiceTypeName,
+    Context, MessageTypeName, Name, NodeName, NodeOptions, Parameter, ParameterValue, QosProfile,
+    ServiceMapping, ServiceTypeName,
 };
 use uav_aoi_planner::evaluation::{evaluate, Visit};
 use uav_aoi_planner::instance::{Instance, PlanarPoint};
@@ -311,25 +314,37 @@ fn resident_kib(pid: u32) -> u64 {
     line.split_whitespace().nth(1).unwrap().parse().unwrap()
 }
 
-type Trigger = ros2_client::Client<TriggerRequest, TriggerResponse>;
-
-fn trigger_client(node: &mut ros2_client::Node, service: &str) -> Trigger {
+/// A client of the node's service `base` (in the node's private namespace) of type `type_name`.
+fn service_client<Req, Resp>(
+    node: &mut ros2_client::Node,
+    base: &str,
+    package: &str,
+    type_name: &str,
+) -> ros2_client::Client<Req, Resp>
+where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
     let qos = QosProfile::publisher_default();
     node.create_client(
         ServiceMapping::Enhanced,
-        &Name::new("/uav/uav_aoi_planner", service).unwrap(),
-        &ServiceTypeName::new("std_srvs", "Trigger"),
+        &Name::new("/uav/uav_aoi_planner", base).unwrap(),
+        &ServiceTypeName::new(package, type_name),
         qos.clone(),
         qos,
     )
     .unwrap()
 }
 
-/// Calls a Trigger service, retrying until the server has been discovered.
-fn call(client: &Trigger) -> TriggerResponse {
+/// Calls a service, retrying until the server has been discovered.
+fn call<Req, Resp>(client: &ros2_client::Client<Req, Resp>, request: Req) -> Resp
+where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
     let deadline = Instant::now() + Duration::from_secs(20);
     while Instant::now() < deadline {
-        let id = client.send_request(TriggerRequest::default()).unwrap();
+        let id = client.send_request(request.clone()).unwrap();
         let answered_by = Instant::now() + Duration::from_millis(500);
         while Instant::now() < answered_by {
             if let Ok(Some((reply_to, response))) = client.receive_response() {
@@ -343,23 +358,76 @@ fn call(client: &Trigger) -> TriggerResponse {
     panic!("no response from the service");
 }
 
+fn set_parameter(
+    client: &ros2_client::Client<SetParametersRequest, SetParametersResponse>,
+    name: &str,
+    value: ParameterValue,
+) -> (bool, String) {
+    let request = SetParametersRequest {
+        parameter: vec![Parameter {
+            name: name.into(),
+            value,
+        }
+        .into()],
+    };
+    let result = call(client, request).results.remove(0);
+    (result.successful, result.reason)
+}
+
 #[test]
-fn node_process_services_burst_and_crash_recovery() {
-    if !support::in_loopback_namespace("node_process_services_burst_and_crash_recovery") {
+fn node_process_services_parameters_burst_and_kill() {
+    if !support::in_loopback_namespace("node_process_services_parameters_burst_and_kill") {
         return;
     }
     let log_dir = tempfile::tempdir().unwrap();
     let mut node = node_process(log_dir.path(), "ls");
     let context = Context::new().unwrap();
     let mut peer = Peer::new(&context, "/uav");
-    let clear = trigger_client(&mut peer.node, "clear");
-    let replan = trigger_client(&mut peer.node, "replan");
+    let clear = service_client(&mut peer.node, "clear", "std_srvs", "Trigger");
+    let replan = service_client(&mut peer.node, "replan", "std_srvs", "Trigger");
+    let set_parameters = service_client(
+        &mut peer.node,
+        "set_parameters",
+        "rcl_interfaces",
+        "SetParameters",
+    );
+    let get_parameters = service_client::<GetParametersRequest, GetParametersResponse>(
+        &mut peer.node,
+        "get_parameters",
+        "rcl_interfaces",
+        "GetParameters",
+    );
     let spinner = peer.node.spinner().unwrap();
     std::thread::spawn(move || smol::block_on(spinner.spin()));
 
     // The services answer; an empty set plans to NO_CLUSTERS.
-    assert!(call(&replan).success);
+    let replanned: TriggerResponse = call(&replan, TriggerRequest::default());
+    assert!(replanned.success);
     let empty = peer.plan_where(&peer.plans, |p| p.status == Plan::STATUS_NO_CLUSTERS);
+
+    // Parameters: a bad value is refused with a reason, a good one is taken and used.
+    let (accepted, reason) =
+        set_parameter(&set_parameters, "speed_mps", ParameterValue::Double(-1.0));
+    assert!(!accepted && reason.contains("speed_mps"), "{reason}");
+    let (accepted, reason) = set_parameter(
+        &set_parameters,
+        "strategy",
+        ParameterValue::String("exact".into()),
+    );
+    assert!(accepted, "{reason}");
+    let got = call(
+        &get_parameters,
+        GetParametersRequest {
+            names: vec!["strategy".into()],
+        },
+    );
+    assert_eq!(
+        ParameterValue::from(got.values[0].clone()),
+        ParameterValue::String("exact".into())
+    );
+    let empty = peer.plan_where(&peer.plans, |p| {
+        p.strategy == "exact" && p.plan_seq > empty.plan_seq
+    });
 
     // A burst of 10 000 reports over 10 clusters: the newest report of each cluster wins, the
     // node plans a handful of times, not 10 000, and its memory stays flat.
@@ -393,7 +461,7 @@ fn node_process_services_burst_and_crash_recovery() {
     );
 
     // ~/clear empties the set.
-    let cleared = call(&clear);
+    let cleared: TriggerResponse = call(&clear, TriggerRequest::default());
     assert!(
         cleared.success && cleared.message.contains("10"),
         "{cleared:?}"
