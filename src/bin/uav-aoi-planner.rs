@@ -12,7 +12,9 @@ use uav_aoi_planner::instance::InstanceDistribution;
 use uav_aoi_planner::logging::{recover, replay};
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::ros::args::RosArgs;
+use uav_aoi_planner::ros::messages::Plan as PlanMessage;
 use uav_aoi_planner::ros::node::{self, NodeSetup};
+use uav_aoi_planner::ros::simulated_heads;
 use uav_aoi_planner::{Instance, Params, PlanStatus, Planner, Strategy};
 
 /// Plans AoI-minimal data-collection flights for a UAV over a clustered IoT network.
@@ -81,6 +83,25 @@ enum Command {
             value_name = "ROS_ARGS"
         )]
         ros_args: Vec<String>,
+    },
+    /// Stand in for the ground network: publish the clusters of an instance (a file, or drawn
+    /// like `gen`) as ClusterReports to a running node and print the plan it answers with.
+    SimulateHeads {
+        /// Instance JSON file; without it, an instance is drawn with --clusters and --seed.
+        #[arg(long)]
+        instance: Option<PathBuf>,
+        #[arg(long, default_value_t = 10)]
+        clusters: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Namespace of the node.
+        #[arg(long, default_value = "/uav")]
+        namespace: String,
+        #[arg(long, default_value = "map")]
+        frame_id: String,
+        /// Give up after this many seconds.
+        #[arg(long, default_value_t = 30.0)]
+        timeout_s: f64,
     },
     /// Re-plan every plan of a node's MCAP recording from the inputs and parameters logged with
     /// it and compare with the logged plan. Exit 0 when all match; otherwise a diff and exit 4.
@@ -181,6 +202,26 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             node::run(setup, shutdown)?;
             Ok(ExitCode::SUCCESS)
         }
+        Command::SimulateHeads {
+            instance,
+            clusters,
+            seed,
+            namespace,
+            frame_id,
+            timeout_s,
+        } => {
+            let instance = match instance {
+                Some(path) => Instance::from_json_file(&path)?,
+                None => InstanceDistribution::default().generate(clusters, seed),
+            };
+            let timeout = std::time::Duration::from_secs_f64(timeout_s.max(0.0));
+            let plan = simulated_heads::report_and_wait(&instance, &namespace, &frame_id, timeout)?
+                .with_context(|| {
+                    format!("no plan from a node in {namespace} within {timeout_s} s")
+                })?;
+            print_plan(&plan);
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Replay { file } => {
             let report = replay::replay(&file)?;
             for difference in &report.differences {
@@ -237,6 +278,31 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             print!("{}", benchmark::summary_table(&benchmark::summarize(&rows)));
             Ok(ExitCode::SUCCESS)
         }
+    }
+}
+
+fn print_plan(plan: &PlanMessage) {
+    println!(
+        "plan {} ({}): {} waypoints, total AoI {:.1} s, oldest packet {:.1} s, mission {:.1} s, \
+         energy {:.1} kJ, planned in {:.1} ms",
+        plan.plan_seq,
+        plan.strategy,
+        plan.waypoints.len(),
+        plan.total_aoi,
+        plan.oldest_aoi,
+        plan.mission_time,
+        plan.energy / 1e3,
+        plan.planning_time.as_secs_f64() * 1e3
+    );
+    for w in &plan.waypoints {
+        println!(
+            "  cluster {:>4}: hover at ({:8.1}, {:8.1}) m for {:5.1} s, arrive at {:7.1} s",
+            w.cluster_id,
+            w.position.x,
+            w.position.y,
+            w.hover_duration.as_secs_f64(),
+            w.time_from_start.as_secs_f64()
+        );
     }
 }
 

@@ -360,3 +360,87 @@ fn file_name(path: &Path) -> String {
         .to_string_lossy()
         .into_owned()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::logging::schemas;
+    use crate::ros::messages::{ClusterReport, Header, Point};
+
+    fn report(id: u32) -> ClusterReport {
+        ClusterReport {
+            header: Header {
+                frame_id: "map".into(),
+                ..Header::default()
+            },
+            cluster_id: id,
+            position: Point {
+                x: 1.0,
+                y: 2.0,
+                z: 0.0,
+            },
+            node_count: 5,
+            action: ClusterReport::ACTION_UPSERT,
+        }
+    }
+
+    #[test]
+    fn rotates_by_size_and_lists_every_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let topics = vec![TopicSpec {
+            name: "/uav/cluster_reports".into(),
+            type_name: "uav_aoi_planner/msg/ClusterReport".into(),
+            schema: schemas::cluster_report(),
+            offered_qos: offered_qos_yaml(10, false),
+        }];
+        let mut recorder = Recorder::create(dir.path(), "run", topics, 1000).unwrap();
+        for i in 0..100u32 {
+            let cdr = cdr_bytes(&report(i)).unwrap();
+            recorder
+                .record(0, 1_000_000_000 + u64::from(i), &cdr)
+                .unwrap();
+            if i % 10 == 9 {
+                recorder.checkpoint().unwrap();
+            }
+        }
+        let folder = recorder.finish().unwrap();
+        let mut files: Vec<String> = std::fs::read_dir(&folder)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|name| name.ends_with(".mcap"))
+            .collect();
+        files.sort();
+        assert!(files.len() > 1, "{files:?}");
+        let metadata = std::fs::read_to_string(folder.join("metadata.yaml")).unwrap();
+        let yaml: serde_yaml::Value = serde_yaml::from_str(&metadata).unwrap();
+        let info = &yaml["rosbag2_bagfile_information"];
+        assert_eq!(info["message_count"].as_u64(), Some(100));
+        assert_eq!(
+            info["relative_file_paths"].as_sequence().unwrap().len(),
+            files.len()
+        );
+        let mut total = 0;
+        for name in &files {
+            let bytes = std::fs::read(folder.join(name)).unwrap();
+            let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+            total += summary.stats.unwrap().message_count;
+            let header = mcap::read::LinearReader::new(&bytes)
+                .unwrap()
+                .next()
+                .unwrap()
+                .unwrap();
+            assert!(matches!(header, mcap::records::Record::Header(h) if h.profile == "ros2"));
+        }
+        assert_eq!(total, 100);
+    }
+
+    #[test]
+    fn cdr_bytes_carry_the_little_endian_encapsulation() {
+        let bytes = cdr_bytes(&report(7)).unwrap();
+        assert_eq!(&bytes[..4], &[0, 1, 0, 0]);
+        let (decoded, _) =
+            cdr_encoding::from_bytes::<ClusterReport, byteorder::LittleEndian>(&bytes[4..])
+                .unwrap();
+        assert_eq!(decoded, report(7));
+    }
+}

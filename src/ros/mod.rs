@@ -6,4 +6,5 @@ pub mod args;
 pub mod cluster_set;
 pub mod messages;
 pub mod node;
+pub mod simulated_heads;
 pub mod visualization;

@@ -63,7 +63,7 @@ pub enum NodeError {
     Recorder(#[from] RecorderError),
 }
 
-fn dds_error(e: impl std::fmt::Debug) -> NodeError {
+pub(crate) fn dds_error(e: impl std::fmt::Debug) -> NodeError {
     NodeError::Dds(format!("{e:?}"))
 }
 
@@ -150,7 +150,7 @@ impl Mailbox {
 
 /// A DDS participant on `ROS_DOMAIN_ID`, confined to loopback when `ROS_LOCALHOST_ONLY=1` or
 /// `ROS_AUTOMATIC_DISCOVERY_RANGE` is `LOCALHOST` or `OFF`.
-fn participant() -> Result<rustdds::DomainParticipant, NodeError> {
+pub(crate) fn participant() -> Result<rustdds::DomainParticipant, NodeError> {
     let domain = match std::env::var("ROS_DOMAIN_ID") {
         Ok(text) if !text.trim().is_empty() => text
             .trim()

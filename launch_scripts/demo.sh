@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Demo: starts the node and a simulated network of cluster heads, prints the plan, stops the
+# node and replays its recording. Everything runs in a private network namespace that has only
+# loopback, so no DDS traffic leaves the machine.
+# Usage: launch_scripts/demo.sh [CLUSTERS] [STRATEGY] [SEED]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+clusters="${1:-12}"
+strategy="${2:-ls}"
+seed="${3:-1}"
+cargo build --release --quiet
+logs="$(mktemp -d)"
+exec unshare -rn sh -c '
+  set -e
+  ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo
+  export ROS_LOCALHOST_ONLY=1
+  bin=target/release/uav-aoi-planner
+  $bin node --ros-args --params-file config/uav_aoi_planner.yaml \
+    -p "strategy:=$2" -p "log_dir:=$4" &
+  node=$!
+  $bin simulate-heads --clusters "$1" --seed "$3"
+  kill -INT $node && wait $node
+  echo "recording: $(ls "$4"/*/*.mcap)"
+  $bin replay "$4"/*/*.mcap
+' demo "$clusters" "$strategy" "$seed" "$logs"

@@ -1,0 +1,95 @@
+//! A stand-in for the ground network: publishes one ClusterReport per cluster of an instance
+//! and prints the plans the node answers with. Used by the demo launch script.
+
+use std::time::{Duration, Instant};
+
+use ros2_client::qos::{Durability, History, WhenFull};
+use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, QosProfile};
+
+use super::messages::{ClusterReport, Header, Plan, Point};
+use super::node::{dds_error, participant, NodeError};
+use crate::instance::Instance;
+
+/// Publishes `instance`'s clusters to `namespace/cluster_reports` until a plan that covers them
+/// arrives on `namespace/plan`, and returns that plan; `None` if none came within `timeout`.
+pub fn report_and_wait(
+    instance: &Instance,
+    namespace: &str,
+    frame_id: &str,
+    timeout: Duration,
+) -> Result<Option<Plan>, NodeError> {
+    let name = |base: &str| {
+        Name::new(namespace, base)
+            .map_err(|e| NodeError::Name(format!("{namespace}/{base}: {e:?}")))
+    };
+    let context = Context::from_domain_participant(participant()?).map_err(dds_error)?;
+    let node_name = NodeName::new("/simulated", "cluster_heads")
+        .map_err(|e| NodeError::Name(format!("{e:?}")))?;
+    let mut node = context
+        .new_node(node_name, NodeOptions::new())
+        .map_err(dds_error)?;
+    let report_qos = QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 100 });
+    let plan_qos = QosProfile::subscription_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 });
+    let reports_topic = node
+        .create_topic(
+            &name("cluster_reports")?,
+            MessageTypeName::new("uav_aoi_planner", "ClusterReport"),
+            &report_qos,
+        )
+        .map_err(dds_error)?;
+    let plan_topic = node
+        .create_topic(
+            &name("plan")?,
+            MessageTypeName::new("uav_aoi_planner", "Plan"),
+            &plan_qos,
+        )
+        .map_err(dds_error)?;
+    let reports = node
+        .create_publisher::<ClusterReport>(&reports_topic, Some(report_qos))
+        .map_err(dds_error)?;
+    let plans = node
+        .create_subscription::<Plan>(&plan_topic, Some(plan_qos))
+        .map_err(dds_error)?;
+    let wanted: Vec<u32> = instance.clusters.iter().map(|c| c.id).collect();
+    let deadline = Instant::now() + timeout;
+    while Instant::now() < deadline {
+        // Reports sent before discovery completes are lost, so keep reporting until answered.
+        for cluster in &instance.clusters {
+            let report = ClusterReport {
+                header: Header {
+                    frame_id: frame_id.to_owned(),
+                    ..Header::default()
+                },
+                cluster_id: cluster.id,
+                position: Point {
+                    x: cluster.x,
+                    y: cluster.y,
+                    z: 0.0,
+                },
+                node_count: cluster.node_count,
+                action: ClusterReport::ACTION_UPSERT,
+            };
+            reports.publish(report).map_err(dds_error)?;
+        }
+        let answered_by = Instant::now() + Duration::from_millis(500);
+        while Instant::now() < answered_by {
+            while let Ok(Some((plan, _))) = plans.take() {
+                let mut ids: Vec<u32> = plan.waypoints.iter().map(|w| w.cluster_id).collect();
+                ids.sort_unstable();
+                let mut expected = wanted.clone();
+                expected.sort_unstable();
+                if ids == expected {
+                    return Ok(Some(plan));
+                }
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+    Ok(None)
+}
