@@ -219,20 +219,23 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 .with_context(|| {
                     format!("no plan from a node in {namespace} within {timeout_s} s")
                 })?;
-            print_plan(&plan);
+            emit(&plan_text(&plan))?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Replay { file } => {
             let report = replay::replay(&file)?;
-            for difference in &report.differences {
-                println!("{difference}");
-            }
-            println!(
-                "{}: {} plans replayed, {} differ",
+            let mut text: String = report
+                .differences
+                .iter()
+                .map(|d| format!("{d}\n"))
+                .collect();
+            text.push_str(&format!(
+                "{}: {} plans replayed, {} differ\n",
                 file.display(),
                 report.plans_checked,
                 report.differences.len()
-            );
+            ));
+            emit(&text)?;
             Ok(
                 if report.differences.is_empty() && report.plans_checked > 0 {
                     ExitCode::SUCCESS
@@ -243,8 +246,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Command::Recover { input, output } => {
             let recovered = recover::recover(&input, &output)?;
-            println!(
-                "{}: {} messages and {} metadata records recovered{}",
+            emit(&format!(
+                "{}: {} messages and {} metadata records recovered{}\n",
                 output.display(),
                 recovered.messages,
                 recovered.metadata_records,
@@ -252,7 +255,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     Some(reason) => format!("; the input was cut short ({reason})"),
                     None => "; the input was complete".to_owned(),
                 }
-            );
+            ))?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Bench {
@@ -275,16 +278,17 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 params: load_params(params_file.as_deref())?,
             };
             let rows = benchmark::run(&config, &csv)?;
-            print!("{}", benchmark::summary_table(&benchmark::summarize(&rows)));
+            emit(&benchmark::summary_table(&benchmark::summarize(&rows)))?;
             Ok(ExitCode::SUCCESS)
         }
     }
 }
 
-fn print_plan(plan: &PlanMessage) {
-    println!(
+/// A plan message as lines for a person.
+fn plan_text(plan: &PlanMessage) -> String {
+    let mut text = format!(
         "plan {} ({}): {} waypoints, total AoI {:.1} s, oldest packet {:.1} s, mission {:.1} s, \
-         energy {:.1} kJ, planned in {:.1} ms",
+         energy {:.1} kJ, planned in {:.1} ms\n",
         plan.plan_seq,
         plan.strategy,
         plan.waypoints.len(),
@@ -295,14 +299,24 @@ fn print_plan(plan: &PlanMessage) {
         plan.planning_time.as_secs_f64() * 1e3
     );
     for w in &plan.waypoints {
-        println!(
-            "  cluster {:>4}: hover at ({:8.1}, {:8.1}) m for {:5.1} s, arrive at {:7.1} s",
+        text.push_str(&format!(
+            "  cluster {:>4}: hover at ({:8.1}, {:8.1}) m for {:5.1} s, arrive at {:7.1} s\n",
             w.cluster_id,
             w.position.x,
             w.position.y,
             w.hover_duration.as_secs_f64(),
             w.time_from_start.as_secs_f64()
-        );
+        ));
+    }
+    text
+}
+
+/// Writes to stdout; a reader that went away (`| head`) is not an error.
+fn emit(text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
     }
 }
 
@@ -317,9 +331,6 @@ fn write_output(path: Option<&Path>, text: &str) -> anyhow::Result<()> {
     match path {
         Some(path) => std::fs::write(path, format!("{text}\n"))
             .with_context(|| format!("{}: cannot write", path.display())),
-        None => {
-            println!("{text}");
-            Ok(())
-        }
+        None => emit(&format!("{text}\n")),
     }
 }
