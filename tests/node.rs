@@ -7,7 +7,6 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use nalgebra::Point2;
-use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::rcl_interfaces::{
     GetParametersRequest, GetParametersResponse, SetParametersRequest, SetParametersResponse,
 };
@@ -23,6 +22,7 @@ use uav_aoi_planner::ros::messages::{
     ClusterReport, Header, Plan, Point, TriggerRequest, TriggerResponse,
 };
 use uav_aoi_planner::ros::node::{self, NodeSetup};
+use uav_aoi_planner::ros::qos;
 use uav_aoi_planner::Params;
 
 fn node_params() -> Params {
@@ -74,22 +74,12 @@ struct Peer {
     plans: ros2_client::Subscription<Plan>,
 }
 
-fn plan_qos() -> QosProfile {
-    QosProfile::subscription_default()
-        .reliability_reliable(WhenFull::DEFAULT)
-        .durability(Durability::TransientLocal)
-        .history(History::KeepLast { depth: 1 })
-}
-
 impl Peer {
     fn new(context: &Context, namespace: &str) -> Self {
         let mut node = context
             .new_node(NodeName::new("/test", "peer").unwrap(), NodeOptions::new())
             .unwrap();
-        let report_qos = QosProfile::publisher_default()
-            .reliability_reliable(WhenFull::DEFAULT)
-            .durability(Durability::Volatile)
-            .history(History::KeepLast { depth: 100 });
+        let report_qos = qos::cluster_reports();
         let reports_topic = node
             .create_topic(
                 &Name::new(namespace, "cluster_reports").unwrap(),
@@ -116,10 +106,11 @@ impl Peer {
             .create_topic(
                 &Name::new(namespace, "plan").unwrap(),
                 MessageTypeName::new("uav_aoi_planner", "Plan"),
-                &plan_qos(),
+                &qos::latched(),
             )
             .unwrap();
-        node.create_subscription(&topic, Some(plan_qos())).unwrap()
+        node.create_subscription(&topic, Some(qos::latched()))
+            .unwrap()
     }
 
     fn send(&self, cluster_id: u32, x: f64, y: f64, node_count: u32, action: u8) {
@@ -459,6 +450,21 @@ fn node_process_services_parameters_burst_and_kill() {
         growth_kib < 64 * 1024,
         "resident memory grew by {growth_kib} KiB"
     );
+
+    // An SNR threshold no hover point can meet gives STATUS_INFEASIBLE; back to 20 dB after.
+    let (accepted, reason) = set_parameter(
+        &set_parameters,
+        "snr_threshold_db",
+        ParameterValue::Double(70.0),
+    );
+    assert!(accepted, "{reason}");
+    peer.plan_where(&peer.plans, |p| p.status == Plan::STATUS_INFEASIBLE);
+    let (accepted, reason) = set_parameter(
+        &set_parameters,
+        "snr_threshold_db",
+        ParameterValue::Double(20.0),
+    );
+    assert!(accepted, "{reason}");
 
     // ~/clear empties the set.
     let cleared: TriggerResponse = call(&clear, TriggerRequest::default());

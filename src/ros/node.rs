@@ -12,7 +12,6 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration as StdDuration, Instant};
 
 use ros2_client::log::LogLevel;
-use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{
     rosout, Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue,
     QosProfile, ServiceMapping, ServiceTypeName,
@@ -25,7 +24,7 @@ use super::messages::{
     ClusterReport, Header, MarkerArray, Path as PathMessage, Plan as PlanMessage, Time,
     TriggerRequest, TriggerResponse,
 };
-use super::visualization;
+use super::{qos, visualization};
 use crate::instance::{Instance, PlanarPoint};
 use crate::logging::recorder::{cdr_bytes, offered_qos_yaml, Recorder, RecorderError, TopicSpec};
 use crate::logging::schemas;
@@ -36,9 +35,6 @@ use crate::progress::Progress;
 
 /// The namespace the node runs in unless `-r __ns:=` says otherwise.
 pub const DEFAULT_NAMESPACE: &str = "/uav";
-
-/// Reports the subscription buffers between two turns of the node's loop.
-const REPORTS_DEPTH: usize = 100;
 
 /// How often the node's loop looks for reports, requests and finished plans.
 const POLL_PERIOD: StdDuration = StdDuration::from_millis(2);
@@ -285,7 +281,7 @@ fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Recorder, NodeErr
             name: format!("{namespace}/cluster_reports"),
             type_name: "uav_aoi_planner/msg/ClusterReport".into(),
             schema: schemas::cluster_report(),
-            offered_qos: offered_qos_yaml(REPORTS_DEPTH, false),
+            offered_qos: offered_qos_yaml(qos::REPORTS_DEPTH, false),
         },
         TopicSpec {
             name: format!("{namespace}/plan"),
@@ -356,15 +352,8 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
         .map_err(|e| NodeError::Name(format!("{}/{}: {e:?}", setup.namespace, setup.node_name)))?;
     let mut node = context.new_node(node_name, options).map_err(dds_error)?;
 
-    let reports_qos = QosProfile::subscription_default()
-        .reliability_reliable(WhenFull::DEFAULT)
-        .durability(Durability::Volatile)
-        .history(History::KeepLast {
-            depth: REPORTS_DEPTH,
-        });
-    let latched_qos = QosProfile::publisher_default()
-        .durability(Durability::TransientLocal)
-        .history(History::KeepLast { depth: 1 });
+    let reports_qos = qos::cluster_reports();
+    let latched_qos = qos::latched();
     let relative =
         |base: &str| Name::new("", base).map_err(|e| NodeError::Name(format!("{base}: {e:?}")));
     let reports_topic = node

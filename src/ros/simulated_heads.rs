@@ -3,11 +3,11 @@
 
 use std::time::{Duration, Instant};
 
-use ros2_client::qos::{Durability, History, WhenFull};
-use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, QosProfile};
+use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions};
 
 use super::messages::{ClusterReport, Header, Plan, Point};
 use super::node::{dds_error, participant, NodeError};
+use super::qos;
 use crate::instance::Instance;
 
 /// Publishes `instance`'s clusters to `namespace/cluster_reports` until a plan that covers them
@@ -28,14 +28,8 @@ pub fn report_and_wait(
     let mut node = context
         .new_node(node_name, NodeOptions::new())
         .map_err(dds_error)?;
-    let report_qos = QosProfile::publisher_default()
-        .reliability_reliable(WhenFull::DEFAULT)
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth: 100 });
-    let plan_qos = QosProfile::subscription_default()
-        .reliability_reliable(WhenFull::DEFAULT)
-        .durability(Durability::TransientLocal)
-        .history(History::KeepLast { depth: 1 });
+    let report_qos = qos::cluster_reports();
+    let plan_qos = qos::latched();
     let reports_topic = node
         .create_topic(
             &name("cluster_reports")?,

@@ -183,10 +183,10 @@ def exchange_with_cyclone():
         time.sleep(0.05)
     check(path is not None and [p.pose.position.x for p in path.poses[1:-1]] == [w.position.x for w in plan.waypoints],
           "nav_msgs/Path on plan_path follows the plan")
-    return plan.plan_seq
+    return plan
 
 
-def check_recording(binary, log_dir):
+def check_recording(binary, log_dir, received):
     files = glob.glob(os.path.join(log_dir, "*", "*.mcap"))
     check(len(files) == 1, f"one recording file: {files}")
     folder = os.path.dirname(files[0])
@@ -199,6 +199,16 @@ def check_recording(binary, log_dir):
     check(len(decoded.get("/uav/cluster_reports", [])) >= len(HEADS), "mcap-ros2-support decodes the reports")
     plans = decoded.get("/uav/plan", [])
     check(plans and len(plans[-1].waypoints) == len(HEADS), "mcap-ros2-support decodes the plans")
+    logged = next(p for p in plans if p.plan_seq == received.plan_seq)
+    same = (
+        logged.total_aoi == received.total_aoi
+        and logged.energy == received.energy
+        and [(w.cluster_id, w.position.x, w.position.y, w.hover_duration.nanosec, w.node_count)
+             for w in logged.waypoints]
+        == [(w.cluster_id, w.position.x, w.position.y, w.hover_duration.nanosec, w.node_count)
+            for w in received.waypoints]
+    )
+    check(same, "the plan Cyclone received equals, field for field, the one in the recording")
 
     from pathlib import Path
     from rosbags.highlevel import AnyReader
@@ -230,12 +240,12 @@ def main():
             env=dict(os.environ, ROS_LOCALHOST_ONLY="1"),
         )
         try:
-            exchange_with_cyclone()
+            received = exchange_with_cyclone()
         finally:
             node.send_signal(signal.SIGINT)
             code = node.wait(timeout=20)
         check(code == 0, "the node exits cleanly on SIGINT")
-        check_recording(binary, log_dir)
+        check_recording(binary, log_dir, received)
     print("interop: all checks passed")
 
 
