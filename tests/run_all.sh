@@ -5,6 +5,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# The DDS tests run in a loopback-only network namespace: they need unshare and ip.
+if ! command -v ip >/dev/null || ! command -v unshare >/dev/null; then
+  apt-get update -qq && apt-get install -y -qq iproute2 util-linux >/dev/null
+fi
+
 cargo test --release
 python3 tests/reference/worked_example.py
 python3 -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
