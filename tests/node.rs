@@ -11,8 +11,8 @@ use ros2_client::rcl_interfaces::{
     GetParametersRequest, GetParametersResponse, SetParametersRequest, SetParametersResponse,
 };
 use ros2_client::{
-    Context, MessageTypeName, Name, NodeName, NodeOptions, Parameter, ParameterValue, QosProfile,
-    ServiceMapping, ServiceTypeName,
+    Context, Name, NodeName, NodeOptions, Parameter, ParameterValue, QosProfile, ServiceMapping,
+    ServiceTypeName,
 };
 use uav_aoi_planner::evaluation::{evaluate, Visit};
 use uav_aoi_planner::instance::{Instance, PlanarPoint};
@@ -22,7 +22,7 @@ use uav_aoi_planner::ros::messages::{
     ClusterReport, Header, Plan, Point, TriggerRequest, TriggerResponse,
 };
 use uav_aoi_planner::ros::node::{self, NodeSetup};
-use uav_aoi_planner::ros::qos;
+use uav_aoi_planner::ros::topics;
 use uav_aoi_planner::Params;
 
 fn node_params() -> Params {
@@ -79,17 +79,8 @@ impl Peer {
         let mut node = context
             .new_node(NodeName::new("/test", "peer").unwrap(), NodeOptions::new())
             .unwrap();
-        let report_qos = qos::cluster_reports();
-        let reports_topic = node
-            .create_topic(
-                &Name::new(namespace, "cluster_reports").unwrap(),
-                MessageTypeName::new("uav_aoi_planner", "ClusterReport"),
-                &report_qos,
-            )
-            .unwrap();
-        let reports = node
-            .create_publisher(&reports_topic, Some(report_qos))
-            .unwrap();
+        let reports_topic = topics::CLUSTER_REPORTS.create(&node, namespace).unwrap();
+        let reports = node.create_publisher(&reports_topic, None).unwrap();
         let plans = Self::subscribe_plans(&mut node, namespace);
         Self {
             node,
@@ -102,15 +93,8 @@ impl Peer {
         node: &mut ros2_client::Node,
         namespace: &str,
     ) -> ros2_client::Subscription<Plan> {
-        let topic = node
-            .create_topic(
-                &Name::new(namespace, "plan").unwrap(),
-                MessageTypeName::new("uav_aoi_planner", "Plan"),
-                &qos::latched(),
-            )
-            .unwrap();
-        node.create_subscription(&topic, Some(qos::latched()))
-            .unwrap()
+        let topic = topics::PLAN.create(node, namespace).unwrap();
+        node.create_subscription(&topic, None).unwrap()
     }
 
     fn send(&self, cluster_id: u32, x: f64, y: f64, node_count: u32, action: u8) {

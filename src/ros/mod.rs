@@ -6,6 +6,6 @@ pub mod args;
 pub mod cluster_set;
 pub mod messages;
 pub mod node;
-pub mod qos;
 pub mod simulated_heads;
+pub mod topics;
 pub mod visualization;

@@ -13,8 +13,8 @@ use std::time::{Duration as StdDuration, Instant};
 
 use ros2_client::log::LogLevel;
 use ros2_client::{
-    rosout, Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue,
-    QosProfile, ServiceMapping, ServiceTypeName,
+    rosout, Context, Name, Node, NodeName, NodeOptions, ParameterValue, QosProfile, ServiceMapping,
+    ServiceTypeName,
 };
 use rustdds::DomainParticipantBuilder;
 
@@ -24,7 +24,8 @@ use super::messages::{
     ClusterReport, Header, MarkerArray, Path as PathMessage, Plan as PlanMessage, Time,
     TriggerRequest, TriggerResponse,
 };
-use super::{qos, visualization};
+use super::topics::{self, TopicDef};
+use super::visualization;
 use crate::instance::{Instance, PlanarPoint};
 use crate::logging::recorder::{cdr_bytes, offered_qos_yaml, Recorder, RecorderError, TopicSpec};
 use crate::logging::schemas;
@@ -276,31 +277,17 @@ fn now_ns() -> u64 {
 
 /// A new recording folder `log_dir/<node>_<unix seconds>_<pid>` for this run.
 fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Recorder, NodeError> {
+    let spec = |topic: TopicDef, schema: String| TopicSpec {
+        name: topic.full_name(namespace),
+        type_name: topic.ros_type(),
+        schema,
+        offered_qos: offered_qos_yaml(topic.depth(), topic.latched),
+    };
     let topics = vec![
-        TopicSpec {
-            name: format!("{namespace}/cluster_reports"),
-            type_name: "uav_aoi_planner/msg/ClusterReport".into(),
-            schema: schemas::cluster_report(),
-            offered_qos: offered_qos_yaml(qos::REPORTS_DEPTH, false),
-        },
-        TopicSpec {
-            name: format!("{namespace}/plan"),
-            type_name: "uav_aoi_planner/msg/Plan".into(),
-            schema: schemas::plan(),
-            offered_qos: offered_qos_yaml(1, true),
-        },
-        TopicSpec {
-            name: format!("{namespace}/plan_path"),
-            type_name: "nav_msgs/msg/Path".into(),
-            schema: schemas::path(),
-            offered_qos: offered_qos_yaml(1, true),
-        },
-        TopicSpec {
-            name: format!("{namespace}/plan_markers"),
-            type_name: "visualization_msgs/msg/MarkerArray".into(),
-            schema: schemas::marker_array(),
-            offered_qos: offered_qos_yaml(1, true),
-        },
+        spec(topics::CLUSTER_REPORTS, schemas::cluster_report()),
+        spec(topics::PLAN, schemas::plan()),
+        spec(topics::PLAN_PATH, schemas::path()),
+        spec(topics::PLAN_MARKERS, schemas::marker_array()),
     ];
     let stem = format!(
         "{}_{}_{}",
@@ -352,42 +339,23 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
         .map_err(|e| NodeError::Name(format!("{}/{}: {e:?}", setup.namespace, setup.node_name)))?;
     let mut node = context.new_node(node_name, options).map_err(dds_error)?;
 
-    let reports_qos = qos::cluster_reports();
-    let latched_qos = qos::latched();
-    let relative =
-        |base: &str| Name::new("", base).map_err(|e| NodeError::Name(format!("{base}: {e:?}")));
-    let reports_topic = node
-        .create_topic(
-            &relative("cluster_reports")?,
-            MessageTypeName::new("uav_aoi_planner", "ClusterReport"),
-            &reports_qos,
-        )
-        .map_err(dds_error)?;
+    // Topic names are relative: they live in the node's namespace.
+    let reports_topic = topics::CLUSTER_REPORTS.create(&node, "")?;
     let reports = node
-        .create_subscription::<ClusterReport>(&reports_topic, Some(reports_qos))
+        .create_subscription::<ClusterReport>(&reports_topic, None)
         .map_err(dds_error)?;
-    let latched_topic = |base: &str, package: &str, type_name: &str| {
-        let topic = node
-            .create_topic(
-                &relative(base)?,
-                MessageTypeName::new(package, type_name),
-                &latched_qos,
-            )
-            .map_err(dds_error)?;
-        Ok::<_, NodeError>(topic)
-    };
-    let plan_topic = latched_topic("plan", "uav_aoi_planner", "Plan")?;
-    let path_topic = latched_topic("plan_path", "nav_msgs", "Path")?;
-    let markers_topic = latched_topic("plan_markers", "visualization_msgs", "MarkerArray")?;
+    let plan_topic = topics::PLAN.create(&node, "")?;
+    let path_topic = topics::PLAN_PATH.create(&node, "")?;
+    let markers_topic = topics::PLAN_MARKERS.create(&node, "")?;
     let publishers = Publishers {
         plan: node
-            .create_publisher(&plan_topic, Some(latched_qos.clone()))
+            .create_publisher(&plan_topic, None)
             .map_err(dds_error)?,
         path: node
-            .create_publisher(&path_topic, Some(latched_qos.clone()))
+            .create_publisher(&path_topic, None)
             .map_err(dds_error)?,
         markers: node
-            .create_publisher(&markers_topic, Some(latched_qos))
+            .create_publisher(&markers_topic, None)
             .map_err(dds_error)?,
     };
 

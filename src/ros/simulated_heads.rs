@@ -3,11 +3,11 @@
 
 use std::time::{Duration, Instant};
 
-use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions};
+use ros2_client::{Context, NodeName, NodeOptions};
 
 use super::messages::{ClusterReport, Header, Plan, Point};
 use super::node::{dds_error, participant, NodeError};
-use super::qos;
+use super::topics;
 use crate::instance::Instance;
 
 /// Publishes `instance`'s clusters to `namespace/cluster_reports` until a plan that covers them
@@ -18,37 +18,19 @@ pub fn report_and_wait(
     frame_id: &str,
     timeout: Duration,
 ) -> Result<Option<Plan>, NodeError> {
-    let name = |base: &str| {
-        Name::new(namespace, base)
-            .map_err(|e| NodeError::Name(format!("{namespace}/{base}: {e:?}")))
-    };
     let context = Context::from_domain_participant(participant()?).map_err(dds_error)?;
     let node_name = NodeName::new("/simulated", "cluster_heads")
         .map_err(|e| NodeError::Name(format!("{e:?}")))?;
     let mut node = context
         .new_node(node_name, NodeOptions::new())
         .map_err(dds_error)?;
-    let report_qos = qos::cluster_reports();
-    let plan_qos = qos::latched();
-    let reports_topic = node
-        .create_topic(
-            &name("cluster_reports")?,
-            MessageTypeName::new("uav_aoi_planner", "ClusterReport"),
-            &report_qos,
-        )
-        .map_err(dds_error)?;
-    let plan_topic = node
-        .create_topic(
-            &name("plan")?,
-            MessageTypeName::new("uav_aoi_planner", "Plan"),
-            &plan_qos,
-        )
-        .map_err(dds_error)?;
+    let reports_topic = topics::CLUSTER_REPORTS.create(&node, namespace)?;
+    let plan_topic = topics::PLAN.create(&node, namespace)?;
     let reports = node
-        .create_publisher::<ClusterReport>(&reports_topic, Some(report_qos))
+        .create_publisher::<ClusterReport>(&reports_topic, None)
         .map_err(dds_error)?;
     let plans = node
-        .create_subscription::<Plan>(&plan_topic, Some(plan_qos))
+        .create_subscription::<Plan>(&plan_topic, None)
         .map_err(dds_error)?;
     let wanted: Vec<u32> = instance.clusters.iter().map(|c| c.id).collect();
     let deadline = Instant::now() + timeout;
