@@ -32,7 +32,7 @@ pub fn select_weighted_astar(problem: &Problem, order: &[usize], weight: f64) ->
                 let distance_m = (problem.candidate_in_map(point) - head).norm();
                 hover_s + (distance_m - problem.candidate_reach_m).max(0.0) / problem.speed_mps
             }
-            None => hover_s + problem.return_time_s(point),
+            None => problem.leg_time_s(point, None),
         }
     };
     // later_bound[g]: lower bound of everything from layer g on.

@@ -66,11 +66,7 @@ impl HoverSelection {
 /// floating-point numbers along the same path.
 #[inline]
 fn leg_cost(problem: &Problem, packets: f64, from: usize, to: Option<usize>) -> f64 {
-    let flight_s = match to {
-        Some(to) => problem.flight_time_s(from, to),
-        None => problem.return_time_s(from),
-    };
-    packets * (problem.candidate_hover_s[from] + flight_s)
+    packets * problem.leg_time_s(from, to)
 }
 
 #[cfg(test)]

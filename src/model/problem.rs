@@ -137,6 +137,15 @@ impl Problem {
         (self.candidate_in_map(from) - self.start_in_map).norm() / self.speed_mps
     }
 
+    /// Hover at candidate `from`, then fly to candidate `to` (`None`: back to the start) (s).
+    pub fn leg_time_s(&self, from: usize, to: Option<usize>) -> f64 {
+        self.candidate_hover_s[from]
+            + match to {
+                Some(to) => self.flight_time_s(from, to),
+                None => self.return_time_s(from),
+            }
+    }
+
     /// Time to move `node_count` packets up from a head at horizontal distance `horizontal_m`.
     pub fn upload_time_s_at_distance(&self, node_count: u32, horizontal_m: f64) -> f64 {
         f64::from(node_count) * self.packet_size_bit / self.channel.rate_bps(horizontal_m)

@@ -90,10 +90,7 @@ fn held_karp(problem: &Problem, context: &SolveContext) -> Tour {
     let packets = packets_of_set[full];
     let mut point = (0..points)
         .min_by(|&a, &b| {
-            let finish = |p: usize| {
-                cost[full * points + p]
-                    + packets * (problem.candidate_hover_s[p] + problem.return_time_s(p))
-            };
+            let finish = |p: usize| cost[full * points + p] + packets * problem.leg_time_s(p, None);
             finish(a).total_cmp(&finish(b))
         })
         .expect("at least one cluster");

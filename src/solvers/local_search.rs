@@ -315,15 +315,6 @@ impl Descent {
         true
     }
 
-    /// Hover at `from`, then fly to `to` (`None`: home).
-    fn leg_s(problem: &Problem, from: usize, to: Option<usize>) -> f64 {
-        problem.candidate_hover_s[from]
-            + match to {
-                Some(to) => problem.flight_time_s(from, to),
-                None => problem.return_time_s(from),
-            }
-    }
-
     fn rebuild(&mut self, problem: &Problem, tour: &[usize]) {
         self.packets.clear();
         self.packets
@@ -333,7 +324,7 @@ impl Descent {
         self.unweighted.clear();
         self.unweighted.push(0.0);
         for (g, &p) in tour.iter().enumerate() {
-            let leg = Self::leg_s(problem, p, tour.get(g + 1).copied());
+            let leg = problem.leg_time_s(p, tour.get(g + 1).copied());
             self.weighted.push(self.weighted[g] + self.packets[g] * leg);
             self.unweighted.push(self.unweighted[g] + leg);
         }
@@ -363,13 +354,13 @@ impl Descent {
         for s in stretches {
             let entry = tour[if s.reversed { s.last } else { s.first }];
             if let Some(previous) = previous {
-                total += packets * Self::leg_s(problem, previous, Some(entry));
+                total += packets * problem.leg_time_s(previous, Some(entry));
             }
             if s.reversed {
                 for g in (s.first..=s.last).rev() {
                     packets += node_count(g);
                     if g > s.first {
-                        total += packets * Self::leg_s(problem, tour[g], Some(tour[g - 1]));
+                        total += packets * problem.leg_time_s(tour[g], Some(tour[g - 1]));
                     }
                 }
                 previous = Some(tour[s.first]);
@@ -387,7 +378,7 @@ impl Descent {
             }
         }
         let last = previous.expect("a window holds at least one visit");
-        total += packets * Self::leg_s(problem, last, tour.get(hi + 1).copied());
+        total += packets * problem.leg_time_s(last, tour.get(hi + 1).copied());
         total + (self.weighted[tour.len()] - self.weighted[hi + 1])
     }
 }
