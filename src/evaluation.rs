@@ -17,10 +17,6 @@ impl Tour {
         self.points.iter().map(|&p| problem.cluster_of(p)).collect()
     }
 
-    pub fn visits<'a>(&'a self, problem: &'a Problem) -> impl Iterator<Item = Visit> + 'a {
-        self.points.iter().map(|&p| Visit::at_candidate(problem, p))
-    }
-
     /// The total AoI (s), the objective every solver minimises.
     pub fn total_aoi_s(&self, problem: &Problem) -> f64 {
         total_aoi_of_points_s(problem, &self.points)

@@ -188,14 +188,6 @@ impl InstanceDistribution {
             clusters,
         }
     }
-
-    /// A seeded test set: instance `i` is drawn from seed `seed + i`, so sets of different
-    /// sizes share their first instances.
-    pub fn test_set(&self, clusters: usize, count: usize, seed: u64) -> Vec<Instance> {
-        (0..count as u64)
-            .map(|i| self.generate(clusters, seed.wrapping_add(i)))
-            .collect()
-    }
 }
 
 #[cfg(test)]

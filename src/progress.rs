@@ -65,12 +65,6 @@ impl Progress {
         self.bar.set_message(message);
     }
 
-    /// Sets position to `fraction` of the bar's length.
-    pub fn set_fraction(&self, fraction: f64) {
-        let length = self.bar.length().unwrap_or(1);
-        self.set_position((fraction.clamp(0.0, 1.0) * length as f64) as u64);
-    }
-
     pub fn finish(&self) {
         if self.visible.load(Ordering::Relaxed) {
             self.bar.finish();

@@ -136,10 +136,6 @@ impl Recorder {
         Ok(recorder)
     }
 
-    pub fn folder(&self) -> &Path {
-        &self.folder
-    }
-
     fn open_next(&mut self) -> Result<(), RecorderError> {
         let path = self
             .folder

@@ -5,7 +5,7 @@
 //! the disk. The area and first moments of a rectangle-disk intersection are integrated in closed
 //! form, piece by piece between the abscissae where the chord meets a cell edge.
 
-use nalgebra::{Point2, Vector2};
+use nalgebra::Vector2;
 
 /// Candidate offsets from the head (head frame: origin at the head, axes of the map), row-major
 /// with rows along +y and columns along +x, starting at the south-west cell.
@@ -32,18 +32,6 @@ pub fn candidate_offsets(radius_m: f64, cells_per_side: u32) -> Vec<Vector2<f64>
         }
     }
     offsets
-}
-
-/// Candidate hover points of a cluster whose head is at `head_in_map`.
-pub fn candidate_points(
-    head_in_map: Point2<f64>,
-    radius_m: f64,
-    cells_per_side: u32,
-) -> Vec<Point2<f64>> {
-    candidate_offsets(radius_m, cells_per_side)
-        .into_iter()
-        .map(|offset| head_in_map + offset)
-        .collect()
 }
 
 #[derive(Debug, Clone, Copy)]
