@@ -1,4 +1,5 @@
-//! Speed of the planning core: `cargo bench --bench planning_core` (figures in docs/BENCHMARKS.md).
+//! Speed of the planning core and the transformer: `cargo bench --bench planning_core` (figures
+//! in docs/BENCHMARKS.md); `-- solve/sampling` runs one group.
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
 use rand::seq::SliceRandom;
@@ -20,7 +21,7 @@ fn problem(clusters: usize) -> Problem {
 
 fn bench_strategy(c: &mut Criterion, strategy: Strategy, sizes: &[usize], samples: usize) {
     let params = Params::default();
-    let solver = build_solver(strategy, &params);
+    let solver = build_solver(strategy, &params).expect("the strategy builds");
     let progress = Progress::hidden();
     let mut group = c.benchmark_group(format!("solve/{strategy}"));
     group.sample_size(samples);
@@ -63,5 +64,13 @@ fn solvers(c: &mut Criterion) {
     bench_strategy(c, Strategy::Genetic, &[10, 25, 45], 10);
 }
 
-criterion_group!(benches, hover_selection, solvers);
+/// The shipped transformer with the default widths (sampling 1280, beam 100), hover points and
+/// the choice of the best tour included.
+fn transformer(c: &mut Criterion) {
+    bench_strategy(c, Strategy::Greedy, &[10, 25, 45], 50);
+    bench_strategy(c, Strategy::Sampling, &[10, 25, 45], 10);
+    bench_strategy(c, Strategy::Beam, &[10, 25, 45], 10);
+}
+
+criterion_group!(benches, hover_selection, solvers, transformer);
 criterion_main!(benches);

@@ -247,7 +247,7 @@ mod tests {
             },
         };
         let rows = run(&config, &csv).unwrap();
-        assert_eq!(rows.len(), 2 * 3 * 4);
+        assert_eq!(rows.len(), 2 * 3 * Strategy::ALL.len());
         assert_eq!(read_rows(&csv).unwrap(), rows);
         // A second run finds everything done and plans nothing.
         assert_eq!(run(&config, &csv).unwrap(), rows);

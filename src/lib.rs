@@ -4,7 +4,7 @@
 //! The modules follow the data: `params` (every tunable value) and `instance` (what is to be
 //! planned) feed `model` (the paper's physical model, precomputed per instance as a `Problem`);
 //! `hover_selection` picks one hover point per cluster for a visiting order; `solvers` choose the
-//! order; `evaluation` scores a trajectory; `plan` turns a tour into what users receive;
+//! order, among them the transformer of `policy` (the paper's TWA*); `evaluation` scores a trajectory; `plan` turns a tour into what users receive;
 //! `benchmark` compares strategies on seeded test sets.
 
 pub mod benchmark;
@@ -15,9 +15,11 @@ pub mod logging;
 pub mod model;
 pub mod params;
 pub mod plan;
+pub mod policy;
 pub mod progress;
 pub mod ros;
 pub mod solvers;
+pub mod statistics;
 
 pub use instance::Instance;
 pub use params::Params;

@@ -77,7 +77,7 @@ pub struct Params {
     pub rotor_disk_area_m2: f64,
 
     // --- Planning ---
-    /// Planning strategy: one of `Strategy::NAMES`.
+    /// Planning strategy: one of `Strategy::ALL` by name.
     pub strategy: String,
     /// Seed of every random choice the strategy makes.
     pub seed: u64,
@@ -106,6 +106,14 @@ pub struct Params {
     pub ls_time_limit_s: f64,
     /// Local search stops after this many perturbations in a row that found nothing better.
     pub ls_max_stall: u32,
+    /// Tours that `sampling` and `sampling-ls` draw from the transformer (W).
+    pub sampling_width: u32,
+    /// Beams that `beam` keeps (W).
+    pub beam_width: u32,
+    /// Folder of a trained transformer (`policy.json` + `policy.bpk`); empty: the shipped model.
+    pub model_path: String,
+    /// Where the transformer runs: `cpu`, or `gpu` in builds with the `gpu` feature.
+    pub policy_device: String,
 
     // --- ROS 2 node ---
     /// Frame of cluster reports and plans (reports with an empty frame_id are taken as in it).
@@ -166,6 +174,10 @@ impl Default for Params {
             sa_iterations: 1000,
             ls_time_limit_s: 1.0,
             ls_max_stall: 300,
+            sampling_width: 1280,
+            beam_width: 100,
+            model_path: String::new(),
+            policy_device: "cpu".to_owned(),
             frame_id: "map".to_owned(),
             replan_debounce_ms: 200,
             max_clusters: 1000,
@@ -390,6 +402,22 @@ impl Params {
             self.sa_iterations,
             self.sa_iterations >= 1,
             "must be >= 1",
+        )?;
+        for (key, width) in [
+            ("sampling_width", self.sampling_width),
+            ("beam_width", self.beam_width),
+        ] {
+            check(key, width, width >= 1, "must be >= 1")?;
+        }
+        check(
+            "policy_device",
+            format!("{:?}", self.policy_device),
+            crate::policy::device_from_name(&self.policy_device).is_ok(),
+            if cfg!(feature = "gpu") {
+                "expected `cpu` or `gpu`"
+            } else {
+                "expected `cpu` (`gpu` needs a build with --features gpu)"
+            },
         )?;
         check(
             "replan_debounce_ms",

@@ -67,6 +67,8 @@ pub enum PlanError {
     Params(#[from] ParamsError),
     #[error(transparent)]
     Solve(#[from] SolveError),
+    #[error(transparent)]
+    Policy(#[from] crate::policy::PolicyError),
 }
 
 /// A configured strategy, built once and used for any number of instances.
@@ -81,7 +83,7 @@ impl Planner {
         let strategy = Strategy::from_name(&params.strategy)
             .expect("validated parameters name a known strategy");
         Ok(Self {
-            solver: build_solver(strategy, &params),
+            solver: build_solver(strategy, &params)?,
             params,
         })
     }

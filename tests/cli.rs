@@ -61,7 +61,16 @@ fn every_strategy_plans_a_valid_flight() {
         "uav_aoi_planner:\n  ros__parameters:\n    ga_iterations: 500\n",
     );
     let mut totals = Vec::new();
-    for strategy in ["exact", "ls", "ga", "sa"] {
+    for strategy in [
+        "exact",
+        "ls",
+        "ga",
+        "sa",
+        "greedy",
+        "sampling",
+        "beam",
+        "sampling-ls",
+    ] {
         let out = dir.path().join(format!("plan_{strategy}.json"));
         let output = run(&[
             "plan",
@@ -302,4 +311,156 @@ fn help_explains_the_commands() {
     }
     let plan_help = String::from_utf8_lossy(&run(&["plan", "--help"]).stdout).into_owned();
     assert!(plan_help.contains("--strategy") && plan_help.contains("infeasible"));
+}
+
+#[test]
+fn the_shipped_transformer_plans_reproducibly_and_width_is_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let instance = generate(dir.path(), 12, 5);
+    let plan_with = |strategy: &str, width: &str, seed: &str| -> Plan {
+        let output = run(&[
+            "plan",
+            "--instance",
+            instance.to_str().unwrap(),
+            "--strategy",
+            strategy,
+            "--width",
+            width,
+            "--seed",
+            seed,
+        ]);
+        assert!(output.status.success(), "{}", stderr_of(&output));
+        serde_json::from_slice(&output.stdout).unwrap()
+    };
+    let first = plan_with("sampling", "64", "1");
+    let again = plan_with("sampling", "64", "1");
+    assert_eq!(first.waypoints, again.waypoints, "same seed, same plan");
+    let other_seed = plan_with("sampling", "64", "2");
+    assert_eq!(other_seed.strategy, "sampling");
+    let output = run(&[
+        "plan",
+        "--instance",
+        instance.to_str().unwrap(),
+        "--strategy",
+        "beam",
+        "--width",
+        "0",
+    ]);
+    assert_eq!(output.status.code(), Some(1));
+    assert!(
+        stderr_of(&output).contains("beam_width"),
+        "{}",
+        stderr_of(&output)
+    );
+}
+
+#[test]
+fn a_missing_or_broken_model_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let instance = generate(dir.path(), 6, 1);
+    let plan_with_model = |model: &Path| {
+        run(&[
+            "plan",
+            "--instance",
+            instance.to_str().unwrap(),
+            "--strategy",
+            "greedy",
+            "--model",
+            model.to_str().unwrap(),
+        ])
+    };
+    let output = plan_with_model(&dir.path().join("no_model"));
+    assert_eq!(output.status.code(), Some(1));
+    assert!(
+        stderr_of(&output).contains("no_model/policy.json"),
+        "{}",
+        stderr_of(&output)
+    );
+
+    let broken = dir.path().join("broken");
+    std::fs::create_dir(&broken).unwrap();
+    write(&broken, "policy.json", "{\"d_model\": 64}");
+    let output = plan_with_model(&broken);
+    assert_eq!(output.status.code(), Some(1));
+    assert!(
+        stderr_of(&output).contains("broken/policy.json"),
+        "{}",
+        stderr_of(&output)
+    );
+}
+
+#[test]
+fn train_writes_a_model_that_plan_loads() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let output = run(&[
+        "train",
+        "--out",
+        out.to_str().unwrap(),
+        "--clusters",
+        "5",
+        "--epochs",
+        "2",
+        "--steps-per-epoch",
+        "3",
+        "--batch",
+        "8",
+        "--rollouts",
+        "2",
+        "--validation-instances",
+        "16",
+        "--validation-clusters",
+        "5",
+        "--d-model",
+        "16",
+        "--heads",
+        "2",
+        "--encoder-layers",
+        "1",
+        "--feed-forward",
+        "32",
+    ]);
+    assert!(output.status.success(), "{}", stderr_of(&output));
+    let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    assert!(String::from_utf8_lossy(&output.stdout).contains("epoch 1 done"));
+
+    let again = run(&["train", "--out", out.to_str().unwrap(), "--epochs", "3"]);
+    assert_eq!(again.status.code(), Some(1));
+    assert!(
+        stderr_of(&again).contains("--resume"),
+        "{}",
+        stderr_of(&again)
+    );
+    let resumed = run(&[
+        "train",
+        "--out",
+        out.to_str().unwrap(),
+        "--epochs",
+        "3",
+        "--resume",
+    ]);
+    assert!(resumed.status.success(), "{}", stderr_of(&resumed));
+    let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 4, "{csv}");
+
+    let instance = generate(dir.path(), 7, 2);
+    let output = run(&[
+        "plan",
+        "--instance",
+        instance.to_str().unwrap(),
+        "--strategy",
+        "sampling",
+        "--width",
+        "32",
+        "--model",
+        out.join("model").to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", stderr_of(&output));
+    let plan: Plan = serde_json::from_slice(&output.stdout).unwrap();
+    plan.check_against(
+        &Instance::from_json_file(&instance).unwrap(),
+        &Params::default(),
+    )
+    .unwrap();
 }

@@ -10,6 +10,8 @@ use clap::{Parser, Subcommand};
 use uav_aoi_planner::benchmark::{self, BenchConfig};
 use uav_aoi_planner::instance::InstanceDistribution;
 use uav_aoi_planner::logging::{recover, replay};
+use uav_aoi_planner::policy::training::{load_training_config, train, TrainingConfig, TrainingRun};
+use uav_aoi_planner::policy::{device_from_name, PolicyConfig};
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::ros::args::RosArgs;
 use uav_aoi_planner::ros::messages::Plan as PlanMessage;
@@ -57,8 +59,9 @@ enum Command {
         /// Instance JSON file.
         #[arg(long)]
         instance: PathBuf,
-        /// exact (optimal, M <= 13), ls (local search, the yardstick for large M), ga or sa
-        /// (the paper's baselines). Overrides the parameter file.
+        /// exact (optimal, M <= 13), ls (local search), ga or sa (the paper's baselines), or the
+        /// transformer: greedy, sampling, beam, sampling-ls (sampling, then ls from the best
+        /// sampled tour). Overrides the parameter file.
         #[arg(long)]
         strategy: Option<Strategy>,
         /// ROS 2 parameter file (default: built-in defaults).
@@ -67,9 +70,37 @@ enum Command {
         /// Seed of the strategy's random choices. Overrides the parameter file.
         #[arg(long)]
         seed: Option<u64>,
+        /// W: tours sampled (sampling, sampling-ls) or beams kept (beam).
+        #[arg(long)]
+        width: Option<u32>,
+        #[command(flatten)]
+        model: ModelArgs,
         /// Output file (default: stdout).
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Train the transformer by REINFORCE with a greedy-rollout baseline. Writes into OUT:
+    /// training.json, validation.csv (one row per epoch), checkpoint/ (every epoch) and model/
+    /// (the best policy so far, loadable with `plan --model OUT/model`).
+    Train {
+        /// Run folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Continue the run in OUT from its last checkpoint, with its training.json (only
+        /// --epochs, --max-minutes and --device may change).
+        #[arg(long)]
+        resume: bool,
+        #[command(flatten)]
+        training: TrainingArgs,
+        /// Stop after the epoch that ends past this many minutes of this invocation.
+        #[arg(long)]
+        max_minutes: Option<f64>,
+        /// cpu, or gpu in builds with --features gpu.
+        #[arg(long, default_value = "cpu")]
+        device: String,
+        /// ROS 2 parameter file of the physical model (default: the paper's Table I).
+        #[arg(long)]
+        params_file: Option<PathBuf>,
     },
     /// Run the ROS 2 node: subscribes `cluster_reports`, publishes `plan`, serves `~/replan` and
     /// `~/clear`, in namespace /uav unless remapped. Takes ROS arguments:
@@ -134,6 +165,87 @@ enum Command {
     },
 }
 
+#[derive(clap::Args)]
+struct ModelArgs {
+    /// A trained transformer folder (policy.json + policy.bpk); default: the shipped model.
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Where the transformer runs: cpu, or gpu in builds with --features gpu.
+    #[arg(long)]
+    device: Option<String>,
+}
+
+impl ModelArgs {
+    fn apply(self, params: &mut Params) {
+        if let Some(model) = self.model {
+            params.model_path = model.display().to_string();
+        }
+        if let Some(device) = self.device {
+            params.policy_device = device;
+        }
+    }
+}
+
+#[derive(clap::Args)]
+struct TrainingArgs {
+    /// Comma-separated cluster counts of the training instances, cycled step by step.
+    #[arg(long, value_delimiter = ',', default_value = "10")]
+    clusters: Vec<usize>,
+    #[arg(long, default_value_t = 100)]
+    epochs: usize,
+    #[arg(long, default_value_t = 100)]
+    steps_per_epoch: usize,
+    /// Instances per step.
+    #[arg(long, default_value_t = 64)]
+    batch: usize,
+    /// Tours sampled per instance; they share the instance's greedy-rollout baseline.
+    #[arg(long, default_value_t = 8)]
+    rollouts: usize,
+    #[arg(long, default_value_t = 3e-4)]
+    learning_rate: f64,
+    #[arg(long, default_value_t = 1.0)]
+    max_grad_norm: f64,
+    #[arg(long, default_value_t = 512)]
+    validation_instances: usize,
+    #[arg(long, default_value_t = 10)]
+    validation_clusters: usize,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Width d of the model (the paper: 512).
+    #[arg(long, default_value_t = 64)]
+    d_model: usize,
+    /// Encoder layers L (the paper: 6).
+    #[arg(long, default_value_t = 3)]
+    encoder_layers: usize,
+    #[arg(long, default_value_t = 8)]
+    heads: usize,
+    #[arg(long, default_value_t = 256)]
+    feed_forward: usize,
+}
+
+impl TrainingArgs {
+    fn config(&self, params: &Params) -> TrainingConfig {
+        let policy = PolicyConfig::new()
+            .with_candidates_per_cluster(
+                (params.grid_cells_per_side * params.grid_cells_per_side) as usize,
+            )
+            .with_d_model(self.d_model)
+            .with_encoder_layers(self.encoder_layers)
+            .with_heads(self.heads)
+            .with_feed_forward(self.feed_forward);
+        TrainingConfig::new(policy, self.clusters.clone())
+            .with_epochs(self.epochs)
+            .with_steps_per_epoch(self.steps_per_epoch)
+            .with_batch_instances(self.batch)
+            .with_rollouts_per_instance(self.rollouts)
+            .with_learning_rate(self.learning_rate)
+            .with_max_grad_norm(self.max_grad_norm)
+            .with_validation_instances(self.validation_instances)
+            .with_validation_clusters(self.validation_clusters)
+            .with_seed(self.seed)
+    }
+}
+
 /// Exit status of `plan` when no hover point can meet the SNR threshold.
 const EXIT_INFEASIBLE: u8 = 3;
 
@@ -171,6 +283,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             strategy,
             params_file,
             seed,
+            width,
+            model,
             out,
         } => {
             let mut params = load_params(params_file.as_deref())?;
@@ -180,6 +294,14 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             if let Some(seed) = seed {
                 params.seed = seed;
             }
+            if let Some(width) = width {
+                match Strategy::from_name(&params.strategy) {
+                    Ok(Strategy::Beam) => params.beam_width = width,
+                    _ => params.sampling_width = width,
+                }
+            }
+            model.apply(&mut params);
+            params.validate()?;
             let instance = Instance::from_json_file(&instance)?;
             let planner = Planner::new(params)?;
             let progress = Progress::stderr(planner.strategy().name(), 1);
@@ -189,6 +311,47 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             if plan.status == PlanStatus::Infeasible {
                 eprintln!("{}", plan.reason.as_deref().unwrap_or("infeasible"));
                 return Ok(ExitCode::from(EXIT_INFEASIBLE));
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Train {
+            out,
+            resume,
+            training,
+            max_minutes,
+            device,
+            params_file,
+        } => {
+            let params = load_params(params_file.as_deref())?;
+            let config = if resume {
+                let mut config = load_training_config(&out)?;
+                config.epochs = training.epochs;
+                config
+            } else {
+                training.config(&params)
+            };
+            let device = device_from_name(&device)?;
+            let progress = Progress::stderr("train", 1);
+            let run = TrainingRun {
+                params: &params,
+                folder: &out,
+                device: &device,
+                resume,
+                time_limit: max_minutes.map(|m| std::time::Duration::from_secs_f64(m * 60.0)),
+                progress: &progress,
+            };
+            let reports = train(&config, &run)?;
+            if let Some(last) = reports.last() {
+                emit(&format!(
+                    "{}: epoch {} done after {:.0} s; greedy validation mean {:.1} s{}\n",
+                    out.display(),
+                    last.epoch,
+                    last.wall_s,
+                    last.validation_mean_s,
+                    last.validation_gap_percent
+                        .map(|g| format!(" ({g:.2} % above the optimum)"))
+                        .unwrap_or_default()
+                ))?;
             }
             Ok(ExitCode::SUCCESS)
         }

@@ -53,9 +53,20 @@ impl Solver for LocalSearchSolver {
     }
 
     fn solve(&self, problem: &Problem, context: &mut SolveContext) -> Result<Tour, SolveError> {
+        let start = Tour {
+            points: nearest_neighbour_tour(problem),
+        };
+        Ok(self.improve(problem, start, context))
+    }
+}
+
+impl LocalSearchSolver {
+    /// The search started from `start` instead of the nearest-neighbour tour; the result is
+    /// never worse than `start`'s order with optimal hover points.
+    pub fn improve(&self, problem: &Problem, start: Tour, context: &mut SolveContext) -> Tour {
         let deadline = Instant::now() + self.time_limit;
         let mut search = Descent::new(problem.cluster_count());
-        let mut best = search.run(problem, nearest_neighbour_tour(problem), true);
+        let mut best = search.run(problem, start.points, true);
         let mut current = best.clone();
         let mut stall = 0;
         let mut polished = HashSet::new();
@@ -88,7 +99,7 @@ impl Solver for LocalSearchSolver {
             }
             context.progress.set_position(u64::from(stall));
         }
-        Ok(Tour { points: best.0 })
+        Tour { points: best.0 }
     }
 }
 

@@ -9,11 +9,16 @@ mod genetic;
 mod local_search;
 mod simulated_annealing;
 mod tour_moves;
+mod transformer;
 
 pub use exact::ExactSolver;
 pub use genetic::GeneticSolver;
 pub use local_search::LocalSearchSolver;
 pub use simulated_annealing::SimulatedAnnealingSolver;
+pub use transformer::{Decoding, TransformerSolver};
+
+use std::path::Path;
+use std::sync::Arc;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -22,6 +27,7 @@ use crate::evaluation::Tour;
 use crate::hover_selection::HoverSelection;
 use crate::model::Problem;
 use crate::params::Params;
+use crate::policy::{device_from_name, PolicyError, TrainedPolicy};
 use crate::progress::Progress;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -30,20 +36,29 @@ pub enum Strategy {
     LocalSearch,
     Genetic,
     SimulatedAnnealing,
+    Greedy,
+    Sampling,
+    Beam,
+    SamplingLocalSearch,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("unknown strategy {0:?} (expected one of: exact, ls, ga, sa)")]
+#[error("unknown strategy {0:?} ({expected})", expected = Strategy::EXPECTED)]
 pub struct UnknownStrategy(pub String);
 
 impl Strategy {
-    pub const ALL: [Strategy; 4] = [
+    pub const ALL: [Strategy; 8] = [
         Strategy::Exact,
         Strategy::LocalSearch,
         Strategy::Genetic,
         Strategy::SimulatedAnnealing,
+        Strategy::Greedy,
+        Strategy::Sampling,
+        Strategy::Beam,
+        Strategy::SamplingLocalSearch,
     ];
-    pub const EXPECTED: &'static str = "expected one of: exact, ls, ga, sa";
+    pub const EXPECTED: &'static str =
+        "expected one of: exact, ls, ga, sa, greedy, sampling, beam, sampling-ls";
 
     pub fn name(self) -> &'static str {
         match self {
@@ -51,7 +66,19 @@ impl Strategy {
             Strategy::LocalSearch => "ls",
             Strategy::Genetic => "ga",
             Strategy::SimulatedAnnealing => "sa",
+            Strategy::Greedy => "greedy",
+            Strategy::Sampling => "sampling",
+            Strategy::Beam => "beam",
+            Strategy::SamplingLocalSearch => "sampling-ls",
         }
+    }
+
+    /// Whether the strategy runs the transformer policy.
+    pub fn is_learned(self) -> bool {
+        matches!(
+            self,
+            Strategy::Greedy | Strategy::Sampling | Strategy::Beam | Strategy::SamplingLocalSearch
+        )
     }
 
     pub fn from_name(name: &str) -> Result<Self, UnknownStrategy> {
@@ -114,28 +141,68 @@ pub trait Solver: Send + Sync {
     fn solve(&self, problem: &Problem, context: &mut SolveContext) -> Result<Tour, SolveError>;
 }
 
-/// Builds the solver for `strategy` with its knobs from `params`.
-pub fn build_solver(strategy: Strategy, params: &Params) -> Box<dyn Solver> {
+/// Builds the solver for `strategy` with its knobs from `params`; a learned strategy loads its
+/// model here (`model_path`, or the shipped one) onto `policy_device`.
+pub fn build_solver(strategy: Strategy, params: &Params) -> Result<Box<dyn Solver>, PolicyError> {
+    let local_search = || LocalSearchSolver {
+        time_limit: std::time::Duration::from_secs_f64(params.ls_time_limit_s),
+        max_stall: params.ls_max_stall,
+    };
+    let transformer = |decoding, polish| -> Result<Box<dyn Solver>, PolicyError> {
+        Ok(Box::new(TransformerSolver {
+            strategy,
+            model: Arc::new(load_policy(params)?),
+            decoding,
+            polish,
+        }))
+    };
+    let sampling = Decoding::Sampling {
+        width: params.sampling_width as usize,
+    };
     match strategy {
-        Strategy::Exact => Box::new(ExactSolver {
+        Strategy::Exact => Ok(Box::new(ExactSolver {
             max_clusters: params.exact_max_clusters,
-        }),
-        Strategy::LocalSearch => Box::new(LocalSearchSolver {
-            time_limit: std::time::Duration::from_secs_f64(params.ls_time_limit_s),
-            max_stall: params.ls_max_stall,
-        }),
-        Strategy::Genetic => Box::new(GeneticSolver {
+        })),
+        Strategy::LocalSearch => Ok(Box::new(local_search())),
+        Strategy::Genetic => Ok(Box::new(GeneticSolver {
             population: params.ga_population,
             generations: params.ga_iterations,
             crossover_rate: params.ga_crossover_rate,
             mutation_rate: params.ga_mutation_rate,
-        }),
-        Strategy::SimulatedAnnealing => Box::new(SimulatedAnnealingSolver {
+        })),
+        Strategy::SimulatedAnnealing => Ok(Box::new(SimulatedAnnealingSolver {
             initial_temperature: params.sa_initial_temperature,
             cooling: params.sa_cooling,
             iterations: params.sa_iterations,
-        }),
+        })),
+        Strategy::Greedy => transformer(Decoding::Greedy, None),
+        Strategy::Sampling => transformer(sampling, None),
+        Strategy::Beam => transformer(
+            Decoding::Beam {
+                width: params.beam_width as usize,
+            },
+            None,
+        ),
+        Strategy::SamplingLocalSearch => transformer(sampling, Some(local_search())),
     }
+}
+
+/// The transformer `params` name, checked against the candidate grid it will be given.
+fn load_policy(params: &Params) -> Result<TrainedPolicy, PolicyError> {
+    let device = device_from_name(&params.policy_device)?;
+    let model = if params.model_path.is_empty() {
+        TrainedPolicy::embedded(&device)?
+    } else {
+        TrainedPolicy::load(Path::new(&params.model_path), &device)?
+    };
+    let candidates = (params.grid_cells_per_side * params.grid_cells_per_side) as usize;
+    if model.config.candidates_per_cluster != candidates {
+        return Err(PolicyError::CandidateCountMismatch {
+            model: model.config.candidates_per_cluster,
+            problem: candidates,
+        });
+    }
+    Ok(model)
 }
 
 #[cfg(test)]
@@ -158,7 +225,9 @@ pub(crate) mod tests {
     ) -> Result<Tour, SolveError> {
         let progress = Progress::hidden();
         let mut context = SolveContext::new(params, &progress);
-        build_solver(strategy, params).solve(problem, &mut context)
+        build_solver(strategy, params)
+            .unwrap()
+            .solve(problem, &mut context)
     }
 
     #[test]

@@ -1,0 +1,290 @@
+//! Turning the policy into visiting orders: greedy, sampling and beam search.
+//!
+//! The choice of each step is made on the host from the step's log probabilities: sampling draws
+//! by inverse CDF in f64 over the unvisited clusters only, so it can never return a visited
+//! cluster (burn's `categorical` can return the last index when its draw exceeds the f32 sum).
+//! The last cluster of a tour is forced and costs no network step.
+
+use burn::tensor::{Tensor, TensorData};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use super::model::{index_tensor, Encoded, Policy};
+
+pub enum Choice<'a> {
+    Greedy,
+    Sample(&'a mut ChaCha8Rng),
+}
+
+pub struct Rollouts {
+    /// One visiting order (cluster indices) per row of the encoded batch.
+    pub orders: Vec<Vec<usize>>,
+    /// `[batch]`: the log probability of each order, when asked for (training).
+    pub log_likelihood: Option<Tensor<1>>,
+}
+
+/// Decodes one complete tour per row of `encoded`.
+pub fn rollout(
+    policy: &Policy,
+    encoded: &Encoded,
+    mut choice: Choice,
+    track_log_likelihood: bool,
+) -> Rollouts {
+    let batch = encoded.batch();
+    let clusters = encoded.clusters();
+    let mut state = policy.start_decoding(encoded);
+    let mut visited = vec![false; batch * clusters];
+    let mut orders = vec![Vec::with_capacity(clusters); batch];
+    let mut picked = Vec::new();
+    for step in 0..clusters {
+        let chosen: Vec<usize> = if step + 1 == clusters {
+            (0..batch)
+                .map(|row| last_unvisited(&visited[row * clusters..(row + 1) * clusters]))
+                .collect()
+        } else {
+            let log_probs = policy.step(encoded, &mut state, &visited);
+            let host = host_values(&log_probs);
+            let chosen: Vec<usize> = (0..batch)
+                .map(|row| {
+                    let range = row * clusters..(row + 1) * clusters;
+                    let (row_log_probs, row_visited) = (&host[range.clone()], &visited[range]);
+                    match &mut choice {
+                        Choice::Greedy => most_likely(row_log_probs, row_visited),
+                        Choice::Sample(rng) => sample(row_log_probs, row_visited, rng),
+                    }
+                })
+                .collect();
+            if track_log_likelihood {
+                let columns = index_tensor(&chosen, &log_probs.device()).reshape([batch, 1]);
+                picked.push(log_probs.gather(1, columns));
+            }
+            chosen
+        };
+        for (row, &cluster) in chosen.iter().enumerate() {
+            visited[row * clusters + cluster] = true;
+            orders[row].push(cluster);
+        }
+        if step + 2 < clusters {
+            policy.advance(encoded, &mut state, &chosen);
+        }
+    }
+    let log_likelihood = (track_log_likelihood && !picked.is_empty())
+        .then(|| Tensor::cat(picked, 1).sum_dim(1).reshape([batch]));
+    Rollouts {
+        orders,
+        log_likelihood,
+    }
+}
+
+/// `count` tours sampled from the single instance in `encoded`, decoded `batch` at a time.
+pub fn sample_tours(
+    policy: &Policy,
+    encoded: &Encoded,
+    count: usize,
+    batch: usize,
+    rng: &mut ChaCha8Rng,
+) -> Vec<Vec<usize>> {
+    let mut tours = Vec::with_capacity(count);
+    while tours.len() < count {
+        let rows = batch.min(count - tours.len());
+        let repeated = encoded.select(&vec![0; rows]);
+        tours.extend(rollout(policy, &repeated, Choice::Sample(rng), false).orders);
+    }
+    tours
+}
+
+/// Beam search of width `width` on the single instance in `encoded`; returns the final beams,
+/// most probable first.
+pub fn beam_search(policy: &Policy, encoded: &Encoded, width: usize) -> Vec<Vec<usize>> {
+    struct Beam {
+        order: Vec<usize>,
+        visited: Vec<bool>,
+        log_prob: f64,
+    }
+    let clusters = encoded.clusters();
+    let mut beams = vec![Beam {
+        order: Vec::with_capacity(clusters),
+        visited: vec![false; clusters],
+        log_prob: 0.0,
+    }];
+    let mut state = policy.start_decoding(encoded);
+    let mut expanded = encoded.clone();
+    for step in 0..clusters.saturating_sub(1) {
+        let visited: Vec<bool> = beams.iter().flat_map(|b| b.visited.clone()).collect();
+        let host = host_values(&policy.step(&expanded, &mut state, &visited));
+        let mut extensions: Vec<(usize, usize, f64)> = Vec::new();
+        for (row, beam) in beams.iter().enumerate() {
+            for cluster in (0..clusters).filter(|&c| !beam.visited[c]) {
+                let score = beam.log_prob + f64::from(host[row * clusters + cluster]);
+                extensions.push((row, cluster, score));
+            }
+        }
+        extensions.sort_unstable_by(|a, b| b.2.total_cmp(&a.2));
+        extensions.truncate(width);
+        let parents: Vec<usize> = extensions.iter().map(|e| e.0).collect();
+        beams = extensions
+            .iter()
+            .map(|&(row, cluster, log_prob)| {
+                let mut beam = Beam {
+                    order: beams[row].order.clone(),
+                    visited: beams[row].visited.clone(),
+                    log_prob,
+                };
+                beam.order.push(cluster);
+                beam.visited[cluster] = true;
+                beam
+            })
+            .collect();
+        if step + 2 < clusters {
+            state = state.select(&parents);
+            if expanded.batch() != beams.len() {
+                expanded = encoded.select(&vec![0; beams.len()]);
+            }
+            let chosen: Vec<usize> = beams.iter().map(|b| *b.order.last().unwrap()).collect();
+            policy.advance(&expanded, &mut state, &chosen);
+        }
+    }
+    beams
+        .into_iter()
+        .map(|mut beam| {
+            beam.order.push(last_unvisited(&beam.visited));
+            beam.order
+        })
+        .collect()
+}
+
+fn host_values(tensor: &Tensor<2>) -> Vec<f32> {
+    let data: TensorData = tensor.to_data();
+    data.try_to_vec::<f32>()
+        .expect("the policy computes in f32 on every backend")
+}
+
+fn last_unvisited(visited: &[bool]) -> usize {
+    visited
+        .iter()
+        .rposition(|&v| !v)
+        .expect("a tour that is not complete has an unvisited cluster")
+}
+
+fn most_likely(log_probs: &[f32], visited: &[bool]) -> usize {
+    (0..log_probs.len())
+        .filter(|&c| !visited[c])
+        .max_by(|&a, &b| log_probs[a].total_cmp(&log_probs[b]))
+        .expect("a tour that is not complete has an unvisited cluster")
+}
+
+fn sample(log_probs: &[f32], visited: &[bool], rng: &mut ChaCha8Rng) -> usize {
+    let open = || (0..log_probs.len()).filter(|&c| !visited[c]);
+    let total: f64 = open().map(|c| f64::from(log_probs[c]).exp()).sum();
+    let mut remaining = rng.gen::<f64>() * total;
+    for cluster in open() {
+        remaining -= f64::from(log_probs[cluster]).exp();
+        if remaining < 0.0 {
+            return cluster;
+        }
+    }
+    last_unvisited(visited)
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+
+    use super::super::features::FeatureBatch;
+    use super::super::tests::{problems, tiny_config};
+    use super::*;
+    use crate::model::Problem;
+    use burn::tensor::Device;
+
+    fn encoded_batch(policy: &Policy, problems: &[Problem]) -> Encoded {
+        let refs: Vec<&Problem> = problems.iter().collect();
+        let features = FeatureBatch::new(&tiny_config(), &refs, &Device::flex()).unwrap();
+        policy.encode(features.clusters, features.start)
+    }
+
+    fn assert_permutation(order: &[usize], clusters: usize) {
+        let mut sorted = order.to_vec();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..clusters).collect::<Vec<_>>(), "{order:?}");
+    }
+
+    #[test]
+    fn every_decoding_returns_permutations() {
+        let policy = tiny_config().init_seeded(&Device::flex(), 0);
+        let problems = problems(7, 4, 3);
+        let encoded = encoded_batch(&policy, &problems);
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let greedy = rollout(&policy, &encoded, Choice::Greedy, false).orders;
+        let sampled = rollout(&policy, &encoded, Choice::Sample(&mut rng), true);
+        assert_eq!(sampled.log_likelihood.unwrap().dims(), [4]);
+        for order in greedy.iter().chain(&sampled.orders) {
+            assert_permutation(order, 7);
+        }
+        let single = encoded.select(&[1]);
+        let many = sample_tours(&policy, &single, 50, 16, &mut rng);
+        assert_eq!(many.len(), 50);
+        let beams = beam_search(&policy, &single, 10);
+        assert_eq!(beams.len(), 10);
+        let distinct: std::collections::HashSet<_> = beams.iter().collect();
+        assert_eq!(distinct.len(), 10, "beams are distinct tours");
+        for order in many.iter().chain(&beams) {
+            assert_permutation(order, 7);
+        }
+    }
+
+    #[test]
+    fn beam_of_width_one_is_greedy_and_the_most_probable_beam_comes_first() {
+        let policy = tiny_config().init_seeded(&Device::flex(), 0);
+        let problems = problems(6, 1, 9);
+        let encoded = encoded_batch(&policy, &problems);
+        let greedy = rollout(&policy, &encoded, Choice::Greedy, false).orders;
+        assert_eq!(beam_search(&policy, &encoded, 1), greedy);
+        let log_likelihood = |order: &Vec<usize>| {
+            let mut state = policy.start_decoding(&encoded);
+            let mut visited = vec![false; 6];
+            let mut total = 0.0;
+            for (step, &cluster) in order.iter().enumerate().take(5) {
+                let host = host_values(&policy.step(&encoded, &mut state, &visited));
+                total += f64::from(host[cluster]);
+                visited[cluster] = true;
+                if step < 4 {
+                    policy.advance(&encoded, &mut state, &[cluster]);
+                }
+            }
+            total
+        };
+        let beams = beam_search(&policy, &encoded, 8);
+        let scores: Vec<f64> = beams.iter().map(log_likelihood).collect();
+        assert!(scores.windows(2).all(|w| w[0] >= w[1] - 1e-5), "{scores:?}");
+    }
+
+    #[test]
+    fn sampling_is_determined_by_the_seed() {
+        let policy = tiny_config().init_seeded(&Device::flex(), 0);
+        let problems = problems(8, 1, 4);
+        let encoded = encoded_batch(&policy, &problems);
+        let draw = |seed| {
+            sample_tours(
+                &policy,
+                &encoded,
+                40,
+                16,
+                &mut ChaCha8Rng::seed_from_u64(seed),
+            )
+        };
+        assert_eq!(draw(1), draw(1));
+        assert_ne!(draw(1), draw(2));
+    }
+
+    #[test]
+    fn sampling_never_returns_a_visited_cluster_even_with_rounding() {
+        // All mass on a visited cluster and an f32 total that rounds: the draw still lands on
+        // an open one.
+        let log_probs = [0.0, -200.0, -200.0];
+        let visited = [true, false, false];
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        for _ in 0..100 {
+            assert_ne!(sample(&log_probs, &visited, &mut rng), 0);
+        }
+    }
+}

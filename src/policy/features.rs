@@ -1,0 +1,93 @@
+//! The model's input (spec "The transformer"): per cluster the 25 candidates' (x, y, z), the head
+//! (x, y, 0) and N_m, 79 numbers; for the start token `c0` its (x, y, 0). Every number is scaled
+//! by a fixed constant of the model's config, never per instance, so one model reads instances of
+//! any size and extent alike.
+
+use burn::tensor::{Device, Tensor, TensorData};
+
+use super::model::{PolicyConfig, START_FEATURES};
+use super::PolicyError;
+use crate::model::Problem;
+
+/// The model's input for a batch of problems with the same number of clusters.
+pub struct FeatureBatch {
+    /// `[batch, clusters, cluster_features]`.
+    pub clusters: Tensor<3>,
+    /// `[batch, 1, START_FEATURES]`.
+    pub start: Tensor<3>,
+}
+
+impl FeatureBatch {
+    pub fn new(
+        config: &PolicyConfig,
+        problems: &[&Problem],
+        device: &Device,
+    ) -> Result<Self, PolicyError> {
+        let first = problems.first().ok_or(PolicyError::EmptyBatch)?;
+        let clusters = first.cluster_count();
+        let features = config.cluster_features();
+        let mut cluster_values = Vec::with_capacity(problems.len() * clusters * features);
+        let mut start_values = Vec::with_capacity(problems.len() * START_FEATURES);
+        for problem in problems {
+            check_fits(config, problem, clusters)?;
+            push_cluster_features(config, problem, &mut cluster_values);
+            let scale = config.position_scale_m;
+            start_values.extend([
+                (problem.start_in_map.x / scale) as f32,
+                (problem.start_in_map.y / scale) as f32,
+                0.0,
+            ]);
+        }
+        let batch = problems.len();
+        Ok(Self {
+            clusters: Tensor::from_data(
+                TensorData::new(cluster_values, [batch, clusters, features]),
+                device,
+            ),
+            start: Tensor::from_data(
+                TensorData::new(start_values, [batch, 1, START_FEATURES]),
+                device,
+            ),
+        })
+    }
+}
+
+fn check_fits(
+    config: &PolicyConfig,
+    problem: &Problem,
+    clusters: usize,
+) -> Result<(), PolicyError> {
+    if problem.candidates_per_cluster != config.candidates_per_cluster {
+        return Err(PolicyError::CandidateCountMismatch {
+            model: config.candidates_per_cluster,
+            problem: problem.candidates_per_cluster,
+        });
+    }
+    if problem.cluster_count() != clusters {
+        return Err(PolicyError::MixedSizes {
+            first: clusters,
+            other: problem.cluster_count(),
+        });
+    }
+    Ok(())
+}
+
+fn push_cluster_features(config: &PolicyConfig, problem: &Problem, out: &mut Vec<f32>) {
+    let scale = config.position_scale_m;
+    let per_cluster = problem.candidates_per_cluster;
+    for (cluster, site) in problem.clusters.iter().enumerate() {
+        for candidate in cluster * per_cluster..(cluster + 1) * per_cluster {
+            out.extend([
+                (problem.candidate_x_m[candidate] / scale) as f32,
+                (problem.candidate_y_m[candidate] / scale) as f32,
+                (problem.height_m / scale) as f32,
+            ]);
+        }
+        out.extend([
+            (site.head_in_map.x / scale) as f32,
+            (site.head_in_map.y / scale) as f32,
+            0.0,
+            (f64::from(site.node_count) / config.node_count_scale) as f32,
+        ]);
+    }
+}

@@ -1,0 +1,81 @@
+//! The learned planner of the paper (TWA*): a transformer policy that chooses the visiting order,
+//! with the hover points then chosen by weighted A* (`hover_selection`).
+//!
+//! `features` turns a `Problem` into the model's input; `model` is the network; `decoding` turns
+//! it into tours (greedy, sampling, beam search); `training` is REINFORCE with a greedy-rollout
+//! baseline; `weights` saves and loads trained models, including the one shipped in the binary.
+//! The backend is chosen at run time through the burn `Device` (`device_from_name`).
+
+pub mod decoding;
+pub mod features;
+pub mod model;
+pub mod training;
+pub mod weights;
+
+pub use model::{Policy, PolicyConfig};
+pub use weights::TrainedPolicy;
+
+use std::path::PathBuf;
+
+use burn::tensor::Device;
+
+#[derive(Debug, thiserror::Error)]
+pub enum PolicyError {
+    #[error("a batch needs at least one instance")]
+    EmptyBatch,
+    #[error("one batch mixes instances with {first} and {other} clusters")]
+    MixedSizes { first: usize, other: usize },
+    #[error(
+        "the model reads {model} candidate hover points per cluster, but the parameters give \
+         {problem} (grid_cells_per_side^2); retrain the model for this grid"
+    )]
+    CandidateCountMismatch { model: usize, problem: usize },
+    #[error("{path}: {reason}")]
+    ModelFile { path: PathBuf, reason: String },
+    #[error("unknown device {0:?} (expected `cpu`{gpu})", gpu = if cfg!(feature = "gpu") { " or `gpu`" } else { "; `gpu` needs a build with --features gpu" })]
+    UnknownDevice(String),
+}
+
+/// `cpu` is burn's `flex` backend; `gpu` is `wgpu` (only in builds with the `gpu` feature).
+pub fn device_from_name(name: &str) -> Result<Device, PolicyError> {
+    match name {
+        "cpu" => Ok(Device::flex()),
+        #[cfg(feature = "gpu")]
+        "gpu" => Ok(Device::wgpu(burn::tensor::DeviceKind::default())),
+        other => Err(PolicyError::UnknownDevice(other.to_owned())),
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::instance::InstanceDistribution;
+    use crate::model::Problem;
+    use crate::params::Params;
+
+    /// A model small enough for tests to train in seconds.
+    pub(crate) fn tiny_config() -> PolicyConfig {
+        PolicyConfig::new()
+            .with_d_model(16)
+            .with_heads(2)
+            .with_encoder_layers(1)
+            .with_feed_forward(32)
+    }
+
+    pub(crate) fn problems(clusters: usize, count: u64, first_seed: u64) -> Vec<Problem> {
+        let params = Params::default();
+        (first_seed..first_seed + count)
+            .map(|seed| {
+                let instance = InstanceDistribution::default().generate(clusters, seed);
+                Problem::new(&instance, &params).unwrap()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn unknown_device_is_named() {
+        let err = device_from_name("tpu").unwrap_err().to_string();
+        assert!(err.contains("\"tpu\"") && err.contains("cpu"), "{err}");
+        assert!(device_from_name("cpu").is_ok());
+    }
+}

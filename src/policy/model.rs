@@ -1,0 +1,527 @@
+//! The transformer of paper section III-A,B: an encoder over the clusters and an autoregressive
+//! decoder with a single-head pointer.
+//!
+//! Token 0 is the start `c0`, token `m + 1` is cluster `m`. The decoder consumes one token per
+//! step (the encoder output of the cluster just visited, token 0 at the first step, plus the
+//! sinusoidal encoding of the step) and keeps its self-attention keys and values in a
+//! `DecoderState`, so each step costs one token. The encoder's cross-attention keys/values and the
+//! pointer keys are computed once per instance in `Encoded`. A token's decoder representation is
+//! the one computed at its own step (with the visited mask of that step); training and inference
+//! both decode this way, so they see the same function.
+
+use burn::config::Config;
+use burn::module::{Module, ModuleMapper, Param};
+use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
+use burn::tensor::activation::{log_softmax, relu, softmax};
+use burn::tensor::{Bool, Device, Int, Tensor, TensorData};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Numbers per start token: (x, y, z) of `c0`.
+pub const START_FEATURES: usize = 3;
+
+/// Added to masked attention scores; `exp` of it underflows to 0 in f32.
+const MASKED_SCORE: f64 = -1.0e4;
+
+#[derive(Config, Debug, PartialEq)]
+pub struct PolicyConfig {
+    /// Candidate hover points per cluster the model reads (3 numbers each); 25 with L_sub = 5.
+    #[config(default = 25)]
+    pub candidates_per_cluster: usize,
+    #[config(default = 64)]
+    pub d_model: usize,
+    #[config(default = 8)]
+    pub heads: usize,
+    #[config(default = 3)]
+    pub encoder_layers: usize,
+    #[config(default = 2)]
+    pub decoder_layers: usize,
+    #[config(default = 256)]
+    pub feed_forward: usize,
+    /// C of the pointer `C tanh(q k / sqrt(d))`.
+    #[config(default = 10.0)]
+    pub tanh_clip: f64,
+    /// Coordinates (m) are divided by this before they enter the model.
+    #[config(default = 3000.0)]
+    pub position_scale_m: f64,
+    /// Node counts are divided by this before they enter the model.
+    #[config(default = 30.0)]
+    pub node_count_scale: f64,
+}
+
+impl PolicyConfig {
+    /// Numbers per cluster token: the candidates' (x, y, z), the head (x, y, 0) and N_m.
+    pub fn cluster_features(&self) -> usize {
+        3 * self.candidates_per_cluster + 4
+    }
+
+    /// A fresh policy whose weights are drawn from ChaCha8 seeded by `seed`: uniform in
+    /// +-1/sqrt(fan_in) for matrices, zero biases, unit layer norms. (burn's own generator is one
+    /// global state shared by all threads, so its draws depend on what else runs.)
+    pub fn init_seeded(&self, device: &Device, seed: u64) -> Policy {
+        self.init(device).map(&mut SeededInit {
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            path: Vec::new(),
+        })
+    }
+
+    pub(super) fn init(&self, device: &Device) -> Policy {
+        let d = self.d_model;
+        let attention = || AttentionConfig::new(d, self.heads).init(device);
+        let norm = || LayerNormConfig::new(d).init(device);
+        let feed_forward = || FeedForward {
+            hidden: LinearConfig::new(d, self.feed_forward).init(device),
+            output: LinearConfig::new(self.feed_forward, d).init(device),
+        };
+        Policy {
+            cluster_embedding: LinearConfig::new(self.cluster_features(), d).init(device),
+            start_embedding: LinearConfig::new(START_FEATURES, d).init(device),
+            encoder: (0..self.encoder_layers)
+                .map(|_| EncoderLayer {
+                    attention: attention(),
+                    attention_norm: norm(),
+                    feed_forward: feed_forward(),
+                    feed_forward_norm: norm(),
+                })
+                .collect(),
+            decoder: (0..self.decoder_layers)
+                .map(|_| DecoderLayer {
+                    self_attention: attention(),
+                    self_norm: norm(),
+                    cross_attention: attention(),
+                    cross_norm: norm(),
+                    feed_forward: feed_forward(),
+                    feed_forward_norm: norm(),
+                })
+                .collect(),
+            pointer_query: LinearConfig::new(d, d).with_bias(false).init(device),
+            pointer_key: LinearConfig::new(d, d).with_bias(false).init(device),
+            d_model: d,
+            tanh_clip: self.tanh_clip,
+        }
+    }
+}
+
+struct SeededInit {
+    rng: ChaCha8Rng,
+    path: Vec<String>,
+}
+
+impl ModuleMapper for SeededInit {
+    fn enter_module(&mut self, name: &str, _container_type: &str) {
+        self.path.push(name.to_owned());
+    }
+
+    fn exit_module(&mut self, _name: &str, _container_type: &str) {
+        self.path.pop();
+    }
+
+    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+        let shape = param.lazy_shape();
+        let values: Vec<f32> = match (shape.as_slice(), self.path.last().map(String::as_str)) {
+            (&[fan_in, _], _) => {
+                let bound = 1.0 / (fan_in as f32).sqrt();
+                (0..shape.num_elements())
+                    .map(|_| self.rng.gen_range(-bound..bound))
+                    .collect()
+            }
+            (_, Some("gamma")) => vec![1.0; shape.num_elements()],
+            _ => vec![0.0; shape.num_elements()],
+        };
+        let tensor = Tensor::from_data(TensorData::new(values, shape), &param.lazy_device());
+        let id = param.id;
+        param.transform_for_load(tensor, id)
+    }
+}
+
+#[derive(Config, Debug)]
+struct AttentionConfig {
+    d_model: usize,
+    heads: usize,
+}
+
+impl AttentionConfig {
+    fn init(&self, device: &Device) -> Attention {
+        let linear = || LinearConfig::new(self.d_model, self.d_model).init(device);
+        Attention {
+            query: linear(),
+            key: linear(),
+            value: linear(),
+            output: linear(),
+            heads: self.heads,
+        }
+    }
+}
+
+/// Multi-head attention whose keys and values are computed separately, so callers can cache,
+/// grow and reorder them (burn's `MhaCache` can do neither of the last two).
+#[derive(Module, Debug)]
+struct Attention {
+    query: Linear,
+    key: Linear,
+    value: Linear,
+    output: Linear,
+    heads: usize,
+}
+
+/// Keys and values split into heads: `[batch, heads, tokens, d_model / heads]` each.
+#[derive(Debug, Clone)]
+pub(crate) struct KeysValues {
+    keys: Tensor<4>,
+    values: Tensor<4>,
+}
+
+impl KeysValues {
+    fn append(self, new: KeysValues) -> KeysValues {
+        KeysValues {
+            keys: Tensor::cat(vec![self.keys, new.keys], 2),
+            values: Tensor::cat(vec![self.values, new.values], 2),
+        }
+    }
+
+    fn select(self, rows: &Tensor<1, Int>) -> KeysValues {
+        KeysValues {
+            keys: self.keys.select(0, rows.clone()),
+            values: self.values.select(0, rows.clone()),
+        }
+    }
+}
+
+impl Attention {
+    fn split_heads(&self, x: Tensor<3>) -> Tensor<4> {
+        let [batch, tokens, d] = x.dims();
+        x.reshape([batch, tokens, self.heads, d / self.heads])
+            .swap_dims(1, 2)
+    }
+
+    fn keys_values(&self, x: Tensor<3>) -> KeysValues {
+        KeysValues {
+            keys: self.split_heads(self.key.forward(x.clone())),
+            values: self.split_heads(self.value.forward(x)),
+        }
+    }
+
+    /// `mask` (broadcast over heads and queries) is true where a key must be ignored.
+    fn attend(&self, x: Tensor<3>, kv: &KeysValues, mask: Option<Tensor<4, Bool>>) -> Tensor<3> {
+        let [batch, tokens, d] = x.dims();
+        let query = self.split_heads(self.query.forward(x));
+        let head_dim = (d / self.heads) as f32;
+        let mut scores = query
+            .matmul(kv.keys.clone().swap_dims(2, 3))
+            .div_scalar(head_dim.sqrt());
+        if let Some(mask) = mask {
+            let [_, heads, queries, keys] = scores.dims();
+            scores = scores.mask_fill(mask.expand([batch, heads, queries, keys]), MASKED_SCORE);
+        }
+        let context = softmax(scores, 3)
+            .matmul(kv.values.clone())
+            .swap_dims(1, 2)
+            .reshape([batch, tokens, d]);
+        self.output.forward(context)
+    }
+}
+
+#[derive(Module, Debug)]
+struct FeedForward {
+    hidden: Linear,
+    output: Linear,
+}
+
+impl FeedForward {
+    fn forward(&self, x: Tensor<3>) -> Tensor<3> {
+        self.output.forward(relu(self.hidden.forward(x)))
+    }
+}
+
+#[derive(Module, Debug)]
+struct EncoderLayer {
+    attention: Attention,
+    attention_norm: LayerNorm,
+    feed_forward: FeedForward,
+    feed_forward_norm: LayerNorm,
+}
+
+impl EncoderLayer {
+    fn forward(&self, x: Tensor<3>) -> Tensor<3> {
+        let kv = self.attention.keys_values(x.clone());
+        let x = self
+            .attention_norm
+            .forward(x.clone() + self.attention.attend(x, &kv, None));
+        self.feed_forward_norm
+            .forward(x.clone() + self.feed_forward.forward(x))
+    }
+}
+
+#[derive(Module, Debug)]
+struct DecoderLayer {
+    self_attention: Attention,
+    self_norm: LayerNorm,
+    cross_attention: Attention,
+    cross_norm: LayerNorm,
+    feed_forward: FeedForward,
+    feed_forward_norm: LayerNorm,
+}
+
+#[derive(Module, Debug)]
+pub struct Policy {
+    cluster_embedding: Linear,
+    start_embedding: Linear,
+    encoder: Vec<EncoderLayer>,
+    decoder: Vec<DecoderLayer>,
+    pointer_query: Linear,
+    pointer_key: Linear,
+    d_model: usize,
+    tanh_clip: f64,
+}
+
+/// The encoder's output for a batch of instances with the same number of clusters, and what the
+/// decoder reads from it at every step.
+#[derive(Debug, Clone)]
+pub struct Encoded {
+    /// `[batch, clusters + 1, d]`, token 0 the start.
+    tokens: Tensor<3>,
+    /// Per decoder layer, the cross-attention keys/values of `tokens`.
+    cross: Vec<KeysValues>,
+    /// `[batch, d, clusters]`: the pointer's keys of the cluster tokens, transposed.
+    pointer_keys: Tensor<3>,
+}
+
+impl Encoded {
+    pub fn batch(&self) -> usize {
+        self.tokens.dims()[0]
+    }
+
+    pub fn clusters(&self) -> usize {
+        self.tokens.dims()[1] - 1
+    }
+
+    pub fn device(&self) -> Device {
+        self.tokens.device()
+    }
+
+    /// Row `i` of the result is row `rows[i]` of `self` (repeats instances for several rollouts).
+    pub fn select(&self, rows: &[usize]) -> Encoded {
+        let rows = index_tensor(rows, &self.device());
+        Encoded {
+            tokens: self.tokens.clone().select(0, rows.clone()),
+            cross: self
+                .cross
+                .iter()
+                .map(|kv| kv.clone().select(&rows))
+                .collect(),
+            pointer_keys: self.pointer_keys.clone().select(0, rows),
+        }
+    }
+}
+
+/// What the decoder has seen of each tour so far.
+#[derive(Debug, Clone)]
+pub struct DecoderState {
+    /// Per decoder layer, the self-attention keys/values of the tokens consumed so far.
+    history: Vec<Option<KeysValues>>,
+    /// `[batch, 1, d]`: the encoder output of the token to consume next.
+    next_token: Tensor<3>,
+    step: usize,
+}
+
+impl DecoderState {
+    /// Row `i` of the result continues row `rows[i]` of `self` (beam search).
+    pub fn select(self, rows: &[usize]) -> DecoderState {
+        let rows = index_tensor(rows, &self.next_token.device());
+        DecoderState {
+            history: self
+                .history
+                .into_iter()
+                .map(|kv| kv.map(|kv| kv.select(&rows)))
+                .collect(),
+            next_token: self.next_token.select(0, rows),
+            step: self.step,
+        }
+    }
+}
+
+impl Policy {
+    /// `clusters`: `[batch, clusters, cluster_features]`; `start`: `[batch, 1, START_FEATURES]`.
+    pub fn encode(&self, clusters: Tensor<3>, start: Tensor<3>) -> Encoded {
+        let mut tokens = Tensor::cat(
+            vec![
+                self.start_embedding.forward(start),
+                self.cluster_embedding.forward(clusters),
+            ],
+            1,
+        );
+        for layer in &self.encoder {
+            tokens = layer.forward(tokens);
+        }
+        let [batch, token_count, d] = tokens.dims();
+        let cross = self
+            .decoder
+            .iter()
+            .map(|layer| layer.cross_attention.keys_values(tokens.clone()))
+            .collect();
+        let pointer_keys = self
+            .pointer_key
+            .forward(tokens.clone().slice([0..batch, 1..token_count, 0..d]))
+            .swap_dims(1, 2);
+        Encoded {
+            tokens,
+            cross,
+            pointer_keys,
+        }
+    }
+
+    pub fn start_decoding(&self, encoded: &Encoded) -> DecoderState {
+        let [batch, _, d] = encoded.tokens.dims();
+        DecoderState {
+            history: vec![None; self.decoder.len()],
+            next_token: encoded.tokens.clone().slice([0..batch, 0..1, 0..d]),
+            step: 0,
+        }
+    }
+
+    /// One decoding step: consumes the state's next token and returns `[batch, clusters]` log
+    /// probabilities of the next cluster. `visited` (row-major `[batch, clusters]`) is true for
+    /// clusters already in the tour; they get probability 0, and at least one must be false.
+    pub fn step(&self, encoded: &Encoded, state: &mut DecoderState, visited: &[bool]) -> Tensor<2> {
+        let [batch, token_count, d] = encoded.tokens.dims();
+        let clusters = token_count - 1;
+        let device = encoded.device();
+        let visited = Tensor::<2, Bool>::from_data(
+            TensorData::new(visited.to_vec(), [batch, clusters]),
+            &device,
+        );
+        let start_never_masked =
+            Tensor::<2, Bool>::from_data(TensorData::new(vec![false; batch], [batch, 1]), &device);
+        let cross_mask = Tensor::cat(vec![start_never_masked, visited.clone()], 1).reshape([
+            batch,
+            1,
+            1,
+            token_count,
+        ]);
+
+        let mut x = state.next_token.clone() + step_encoding(state.step, d, &device);
+        let layers = self.decoder.iter().zip(&encoded.cross);
+        for ((layer, cross), history) in layers.zip(state.history.iter_mut()) {
+            let new = layer.self_attention.keys_values(x.clone());
+            let kv = match history.take() {
+                Some(seen) => seen.append(new),
+                None => new,
+            };
+            let attended = layer.self_attention.attend(x.clone(), &kv, None);
+            *history = Some(kv);
+            x = layer.self_norm.forward(x + attended);
+            let crossed = layer
+                .cross_attention
+                .attend(x.clone(), cross, Some(cross_mask.clone()));
+            x = layer.cross_norm.forward(x + crossed);
+            x = layer
+                .feed_forward_norm
+                .forward(x.clone() + layer.feed_forward.forward(x));
+        }
+        let query = self.pointer_query.forward(x);
+        let scores = query
+            .matmul(encoded.pointer_keys.clone())
+            .reshape([batch, clusters])
+            .div_scalar((self.d_model as f64).sqrt())
+            .tanh()
+            .mul_scalar(self.tanh_clip)
+            .mask_fill(visited, MASKED_SCORE);
+        state.step += 1;
+        log_softmax(scores, 1)
+    }
+
+    /// Sets the token the next `step` consumes: cluster `chosen[i]` for row `i`.
+    pub fn advance(&self, encoded: &Encoded, state: &mut DecoderState, chosen: &[usize]) {
+        let [batch, token_count, d] = encoded.tokens.dims();
+        let rows: Vec<usize> = chosen
+            .iter()
+            .enumerate()
+            .map(|(row, &cluster)| row * token_count + cluster + 1)
+            .collect();
+        state.next_token = encoded
+            .tokens
+            .clone()
+            .reshape([batch * token_count, d])
+            .select(0, index_tensor(&rows, &encoded.device()))
+            .reshape([batch, 1, d]);
+    }
+}
+
+/// The sinusoidal encoding of decoding step `step`, `[1, 1, d]`.
+fn step_encoding(step: usize, d: usize, device: &Device) -> Tensor<3> {
+    let values: Vec<f32> = (0..d)
+        .map(|i| {
+            let frequency = 1.0 / 10_000f64.powf((2 * (i / 2)) as f64 / d as f64);
+            let angle = step as f64 * frequency;
+            (if i % 2 == 0 { angle.sin() } else { angle.cos() }) as f32
+        })
+        .collect();
+    Tensor::from_data(TensorData::new(values, [1, 1, d]), device)
+}
+
+pub(crate) fn index_tensor(indices: &[usize], device: &Device) -> Tensor<1, Int> {
+    let values: Vec<i64> = indices.iter().map(|&i| i as i64).collect();
+    Tensor::from_data(TensorData::new(values, [indices.len()]), device)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::features::FeatureBatch;
+    use super::super::tests::{problems, tiny_config};
+    use super::*;
+    use crate::model::Problem;
+
+    #[test]
+    fn shapes_and_masking() {
+        let device = Device::flex();
+        let config = tiny_config();
+        let policy = config.init_seeded(&device, 0);
+        let problems = problems(5, 3, 7);
+        let refs: Vec<&Problem> = problems.iter().collect();
+        let features = FeatureBatch::new(&config, &refs, &device).unwrap();
+        assert_eq!(features.clusters.dims(), [3, 5, 79]);
+        assert_eq!(features.start.dims(), [3, 1, START_FEATURES]);
+        let encoded = policy.encode(features.clusters, features.start);
+        assert_eq!((encoded.batch(), encoded.clusters()), (3, 5));
+        assert_eq!(encoded.tokens.dims(), [3, 6, 16]);
+        assert_eq!(encoded.pointer_keys.dims(), [3, 16, 5]);
+
+        let mut state = policy.start_decoding(&encoded);
+        let mut visited = vec![false; 15];
+        visited[2] = true; // row 0 has visited cluster 2
+        visited[5 + 4] = true; // row 1 has visited cluster 4
+        let log_probs = policy.step(&encoded, &mut state, &visited);
+        assert_eq!(log_probs.dims(), [3, 5]);
+        let probs: Vec<f32> = log_probs.exp().into_data().try_to_vec().unwrap();
+        for row in 0..3 {
+            let sum: f32 = probs[row * 5..(row + 1) * 5].iter().sum();
+            assert!((sum - 1.0).abs() < 1e-5, "row {row} sums to {sum}");
+        }
+        assert!(probs[2] < 1e-30 && probs[5 + 4] < 1e-30, "{probs:?}");
+        assert!(probs
+            .iter()
+            .enumerate()
+            .all(|(i, &p)| visited[i] || p > 0.0));
+
+        policy.advance(&encoded, &mut state, &[0, 1, 2]);
+        assert_eq!(state.next_token.dims(), [3, 1, 16]);
+        let second = policy.step(&encoded, &mut state, &visited);
+        assert_eq!(second.dims(), [3, 5]);
+        let kv = state.history[0].as_ref().unwrap();
+        assert_eq!(
+            kv.keys.dims(),
+            [3, 2, 2, 8],
+            "two tokens consumed, two heads of 8"
+        );
+    }
+
+    #[test]
+    fn the_paper_size_is_expressible() {
+        let config = PolicyConfig::new()
+            .with_d_model(512)
+            .with_encoder_layers(6)
+            .with_feed_forward(2048);
+        let policy = config.init(&Device::flex());
+        assert!(policy.num_params() > 20_000_000, "{}", policy.num_params());
+    }
+}
