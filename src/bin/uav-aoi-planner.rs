@@ -159,6 +159,8 @@ enum Command {
         strategies: Vec<Strategy>,
         #[arg(long)]
         params_file: Option<PathBuf>,
+        #[command(flatten)]
+        model: ModelArgs,
         /// The CSV to append to.
         #[arg(long, default_value = "results/bench.csv")]
         csv: PathBuf,
@@ -427,8 +429,12 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             seed,
             strategies,
             params_file,
+            model,
             csv,
         } => {
+            let mut params = load_params(params_file.as_deref())?;
+            model.apply(&mut params);
+            params.validate()?;
             if let Some(dir) = csv.parent().filter(|d| !d.as_os_str().is_empty()) {
                 std::fs::create_dir_all(dir)
                     .with_context(|| format!("{}: cannot create", dir.display()))?;
@@ -438,7 +444,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 instances,
                 seed,
                 strategies,
-                params: load_params(params_file.as_deref())?,
+                params,
             };
             let rows = benchmark::run(&config, &csv)?;
             emit(&benchmark::summary_table(&benchmark::summarize(&rows)))?;

@@ -6,7 +6,7 @@
 //! The last cluster of a tour is forced and costs no network step.
 
 use burn::tensor::{Tensor, TensorData};
-use rand::Rng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::model::{index_tensor, Encoded, Policy};
@@ -76,21 +76,48 @@ pub fn rollout(
     }
 }
 
-/// `count` tours sampled from the single instance in `encoded`, decoded `batch` at a time.
+/// `count` tours sampled from the single instance in `encoded`, `chunk` rows decoded together.
+/// Each chunk draws with its own generator, seeded in chunk order from `rng`, and the chunks
+/// run on all cores; the tours depend on the seed and `chunk` only, not on the core count.
 pub fn sample_tours(
     policy: &Policy,
     encoded: &Encoded,
     count: usize,
-    batch: usize,
+    chunk: usize,
     rng: &mut ChaCha8Rng,
 ) -> Vec<Vec<usize>> {
-    let mut tours = Vec::with_capacity(count);
-    while tours.len() < count {
-        let rows = batch.min(count - tours.len());
-        let repeated = encoded.select(&vec![0; rows]);
-        tours.extend(rollout(policy, &repeated, Choice::Sample(rng), false).orders);
-    }
-    tours
+    let chunks: Vec<(usize, u64)> = (0..count)
+        .step_by(chunk)
+        .map(|first| (chunk.min(count - first), rng.gen()))
+        .collect();
+    let threads = std::thread::available_parallelism()
+        .map_or(1, usize::from)
+        .min(chunks.len());
+    let sample_chunk = |&(rows, seed): &(usize, u64)| {
+        let mut chunk_rng = ChaCha8Rng::seed_from_u64(seed);
+        let repeated = encoded.with_rows_per_instance(rows);
+        rollout(policy, &repeated, Choice::Sample(&mut chunk_rng), false).orders
+    };
+    let mut per_chunk: Vec<Vec<Vec<usize>>> = vec![Vec::new(); chunks.len()];
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|thread| {
+                let chunks = &chunks;
+                scope.spawn(move || {
+                    (thread..chunks.len())
+                        .step_by(threads)
+                        .map(|index| (index, sample_chunk(&chunks[index])))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for worker in workers {
+            for (index, tours) in worker.join().expect("decoding does not panic") {
+                per_chunk[index] = tours;
+            }
+        }
+    });
+    per_chunk.concat()
 }
 
 /// Beam search of width `width` on the single instance in `encoded`; returns the final beams,
@@ -138,7 +165,7 @@ pub fn beam_search(policy: &Policy, encoded: &Encoded, width: usize) -> Vec<Vec<
         if step + 2 < clusters {
             state = state.select(&parents);
             if expanded.batch() != beams.len() {
-                expanded = encoded.select(&vec![0; beams.len()]);
+                expanded = encoded.with_rows_per_instance(beams.len());
             }
             let chosen: Vec<usize> = beams.iter().map(|b| *b.order.last().unwrap()).collect();
             policy.advance(&expanded, &mut state, &chosen);
@@ -188,8 +215,6 @@ fn sample(log_probs: &[f32], visited: &[bool], rng: &mut ChaCha8Rng) -> usize {
 
 #[cfg(test)]
 mod tests {
-    use rand::SeedableRng;
-
     use super::super::features::FeatureBatch;
     use super::super::tests::{problems, tiny_config};
     use super::*;
@@ -220,7 +245,7 @@ mod tests {
         for order in greedy.iter().chain(&sampled.orders) {
             assert_permutation(order, 7);
         }
-        let single = encoded.select(&[1]);
+        let single = encoded_batch(&policy, &problems[1..2]);
         let many = sample_tours(&policy, &single, 50, 16, &mut rng);
         assert_eq!(many.len(), 50);
         let beams = beam_search(&policy, &single, 10);

@@ -201,7 +201,8 @@ impl Attention {
         }
     }
 
-    /// `mask` (broadcast over heads and queries) is true where a key must be ignored.
+    /// `mask` (`[batch, 1, queries, keys]`, broadcast over heads) is true where a key must be
+    /// ignored.
     fn attend(&self, x: Tensor<3>, kv: &KeysValues, mask: Option<Tensor<4, Bool>>) -> Tensor<3> {
         let [batch, tokens, d] = x.dims();
         let query = self.split_heads(self.query.forward(x));
@@ -275,19 +276,28 @@ pub struct Policy {
 }
 
 /// The encoder's output for a batch of instances with the same number of clusters, and what the
-/// decoder reads from it at every step.
+/// decoder reads from it at every step. The decoder works on `rows_per_instance` rows (tours) per
+/// instance, instance-major: row `r` decodes instance `r / rows_per_instance`. The rows of one
+/// instance share its keys, so each cross-attention and pointer step is one matrix product per
+/// instance and head rather than one per row.
 #[derive(Debug, Clone)]
 pub struct Encoded {
-    /// `[batch, clusters + 1, d]`, token 0 the start.
+    /// `[instances, clusters + 1, d]`, token 0 the start.
     tokens: Tensor<3>,
     /// Per decoder layer, the cross-attention keys/values of `tokens`.
     cross: Vec<KeysValues>,
-    /// `[batch, d, clusters]`: the pointer's keys of the cluster tokens, transposed.
+    /// `[instances, d, clusters]`: the pointer's keys of the cluster tokens, transposed.
     pointer_keys: Tensor<3>,
+    rows_per_instance: usize,
 }
 
 impl Encoded {
+    /// Decoder rows: instances x rows per instance.
     pub fn batch(&self) -> usize {
+        self.instances() * self.rows_per_instance
+    }
+
+    pub fn instances(&self) -> usize {
         self.tokens.dims()[0]
     }
 
@@ -299,18 +309,25 @@ impl Encoded {
         self.tokens.device()
     }
 
-    /// Row `i` of the result is row `rows[i]` of `self` (repeats instances for several rollouts).
-    pub fn select(&self, rows: &[usize]) -> Encoded {
-        let rows = index_tensor(rows, &self.device());
+    /// The same encoding decoded `rows` times per instance (rollouts, samples, beams).
+    pub fn with_rows_per_instance(&self, rows: usize) -> Encoded {
         Encoded {
-            tokens: self.tokens.clone().select(0, rows.clone()),
-            cross: self
-                .cross
-                .iter()
-                .map(|kv| kv.clone().select(&rows))
-                .collect(),
-            pointer_keys: self.pointer_keys.clone().select(0, rows),
+            rows_per_instance: rows,
+            ..self.clone()
         }
+    }
+
+    /// `[rows, 1, d]` token `token_of(row)` of each row's instance.
+    fn row_tokens(&self, token_of: impl Fn(usize) -> usize) -> Tensor<3> {
+        let [instances, token_count, d] = self.tokens.dims();
+        let flat: Vec<usize> = (0..self.batch())
+            .map(|row| (row / self.rows_per_instance) * token_count + token_of(row))
+            .collect();
+        self.tokens
+            .clone()
+            .reshape([instances * token_count, d])
+            .select(0, index_tensor(&flat, &self.device()))
+            .reshape([self.batch(), 1, d])
     }
 }
 
@@ -367,14 +384,14 @@ impl Policy {
             tokens,
             cross,
             pointer_keys,
+            rows_per_instance: 1,
         }
     }
 
     pub fn start_decoding(&self, encoded: &Encoded) -> DecoderState {
-        let [batch, _, d] = encoded.tokens.dims();
         DecoderState {
             history: vec![None; self.decoder.len()],
-            next_token: encoded.tokens.clone().slice([0..batch, 0..1, 0..d]),
+            next_token: encoded.row_tokens(|_| 0),
             step: 0,
         }
     }
@@ -383,7 +400,8 @@ impl Policy {
     /// probabilities of the next cluster. `visited` (row-major `[batch, clusters]`) is true for
     /// clusters already in the tour; they get probability 0, and at least one must be false.
     pub fn step(&self, encoded: &Encoded, state: &mut DecoderState, visited: &[bool]) -> Tensor<2> {
-        let [batch, token_count, d] = encoded.tokens.dims();
+        let [instances, token_count, d] = encoded.tokens.dims();
+        let (batch, group) = (encoded.batch(), encoded.rows_per_instance);
         let clusters = token_count - 1;
         let device = encoded.device();
         let visited = Tensor::<2, Bool>::from_data(
@@ -393,9 +411,9 @@ impl Policy {
         let start_never_masked =
             Tensor::<2, Bool>::from_data(TensorData::new(vec![false; batch], [batch, 1]), &device);
         let cross_mask = Tensor::cat(vec![start_never_masked, visited.clone()], 1).reshape([
-            batch,
+            instances,
             1,
-            1,
+            group,
             token_count,
         ]);
 
@@ -410,15 +428,17 @@ impl Policy {
             let attended = layer.self_attention.attend(x.clone(), &kv, None);
             *history = Some(kv);
             x = layer.self_norm.forward(x + attended);
+            let grouped = x.clone().reshape([instances, group, d]);
             let crossed = layer
                 .cross_attention
-                .attend(x.clone(), cross, Some(cross_mask.clone()));
+                .attend(grouped, cross, Some(cross_mask.clone()))
+                .reshape([batch, 1, d]);
             x = layer.cross_norm.forward(x + crossed);
             x = layer
                 .feed_forward_norm
                 .forward(x.clone() + layer.feed_forward.forward(x));
         }
-        let query = self.pointer_query.forward(x);
+        let query = self.pointer_query.forward(x).reshape([instances, group, d]);
         let scores = query
             .matmul(encoded.pointer_keys.clone())
             .reshape([batch, clusters])
@@ -432,18 +452,7 @@ impl Policy {
 
     /// Sets the token the next `step` consumes: cluster `chosen[i]` for row `i`.
     pub fn advance(&self, encoded: &Encoded, state: &mut DecoderState, chosen: &[usize]) {
-        let [batch, token_count, d] = encoded.tokens.dims();
-        let rows: Vec<usize> = chosen
-            .iter()
-            .enumerate()
-            .map(|(row, &cluster)| row * token_count + cluster + 1)
-            .collect();
-        state.next_token = encoded
-            .tokens
-            .clone()
-            .reshape([batch * token_count, d])
-            .select(0, index_tensor(&rows, &encoded.device()))
-            .reshape([batch, 1, d]);
+        state.next_token = encoded.row_tokens(|row| chosen[row] + 1);
     }
 }
 

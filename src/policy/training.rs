@@ -291,7 +291,7 @@ fn train_step(
         .collect();
     let sampled = rollout(
         &model,
-        &encoded.select(&rows),
+        &encoded.with_rows_per_instance(rollouts),
         Choice::Sample(&mut rng),
         true,
     );

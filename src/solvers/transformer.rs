@@ -19,9 +19,8 @@ use crate::policy::decoding::{beam_search, rollout, sample_tours, Choice};
 use crate::policy::features::FeatureBatch;
 use crate::policy::TrainedPolicy;
 
-/// Sampled tours decoded together; larger batches amortise per-step overhead, smaller ones
-/// keep the key/value caches in cache (measured best at M = 45 on the reference machine).
-const SAMPLING_BATCH: usize = 640;
+/// Sampled tours decoded together (the chunks run on all cores; see `sample_tours`).
+const SAMPLING_CHUNK: usize = 320;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Decoding {
@@ -66,7 +65,7 @@ impl TransformerSolver {
                 &model.policy,
                 &encoded,
                 width,
-                SAMPLING_BATCH,
+                SAMPLING_CHUNK,
                 &mut context.rng,
             ),
             Decoding::Beam { width } => beam_search(&model.policy, &encoded, width),
