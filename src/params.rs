@@ -410,6 +410,15 @@ impl Params {
             check(key, width, width >= 1, "must be >= 1")?;
         }
         check(
+            "model_path",
+            format!("{:?}", self.model_path),
+            self.model_path.is_empty()
+                || Path::new(&self.model_path)
+                    .join(crate::policy::weights::CONFIG_FILE)
+                    .is_file(),
+            "must be empty (the shipped model) or a folder holding policy.json and policy.bpk",
+        )?;
+        check(
             "policy_device",
             format!("{:?}", self.policy_device),
             crate::policy::device_from_name(&self.policy_device).is_ok(),

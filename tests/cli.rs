@@ -371,10 +371,10 @@ fn a_missing_or_broken_model_is_named() {
     };
     let output = plan_with_model(&dir.path().join("no_model"));
     assert_eq!(output.status.code(), Some(1));
+    let stderr = stderr_of(&output);
     assert!(
-        stderr_of(&output).contains("no_model/policy.json"),
-        "{}",
-        stderr_of(&output)
+        stderr.contains("model_path") && stderr.contains("no_model"),
+        "{stderr}"
     );
 
     let broken = dir.path().join("broken");

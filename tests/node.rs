@@ -380,14 +380,21 @@ fn node_process_services_parameters_burst_and_kill() {
     assert!(replanned.success);
     let empty = peer.plan_where(&peer.plans, |p| p.status == Plan::STATUS_NO_CLUSTERS);
 
-    // Parameters: a bad value is refused with a reason, a good one is taken and used.
+    // Parameters: a bad value is refused with a reason, a good one is taken and used (the
+    // shipped transformer, whose plans the replay below must reproduce exactly).
     let (accepted, reason) =
         set_parameter(&set_parameters, "speed_mps", ParameterValue::Double(-1.0));
     assert!(!accepted && reason.contains("speed_mps"), "{reason}");
     let (accepted, reason) = set_parameter(
         &set_parameters,
+        "model_path",
+        ParameterValue::String("/no/such/model".into()),
+    );
+    assert!(!accepted && reason.contains("model_path"), "{reason}");
+    let (accepted, reason) = set_parameter(
+        &set_parameters,
         "strategy",
-        ParameterValue::String("exact".into()),
+        ParameterValue::String("sampling".into()),
     );
     assert!(accepted, "{reason}");
     let got = call(
@@ -398,10 +405,10 @@ fn node_process_services_parameters_burst_and_kill() {
     );
     assert_eq!(
         ParameterValue::from(got.values[0].clone()),
-        ParameterValue::String("exact".into())
+        ParameterValue::String("sampling".into())
     );
     let empty = peer.plan_where(&peer.plans, |p| {
-        p.strategy == "exact" && p.plan_seq > empty.plan_seq
+        p.strategy == "sampling" && p.plan_seq > empty.plan_seq
     });
 
     // A burst of 10 000 reports over 10 clusters: the newest report of each cluster wins, the
