@@ -464,3 +464,75 @@ fn train_writes_a_model_that_plan_loads() {
     )
     .unwrap();
 }
+
+#[test]
+fn evaluate_quick_writes_every_result_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("paper");
+    let params = write(
+        dir.path(),
+        "params.yaml",
+        "uav_aoi_planner:\n  ros__parameters:\n    ga_iterations: 200\n    sampling_width: 64\n    ls_time_limit_s: 0.2\n",
+    );
+    let evaluate = || {
+        run(&[
+            "evaluate",
+            "--quick",
+            "--instances",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+            "--params-file",
+            params.to_str().unwrap(),
+        ])
+    };
+    let output = evaluate();
+    assert!(output.status.success(), "{}", stderr_of(&output));
+    let csvs = [
+        "main", "small", "snr_10db", "snr_30db", "nodes_5", "nodes_30",
+    ];
+    for name in csvs {
+        let rows = uav_aoi_planner::benchmark::read_rows(&out.join(format!("{name}.csv"))).unwrap();
+        assert!(!rows.is_empty(), "{name}.csv is empty");
+        assert!(rows.iter().all(|r| r
+            .hover_time_s
+            .is_some_and(|h| h > 0.0 && h < r.oldest_aoi_s)));
+    }
+    let figures = [
+        "fig5a_total_aoi",
+        "fig5b_oldest_aoi",
+        "fig6_energy_vs_sampling",
+        "fig7a_snr_total_aoi",
+        "fig7b_snr_hover_share",
+        "fig8_cluster_size",
+    ];
+    for stem in figures {
+        let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
+        assert!(svg.contains("<svg") && svg.contains("<text"), "{stem}.svg");
+        let png = std::fs::read(out.join(format!("{stem}.png"))).unwrap();
+        assert_eq!(&png[1..4], b"PNG", "{stem}.png");
+    }
+    let tables = std::fs::read_to_string(out.join("tables.md")).unwrap();
+    for heading in [
+        "Fig. 5a",
+        "Fig. 5b",
+        "Fig. 6",
+        "Table II",
+        "Gap to the optimum",
+        "Fig. 7",
+        "Fig. 8",
+    ] {
+        assert!(tables.contains(heading), "tables.md lacks {heading}");
+    }
+    // Exact runs on every quick size, so the gap table has a row per size with exact at 0.
+    assert!(tables.contains("| 4 | 0.000 / 0.000 |"), "{tables}");
+
+    // A second run resumes: nothing is planned again and the CSVs do not grow.
+    let before = std::fs::read_to_string(out.join("main.csv")).unwrap();
+    let output = evaluate();
+    assert!(output.status.success(), "{}", stderr_of(&output));
+    assert_eq!(
+        std::fs::read_to_string(out.join("main.csv")).unwrap(),
+        before
+    );
+}

@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
+use uav_aoi_planner::benchmark::suite::{run_suite, SuiteConfig};
 use uav_aoi_planner::benchmark::{self, BenchConfig};
 use uav_aoi_planner::instance::InstanceDistribution;
 use uav_aoi_planner::logging::{recover, replay};
@@ -164,6 +165,24 @@ enum Command {
         /// The CSV to append to.
         #[arg(long, default_value = "results/bench.csv")]
         csv: PathBuf,
+    },
+    /// Re-run the paper's section IV evaluation (Figs. 5-8, Table II, optimality gaps): one
+    /// resumable CSV per experiment in OUT, then figures (SVG + PNG) and tables.md drawn from
+    /// them. Instance i of size M is `gen --clusters M --seed (SEED + i)`.
+    Evaluate {
+        #[arg(long, default_value = "results/paper")]
+        out: PathBuf,
+        #[arg(long, default_value_t = 100)]
+        instances: usize,
+        #[arg(long, default_value_t = 1000)]
+        seed: u64,
+        /// A few small instances through the whole pipeline (what CI runs).
+        #[arg(long)]
+        quick: bool,
+        #[arg(long)]
+        params_file: Option<PathBuf>,
+        #[command(flatten)]
+        model: ModelArgs,
     },
 }
 
@@ -445,9 +464,35 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 seed,
                 strategies,
                 params,
+                node_count: None,
             };
             let rows = benchmark::run(&config, &csv)?;
             emit(&benchmark::summary_table(&benchmark::summarize(&rows)))?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Evaluate {
+            out,
+            instances,
+            seed,
+            quick,
+            params_file,
+            model,
+        } => {
+            let mut params = load_params(params_file.as_deref())?;
+            model.apply(&mut params);
+            params.validate()?;
+            let suite = SuiteConfig {
+                out,
+                instances,
+                seed,
+                quick,
+                params,
+            };
+            run_suite(&suite)?;
+            emit(&format!(
+                "{}: figures and tables.md written\n",
+                suite.out.display()
+            ))?;
             Ok(ExitCode::SUCCESS)
         }
     }

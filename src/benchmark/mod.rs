@@ -1,7 +1,11 @@
 //! Strategy comparison on seeded test sets: every strategy plans every instance, one CSV row per
 //! (size, instance, strategy), and a summary of mean AoI, gap to the best reference and time.
 //!
-//! Runs resume: rows already in the CSV are read back and not planned again.
+//! Runs resume: rows already in the CSV are read back and not planned again. `suite` runs the
+//! paper's section IV evaluation on top of this and `plots` draws it.
+
+pub mod plots;
+pub mod suite;
 
 use std::collections::{BTreeMap, HashSet};
 use std::io::{BufRead, Write};
@@ -20,6 +24,8 @@ pub struct BenchConfig {
     pub seed: u64,
     pub strategies: Vec<Strategy>,
     pub params: Params,
+    /// Every cluster gets this many nodes instead of a random count (paper Fig. 8).
+    pub node_count: Option<u32>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -32,32 +38,40 @@ pub struct BenchRow {
     pub oldest_aoi_s: f64,
     pub effective_energy_j: f64,
     pub planning_time_s: f64,
+    /// Total hover time of the tour (s), the hover share of the oldest packet's AoI; absent in
+    /// CSVs written before the column existed.
+    pub hover_time_s: Option<f64>,
 }
 
-pub const CSV_HEADER: &str =
-    "clusters,instance_seed,strategy,total_aoi_s,oldest_aoi_s,effective_energy_j,planning_time_s";
+pub const CSV_HEADER: &str = "clusters,instance_seed,strategy,total_aoi_s,oldest_aoi_s,\
+effective_energy_j,planning_time_s,hover_time_s";
 
 impl BenchRow {
     fn to_csv(&self) -> String {
         format!(
-            "{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{}",
             self.clusters,
             self.instance_seed,
             self.strategy,
             self.total_aoi_s,
             self.oldest_aoi_s,
             self.effective_energy_j,
-            self.planning_time_s
+            self.planning_time_s,
+            self.hover_time_s.map(|h| h.to_string()).unwrap_or_default()
         )
     }
 
     fn from_csv(line: &str) -> anyhow::Result<Self> {
         let fields: Vec<&str> = line.split(',').collect();
         anyhow::ensure!(
-            fields.len() == 7,
-            "expected 7 fields, found {}",
+            fields.len() == 7 || fields.len() == 8,
+            "expected 8 fields (7 in older files), found {}",
             fields.len()
         );
+        let hover_time_s = match fields.get(7) {
+            Some(field) if !field.is_empty() => Some(field.parse()?),
+            _ => None,
+        };
         Ok(Self {
             clusters: fields[0].parse()?,
             instance_seed: fields[1].parse()?,
@@ -66,6 +80,7 @@ impl BenchRow {
             oldest_aoi_s: fields[4].parse()?,
             effective_energy_j: fields[5].parse()?,
             planning_time_s: fields[6].parse()?,
+            hover_time_s,
         })
     }
 }
@@ -92,6 +107,7 @@ pub fn read_rows(csv_path: &Path) -> anyhow::Result<Vec<BenchRow>> {
 }
 
 /// Plans every missing (size, instance, strategy) and appends it to `csv_path`; returns all rows.
+/// `exact` is skipped on sizes above `exact_max_clusters`, which it would refuse.
 pub fn run(config: &BenchConfig, csv_path: &Path) -> anyhow::Result<Vec<BenchRow>> {
     let mut rows = read_rows(csv_path)?;
     let done: HashSet<(usize, u64, Strategy)> = rows
@@ -119,14 +135,19 @@ pub fn run(config: &BenchConfig, csv_path: &Path) -> anyhow::Result<Vec<BenchRow
         .collect::<Result<_, _>>()?;
     let total = config.cluster_counts.len() * config.instances * planners.len();
     let progress = Progress::stderr("bench", total as u64);
-    let distribution = InstanceDistribution::default();
+    let distribution = InstanceDistribution {
+        fixed_node_count: config.node_count,
+        ..InstanceDistribution::default()
+    };
     for &clusters in &config.cluster_counts {
         for i in 0..config.instances as u64 {
             let instance_seed = config.seed + i;
             let instance = distribution.generate(clusters, instance_seed);
             for planner in &planners {
                 progress.inc(1);
-                if done.contains(&(clusters, instance_seed, planner.strategy())) {
+                let refused = planner.strategy() == Strategy::Exact
+                    && clusters > config.params.exact_max_clusters as usize;
+                if refused || done.contains(&(clusters, instance_seed, planner.strategy())) {
                     continue;
                 }
                 progress.set_message(format!("M={clusters} {}", planner.strategy()));
@@ -144,6 +165,7 @@ pub fn run(config: &BenchConfig, csv_path: &Path) -> anyhow::Result<Vec<BenchRow
                     oldest_aoi_s: plan.oldest_aoi,
                     effective_energy_j: plan.effective_energy,
                     planning_time_s: plan.planning_time,
+                    hover_time_s: Some(plan.waypoints.iter().map(|w| w.hover_duration).sum()),
                 };
                 writeln!(csv, "{}", row.to_csv())?;
                 csv.flush()?;
@@ -245,6 +267,7 @@ mod tests {
                 ls_max_stall: 30,
                 ..Params::default()
             },
+            node_count: None,
         };
         let rows = run(&config, &csv).unwrap();
         assert_eq!(rows.len(), 2 * 3 * Strategy::ALL.len());
