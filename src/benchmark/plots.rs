@@ -77,8 +77,12 @@ where
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(error)?;
+    // Error bars of different series at one x are shifted apart a little, so they stay legible.
+    let dodge = (x_max - x_min).max(1.0) * 0.006;
+    let middle = chart.series.len().saturating_sub(1) as f64 / 2.0;
     for (index, series) in chart.series.iter().enumerate() {
         let color = Palette99::pick(index).to_rgba();
+        let shift = (index as f64 - middle) * dodge;
         let line = series.points.iter().map(|p| (p.x, p.mean));
         context
             .draw_series(LineSeries::new(line, color.stroke_width(2)))
@@ -88,12 +92,9 @@ where
                 PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
             });
         context
-            .draw_series(
-                series
-                    .points
-                    .iter()
-                    .map(|p| ErrorBar::new_vertical(p.x, p.low, p.mean, p.high, color.filled(), 6)),
-            )
+            .draw_series(series.points.iter().map(|p| {
+                ErrorBar::new_vertical(p.x + shift, p.low, p.mean, p.high, color.filled(), 6)
+            }))
             .map_err(error)?;
     }
     context
