@@ -535,4 +535,25 @@ fn evaluate_quick_writes_every_result_file() {
         std::fs::read_to_string(out.join("main.csv")).unwrap(),
         before
     );
+
+    // --plots-only redraws from the CSVs, also for a folder where some experiments are missing.
+    std::fs::remove_file(out.join("fig5a_total_aoi.png")).unwrap();
+    std::fs::remove_file(out.join("nodes_30.csv")).unwrap();
+    let output = run(&[
+        "evaluate",
+        "--quick",
+        "--plots-only",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", stderr_of(&output));
+    assert!(out.join("fig5a_total_aoi.png").is_file());
+    assert!(
+        !out.join("nodes_30.csv").exists(),
+        "--plots-only plans nothing"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("main.csv")).unwrap(),
+        before
+    );
 }

@@ -30,8 +30,12 @@ pub struct Chart<'a> {
 
 const SIZE: (u32, u32) = (900, 560);
 
-/// Writes `<stem>.svg` and `<stem>.png`.
+/// Writes `<stem>.svg` and `<stem>.png`; a chart without data (an experiment not run yet) is
+/// skipped, and any older files of it are left as they are.
 pub fn write_chart(stem: &Path, chart: &Chart) -> anyhow::Result<()> {
+    if chart.series.iter().all(|s| s.points.is_empty()) {
+        return Ok(());
+    }
     static FONT: Once = Once::new();
     FONT.call_once(|| {
         // Only fails for a font file that is not TrueType; the embedded one is.

@@ -7,8 +7,8 @@
 //!   `sampling`), Table II (running time).
 //! - `small.csv`: every strategy for M = 6, 8, 12 with `exact`: with M = 10 of `main.csv`, the
 //!   optimality gaps the paper does not report.
-//! - `snr_10db.csv`, `snr_30db.csv` (20 dB is `main.csv`): Fig. 7, total AoI and the hover share
-//!   of the oldest packet's AoI per SNR threshold.
+//! - `snr_10db.csv`, `snr_20db.csv`, `snr_30db.csv`: Fig. 7, total AoI and the hover share of the
+//!   oldest packet's AoI per SNR threshold, every cluster of 20 nodes as in the paper.
 //! - `nodes_N.csv`: M = 20 with every cluster of N nodes, N = 5, ..., 30: Fig. 8.
 //!
 //! `--quick` runs the same pipeline on a few small instances (CI), and every run checks that
@@ -28,6 +28,9 @@ pub struct SuiteConfig {
     pub instances: usize,
     pub seed: u64,
     pub quick: bool,
+    /// Draw the figures and tables from the CSVs as they are, planning nothing (for a partial or
+    /// interrupted run).
+    pub plots_only: bool,
     pub params: Params,
 }
 
@@ -41,6 +44,9 @@ const SWEEP_STRATEGIES: [Strategy; 5] = [
 ];
 
 const SNR_THRESHOLDS_DB: [f64; 3] = [10.0, 20.0, 30.0];
+
+/// The paper's SNR study gives every cluster 20 nodes.
+const SNR_SWEEP_NODE_COUNT: u32 = 20;
 
 struct Sizes {
     main: Vec<usize>,
@@ -84,7 +90,12 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
                 params,
                 node_count,
             };
-            run(&config, &suite.out.join(format!("{name}.csv")))
+            let csv = suite.out.join(format!("{name}.csv"));
+            if suite.plots_only {
+                super::read_rows(&csv)
+            } else {
+                run(&config, &csv)
+            }
         };
     let main = bench(
         "main",
@@ -102,21 +113,17 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
     )?;
     let mut by_snr = Vec::new();
     for threshold in SNR_THRESHOLDS_DB {
-        let rows = if threshold == suite.params.snr_threshold_db {
-            main.clone()
-        } else {
-            let params = Params {
-                snr_threshold_db: threshold,
-                ..suite.params.clone()
-            };
-            bench(
-                &format!("snr_{threshold}db"),
-                sizes.main.clone(),
-                &SWEEP_STRATEGIES,
-                params,
-                None,
-            )?
+        let params = Params {
+            snr_threshold_db: threshold,
+            ..suite.params.clone()
         };
+        let rows = bench(
+            &format!("snr_{threshold}db"),
+            sizes.main.clone(),
+            &SWEEP_STRATEGIES,
+            params,
+            Some(SNR_SWEEP_NODE_COUNT),
+        )?;
         by_snr.push((threshold, rows));
     }
     let mut by_nodes = Vec::new();

@@ -179,6 +179,9 @@ enum Command {
         /// A few small instances through the whole pipeline (what CI runs).
         #[arg(long)]
         quick: bool,
+        /// Only redraw the figures and tables from the CSVs in OUT, planning nothing.
+        #[arg(long)]
+        plots_only: bool,
         #[arg(long)]
         params_file: Option<PathBuf>,
         #[command(flatten)]
@@ -475,6 +478,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             instances,
             seed,
             quick,
+            plots_only,
             params_file,
             model,
         } => {
@@ -486,6 +490,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 instances,
                 seed,
                 quick,
+                plots_only,
                 params,
             };
             run_suite(&suite)?;
