@@ -73,14 +73,6 @@ impl Strategy {
         }
     }
 
-    /// Whether the strategy runs the transformer policy.
-    pub fn is_learned(self) -> bool {
-        matches!(
-            self,
-            Strategy::Greedy | Strategy::Sampling | Strategy::Beam | Strategy::SamplingLocalSearch
-        )
-    }
-
     pub fn from_name(name: &str) -> Result<Self, UnknownStrategy> {
         Self::ALL
             .into_iter()
