@@ -38,7 +38,7 @@ uav_aoi_planner:
     rotor_disk_area_m2: 0.5         # delta
 
     # --- Planning ---
-    strategy: "ls"                  # exact | ls | ga | sa | greedy | sampling | beam | sampling-ls
+    strategy: "ls"                  # exact | ls | ga | sa | greedy | sampling | beam | sampling-ls | ptr-greedy | ptr-sampling
     seed: 0                         # seeds every random choice of the strategy
     hover_selection: "astar"        # astar (paper's weighted A*) | dp (exact layered DP)
     astar_weight: 1.0               # w in f = g + w h; 1 is optimal, > 1 trades quality for speed
@@ -55,6 +55,7 @@ uav_aoi_planner:
     sampling_width: 1280            # W: tours drawn by `sampling` and `sampling-ls`
     beam_width: 100                 # W: beams kept by `beam`
     model_path: ""                  # trained transformer folder; "" = the model shipped in the binary
+    pointer_model_path: ""          # trained pointer network folder (ptr-*); "" = the shipped one
     policy_device: "cpu"            # `cpu`, or `gpu` in builds with --features gpu
 
     # --- ROS 2 node (the CLI ignores these) ---

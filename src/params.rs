@@ -106,13 +106,16 @@ pub struct Params {
     pub ls_time_limit_s: f64,
     /// Local search stops after this many perturbations in a row that found nothing better.
     pub ls_max_stall: u32,
-    /// Tours that `sampling` and `sampling-ls` draw from the transformer (W).
+    /// Tours that `sampling`, `sampling-ls` and `ptr-sampling` draw from their network (W).
     pub sampling_width: u32,
     /// Beams that `beam` keeps (W).
     pub beam_width: u32,
     /// Folder of a trained transformer (`policy.json` + `policy.bpk`); empty: the shipped model.
     pub model_path: String,
-    /// Where the transformer runs: `cpu`, or `gpu` in builds with the `gpu` feature.
+    /// Folder of a trained pointer network for `ptr-greedy` / `ptr-sampling`; empty: the shipped
+    /// model.
+    pub pointer_model_path: String,
+    /// Where the networks run: `cpu`, or `gpu` in builds with the `gpu` feature.
     pub policy_device: String,
 
     // --- ROS 2 node ---
@@ -177,6 +180,7 @@ impl Default for Params {
             sampling_width: 1280,
             beam_width: 100,
             model_path: String::new(),
+            pointer_model_path: String::new(),
             policy_device: "cpu".to_owned(),
             frame_id: "map".to_owned(),
             replan_debounce_ms: 200,
@@ -409,15 +413,20 @@ impl Params {
         ] {
             check(key, width, width >= 1, "must be >= 1")?;
         }
-        check(
-            "model_path",
-            format!("{:?}", self.model_path),
-            self.model_path.is_empty()
-                || Path::new(&self.model_path)
-                    .join(crate::policy::weights::CONFIG_FILE)
-                    .is_file(),
-            "must be empty (the shipped model) or a folder holding policy.json and policy.bpk",
-        )?;
+        for (key, path) in [
+            ("model_path", &self.model_path),
+            ("pointer_model_path", &self.pointer_model_path),
+        ] {
+            check(
+                key,
+                format!("{path:?}"),
+                path.is_empty()
+                    || Path::new(path)
+                        .join(crate::policy::weights::CONFIG_FILE)
+                        .is_file(),
+                "must be empty (the shipped model) or a folder holding policy.json and policy.bpk",
+            )?;
+        }
         check(
             "policy_device",
             format!("{:?}", self.policy_device),

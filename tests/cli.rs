@@ -70,6 +70,8 @@ fn every_strategy_plans_a_valid_flight() {
         "sampling",
         "beam",
         "sampling-ls",
+        "ptr-greedy",
+        "ptr-sampling",
     ] {
         let out = dir.path().join(format!("plan_{strategy}.json"));
         let output = run(&[
@@ -387,13 +389,42 @@ fn a_missing_or_broken_model_is_named() {
         "{}",
         stderr_of(&output)
     );
+
+    // A transformer handed to the pointer strategies is refused by name.
+    let transformer = dir.path().join("transformer");
+    std::fs::create_dir(&transformer).unwrap();
+    for file in ["policy.json", "policy.bpk"] {
+        std::fs::copy(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("models/twa")
+                .join(file),
+            transformer.join(file),
+        )
+        .unwrap();
+    }
+    let output = run(&[
+        "plan",
+        "--instance",
+        instance.to_str().unwrap(),
+        "--strategy",
+        "ptr-greedy",
+        "--pointer-model",
+        transformer.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = stderr_of(&output);
+    assert!(
+        stderr.contains("transformer/policy.json") && stderr.contains("not a pointer network"),
+        "{stderr}"
+    );
 }
 
-#[test]
-fn train_writes_a_model_that_plan_loads() {
+/// Trains a tiny network of `architecture` through the CLI (with an interrupted and resumed
+/// run), then plans with it by `strategy`, passing its folder as `model_flag`.
+fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let output = run(&[
+    let mut args = vec![
         "train",
         "--out",
         out.to_str().unwrap(),
@@ -411,15 +442,9 @@ fn train_writes_a_model_that_plan_loads() {
         "16",
         "--validation-clusters",
         "5",
-        "--d-model",
-        "16",
-        "--heads",
-        "2",
-        "--encoder-layers",
-        "1",
-        "--feed-forward",
-        "32",
-    ]);
+    ];
+    args.extend(architecture);
+    let output = run(&args);
     assert!(output.status.success(), "{}", stderr_of(&output));
     let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
@@ -450,19 +475,41 @@ fn train_writes_a_model_that_plan_loads() {
         "--instance",
         instance.to_str().unwrap(),
         "--strategy",
-        "sampling",
+        strategy,
         "--width",
         "32",
-        "--model",
+        model_flag,
         out.join("model").to_str().unwrap(),
     ]);
     assert!(output.status.success(), "{}", stderr_of(&output));
     let plan: Plan = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(plan.strategy, strategy);
     plan.check_against(
         &Instance::from_json_file(&instance).unwrap(),
         &Params::default(),
     )
     .unwrap();
+}
+
+#[test]
+fn train_writes_a_transformer_that_plan_loads() {
+    let transformer = [
+        "--d-model",
+        "16",
+        "--heads",
+        "2",
+        "--encoder-layers",
+        "1",
+        "--feed-forward",
+        "32",
+    ];
+    train_then_plan(&transformer, "sampling", "--model");
+}
+
+#[test]
+fn train_writes_a_pointer_network_that_plan_loads() {
+    let pointer = ["--architecture", "pointer", "--hidden", "16"];
+    train_then_plan(&pointer, "ptr-sampling", "--pointer-model");
 }
 
 #[test]

@@ -11,8 +11,10 @@ use uav_aoi_planner::benchmark::suite::{run_suite, SuiteConfig};
 use uav_aoi_planner::benchmark::{self, BenchConfig};
 use uav_aoi_planner::instance::InstanceDistribution;
 use uav_aoi_planner::logging::{recover, replay};
-use uav_aoi_planner::policy::training::{load_training_config, train, TrainingConfig, TrainingRun};
-use uav_aoi_planner::policy::{device_from_name, PolicyConfig};
+use uav_aoi_planner::policy::training::{
+    load_training_config, train, Architecture, TrainingConfig, TrainingRun,
+};
+use uav_aoi_planner::policy::{device_from_name, PointerConfig, PolicyConfig};
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::ros::args::RosArgs;
 use uav_aoi_planner::ros::messages::Plan as PlanMessage;
@@ -194,7 +196,10 @@ struct ModelArgs {
     /// A trained transformer folder (policy.json + policy.bpk); default: the shipped model.
     #[arg(long)]
     model: Option<PathBuf>,
-    /// Where the transformer runs: cpu, or gpu in builds with --features gpu.
+    /// A trained pointer network folder for ptr-greedy / ptr-sampling; default: the shipped one.
+    #[arg(long)]
+    pointer_model: Option<PathBuf>,
+    /// Where the networks run: cpu, or gpu in builds with --features gpu.
     #[arg(long)]
     device: Option<String>,
 }
@@ -204,14 +209,27 @@ impl ModelArgs {
         if let Some(model) = self.model {
             params.model_path = model.display().to_string();
         }
+        if let Some(model) = self.pointer_model {
+            params.pointer_model_path = model.display().to_string();
+        }
         if let Some(device) = self.device {
             params.policy_device = device;
         }
     }
 }
 
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ArchitectureArg {
+    /// TWA*'s transformer, greedy-rollout baseline.
+    Transformer,
+    /// Ptr-A*'s LSTM pointer network, critic baseline.
+    Pointer,
+}
+
 #[derive(clap::Args)]
 struct TrainingArgs {
+    #[arg(long, value_enum, default_value = "transformer")]
+    architecture: ArchitectureArg,
     /// Comma-separated cluster counts of the training instances, cycled step by step.
     #[arg(long, value_delimiter = ',', default_value = "10")]
     clusters: Vec<usize>,
@@ -222,7 +240,7 @@ struct TrainingArgs {
     /// Instances per step.
     #[arg(long, default_value_t = 64)]
     batch: usize,
-    /// Tours sampled per instance; they share the instance's greedy-rollout baseline.
+    /// Tours sampled per instance; they share the instance's baseline.
     #[arg(long, default_value_t = 8)]
     rollouts: usize,
     #[arg(long, default_value_t = 3e-4)]
@@ -245,19 +263,34 @@ struct TrainingArgs {
     heads: usize,
     #[arg(long, default_value_t = 256)]
     feed_forward: usize,
+    /// Width of the pointer network's LSTMs and attention (Bello et al.: 128).
+    #[arg(long, default_value_t = 128)]
+    hidden: usize,
+    /// Adam's learning rate for the pointer network's critic.
+    #[arg(long, default_value_t = 1e-3)]
+    critic_learning_rate: f64,
 }
 
 impl TrainingArgs {
     fn config(&self, params: &Params) -> TrainingConfig {
-        let policy = PolicyConfig::new()
-            .with_candidates_per_cluster(
-                (params.grid_cells_per_side * params.grid_cells_per_side) as usize,
-            )
-            .with_d_model(self.d_model)
-            .with_encoder_layers(self.encoder_layers)
-            .with_heads(self.heads)
-            .with_feed_forward(self.feed_forward);
+        let candidates = (params.grid_cells_per_side * params.grid_cells_per_side) as usize;
+        let policy = match self.architecture {
+            ArchitectureArg::Transformer => Architecture::Transformer(
+                PolicyConfig::new()
+                    .with_candidates_per_cluster(candidates)
+                    .with_d_model(self.d_model)
+                    .with_encoder_layers(self.encoder_layers)
+                    .with_heads(self.heads)
+                    .with_feed_forward(self.feed_forward),
+            ),
+            ArchitectureArg::Pointer => Architecture::Pointer(
+                PointerConfig::new()
+                    .with_candidates_per_cluster(candidates)
+                    .with_hidden(self.hidden),
+            ),
+        };
         TrainingConfig::new(policy, self.clusters.clone())
+            .with_critic_learning_rate(self.critic_learning_rate)
             .with_epochs(self.epochs)
             .with_steps_per_epoch(self.steps_per_epoch)
             .with_batch_instances(self.batch)

@@ -1,4 +1,5 @@
-//! Turning the policy into visiting orders: greedy, sampling and beam search.
+//! Turning a network (`TourNetwork`: the transformer or the pointer network) into visiting
+//! orders: greedy, sampling and beam search.
 //!
 //! The choice of each step is made on the host from the step's log probabilities: sampling draws
 //! by inverse CDF in f64 over the unvisited clusters only, so it can never return a visited
@@ -9,7 +10,8 @@ use burn::tensor::{Tensor, TensorData};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::model::{index_tensor, Encoded, Policy};
+use super::model::index_tensor;
+use super::network::{EncodedBatch, TourNetwork};
 
 pub enum Choice<'a> {
     Greedy,
@@ -24,9 +26,9 @@ pub struct Rollouts {
 }
 
 /// Decodes one complete tour per row of `encoded`.
-pub fn rollout(
-    policy: &Policy,
-    encoded: &Encoded,
+pub fn rollout<N: TourNetwork>(
+    policy: &N,
+    encoded: &N::Encoded,
     mut choice: Choice,
     track_log_likelihood: bool,
 ) -> Rollouts {
@@ -79,9 +81,9 @@ pub fn rollout(
 /// `count` tours sampled from the single instance in `encoded`, `chunk` rows decoded together.
 /// Each chunk draws with its own generator, seeded in chunk order from `rng`, and the chunks
 /// run on all cores; the tours depend on the seed and `chunk` only, not on the core count.
-pub fn sample_tours(
-    policy: &Policy,
-    encoded: &Encoded,
+pub fn sample_tours<N: TourNetwork>(
+    policy: &N,
+    encoded: &N::Encoded,
     count: usize,
     chunk: usize,
     rng: &mut ChaCha8Rng,
@@ -122,7 +124,11 @@ pub fn sample_tours(
 
 /// Beam search of width `width` on the single instance in `encoded`; returns the final beams,
 /// most probable first.
-pub fn beam_search(policy: &Policy, encoded: &Encoded, width: usize) -> Vec<Vec<usize>> {
+pub fn beam_search<N: TourNetwork>(
+    policy: &N,
+    encoded: &N::Encoded,
+    width: usize,
+) -> Vec<Vec<usize>> {
     struct Beam {
         order: Vec<usize>,
         visited: Vec<bool>,
@@ -163,7 +169,7 @@ pub fn beam_search(policy: &Policy, encoded: &Encoded, width: usize) -> Vec<Vec<
             })
             .collect();
         if step + 2 < clusters {
-            state = state.select(&parents);
+            state = N::reorder(state, &parents);
             if expanded.batch() != beams.len() {
                 expanded = encoded.with_rows_per_instance(beams.len());
             }
@@ -216,15 +222,20 @@ fn sample(log_probs: &[f32], visited: &[bool], rng: &mut ChaCha8Rng) -> usize {
 #[cfg(test)]
 mod tests {
     use super::super::features::FeatureBatch;
-    use super::super::tests::{problems, tiny_config};
+    use super::super::network::NetworkConfig;
+    use super::super::tests::{problems, tiny_config, tiny_pointer_config};
     use super::*;
     use crate::model::Problem;
     use burn::tensor::Device;
 
-    fn encoded_batch(policy: &Policy, problems: &[Problem]) -> Encoded {
+    fn encode<C: NetworkConfig>(
+        config: &C,
+        network: &C::Network,
+        problems: &[Problem],
+    ) -> <C::Network as TourNetwork>::Encoded {
         let refs: Vec<&Problem> = problems.iter().collect();
-        let features = FeatureBatch::new(&tiny_config(), &refs, &Device::flex()).unwrap();
-        policy.encode(features.clusters, features.start)
+        let features = FeatureBatch::new(&config.feature_scales(), &refs, &Device::flex()).unwrap();
+        network.encode(features)
     }
 
     fn assert_permutation(order: &[usize], clusters: usize) {
@@ -233,22 +244,21 @@ mod tests {
         assert_eq!(sorted, (0..clusters).collect::<Vec<_>>(), "{order:?}");
     }
 
-    #[test]
-    fn every_decoding_returns_permutations() {
-        let policy = tiny_config().init_seeded(&Device::flex(), 0);
+    fn every_decoding_returns_permutations_for<C: NetworkConfig>(config: C) {
+        let network = config.init_seeded(&Device::flex(), 0);
         let problems = problems(7, 4, 3);
-        let encoded = encoded_batch(&policy, &problems);
+        let encoded = encode(&config, &network, &problems);
         let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let greedy = rollout(&policy, &encoded, Choice::Greedy, false).orders;
-        let sampled = rollout(&policy, &encoded, Choice::Sample(&mut rng), true);
+        let greedy = rollout(&network, &encoded, Choice::Greedy, false).orders;
+        let sampled = rollout(&network, &encoded, Choice::Sample(&mut rng), true);
         assert_eq!(sampled.log_likelihood.unwrap().dims(), [4]);
         for order in greedy.iter().chain(&sampled.orders) {
             assert_permutation(order, 7);
         }
-        let single = encoded_batch(&policy, &problems[1..2]);
-        let many = sample_tours(&policy, &single, 50, 16, &mut rng);
+        let single = encode(&config, &network, &problems[1..2]);
+        let many = sample_tours(&network, &single, 50, 16, &mut rng);
         assert_eq!(many.len(), 50);
-        let beams = beam_search(&policy, &single, 10);
+        let beams = beam_search(&network, &single, 10);
         assert_eq!(beams.len(), 10);
         let distinct: std::collections::HashSet<_> = beams.iter().collect();
         assert_eq!(distinct.len(), 10, "beams are distinct tours");
@@ -258,39 +268,47 @@ mod tests {
     }
 
     #[test]
-    fn beam_of_width_one_is_greedy_and_the_most_probable_beam_comes_first() {
-        let policy = tiny_config().init_seeded(&Device::flex(), 0);
-        let problems = problems(6, 1, 9);
-        let encoded = encoded_batch(&policy, &problems);
-        let greedy = rollout(&policy, &encoded, Choice::Greedy, false).orders;
-        assert_eq!(beam_search(&policy, &encoded, 1), greedy);
+    fn every_decoding_returns_permutations() {
+        every_decoding_returns_permutations_for(tiny_config());
+        every_decoding_returns_permutations_for(tiny_pointer_config());
+    }
+
+    fn beam_search_is_ordered_for<C: NetworkConfig>(config: C) {
+        let network = config.init_seeded(&Device::flex(), 0);
+        let encoded = encode(&config, &network, &problems(6, 1, 9));
+        let greedy = rollout(&network, &encoded, Choice::Greedy, false).orders;
+        assert_eq!(beam_search(&network, &encoded, 1), greedy);
         let log_likelihood = |order: &Vec<usize>| {
-            let mut state = policy.start_decoding(&encoded);
+            let mut state = network.start_decoding(&encoded);
             let mut visited = vec![false; 6];
             let mut total = 0.0;
             for (step, &cluster) in order.iter().enumerate().take(5) {
-                let host = host_values(&policy.step(&encoded, &mut state, &visited));
+                let host = host_values(&network.step(&encoded, &mut state, &visited));
                 total += f64::from(host[cluster]);
                 visited[cluster] = true;
                 if step < 4 {
-                    policy.advance(&encoded, &mut state, &[cluster]);
+                    network.advance(&encoded, &mut state, &[cluster]);
                 }
             }
             total
         };
-        let beams = beam_search(&policy, &encoded, 8);
+        let beams = beam_search(&network, &encoded, 8);
         let scores: Vec<f64> = beams.iter().map(log_likelihood).collect();
         assert!(scores.windows(2).all(|w| w[0] >= w[1] - 1e-5), "{scores:?}");
     }
 
     #[test]
-    fn sampling_is_determined_by_the_seed() {
-        let policy = tiny_config().init_seeded(&Device::flex(), 0);
-        let problems = problems(8, 1, 4);
-        let encoded = encoded_batch(&policy, &problems);
+    fn beam_of_width_one_is_greedy_and_the_most_probable_beam_comes_first() {
+        beam_search_is_ordered_for(tiny_config());
+        beam_search_is_ordered_for(tiny_pointer_config());
+    }
+
+    fn sampling_is_seeded_for<C: NetworkConfig>(config: C) {
+        let network = config.init_seeded(&Device::flex(), 0);
+        let encoded = encode(&config, &network, &problems(8, 1, 4));
         let draw = |seed| {
             sample_tours(
-                &policy,
+                &network,
                 &encoded,
                 40,
                 16,
@@ -299,6 +317,12 @@ mod tests {
         };
         assert_eq!(draw(1), draw(1));
         assert_ne!(draw(1), draw(2));
+    }
+
+    #[test]
+    fn sampling_is_determined_by_the_seed() {
+        sampling_is_seeded_for(tiny_config());
+        sampling_is_seeded_for(tiny_pointer_config());
     }
 
     #[test]

@@ -5,11 +5,32 @@
 
 use burn::tensor::{Device, Tensor, TensorData};
 
-use super::model::{PolicyConfig, START_FEATURES};
 use super::PolicyError;
 use crate::model::Problem;
 
+/// Numbers per start token: (x, y, z) of `c0`.
+pub const START_FEATURES: usize = 3;
+
+/// What a network's configuration fixes about its input.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeatureScales {
+    /// Candidate hover points per cluster the model reads (3 numbers each); 25 with L_sub = 5.
+    pub candidates_per_cluster: usize,
+    /// Coordinates (m) are divided by this before they enter the model.
+    pub position_scale_m: f64,
+    /// Node counts are divided by this before they enter the model.
+    pub node_count_scale: f64,
+}
+
+impl FeatureScales {
+    /// Numbers per cluster token: the candidates' (x, y, z), the head (x, y, 0) and N_m.
+    pub fn cluster_features(&self) -> usize {
+        3 * self.candidates_per_cluster + 4
+    }
+}
+
 /// The model's input for a batch of problems with the same number of clusters.
+#[derive(Debug, Clone)]
 pub struct FeatureBatch {
     /// `[batch, clusters, cluster_features]`.
     pub clusters: Tensor<3>,
@@ -19,7 +40,7 @@ pub struct FeatureBatch {
 
 impl FeatureBatch {
     pub fn new(
-        config: &PolicyConfig,
+        config: &FeatureScales,
         problems: &[&Problem],
         device: &Device,
     ) -> Result<Self, PolicyError> {
@@ -53,7 +74,7 @@ impl FeatureBatch {
 }
 
 fn check_fits(
-    config: &PolicyConfig,
+    config: &FeatureScales,
     problem: &Problem,
     clusters: usize,
 ) -> Result<(), PolicyError> {
@@ -72,7 +93,7 @@ fn check_fits(
     Ok(())
 }
 
-fn push_cluster_features(config: &PolicyConfig, problem: &Problem, out: &mut Vec<f32>) {
+fn push_cluster_features(config: &FeatureScales, problem: &Problem, out: &mut Vec<f32>) {
     let scale = config.position_scale_m;
     let per_cluster = problem.candidates_per_cluster;
     for (cluster, site) in problem.clusters.iter().enumerate() {

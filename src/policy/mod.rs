@@ -1,19 +1,26 @@
-//! The learned planner of the paper (TWA*): a transformer policy that chooses the visiting order,
-//! with the hover points then chosen by weighted A* (`hover_selection`).
+//! The learned planners: a network chooses the visiting order, and the hover points are then
+//! chosen by weighted A* (`hover_selection`). The paper's TWA* uses the transformer (`model`);
+//! its baseline Ptr-A* uses the LSTM pointer network (`pointer`).
 //!
-//! `features` turns a `Problem` into the model's input; `model` is the network; `decoding` turns
-//! it into tours (greedy, sampling, beam search); `training` is REINFORCE with a greedy-rollout
-//! baseline; `weights` saves and loads trained models, including the one shipped in the binary.
-//! The backend is chosen at run time through the burn `Device` (`device_from_name`).
+//! `features` turns a `Problem` into the networks' input; `network` is what both networks offer
+//! the rest; `decoding` turns a network into tours (greedy, sampling, beam search); `training`
+//! is REINFORCE with a greedy-rollout baseline (transformer) or a `critic` (pointer network);
+//! `weights` saves and loads trained models, including the ones shipped in the binary. The
+//! backend is chosen at run time through the burn `Device` (`device_from_name`).
 
+pub mod critic;
 pub mod decoding;
 pub mod features;
 pub mod model;
+pub mod network;
+pub mod pointer;
 pub mod training;
 pub mod weights;
 
 pub use model::{Policy, PolicyConfig};
-pub use weights::TrainedPolicy;
+pub use network::{NetworkConfig, TourNetwork};
+pub use pointer::{PointerConfig, PointerNetwork};
+pub use weights::{Trained, TrainedPointer, TrainedPolicy};
 
 use std::path::PathBuf;
 
@@ -60,6 +67,11 @@ pub(crate) mod tests {
             .with_heads(2)
             .with_encoder_layers(1)
             .with_feed_forward(32)
+    }
+
+    /// A pointer network small enough for tests to train in seconds.
+    pub(crate) fn tiny_pointer_config() -> PointerConfig {
+        PointerConfig::new().with_hidden(16)
     }
 
     pub(crate) fn problems(clusters: usize, count: u64, first_seed: u64) -> Vec<Problem> {

@@ -10,18 +10,16 @@
 //! both decode this way, so they see the same function.
 
 use burn::config::Config;
-use burn::module::{Module, ModuleMapper, Param};
+use burn::module::Module;
 use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
 use burn::tensor::activation::{log_softmax, relu, softmax};
 use burn::tensor::{Bool, Device, Int, Tensor, TensorData};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 
-/// Numbers per start token: (x, y, z) of `c0`.
-pub const START_FEATURES: usize = 3;
+use super::features::{FeatureBatch, FeatureScales, START_FEATURES};
+use super::network::{EmbeddedModel, EncodedBatch, NetworkConfig, TourNetwork};
 
 /// Added to masked attention scores; `exp` of it underflows to 0 in f32.
-const MASKED_SCORE: f64 = -1.0e4;
+pub(crate) const MASKED_SCORE: f64 = -1.0e4;
 
 #[derive(Config, Debug, PartialEq)]
 pub struct PolicyConfig {
@@ -49,23 +47,24 @@ pub struct PolicyConfig {
     pub node_count_scale: f64,
 }
 
-impl PolicyConfig {
-    /// Numbers per cluster token: the candidates' (x, y, z), the head (x, y, 0) and N_m.
-    pub fn cluster_features(&self) -> usize {
-        3 * self.candidates_per_cluster + 4
+impl NetworkConfig for PolicyConfig {
+    type Network = Policy;
+    const KIND: &'static str = "transformer";
+    const EMBEDDED: EmbeddedModel = EmbeddedModel {
+        folder: "models/twa",
+        config_json: include_str!("../../models/twa/policy.json"),
+        weights: include_bytes!("../../models/twa/policy.bpk"),
+    };
+
+    fn feature_scales(&self) -> FeatureScales {
+        FeatureScales {
+            candidates_per_cluster: self.candidates_per_cluster,
+            position_scale_m: self.position_scale_m,
+            node_count_scale: self.node_count_scale,
+        }
     }
 
-    /// A fresh policy whose weights are drawn from ChaCha8 seeded by `seed`: uniform in
-    /// +-1/sqrt(fan_in) for matrices, zero biases, unit layer norms. (burn's own generator is one
-    /// global state shared by all threads, so its draws depend on what else runs.)
-    pub fn init_seeded(&self, device: &Device, seed: u64) -> Policy {
-        self.init(device).map(&mut SeededInit {
-            rng: ChaCha8Rng::seed_from_u64(seed),
-            path: Vec::new(),
-        })
-    }
-
-    pub(super) fn init(&self, device: &Device) -> Policy {
+    fn init(&self, device: &Device) -> Policy {
         let d = self.d_model;
         let attention = || AttentionConfig::new(d, self.heads).init(device);
         let norm = || LayerNormConfig::new(d).init(device);
@@ -74,7 +73,8 @@ impl PolicyConfig {
             output: LinearConfig::new(self.feed_forward, d).init(device),
         };
         Policy {
-            cluster_embedding: LinearConfig::new(self.cluster_features(), d).init(device),
+            cluster_embedding: LinearConfig::new(self.feature_scales().cluster_features(), d)
+                .init(device),
             start_embedding: LinearConfig::new(START_FEATURES, d).init(device),
             encoder: (0..self.encoder_layers)
                 .map(|_| EncoderLayer {
@@ -99,38 +99,6 @@ impl PolicyConfig {
             d_model: d,
             tanh_clip: self.tanh_clip,
         }
-    }
-}
-
-struct SeededInit {
-    rng: ChaCha8Rng,
-    path: Vec<String>,
-}
-
-impl ModuleMapper for SeededInit {
-    fn enter_module(&mut self, name: &str, _container_type: &str) {
-        self.path.push(name.to_owned());
-    }
-
-    fn exit_module(&mut self, _name: &str, _container_type: &str) {
-        self.path.pop();
-    }
-
-    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
-        let shape = param.lazy_shape();
-        let values: Vec<f32> = match (shape.as_slice(), self.path.last().map(String::as_str)) {
-            (&[fan_in, _], _) => {
-                let bound = 1.0 / (fan_in as f32).sqrt();
-                (0..shape.num_elements())
-                    .map(|_| self.rng.gen_range(-bound..bound))
-                    .collect()
-            }
-            (_, Some("gamma")) => vec![1.0; shape.num_elements()],
-            _ => vec![0.0; shape.num_elements()],
-        };
-        let tensor = Tensor::from_data(TensorData::new(values, shape), &param.lazy_device());
-        let id = param.id;
-        param.transform_for_load(tensor, id)
     }
 }
 
@@ -291,30 +259,30 @@ pub struct Encoded {
     rows_per_instance: usize,
 }
 
-impl Encoded {
-    /// Decoder rows: instances x rows per instance.
-    pub fn batch(&self) -> usize {
-        self.instances() * self.rows_per_instance
-    }
-
-    pub fn instances(&self) -> usize {
+impl EncodedBatch for Encoded {
+    fn instances(&self) -> usize {
         self.tokens.dims()[0]
     }
 
-    pub fn clusters(&self) -> usize {
+    fn clusters(&self) -> usize {
         self.tokens.dims()[1] - 1
     }
 
-    pub fn device(&self) -> Device {
-        self.tokens.device()
+    fn rows_per_instance(&self) -> usize {
+        self.rows_per_instance
     }
 
-    /// The same encoding decoded `rows` times per instance (rollouts, samples, beams).
-    pub fn with_rows_per_instance(&self, rows: usize) -> Encoded {
+    fn with_rows_per_instance(&self, rows: usize) -> Encoded {
         Encoded {
             rows_per_instance: rows,
             ..self.clone()
         }
+    }
+}
+
+impl Encoded {
+    fn device(&self) -> Device {
+        self.tokens.device()
     }
 
     /// `[rows, 1, d]` token `token_of(row)` of each row's instance.
@@ -341,29 +309,15 @@ pub struct DecoderState {
     step: usize,
 }
 
-impl DecoderState {
-    /// Row `i` of the result continues row `rows[i]` of `self` (beam search).
-    pub fn select(self, rows: &[usize]) -> DecoderState {
-        let rows = index_tensor(rows, &self.next_token.device());
-        DecoderState {
-            history: self
-                .history
-                .into_iter()
-                .map(|kv| kv.map(|kv| kv.select(&rows)))
-                .collect(),
-            next_token: self.next_token.select(0, rows),
-            step: self.step,
-        }
-    }
-}
+impl TourNetwork for Policy {
+    type Encoded = Encoded;
+    type State = DecoderState;
 
-impl Policy {
-    /// `clusters`: `[batch, clusters, cluster_features]`; `start`: `[batch, 1, START_FEATURES]`.
-    pub fn encode(&self, clusters: Tensor<3>, start: Tensor<3>) -> Encoded {
+    fn encode(&self, features: FeatureBatch) -> Encoded {
         let mut tokens = Tensor::cat(
             vec![
-                self.start_embedding.forward(start),
-                self.cluster_embedding.forward(clusters),
+                self.start_embedding.forward(features.start),
+                self.cluster_embedding.forward(features.clusters),
             ],
             1,
         );
@@ -388,7 +342,7 @@ impl Policy {
         }
     }
 
-    pub fn start_decoding(&self, encoded: &Encoded) -> DecoderState {
+    fn start_decoding(&self, encoded: &Encoded) -> DecoderState {
         DecoderState {
             history: vec![None; self.decoder.len()],
             next_token: encoded.row_tokens(|_| 0),
@@ -396,18 +350,13 @@ impl Policy {
         }
     }
 
-    /// One decoding step: consumes the state's next token and returns `[batch, clusters]` log
-    /// probabilities of the next cluster. `visited` (row-major `[batch, clusters]`) is true for
-    /// clusters already in the tour; they get probability 0, and at least one must be false.
-    pub fn step(&self, encoded: &Encoded, state: &mut DecoderState, visited: &[bool]) -> Tensor<2> {
+    /// Consumes the state's next token.
+    fn step(&self, encoded: &Encoded, state: &mut DecoderState, visited: &[bool]) -> Tensor<2> {
         let [instances, token_count, d] = encoded.tokens.dims();
         let (batch, group) = (encoded.batch(), encoded.rows_per_instance);
         let clusters = token_count - 1;
         let device = encoded.device();
-        let visited = Tensor::<2, Bool>::from_data(
-            TensorData::new(visited.to_vec(), [batch, clusters]),
-            &device,
-        );
+        let visited = visited_mask(visited, batch, clusters, &device);
         let start_never_masked =
             Tensor::<2, Bool>::from_data(TensorData::new(vec![false; batch], [batch, 1]), &device);
         let cross_mask = Tensor::cat(vec![start_never_masked, visited.clone()], 1).reshape([
@@ -451,8 +400,21 @@ impl Policy {
     }
 
     /// Sets the token the next `step` consumes: cluster `chosen[i]` for row `i`.
-    pub fn advance(&self, encoded: &Encoded, state: &mut DecoderState, chosen: &[usize]) {
+    fn advance(&self, encoded: &Encoded, state: &mut DecoderState, chosen: &[usize]) {
         state.next_token = encoded.row_tokens(|row| chosen[row] + 1);
+    }
+
+    fn reorder(state: DecoderState, rows: &[usize]) -> DecoderState {
+        let rows = index_tensor(rows, &state.next_token.device());
+        DecoderState {
+            history: state
+                .history
+                .into_iter()
+                .map(|kv| kv.map(|kv| kv.select(&rows)))
+                .collect(),
+            next_token: state.next_token.select(0, rows),
+            step: state.step,
+        }
     }
 }
 
@@ -468,6 +430,16 @@ fn step_encoding(step: usize, d: usize, device: &Device) -> Tensor<3> {
     Tensor::from_data(TensorData::new(values, [1, 1, d]), device)
 }
 
+/// `[batch, clusters]`, true where a row has visited a cluster.
+pub(crate) fn visited_mask(
+    visited: &[bool],
+    batch: usize,
+    clusters: usize,
+    device: &Device,
+) -> Tensor<2, Bool> {
+    Tensor::from_data(TensorData::new(visited.to_vec(), [batch, clusters]), device)
+}
+
 pub(crate) fn index_tensor(indices: &[usize], device: &Device) -> Tensor<1, Int> {
     let values: Vec<i64> = indices.iter().map(|&i| i as i64).collect();
     Tensor::from_data(TensorData::new(values, [indices.len()]), device)
@@ -475,7 +447,6 @@ pub(crate) fn index_tensor(indices: &[usize], device: &Device) -> Tensor<1, Int>
 
 #[cfg(test)]
 mod tests {
-    use super::super::features::FeatureBatch;
     use super::super::tests::{problems, tiny_config};
     use super::*;
     use crate::model::Problem;
@@ -487,10 +458,10 @@ mod tests {
         let policy = config.init_seeded(&device, 0);
         let problems = problems(5, 3, 7);
         let refs: Vec<&Problem> = problems.iter().collect();
-        let features = FeatureBatch::new(&config, &refs, &device).unwrap();
+        let features = FeatureBatch::new(&config.feature_scales(), &refs, &device).unwrap();
         assert_eq!(features.clusters.dims(), [3, 5, 79]);
         assert_eq!(features.start.dims(), [3, 1, START_FEATURES]);
-        let encoded = policy.encode(features.clusters, features.start);
+        let encoded = policy.encode(features);
         assert_eq!((encoded.batch(), encoded.clusters()), (3, 5));
         assert_eq!(encoded.tokens.dims(), [3, 6, 16]);
         assert_eq!(encoded.pointer_keys.dims(), [3, 16, 5]);

@@ -1,16 +1,22 @@
-//! REINFORCE with a greedy-rollout baseline (paper section III-E, Kool et al.).
+//! REINFORCE with a baseline: the greedy-rollout baseline of the transformer (paper section
+//! III-E, Kool et al.) or the learned critic of the pointer network (Ptr-A*, Bello et al.).
 //!
 //! Each step draws `batch_instances` fresh instances, samples `rollouts_per_instance` tours of
 //! each (the encoder runs once per instance, so extra rollouts cost only decoding), and scores
 //! every tour by its total AoI with optimal hover points (the layered DP; weighted A* with w = 1
-//! gives the same points). The baseline of an instance is the total AoI of the baseline policy's
-//! greedy tour; the advantage is relative, `(cost - baseline) / baseline`, so instances of any
-//! size weigh alike. Adam updates the policy after the gradient is clipped to a global norm.
+//! gives the same points). The advantage is relative, `(cost - baseline) / baseline`, so
+//! instances of any size weigh alike. Adam updates the policy after the gradient is clipped to a
+//! global norm.
 //!
-//! After every epoch the policy decodes a fixed validation set greedily; it becomes the new
-//! baseline when a one-sided paired t-test says it is better than the baseline at the configured
-//! significance. Every epoch ends with a checkpoint (policy, baseline, optimizer, counters) that
-//! `--resume` continues from, a row in `validation.csv`, and the best policy so far in `model/`.
+//! - Greedy rollout (`Architecture::Transformer`): the baseline of an instance is the total AoI
+//!   of the baseline policy's greedy tour. After every epoch the policy decodes a fixed
+//!   validation set greedily; it becomes the new baseline when a one-sided paired t-test says it
+//!   is better than the baseline at the configured significance.
+//! - Critic (`Architecture::Pointer`): the baseline is the critic's estimate (`critic`), which
+//!   learns by least squares on the log of the sampled costs with its own Adam.
+//!
+//! Every epoch ends with a checkpoint (policy, baseline, optimizers, counters) that `--resume`
+//! continues from, a row in `validation.csv`, and the best policy so far in `model/`.
 //!
 //! Everything is seeded: the instances of step `s` come from ChaCha8 with the run's seed on
 //! stream `2^32 + s` (disjoint from `gen`'s streams, which are the cluster counts), and the
@@ -23,14 +29,18 @@ use std::time::{Duration, Instant};
 use burn::config::Config;
 use burn::module::{Module, ModuleVisitor, Param};
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::store::ModuleRecord;
 use burn::tensor::{Device, Tensor, TensorData};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use super::critic::{reference_aoi_s, Critic};
 use super::decoding::{rollout, Choice};
 use super::features::FeatureBatch;
-use super::model::{Policy, PolicyConfig};
-use super::weights::{save_policy, TrainedPolicy};
+use super::model::PolicyConfig;
+use super::network::{EncodedBatch, NetworkConfig, TourNetwork};
+use super::pointer::{PointerConfig, PointerNetwork};
+use super::weights::{save_network, Trained};
 use super::PolicyError;
 use crate::hover_selection::select_layered_dp;
 use crate::instance::InstanceDistribution;
@@ -49,9 +59,18 @@ const TRAINING_STREAM: u64 = 1 << 32;
 /// Greedy validation decodes this many instances at a time.
 const VALIDATION_BATCH: usize = 256;
 
+/// The network to train, and with it the baseline.
+#[derive(Config, Debug, PartialEq)]
+pub enum Architecture {
+    /// TWA*: the transformer, with the greedy-rollout baseline.
+    Transformer(PolicyConfig),
+    /// Ptr-A*: the LSTM pointer network, with a critic as baseline.
+    Pointer(PointerConfig),
+}
+
 #[derive(Config, Debug)]
 pub struct TrainingConfig {
-    pub policy: PolicyConfig,
+    pub policy: Architecture,
     /// Cluster counts of the training instances, cycled step by step (all instances of one step
     /// have the same size).
     pub clusters: Vec<usize>,
@@ -72,9 +91,12 @@ pub struct TrainingConfig {
     pub validation_instances: usize,
     #[config(default = 10)]
     pub validation_clusters: usize,
-    /// The baseline is replaced when the paired t-test's p-value is below this.
+    /// The greedy-rollout baseline is replaced when the paired t-test's p-value is below this.
     #[config(default = 0.05)]
     pub significance: f64,
+    /// Adam's learning rate for the critic (architectures with a critic baseline).
+    #[config(default = 1e-3)]
+    pub critic_learning_rate: f64,
     #[config(default = 0)]
     pub seed: u64,
 }
@@ -108,9 +130,16 @@ pub struct EpochReport {
     pub train_cost_mean_s: f64,
     pub validation_mean_s: f64,
     pub validation_gap_percent: Option<f64>,
-    pub baseline_validation_mean_s: f64,
-    pub p_value: f64,
-    pub baseline_updated: bool,
+    pub baseline: BaselineVerdict,
+}
+
+/// What the baseline says about a validation: its own mean on the validation set (the greedy
+/// baseline policy's, or the critic's estimate) and, for the greedy rollout, the t-test.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BaselineVerdict {
+    pub validation_mean_s: f64,
+    pub p_value: Option<f64>,
+    pub updated: Option<bool>,
 }
 
 const CSV_HEADER: &str = "epoch,steps,wall_s,train_cost_mean_s,validation_greedy_mean_s,\
@@ -118,19 +147,18 @@ validation_gap_to_exact_percent,baseline_validation_mean_s,p_value,baseline_upda
 
 impl EpochReport {
     fn csv_row(&self) -> String {
+        let optional = |value: Option<String>| value.unwrap_or_default();
         format!(
-            "{},{},{:.1},{:.3},{:.3},{},{:.3},{:.3e},{}",
+            "{},{},{:.1},{:.3},{:.3},{},{:.3},{},{}",
             self.epoch,
             self.steps,
             self.wall_s,
             self.train_cost_mean_s,
             self.validation_mean_s,
-            self.validation_gap_percent
-                .map(|g| format!("{g:.3}"))
-                .unwrap_or_default(),
-            self.baseline_validation_mean_s,
-            self.p_value,
-            self.baseline_updated
+            optional(self.validation_gap_percent.map(|g| format!("{g:.3}"))),
+            self.baseline.validation_mean_s,
+            optional(self.baseline.p_value.map(|p| format!("{p:.3e}"))),
+            optional(self.baseline.updated.map(|u| u.to_string())),
         )
     }
 }
@@ -152,15 +180,82 @@ pub fn train(
     run: &TrainingRun,
 ) -> Result<Vec<EpochReport>, TrainingError> {
     check_config(config)?;
+    match &config.policy {
+        Architecture::Transformer(network) => {
+            train_with::<_, RolloutBaseline<PolicyConfig>>(config, network, run)
+        }
+        Architecture::Pointer(network) => train_with::<_, CriticBaseline>(config, network, run),
+    }
+}
+
+/// Everything a training run shares with its baseline.
+struct Setup<'a, C> {
+    config: &'a TrainingConfig,
+    network: &'a C,
+    run: &'a TrainingRun<'a>,
+    training_device: Device,
+    validation: Vec<Problem>,
+}
+
+impl<C: NetworkConfig> Setup<'_, C> {
+    fn validation(&self) -> Vec<&Problem> {
+        self.validation.iter().collect()
+    }
+
+    fn features(
+        &self,
+        problems: &[&Problem],
+        device: &Device,
+    ) -> Result<FeatureBatch, PolicyError> {
+        FeatureBatch::new(&self.network.feature_scales(), problems, device)
+    }
+}
+
+/// How a training step gets its baseline costs, and how the baseline learns and is saved.
+trait Baseline<C: NetworkConfig>: Sized {
+    fn fresh(setup: &Setup<C>, initial_policy: &C::Network) -> Result<Self, TrainingError>;
+    fn load(setup: &Setup<C>, checkpoint: &Path) -> Result<Self, TrainingError>;
+    fn save(&self, setup: &Setup<C>, staging: &Path) -> Result<(), TrainingError>;
+    /// The baseline cost (s) of each problem of a step; `features` are theirs on the training
+    /// device.
+    fn costs(
+        &mut self,
+        setup: &Setup<C>,
+        problems: &[&Problem],
+        features: &FeatureBatch,
+    ) -> Result<Vec<f64>, TrainingError>;
+    /// Learns from the sampled costs of the step `costs` was last asked for (the rollouts of
+    /// one problem consecutive).
+    fn learn(&mut self, setup: &Setup<C>, sampled_costs: &[f64]);
+    /// After the epoch's greedy validation of `candidate`, which scored `candidate_costs`.
+    fn end_epoch(
+        &mut self,
+        setup: &Setup<C>,
+        candidate: &C::Network,
+        candidate_costs: &[f64],
+    ) -> Result<BaselineVerdict, TrainingError>;
+}
+
+fn train_with<C: NetworkConfig, B: Baseline<C>>(
+    config: &TrainingConfig,
+    network: &C,
+    run: &TrainingRun,
+) -> Result<Vec<EpochReport>, TrainingError> {
     let folder = run.folder;
     let checkpoint = folder.join("checkpoint");
-    let training_device = run.device.clone().autodiff();
+    let setup = Setup {
+        config,
+        network,
+        run,
+        training_device: run.device.clone().autodiff(),
+        validation: validation_problems(config, run.params)?,
+    };
     let (mut model, mut baseline, mut optimizer, mut state) = if run.resume {
-        load_checkpoint(config, &checkpoint, run.device, &training_device)?
+        load_checkpoint::<C, B>(&setup, &checkpoint)?
     } else {
         prepare_fresh_folder(config, folder)?;
-        let model = config.policy.init_seeded(&training_device, config.seed);
-        let baseline = model.valid();
+        let model = network.init_seeded(&setup.training_device, config.seed);
+        let baseline = B::fresh(&setup, &model.valid())?;
         let state = TrainingState {
             epochs_done: 0,
             wall_s: 0.0,
@@ -168,15 +263,10 @@ pub fn train(
         };
         (model, baseline, AdamConfig::new().init(), state)
     };
-
-    let validation_set = validation_problems(config, run.params)?;
-    let validation: Vec<&Problem> = validation_set.iter().collect();
-    let reference = exact_reference(config, &validation, run.params, run.progress);
-    let mut baseline_costs = greedy_costs(&config.policy, &baseline, &validation, run.device)?;
+    let reference = exact_reference(config, &setup.validation(), run.params, run.progress);
 
     let started = Instant::now();
     let wall_at_start = state.wall_s;
-    let distribution = InstanceDistribution::default();
     let mut reports = Vec::new();
     let total_steps = (config.epochs * config.steps_per_epoch) as u64;
     run.progress.reset("train", total_steps);
@@ -186,15 +276,8 @@ pub fn train(
         let mut cost_sum = 0.0;
         for step_in_epoch in 0..config.steps_per_epoch {
             let step = epoch * config.steps_per_epoch + step_in_epoch;
-            let (updated, mean_cost) = train_step(
-                config,
-                run,
-                &distribution,
-                step,
-                model,
-                &baseline,
-                &mut optimizer,
-            )?;
+            let (updated, mean_cost) =
+                train_step(&setup, step, model, &mut baseline, &mut optimizer)?;
             model = updated;
             cost_sum += mean_cost;
             run.progress.inc(1);
@@ -205,10 +288,8 @@ pub fn train(
         }
 
         let candidate = model.valid();
-        let candidate_costs = greedy_costs(&config.policy, &candidate, &validation, run.device)?;
-        let p_value = paired_t_test_less(&candidate_costs, &baseline_costs);
-        let baseline_updated =
-            p_value < config.significance && mean(&candidate_costs) < mean(&baseline_costs);
+        let candidate_costs = greedy_costs(network, &candidate, &setup.validation(), run.device)?;
+        let verdict = baseline.end_epoch(&setup, &candidate, &candidate_costs)?;
         let report = EpochReport {
             epoch,
             steps: (epoch + 1) * config.steps_per_epoch,
@@ -218,22 +299,16 @@ pub fn train(
             validation_gap_percent: reference
                 .as_ref()
                 .map(|optimum| 100.0 * (mean(&candidate_costs) / mean(optimum) - 1.0)),
-            baseline_validation_mean_s: mean(&baseline_costs),
-            p_value,
-            baseline_updated,
+            baseline: verdict,
         };
-        if baseline_updated {
-            baseline = candidate.clone();
-            baseline_costs = candidate_costs;
-        }
         if report.validation_mean_s < state.best_validation_s {
             state.best_validation_s = report.validation_mean_s;
-            save_policy(&config.policy, candidate, &folder.join("model"))?;
+            save_network(network, candidate, &folder.join("model"))?;
         }
         state.epochs_done = epoch + 1;
         state.wall_s = report.wall_s;
         append_csv_row(&folder.join("validation.csv"), &report)?;
-        save_checkpoint(config, &checkpoint, &model, &baseline, &optimizer, &state)?;
+        save_checkpoint(&setup, &checkpoint, &model, &baseline, &optimizer, &state)?;
         reports.push(report);
         if run
             .time_limit
@@ -257,34 +332,43 @@ fn check_config(config: &TrainingConfig) -> Result<(), TrainingError> {
     if config.steps_per_epoch == 0 || config.validation_instances < 2 {
         return invalid("`steps_per_epoch` must be >= 1 and `validation_instances` >= 2");
     }
-    if config.policy.d_model % config.policy.heads != 0 {
-        return invalid("`policy.d_model` must be a multiple of `policy.heads`");
+    match &config.policy {
+        Architecture::Transformer(policy) if policy.d_model % policy.heads != 0 => {
+            invalid("`policy.d_model` must be a multiple of `policy.heads`")
+        }
+        Architecture::Pointer(pointer) if pointer.hidden == 0 => {
+            invalid("`policy.hidden` must be >= 1")
+        }
+        _ => Ok(()),
     }
-    Ok(())
 }
 
 /// One REINFORCE update; returns the updated policy and the mean sampled cost (s).
-fn train_step(
-    config: &TrainingConfig,
-    run: &TrainingRun,
-    distribution: &InstanceDistribution,
+fn train_step<C: NetworkConfig, B: Baseline<C>>(
+    setup: &Setup<C>,
     step: usize,
-    model: Policy,
-    baseline: &Policy,
+    model: C::Network,
+    baseline: &mut B,
     optimizer: &mut ModuleOptimizer,
-) -> Result<(Policy, f64), TrainingError> {
+) -> Result<(C::Network, f64), TrainingError> {
+    let config = setup.config;
     let clusters = config.clusters[step % config.clusters.len()];
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     rng.set_stream(TRAINING_STREAM + step as u64);
+    let distribution = InstanceDistribution::default();
     let problems = (0..config.batch_instances)
-        .map(|_| Problem::new(&distribution.generate_with(clusters, &mut rng), run.params))
+        .map(|_| {
+            Problem::new(
+                &distribution.generate_with(clusters, &mut rng),
+                setup.run.params,
+            )
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let problem_refs: Vec<&Problem> = problems.iter().collect();
-    let baseline_costs = greedy_costs(&config.policy, baseline, &problem_refs, run.device)?;
+    let features = setup.features(&problem_refs, &setup.training_device)?;
+    let baseline_costs = baseline.costs(setup, &problem_refs, &features)?;
 
-    let training_device = run.device.clone().autodiff();
-    let features = FeatureBatch::new(&config.policy, &problem_refs, &training_device)?;
-    let encoded = model.encode(features.clusters, features.start);
+    let encoded = model.encode(features);
     let rollouts = config.rollouts_per_instance;
     let rows: Vec<usize> = (0..problems.len())
         .flat_map(|instance| std::iter::repeat_n(instance, rollouts))
@@ -301,6 +385,7 @@ fn train_step(
         .zip(&rows)
         .map(|(order, &instance)| select_layered_dp(&problems[instance], order).total_aoi_s)
         .collect();
+    baseline.learn(setup, &costs);
     let advantages: Vec<f32> = costs
         .iter()
         .zip(&rows)
@@ -313,8 +398,10 @@ fn train_step(
         // One-cluster instances leave nothing to choose and nothing to learn.
         return Ok((model, mean_cost));
     };
-    let advantages =
-        Tensor::<1>::from_data(TensorData::new(advantages, [rows.len()]), &training_device);
+    let advantages = Tensor::<1>::from_data(
+        TensorData::new(advantages, [rows.len()]),
+        &setup.training_device,
+    );
     let loss = (advantages * log_likelihood).mean();
     let gradients = GradientsParams::from_grads(loss.backward(), &model);
     let gradients = clip_global_norm(&model, gradients, config.max_grad_norm);
@@ -323,16 +410,16 @@ fn train_step(
 }
 
 /// Total AoI (optimal hover points) of the greedy tour of `policy` on each problem.
-fn greedy_costs(
-    config: &PolicyConfig,
-    policy: &Policy,
+fn greedy_costs<C: NetworkConfig>(
+    config: &C,
+    policy: &C::Network,
     problems: &[&Problem],
     device: &Device,
 ) -> Result<Vec<f64>, TrainingError> {
     let mut costs = Vec::with_capacity(problems.len());
     for chunk in problems.chunks(VALIDATION_BATCH) {
-        let features = FeatureBatch::new(config, chunk, device)?;
-        let encoded = policy.encode(features.clusters, features.start);
+        let features = FeatureBatch::new(&config.feature_scales(), chunk, device)?;
+        let encoded = policy.encode(features);
         let orders = rollout(policy, &encoded, Choice::Greedy, false).orders;
         costs.extend(
             orders
@@ -342,6 +429,209 @@ fn greedy_costs(
         );
     }
     Ok(costs)
+}
+
+/// The greedy tours of a frozen copy of the policy, replaced when the policy is significantly
+/// better on the validation set.
+struct RolloutBaseline<C: NetworkConfig> {
+    policy: C::Network,
+    validation_costs: Vec<f64>,
+}
+
+impl<C: NetworkConfig> Baseline<C> for RolloutBaseline<C> {
+    fn fresh(setup: &Setup<C>, initial_policy: &C::Network) -> Result<Self, TrainingError> {
+        let validation_costs = greedy_costs(
+            setup.network,
+            initial_policy,
+            &setup.validation(),
+            setup.run.device,
+        )?;
+        Ok(Self {
+            policy: initial_policy.clone(),
+            validation_costs,
+        })
+    }
+
+    fn load(setup: &Setup<C>, checkpoint: &Path) -> Result<Self, TrainingError> {
+        let policy = Trained::<C>::load(&checkpoint.join("baseline"), setup.run.device)?.network;
+        Self::fresh(setup, &policy)
+    }
+
+    fn save(&self, setup: &Setup<C>, staging: &Path) -> Result<(), TrainingError> {
+        Ok(save_network(
+            setup.network,
+            self.policy.clone(),
+            &staging.join("baseline"),
+        )?)
+    }
+
+    fn costs(
+        &mut self,
+        setup: &Setup<C>,
+        problems: &[&Problem],
+        _features: &FeatureBatch,
+    ) -> Result<Vec<f64>, TrainingError> {
+        greedy_costs(setup.network, &self.policy, problems, setup.run.device)
+    }
+
+    fn learn(&mut self, _setup: &Setup<C>, _sampled_costs: &[f64]) {}
+
+    fn end_epoch(
+        &mut self,
+        setup: &Setup<C>,
+        candidate: &C::Network,
+        candidate_costs: &[f64],
+    ) -> Result<BaselineVerdict, TrainingError> {
+        let p_value = paired_t_test_less(candidate_costs, &self.validation_costs);
+        let updated = p_value < setup.config.significance
+            && mean(candidate_costs) < mean(&self.validation_costs);
+        let verdict = BaselineVerdict {
+            validation_mean_s: mean(&self.validation_costs),
+            p_value: Some(p_value),
+            updated: Some(updated),
+        };
+        if updated {
+            self.policy = candidate.clone();
+            self.validation_costs = candidate_costs.to_vec();
+        }
+        Ok(verdict)
+    }
+}
+
+/// The critic (on the training device) with its optimizer, and what the last step predicted.
+struct CriticBaseline {
+    critic: Critic,
+    optimizer: ModuleOptimizer,
+    /// The last step's predictions (`[instances]`, with their graph) and reference AoIs (s).
+    pending: Option<(Tensor<1>, Vec<f64>)>,
+}
+
+const CRITIC_WEIGHTS_FILE: &str = "critic.bpk";
+const CRITIC_OPTIMIZER_FILE: &str = "critic_optimizer.bpk";
+
+impl CriticBaseline {
+    /// The critic's estimate (s) for each problem, and its raw predictions.
+    fn estimate(
+        critic: &Critic,
+        problems: &[&Problem],
+        features: FeatureBatch,
+    ) -> (Vec<f64>, Tensor<1>, Vec<f64>) {
+        let references: Vec<f64> = problems.iter().map(|p| reference_aoi_s(p)).collect();
+        let predictions = critic.forward(features);
+        let host: Vec<f32> = predictions
+            .clone()
+            .into_data()
+            .try_to_vec()
+            .expect("the critic computes in f32 on every backend");
+        let estimates = host
+            .iter()
+            .zip(&references)
+            .map(|(&log_ratio, reference)| reference * f64::from(log_ratio).exp())
+            .collect();
+        (estimates, predictions, references)
+    }
+}
+
+impl Baseline<PointerConfig> for CriticBaseline {
+    fn fresh(
+        setup: &Setup<PointerConfig>,
+        _initial: &PointerNetwork,
+    ) -> Result<Self, TrainingError> {
+        let seed = setup.config.seed.wrapping_add(1);
+        Ok(Self {
+            critic: Critic::new(setup.network, &setup.training_device, seed),
+            optimizer: AdamConfig::new().init(),
+            pending: None,
+        })
+    }
+
+    fn load(setup: &Setup<PointerConfig>, checkpoint: &Path) -> Result<Self, TrainingError> {
+        let weights = checkpoint.join(CRITIC_WEIGHTS_FILE);
+        let record = ModuleRecord::load(&weights).map_err(|e| folder_error(&weights, e))?;
+        let critic = Critic::new(setup.network, &setup.training_device, 0)
+            .try_load_record(record)
+            .map_err(|e| folder_error(&weights, e))?;
+        let optimizer_path = checkpoint.join(CRITIC_OPTIMIZER_FILE);
+        let optimizer = AdamConfig::new()
+            .init()
+            .load(&optimizer_path)
+            .map_err(|e| folder_error(&optimizer_path, e))?;
+        Ok(Self {
+            critic,
+            optimizer,
+            pending: None,
+        })
+    }
+
+    fn save(&self, _setup: &Setup<PointerConfig>, staging: &Path) -> Result<(), TrainingError> {
+        let weights = staging.join(CRITIC_WEIGHTS_FILE);
+        self.critic
+            .clone()
+            .save_file(&weights)
+            .map_err(|e| folder_error(&weights, e))?;
+        let optimizer_path = staging.join(CRITIC_OPTIMIZER_FILE);
+        self.optimizer
+            .save(&optimizer_path)
+            .map_err(|e| folder_error(&optimizer_path, e))
+    }
+
+    fn costs(
+        &mut self,
+        _setup: &Setup<PointerConfig>,
+        problems: &[&Problem],
+        features: &FeatureBatch,
+    ) -> Result<Vec<f64>, TrainingError> {
+        let (estimates, predictions, references) =
+            Self::estimate(&self.critic, problems, features.clone());
+        self.pending = Some((predictions, references));
+        Ok(estimates)
+    }
+
+    fn learn(&mut self, setup: &Setup<PointerConfig>, sampled_costs: &[f64]) {
+        let Some((predictions, references)) = self.pending.take() else {
+            return;
+        };
+        let rollouts = sampled_costs.len() / references.len();
+        let targets: Vec<f32> = sampled_costs
+            .chunks(rollouts)
+            .zip(&references)
+            .map(|(costs, reference)| {
+                (costs.iter().map(|c| (c / reference).ln()).sum::<f64>() / rollouts as f64) as f32
+            })
+            .collect();
+        let targets = Tensor::<1>::from_data(
+            TensorData::new(targets, [references.len()]),
+            &setup.training_device,
+        );
+        let loss = (predictions - targets).powi_scalar(2).mean();
+        let gradients = GradientsParams::from_grads(loss.backward(), &self.critic);
+        let gradients = clip_global_norm(&self.critic, gradients, setup.config.max_grad_norm);
+        self.critic = self.optimizer.step(
+            setup.config.critic_learning_rate,
+            self.critic.clone(),
+            gradients,
+        );
+    }
+
+    fn end_epoch(
+        &mut self,
+        setup: &Setup<PointerConfig>,
+        _candidate: &PointerNetwork,
+        _candidate_costs: &[f64],
+    ) -> Result<BaselineVerdict, TrainingError> {
+        let validation = setup.validation();
+        let mut estimates = Vec::with_capacity(validation.len());
+        let critic = self.critic.valid();
+        for chunk in validation.chunks(VALIDATION_BATCH) {
+            let features = setup.features(chunk, setup.run.device)?;
+            estimates.extend(Self::estimate(&critic, chunk, features).0);
+        }
+        Ok(BaselineVerdict {
+            validation_mean_s: mean(&estimates),
+            p_value: None,
+            updated: None,
+        })
+    }
 }
 
 fn validation_problems(
@@ -412,7 +702,11 @@ impl ModuleVisitor for Rescale {
 
 /// Scales all gradients together so that their joint L2 norm is at most `max_norm` (burn's
 /// `GradientClipping::Norm` clips each tensor on its own).
-fn clip_global_norm(model: &Policy, gradients: GradientsParams, max_norm: f64) -> GradientsParams {
+fn clip_global_norm<M: Module>(
+    model: &M,
+    gradients: GradientsParams,
+    max_norm: f64,
+) -> GradientsParams {
     let mut norm = GlobalNorm {
         gradients: &gradients,
         squared: 0.0,
@@ -465,19 +759,19 @@ fn append_csv_row(path: &Path, report: &EpochReport) -> Result<(), TrainingError
     writeln!(file, "{}", report.csv_row()).map_err(|e| folder_error(path, e))
 }
 
-fn save_checkpoint(
-    config: &TrainingConfig,
+fn save_checkpoint<C: NetworkConfig, B: Baseline<C>>(
+    setup: &Setup<C>,
     checkpoint: &Path,
-    model: &Policy,
-    baseline: &Policy,
+    model: &C::Network,
+    baseline: &B,
     optimizer: &ModuleOptimizer,
     state: &TrainingState,
 ) -> Result<(), TrainingError> {
     // Written beside and renamed into place, so a run killed mid-save keeps the last checkpoint.
     let staging = checkpoint.with_extension("partial");
     let _ = std::fs::remove_dir_all(&staging);
-    save_policy(&config.policy, model.clone(), &staging)?;
-    save_policy(&config.policy, baseline.clone(), &staging.join("baseline"))?;
+    save_network(setup.network, model.clone(), &staging)?;
+    baseline.save(setup, &staging)?;
     let optimizer_path = staging.join("optimizer.bpk");
     optimizer
         .save(&optimizer_path)
@@ -489,22 +783,25 @@ fn save_checkpoint(
     std::fs::rename(&staging, checkpoint).map_err(|e| folder_error(checkpoint, e))
 }
 
-type Restored = (Policy, Policy, ModuleOptimizer, TrainingState);
+type Restored<C, B> = (
+    <C as NetworkConfig>::Network,
+    B,
+    ModuleOptimizer,
+    TrainingState,
+);
 
-fn load_checkpoint(
-    config: &TrainingConfig,
+fn load_checkpoint<C: NetworkConfig, B: Baseline<C>>(
+    setup: &Setup<C>,
     checkpoint: &Path,
-    device: &Device,
-    training_device: &Device,
-) -> Result<Restored, TrainingError> {
-    let trained = TrainedPolicy::load(checkpoint, training_device)?;
-    if trained.config != config.policy {
+) -> Result<Restored<C, B>, TrainingError> {
+    let trained = Trained::<C>::load(checkpoint, &setup.training_device)?;
+    if &trained.config != setup.network {
         return Err(folder_error(
             checkpoint,
             "its policy configuration differs from the run's training.json",
         ));
     }
-    let baseline = TrainedPolicy::load(&checkpoint.join("baseline"), device)?.policy;
+    let baseline = B::load(setup, checkpoint)?;
     let optimizer_path = checkpoint.join("optimizer.bpk");
     let optimizer = AdamConfig::new()
         .init()
@@ -513,7 +810,7 @@ fn load_checkpoint(
     let state_path = checkpoint.join("state.json");
     let text = std::fs::read_to_string(&state_path).map_err(|e| folder_error(&state_path, e))?;
     let state = serde_json::from_str(&text).map_err(|e| folder_error(&state_path, e))?;
-    Ok((trained.policy, baseline, optimizer, state))
+    Ok((trained.network, baseline, optimizer, state))
 }
 
 /// Reads a run's `training.json` (what `--resume` continues).
@@ -524,11 +821,12 @@ pub fn load_training_config(folder: &Path) -> Result<TrainingConfig, TrainingErr
 
 #[cfg(test)]
 mod tests {
-    use super::super::tests::tiny_config;
+    use super::super::tests::{tiny_config, tiny_pointer_config};
+    use super::super::weights::{TrainedPointer, TrainedPolicy};
     use super::*;
 
-    fn quick_config(epochs: usize) -> TrainingConfig {
-        TrainingConfig::new(tiny_config(), vec![6])
+    fn quick_config(policy: Architecture, epochs: usize) -> TrainingConfig {
+        TrainingConfig::new(policy, vec![6])
             .with_epochs(epochs)
             .with_steps_per_epoch(8)
             .with_batch_instances(16)
@@ -539,7 +837,18 @@ mod tests {
             .with_seed(3)
     }
 
-    fn train_in(folder: &Path, config: &TrainingConfig, resume: bool) -> Vec<EpochReport> {
+    fn architectures() -> [Architecture; 2] {
+        [
+            Architecture::Transformer(tiny_config()),
+            Architecture::Pointer(tiny_pointer_config()),
+        ]
+    }
+
+    fn train_in(
+        folder: &Path,
+        config: &TrainingConfig,
+        resume: bool,
+    ) -> Result<Vec<EpochReport>, TrainingError> {
         let params = Params::default();
         let progress = Progress::hidden();
         let run = TrainingRun {
@@ -550,57 +859,80 @@ mod tests {
             time_limit: None,
             progress: &progress,
         };
-        train(config, &run).unwrap()
+        train(config, &run)
+    }
+
+    /// The greedy validation mean of the policy a run of `config` starts from.
+    fn untrained_validation_mean(config: &TrainingConfig) -> f64 {
+        fn greedy_mean<C: NetworkConfig>(network: &C, config: &TrainingConfig) -> f64 {
+            let validation = validation_problems(config, &Params::default()).unwrap();
+            let refs: Vec<&Problem> = validation.iter().collect();
+            let untrained = network.init_seeded(&Device::flex(), config.seed);
+            mean(&greedy_costs(network, &untrained, &refs, &Device::flex()).unwrap())
+        }
+        match &config.policy {
+            Architecture::Transformer(network) => greedy_mean(network, config),
+            Architecture::Pointer(network) => greedy_mean(network, config),
+        }
     }
 
     #[test]
     fn a_short_run_lowers_the_validation_aoi() {
-        let folder = tempfile::tempdir().unwrap();
-        let reports = train_in(folder.path(), &quick_config(4), false);
-        let untrained = reports[0].baseline_validation_mean_s;
-        let best = reports
-            .iter()
-            .map(|r| r.validation_mean_s)
-            .fold(f64::INFINITY, f64::min);
-        assert!(best < 0.97 * untrained, "{untrained} -> {best}");
-        assert!(reports
-            .iter()
-            .all(|r| r.validation_gap_percent.unwrap() >= -1e-9));
-        let csv = std::fs::read_to_string(folder.path().join("validation.csv")).unwrap();
-        assert_eq!(csv.lines().count(), 1 + 4);
-        let model = TrainedPolicy::load(&folder.path().join("model"), &Device::flex()).unwrap();
-        assert_eq!(model.config, tiny_config());
+        for architecture in architectures() {
+            let folder = tempfile::tempdir().unwrap();
+            let config = quick_config(architecture.clone(), 4);
+            let reports = train_in(folder.path(), &config, false).unwrap();
+            let untrained = untrained_validation_mean(&config);
+            let best = reports
+                .iter()
+                .map(|r| r.validation_mean_s)
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                best < 0.97 * untrained,
+                "{architecture}: {untrained} -> {best}"
+            );
+            assert!(reports
+                .iter()
+                .all(|r| r.validation_gap_percent.unwrap() >= -1e-9));
+            let csv = std::fs::read_to_string(folder.path().join("validation.csv")).unwrap();
+            assert_eq!(csv.lines().count(), 1 + 4);
+            let saved = folder.path().join("model");
+            match architecture {
+                Architecture::Transformer(network) => {
+                    assert_eq!(
+                        TrainedPolicy::load(&saved, &Device::flex()).unwrap().config,
+                        network
+                    )
+                }
+                Architecture::Pointer(network) => {
+                    assert_eq!(
+                        TrainedPointer::load(&saved, &Device::flex())
+                            .unwrap()
+                            .config,
+                        network
+                    )
+                }
+            }
+        }
     }
 
     #[test]
     fn a_resumed_run_continues_exactly_like_an_unbroken_one() {
-        let unbroken = tempfile::tempdir().unwrap();
-        let expected = train_in(unbroken.path(), &quick_config(3), false);
-        let broken = tempfile::tempdir().unwrap();
-        train_in(broken.path(), &quick_config(2), false);
-        let err = {
-            let params = Params::default();
-            let progress = Progress::hidden();
-            let run = TrainingRun {
-                params: &params,
-                folder: broken.path(),
-                device: &Device::flex(),
-                resume: false,
-                time_limit: None,
-                progress: &progress,
-            };
-            train(&quick_config(3), &run).unwrap_err().to_string()
-        };
-        assert!(err.contains("--resume"), "{err}");
-        let resumed = train_in(broken.path(), &quick_config(3), true);
-        assert_eq!(resumed.len(), 1);
-        let (last, again) = (&expected[2], &resumed[0]);
-        assert_eq!(again.epoch, 2);
-        assert_eq!(again.train_cost_mean_s, last.train_cost_mean_s);
-        assert_eq!(again.validation_mean_s, last.validation_mean_s);
-        assert_eq!(
-            again.baseline_validation_mean_s,
-            last.baseline_validation_mean_s
-        );
+        for architecture in architectures() {
+            let three_epochs = quick_config(architecture.clone(), 3);
+            let unbroken = tempfile::tempdir().unwrap();
+            let expected = train_in(unbroken.path(), &three_epochs, false).unwrap();
+            let broken = tempfile::tempdir().unwrap();
+            train_in(broken.path(), &quick_config(architecture, 2), false).unwrap();
+            let err = train_in(broken.path(), &three_epochs, false).unwrap_err();
+            assert!(err.to_string().contains("--resume"), "{err}");
+            let resumed = train_in(broken.path(), &three_epochs, true).unwrap();
+            assert_eq!(resumed.len(), 1);
+            let (last, again) = (&expected[2], &resumed[0]);
+            assert_eq!(again.epoch, 2);
+            assert_eq!(again.train_cost_mean_s, last.train_cost_mean_s);
+            assert_eq!(again.validation_mean_s, last.validation_mean_s);
+            assert_eq!(again.baseline, last.baseline);
+        }
     }
 }

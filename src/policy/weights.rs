@@ -1,5 +1,6 @@
-//! Trained models on disk: a folder with `policy.json` (the `PolicyConfig`) and `policy.bpk` (the
-//! weights, burnpack). The shipped model, `models/twa/`, is embedded in the binary.
+//! Trained models on disk: a folder with `policy.json` (the network's configuration) and
+//! `policy.bpk` (the weights, burnpack). The shipped models, `models/twa/` (transformer) and
+//! `models/ptr/` (pointer network), are embedded in the binary.
 
 use std::path::Path;
 
@@ -7,41 +8,43 @@ use burn::module::Module;
 use burn::store::ModuleRecord;
 use burn::tensor::{Bytes, Device};
 
-use super::model::{Policy, PolicyConfig};
+use super::model::PolicyConfig;
+use super::network::NetworkConfig;
+use super::pointer::PointerConfig;
 use super::PolicyError;
 
 pub const CONFIG_FILE: &str = "policy.json";
 pub const WEIGHTS_FILE: &str = "policy.bpk";
 
-const EMBEDDED_CONFIG: &str = include_str!("../../models/twa/policy.json");
-const EMBEDDED_WEIGHTS: &[u8] = include_bytes!("../../models/twa/policy.bpk");
-
-/// A policy with its configuration, ready for inference on `device`.
+/// A network with the configuration it was built from, on the device it runs on.
 #[derive(Debug, Clone)]
-pub struct TrainedPolicy {
-    pub config: PolicyConfig,
-    pub policy: Policy,
+pub struct Trained<C: NetworkConfig> {
+    pub config: C,
+    pub network: C::Network,
     pub device: Device,
 }
 
-impl TrainedPolicy {
-    /// The model shipped in `models/twa/`.
+pub type TrainedPolicy = Trained<PolicyConfig>;
+pub type TrainedPointer = Trained<PointerConfig>;
+
+impl<C: NetworkConfig> Trained<C> {
+    /// The model compiled into the binary.
     pub fn embedded(device: &Device) -> Result<Self, PolicyError> {
-        let origin = Path::new("<embedded models/twa>");
-        let config = parse_config(EMBEDDED_CONFIG, &origin.join(CONFIG_FILE))?;
-        let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(EMBEDDED_WEIGHTS.to_vec()))
+        let origin = std::path::PathBuf::from(format!("<embedded {}>", C::EMBEDDED.folder));
+        let config = parse_config::<C>(C::EMBEDDED.config_json, &origin.join(CONFIG_FILE))?;
+        let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(C::EMBEDDED.weights.to_vec()))
             .map_err(|e| model_file_error(&origin.join(WEIGHTS_FILE), e))?;
         Self::from_record(config, record, &origin.join(WEIGHTS_FILE), device)
     }
 
-    /// A model folder written by `save` (or by `uav-aoi-planner train`).
+    /// A model folder written by `save` (or by `train`).
     pub fn load(folder: &Path, device: &Device) -> Result<Self, PolicyError> {
         let config_path = folder.join(CONFIG_FILE);
         let text = std::fs::read_to_string(&config_path).map_err(|e| PolicyError::ModelFile {
             path: config_path.clone(),
             reason: format!("cannot read the model configuration: {e}"),
         })?;
-        let config = parse_config(&text, &config_path)?;
+        let config = parse_config::<C>(&text, &config_path)?;
         let weights_path = folder.join(WEIGHTS_FILE);
         if !weights_path.is_file() {
             return Err(PolicyError::ModelFile {
@@ -54,22 +57,22 @@ impl TrainedPolicy {
         Self::from_record(config, record, &weights_path, device)
     }
 
-    /// A fresh (untrained) policy, its weights drawn with `seed`.
-    pub fn initialised(config: PolicyConfig, device: &Device, seed: u64) -> Self {
+    /// An untrained model with seeded weights.
+    pub fn initialised(config: C, device: &Device, seed: u64) -> Self {
         Self {
-            policy: config.init_seeded(device, seed),
+            network: config.init_seeded(device, seed),
             config,
             device: device.clone(),
         }
     }
 
     fn from_record(
-        config: PolicyConfig,
+        config: C,
         record: ModuleRecord,
         origin: &Path,
         device: &Device,
     ) -> Result<Self, PolicyError> {
-        let policy =
+        let network =
             config
                 .init(device)
                 .try_load_record(record)
@@ -79,21 +82,20 @@ impl TrainedPolicy {
                 })?;
         Ok(Self {
             config,
-            policy,
+            network,
             device: device.clone(),
         })
     }
 
-    /// Writes `policy.json` and `policy.bpk` into `folder` (created if needed).
     pub fn save(&self, folder: &Path) -> Result<(), PolicyError> {
-        save_policy(&self.config, self.policy.clone(), folder)
+        save_network(&self.config, self.network.clone(), folder)
     }
 }
 
-/// Writes a model folder for `policy` (which may live on an autodiff device).
-pub fn save_policy(
-    config: &PolicyConfig,
-    policy: Policy,
+/// Writes `network` and its `config` as a model folder.
+pub fn save_network<C: NetworkConfig>(
+    config: &C,
+    network: C::Network,
     folder: &Path,
 ) -> Result<(), PolicyError> {
     let write_error = |path: &Path, reason: String| PolicyError::ModelFile {
@@ -106,16 +108,16 @@ pub fn save_policy(
     std::fs::write(&config_path, json + "\n")
         .map_err(|e| write_error(&config_path, e.to_string()))?;
     let weights_path = folder.join(WEIGHTS_FILE);
-    policy
+    network
         .save_file(&weights_path)
         .map_err(|e| write_error(&weights_path, e.to_string()))
 }
 
-fn parse_config(text: &str, origin: &Path) -> Result<PolicyConfig, PolicyError> {
+fn parse_config<C: NetworkConfig>(text: &str, origin: &Path) -> Result<C, PolicyError> {
     let deserializer = &mut serde_json::Deserializer::from_str(text);
     serde_path_to_error::deserialize(deserializer).map_err(|e| PolicyError::ModelFile {
         path: origin.to_owned(),
-        reason: format!("not a transformer model configuration: {e}"),
+        reason: format!("not a {} model configuration: {e}", C::KIND),
     })
 }
 
@@ -129,33 +131,57 @@ fn model_file_error(path: &Path, error: burn::store::RecordError) -> PolicyError
 #[cfg(test)]
 mod tests {
     use super::super::features::FeatureBatch;
-    use super::super::tests::{problems, tiny_config};
+    use super::super::network::TourNetwork;
+    use super::super::tests::{problems, tiny_config, tiny_pointer_config};
     use super::*;
     use crate::model::Problem;
 
-    fn first_step_log_probs(model: &TrainedPolicy, problem: &Problem) -> Vec<f32> {
-        let features = FeatureBatch::new(&model.config, &[problem], &model.device).unwrap();
-        let encoded = model.policy.encode(features.clusters, features.start);
-        let mut state = model.policy.start_decoding(&encoded);
+    fn first_step_log_probs<C: NetworkConfig>(model: &Trained<C>, problem: &Problem) -> Vec<f32> {
+        let features =
+            FeatureBatch::new(&model.config.feature_scales(), &[problem], &model.device).unwrap();
+        let encoded = model.network.encode(features);
+        let mut state = model.network.start_decoding(&encoded);
         let clusters = problem.cluster_count();
         let log_probs = model
-            .policy
+            .network
             .step(&encoded, &mut state, &vec![false; clusters]);
         log_probs.into_data().try_to_vec().unwrap()
     }
 
-    #[test]
-    fn save_and_load_round_trip() {
+    fn round_trip<C: NetworkConfig>(config: C) {
         let device = Device::flex();
         let folder = tempfile::tempdir().unwrap();
-        let model = TrainedPolicy::initialised(tiny_config(), &device, 0);
+        let model = Trained::initialised(config, &device, 0);
         model.save(folder.path()).unwrap();
-        let loaded = TrainedPolicy::load(folder.path(), &device).unwrap();
+        let loaded = Trained::<C>::load(folder.path(), &device).unwrap();
         assert_eq!(loaded.config, model.config);
         let problem = &problems(6, 1, 2)[0];
         assert_eq!(
             first_step_log_probs(&loaded, problem),
             first_step_log_probs(&model, problem)
+        );
+    }
+
+    #[test]
+    fn save_and_load_round_trip() {
+        round_trip(tiny_config());
+        round_trip(tiny_pointer_config());
+    }
+
+    #[test]
+    fn one_kind_of_model_is_not_read_as_the_other() {
+        let device = Device::flex();
+        let folder = tempfile::tempdir().unwrap();
+        TrainedPolicy::initialised(tiny_config(), &device, 0)
+            .save(folder.path())
+            .unwrap();
+        let err = TrainedPointer::load(folder.path(), &device)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("not a pointer network model configuration")
+                && err.contains("missing field `hidden`"),
+            "{err}"
         );
     }
 
@@ -203,10 +229,13 @@ mod tests {
     }
 
     #[test]
-    fn the_shipped_model_loads() {
-        let model = TrainedPolicy::embedded(&Device::flex()).unwrap();
-        assert_eq!(model.config.candidates_per_cluster, 25);
+    fn the_shipped_models_load() {
         let problem = &problems(10, 1, 1)[0];
-        assert_eq!(first_step_log_probs(&model, problem).len(), 10);
+        let transformer = TrainedPolicy::embedded(&Device::flex()).unwrap();
+        assert_eq!(transformer.config.candidates_per_cluster, 25);
+        assert_eq!(first_step_log_probs(&transformer, problem).len(), 10);
+        let pointer = TrainedPointer::embedded(&Device::flex()).unwrap();
+        assert_eq!(pointer.config.candidates_per_cluster, 25);
+        assert_eq!(first_step_log_probs(&pointer, problem).len(), 10);
     }
 }

@@ -103,6 +103,14 @@ impl LocalSearchSolver {
     }
 }
 
+/// The clusters nearest head first from the start.
+pub fn nearest_neighbour_order(problem: &Problem) -> Vec<usize> {
+    Tour {
+        points: nearest_neighbour_tour(problem),
+    }
+    .order(problem)
+}
+
 /// Visits the heads nearest-first from the start, each at the candidate closest to its head.
 fn nearest_neighbour_tour(problem: &Problem) -> Vec<usize> {
     let k = problem.candidates_per_cluster;

@@ -6,16 +6,16 @@
 
 mod exact;
 mod genetic;
+mod learned;
 mod local_search;
 mod simulated_annealing;
 mod tour_moves;
-mod transformer;
 
 pub use exact::ExactSolver;
 pub use genetic::GeneticSolver;
-pub use local_search::LocalSearchSolver;
+pub use learned::{Decoding, LearnedSolver};
+pub use local_search::{nearest_neighbour_order, LocalSearchSolver};
 pub use simulated_annealing::SimulatedAnnealingSolver;
-pub use transformer::{Decoding, TransformerSolver};
 
 use std::path::Path;
 use std::sync::Arc;
@@ -27,7 +27,9 @@ use crate::evaluation::Tour;
 use crate::hover_selection::HoverSelection;
 use crate::model::Problem;
 use crate::params::Params;
-use crate::policy::{device_from_name, PolicyError, TrainedPolicy};
+use crate::policy::{
+    device_from_name, NetworkConfig, PolicyError, Trained, TrainedPointer, TrainedPolicy,
+};
 use crate::progress::Progress;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -40,6 +42,8 @@ pub enum Strategy {
     Sampling,
     Beam,
     SamplingLocalSearch,
+    PointerGreedy,
+    PointerSampling,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -47,7 +51,7 @@ pub enum Strategy {
 pub struct UnknownStrategy(pub String);
 
 impl Strategy {
-    pub const ALL: [Strategy; 8] = [
+    pub const ALL: [Strategy; 10] = [
         Strategy::Exact,
         Strategy::LocalSearch,
         Strategy::Genetic,
@@ -56,9 +60,11 @@ impl Strategy {
         Strategy::Sampling,
         Strategy::Beam,
         Strategy::SamplingLocalSearch,
+        Strategy::PointerGreedy,
+        Strategy::PointerSampling,
     ];
-    pub const EXPECTED: &'static str =
-        "expected one of: exact, ls, ga, sa, greedy, sampling, beam, sampling-ls";
+    pub const EXPECTED: &'static str = "expected one of: exact, ls, ga, sa, greedy, sampling, \
+         beam, sampling-ls, ptr-greedy, ptr-sampling";
 
     pub fn name(self) -> &'static str {
         match self {
@@ -70,6 +76,8 @@ impl Strategy {
             Strategy::Sampling => "sampling",
             Strategy::Beam => "beam",
             Strategy::SamplingLocalSearch => "sampling-ls",
+            Strategy::PointerGreedy => "ptr-greedy",
+            Strategy::PointerSampling => "ptr-sampling",
         }
     }
 
@@ -134,18 +142,28 @@ pub trait Solver: Send + Sync {
 }
 
 /// Builds the solver for `strategy` with its knobs from `params`; a learned strategy loads its
-/// model here (`model_path`, or the shipped one) onto `policy_device`.
+/// model here (`model_path` / `pointer_model_path`, or the shipped one) onto `policy_device`.
 pub fn build_solver(strategy: Strategy, params: &Params) -> Result<Box<dyn Solver>, PolicyError> {
     let local_search = || LocalSearchSolver {
         time_limit: std::time::Duration::from_secs_f64(params.ls_time_limit_s),
         max_stall: params.ls_max_stall,
     };
     let transformer = |decoding, polish| -> Result<Box<dyn Solver>, PolicyError> {
-        Ok(Box::new(TransformerSolver {
+        let model: TrainedPolicy = load_model(params, &params.model_path)?;
+        Ok(Box::new(LearnedSolver {
             strategy,
-            model: Arc::new(load_policy(params)?),
+            model: Arc::new(model),
             decoding,
             polish,
+        }))
+    };
+    let pointer = |decoding| -> Result<Box<dyn Solver>, PolicyError> {
+        let model: TrainedPointer = load_model(params, &params.pointer_model_path)?;
+        Ok(Box::new(LearnedSolver {
+            strategy,
+            model: Arc::new(model),
+            decoding,
+            polish: None,
         }))
     };
     let sampling = Decoding::Sampling {
@@ -176,21 +194,25 @@ pub fn build_solver(strategy: Strategy, params: &Params) -> Result<Box<dyn Solve
             None,
         ),
         Strategy::SamplingLocalSearch => transformer(sampling, Some(local_search())),
+        Strategy::PointerGreedy => pointer(Decoding::Greedy),
+        Strategy::PointerSampling => pointer(sampling),
     }
 }
 
-/// The transformer `params` name, checked against the candidate grid it will be given.
-fn load_policy(params: &Params) -> Result<TrainedPolicy, PolicyError> {
+/// The model in the folder `path` (the shipped one when empty), checked against the candidate
+/// grid it will be given.
+fn load_model<C: NetworkConfig>(params: &Params, path: &str) -> Result<Trained<C>, PolicyError> {
     let device = device_from_name(&params.policy_device)?;
-    let model = if params.model_path.is_empty() {
-        TrainedPolicy::embedded(&device)?
+    let model = if path.is_empty() {
+        Trained::<C>::embedded(&device)?
     } else {
-        TrainedPolicy::load(Path::new(&params.model_path), &device)?
+        Trained::<C>::load(Path::new(path), &device)?
     };
     let candidates = (params.grid_cells_per_side * params.grid_cells_per_side) as usize;
-    if model.config.candidates_per_cluster != candidates {
+    let model_reads = model.config.feature_scales().candidates_per_cluster;
+    if model_reads != candidates {
         return Err(PolicyError::CandidateCountMismatch {
-            model: model.config.candidates_per_cluster,
+            model: model_reads,
             problem: candidates,
         });
     }

@@ -1,6 +1,7 @@
-//! The transformer strategies (TWA*): the policy proposes visiting orders, weighted A* (or the
-//! configured hover selection) chooses the hover points of each, and the tour with the lowest
-//! total AoI wins (spec: not the most probable one).
+//! The learned strategies: a network proposes visiting orders, weighted A* (or the configured
+//! hover selection) chooses the hover points of each, and the tour with the lowest total AoI wins
+//! (spec: not the most probable one). The transformer (TWA*) gives `greedy`, `sampling`, `beam`
+//! and `sampling-ls`; the pointer network (Ptr-A*) gives `ptr-greedy` and `ptr-sampling`.
 //!
 //! - `greedy`: the most probable cluster at every step; one tour.
 //! - `sampling`: `sampling_width` tours sampled from the policy, seeded by `seed`.
@@ -17,7 +18,7 @@ use crate::hover_selection::{HoverSelection, SelectedTour};
 use crate::model::Problem;
 use crate::policy::decoding::{beam_search, rollout, sample_tours, Choice};
 use crate::policy::features::FeatureBatch;
-use crate::policy::TrainedPolicy;
+use crate::policy::{NetworkConfig, TourNetwork, Trained};
 
 /// Sampled tours decoded together (the chunks run on all cores; see `sample_tours`).
 const SAMPLING_CHUNK: usize = 320;
@@ -29,15 +30,15 @@ pub enum Decoding {
     Beam { width: usize },
 }
 
-pub struct TransformerSolver {
+pub struct LearnedSolver<C: NetworkConfig> {
     pub strategy: Strategy,
-    pub model: Arc<TrainedPolicy>,
+    pub model: Arc<Trained<C>>,
     pub decoding: Decoding,
     /// Set for `sampling-ls`: the search that polishes the best sampled tour.
     pub polish: Option<LocalSearchSolver>,
 }
 
-impl Solver for TransformerSolver {
+impl<C: NetworkConfig> Solver for LearnedSolver<C> {
     fn strategy(&self) -> Strategy {
         self.strategy
     }
@@ -52,23 +53,23 @@ impl Solver for TransformerSolver {
     }
 }
 
-impl TransformerSolver {
+impl<C: NetworkConfig> LearnedSolver<C> {
     /// The visiting orders the policy proposes for `problem`.
     pub fn propose_orders(&self, problem: &Problem, context: &mut SolveContext) -> Vec<Vec<usize>> {
         let model = &*self.model;
-        let features = FeatureBatch::new(&model.config, &[problem], &model.device)
+        let features = FeatureBatch::new(&model.config.feature_scales(), &[problem], &model.device)
             .expect("build_solver checked that the model reads this grid of candidates");
-        let encoded = model.policy.encode(features.clusters, features.start);
+        let encoded = model.network.encode(features);
         match self.decoding {
-            Decoding::Greedy => rollout(&model.policy, &encoded, Choice::Greedy, false).orders,
+            Decoding::Greedy => rollout(&model.network, &encoded, Choice::Greedy, false).orders,
             Decoding::Sampling { width } => sample_tours(
-                &model.policy,
+                &model.network,
                 &encoded,
                 width,
                 SAMPLING_CHUNK,
                 &mut context.rng,
             ),
-            Decoding::Beam { width } => beam_search(&model.policy, &encoded, width),
+            Decoding::Beam { width } => beam_search(&model.network, &encoded, width),
         }
     }
 }

@@ -1,0 +1,119 @@
+//! What decoding, training, saving and the solvers need of a visiting-order network, so the
+//! transformer (`model`, TWA*) and the LSTM pointer network (`pointer`, Ptr-A*) share them.
+//!
+//! A network encodes a batch of instances once (`encode`) and then decodes one cluster per step
+//! for every row (tour) of the batch: `step` gives the log probabilities of the next cluster,
+//! `advance` feeds back the clusters chosen, `reorder` lets beam search continue other rows.
+
+use burn::config::Config;
+use burn::module::{Module, ModuleMapper, Param};
+use burn::tensor::{Device, Tensor, TensorData};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::features::{FeatureBatch, FeatureScales};
+
+/// The configuration of a network kind: it builds the network and names its shipped model.
+pub trait NetworkConfig: Config + PartialEq + std::fmt::Debug + Send + Sync + 'static {
+    type Network: TourNetwork;
+    /// How error messages name the kind ("transformer", "pointer network").
+    const KIND: &'static str;
+    /// The model compiled into the binary.
+    const EMBEDDED: EmbeddedModel;
+
+    fn feature_scales(&self) -> FeatureScales;
+
+    /// A network with burn's default initialisation (overwritten when weights are loaded).
+    fn init(&self, device: &Device) -> Self::Network;
+
+    /// A fresh network whose weights are drawn from ChaCha8 seeded by `seed`: uniform in
+    /// +-1/sqrt(fan_in) for matrices, zero biases, unit layer norms. (burn's own generator is one
+    /// global state shared by all threads, so its draws depend on what else runs.)
+    fn init_seeded(&self, device: &Device, seed: u64) -> Self::Network {
+        reseeded(self.init(device), seed)
+    }
+}
+
+/// `module` with every weight redrawn from ChaCha8 seeded by `seed` (see `init_seeded`).
+pub(crate) fn reseeded<M: Module>(module: M, seed: u64) -> M {
+    module.map(&mut SeededInit {
+        rng: ChaCha8Rng::seed_from_u64(seed),
+        path: Vec::new(),
+    })
+}
+
+/// A model folder's two files, compiled in with `include_str!` / `include_bytes!`.
+pub struct EmbeddedModel {
+    /// The repository folder they come from, for messages.
+    pub folder: &'static str,
+    pub config_json: &'static str,
+    pub weights: &'static [u8],
+}
+
+pub trait TourNetwork: Module + Sync + 'static {
+    type Encoded: EncodedBatch;
+    type State;
+
+    fn encode(&self, features: FeatureBatch) -> Self::Encoded;
+
+    fn start_decoding(&self, encoded: &Self::Encoded) -> Self::State;
+
+    /// One decoding step: returns `[batch, clusters]` log probabilities of the next cluster.
+    /// `visited` (row-major `[batch, clusters]`) is true for clusters already in the tour; they
+    /// get probability 0, and at least one per row must be false.
+    fn step(&self, encoded: &Self::Encoded, state: &mut Self::State, visited: &[bool])
+        -> Tensor<2>;
+
+    /// Feeds back the cluster chosen for each row (`chosen[row]`).
+    fn advance(&self, encoded: &Self::Encoded, state: &mut Self::State, chosen: &[usize]);
+
+    /// Row `i` of the result continues row `rows[i]` of `state` (beam search).
+    fn reorder(state: Self::State, rows: &[usize]) -> Self::State;
+}
+
+/// An encoded batch of instances with the same number of clusters, decoded `rows_per_instance`
+/// times each, instance-major: row `r` decodes instance `r / rows_per_instance`.
+pub trait EncodedBatch: Clone + Send + Sync {
+    fn instances(&self) -> usize;
+    fn clusters(&self) -> usize;
+    fn rows_per_instance(&self) -> usize;
+    /// The same encoding decoded `rows` times per instance (rollouts, samples, beams).
+    fn with_rows_per_instance(&self, rows: usize) -> Self;
+
+    /// Decoder rows: instances x rows per instance.
+    fn batch(&self) -> usize {
+        self.instances() * self.rows_per_instance()
+    }
+}
+
+struct SeededInit {
+    rng: ChaCha8Rng,
+    path: Vec<String>,
+}
+
+impl ModuleMapper for SeededInit {
+    fn enter_module(&mut self, name: &str, _container_type: &str) {
+        self.path.push(name.to_owned());
+    }
+
+    fn exit_module(&mut self, _name: &str, _container_type: &str) {
+        self.path.pop();
+    }
+
+    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+        let shape = param.lazy_shape();
+        let values: Vec<f32> = match (shape.as_slice(), self.path.last().map(String::as_str)) {
+            (&[fan_in, _], _) => {
+                let bound = 1.0 / (fan_in as f32).sqrt();
+                (0..shape.num_elements())
+                    .map(|_| self.rng.gen_range(-bound..bound))
+                    .collect()
+            }
+            (_, Some("gamma")) => vec![1.0; shape.num_elements()],
+            _ => vec![0.0; shape.num_elements()],
+        };
+        let tensor = Tensor::from_data(TensorData::new(values, shape), &param.lazy_device());
+        let id = param.id;
+        param.transform_for_load(tensor, id)
+    }
+}
