@@ -285,17 +285,8 @@ impl Encoded {
         self.tokens.device()
     }
 
-    /// `[rows, 1, d]` token `token_of(row)` of each row's instance.
     fn row_tokens(&self, token_of: impl Fn(usize) -> usize) -> Tensor<3> {
-        let [instances, token_count, d] = self.tokens.dims();
-        let flat: Vec<usize> = (0..self.batch())
-            .map(|row| (row / self.rows_per_instance) * token_count + token_of(row))
-            .collect();
-        self.tokens
-            .clone()
-            .reshape([instances * token_count, d])
-            .select(0, index_tensor(&flat, &self.device()))
-            .reshape([self.batch(), 1, d])
+        tokens_of_rows(&self.tokens, self.rows_per_instance, token_of)
     }
 }
 
@@ -438,6 +429,25 @@ pub(crate) fn visited_mask(
     device: &Device,
 ) -> Tensor<2, Bool> {
     Tensor::from_data(TensorData::new(visited.to_vec(), [batch, clusters]), device)
+}
+
+/// `[rows, 1, d]`: for each decoder row, token `token_of(row)` of its instance in `tokens`
+/// (`[instances, tokens, d]`, `rows_per_instance` rows per instance, instance-major).
+pub(crate) fn tokens_of_rows(
+    tokens: &Tensor<3>,
+    rows_per_instance: usize,
+    token_of: impl Fn(usize) -> usize,
+) -> Tensor<3> {
+    let [instances, token_count, d] = tokens.dims();
+    let rows = instances * rows_per_instance;
+    let flat: Vec<usize> = (0..rows)
+        .map(|row| (row / rows_per_instance) * token_count + token_of(row))
+        .collect();
+    tokens
+        .clone()
+        .reshape([instances * token_count, d])
+        .select(0, index_tensor(&flat, &tokens.device()))
+        .reshape([rows, 1, d])
 }
 
 pub(crate) fn index_tensor(indices: &[usize], device: &Device) -> Tensor<1, Int> {

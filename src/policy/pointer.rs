@@ -16,7 +16,7 @@ use burn::tensor::activation::{log_softmax, softmax};
 use burn::tensor::{Bool, Device, Tensor};
 
 use super::features::{FeatureBatch, FeatureScales, START_FEATURES};
-use super::model::{index_tensor, visited_mask, MASKED_SCORE};
+use super::model::{index_tensor, tokens_of_rows, visited_mask, MASKED_SCORE};
 use super::network::{EmbeddedModel, EncodedBatch, NetworkConfig, TourNetwork};
 
 #[derive(Config, Debug, PartialEq)]
@@ -185,21 +185,6 @@ impl EncodedBatch for PointerEncoded {
     }
 }
 
-impl PointerEncoded {
-    /// `[rows, 1, hidden]` embedding `token_of(row)` of each row's instance.
-    fn row_inputs(&self, token_of: impl Fn(usize) -> usize) -> Tensor<3> {
-        let [instances, tokens, hidden] = self.embedded.dims();
-        let flat: Vec<usize> = (0..self.batch())
-            .map(|row| (row / self.rows_per_instance) * tokens + token_of(row))
-            .collect();
-        self.embedded
-            .clone()
-            .reshape([instances * tokens, hidden])
-            .select(0, index_tensor(&flat, &self.embedded.device()))
-            .reshape([self.batch(), 1, hidden])
-    }
-}
-
 #[derive(Debug, Clone)]
 pub struct PointerState {
     /// `[batch, hidden]` each.
@@ -236,7 +221,7 @@ impl TourNetwork for PointerNetwork {
                 encoded.final_state.cell.clone().select(0, rows.clone()),
                 encoded.final_state.hidden.clone().select(0, rows),
             ),
-            next_input: encoded.row_inputs(|_| 0),
+            next_input: tokens_of_rows(&encoded.embedded, encoded.rows_per_instance, |_| 0),
         }
     }
 
@@ -276,7 +261,9 @@ impl TourNetwork for PointerNetwork {
     }
 
     fn advance(&self, encoded: &PointerEncoded, state: &mut PointerState, chosen: &[usize]) {
-        state.next_input = encoded.row_inputs(|row| chosen[row] + 1);
+        state.next_input = tokens_of_rows(&encoded.embedded, encoded.rows_per_instance, |row| {
+            chosen[row] + 1
+        });
     }
 
     fn reorder(state: PointerState, rows: &[usize]) -> PointerState {
