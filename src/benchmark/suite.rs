@@ -34,8 +34,17 @@ pub struct SuiteConfig {
     pub params: Params,
 }
 
-/// The strategies of the sweeps beside the main comparison (the costly ones left out).
-const SWEEP_STRATEGIES: [Strategy; 5] = [
+/// The SNR sweep: the paper's Fig. 7 shows `sampling` only; `ls`, `greedy` and `sa` are added
+/// for reference, `ga` is left out (it would cost two thirds of the sweep's time).
+const SNR_SWEEP_STRATEGIES: [Strategy; 4] = [
+    Strategy::Greedy,
+    Strategy::Sampling,
+    Strategy::SimulatedAnnealing,
+    Strategy::LocalSearch,
+];
+
+/// The cluster-size sweep: the paper's Fig. 8 compares `sampling` with `ga` and `sa`.
+const NODE_SWEEP_STRATEGIES: [Strategy; 5] = [
     Strategy::Greedy,
     Strategy::Sampling,
     Strategy::Genetic,
@@ -97,6 +106,32 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
                 run(&config, &csv)
             }
         };
+    let mut by_snr = Vec::new();
+    for threshold in SNR_THRESHOLDS_DB {
+        let params = Params {
+            snr_threshold_db: threshold,
+            ..suite.params.clone()
+        };
+        let rows = bench(
+            &format!("snr_{threshold}db"),
+            sizes.main.clone(),
+            &SNR_SWEEP_STRATEGIES,
+            params,
+            Some(SNR_SWEEP_NODE_COUNT),
+        )?;
+        by_snr.push((threshold, rows));
+    }
+    let mut by_nodes = Vec::new();
+    for &nodes in &sizes.node_counts {
+        let rows = bench(
+            &format!("nodes_{nodes}"),
+            vec![sizes.node_sweep_clusters],
+            &NODE_SWEEP_STRATEGIES,
+            suite.params.clone(),
+            Some(nodes),
+        )?;
+        by_nodes.push((nodes, rows));
+    }
     let main = bench(
         "main",
         sizes.main.clone(),
@@ -111,32 +146,6 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
         suite.params.clone(),
         None,
     )?;
-    let mut by_snr = Vec::new();
-    for threshold in SNR_THRESHOLDS_DB {
-        let params = Params {
-            snr_threshold_db: threshold,
-            ..suite.params.clone()
-        };
-        let rows = bench(
-            &format!("snr_{threshold}db"),
-            sizes.main.clone(),
-            &SWEEP_STRATEGIES,
-            params,
-            Some(SNR_SWEEP_NODE_COUNT),
-        )?;
-        by_snr.push((threshold, rows));
-    }
-    let mut by_nodes = Vec::new();
-    for &nodes in &sizes.node_counts {
-        let rows = bench(
-            &format!("nodes_{nodes}"),
-            vec![sizes.node_sweep_clusters],
-            &SWEEP_STRATEGIES,
-            suite.params.clone(),
-            Some(nodes),
-        )?;
-        by_nodes.push((nodes, rows));
-    }
     check_exact_is_never_beaten(main.iter().chain(&small))?;
     write_figures(&suite.out, &main, &by_snr, &by_nodes)?;
     let tables = tables(
@@ -314,7 +323,7 @@ fn write_figures(
             series: sampling_per_snr(&hover_share),
         },
     )?;
-    let node_series: Vec<Series> = SWEEP_STRATEGIES
+    let node_series: Vec<Series> = NODE_SWEEP_STRATEGIES
         .iter()
         .map(|&strategy| {
             let groups: BTreeMap<usize, Vec<f64>> = by_nodes
