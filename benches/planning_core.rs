@@ -72,5 +72,11 @@ fn transformer(c: &mut Criterion) {
     bench_strategy(c, Strategy::Beam, &[10, 25, 45], 10);
 }
 
-criterion_group!(benches, hover_selection, solvers, transformer);
+/// The shipped pointer network (Ptr-A*), sampling width 1280 as the transformer's.
+fn pointer_network(c: &mut Criterion) {
+    bench_strategy(c, Strategy::PointerGreedy, &[10, 25, 45], 50);
+    bench_strategy(c, Strategy::PointerSampling, &[10, 25, 45], 10);
+}
+
+criterion_group!(benches, hover_selection, solvers, transformer, pointer_network);
 criterion_main!(benches);
