@@ -78,5 +78,11 @@ fn pointer_network(c: &mut Criterion) {
     bench_strategy(c, Strategy::PointerSampling, &[10, 25, 45], 10);
 }
 
-criterion_group!(benches, hover_selection, solvers, transformer, pointer_network);
+criterion_group!(
+    benches,
+    hover_selection,
+    solvers,
+    transformer,
+    pointer_network
+);
 criterion_main!(benches);

@@ -379,9 +379,19 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
     let planner_thread = std::thread::Builder::new()
         .name("planner".into())
         .spawn(move || {
+            // Kept while the parameters stay the same, so a learned strategy loads its model
+            // once rather than for every plan.
+            let mut planner: Option<Planner> = None;
             while let Some(job) = planner_mailbox.take() {
-                let result = Planner::new(job.params.clone())
-                    .and_then(|planner| planner.plan(&job.instance, &Progress::hidden()));
+                let result = match planner.take().filter(|p| p.params() == &job.params) {
+                    Some(kept) => Ok(kept),
+                    None => Planner::new(job.params.clone()),
+                }
+                .and_then(|ready| {
+                    let plan = ready.plan(&job.instance, &Progress::hidden());
+                    planner = Some(ready);
+                    plan
+                });
                 if plans_tx.send((job, result)).is_err() {
                     break;
                 }
