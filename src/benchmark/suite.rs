@@ -34,14 +34,9 @@ pub struct SuiteConfig {
     pub params: Params,
 }
 
-/// The SNR sweep: the paper's Fig. 7 shows `sampling` only; `ls`, `greedy` and `sa` are added
-/// for reference, `ga` is left out (it would cost two thirds of the sweep's time).
-const SNR_SWEEP_STRATEGIES: [Strategy; 4] = [
-    Strategy::Greedy,
-    Strategy::Sampling,
-    Strategy::SimulatedAnnealing,
-    Strategy::LocalSearch,
-];
+/// The SNR sweep: the paper's Fig. 7 shows `sampling` only; `greedy` is added (it costs
+/// nothing), the baselines are left out (they would cost most of the sweep's time).
+const SNR_SWEEP_STRATEGIES: [Strategy; 2] = [Strategy::Greedy, Strategy::Sampling];
 
 /// The cluster-size sweep: the paper's Fig. 8 compares `sampling` with `ga` and `sa`.
 const NODE_SWEEP_STRATEGIES: [Strategy; 5] = [
