@@ -463,11 +463,17 @@ fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
         out.to_str().unwrap(),
         "--epochs",
         "3",
+        "--learning-rate",
+        "0.0001",
         "--resume",
     ]);
     assert!(resumed.status.success(), "{}", stderr_of(&resumed));
     let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4, "{csv}");
+    let recorded: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("training.json")).unwrap()).unwrap();
+    assert_eq!(recorded["learning_rate"], 0.0001);
+    assert_eq!(recorded["epochs"], 3);
 
     let instance = generate(dir.path(), 7, 2);
     let output = run(&[

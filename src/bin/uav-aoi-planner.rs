@@ -90,7 +90,8 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
         /// Continue the run in OUT from its last checkpoint, with its training.json (only
-        /// --epochs, --max-minutes and --device may change).
+        /// --epochs, --learning-rate, --max-minutes and --device may change; training.json is
+        /// rewritten with the new values).
         #[arg(long)]
         resume: bool,
         #[command(flatten)]
@@ -243,8 +244,9 @@ struct TrainingArgs {
     /// Tours sampled per instance; they share the instance's baseline.
     #[arg(long, default_value_t = 8)]
     rollouts: usize,
-    #[arg(long, default_value_t = 3e-4)]
-    learning_rate: f64,
+    /// Adam's learning rate (default 3e-4); with --resume, the rate from the resumed epoch on.
+    #[arg(long)]
+    learning_rate: Option<f64>,
     #[arg(long, default_value_t = 1.0)]
     max_grad_norm: f64,
     #[arg(long, default_value_t = 512)]
@@ -271,6 +273,8 @@ struct TrainingArgs {
     critic_learning_rate: f64,
 }
 
+const DEFAULT_LEARNING_RATE: f64 = 3e-4;
+
 impl TrainingArgs {
     fn config(&self, params: &Params) -> TrainingConfig {
         let candidates = (params.grid_cells_per_side * params.grid_cells_per_side) as usize;
@@ -295,7 +299,7 @@ impl TrainingArgs {
             .with_steps_per_epoch(self.steps_per_epoch)
             .with_batch_instances(self.batch)
             .with_rollouts_per_instance(self.rollouts)
-            .with_learning_rate(self.learning_rate)
+            .with_learning_rate(self.learning_rate.unwrap_or(DEFAULT_LEARNING_RATE))
             .with_max_grad_norm(self.max_grad_norm)
             .with_validation_instances(self.validation_instances)
             .with_validation_clusters(self.validation_clusters)
@@ -383,6 +387,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             let config = if resume {
                 let mut config = load_training_config(&out)?;
                 config.epochs = training.epochs;
+                if let Some(rate) = training.learning_rate {
+                    config.learning_rate = rate;
+                }
                 config
             } else {
                 training.config(&params)

@@ -251,7 +251,9 @@ fn train_with<C: NetworkConfig, B: Baseline<C>>(
         validation: validation_problems(config, run.params)?,
     };
     let (mut model, mut baseline, mut optimizer, mut state) = if run.resume {
-        load_checkpoint::<C, B>(&setup, &checkpoint)?
+        let restored = load_checkpoint::<C, B>(&setup, &checkpoint)?;
+        save_training_config(config, folder)?;
+        restored
     } else {
         prepare_fresh_folder(config, folder)?;
         let model = network.init_seeded(&setup.training_device, config.seed);
@@ -743,12 +745,15 @@ fn prepare_fresh_folder(config: &TrainingConfig, folder: &Path) -> Result<(), Tr
         ));
     }
     std::fs::create_dir_all(folder).map_err(|e| folder_error(folder, e))?;
-    let config_path = folder.join("training.json");
-    config
-        .save(&config_path)
-        .map_err(|e| folder_error(&config_path, e))?;
+    save_training_config(config, folder)?;
     let csv = folder.join("validation.csv");
     std::fs::write(&csv, format!("{CSV_HEADER}\n")).map_err(|e| folder_error(&csv, e))
+}
+
+/// `training.json`: what the run was started (or last resumed) with.
+fn save_training_config(config: &TrainingConfig, folder: &Path) -> Result<(), TrainingError> {
+    let path = folder.join("training.json");
+    config.save(&path).map_err(|e| folder_error(&path, e))
 }
 
 fn append_csv_row(path: &Path, report: &EpochReport) -> Result<(), TrainingError> {
