@@ -260,12 +260,8 @@ pub struct Encoded {
 }
 
 impl EncodedBatch for Encoded {
-    fn instances(&self) -> usize {
-        self.tokens.dims()[0]
-    }
-
-    fn clusters(&self) -> usize {
-        self.tokens.dims()[1] - 1
+    fn tokens(&self) -> &Tensor<3> {
+        &self.tokens
     }
 
     fn rows_per_instance(&self) -> usize {
@@ -283,10 +279,6 @@ impl EncodedBatch for Encoded {
 impl Encoded {
     fn device(&self) -> Device {
         self.tokens.device()
-    }
-
-    fn row_tokens(&self, token_of: impl Fn(usize) -> usize) -> Tensor<3> {
-        tokens_of_rows(&self.tokens, self.rows_per_instance, token_of)
     }
 }
 
@@ -429,25 +421,6 @@ pub(crate) fn visited_mask(
     device: &Device,
 ) -> Tensor<2, Bool> {
     Tensor::from_data(TensorData::new(visited.to_vec(), [batch, clusters]), device)
-}
-
-/// `[rows, 1, d]`: for each decoder row, token `token_of(row)` of its instance in `tokens`
-/// (`[instances, tokens, d]`, `rows_per_instance` rows per instance, instance-major).
-pub(crate) fn tokens_of_rows(
-    tokens: &Tensor<3>,
-    rows_per_instance: usize,
-    token_of: impl Fn(usize) -> usize,
-) -> Tensor<3> {
-    let [instances, token_count, d] = tokens.dims();
-    let rows = instances * rows_per_instance;
-    let flat: Vec<usize> = (0..rows)
-        .map(|row| (row / rows_per_instance) * token_count + token_of(row))
-        .collect();
-    tokens
-        .clone()
-        .reshape([instances * token_count, d])
-        .select(0, index_tensor(&flat, &tokens.device()))
-        .reshape([rows, 1, d])
 }
 
 pub(crate) fn index_tensor(indices: &[usize], device: &Device) -> Tensor<1, Int> {

@@ -12,6 +12,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::features::{FeatureBatch, FeatureScales};
+use super::model::index_tensor;
 
 /// The configuration of a network kind: it builds the network and names its shipped model.
 pub trait NetworkConfig: Config + PartialEq + std::fmt::Debug + Send + Sync + 'static {
@@ -74,15 +75,37 @@ pub trait TourNetwork: Module + Sync + 'static {
 /// An encoded batch of instances with the same number of clusters, decoded `rows_per_instance`
 /// times each, instance-major: row `r` decodes instance `r / rows_per_instance`.
 pub trait EncodedBatch: Clone + Send + Sync {
-    fn instances(&self) -> usize;
-    fn clusters(&self) -> usize;
+    /// `[instances, clusters + 1, d]`: each instance's start token, then its cluster tokens.
+    fn tokens(&self) -> &Tensor<3>;
     fn rows_per_instance(&self) -> usize;
     /// The same encoding decoded `rows` times per instance (rollouts, samples, beams).
     fn with_rows_per_instance(&self, rows: usize) -> Self;
 
+    fn instances(&self) -> usize {
+        self.tokens().dims()[0]
+    }
+
+    fn clusters(&self) -> usize {
+        self.tokens().dims()[1] - 1
+    }
+
     /// Decoder rows: instances x rows per instance.
     fn batch(&self) -> usize {
         self.instances() * self.rows_per_instance()
+    }
+
+    /// `[rows, 1, d]`: for each decoder row, token `token_of(row)` of its instance.
+    fn row_tokens(&self, token_of: impl Fn(usize) -> usize) -> Tensor<3> {
+        let tokens = self.tokens();
+        let [instances, token_count, d] = tokens.dims();
+        let flat: Vec<usize> = (0..self.batch())
+            .map(|row| (row / self.rows_per_instance()) * token_count + token_of(row))
+            .collect();
+        tokens
+            .clone()
+            .reshape([instances * token_count, d])
+            .select(0, index_tensor(&flat, &tokens.device()))
+            .reshape([self.batch(), 1, d])
     }
 }
 

@@ -16,7 +16,7 @@ use burn::tensor::activation::{log_softmax, softmax};
 use burn::tensor::{Bool, Device, Tensor};
 
 use super::features::{FeatureBatch, FeatureScales, START_FEATURES};
-use super::model::{index_tensor, tokens_of_rows, visited_mask, MASKED_SCORE};
+use super::model::{index_tensor, visited_mask, MASKED_SCORE};
 use super::network::{EmbeddedModel, EncodedBatch, NetworkConfig, TourNetwork};
 
 #[derive(Config, Debug, PartialEq)]
@@ -165,12 +165,8 @@ pub struct PointerEncoded {
 }
 
 impl EncodedBatch for PointerEncoded {
-    fn instances(&self) -> usize {
-        self.embedded.dims()[0]
-    }
-
-    fn clusters(&self) -> usize {
-        self.embedded.dims()[1] - 1
+    fn tokens(&self) -> &Tensor<3> {
+        &self.embedded
     }
 
     fn rows_per_instance(&self) -> usize {
@@ -221,7 +217,7 @@ impl TourNetwork for PointerNetwork {
                 encoded.final_state.cell.clone().select(0, rows.clone()),
                 encoded.final_state.hidden.clone().select(0, rows),
             ),
-            next_input: tokens_of_rows(&encoded.embedded, encoded.rows_per_instance, |_| 0),
+            next_input: encoded.row_tokens(|_| 0),
         }
     }
 
@@ -261,9 +257,7 @@ impl TourNetwork for PointerNetwork {
     }
 
     fn advance(&self, encoded: &PointerEncoded, state: &mut PointerState, chosen: &[usize]) {
-        state.next_input = tokens_of_rows(&encoded.embedded, encoded.rows_per_instance, |row| {
-            chosen[row] + 1
-        });
+        state.next_input = encoded.row_tokens(|row| chosen[row] + 1);
     }
 
     fn reorder(state: PointerState, rows: &[usize]) -> PointerState {
