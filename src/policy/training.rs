@@ -553,14 +553,9 @@ impl Baseline<PointerConfig> for CriticBaseline {
         let critic = Critic::new(setup.network, &setup.training_device, 0)
             .try_load_record(record)
             .map_err(|e| folder_error(&weights, e))?;
-        let optimizer_path = checkpoint.join(CRITIC_OPTIMIZER_FILE);
-        let optimizer = AdamConfig::new()
-            .init()
-            .load(&optimizer_path)
-            .map_err(|e| folder_error(&optimizer_path, e))?;
         Ok(Self {
             critic,
-            optimizer,
+            optimizer: load_optimizer(&checkpoint.join(CRITIC_OPTIMIZER_FILE))?,
             pending: None,
         })
     }
@@ -571,10 +566,7 @@ impl Baseline<PointerConfig> for CriticBaseline {
             .clone()
             .save_file(&weights)
             .map_err(|e| folder_error(&weights, e))?;
-        let optimizer_path = staging.join(CRITIC_OPTIMIZER_FILE);
-        self.optimizer
-            .save(&optimizer_path)
-            .map_err(|e| folder_error(&optimizer_path, e))
+        save_optimizer(&self.optimizer, &staging.join(CRITIC_OPTIMIZER_FILE))
     }
 
     fn costs(
@@ -777,15 +769,26 @@ fn save_checkpoint<C: NetworkConfig, B: Baseline<C>>(
     let _ = std::fs::remove_dir_all(&staging);
     save_network(setup.network, model.clone(), &staging)?;
     baseline.save(setup, &staging)?;
-    let optimizer_path = staging.join("optimizer.bpk");
-    optimizer
-        .save(&optimizer_path)
-        .map_err(|e| folder_error(&optimizer_path, e))?;
+    save_optimizer(optimizer, &staging.join(OPTIMIZER_FILE))?;
     let state_path = staging.join("state.json");
     let json = serde_json::to_string_pretty(state).expect("the state always serialises");
     std::fs::write(&state_path, json).map_err(|e| folder_error(&state_path, e))?;
     let _ = std::fs::remove_dir_all(checkpoint);
     std::fs::rename(&staging, checkpoint).map_err(|e| folder_error(checkpoint, e))
+}
+
+/// The policy's Adam state in a checkpoint.
+const OPTIMIZER_FILE: &str = "optimizer.bpk";
+
+fn save_optimizer(optimizer: &ModuleOptimizer, path: &Path) -> Result<(), TrainingError> {
+    optimizer.save(path).map_err(|e| folder_error(path, e))
+}
+
+fn load_optimizer(path: &Path) -> Result<ModuleOptimizer, TrainingError> {
+    AdamConfig::new()
+        .init()
+        .load(path)
+        .map_err(|e| folder_error(path, e))
 }
 
 type Restored<C, B> = (
@@ -807,11 +810,7 @@ fn load_checkpoint<C: NetworkConfig, B: Baseline<C>>(
         ));
     }
     let baseline = B::load(setup, checkpoint)?;
-    let optimizer_path = checkpoint.join("optimizer.bpk");
-    let optimizer = AdamConfig::new()
-        .init()
-        .load(&optimizer_path)
-        .map_err(|e| folder_error(&optimizer_path, e))?;
+    let optimizer = load_optimizer(&checkpoint.join(OPTIMIZER_FILE))?;
     let state_path = checkpoint.join("state.json");
     let text = std::fs::read_to_string(&state_path).map_err(|e| folder_error(&state_path, e))?;
     let state = serde_json::from_str(&text).map_err(|e| folder_error(&state_path, e))?;
