@@ -9,7 +9,7 @@
 
 use burn::module::Module;
 use burn::nn::{Linear, LinearConfig, Lstm, LstmConfig};
-use burn::tensor::activation::{relu, softmax};
+use burn::tensor::activation::relu;
 use burn::tensor::{Device, Tensor};
 
 use super::features::FeatureBatch;
@@ -51,9 +51,9 @@ impl Critic {
             .glimpse
             .project(states.slice([0..instances, 1..tokens, 0..hidden]));
         let query = final_state.hidden.reshape([instances, 1, hidden]);
-        let scores = self.glimpse.scores(&references, query);
-        let glimpse = softmax(scores, 2)
-            .matmul(references)
+        let glimpse = self
+            .glimpse
+            .glimpse(&references, query, None)
             .reshape([instances, hidden]);
         self.output
             .forward(relu(self.dense.forward(glimpse)))

@@ -137,6 +137,22 @@ impl AdditiveAttention {
             .forward((query + references).tanh())
             .reshape([instances, group, clusters])
     }
+
+    /// The glimpse of `query`: the projected references weighted by the softmax of its scores,
+    /// `[instances, group, hidden]`; `masked` (`[instances, group, clusters]`) references get
+    /// weight 0.
+    pub(crate) fn glimpse(
+        &self,
+        projected: &Tensor<3>,
+        query: Tensor<3>,
+        masked: Option<Tensor<3, Bool>>,
+    ) -> Tensor<3> {
+        let mut scores = self.scores(projected, query);
+        if let Some(masked) = masked {
+            scores = scores.mask_fill(masked, MASKED_SCORE);
+        }
+        softmax(scores, 2).matmul(projected.clone())
+    }
 }
 
 #[derive(Module, Debug)]
@@ -240,11 +256,11 @@ impl TourNetwork for PointerNetwork {
         let mut query = lstm.hidden.clone().reshape([instances, group, hidden]);
         state.lstm = lstm;
         for _ in 0..self.glimpses {
-            let scores = self
-                .glimpse
-                .scores(&encoded.glimpse_references, query)
-                .mask_fill(grouped_mask.clone(), MASKED_SCORE);
-            query = softmax(scores, 2).matmul(encoded.glimpse_references.clone());
+            query = self.glimpse.glimpse(
+                &encoded.glimpse_references,
+                query,
+                Some(grouped_mask.clone()),
+            );
         }
         let scores = self
             .pointer
