@@ -28,7 +28,7 @@ use crate::hover_selection::HoverSelection;
 use crate::model::Problem;
 use crate::params::Params;
 use crate::policy::{
-    device_from_name, NetworkConfig, PolicyError, Trained, TrainedPointer, TrainedPolicy,
+    device_from_name, NetworkConfig, PointerConfig, PolicyConfig, PolicyError, Trained,
 };
 use crate::progress::Progress;
 
@@ -148,23 +148,17 @@ pub fn build_solver(strategy: Strategy, params: &Params) -> Result<Box<dyn Solve
         time_limit: std::time::Duration::from_secs_f64(params.ls_time_limit_s),
         max_stall: params.ls_max_stall,
     };
-    let transformer = |decoding, polish| -> Result<Box<dyn Solver>, PolicyError> {
-        let model: TrainedPolicy = load_model(params, &params.model_path)?;
-        Ok(Box::new(LearnedSolver {
-            strategy,
-            model: Arc::new(model),
-            decoding,
-            polish,
-        }))
+    let transformer = |decoding, polish| {
+        learned_solver::<PolicyConfig>(strategy, params, &params.model_path, decoding, polish)
     };
-    let pointer = |decoding| -> Result<Box<dyn Solver>, PolicyError> {
-        let model: TrainedPointer = load_model(params, &params.pointer_model_path)?;
-        Ok(Box::new(LearnedSolver {
+    let pointer = |decoding| {
+        learned_solver::<PointerConfig>(
             strategy,
-            model: Arc::new(model),
+            params,
+            &params.pointer_model_path,
             decoding,
-            polish: None,
-        }))
+            None,
+        )
     };
     let sampling = Decoding::Sampling {
         width: params.sampling_width as usize,
@@ -197,6 +191,23 @@ pub fn build_solver(strategy: Strategy, params: &Params) -> Result<Box<dyn Solve
         Strategy::PointerGreedy => pointer(Decoding::Greedy),
         Strategy::PointerSampling => pointer(sampling),
     }
+}
+
+/// A learned strategy whose network `C` comes from the folder `path` (the shipped one when
+/// empty).
+fn learned_solver<C: NetworkConfig>(
+    strategy: Strategy,
+    params: &Params,
+    path: &str,
+    decoding: Decoding,
+    polish: Option<LocalSearchSolver>,
+) -> Result<Box<dyn Solver>, PolicyError> {
+    Ok(Box::new(LearnedSolver {
+        strategy,
+        model: Arc::new(load_model::<C>(params, path)?),
+        decoding,
+        polish,
+    }))
 }
 
 /// The model in the folder `path` (the shipped one when empty), checked against the candidate
