@@ -4,15 +4,16 @@
 uav_aoi_planner:
   ros__parameters:
     # --- Scene ---
-    height_m: 100.0                 # H, constant flight height
+    height_m: 100.0                 # H, constant flight height (1 .. 1e5)
     start_x_m: 0.0                  # base station / take-off and landing point, map frame
     start_y_m: 0.0
+    map_extent_m: 1.0e6             # every position (base, heads) must have |x|, |y| <= this (max 1e7)
 
     # --- Channel (paper eqs. 1-5) ---
     los_a: 12.08                    # beta, Al-Hourani environment constant a
     los_b: 0.11                     # beta~, Al-Hourani environment constant b
     ch_tx_power_w: 0.1              # P_CH, cluster-head transmit power (0.1 W = 20 dBm)
-    snr_threshold_db: 20.0          # gamma_th; sets the hover radius R* (440.56 m here)
+    snr_threshold_db: 20.0          # gamma_th; sets the hover radius R* (440.56 m here); -50 .. 100
     excess_loss_los_db: 1.0         # xi_LoS
     excess_loss_nlos_db: 20.0       # xi_NLoS
     noise_power_dbm: -110.0         # sigma^2
@@ -26,7 +27,7 @@ uav_aoi_planner:
     grid_cells_per_side: 5          # L_sub: L_sub^2 candidate hover points per cluster (1..6)
 
     # --- UAV and energy (paper eqs. 6-12) ---
-    speed_mps: 15.0                 # v_UAV
+    speed_mps: 15.0                 # v_UAV (0.01 .. 1000)
     comm_power_w: 0.1               # P_com
     blade_profile_power_w: 99.66    # P0
     induced_power_w: 120.16         # P1
@@ -50,10 +51,10 @@ uav_aoi_planner:
     sa_initial_temperature: 100.0   # in seconds of total AoI (paper)
     sa_cooling: 0.99                # per iteration (paper)
     sa_iterations: 1000             # (paper)
-    ls_time_limit_s: 1.0            # local search wall-clock cap
+    ls_time_limit_s: 1.0            # local search wall-clock cap (1e-3 .. 3600)
     ls_max_stall: 300               # local search stops after this many fruitless kicks
-    sampling_width: 1280            # W: tours drawn by `sampling` and `sampling-ls`
-    beam_width: 100                 # W: beams kept by `beam`
+    sampling_width: 1280            # W: tours drawn by `sampling` and `sampling-ls` (1 .. 65536)
+    beam_width: 100                 # W: beams kept by `beam` (1 .. 8192)
     model_path: ""                  # trained transformer folder; "" = the model shipped in the binary
     pointer_model_path: ""          # trained pointer network folder (ptr-*); "" = the shipped one
     policy_device: "cpu"            # `cpu`, or `gpu` in builds with --features gpu
@@ -65,3 +66,4 @@ uav_aoi_planner:
     log_enabled: true               # record every input and output to MCAP
     log_dir: "uav_aoi_logs"         # one recording folder per run is created in here
     log_max_file_mib: 256           # start a new MCAP file of the recording at this size
+    ros_distro: "jazzy"             # plan_markers layout: jazzy (also iron, kilted) | humble

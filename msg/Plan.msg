@@ -2,6 +2,8 @@
 uint8 STATUS_OK=0
 uint8 STATUS_NO_CLUSTERS=1
 uint8 STATUS_INFEASIBLE=2
+# The planner failed (an error or a fault inside a solver); reason says how.
+uint8 STATUS_FAILED=3
 std_msgs/Header header
 # Increases by one with every plan the node publishes.
 uint32 plan_seq
@@ -20,3 +22,5 @@ float64 mission_time
 # Propulsion and communication energy of the whole flight (J).
 float64 energy
 builtin_interfaces/Duration planning_time
+# Why there is no plan when status is not STATUS_OK (empty otherwise).
+string reason

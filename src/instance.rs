@@ -8,6 +8,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::limits::MAX_NODE_COUNT;
+
 /// A planar position in the map frame (m).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -42,6 +44,12 @@ pub enum InstanceError {
     },
     #[error("{path}: {message}")]
     Json { path: PathBuf, message: String },
+    #[error("{field} = {value} m: outside the map (|x|, |y| <= map_extent_m = {extent_m} m)")]
+    OutsideMap {
+        field: String,
+        value: f64,
+        extent_m: f64,
+    },
     #[error("{field} = {value}: {reason}")]
     Invalid {
         field: String,
@@ -62,10 +70,6 @@ impl InstanceError {
         }
     }
 }
-
-/// The largest node count a cluster may report; far beyond any real cluster, small enough that
-/// packet weights stay exact in f64.
-pub const MAX_NODE_COUNT: u32 = 1_000_000;
 
 impl Instance {
     pub fn from_json_file(path: &Path) -> Result<Self, InstanceError> {
@@ -123,7 +127,7 @@ impl Instance {
                 return Err(invalid(
                     format!("clusters[{i}].node_count"),
                     cluster.node_count.to_string(),
-                    "must lie in 1..=1000000",
+                    "must lie in 1..=1000000 (limits::MAX_NODE_COUNT)",
                 ));
             }
             if !seen.insert(cluster.id) {
@@ -132,6 +136,28 @@ impl Instance {
                     cluster.id.to_string(),
                     "duplicate cluster id",
                 ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that every position lies in the map, |x|, |y| <= `extent_m` (`map_extent_m`).
+    pub fn validate_extent(&self, extent_m: f64) -> Result<(), InstanceError> {
+        let positions = std::iter::once(("start".to_owned(), self.start.x, self.start.y)).chain(
+            self.clusters
+                .iter()
+                .enumerate()
+                .map(|(i, c)| (format!("clusters[{i}]"), c.x, c.y)),
+        );
+        for (name, x, y) in positions {
+            for (axis, value) in [("x", x), ("y", y)] {
+                if value.abs() > extent_m {
+                    return Err(InstanceError::OutsideMap {
+                        field: format!("{name}.{axis}"),
+                        value,
+                        extent_m,
+                    });
+                }
             }
         }
         Ok(())

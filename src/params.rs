@@ -9,6 +9,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::limits;
+
 /// The node name under which the parameter file holds its `ros__parameters`.
 pub const NODE_NAME: &str = "uav_aoi_planner";
 
@@ -23,6 +25,8 @@ pub struct Params {
     pub start_x_m: f64,
     /// Base station / start and end point, y in the map frame (m).
     pub start_y_m: f64,
+    /// Half-width of the map: every position (base, heads, UAV) must satisfy |x|, |y| <= this (m).
+    pub map_extent_m: f64,
 
     // --- Channel (eqs. 1-5) ---
     /// Environment constant a (beta) of the Al-Hourani LoS model.
@@ -132,6 +136,18 @@ pub struct Params {
     pub log_dir: String,
     /// A recording starts a new MCAP file when the current one reaches this size (MiB).
     pub log_max_file_mib: u64,
+    /// The ROS 2 distribution whose `visualization_msgs/Marker` layout `plan_markers` uses.
+    pub ros_distro: RosDistro,
+}
+
+/// ROS 2 distributions whose wire layouts differ for the node's outputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RosDistro {
+    /// Humble (LTS, 2022): `visualization_msgs/Marker` without texture and mesh-file fields.
+    Humble,
+    /// Jazzy (LTS, 2024), also Iron and Kilted: the current layout.
+    Jazzy,
 }
 
 impl Default for Params {
@@ -140,6 +156,7 @@ impl Default for Params {
             height_m: 100.0,
             start_x_m: 0.0,
             start_y_m: 0.0,
+            map_extent_m: limits::DEFAULT_MAP_EXTENT_M,
             los_a: 12.08,
             los_b: 0.11,
             ch_tx_power_w: 0.1,
@@ -188,6 +205,7 @@ impl Default for Params {
             log_enabled: true,
             log_dir: "uav_aoi_logs".to_owned(),
             log_max_file_mib: 256,
+            ros_distro: RosDistro::Jazzy,
         }
     }
 }
@@ -207,6 +225,13 @@ pub enum ParamsError {
     MissingSection { path: PathBuf },
     #[error("{path}: {message}")]
     Field { path: PathBuf, message: String },
+    #[error("parameter `{key}` = {value}: must lie in [{min}, {max}]")]
+    OutOfRange {
+        key: &'static str,
+        value: f64,
+        min: f64,
+        max: f64,
+    },
     #[error("parameter `{key}` = {value}: {reason}")]
     Invalid {
         key: &'static str,
@@ -395,23 +420,29 @@ impl Params {
             self.exact_max_clusters <= 20,
             "must be <= 20 (the exact DP needs 2^M M K states)",
         )?;
-        check(
-            "ga_iterations",
-            self.ga_iterations,
-            self.ga_iterations >= 1,
-            "must be >= 1",
-        )?;
-        check(
-            "sa_iterations",
-            self.sa_iterations,
-            self.sa_iterations >= 1,
-            "must be >= 1",
-        )?;
-        for (key, width) in [
-            ("sampling_width", self.sampling_width),
-            ("beam_width", self.beam_width),
-        ] {
-            check(key, width, width >= 1, "must be >= 1")?;
+        // Bounds that keep the model's numbers finite and a request's cost bounded.
+        let values = self.to_json_map();
+        for &(key, min, max) in &limits::PARAMETER_RANGES {
+            let value = values.get(key).and_then(serde_json::Value::as_f64);
+            let value = value.unwrap_or(f64::NAN);
+            if !(min..=max).contains(&value) {
+                return Err(ParamsError::OutOfRange {
+                    key,
+                    value,
+                    min,
+                    max,
+                });
+            }
+        }
+        for (key, value) in [("start_x_m", self.start_x_m), ("start_y_m", self.start_y_m)] {
+            if value.abs() > self.map_extent_m {
+                return Err(ParamsError::OutOfRange {
+                    key,
+                    value,
+                    min: -self.map_extent_m,
+                    max: self.map_extent_m,
+                });
+            }
         }
         for (key, path) in [
             ("model_path", &self.model_path),
@@ -436,24 +467,6 @@ impl Params {
             } else {
                 "expected `cpu` (`gpu` needs a build with --features gpu)"
             },
-        )?;
-        check(
-            "replan_debounce_ms",
-            self.replan_debounce_ms,
-            self.replan_debounce_ms <= 60_000,
-            "must be <= 60000",
-        )?;
-        check(
-            "max_clusters",
-            self.max_clusters,
-            self.max_clusters >= 1,
-            "must be >= 1",
-        )?;
-        check(
-            "log_max_file_mib",
-            self.log_max_file_mib,
-            self.log_max_file_mib >= 1,
-            "must be >= 1",
         )?;
         for (key, value) in [("frame_id", &self.frame_id), ("log_dir", &self.log_dir)] {
             check(

@@ -7,7 +7,7 @@ use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
 
 use crate::evaluation::{arrival_times_s, evaluate, Metrics, Visit};
-use crate::instance::Instance;
+use crate::instance::{Instance, InstanceError};
 use crate::model::{Problem, ProblemError};
 use crate::params::{Params, ParamsError};
 use crate::progress::Progress;
@@ -19,6 +19,8 @@ pub enum PlanStatus {
     Ok,
     NoClusters,
     Infeasible,
+    /// The planner failed (an error, a non-finite result or a panic); `reason` says how.
+    Failed,
 }
 
 /// A position in the map frame (m); z is the flight height.
@@ -69,6 +71,10 @@ pub enum PlanError {
     Solve(#[from] SolveError),
     #[error(transparent)]
     Policy(#[from] crate::policy::PolicyError),
+    #[error(transparent)]
+    Instance(#[from] InstanceError),
+    #[error("the planner produced a non-finite {what}: refusing the plan")]
+    NonFinite { what: &'static str },
 }
 
 /// A configured strategy, built once and used for any number of instances.
@@ -117,6 +123,8 @@ impl Planner {
             planning_time: started.elapsed().as_secs_f64(),
             reason,
         };
+        instance.validate()?;
+        instance.validate_extent(self.params.map_extent_m)?;
         if instance.clusters.is_empty() {
             return Ok(empty(
                 PlanStatus::NoClusters,
@@ -139,11 +147,69 @@ impl Planner {
             .collect();
         let waypoints = waypoints_of(&problem, &visits);
         let metrics = evaluate(&problem, visits);
-        Ok(Plan {
+        let plan = Plan {
             waypoints,
             ..with_metrics(empty(PlanStatus::Ok, None), metrics, started)
-        })
+        };
+        plan.check_finite()?;
+        Ok(plan)
     }
+
+    /// Like `plan`, but every failure, a panic inside a solver included, becomes a plan with
+    /// status `failed` and the reason: what a node must publish rather than go silent.
+    pub fn plan_or_failure(&self, instance: &Instance, progress: &Progress) -> Plan {
+        let planned = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            self.plan(instance, progress)
+        }));
+        match planned {
+            Ok(Ok(plan)) => plan,
+            Ok(Err(e)) => Plan::failed(self.strategy().name(), instance, &self.params, e),
+            Err(panic) => Plan::failed(
+                self.strategy().name(),
+                instance,
+                &self.params,
+                format!("the planner panicked: {}", panic_message(panic.as_ref())),
+            ),
+        }
+    }
+}
+
+/// Plans `instance` with `params`, reusing `cached` while its parameters are the same (a
+/// learned strategy then loads its model once). A failure at any step, a panic included, is a
+/// plan with status `failed`. The node and `replay` both plan this way, so a recorded failure
+/// replays as the same failure.
+pub fn plan_reusing(
+    cached: &mut Option<Planner>,
+    params: &Params,
+    instance: &Instance,
+    progress: &Progress,
+) -> Plan {
+    let ready = match cached.take().filter(|p| p.params() == params) {
+        Some(kept) => kept,
+        None => match std::panic::catch_unwind(|| Planner::new(params.clone())) {
+            Ok(Ok(built)) => built,
+            Ok(Err(e)) => return Plan::failed(&params.strategy, instance, params, e),
+            Err(panic) => {
+                let reason = format!(
+                    "building the planner panicked: {}",
+                    panic_message(panic.as_ref())
+                );
+                return Plan::failed(&params.strategy, instance, params, reason);
+            }
+        },
+    };
+    let plan = ready.plan_or_failure(instance, progress);
+    *cached = Some(ready);
+    plan
+}
+
+/// The text of a panic payload (`panic!` with a literal or a formatted message).
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_owned())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(no message)".to_owned())
 }
 
 fn waypoints_of(problem: &Problem, visits: &[Visit]) -> Vec<Waypoint> {
@@ -178,6 +244,60 @@ fn with_metrics(plan: Plan, metrics: Metrics, started: Instant) -> Plan {
 }
 
 impl Plan {
+    /// A plan with status `failed`: no waypoints, zero figures, `reason` says why.
+    pub fn failed(
+        strategy: &str,
+        instance: &Instance,
+        params: &Params,
+        reason: impl std::fmt::Display,
+    ) -> Self {
+        Plan {
+            status: PlanStatus::Failed,
+            strategy: strategy.to_owned(),
+            start: Position {
+                x: instance.start.x,
+                y: instance.start.y,
+                z: params.height_m,
+            },
+            waypoints: Vec::new(),
+            total_aoi: 0.0,
+            oldest_aoi: 0.0,
+            mission_time: 0.0,
+            energy: 0.0,
+            effective_energy: 0.0,
+            planning_time: 0.0,
+            reason: Some(reason.to_string()),
+        }
+    }
+
+    /// Every number of the plan is finite: a solver fed extreme values must not publish
+    /// `null`s (JSON) or saturated durations (messages) as if they were a plan.
+    fn check_finite(&self) -> Result<(), PlanError> {
+        let figures = [
+            ("total_aoi", self.total_aoi),
+            ("oldest_aoi", self.oldest_aoi),
+            ("mission_time", self.mission_time),
+            ("energy", self.energy),
+            ("effective_energy", self.effective_energy),
+        ];
+        let waypoints = self.waypoints.iter().flat_map(|w| {
+            [
+                ("waypoint position", w.x),
+                ("waypoint position", w.y),
+                ("hover_duration", w.hover_duration),
+                ("time_from_start", w.time_from_start),
+            ]
+        });
+        match figures
+            .into_iter()
+            .chain(waypoints)
+            .find(|(_, v)| !v.is_finite())
+        {
+            Some((what, _)) => Err(PlanError::NonFinite { what }),
+            None => Ok(()),
+        }
+    }
+
     /// Checks that this `ok` plan visits every cluster of `instance` once, at a point inside its
     /// hover disk at the flight height, and that every figure it claims is what the model gives
     /// for the waypoints it lists. Returns the first discrepancy.
@@ -261,6 +381,7 @@ impl Plan {
 mod tests {
     use super::*;
     use crate::evaluation::tests::worked_example;
+    use crate::evaluation::Tour;
 
     fn plan_with(params: Params, instance: &Instance) -> Plan {
         Planner::new(params)
@@ -301,6 +422,62 @@ mod tests {
         let mut twice = plan;
         twice.waypoints[1].cluster_id = twice.waypoints[0].cluster_id;
         assert!(twice.check_against(&worked_example(), &params).is_err());
+    }
+
+    struct PanickingSolver;
+
+    impl Solver for PanickingSolver {
+        fn strategy(&self) -> Strategy {
+            Strategy::LocalSearch
+        }
+        fn solve(&self, _: &Problem, _: &mut SolveContext) -> Result<Tour, SolveError> {
+            panic!("index out of bounds: the len is 3 but the index is 7")
+        }
+    }
+
+    #[test]
+    fn a_panicking_solver_gives_a_failed_plan() {
+        let planner = Planner {
+            params: Params::default(),
+            solver: Box::new(PanickingSolver),
+        };
+        let plan = planner.plan_or_failure(&worked_example(), &Progress::hidden());
+        assert_eq!(plan.status, PlanStatus::Failed);
+        assert!(plan.waypoints.is_empty());
+        let reason = plan.reason.unwrap();
+        assert!(reason.contains("panicked: index out of bounds"), "{reason}");
+    }
+
+    #[test]
+    fn plan_reusing_keeps_the_planner_and_turns_errors_into_failed_plans() {
+        let mut cached = None;
+        let exact = Params {
+            strategy: "exact".to_owned(),
+            exact_max_clusters: 2,
+            ..Params::default()
+        };
+        let plan = plan_reusing(&mut cached, &exact, &worked_example(), &Progress::hidden());
+        assert_eq!(plan.status, PlanStatus::Failed);
+        assert!(plan.reason.unwrap().contains("exact_max_clusters"));
+        assert!(cached.is_some(), "the planner is kept for the next job");
+        let roomy = Params {
+            exact_max_clusters: 13,
+            ..exact
+        };
+        let plan = plan_reusing(&mut cached, &roomy, &worked_example(), &Progress::hidden());
+        assert_eq!(plan.status, PlanStatus::Ok);
+        assert_eq!(cached.as_ref().unwrap().params(), &roomy);
+    }
+
+    #[test]
+    fn instances_outside_the_map_are_refused() {
+        let mut far = worked_example();
+        far.clusters[0].x = 2.0e6;
+        let err = Planner::new(Params::default())
+            .unwrap()
+            .plan(&far, &Progress::hidden())
+            .unwrap_err();
+        assert!(err.to_string().contains("clusters[0].x"), "{err}");
     }
 
     #[test]

@@ -18,8 +18,10 @@ use uav_aoi_planner::evaluation::{evaluate, Visit};
 use uav_aoi_planner::instance::{Instance, PlanarPoint};
 use uav_aoi_planner::logging::{recover, replay};
 use uav_aoi_planner::model::Problem;
+use uav_aoi_planner::params::RosDistro;
 use uav_aoi_planner::ros::messages::{
-    ClusterReport, Header, Plan, Point, TriggerRequest, TriggerResponse,
+    ClusterReport, DiagnosticArray, DiagnosticStatus, Header, HumbleMarkerArray, Plan, Point,
+    TriggerRequest, TriggerResponse,
 };
 use uav_aoi_planner::ros::node::{self, NodeSetup};
 use uav_aoi_planner::ros::topics;
@@ -257,6 +259,252 @@ fn reports_in_plans_out() {
     assert!(err.to_string().contains("truncated or corrupt"), "{err}");
 }
 
+/// An in-process node in `/uav` with `params`; set the flag to stop it.
+fn spawn_node(
+    params: Params,
+) -> (
+    Arc<AtomicBool>,
+    std::thread::JoinHandle<Result<(), node::NodeError>>,
+) {
+    let shutdown = Arc::new(AtomicBool::new(false));
+    let setup = NodeSetup {
+        namespace: "/uav".into(),
+        node_name: "uav_aoi_planner".into(),
+        params,
+    };
+    let node_shutdown = Arc::clone(&shutdown);
+    (
+        shutdown,
+        std::thread::spawn(move || node::run(setup, node_shutdown)),
+    )
+}
+
+/// A subscription of `/diagnostics`.
+fn subscribe_diagnostics(
+    node: &mut ros2_client::Node,
+) -> ros2_client::Subscription<DiagnosticArray> {
+    let topic = topics::DIAGNOSTICS.create(node, "/").unwrap();
+    node.create_subscription(&topic, None).unwrap()
+}
+
+/// The first diagnostics status that satisfies `wanted`, waiting up to 20 s.
+fn diagnostics_where(
+    subscription: &ros2_client::Subscription<DiagnosticArray>,
+    wanted: impl Fn(&DiagnosticStatus, &std::collections::HashMap<String, String>) -> bool,
+) -> DiagnosticStatus {
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while Instant::now() < deadline {
+        while let Ok(Some((array, _))) = subscription.take() {
+            for status in array.status {
+                let values = status
+                    .values
+                    .iter()
+                    .map(|kv| (kv.key.clone(), kv.value.clone()))
+                    .collect();
+                if wanted(&status, &values) {
+                    return status;
+                }
+            }
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    panic!("no matching diagnostics within 20 s");
+}
+
+/// The reports that used to stop all planning (a finite position far outside the map reached
+/// the solvers), and other bad values; each must be dropped and counted.
+const POISON: [(u32, f64, f64, u32, u8); 7] = [
+    (70, 1e200, 0.0, 5, ClusterReport::ACTION_UPSERT),
+    (71, 0.0, -1e200, 5, ClusterReport::ACTION_UPSERT),
+    (72, 2.0e6, 0.0, 5, ClusterReport::ACTION_UPSERT),
+    (73, f64::INFINITY, 0.0, 5, ClusterReport::ACTION_UPSERT),
+    (74, 10.0, 10.0, u32::MAX, ClusterReport::ACTION_UPSERT),
+    (75, 10.0, 10.0, 0, ClusterReport::ACTION_UPSERT),
+    (76, 10.0, 10.0, 5, 9),
+];
+
+#[test]
+fn poison_reports_and_failed_plans_never_stop_planning() {
+    if !support::in_loopback_namespace("poison_reports_and_failed_plans_never_stop_planning") {
+        return;
+    }
+    let log_dir = tempfile::tempdir().unwrap();
+    let (shutdown, node_thread) = spawn_node(Params {
+        log_enabled: true,
+        log_dir: log_dir.path().to_string_lossy().into_owned(),
+        exact_max_clusters: 3,
+        ros_distro: RosDistro::Humble,
+        ..node_params()
+    });
+    let context = Context::new().unwrap();
+    let mut peer = Peer::new(&context, "/uav");
+    let diagnostics = subscribe_diagnostics(&mut peer.node);
+    let markers_topic = topics::PLAN_MARKERS.create(&peer.node, "/uav").unwrap();
+    let markers = peer
+        .node
+        .create_subscription::<HumbleMarkerArray>(&markers_topic, None)
+        .unwrap();
+    let spinner = peer.node.spinner().unwrap();
+    std::thread::spawn(move || smol::block_on(spinner.spin()));
+
+    let heads = [
+        (3, 1000.0, 0.0, 10),
+        (8, 1000.0, 1000.0, 20),
+        (5, 0.0, 1000.0, 30),
+    ];
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let first = loop {
+        for &(id, x, y, n, action) in &POISON {
+            peer.send(id, x, y, n, action);
+        }
+        for &(id, x, y, n) in &heads {
+            peer.send(id, x, y, n, ClusterReport::ACTION_UPSERT);
+        }
+        std::thread::sleep(Duration::from_millis(300));
+        let mut newest = None;
+        while let Ok(Some((plan, _))) = peer.plans.take() {
+            newest = Some(plan);
+        }
+        if let Some(plan) = newest.filter(|p| p.waypoints.len() == heads.len()) {
+            break plan;
+        }
+        assert!(Instant::now() < deadline, "no plan despite the poison");
+    };
+    assert_eq!(first.status, Plan::STATUS_OK);
+    assert_valid(&first, &heads);
+    diagnostics_where(&diagnostics, |status, values| {
+        status.level == DiagnosticStatus::OK
+            && values["planner"] == "alive"
+            && values["reports_dropped"].parse::<usize>().unwrap() >= POISON.len()
+    });
+
+    // Markers in Humble's layout decode as such: clear, a disk per cluster, points, route.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let decoded = loop {
+        if let Ok(Some((array, _))) = markers.take() {
+            if array.markers.len() == 1 + heads.len() + 2 {
+                break array;
+            }
+        }
+        assert!(Instant::now() < deadline, "no Humble markers for the plan");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(decoded.markers.iter().all(|m| m.ns == "uav_aoi_plan"));
+
+    // A plan that fails (here: more clusters than exact_max_clusters) is published as such,
+    // logged, shown by diagnostics; the next change plans again.
+    peer.send(9, 2500.0, 400.0, 5, ClusterReport::ACTION_UPSERT);
+    let failed = peer.plan_where(&peer.plans, |p| p.status == Plan::STATUS_FAILED);
+    assert!(
+        failed.reason.contains("exact_max_clusters"),
+        "{}",
+        failed.reason
+    );
+    assert!(failed.waypoints.is_empty());
+    diagnostics_where(&diagnostics, |status, values| {
+        status.level == DiagnosticStatus::ERROR && values["plans_failed"] == "1"
+    });
+    peer.send(9, 0.0, 0.0, 0, ClusterReport::ACTION_REMOVE);
+    let recovered = peer.plan_where(&peer.plans, |p| p.plan_seq > failed.plan_seq);
+    assert_eq!(recovered.status, Plan::STATUS_OK);
+    assert_valid(&recovered, &heads);
+
+    shutdown.store(true, Ordering::SeqCst);
+    node_thread.join().unwrap().unwrap();
+    // The failed plan replays as the same failure.
+    let report = replay::replay(&recorded_file(log_dir.path())).unwrap();
+    assert!(report.plans_checked >= 3, "{report:?}");
+    assert!(report.differences.is_empty(), "{:?}", report.differences);
+}
+
+#[test]
+fn a_full_disk_stops_the_recording_not_the_planning() {
+    if !support::in_loopback_namespace_with_tmpfs(
+        "a_full_disk_stops_the_recording_not_the_planning",
+        160,
+    ) {
+        return;
+    }
+    let disk = support::tmpfs_folder();
+    let (shutdown, node_thread) = spawn_node(Params {
+        log_enabled: true,
+        log_dir: disk.to_string_lossy().into_owned(),
+        replan_debounce_ms: 5,
+        ..node_params()
+    });
+    let context = Context::new().unwrap();
+    let mut peer = Peer::new(&context, "/uav");
+    let diagnostics = subscribe_diagnostics(&mut peer.node);
+    let spinner = peer.node.spinner().unwrap();
+    std::thread::spawn(move || smol::block_on(spinner.spin()));
+
+    // Every report moves a head, so every report leads to a plan, and to its recording,
+    // until the 160 KiB disk is full.
+    let mut heads = vec![
+        (3, 1000.0, 0.0, 10),
+        (8, 1000.0, 1000.0, 20),
+        (5, 0.0, 1000.0, 30),
+    ];
+    let mut failing_seen = false;
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let mut step = 0;
+    while !failing_seen {
+        assert!(Instant::now() < deadline, "the disk never filled");
+        step += 1;
+        heads[0].1 = 1000.0 + f64::from(step % 500);
+        for &(id, x, y, n) in &heads {
+            peer.send(id, x, y, n, ClusterReport::ACTION_UPSERT);
+        }
+        std::thread::sleep(Duration::from_millis(15));
+        while let Ok(Some((array, _))) = diagnostics.take() {
+            failing_seen |= array.status.iter().any(|s| {
+                s.level == DiagnosticStatus::WARN
+                    && s.values
+                        .iter()
+                        .any(|kv| kv.key == "recorder" && kv.value.starts_with("failing"))
+            });
+        }
+    }
+    // Planning goes on: a new position still gets its plan.
+    heads[0].1 = 1777.0;
+    for &(id, x, y, n) in &heads {
+        peer.send(id, x, y, n, ClusterReport::ACTION_UPSERT);
+    }
+    let after = peer.plan_where(&peer.plans, |p| {
+        p.waypoints
+            .iter()
+            .any(|w| w.cluster_id == 3 && (w.position.x - 1777.0).abs() < 441.0)
+            && p.waypoints.len() == 3
+    });
+    assert_eq!(after.status, Plan::STATUS_OK);
+    assert_valid(&after, &heads);
+
+    shutdown.store(true, Ordering::SeqCst);
+    // Finishing may fail too on a full disk; that is reported, not hidden.
+    if let Err(e) = node_thread.join().unwrap() {
+        assert!(matches!(e, node::NodeError::Recorder(_)), "{e}");
+    }
+    // What was recorded up to the fault is readable and replays.
+    let folder = std::fs::read_dir(&disk)
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let first_file = std::fs::read_dir(&folder)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.to_string_lossy().ends_with("_0.mcap"))
+        .unwrap();
+    let rescued_dir = tempfile::tempdir().unwrap();
+    let rescued = rescued_dir.path().join("rescued.mcap");
+    let kept = recover::recover(&first_file, &rescued).unwrap();
+    assert!(kept.messages > 0, "{kept:?}");
+    let report = replay::replay(&rescued).unwrap();
+    assert!(report.plans_checked > 0, "{report:?}");
+    assert!(report.differences.is_empty(), "{:?}", report.differences);
+}
+
 /// A node process, killed if the test ends before it does.
 struct NodeProcess(std::process::Child);
 
@@ -391,6 +639,12 @@ fn node_process_services_parameters_burst_and_kill() {
         ParameterValue::String("/no/such/model".into()),
     );
     assert!(!accepted && reason.contains("model_path"), "{reason}");
+    let (accepted, reason) = set_parameter(
+        &set_parameters,
+        "ls_time_limit_s",
+        ParameterValue::Double(1.0e20),
+    );
+    assert!(!accepted && reason.contains("ls_time_limit_s"), "{reason}");
     let (accepted, reason) = set_parameter(
         &set_parameters,
         "strategy",

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Every test of the project: the Rust suites, then the independent Python checks (a
 # cross-check of the spec's worked example, and Cyclone DDS / mcap-ros2-support / rosbags
-# against the node). Installs the Python packages it needs.
+# against the node). Installs the Python packages it needs into a virtual environment in the
+# project (`.venv`, ignored by git), so an externally managed system Python is left alone.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -12,5 +13,16 @@ fi
 
 cargo test --release
 python3 tests/reference/worked_example.py
-python3 -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
-python3 tests/python/interop.py target/release/uav-aoi-planner
+
+venv=.venv
+if [ ! -x "$venv/bin/python" ]; then
+  rm -rf "$venv"
+  if ! python3 -m venv "$venv" 2>/dev/null; then
+    # Debian and Ubuntu ship venv's ensurepip separately.
+    rm -rf "$venv"
+    apt-get update -qq && apt-get install -y -qq python3-venv >/dev/null
+    python3 -m venv "$venv"
+  fi
+fi
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
+"$venv/bin/python" tests/python/interop.py target/release/uav-aoi-planner

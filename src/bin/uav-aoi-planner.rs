@@ -234,8 +234,9 @@ struct TrainingArgs {
     /// Comma-separated cluster counts of the training instances, cycled step by step.
     #[arg(long, value_delimiter = ',', default_value = "10")]
     clusters: Vec<usize>,
-    #[arg(long, default_value_t = 100)]
-    epochs: usize,
+    /// Epochs in all (default 100); with --resume, the resumed run's count unless given.
+    #[arg(long)]
+    epochs: Option<usize>,
     #[arg(long, default_value_t = 100)]
     steps_per_epoch: usize,
     /// Instances per step.
@@ -274,6 +275,7 @@ struct TrainingArgs {
 }
 
 const DEFAULT_LEARNING_RATE: f64 = 3e-4;
+const DEFAULT_EPOCHS: usize = 100;
 
 impl TrainingArgs {
     fn config(&self, params: &Params) -> TrainingConfig {
@@ -295,7 +297,7 @@ impl TrainingArgs {
         };
         TrainingConfig::new(policy, self.clusters.clone())
             .with_critic_learning_rate(self.critic_learning_rate)
-            .with_epochs(self.epochs)
+            .with_epochs(self.epochs.unwrap_or(DEFAULT_EPOCHS))
             .with_steps_per_epoch(self.steps_per_epoch)
             .with_batch_instances(self.batch)
             .with_rollouts_per_instance(self.rollouts)
@@ -312,6 +314,16 @@ const EXIT_INFEASIBLE: u8 = 3;
 
 /// Exit status of `replay` when a plan differs from its replay (or there was none to replay).
 const EXIT_REPLAY_MISMATCH: u8 = 4;
+
+/// A duration argument given in seconds: finite, >= 0, at most a year.
+fn duration_arg(flag: &str, seconds: f64) -> anyhow::Result<std::time::Duration> {
+    const YEAR_S: f64 = 365.25 * 86_400.0;
+    (0.0..=YEAR_S)
+        .contains(&seconds)
+        .then(|| std::time::Duration::try_from_secs_f64(seconds).ok())
+        .flatten()
+        .with_context(|| format!("{flag}: {seconds} s must lie in [0, one year]"))
+}
 
 fn main() -> ExitCode {
     match run(Cli::parse()) {
@@ -386,7 +398,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             let params = load_params(params_file.as_deref())?;
             let config = if resume {
                 let mut config = load_training_config(&out)?;
-                config.epochs = training.epochs;
+                if let Some(epochs) = training.epochs {
+                    config.epochs = epochs;
+                }
                 if let Some(rate) = training.learning_rate {
                     config.learning_rate = rate;
                 }
@@ -401,7 +415,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 folder: &out,
                 device: &device,
                 resume,
-                time_limit: max_minutes.map(|m| std::time::Duration::from_secs_f64(m * 60.0)),
+                time_limit: max_minutes
+                    .map(|m| duration_arg("--max-minutes", m * 60.0))
+                    .transpose()?,
                 progress: &progress,
             };
             let reports = train(&config, &run)?;
@@ -441,7 +457,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 Some(path) => Instance::from_json_file(&path)?,
                 None => InstanceDistribution::default().generate(clusters, seed),
             };
-            let timeout = std::time::Duration::from_secs_f64(timeout_s.max(0.0));
+            let timeout = duration_arg("--timeout-s", timeout_s)?;
             let plan = simulated_heads::report_and_wait(&instance, &namespace, &frame_id, timeout)?
                 .with_context(|| {
                     format!("no plan from a node in {namespace} within {timeout_s} s")

@@ -33,6 +33,12 @@ pub enum RecorderError {
     },
     #[error("cannot encode a message as CDR: {0}")]
     Cdr(String),
+    #[error("cannot encode a plan input as JSON: {0}")]
+    Json(String),
+    #[error("no recording file is open since a write error; the next checkpoint opens one")]
+    NoOpenFile,
+    #[error("no recorded topic with index {0}")]
+    UnknownTopic(usize),
 }
 
 /// How every MCAP file of the project is written: ROS 2 profile, zstd chunks, full summary.
@@ -90,6 +96,25 @@ struct OpenFile {
     messages: u64,
 }
 
+impl OpenFile {
+    fn summary(&self) -> FileSummary {
+        FileSummary {
+            name: file_name(&self.path),
+            first_ns: self.first_ns.unwrap_or(0),
+            last_ns: self.last_ns,
+            messages: self.messages,
+        }
+    }
+}
+
+/// Counts one message of `bytes` at `time_ns` in `file`.
+fn file_counts(file: &mut OpenFile, bytes: usize, time_ns: u64) {
+    file.payload_bytes += bytes as u64;
+    file.first_ns.get_or_insert(time_ns);
+    file.last_ns = file.last_ns.max(time_ns);
+    file.messages += 1;
+}
+
 struct FileSummary {
     name: String,
     first_ns: u64,
@@ -97,15 +122,23 @@ struct FileSummary {
     messages: u64,
 }
 
+/// A recording in progress. A write error never stops the caller: the file it hit is abandoned
+/// (what was flushed before stays readable, `recover` finishes it), messages are dropped and
+/// counted until the next `checkpoint` opens a fresh file, and every call reports the error so
+/// that the caller can log it.
 pub struct Recorder {
     folder: PathBuf,
     stem: String,
     topics: Vec<TopicSpec>,
     max_file_bytes: u64,
+    /// `None` after a write error, until a checkpoint opens the next file.
     current: Option<OpenFile>,
     closed: Vec<FileSummary>,
+    /// Number of the next file: abandoned files keep their numbers.
+    next_file: usize,
     per_topic_messages: Vec<u64>,
     sequence: u32,
+    dropped_messages: u64,
 }
 
 impl Recorder {
@@ -129,17 +162,30 @@ impl Recorder {
             max_file_bytes,
             current: None,
             closed: Vec::new(),
+            next_file: 0,
             sequence: 0,
+            dropped_messages: 0,
         };
-        recorder.open_next()?;
+        recorder.current = Some(recorder.open_next()?);
         recorder.write_metadata_yaml()?;
         Ok(recorder)
     }
 
-    fn open_next(&mut self) -> Result<(), RecorderError> {
+    /// Messages dropped because no file was open (after a write error).
+    pub fn dropped_messages(&self) -> u64 {
+        self.dropped_messages
+    }
+
+    /// Whether a file is open, i.e. messages are being recorded.
+    pub fn is_recording(&self) -> bool {
+        self.current.is_some()
+    }
+
+    /// Opens the next numbered file with every topic's schema and channel.
+    fn open_next(&mut self) -> Result<OpenFile, RecorderError> {
         let path = self
             .folder
-            .join(format!("{}_{}.mcap", self.stem, self.closed.len()));
+            .join(format!("{}_{}.mcap", self.stem, self.next_file));
         let mcap_error = |source| RecorderError::Mcap {
             path: path.clone(),
             source,
@@ -148,6 +194,7 @@ impl Recorder {
             path: path.clone(),
             source,
         })?;
+        self.next_file += 1;
         let mut writer = mcap_options()
             .create(BufWriter::new(file))
             .map_err(mcap_error)?;
@@ -164,7 +211,7 @@ impl Recorder {
                     .map_err(mcap_error)?,
             );
         }
-        self.current = Some(OpenFile {
+        Ok(OpenFile {
             path,
             writer,
             channels,
@@ -172,112 +219,135 @@ impl Recorder {
             first_ns: None,
             last_ns: 0,
             messages: 0,
-        });
-        Ok(())
+        })
+    }
+
+    /// Gives up the current file after a write error: it is listed with what it holds, and
+    /// nothing more is written to it. Dropping its writer makes one attempt to finish it (the
+    /// mcap crate's `Drop`); whatever that leaves, the chunks flushed before stay readable.
+    fn abandon_current(&mut self) {
+        if let Some(file) = self.current.take() {
+            if file.messages == 0 {
+                // A retry that failed before it held anything: no trace, and the next retry
+                // takes its number, so a disk that stays full does not fill the folder.
+                let path = file.path.clone();
+                drop(file);
+                let _ = std::fs::remove_file(path);
+                self.next_file -= 1;
+            } else {
+                self.closed.push(file.summary());
+            }
+        }
+    }
+
+    /// The open file, or the error that says there is none (messages are dropped meanwhile).
+    fn open_file(&mut self) -> Result<&mut OpenFile, RecorderError> {
+        if self.current.is_none() {
+            self.dropped_messages += 1;
+        }
+        self.current.as_mut().ok_or(RecorderError::NoOpenFile)
     }
 
     /// Records one message of topic `topic` (an index into the specs) received or sent at
     /// `time_ns` (ns since the epoch).
     pub fn record(&mut self, topic: usize, time_ns: u64, cdr: &[u8]) -> Result<(), RecorderError> {
         self.sequence = self.sequence.wrapping_add(1);
-        let file = self
-            .current
-            .as_mut()
-            .expect("a recorder always has an open file");
+        let sequence = self.sequence;
+        let file = self.open_file()?;
+        let channel_id = *file
+            .channels
+            .get(topic)
+            .ok_or(RecorderError::UnknownTopic(topic))?;
         let header = mcap::records::MessageHeader {
-            channel_id: file.channels[topic],
-            sequence: self.sequence,
+            channel_id,
+            sequence,
             log_time: time_ns,
             publish_time: time_ns,
         };
-        file.writer
-            .write_to_known_channel(&header, cdr)
-            .map_err(|source| RecorderError::Mcap {
-                path: file.path.clone(),
-                source,
-            })?;
-        file.payload_bytes += cdr.len() as u64;
-        file.first_ns.get_or_insert(time_ns);
-        file.last_ns = file.last_ns.max(time_ns);
-        file.messages += 1;
+        if let Err(source) = file.writer.write_to_known_channel(&header, cdr) {
+            let path = file.path.clone();
+            self.abandon_current();
+            return Err(RecorderError::Mcap { path, source });
+        }
+        file_counts(file, cdr.len(), time_ns);
         self.per_topic_messages[topic] += 1;
         Ok(())
     }
 
-    /// Records the inputs of plan `plan_seq`, then closes the current chunk so that everything
-    /// up to this plan survives a crash; starts a new file once this one is full.
+    /// Records the inputs of plan `plan_seq` as a metadata record.
     pub fn record_plan_input(
         &mut self,
         plan_seq: u32,
         instance: &Instance,
         params: &Params,
     ) -> Result<(), RecorderError> {
-        let file = self
-            .current
-            .as_mut()
-            .expect("a recorder always has an open file");
+        let json = |value: serde_json::Result<String>| {
+            value.map_err(|e| RecorderError::Json(e.to_string()))
+        };
         let metadata = mcap::records::Metadata {
             name: PLAN_INPUT_RECORD.to_owned(),
             metadata: BTreeMap::from([
                 ("plan_seq".to_owned(), plan_seq.to_string()),
                 (
                     "instance".to_owned(),
-                    serde_json::to_string(instance).expect("serialises"),
+                    json(serde_json::to_string(instance))?,
                 ),
-                (
-                    "params".to_owned(),
-                    serde_json::to_string(params).expect("serialises"),
-                ),
+                ("params".to_owned(), json(serde_json::to_string(params))?),
                 (
                     "planner".to_owned(),
                     concat!("uav_aoi_planner ", env!("CARGO_PKG_VERSION")).to_owned(),
                 ),
             ]),
         };
-        let path = file.path.clone();
-        file.writer
-            .write_metadata(&metadata)
-            .map_err(|source| RecorderError::Mcap { path, source })?;
+        let file = self.open_file()?;
+        if let Err(source) = file.writer.write_metadata(&metadata) {
+            let path = file.path.clone();
+            self.abandon_current();
+            return Err(RecorderError::Mcap { path, source });
+        }
         Ok(())
     }
 
     /// Makes what was recorded durable: closes the chunk, flushes the file, rotates if full,
-    /// and rewrites `metadata.yaml`.
+    /// and rewrites `metadata.yaml`. After a write error this is where recording resumes, in
+    /// a new file. Rotation opens the new file before it finishes the old one, so a failure
+    /// to open keeps the old file in use (and is retried at the next checkpoint).
     pub fn checkpoint(&mut self) -> Result<(), RecorderError> {
-        let file = self
-            .current
-            .as_mut()
-            .expect("a recorder always has an open file");
-        file.writer.flush().map_err(|source| RecorderError::Mcap {
-            path: file.path.clone(),
-            source,
-        })?;
-        if file.payload_bytes >= self.max_file_bytes {
-            self.close_current()?;
-            self.open_next()?;
+        match self.current.as_mut() {
+            None => self.current = Some(self.open_next()?),
+            Some(file) => {
+                if let Err(source) = file.writer.flush() {
+                    let path = file.path.clone();
+                    self.abandon_current();
+                    return Err(RecorderError::Mcap { path, source });
+                }
+                if file.payload_bytes >= self.max_file_bytes {
+                    let next = self.open_next()?;
+                    if let Some(full) = self.current.replace(next) {
+                        self.finish_file(full)?;
+                    }
+                }
+            }
         }
         self.write_metadata_yaml()
     }
 
-    fn close_current(&mut self) -> Result<(), RecorderError> {
-        if let Some(mut file) = self.current.take() {
-            file.writer.finish().map_err(|source| RecorderError::Mcap {
-                path: file.path.clone(),
-                source,
-            })?;
-            self.closed.push(FileSummary {
-                name: file_name(&file.path),
-                first_ns: file.first_ns.unwrap_or(0),
-                last_ns: file.last_ns,
-                messages: file.messages,
-            });
-        }
+    /// Writes a file's summary and footer and lists it as closed.
+    fn finish_file(&mut self, mut file: OpenFile) -> Result<(), RecorderError> {
+        let finished = file.writer.finish();
+        self.closed.push(file.summary());
+        finished.map_err(|source| RecorderError::Mcap {
+            path: file.path.clone(),
+            source,
+        })?;
         Ok(())
     }
 
     /// Finishes the last file (summary, statistics, footer) and writes `metadata.yaml`.
     pub fn finish(mut self) -> Result<PathBuf, RecorderError> {
-        self.close_current()?;
+        if let Some(file) = self.current.take() {
+            self.finish_file(file)?;
+        }
         self.write_metadata_yaml()?;
         Ok(self.folder.clone())
     }
@@ -292,14 +362,7 @@ impl Recorder {
                 ..*f
             })
             .collect();
-        if let Some(file) = &self.current {
-            files.push(FileSummary {
-                name: file_name(&file.path),
-                first_ns: file.first_ns.unwrap_or(0),
-                last_ns: file.last_ns,
-                messages: file.messages,
-            });
-        }
+        files.extend(self.current.as_ref().map(OpenFile::summary));
         let starts = files.iter().filter(|f| f.messages > 0).map(|f| f.first_ns);
         let start_ns = starts.min().unwrap_or(0);
         let end_ns = files
@@ -346,7 +409,8 @@ impl Recorder {
             ));
         }
         let path = self.folder.join("metadata.yaml");
-        std::fs::write(&path, yaml).map_err(|source| RecorderError::Io { path, source })
+        crate::atomic_file::write(&path, yaml.as_bytes())
+            .map_err(|source| RecorderError::Io { path, source })
     }
 }
 
@@ -428,6 +492,61 @@ mod tests {
             assert!(matches!(header, mcap::records::Record::Header(h) if h.profile == "ros2"));
         }
         assert_eq!(total, 100);
+    }
+
+    fn report_topic() -> Vec<TopicSpec> {
+        vec![TopicSpec {
+            name: "/uav/cluster_reports".into(),
+            type_name: "uav_aoi_planner/msg/ClusterReport".into(),
+            schema: schemas::cluster_report(),
+            offered_qos: offered_qos_yaml(10, false),
+        }]
+    }
+
+    /// Message count of an MCAP file read up to its first unreadable record.
+    fn readable_messages(path: &Path) -> usize {
+        let bytes = std::fs::read(path).unwrap();
+        mcap::read::ChunkFlattener::new(&bytes)
+            .unwrap()
+            .map_while(Result::ok)
+            .filter(|r| matches!(r, mcap::records::Record::Message { .. }))
+            .count()
+    }
+
+    /// The next file cannot be opened (its name is taken by a folder) or its disk is full (a
+    /// link to /dev/full): the full file stays in use, and a later checkpoint rotates.
+    #[test]
+    fn rotation_that_cannot_open_the_next_file_keeps_the_old_one() {
+        type Blocker = fn(&Path) -> std::io::Result<()>;
+        let blockers: [(Blocker, &str); 2] = [
+            (|path| std::fs::create_dir(path), "run_1.mcap"),
+            (
+                |path| std::os::unix::fs::symlink("/dev/full", path),
+                "run_2.mcap",
+            ),
+        ];
+        for (block, resumed_in) in blockers {
+            let dir = tempfile::tempdir().unwrap();
+            let mut recorder = Recorder::create(dir.path(), "run", report_topic(), 1).unwrap();
+            let blocker = dir.path().join("run/run_1.mcap");
+            block(&blocker).unwrap();
+            let cdr = cdr_bytes(&report(1)).unwrap();
+            recorder.record(0, 1, &cdr).unwrap();
+            assert!(recorder.checkpoint().is_err(), "run_1.mcap cannot be used");
+            assert!(recorder.is_recording(), "the full file stays in use");
+            recorder.record(0, 2, &cdr).unwrap();
+            if blocker.is_dir() {
+                std::fs::remove_dir(&blocker).unwrap();
+            }
+            recorder.checkpoint().unwrap();
+            recorder.record(0, 3, &cdr).unwrap();
+            let folder = recorder.finish().unwrap();
+            assert_eq!(readable_messages(&folder.join("run_0.mcap")), 2);
+            assert_eq!(readable_messages(&folder.join(resumed_in)), 1);
+            let metadata = std::fs::read_to_string(folder.join("metadata.yaml")).unwrap();
+            assert!(metadata.contains("message_count: 3"), "{metadata}");
+            assert!(metadata.contains(resumed_in), "{metadata}");
+        }
     }
 
     #[test]

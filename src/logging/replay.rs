@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use super::recorder::PLAN_INPUT_RECORD;
 use crate::instance::Instance;
 use crate::params::Params;
-use crate::plan::Planner;
+use crate::plan::plan_reusing;
 use crate::progress::Progress;
 use crate::ros::messages::Plan as PlanMessage;
 
@@ -20,8 +20,6 @@ pub enum ReplayError {
     },
     #[error("{path}: not a readable MCAP file (truncated or corrupt?): {message}")]
     Corrupt { path: PathBuf, message: String },
-    #[error("{path}: {message}")]
-    Content { path: PathBuf, message: String },
 }
 
 /// What a replay found: how many plans it checked and every difference.
@@ -46,13 +44,11 @@ pub fn replay(path: &Path) -> Result<ReplayReport, ReplayError> {
         path: path.to_owned(),
         message: e.to_string(),
     };
-    let content = |message: String| ReplayError::Content {
-        path: path.to_owned(),
-        message,
-    };
     let mut plan_channels = HashMap::new();
-    let mut inputs: BTreeMap<u32, LoggedInput> = BTreeMap::new();
+    let mut inputs: BTreeMap<u32, Result<LoggedInput, String>> = BTreeMap::new();
     let mut logged_plans: BTreeMap<u32, PlanMessage> = BTreeMap::new();
+    // Records that cannot be used are reported with the differences, and the replay goes on.
+    let mut unusable = Vec::new();
     for record in mcap::read::ChunkFlattener::new(&bytes).map_err(corrupt)? {
         match record.map_err(corrupt)? {
             mcap::records::Record::Channel(channel) if channel.topic.ends_with("/plan") => {
@@ -61,46 +57,74 @@ pub fn replay(path: &Path) -> Result<ReplayReport, ReplayError> {
             mcap::records::Record::Message { header, data }
                 if plan_channels.contains_key(&header.channel_id) =>
             {
-                let body = data
-                    .get(4..)
-                    .ok_or_else(|| content("a plan message shorter than its CDR header".into()))?;
-                let (plan, _) =
-                    cdr_encoding::from_bytes::<PlanMessage, byteorder::LittleEndian>(body)
-                        .map_err(|e| {
-                            content(format!("plan message {}: not a Plan: {e}", header.sequence))
-                        })?;
-                logged_plans.insert(plan.plan_seq, plan);
+                match decode_plan(&data) {
+                    Ok(plan) => {
+                        logged_plans.insert(plan.plan_seq, plan);
+                    }
+                    Err(e) => unusable.push(format!("plan message {}: {e}", header.sequence)),
+                }
             }
             mcap::records::Record::Metadata(metadata) if metadata.name == PLAN_INPUT_RECORD => {
                 let field = |key: &str| {
                     metadata
                         .metadata
                         .get(key)
-                        .ok_or_else(|| content(format!("{PLAN_INPUT_RECORD} without `{key}`")))
+                        .ok_or_else(|| format!("{PLAN_INPUT_RECORD} without `{key}`"))
                 };
-                let plan_seq: u32 = field("plan_seq")?
-                    .parse()
-                    .map_err(|e| content(format!("plan_seq: {e}")))?;
-                let instance = Instance::from_json_str(field("instance")?)
-                    .map_err(|e| content(format!("plan {plan_seq}: instance: {e}")))?;
-                let params: Params = serde_json::from_str(field("params")?)
-                    .map_err(|e| content(format!("plan {plan_seq}: params: {e}")))?;
-                inputs.insert(plan_seq, LoggedInput { instance, params });
+                let plan_seq = match field("plan_seq").and_then(|text| {
+                    text.parse::<u32>()
+                        .map_err(|e| format!("{PLAN_INPUT_RECORD}: plan_seq {text:?}: {e}"))
+                }) {
+                    Ok(plan_seq) => plan_seq,
+                    Err(e) => {
+                        unusable.push(e);
+                        continue;
+                    }
+                };
+                let input = field("instance")
+                    .and_then(|text| {
+                        Instance::from_json_str(text).map_err(|e| format!("instance: {e}"))
+                    })
+                    .and_then(|instance| {
+                        let params = field("params")?;
+                        let params: Params =
+                            serde_json::from_str(params).map_err(|e| format!("params: {e}"))?;
+                        Ok(LoggedInput { instance, params })
+                    });
+                inputs.insert(plan_seq, input);
             }
             _ => {}
         }
     }
-    let mut report = ReplayReport::default();
+    let mut report = ReplayReport {
+        plans_checked: 0,
+        differences: unusable,
+    };
+    let mut planner = None;
     for (plan_seq, logged) in &logged_plans {
-        let Some(input) = inputs.get(plan_seq) else {
-            report.differences.push(format!(
-                "plan {plan_seq}: no logged inputs to replay it from"
-            ));
-            continue;
+        let input = match inputs.get(plan_seq) {
+            Some(Ok(input)) => input,
+            Some(Err(e)) => {
+                report
+                    .differences
+                    .push(format!("plan {plan_seq}: unusable logged inputs: {e}"));
+                continue;
+            }
+            None => {
+                report.differences.push(format!(
+                    "plan {plan_seq}: no logged inputs to replay it from"
+                ));
+                continue;
+            }
         };
-        let replanned = Planner::new(input.params.clone())
-            .and_then(|planner| planner.plan(&input.instance, &Progress::hidden()))
-            .map_err(|e| content(format!("plan {plan_seq}: {e}")))?;
+        // Planned the way the node plans: a failure is a `failed` plan to compare, not a
+        // reason to stop.
+        let replanned = plan_reusing(
+            &mut planner,
+            &input.params,
+            &input.instance,
+            &Progress::hidden(),
+        );
         let mut expected = PlanMessage::from_plan(&replanned, logged.header.clone(), *plan_seq);
         // Planning time is a measurement, not a result.
         expected.planning_time = logged.planning_time;
@@ -117,6 +141,16 @@ pub fn replay(path: &Path) -> Result<ReplayReport, ReplayError> {
             .push("the recording holds plan inputs but no plan messages".to_owned());
     }
     Ok(report)
+}
+
+/// A logged `Plan` message: the CDR encapsulation header, then the body.
+fn decode_plan(data: &[u8]) -> Result<PlanMessage, String> {
+    let body = data
+        .get(4..)
+        .ok_or("shorter than its CDR encapsulation header")?;
+    cdr_encoding::from_bytes::<PlanMessage, byteorder::LittleEndian>(body)
+        .map(|(plan, _)| plan)
+        .map_err(|e| format!("not a Plan: {e}"))
 }
 
 /// A readable account of how a logged plan differs from its replay.
@@ -142,6 +176,12 @@ fn describe_difference(plan_seq: u32, logged: &PlanMessage, replayed: &PlanMessa
         lines.push(format!(
             "  strategy: logged {:?}, replayed {:?}",
             logged.strategy, replayed.strategy
+        ));
+    }
+    if logged.reason != replayed.reason {
+        lines.push(format!(
+            "  reason: logged {:?}, replayed {:?}",
+            logged.reason, replayed.reason
         ));
     }
     let (a, b) = (&logged.waypoints, &replayed.waypoints);

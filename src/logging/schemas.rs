@@ -2,6 +2,8 @@
 //! definition followed by the definitions of every type it uses, the way rosbag2 writes them.
 //! The Rust types in `ros::messages` are checked against these texts (and `msg/*.msg`) by tests.
 
+use crate::params::RosDistro;
+
 /// The separator rosbag2 puts before each dependency's definition.
 const SEPARATOR: &str =
     "================================================================================\n";
@@ -55,6 +57,27 @@ pub const MARKER: (&str, &str) = (
      bool mesh_use_embedded_materials\n",
 );
 pub const MARKER_ARRAY: (&str, &str) = ("visualization_msgs/MarkerArray", "Marker[] markers\n");
+/// As of ROS 2 Humble: no texture, UV coordinates or mesh file.
+pub const HUMBLE_MARKER: (&str, &str) = (
+    "visualization_msgs/Marker",
+    "std_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\n\
+     geometry_msgs/Pose pose\ngeometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\n\
+     builtin_interfaces/Duration lifetime\nbool frame_locked\ngeometry_msgs/Point[] points\n\
+     std_msgs/ColorRGBA[] colors\nstring text\nstring mesh_resource\n\
+     bool mesh_use_embedded_materials\n",
+);
+/// The Humble array: the same definition text, of the Humble marker.
+pub const HUMBLE_MARKER_ARRAY: (&str, &str) = MARKER_ARRAY;
+pub const KEY_VALUE: (&str, &str) = ("diagnostic_msgs/KeyValue", "string key\nstring value\n");
+/// `level` is a `byte` in the definition, which CDR carries as one unsigned octet.
+pub const DIAGNOSTIC_STATUS: (&str, &str) = (
+    "diagnostic_msgs/DiagnosticStatus",
+    "uint8 level\nstring name\nstring message\nstring hardware_id\nKeyValue[] values\n",
+);
+pub const DIAGNOSTIC_ARRAY: (&str, &str) = (
+    "diagnostic_msgs/DiagnosticArray",
+    "std_msgs/Header header\nDiagnosticStatus[] status\n",
+);
 pub const CLUSTER_REPORT: (&str, &str) = (
     "uav_aoi_planner/ClusterReport",
     include_str!("../../msg/ClusterReport.msg"),
@@ -87,22 +110,22 @@ pub fn path() -> String {
     with_dependencies(PATH, &[HEADER, TIME, POSE_STAMPED, POSE, POINT, QUATERNION])
 }
 
-pub fn marker_array() -> String {
-    with_dependencies(
-        MARKER_ARRAY,
-        &[
-            MARKER,
-            HEADER,
-            TIME,
-            POSE,
-            POINT,
-            QUATERNION,
-            VECTOR3,
-            COLOR_RGBA,
-            DURATION,
-            COMPRESSED_IMAGE,
-            UV_COORDINATE,
-            MESH_FILE,
-        ],
-    )
+/// The `plan_markers` schema in the layout of `distro`.
+pub fn marker_array(distro: RosDistro) -> String {
+    let common = [
+        HEADER, TIME, POSE, POINT, QUATERNION, VECTOR3, COLOR_RGBA, DURATION,
+    ];
+    match distro {
+        RosDistro::Jazzy => {
+            let mut dependencies = vec![MARKER];
+            dependencies.extend(common);
+            dependencies.extend([COMPRESSED_IMAGE, UV_COORDINATE, MESH_FILE]);
+            with_dependencies(MARKER_ARRAY, &dependencies)
+        }
+        RosDistro::Humble => {
+            let mut dependencies = vec![HUMBLE_MARKER];
+            dependencies.extend(common);
+            with_dependencies(HUMBLE_MARKER_ARRAY, &dependencies)
+        }
+    }
 }

@@ -19,6 +19,10 @@ pub struct Channel {
 }
 
 /// Bisection for R* stops when the bracket is narrower than this.
+/// A hover disk this wide covers every map the bounds allow (`limits::MAX_MAP_EXTENT_M`), so
+/// the radius search stops there, whatever power and threshold say.
+pub const MAX_HOVER_RADIUS_M: f64 = 4.0 * crate::limits::MAX_MAP_EXTENT_M;
+
 const RADIUS_TOLERANCE_M: f64 = 1e-9;
 
 impl Channel {
@@ -69,11 +73,18 @@ impl Channel {
         let mut inside = 0.0;
         let mut outside = self.height_m.max(1.0);
         while meets(outside) {
+            if outside >= MAX_HOVER_RADIUS_M {
+                return Some(MAX_HOVER_RADIUS_M);
+            }
             inside = outside;
             outside *= 2.0;
         }
+        // Bisection; it also stops when the bracket is two adjacent floats (large radii).
         while outside - inside > RADIUS_TOLERANCE_M {
             let middle = 0.5 * (inside + outside);
+            if middle <= inside || middle >= outside {
+                break;
+            }
             if meets(middle) {
                 inside = middle;
             } else {
@@ -93,6 +104,21 @@ mod tests {
             snr_threshold_db,
             ..Params::default()
         })
+    }
+
+    #[test]
+    fn the_radius_search_ends_for_any_power() {
+        for power_w in [1e6, 1e20, 1e300] {
+            let channel = Channel::new(&Params {
+                ch_tx_power_w: power_w,
+                ..Params::default()
+            });
+            let radius = channel.hover_radius_m().unwrap();
+            assert!(
+                radius.is_finite() && radius <= MAX_HOVER_RADIUS_M,
+                "{power_w}: {radius}"
+            );
+        }
     }
 
     #[test]

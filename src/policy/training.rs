@@ -251,7 +251,9 @@ fn train_with<C: NetworkConfig, B: Baseline<C>>(
         validation: validation_problems(config, run.params)?,
     };
     let (mut model, mut baseline, mut optimizer, mut state) = if run.resume {
-        let restored = load_checkpoint::<C, B>(&setup, &checkpoint)?;
+        // A save interrupted between its two renames leaves the previous checkpoint.
+        let saved = crate::atomic_file::existing_folder(&checkpoint).unwrap_or(checkpoint.clone());
+        let restored = load_checkpoint::<C, B>(&setup, &saved)?;
         save_training_config(config, folder)?;
         restored
     } else {
@@ -730,7 +732,7 @@ fn folder_error(path: &Path, reason: impl std::fmt::Display) -> TrainingError {
 }
 
 fn prepare_fresh_folder(config: &TrainingConfig, folder: &Path) -> Result<(), TrainingError> {
-    if folder.join("checkpoint").exists() {
+    if crate::atomic_file::existing_folder(&folder.join("checkpoint")).is_some() {
         return Err(folder_error(
             folder,
             "holds a checkpoint already: pass --resume to continue it, or choose a new folder",
@@ -764,17 +766,17 @@ fn save_checkpoint<C: NetworkConfig, B: Baseline<C>>(
     optimizer: &ModuleOptimizer,
     state: &TrainingState,
 ) -> Result<(), TrainingError> {
-    // Written beside and renamed into place, so a run killed mid-save keeps the last checkpoint.
+    // Written beside and swapped into place, so a run killed mid-save keeps the last checkpoint.
     let staging = checkpoint.with_extension("partial");
     let _ = std::fs::remove_dir_all(&staging);
     save_network(setup.network, model.clone(), &staging)?;
     baseline.save(setup, &staging)?;
     save_optimizer(optimizer, &staging.join(OPTIMIZER_FILE))?;
     let state_path = staging.join("state.json");
-    let json = serde_json::to_string_pretty(state).expect("the state always serialises");
+    let json = serde_json::to_string_pretty(state).map_err(|e| folder_error(&state_path, e))?;
     std::fs::write(&state_path, json).map_err(|e| folder_error(&state_path, e))?;
-    let _ = std::fs::remove_dir_all(checkpoint);
-    std::fs::rename(&staging, checkpoint).map_err(|e| folder_error(checkpoint, e))
+    crate::atomic_file::replace_folder(&staging, checkpoint)
+        .map_err(|e| folder_error(checkpoint, e))
 }
 
 /// The policy's Adam state in a checkpoint.

@@ -3,12 +3,23 @@
 use std::collections::BTreeMap;
 
 use super::messages::ClusterReport;
-use crate::instance::{Cluster, Instance, PlanarPoint, MAX_NODE_COUNT};
+use crate::instance::{Cluster, Instance, PlanarPoint};
+use crate::limits::MAX_NODE_COUNT;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ReportError {
     #[error("cluster {id}: position ({x}, {y}) is not finite")]
     NonFinitePosition { id: u32, x: f64, y: f64 },
+    #[error(
+        "cluster {id}: position ({x}, {y}) lies outside the map (|x|, |y| <= map_extent_m = \
+         {extent_m} m)"
+    )]
+    OutsideMap {
+        id: u32,
+        x: f64,
+        y: f64,
+        extent_m: f64,
+    },
     #[error("cluster {id}: node_count {count} must lie in 1..={MAX_NODE_COUNT}")]
     NodeCount { id: u32, count: u32 },
     #[error("cluster {id}: header.frame_id {got:?} is not the planning frame {expected:?}")]
@@ -30,16 +41,18 @@ pub struct ClusterSet {
     clusters: BTreeMap<u32, Cluster>,
     frame_id: String,
     max_clusters: usize,
+    map_extent_m: f64,
 }
 
 impl ClusterSet {
     /// An empty set of at most `max_clusters` whose reports must be in `frame_id` (an empty
-    /// frame_id is taken as it).
-    pub fn new(frame_id: &str, max_clusters: usize) -> Self {
+    /// frame_id is taken as it) at |x|, |y| <= `map_extent_m`.
+    pub fn new(frame_id: &str, max_clusters: usize, map_extent_m: f64) -> Self {
         Self {
             clusters: BTreeMap::new(),
             frame_id: frame_id.to_owned(),
             max_clusters,
+            map_extent_m,
         }
     }
 
@@ -60,6 +73,14 @@ impl ClusterSet {
                 let (x, y) = (report.position.x, report.position.y);
                 if !x.is_finite() || !y.is_finite() {
                     return Err(ReportError::NonFinitePosition { id, x, y });
+                }
+                if x.abs() > self.map_extent_m || y.abs() > self.map_extent_m {
+                    return Err(ReportError::OutsideMap {
+                        id,
+                        x,
+                        y,
+                        extent_m: self.map_extent_m,
+                    });
                 }
                 let count = report.node_count;
                 if count == 0 || count > MAX_NODE_COUNT {
@@ -130,7 +151,7 @@ mod tests {
 
     #[test]
     fn upsert_replace_and_remove() {
-        let mut set = ClusterSet::new("map", 10);
+        let mut set = ClusterSet::new("map", 10, 1e6);
         assert_eq!(set.apply(&report(4, 10.0, 5, UPSERT)), Ok(true));
         assert_eq!(set.apply(&report(2, 20.0, 5, UPSERT)), Ok(true));
         assert_eq!(
@@ -159,7 +180,7 @@ mod tests {
 
     #[test]
     fn bad_reports_change_nothing() {
-        let mut set = ClusterSet::new("map", 10);
+        let mut set = ClusterSet::new("map", 10, 1e6);
         set.apply(&report(1, 10.0, 5, UPSERT)).unwrap();
         let before = set.clone();
         let mut wrong_frame = report(1, 99.0, 5, UPSERT);
@@ -167,6 +188,8 @@ mod tests {
         let bad = [
             report(1, f64::NAN, 5, UPSERT),
             report(1, f64::INFINITY, 5, UPSERT),
+            report(1, 1e200, 5, UPSERT),
+            report(1, -1.000_001e6, 5, UPSERT),
             report(1, 10.0, 0, UPSERT),
             report(1, 10.0, MAX_NODE_COUNT + 1, UPSERT),
             report(1, 10.0, 5, 7),
@@ -181,7 +204,7 @@ mod tests {
 
     #[test]
     fn a_full_set_takes_updates_but_no_new_clusters() {
-        let mut set = ClusterSet::new("map", 2);
+        let mut set = ClusterSet::new("map", 2, 1e6);
         set.apply(&report(1, 10.0, 5, UPSERT)).unwrap();
         set.apply(&report(2, 10.0, 5, UPSERT)).unwrap();
         assert!(matches!(
@@ -194,7 +217,7 @@ mod tests {
 
     #[test]
     fn empty_frame_means_the_planning_frame() {
-        let mut set = ClusterSet::new("map", 10);
+        let mut set = ClusterSet::new("map", 10, 1e6);
         let mut r = report(1, 10.0, 5, UPSERT);
         r.header.frame_id.clear();
         assert_eq!(set.apply(&r), Ok(true));

@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::params::RosDistro;
 use crate::plan::{Plan as PlanJson, PlanStatus};
 
 /// `builtin_interfaces/Time`.
@@ -103,12 +104,14 @@ pub struct Plan {
     pub mission_time: f64,
     pub energy: f64,
     pub planning_time: Duration,
+    pub reason: String,
 }
 
 impl Plan {
     pub const STATUS_OK: u8 = 0;
     pub const STATUS_NO_CLUSTERS: u8 = 1;
     pub const STATUS_INFEASIBLE: u8 = 2;
+    pub const STATUS_FAILED: u8 = 3;
 
     /// The message for a plan of the planning core.
     pub fn from_plan(plan: &PlanJson, header: Header, plan_seq: u32) -> Self {
@@ -119,6 +122,7 @@ impl Plan {
                 PlanStatus::Ok => Self::STATUS_OK,
                 PlanStatus::NoClusters => Self::STATUS_NO_CLUSTERS,
                 PlanStatus::Infeasible => Self::STATUS_INFEASIBLE,
+                PlanStatus::Failed => Self::STATUS_FAILED,
             },
             strategy: plan.strategy.clone(),
             start: Point {
@@ -146,6 +150,7 @@ impl Plan {
             mission_time: plan.mission_time,
             energy: plan.energy,
             planning_time: Duration::from_secs_f64(plan.planning_time),
+            reason: plan.reason.clone().unwrap_or_default(),
         }
     }
 }
@@ -269,6 +274,108 @@ pub struct MarkerArray {
     pub markers: Vec<Marker>,
 }
 
+/// `visualization_msgs/Marker` as of ROS 2 Humble: without the texture, UV and mesh-file
+/// fields that Iron added.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct HumbleMarker {
+    pub header: Header,
+    pub ns: String,
+    pub id: i32,
+    pub r#type: i32,
+    pub action: i32,
+    pub pose: Pose,
+    pub scale: Vector3,
+    pub color: ColorRgba,
+    pub lifetime: Duration,
+    pub frame_locked: bool,
+    pub points: Vec<Point>,
+    pub colors: Vec<ColorRgba>,
+    pub text: String,
+    pub mesh_resource: String,
+    pub mesh_use_embedded_materials: bool,
+}
+
+impl From<Marker> for HumbleMarker {
+    fn from(marker: Marker) -> Self {
+        Self {
+            header: marker.header,
+            ns: marker.ns,
+            id: marker.id,
+            r#type: marker.r#type,
+            action: marker.action,
+            pose: marker.pose,
+            scale: marker.scale,
+            color: marker.color,
+            lifetime: marker.lifetime,
+            frame_locked: marker.frame_locked,
+            points: marker.points,
+            colors: marker.colors,
+            text: marker.text,
+            mesh_resource: marker.mesh_resource,
+            mesh_use_embedded_materials: marker.mesh_use_embedded_materials,
+        }
+    }
+}
+
+/// `visualization_msgs/MarkerArray` as of ROS 2 Humble.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct HumbleMarkerArray {
+    pub markers: Vec<HumbleMarker>,
+}
+
+/// `plan_markers` in the layout of the configured `ros_distro`; serialises as the array itself.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum DistroMarkerArray {
+    Jazzy(MarkerArray),
+    Humble(HumbleMarkerArray),
+}
+
+impl DistroMarkerArray {
+    pub fn new(markers: MarkerArray, distro: RosDistro) -> Self {
+        match distro {
+            RosDistro::Jazzy => Self::Jazzy(markers),
+            RosDistro::Humble => Self::Humble(HumbleMarkerArray {
+                markers: markers
+                    .markers
+                    .into_iter()
+                    .map(HumbleMarker::from)
+                    .collect(),
+            }),
+        }
+    }
+}
+
+/// `diagnostic_msgs/KeyValue`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct KeyValue {
+    pub key: String,
+    pub value: String,
+}
+
+/// `diagnostic_msgs/DiagnosticStatus`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct DiagnosticStatus {
+    pub level: u8,
+    pub name: String,
+    pub message: String,
+    pub hardware_id: String,
+    pub values: Vec<KeyValue>,
+}
+
+impl DiagnosticStatus {
+    pub const OK: u8 = 0;
+    pub const WARN: u8 = 1;
+    pub const ERROR: u8 = 2;
+}
+
+/// `diagnostic_msgs/DiagnosticArray`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct DiagnosticArray {
+    pub header: Header,
+    pub status: Vec<DiagnosticStatus>,
+}
+
 /// `std_srvs/Trigger` request: empty, so CDR carries ROS's one-byte placeholder.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct TriggerRequest {
@@ -288,6 +395,8 @@ impl ros2_client::Message for TriggerRequest {}
 impl ros2_client::Message for TriggerResponse {}
 impl ros2_client::Message for Path {}
 impl ros2_client::Message for MarkerArray {}
+impl ros2_client::Message for DiagnosticArray {}
+impl ros2_client::Message for HumbleMarkerArray {}
 
 #[cfg(test)]
 mod tests {
@@ -336,37 +445,44 @@ mod tests {
             Format::F64 => "float64".into(),
             Format::Str => "string".into(),
             Format::Seq(inner) => format!("{}[]", msg_type(inner)),
-            Format::TypeName(name) => ros_name(name).to_owned(),
+            Format::TypeName(name) => definition_of(name).0.to_owned(),
             other => panic!("no .msg type for {other:?}"),
         }
     }
 
-    /// The ROS type of each Rust message type.
-    fn ros_name(rust_name: &str) -> &'static str {
-        let definitions = [
-            ("Time", schemas::TIME),
-            ("Duration", schemas::DURATION),
-            ("Header", schemas::HEADER),
-            ("Point", schemas::POINT),
-            ("Quaternion", schemas::QUATERNION),
-            ("Pose", schemas::POSE),
-            ("PoseStamped", schemas::POSE_STAMPED),
-            ("Path", schemas::PATH),
-            ("Vector3", schemas::VECTOR3),
-            ("ColorRgba", schemas::COLOR_RGBA),
-            ("CompressedImage", schemas::COMPRESSED_IMAGE),
-            ("UvCoordinate", schemas::UV_COORDINATE),
-            ("MeshFile", schemas::MESH_FILE),
-            ("Marker", schemas::MARKER),
-            ("MarkerArray", schemas::MARKER_ARRAY),
-            ("ClusterReport", schemas::CLUSTER_REPORT),
-            ("Waypoint", schemas::WAYPOINT),
-            ("Plan", schemas::PLAN),
-        ];
-        definitions
+    /// Each Rust message type and the ROS definition it must match.
+    const DEFINITIONS: [(&str, (&str, &str)); 23] = [
+        ("Time", schemas::TIME),
+        ("Duration", schemas::DURATION),
+        ("Header", schemas::HEADER),
+        ("Point", schemas::POINT),
+        ("Quaternion", schemas::QUATERNION),
+        ("Pose", schemas::POSE),
+        ("PoseStamped", schemas::POSE_STAMPED),
+        ("Path", schemas::PATH),
+        ("Vector3", schemas::VECTOR3),
+        ("ColorRgba", schemas::COLOR_RGBA),
+        ("CompressedImage", schemas::COMPRESSED_IMAGE),
+        ("UvCoordinate", schemas::UV_COORDINATE),
+        ("MeshFile", schemas::MESH_FILE),
+        ("Marker", schemas::MARKER),
+        ("MarkerArray", schemas::MARKER_ARRAY),
+        ("HumbleMarker", schemas::HUMBLE_MARKER),
+        ("HumbleMarkerArray", schemas::HUMBLE_MARKER_ARRAY),
+        ("ClusterReport", schemas::CLUSTER_REPORT),
+        ("Waypoint", schemas::WAYPOINT),
+        ("Plan", schemas::PLAN),
+        ("KeyValue", schemas::KEY_VALUE),
+        ("DiagnosticStatus", schemas::DIAGNOSTIC_STATUS),
+        ("DiagnosticArray", schemas::DIAGNOSTIC_ARRAY),
+    ];
+
+    /// The ROS type and definition of a Rust message type.
+    fn definition_of(rust_name: &str) -> (&'static str, &'static str) {
+        DEFINITIONS
             .iter()
             .find(|(rust, _)| *rust == rust_name)
-            .map(|(_, (ros, _))| *ros)
+            .map(|(_, definition)| *definition)
             .unwrap_or_else(|| panic!("no ROS type for {rust_name}"))
     }
 
@@ -377,6 +493,8 @@ mod tests {
         tracer.trace_type::<Plan>(&samples).unwrap();
         tracer.trace_type::<Path>(&samples).unwrap();
         tracer.trace_type::<MarkerArray>(&samples).unwrap();
+        tracer.trace_type::<HumbleMarkerArray>(&samples).unwrap();
+        tracer.trace_type::<DiagnosticArray>(&samples).unwrap();
         tracer.registry().unwrap()
     }
 
@@ -417,30 +535,7 @@ mod tests {
     fn rust_types_match_their_definitions() {
         let registry = traced();
         for rust_name in registry.keys() {
-            let ros = ros_name(rust_name);
-            let (_, definition) = [
-                schemas::TIME,
-                schemas::DURATION,
-                schemas::HEADER,
-                schemas::POINT,
-                schemas::QUATERNION,
-                schemas::POSE,
-                schemas::POSE_STAMPED,
-                schemas::PATH,
-                schemas::VECTOR3,
-                schemas::COLOR_RGBA,
-                schemas::COMPRESSED_IMAGE,
-                schemas::UV_COORDINATE,
-                schemas::MESH_FILE,
-                schemas::MARKER,
-                schemas::MARKER_ARRAY,
-                schemas::CLUSTER_REPORT,
-                schemas::WAYPOINT,
-                schemas::PLAN,
-            ]
-            .into_iter()
-            .find(|(name, _)| *name == ros)
-            .unwrap();
+            let (ros, definition) = definition_of(rust_name);
             let package = ros.split('/').next().unwrap();
             assert_eq!(
                 fields_of(&registry, rust_name),
@@ -460,6 +555,7 @@ mod tests {
             ("STATUS_OK", Plan::STATUS_OK),
             ("STATUS_NO_CLUSTERS", Plan::STATUS_NO_CLUSTERS),
             ("STATUS_INFEASIBLE", Plan::STATUS_INFEASIBLE),
+            ("STATUS_FAILED", Plan::STATUS_FAILED),
         ]
         .into_iter()
         .collect();

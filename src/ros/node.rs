@@ -21,8 +21,8 @@ use rustdds::DomainParticipantBuilder;
 use super::args::RosArgs;
 use super::cluster_set::ClusterSet;
 use super::messages::{
-    ClusterReport, Header, MarkerArray, Path as PathMessage, Plan as PlanMessage, Time,
-    TriggerRequest, TriggerResponse,
+    ClusterReport, DiagnosticArray, DiagnosticStatus, DistroMarkerArray, Header, KeyValue,
+    Path as PathMessage, Plan as PlanMessage, Time, TriggerRequest, TriggerResponse,
 };
 use super::topics::{self, TopicDef};
 use super::visualization;
@@ -31,7 +31,7 @@ use crate::logging::recorder::{cdr_bytes, offered_qos_yaml, Recorder, RecorderEr
 use crate::logging::schemas;
 use crate::model::channel::Channel;
 use crate::params::{Params, NODE_NAME};
-use crate::plan::Planner;
+use crate::plan::{plan_reusing, Plan, PlanStatus};
 use crate::progress::Progress;
 
 /// The namespace the node runs in unless `-r __ns:=` says otherwise.
@@ -39,6 +39,9 @@ pub const DEFAULT_NAMESPACE: &str = "/uav";
 
 /// How often the node's loop looks for reports, requests and finished plans.
 const POLL_PERIOD: StdDuration = StdDuration::from_millis(2);
+
+/// How often the node publishes its health on `/diagnostics` (`diagnostic_updater`'s 1 Hz).
+const DIAGNOSTICS_PERIOD: StdDuration = StdDuration::from_secs(1);
 
 #[derive(Debug, thiserror::Error)]
 pub enum NodeError {
@@ -58,6 +61,8 @@ pub enum NodeError {
     Dds(String),
     #[error("MCAP log: {0}")]
     Recorder(#[from] RecorderError),
+    #[error("the planner thread stopped: {0}")]
+    PlannerStopped(String),
 }
 
 pub(crate) fn dds_error(e: impl std::fmt::Debug) -> NodeError {
@@ -106,6 +111,7 @@ impl NodeSetup {
 }
 
 /// A planning job: the instance and the parameters it is to be planned with.
+#[derive(Debug)]
 struct Job {
     instance: Instance,
     params: Params,
@@ -218,18 +224,19 @@ const MARKERS_TOPIC: usize = 3;
 struct Publishers {
     plan: ros2_client::Publisher<PlanMessage>,
     path: ros2_client::Publisher<PathMessage>,
-    markers: ros2_client::Publisher<MarkerArray>,
+    markers: ros2_client::Publisher<DistroMarkerArray>,
+    diagnostics: ros2_client::Publisher<DiagnosticArray>,
 }
 
 /// The three messages that announce one plan.
 struct Outputs {
     plan: PlanMessage,
     path: PathMessage,
-    markers: MarkerArray,
+    markers: DistroMarkerArray,
 }
 
 impl Outputs {
-    fn of(job: &Job, plan: &crate::plan::Plan, plan_seq: u32) -> Self {
+    fn of(job: &Job, plan: &Plan, plan_seq: u32) -> Self {
         let header = Header {
             stamp: Time::now(),
             frame_id: job.params.frame_id.clone(),
@@ -238,7 +245,10 @@ impl Outputs {
         Self {
             plan: PlanMessage::from_plan(plan, header.clone(), plan_seq),
             path: visualization::path(plan, &header),
-            markers: visualization::markers(plan, &job.instance, hover_radius_m, &header),
+            markers: DistroMarkerArray::new(
+                visualization::markers(plan, &job.instance, hover_radius_m, &header),
+                job.params.ros_distro,
+            ),
         }
     }
 
@@ -287,7 +297,10 @@ fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Recorder, NodeErr
         spec(topics::CLUSTER_REPORTS, schemas::cluster_report()),
         spec(topics::PLAN, schemas::plan()),
         spec(topics::PLAN_PATH, schemas::path()),
-        spec(topics::PLAN_MARKERS, schemas::marker_array()),
+        spec(
+            topics::PLAN_MARKERS,
+            schemas::marker_array(setup.params.ros_distro),
+        ),
     ];
     let stem = format!(
         "{}_{}_{}",
@@ -347,7 +360,11 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
     let plan_topic = topics::PLAN.create(&node, "")?;
     let path_topic = topics::PLAN_PATH.create(&node, "")?;
     let markers_topic = topics::PLAN_MARKERS.create(&node, "")?;
+    let diagnostics_topic = topics::DIAGNOSTICS.create(&node, "/")?;
     let publishers = Publishers {
+        diagnostics: node
+            .create_publisher(&diagnostics_topic, None)
+            .map_err(dds_error)?,
         plan: node
             .create_publisher(&plan_topic, None)
             .map_err(dds_error)?,
@@ -371,7 +388,7 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
     let spinner_thread = std::thread::Builder::new()
         .name("dds-spinner".into())
         .spawn(move || smol::block_on(spinner.spin()))
-        .expect("a thread starts");
+        .map_err(|e| NodeError::PlannerStopped(format!("cannot start the DDS spinner: {e}")))?;
 
     let mailbox = Arc::new(Mailbox::default());
     let (plans_tx, plans_rx) = std::sync::mpsc::channel();
@@ -381,23 +398,21 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
         .spawn(move || {
             // Kept while the parameters stay the same, so a learned strategy loads its model
             // once rather than for every plan.
-            let mut planner: Option<Planner> = None;
+            let mut planner = None;
             while let Some(job) = planner_mailbox.take() {
-                let result = match planner.take().filter(|p| p.params() == &job.params) {
-                    Some(kept) => Ok(kept),
-                    None => Planner::new(job.params.clone()),
-                }
-                .and_then(|ready| {
-                    let plan = ready.plan(&job.instance, &Progress::hidden());
-                    planner = Some(ready);
-                    plan
-                });
-                if plans_tx.send((job, result)).is_err() {
+                // Every failure, a solver's panic included, comes back as a `failed` plan.
+                let plan = plan_reusing(
+                    &mut planner,
+                    &job.params,
+                    &job.instance,
+                    &Progress::hidden(),
+                );
+                if plans_tx.send((job, plan)).is_err() {
                     break;
                 }
             }
         })
-        .expect("a thread starts");
+        .map_err(|e| NodeError::PlannerStopped(format!("cannot start it: {e}")))?;
 
     rosout!(
         node,
@@ -405,30 +420,42 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
         "uav_aoi_planner ready in {private_namespace}"
     );
     let namespace = setup.namespace.trim_end_matches('/');
-    let mut recorder = if setup.params.log_enabled {
-        Some(open_recorder(&setup, namespace)?)
-    } else {
-        None
+    let mut recording = match setup.params.log_enabled {
+        true => Some(Recording::new(open_recorder(&setup, namespace)?)),
+        false => None,
     };
-    let mut clusters = ClusterSet::new(&setup.params.frame_id, setup.params.max_clusters as usize);
+    let mut clusters = ClusterSet::new(
+        &setup.params.frame_id,
+        setup.params.max_clusters as usize,
+        setup.params.map_extent_m,
+    );
+    let mut health = Health::new(format!("{namespace}/{}", setup.node_name));
     // Plan once at start-up, so that late joiners learn the (empty) state at once.
     let mut replan_due = Some(Instant::now());
     let mut plan_seq: u32 = 0;
-    while !shutdown.load(Ordering::SeqCst) {
+    let mut next_diagnostics = Instant::now();
+    let outcome = loop {
+        if shutdown.load(Ordering::SeqCst) {
+            break Ok(());
+        }
         let current = params.lock().expect("params lock").clone();
         let debounce = StdDuration::from_millis(current.replan_debounce_ms);
         let mut changed = params_changed.swap(false, Ordering::SeqCst);
         while let Ok(Some((report, _info))) = reports.take() {
-            if let Some(recorder) = recorder.as_mut() {
+            if let Some(recording) = recording.as_mut() {
                 let recorded = cdr_bytes(&report)
-                    .and_then(|cdr| recorder.record(REPORTS_TOPIC, now_ns(), &cdr));
-                if let Err(e) = recorded {
-                    rosout!(node, LogLevel::Error, "cannot record a report: {e}");
-                }
+                    .and_then(|cdr| recording.recorder.record(REPORTS_TOPIC, now_ns(), &cdr));
+                recording.note(&node, "a report", recorded);
             }
             match clusters.apply(&report) {
-                Ok(applied) => changed |= applied,
-                Err(e) => rosout!(node, LogLevel::Warn, "dropped cluster report: {e}"),
+                Ok(applied) => {
+                    health.reports_accepted += 1;
+                    changed |= applied;
+                }
+                Err(e) => {
+                    health.reports_dropped += 1;
+                    rosout!(node, LogLevel::Warn, "dropped cluster report: {e}");
+                }
             }
         }
         let mut replan_now = false;
@@ -463,32 +490,227 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
                 params: current.clone(),
             });
         }
-        while let Ok((job, result)) = plans_rx.try_recv() {
-            match result {
-                Ok(plan) => {
-                    plan_seq = plan_seq.wrapping_add(1);
-                    let outputs = Outputs::of(&job, &plan, plan_seq);
-                    if let Some(recorder) = recorder.as_mut() {
-                        if let Err(e) = outputs.record(recorder, &job) {
-                            rosout!(node, LogLevel::Error, "cannot record plan {plan_seq}: {e}");
-                        }
-                    }
-                    if let Err(e) = outputs.publish(&publishers) {
-                        rosout!(node, LogLevel::Error, "cannot publish plan {plan_seq}: {e}");
-                    }
-                }
-                Err(e) => rosout!(node, LogLevel::Error, "planning failed: {e}"),
+        let finished = match finished_plans(&plans_rx) {
+            Ok(finished) => finished,
+            Err(e) => {
+                rosout!(node, LogLevel::Fatal, "{e}");
+                break Err(e);
+            }
+        };
+        for (job, plan) in finished {
+            plan_seq = plan_seq.wrapping_add(1);
+            if plan.status == PlanStatus::Failed {
+                let reason = plan.reason.as_deref().unwrap_or_default();
+                rosout!(node, LogLevel::Error, "plan {plan_seq} failed: {reason}");
+            }
+            health.plan_published(&plan);
+            let outputs = Outputs::of(&job, &plan, plan_seq);
+            if let Some(recording) = recording.as_mut() {
+                let recorded = outputs.record(&mut recording.recorder, &job);
+                recording.note(&node, "a plan", recorded);
+            }
+            if let Err(e) = outputs.publish(&publishers) {
+                rosout!(node, LogLevel::Error, "cannot publish plan {plan_seq}: {e}");
+            }
+        }
+        if Instant::now() >= next_diagnostics {
+            next_diagnostics = Instant::now() + DIAGNOSTICS_PERIOD;
+            let status = health.status(clusters.len(), recording.as_ref());
+            let array = DiagnosticArray {
+                header: Header {
+                    stamp: Time::now(),
+                    frame_id: String::new(),
+                },
+                status: vec![status],
+            };
+            if let Err(e) = publishers.diagnostics.publish(array) {
+                rosout!(node, LogLevel::Warn, "cannot publish diagnostics: {e:?}");
             }
         }
         std::thread::sleep(POLL_PERIOD);
-    }
+    };
     rosout!(node, LogLevel::Info, "uav_aoi_planner shutting down");
-    if let Some(recorder) = recorder {
-        recorder.finish()?;
-    }
+    let finished = recording.map(|r| r.recorder.finish());
     mailbox.close();
     let _ = planner_thread.join();
     node.stop_spinner();
     let _ = spinner_thread.join();
+    outcome?;
+    if let Some(finished) = finished {
+        finished?;
+    }
     Ok(())
+}
+
+/// Every plan the planner thread has finished; an error once that thread is gone (after the
+/// plans it sent before it went), so that the node exits and a launcher can restart it.
+fn finished_plans(
+    plans: &std::sync::mpsc::Receiver<(Job, Plan)>,
+) -> Result<Vec<(Job, Plan)>, NodeError> {
+    let mut finished = Vec::new();
+    loop {
+        match plans.try_recv() {
+            Ok(done) => finished.push(done),
+            Err(std::sync::mpsc::TryRecvError::Empty) => return Ok(finished),
+            Err(std::sync::mpsc::TryRecvError::Disconnected) if finished.is_empty() => {
+                return Err(NodeError::PlannerStopped(
+                    "it ended unexpectedly; exiting so that a launcher can restart the node"
+                        .to_owned(),
+                ))
+            }
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => return Ok(finished),
+        }
+    }
+}
+
+/// The recorder and whether it is failing, so that a fault is logged once when it starts and
+/// once when recording works again, not for every message.
+struct Recording {
+    recorder: Recorder,
+    failing: bool,
+}
+
+impl Recording {
+    fn new(recorder: Recorder) -> Self {
+        Self {
+            recorder,
+            failing: false,
+        }
+    }
+
+    fn note(&mut self, node: &Node, what: &str, result: Result<(), RecorderError>) {
+        match (result, self.failing) {
+            (Err(e), false) => {
+                self.failing = true;
+                rosout!(
+                    *node,
+                    LogLevel::Error,
+                    "cannot record {what}: {e}; planning goes on, recording retries after the next plan"
+                );
+            }
+            (Ok(()), true) if self.recorder.is_recording() => {
+                self.failing = false;
+                rosout!(
+                    *node,
+                    LogLevel::Info,
+                    "recording again ({} messages were dropped)",
+                    self.recorder.dropped_messages()
+                );
+            }
+            _ => {}
+        }
+    }
+}
+
+/// What `/diagnostics` reports about the node.
+struct Health {
+    name: String,
+    hardware_id: String,
+    reports_accepted: u64,
+    reports_dropped: u64,
+    plans_published: u64,
+    plans_failed: u64,
+    last_plan: Option<(Instant, PlanStatus, String)>,
+}
+
+impl Health {
+    fn new(qualified_name: String) -> Self {
+        Self {
+            name: format!("uav_aoi_planner: {qualified_name}"),
+            hardware_id: qualified_name,
+            reports_accepted: 0,
+            reports_dropped: 0,
+            plans_published: 0,
+            plans_failed: 0,
+            last_plan: None,
+        }
+    }
+
+    fn plan_published(&mut self, plan: &Plan) {
+        self.plans_published += 1;
+        if plan.status == PlanStatus::Failed {
+            self.plans_failed += 1;
+        }
+        let reason = plan.reason.clone().unwrap_or_default();
+        self.last_plan = Some((Instant::now(), plan.status, reason));
+    }
+
+    /// ERROR while the latest plan failed; WARN while the recorder is failing; OK otherwise.
+    fn status(&self, clusters: usize, recording: Option<&Recording>) -> DiagnosticStatus {
+        let recorder_state = match recording {
+            None => "disabled".to_owned(),
+            Some(r) if r.failing || !r.recorder.is_recording() => format!(
+                "failing ({} messages dropped)",
+                r.recorder.dropped_messages()
+            ),
+            Some(_) => "recording".to_owned(),
+        };
+        let (level, message) = match &self.last_plan {
+            Some((_, PlanStatus::Failed, reason)) => (
+                DiagnosticStatus::ERROR,
+                format!("the last plan failed: {reason}"),
+            ),
+            _ if recording.is_some_and(|r| r.failing) => (
+                DiagnosticStatus::WARN,
+                "planning; the recorder is failing".to_owned(),
+            ),
+            _ => (DiagnosticStatus::OK, "planning".to_owned()),
+        };
+        let last_plan_age_s = self
+            .last_plan
+            .as_ref()
+            .map_or("none".to_owned(), |(at, _, _)| {
+                format!("{:.3}", at.elapsed().as_secs_f64())
+            });
+        let values = [
+            ("planner", "alive".to_owned()),
+            ("last_plan_age_s", last_plan_age_s),
+            ("plans_published", self.plans_published.to_string()),
+            ("plans_failed", self.plans_failed.to_string()),
+            ("clusters", clusters.to_string()),
+            ("reports_accepted", self.reports_accepted.to_string()),
+            ("reports_dropped", self.reports_dropped.to_string()),
+            ("recorder", recorder_state),
+        ];
+        DiagnosticStatus {
+            level,
+            name: self.name.clone(),
+            message,
+            hardware_id: self.hardware_id.clone(),
+            values: values
+                .into_iter()
+                .map(|(key, value)| KeyValue {
+                    key: key.to_owned(),
+                    value,
+                })
+                .collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::instance::Instance;
+
+    #[test]
+    fn a_vanished_planner_thread_is_an_error_after_its_last_plans() {
+        let (sender, receiver) = std::sync::mpsc::channel();
+        let instance = Instance {
+            start: PlanarPoint { x: 0.0, y: 0.0 },
+            clusters: Vec::new(),
+        };
+        let params = Params::default();
+        let plan = Plan::failed("ls", &instance, &params, "test");
+        sender.send((Job { instance, params }, plan)).unwrap();
+        assert_eq!(finished_plans(&receiver).unwrap().len(), 1);
+        assert_eq!(
+            finished_plans(&receiver).unwrap().len(),
+            0,
+            "alive, nothing new"
+        );
+        drop(sender);
+        let err = finished_plans(&receiver).unwrap_err();
+        assert!(matches!(err, NodeError::PlannerStopped(_)), "{err}");
+    }
 }

@@ -44,6 +44,15 @@ pub const PLAN_MARKERS: TopicDef = TopicDef {
     latched: true,
 };
 
+/// Out: the node's health, on the absolute topic `/diagnostics` that fleet monitors read
+/// (reliable, volatile, like `diagnostic_updater`).
+pub const DIAGNOSTICS: TopicDef = TopicDef {
+    base_name: "diagnostics",
+    package: "diagnostic_msgs",
+    type_name: "DiagnosticArray",
+    latched: false,
+};
+
 impl TopicDef {
     pub fn depth(&self) -> usize {
         if self.latched {

@@ -145,7 +145,11 @@ pub trait Solver: Send + Sync {
 /// model here (`model_path` / `pointer_model_path`, or the shipped one) onto `policy_device`.
 pub fn build_solver(strategy: Strategy, params: &Params) -> Result<Box<dyn Solver>, PolicyError> {
     let local_search = || LocalSearchSolver {
-        time_limit: std::time::Duration::from_secs_f64(params.ls_time_limit_s),
+        // Validated to lie in (0, limits::MAX_TIME_LIMIT_S]; the fallback only keeps a
+        // hand-built `Params` from panicking here.
+        time_limit: std::time::Duration::try_from_secs_f64(params.ls_time_limit_s).unwrap_or(
+            std::time::Duration::from_secs_f64(crate::limits::MAX_TIME_LIMIT_S),
+        ),
         max_stall: params.ls_max_stall,
     };
     let transformer = |decoding, polish| {

@@ -25,9 +25,10 @@ from dataclasses import dataclass
 INSIDE = "UAV_AOI_PLANNER_LOOPBACK_NETNS"
 
 if os.environ.get(INSIDE) is None:
+    # The same interpreter (the test's virtual environment) runs inside the namespace.
     script = (
         "ip link set lo up && ip link set lo multicast on && "
-        "ip route add 224.0.0.0/4 dev lo && exec python3 \"$0\" \"$@\""
+        f"ip route add 224.0.0.0/4 dev lo && exec '{sys.executable}' \"$0\" \"$@\""
     )
     env = dict(os.environ, **{INSIDE: "1"})
     sys.exit(subprocess.call(["unshare", "-rn", "sh", "-c", script, __file__, *sys.argv[1:]], env=env))
@@ -105,6 +106,28 @@ class Plan(IdlStruct, typename="uav_aoi_planner::msg::dds_::Plan_"):
     mission_time: float64
     energy: float64
     planning_time: Duration
+    reason: str
+
+
+@dataclass
+class KeyValue(IdlStruct, typename="diagnostic_msgs::msg::dds_::KeyValue_"):
+    key: str
+    value: str
+
+
+@dataclass
+class DiagnosticStatus(IdlStruct, typename="diagnostic_msgs::msg::dds_::DiagnosticStatus_"):
+    level: uint8
+    name: str
+    message: str
+    hardware_id: str
+    values: sequence[KeyValue]
+
+
+@dataclass
+class DiagnosticArray(IdlStruct, typename="diagnostic_msgs::msg::dds_::DiagnosticArray_"):
+    header: Header
+    status: sequence[DiagnosticStatus]
 
 
 @dataclass
@@ -134,6 +157,7 @@ class Path(IdlStruct, typename="nav_msgs::msg::dds_::Path_"):
 
 
 HEADS = {3: (1000.0, 0.0, 10), 8: (1000.0, 1000.0, 20), 5: (0.0, 1000.0, 30)}
+POISON_ID = 99
 
 
 def check(condition, message):
@@ -158,9 +182,13 @@ def exchange_with_cyclone():
     writer = DataWriter(participant, Topic(participant, "rt/uav/cluster_reports", ClusterReport), report_qos)
     reader = DataReader(participant, Topic(participant, "rt/uav/plan", Plan), plan_qos)
     path_reader = DataReader(participant, Topic(participant, "rt/uav/plan_path", Path), plan_qos)
+    diagnostics_reader = DataReader(
+        participant, Topic(participant, "rt/diagnostics", DiagnosticArray), report_qos)
     deadline = time.time() + 30
     plan = None
     while time.time() < deadline:
+        # A poison report (finite, far outside the map) first: it must be dropped, not stop planning.
+        writer.write(ClusterReport(Header(Time(0, 0), "map"), POISON_ID, Point(1e200, 0.0, 0.0), 5, 0))
         for cluster_id, (x, y, n) in HEADS.items():
             writer.write(ClusterReport(Header(Time(0, 0), "map"), cluster_id, Point(x, y, 0.0), n, 0))
         time.sleep(0.5)
@@ -183,6 +211,17 @@ def exchange_with_cyclone():
         time.sleep(0.05)
     check(path is not None and [p.pose.position.x for p in path.poses[1:-1]] == [w.position.x for w in plan.waypoints],
           "nav_msgs/Path on plan_path follows the plan")
+    health = None
+    while time.time() < deadline and health is None:
+        for sample in diagnostics_reader.take(N=10):
+            values = {kv.key: kv.value for kv in sample.status[0].values}
+            if int(values.get("reports_dropped", "0")) >= 1:
+                health = (sample.status[0], values)
+        time.sleep(0.1)
+    check(health is not None, "/diagnostics counts the dropped poison report")
+    status, values = health
+    check(status.level == 0 and values["planner"] == "alive" and values["recorder"] == "recording",
+          f"/diagnostics: OK, planner alive, recording ({status.message})")
     return plan
 
 
