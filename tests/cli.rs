@@ -219,6 +219,12 @@ fn bad_instances_are_rejected_with_a_clear_line() {
         &["clusters[0].x", "number out of range"],
     );
     assert_rejected(
+        "off_map.json",
+        &cluster(r#"{"id": 1, "x": 1e200, "y": 0.0, "node_count": 3}"#),
+        &[],
+        &["clusters[0].x", "outside the map", "map_extent_m"],
+    );
+    assert_rejected(
         "missing_field.json",
         &cluster(r#"{"id": 1, "x": 1.0, "node_count": 3}"#),
         &[],
@@ -236,6 +242,16 @@ fn bad_parameter_files_are_rejected_with_a_clear_line() {
         ("speed.yaml", "    speed_mps: -1.0\n", "speed_mps"),
         ("bandwidth.yaml", "    bandwidth_hz: 0.0\n", "bandwidth_hz"),
         ("strategy.yaml", "    strategy: quantum\n", "strategy"),
+        (
+            "time_limit.yaml",
+            "    ls_time_limit_s: 1.0e20\n",
+            "ls_time_limit_s",
+        ),
+        (
+            "width.yaml",
+            "    sampling_width: 4000000000\n",
+            "sampling_width",
+        ),
     ] {
         let path = write(
             dir.path(),
@@ -474,6 +490,28 @@ fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
         serde_json::from_str(&std::fs::read_to_string(out.join("training.json")).unwrap()).unwrap();
     assert_eq!(recorded["learning_rate"], 0.0001);
     assert_eq!(recorded["epochs"], 3);
+    // --resume without --epochs keeps the run's count (it used to reset it to 100).
+    let finished = run(&["train", "--out", out.to_str().unwrap(), "--resume"]);
+    assert!(finished.status.success(), "{}", stderr_of(&finished));
+    let recorded: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("training.json")).unwrap()).unwrap();
+    assert_eq!(recorded["epochs"], 3);
+    let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 4, "no epoch beyond the third: {csv}");
+    for minutes in [
+        "--max-minutes=-1",
+        "--max-minutes=1e300",
+        "--max-minutes=NaN",
+    ] {
+        let refused = run(&["train", "--out", out.to_str().unwrap(), "--resume", minutes]);
+        assert_eq!(refused.status.code(), Some(1), "{}", stderr_of(&refused));
+        assert!(
+            stderr_of(&refused).contains("--max-minutes"),
+            "{}",
+            stderr_of(&refused)
+        );
+        assert!(!stderr_of(&refused).contains("panicked"));
+    }
 
     let instance = generate(dir.path(), 7, 2);
     let output = run(&[

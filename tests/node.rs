@@ -252,6 +252,22 @@ fn reports_in_plans_out() {
     tampered_copy(&recording, &tampered);
     let report = replay::replay(&tampered).unwrap();
     assert!(!report.differences.is_empty());
+    // An unusable plan input is reported and the replay goes on with the others.
+    let broken = log_dir.path().join("broken.mcap");
+    let mut first_input = true;
+    recover::copy_recording(&recording, &broken, |metadata| {
+        if metadata.name == "uav_aoi_planner/plan_input" && std::mem::take(&mut first_input) {
+            metadata
+                .metadata
+                .insert("instance".into(), "{not json".into());
+        }
+    })
+    .unwrap();
+    let all = replay::replay(&recording).unwrap().plans_checked;
+    let report = replay::replay(&broken).unwrap();
+    assert_eq!(report.plans_checked, all - 1, "{report:?}");
+    assert_eq!(report.differences.len(), 1, "{:?}", report.differences);
+    assert!(report.differences[0].contains("unusable logged inputs"));
     let bytes = std::fs::read(&recording).unwrap();
     let truncated = log_dir.path().join("truncated.mcap");
     std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();

@@ -375,7 +375,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             model.apply(&mut params);
             params.validate()?;
-            let instance = Instance::from_json_file(&instance)?;
+            let instance_path = instance;
+            let instance = Instance::from_json_file(&instance_path)?;
+            instance
+                .validate_extent(params.map_extent_m)
+                .with_context(|| instance_path.display().to_string())?;
             let planner = Planner::new(params)?;
             let progress = Progress::stderr(planner.strategy().name(), 1);
             let plan = planner.plan(&instance, &progress)?;
