@@ -7,6 +7,12 @@
 //! order, among them the transformer of `policy` (the paper's TWA*); `evaluation` scores a trajectory; `plan` turns a tour into what users receive;
 //! `benchmark` compares strategies on seeded test sets.
 
+#[cfg(all(feature = "jazzy", feature = "humble"))]
+compile_error!(
+    "features `jazzy` and `humble` exclude each other: build for Humble with \
+     --no-default-features --features humble"
+);
+
 pub mod atomic_file;
 pub mod benchmark;
 pub mod evaluation;

@@ -419,6 +419,9 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
         LogLevel::Info,
         "uav_aoi_planner ready in {private_namespace}"
     );
+    if let Some(warning) = distro_mismatch(setup.params.ros_distro) {
+        rosout!(node, LogLevel::Warn, "{warning}");
+    }
     let namespace = setup.namespace.trim_end_matches('/');
     let mut recording = match setup.params.log_enabled {
         true => Some(Recording::new(open_recorder(&setup, namespace)?)),
@@ -540,6 +543,28 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
         finished?;
     }
     Ok(())
+}
+
+/// What a `ros_distro` that this build's discovery layout does not match leaves out. Only the
+/// discovery layout is fixed at build time (ros2-client's features); the marker layout follows
+/// the parameter.
+fn distro_mismatch(wanted: crate::params::RosDistro) -> Option<String> {
+    use ros2_client::RosDistro as Built;
+    let built = ros2_client::COMPILED_ROS_DISTRO;
+    let humble_layout = built <= Built::Humble;
+    let wants_humble = wanted == crate::params::RosDistro::Humble;
+    (humble_layout != wants_humble).then(|| {
+        format!(
+            "ros_distro is {wanted:?} but this build announces ros_discovery_info in {built}'s \
+             layout: plan_markers follow ros_distro, while `ros2 node list` on {wanted:?} will \
+             not list this node (build with --features {} to match)",
+            if wants_humble {
+                "humble --no-default-features"
+            } else {
+                "jazzy"
+            }
+        )
+    })
 }
 
 /// Every plan the planner thread has finished; an error once that thread is gone (after the
@@ -692,6 +717,15 @@ impl Health {
 mod tests {
     use super::*;
     use crate::instance::Instance;
+
+    #[cfg(feature = "jazzy")]
+    #[test]
+    fn a_humble_ros_distro_on_a_jazzy_build_is_warned_about() {
+        use crate::params::RosDistro;
+        assert_eq!(distro_mismatch(RosDistro::Jazzy), None);
+        let warning = distro_mismatch(RosDistro::Humble).unwrap();
+        assert!(warning.contains("ros2 node list"), "{warning}");
+    }
 
     #[test]
     fn a_vanished_planner_thread_is_an_error_after_its_last_plans() {
