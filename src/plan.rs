@@ -111,17 +111,8 @@ impl Planner {
             z: self.params.height_m,
         };
         let empty = |status, reason: Option<String>| Plan {
-            status,
-            strategy: self.strategy().name().to_owned(),
-            start,
-            waypoints: Vec::new(),
-            total_aoi: 0.0,
-            oldest_aoi: 0.0,
-            mission_time: 0.0,
-            energy: 0.0,
-            effective_energy: 0.0,
             planning_time: started.elapsed().as_secs_f64(),
-            reason,
+            ..Plan::without_flight(status, self.strategy().name(), start, reason)
         };
         instance.validate()?;
         instance.validate_extent(self.params.map_extent_m)?;
@@ -251,14 +242,30 @@ impl Plan {
         params: &Params,
         reason: impl std::fmt::Display,
     ) -> Self {
+        let start = Position {
+            x: instance.start.x,
+            y: instance.start.y,
+            z: params.height_m,
+        };
+        Self::without_flight(
+            PlanStatus::Failed,
+            strategy,
+            start,
+            Some(reason.to_string()),
+        )
+    }
+
+    /// A plan with no waypoints and zero figures.
+    fn without_flight(
+        status: PlanStatus,
+        strategy: &str,
+        start: Position,
+        reason: Option<String>,
+    ) -> Self {
         Plan {
-            status: PlanStatus::Failed,
+            status,
             strategy: strategy.to_owned(),
-            start: Position {
-                x: instance.start.x,
-                y: instance.start.y,
-                z: params.height_m,
-            },
+            start,
             waypoints: Vec::new(),
             total_aoi: 0.0,
             oldest_aoi: 0.0,
@@ -266,7 +273,7 @@ impl Plan {
             energy: 0.0,
             effective_energy: 0.0,
             planning_time: 0.0,
-            reason: Some(reason.to_string()),
+            reason,
         }
     }
 

@@ -113,6 +113,33 @@ impl Peer {
         self.reports.publish(report).unwrap();
     }
 
+    /// Sends `before` (id, x, y, node count, action), then `heads` as upserts, again and again
+    /// (reports sent before discovery completes may be lost) until a plan covers the heads.
+    fn first_plan_for(
+        &self,
+        heads: &[(u32, f64, f64, u32)],
+        before: &[(u32, f64, f64, u32, u8)],
+    ) -> Plan {
+        let deadline = Instant::now() + Duration::from_secs(20);
+        loop {
+            for &(id, x, y, n, action) in before {
+                self.send(id, x, y, n, action);
+            }
+            for &(id, x, y, n) in heads {
+                self.send(id, x, y, n, ClusterReport::ACTION_UPSERT);
+            }
+            std::thread::sleep(Duration::from_millis(300));
+            let mut newest = None;
+            while let Ok(Some((plan, _))) = self.plans.take() {
+                newest = Some(plan);
+            }
+            if let Some(plan) = newest.filter(|p| p.waypoints.len() == heads.len()) {
+                return plan;
+            }
+            assert!(Instant::now() < deadline, "no plan for the first reports");
+        }
+    }
+
     /// The newest plan that satisfies `wanted`, waiting up to 20 s.
     fn plan_where(
         &self,
@@ -202,22 +229,7 @@ fn reports_in_plans_out() {
         (5, 0.0, 1000.0, 30),
         (9, 2500.0, 400.0, 5),
     ];
-    // Reports sent before discovery completes may be lost; resend until the plan covers them.
-    let deadline = Instant::now() + Duration::from_secs(20);
-    let first = loop {
-        for &(id, x, y, n) in &heads {
-            peer.send(id, x, y, n, ClusterReport::ACTION_UPSERT);
-        }
-        std::thread::sleep(Duration::from_millis(300));
-        let mut newest = None;
-        while let Ok(Some((plan, _))) = peer.plans.take() {
-            newest = Some(plan);
-        }
-        if let Some(plan) = newest.filter(|p| p.waypoints.len() == heads.len()) {
-            break plan;
-        }
-        assert!(Instant::now() < deadline, "no plan for the first reports");
-    };
+    let first = peer.first_plan_for(&heads, &[]);
     assert_eq!(first.status, Plan::STATUS_OK);
     assert_eq!(first.strategy, "exact");
     assert_valid(&first, &heads);
@@ -368,24 +380,7 @@ fn poison_reports_and_failed_plans_never_stop_planning() {
         (8, 1000.0, 1000.0, 20),
         (5, 0.0, 1000.0, 30),
     ];
-    let deadline = Instant::now() + Duration::from_secs(20);
-    let first = loop {
-        for &(id, x, y, n, action) in &POISON {
-            peer.send(id, x, y, n, action);
-        }
-        for &(id, x, y, n) in &heads {
-            peer.send(id, x, y, n, ClusterReport::ACTION_UPSERT);
-        }
-        std::thread::sleep(Duration::from_millis(300));
-        let mut newest = None;
-        while let Ok(Some((plan, _))) = peer.plans.take() {
-            newest = Some(plan);
-        }
-        if let Some(plan) = newest.filter(|p| p.waypoints.len() == heads.len()) {
-            break plan;
-        }
-        assert!(Instant::now() < deadline, "no plan despite the poison");
-    };
+    let first = peer.first_plan_for(&heads, &POISON);
     assert_eq!(first.status, Plan::STATUS_OK);
     assert_valid(&first, &heads);
     diagnostics_where(&diagnostics, |status, values| {
