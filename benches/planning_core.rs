@@ -8,8 +8,9 @@ use rand_chacha::ChaCha8Rng;
 use uav_aoi_planner::hover_selection::{select_layered_dp, select_weighted_astar};
 use uav_aoi_planner::instance::InstanceDistribution;
 use uav_aoi_planner::model::Problem;
+use uav_aoi_planner::plan::build_solver;
 use uav_aoi_planner::progress::Progress;
-use uav_aoi_planner::solvers::{build_solver, SolveContext};
+use uav_aoi_planner::solvers::SolveContext;
 use uav_aoi_planner::{Params, Strategy};
 
 const SEED: u64 = 2024;

@@ -31,5 +31,5 @@ pub mod statistics;
 
 pub use instance::Instance;
 pub use params::Params;
+pub use params::Strategy;
 pub use plan::{Plan, PlanStatus, Planner};
-pub use solvers::Strategy;

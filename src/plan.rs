@@ -9,9 +9,10 @@ use serde::{Deserialize, Serialize};
 use crate::evaluation::{arrival_times_s, evaluate, Metrics, Visit};
 use crate::instance::{Instance, InstanceError};
 use crate::model::{Problem, ProblemError};
+use crate::params::Strategy;
 use crate::params::{Params, ParamsError};
 use crate::progress::Progress;
-use crate::solvers::{build_solver, SolveContext, SolveError, Solver, Strategy};
+use crate::solvers::{build_classical, SolveContext, SolveError, Solver};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -86,10 +87,9 @@ pub struct Planner {
 impl Planner {
     pub fn new(params: Params) -> Result<Self, PlanError> {
         params.validate()?;
-        let strategy = Strategy::from_name(&params.strategy)
-            .expect("validated parameters name a known strategy");
+        check_model_folders(&params)?;
         Ok(Self {
-            solver: build_solver(strategy, &params)?,
+            solver: build_solver(params.strategy, &params)?,
             params,
         })
     }
@@ -165,6 +165,40 @@ impl Planner {
     }
 }
 
+/// The solver for `strategy`: classical ones from `solvers`, learned ones from `policy`.
+pub fn build_solver(strategy: Strategy, params: &Params) -> Result<Box<dyn Solver>, PlanError> {
+    if let Some(solver) = build_classical(strategy, params) {
+        return Ok(solver);
+    }
+    match crate::policy::build_learned(strategy, params) {
+        Some(built) => Ok(built?),
+        None => unreachable!("every strategy is classical or learned"),
+    }
+}
+
+/// Checks that the model folders the parameters name (`model_path`, `pointer_model_path`)
+/// hold a model, so that a wrong path is named by its key. File-system I/O: done when a planner
+/// is built and when the node takes a parameter, not by `Params::validate`.
+pub fn check_model_folders(params: &Params) -> Result<(), ParamsError> {
+    for (key, path) in [
+        ("model_path", &params.model_path),
+        ("pointer_model_path", &params.pointer_model_path),
+    ] {
+        let holds_a_model = path.is_empty()
+            || std::path::Path::new(path)
+                .join(crate::policy::weights::CONFIG_FILE)
+                .is_file();
+        if !holds_a_model {
+            return Err(ParamsError::Invalid {
+                key,
+                value: format!("{path:?}"),
+                reason: "must be empty (the shipped model) or a folder holding policy.json and policy.bpk",
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Plans `instance` with `params`, reusing `cached` while its parameters are the same (a
 /// learned strategy then loads its model once). A failure at any step, a panic included, is a
 /// plan with status `failed`. The node and `replay` both plan this way, so a recorded failure
@@ -179,13 +213,13 @@ pub fn plan_reusing(
         Some(kept) => kept,
         None => match std::panic::catch_unwind(|| Planner::new(params.clone())) {
             Ok(Ok(built)) => built,
-            Ok(Err(e)) => return Plan::failed(&params.strategy, instance, params, e),
+            Ok(Err(e)) => return Plan::failed(params.strategy.name(), instance, params, e),
             Err(panic) => {
                 let reason = format!(
                     "building the planner panicked: {}",
                     panic_message(panic.as_ref())
                 );
-                return Plan::failed(&params.strategy, instance, params, reason);
+                return Plan::failed(params.strategy.name(), instance, params, reason);
             }
         },
     };
@@ -399,9 +433,14 @@ mod tests {
 
     #[test]
     fn plans_survive_json_and_check_out() {
-        for strategy in ["exact", "ls", "ga", "sa"] {
+        for strategy in [
+            Strategy::Exact,
+            Strategy::LocalSearch,
+            Strategy::Genetic,
+            Strategy::SimulatedAnnealing,
+        ] {
             let params = Params {
-                strategy: strategy.to_owned(),
+                strategy,
                 ga_iterations: 100,
                 ..Params::default()
             };
@@ -416,7 +455,7 @@ mod tests {
     #[test]
     fn tampered_plans_fail_the_check() {
         let params = Params {
-            strategy: "exact".to_owned(),
+            strategy: Strategy::Exact,
             ..Params::default()
         };
         let plan = plan_with(params.clone(), &worked_example());
@@ -459,7 +498,7 @@ mod tests {
     fn plan_reusing_keeps_the_planner_and_turns_errors_into_failed_plans() {
         let mut cached = None;
         let exact = Params {
-            strategy: "exact".to_owned(),
+            strategy: Strategy::Exact,
             exact_max_clusters: 2,
             ..Params::default()
         };

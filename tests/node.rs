@@ -25,11 +25,11 @@ use uav_aoi_planner::ros::messages::{
 };
 use uav_aoi_planner::ros::node::{self, NodeSetup};
 use uav_aoi_planner::ros::topics;
-use uav_aoi_planner::Params;
+use uav_aoi_planner::{Params, Strategy};
 
 fn node_params() -> Params {
     Params {
-        strategy: "exact".into(),
+        strategy: Strategy::Exact,
         replan_debounce_ms: 50,
         log_enabled: false,
         ..Params::default()

@@ -13,7 +13,7 @@ use uav_aoi_planner::plan::{Plan, PlanStatus, Planner};
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::ros::cluster_set::ClusterSet;
 use uav_aoi_planner::ros::messages::{ClusterReport, Header, Point};
-use uav_aoi_planner::Params;
+use uav_aoi_planner::{Params, Strategy as PlanningStrategy};
 
 /// Fixed seed: CI explores the same cases on every machine; a case that hangs fails.
 /// `PROPTEST_EXPLORE=N` runs N cases from a random seed instead, to search for new ones.
@@ -41,7 +41,7 @@ fn planners() -> &'static Vec<Planner> {
             .into_iter()
             .map(|strategy| {
                 Planner::new(Params {
-                    strategy: strategy.to_owned(),
+                    strategy: strategy.parse().unwrap(),
                     ls_time_limit_s: 0.05,
                     ga_iterations: 20,
                     beam_width: 4,
@@ -231,7 +231,7 @@ proptest! {
         // `exact` refuses instances above its limit by design.
         let strategy = if key == "exact_max_clusters" { "ls" } else { strategy };
         let base = Params {
-            strategy: strategy.to_owned(),
+            strategy: strategy.parse().unwrap(),
             ls_time_limit_s: 0.05,
             ..Params::default()
         };
@@ -269,7 +269,7 @@ proptest! {
                 params = changed;
             }
         }
-        let params = Params { strategy: "ls".to_owned(), ls_time_limit_s: 0.05, map_extent_m: 1e6, ..params };
+        let params = Params { strategy: PlanningStrategy::LocalSearch, ls_time_limit_s: 0.05, map_extent_m: 1e6, ..params };
         let instance = small_instance();
         let plan = Planner::new(params).unwrap().plan_or_failure(&instance, &Progress::hidden());
         prop_assert_ne!(plan.status, PlanStatus::Failed, "{:?}", plan.reason);
@@ -370,7 +370,7 @@ fn the_extremes_the_bounds_allow_plan_with_every_strategy() {
     let params = Params {
         map_extent_m: widest,
         speed_mps: limits::parameter_range("speed_mps").unwrap().0,
-        strategy: "ls".to_owned(),
+        strategy: PlanningStrategy::LocalSearch,
         ls_time_limit_s: 0.05,
         ..Params::default()
     };

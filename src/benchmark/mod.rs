@@ -13,9 +13,9 @@ use std::path::Path;
 
 use crate::instance::InstanceDistribution;
 use crate::params::Params;
+use crate::params::Strategy;
 use crate::plan::{PlanStatus, Planner};
 use crate::progress::Progress;
-use crate::solvers::Strategy;
 
 #[derive(Debug, Clone)]
 pub struct BenchConfig {
@@ -128,7 +128,7 @@ pub fn run(config: &BenchConfig, csv_path: &Path) -> anyhow::Result<Vec<BenchRow
         .iter()
         .map(|strategy| {
             Planner::new(Params {
-                strategy: strategy.name().to_owned(),
+                strategy: *strategy,
                 ..config.params.clone()
             })
         })

@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 use super::plots::{write_chart, Chart, Series, SeriesPoint};
 use super::{run, BenchConfig, BenchRow};
 use crate::params::Params;
-use crate::solvers::Strategy;
+use crate::params::Strategy;
 
 pub struct SuiteConfig {
     pub out: PathBuf,

@@ -13,7 +13,7 @@ pub use layered_dp::select_layered_dp;
 
 use crate::evaluation::Tour;
 use crate::model::Problem;
-use crate::params::Params;
+use crate::params::{HoverSelectionKind, Params};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum HoverSelection {
@@ -23,10 +23,6 @@ pub enum HoverSelection {
     LayeredDp,
 }
 
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("unknown hover selection {0:?} (expected `astar` or `dp`)")]
-pub struct UnknownHoverSelection(pub String);
-
 /// A tour with its hover points chosen, and its total AoI (s).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SelectedTour {
@@ -35,19 +31,14 @@ pub struct SelectedTour {
 }
 
 impl HoverSelection {
-    pub fn from_name(name: &str) -> Result<fn(f64) -> Self, UnknownHoverSelection> {
-        match name {
-            "astar" => Ok(|weight| HoverSelection::WeightedAStar { weight }),
-            "dp" => Ok(|_| HoverSelection::LayeredDp),
-            other => Err(UnknownHoverSelection(other.to_owned())),
-        }
-    }
-
     /// The selection the parameters configure (`hover_selection`, `astar_weight`).
     pub fn from_params(params: &Params) -> Self {
-        let make = Self::from_name(&params.hover_selection)
-            .expect("validated parameters name a known hover selection");
-        make(params.astar_weight)
+        match params.hover_selection {
+            HoverSelectionKind::Astar => HoverSelection::WeightedAStar {
+                weight: params.astar_weight,
+            },
+            HoverSelectionKind::Dp => HoverSelection::LayeredDp,
+        }
     }
 
     /// Chooses the hover points for the visiting order `order` (cluster indices).

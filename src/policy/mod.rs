@@ -6,7 +6,8 @@
 //! the rest; `decoding` turns a network into tours (greedy, sampling, beam search); `training`
 //! is REINFORCE with a greedy-rollout baseline (transformer) or a `critic` (pointer network);
 //! `weights` saves and loads trained models, including the ones shipped in the binary. The
-//! backend is chosen at run time through the burn `Device` (`device_from_name`).
+//! backend is chosen at run time through the burn `Device` (`device`); `solver` is the learned
+//! strategies' `Solver`, built by `build_learned`.
 
 pub mod critic;
 pub mod decoding;
@@ -14,17 +15,21 @@ pub mod features;
 pub mod model;
 pub mod network;
 pub mod pointer;
+pub mod solver;
 pub mod training;
 pub mod weights;
 
 pub use model::{Policy, PolicyConfig};
 pub use network::{NetworkConfig, TourNetwork};
 pub use pointer::{PointerConfig, PointerNetwork};
+pub use solver::{build_learned, Decoding, LearnedSolver};
 pub use weights::{Trained, TrainedPointer, TrainedPolicy};
 
 use std::path::PathBuf;
 
 use burn::tensor::Device;
+
+use crate::params::PolicyDevice;
 
 #[derive(Debug, thiserror::Error)]
 pub enum PolicyError {
@@ -39,17 +44,19 @@ pub enum PolicyError {
     CandidateCountMismatch { model: usize, problem: usize },
     #[error("{path}: {reason}")]
     ModelFile { path: PathBuf, reason: String },
-    #[error("unknown device {0:?} (expected `cpu`{gpu})", gpu = if cfg!(feature = "gpu") { " or `gpu`" } else { "; `gpu` needs a build with --features gpu" })]
-    UnknownDevice(String),
+    #[error("policy_device `gpu` needs a build with --features gpu")]
+    NoGpu,
 }
 
-/// `cpu` is burn's `flex` backend; `gpu` is `wgpu` (only in builds with the `gpu` feature).
-pub fn device_from_name(name: &str) -> Result<Device, PolicyError> {
-    match name {
-        "cpu" => Ok(Device::flex()),
+/// The burn device for `kind`: `cpu` is burn's `flex` backend; `gpu` is `wgpu` (only in builds
+/// with the `gpu` feature).
+pub fn device(kind: PolicyDevice) -> Result<Device, PolicyError> {
+    match kind {
+        PolicyDevice::Cpu => Ok(Device::flex()),
         #[cfg(feature = "gpu")]
-        "gpu" => Ok(Device::wgpu(burn::tensor::DeviceKind::default())),
-        other => Err(PolicyError::UnknownDevice(other.to_owned())),
+        PolicyDevice::Gpu => Ok(Device::wgpu(burn::tensor::DeviceKind::default())),
+        #[cfg(not(feature = "gpu"))]
+        PolicyDevice::Gpu => Err(PolicyError::NoGpu),
     }
 }
 
@@ -85,9 +92,12 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn unknown_device_is_named() {
-        let err = device_from_name("tpu").unwrap_err().to_string();
-        assert!(err.contains("\"tpu\"") && err.contains("cpu"), "{err}");
-        assert!(device_from_name("cpu").is_ok());
+    fn the_cpu_device_is_always_there() {
+        assert!(device(PolicyDevice::Cpu).is_ok());
+        #[cfg(not(feature = "gpu"))]
+        assert!(device(PolicyDevice::Gpu)
+            .unwrap_err()
+            .to_string()
+            .contains("--features gpu"));
     }
 }

@@ -31,7 +31,7 @@ use crate::logging::recorder::{cdr_bytes, offered_qos_yaml, Recorder, RecorderEr
 use crate::logging::schemas;
 use crate::model::channel::Channel;
 use crate::params::{Params, NODE_NAME};
-use crate::plan::{plan_reusing, Plan, PlanStatus};
+use crate::plan::{check_model_folders, plan_reusing, Plan, PlanStatus};
 use crate::progress::Progress;
 
 /// The namespace the node runs in unless `-r __ns:=` says otherwise.
@@ -332,10 +332,8 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
         let value =
             json_value(value).ok_or_else(|| format!("{name}: unsupported parameter type"))?;
         let current = validated.lock().expect("params lock").clone();
-        current
-            .with_value(name, value)
-            .map(|_| ())
-            .map_err(|e| e.to_string())
+        let changed = current.with_value(name, value).map_err(|e| e.to_string())?;
+        check_model_folders(&changed).map_err(|e| e.to_string())
     }));
     let applied = Arc::clone(&params);
     let changed = Arc::clone(&params_changed);

@@ -11,6 +11,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::limits;
 
+mod choices;
+
+pub use choices::{HoverSelectionKind, PolicyDevice, RosDistro, Strategy, UnknownStrategy};
+
 /// The node name under which the parameter file holds its `ros__parameters`.
 pub const NODE_NAME: &str = "uav_aoi_planner";
 
@@ -81,13 +85,13 @@ pub struct Params {
     pub rotor_disk_area_m2: f64,
 
     // --- Planning ---
-    /// Planning strategy: one of `Strategy::ALL` by name.
-    pub strategy: String,
+    /// Planning strategy, by name (`ls`, `sampling`, ...).
+    pub strategy: Strategy,
     /// Seed of every random choice the strategy makes.
     pub seed: u64,
     /// How hover points are chosen for a visiting order: `astar` (the paper's weighted A*) or
     /// `dp` (the exact layered dynamic programme).
-    pub hover_selection: String,
+    pub hover_selection: HoverSelectionKind,
     /// Weight w of weighted A* (f = g + w h); 1 is optimal, larger is greedier.
     pub astar_weight: f64,
     /// Largest M the `exact` strategy accepts (its memory grows as 2^M M K).
@@ -120,7 +124,7 @@ pub struct Params {
     /// model.
     pub pointer_model_path: String,
     /// Where the networks run: `cpu`, or `gpu` in builds with the `gpu` feature.
-    pub policy_device: String,
+    pub policy_device: PolicyDevice,
 
     // --- ROS 2 node ---
     /// Frame of cluster reports and plans (reports with an empty frame_id are taken as in it).
@@ -138,16 +142,6 @@ pub struct Params {
     pub log_max_file_mib: u64,
     /// The ROS 2 distribution whose `visualization_msgs/Marker` layout `plan_markers` uses.
     pub ros_distro: RosDistro,
-}
-
-/// ROS 2 distributions whose wire layouts differ for the node's outputs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum RosDistro {
-    /// Humble (LTS, 2022): `visualization_msgs/Marker` without texture and mesh-file fields.
-    Humble,
-    /// Jazzy (LTS, 2024), also Iron and Kilted: the current layout.
-    Jazzy,
 }
 
 impl Default for Params {
@@ -180,9 +174,9 @@ impl Default for Params {
             air_density_kg_per_m3: 1.225,
             rotor_solidity: 0.0001,
             rotor_disk_area_m2: 0.5,
-            strategy: "ls".to_owned(),
+            strategy: Strategy::LocalSearch,
             seed: 0,
-            hover_selection: "astar".to_owned(),
+            hover_selection: HoverSelectionKind::Astar,
             astar_weight: 1.0,
             exact_max_clusters: 13,
             ga_population: 0,
@@ -198,7 +192,7 @@ impl Default for Params {
             beam_width: 100,
             model_path: String::new(),
             pointer_model_path: String::new(),
-            policy_device: "cpu".to_owned(),
+            policy_device: PolicyDevice::Cpu,
             frame_id: "map".to_owned(),
             replan_debounce_ms: 200,
             max_clusters: 1000,
@@ -444,29 +438,11 @@ impl Params {
                 });
             }
         }
-        for (key, path) in [
-            ("model_path", &self.model_path),
-            ("pointer_model_path", &self.pointer_model_path),
-        ] {
-            check(
-                key,
-                format!("{path:?}"),
-                path.is_empty()
-                    || Path::new(path)
-                        .join(crate::policy::weights::CONFIG_FILE)
-                        .is_file(),
-                "must be empty (the shipped model) or a folder holding policy.json and policy.bpk",
-            )?;
-        }
         check(
             "policy_device",
-            format!("{:?}", self.policy_device),
-            crate::policy::device_from_name(&self.policy_device).is_ok(),
-            if cfg!(feature = "gpu") {
-                "expected `cpu` or `gpu`"
-            } else {
-                "expected `cpu` (`gpu` needs a build with --features gpu)"
-            },
+            "\"gpu\"",
+            self.policy_device == PolicyDevice::Cpu || cfg!(feature = "gpu"),
+            "`gpu` needs a build with --features gpu",
         )?;
         for (key, value) in [("frame_id", &self.frame_id), ("log_dir", &self.log_dir)] {
             check(
@@ -476,18 +452,6 @@ impl Params {
                 "must not be empty",
             )?;
         }
-        crate::solvers::Strategy::from_name(&self.strategy).map_err(|_| ParamsError::Invalid {
-            key: "strategy",
-            value: format!("{:?}", self.strategy),
-            reason: crate::solvers::Strategy::EXPECTED,
-        })?;
-        crate::hover_selection::HoverSelection::from_name(&self.hover_selection).map_err(|_| {
-            ParamsError::Invalid {
-                key: "hover_selection",
-                value: format!("{:?}", self.hover_selection),
-                reason: "expected `astar` or `dp`",
-            }
-        })?;
         Ok(())
     }
 }

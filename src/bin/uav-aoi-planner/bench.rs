@@ -1,0 +1,94 @@
+//! `bench` (strategies on seeded test sets) and `evaluate` (the paper's section IV).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use uav_aoi_planner::benchmark::suite::{run_suite, SuiteConfig};
+use uav_aoi_planner::benchmark::{self, BenchConfig};
+use uav_aoi_planner::Strategy;
+
+use crate::common::{emit, load_params, ModelArgs};
+
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// Comma-separated sizes M.
+    #[arg(long, value_delimiter = ',', default_value = "10")]
+    clusters: Vec<usize>,
+    /// Instances per size.
+    #[arg(long, default_value_t = 100)]
+    instances: usize,
+    #[arg(long, default_value_t = 1000)]
+    seed: u64,
+    /// Comma-separated strategies.
+    #[arg(long, value_delimiter = ',', default_value = "exact,ls,ga,sa")]
+    strategies: Vec<Strategy>,
+    #[arg(long)]
+    params_file: Option<PathBuf>,
+    #[command(flatten)]
+    model: ModelArgs,
+    /// The CSV to append to.
+    #[arg(long, default_value = "results/bench.csv")]
+    csv: PathBuf,
+}
+
+#[derive(clap::Args)]
+pub struct EvaluateArgs {
+    #[arg(long, default_value = "results/paper")]
+    out: PathBuf,
+    #[arg(long, default_value_t = 100)]
+    instances: usize,
+    #[arg(long, default_value_t = 1000)]
+    seed: u64,
+    /// A few small instances through the whole pipeline (what CI runs).
+    #[arg(long)]
+    quick: bool,
+    /// Only redraw the figures and tables from the CSVs in OUT, planning nothing.
+    #[arg(long)]
+    plots_only: bool,
+    #[arg(long)]
+    params_file: Option<PathBuf>,
+    #[command(flatten)]
+    model: ModelArgs,
+}
+
+pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
+    let mut params = load_params(args.params_file.as_deref())?;
+    args.model.apply(&mut params);
+    params.validate()?;
+    if let Some(dir) = args.csv.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create", dir.display()))?;
+    }
+    let config = BenchConfig {
+        cluster_counts: args.clusters,
+        instances: args.instances,
+        seed: args.seed,
+        strategies: args.strategies,
+        params,
+        node_count: None,
+    };
+    let rows = benchmark::run(&config, &args.csv)?;
+    emit(&benchmark::summary_table(&benchmark::summarize(&rows)))?;
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn evaluate(args: EvaluateArgs) -> anyhow::Result<ExitCode> {
+    let mut params = load_params(args.params_file.as_deref())?;
+    args.model.apply(&mut params);
+    params.validate()?;
+    let suite = SuiteConfig {
+        out: args.out,
+        instances: args.instances,
+        seed: args.seed,
+        quick: args.quick,
+        plots_only: args.plots_only,
+        params,
+    };
+    run_suite(&suite)?;
+    emit(&format!(
+        "{}: figures and tables.md written\n",
+        suite.out.display()
+    ))?;
+    Ok(ExitCode::SUCCESS)
+}

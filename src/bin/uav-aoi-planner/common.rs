@@ -1,0 +1,76 @@
+//! What several commands share: parameter files, model options, output.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use uav_aoi_planner::params::PolicyDevice;
+use uav_aoi_planner::Params;
+
+#[derive(clap::Args)]
+pub struct ModelArgs {
+    /// A trained transformer folder (policy.json + policy.bpk); default: the shipped model.
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// A trained pointer network folder for ptr-greedy / ptr-sampling; default: the shipped one.
+    #[arg(long)]
+    pointer_model: Option<PathBuf>,
+    /// Where the networks run: cpu, or gpu in builds with --features gpu.
+    #[arg(long, value_parser = parse_device)]
+    device: Option<PolicyDevice>,
+}
+
+impl ModelArgs {
+    pub fn apply(self, params: &mut Params) {
+        if let Some(model) = self.model {
+            params.model_path = model.display().to_string();
+        }
+        if let Some(model) = self.pointer_model {
+            params.pointer_model_path = model.display().to_string();
+        }
+        if let Some(device) = self.device {
+            params.policy_device = device;
+        }
+    }
+}
+
+/// `cpu` or `gpu`, as the parameter `policy_device` spells them.
+pub fn parse_device(name: &str) -> Result<PolicyDevice, String> {
+    serde_json::from_value(serde_json::Value::String(name.to_owned()))
+        .map_err(|_| format!("{name:?}: expected `cpu` or `gpu`"))
+}
+
+/// The parameter file's values, or the built-in defaults without one.
+pub fn load_params(path: Option<&Path>) -> anyhow::Result<Params> {
+    Ok(match path {
+        Some(path) => Params::from_yaml_file(path)?,
+        None => Params::default(),
+    })
+}
+
+/// Writes to stdout; a reader that went away (`| head`) is not an error.
+pub fn emit(text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
+}
+
+/// `text` and a newline to `path`, or to stdout without one.
+pub fn write_output(path: Option<&Path>, text: &str) -> anyhow::Result<()> {
+    match path {
+        Some(path) => std::fs::write(path, format!("{text}\n"))
+            .with_context(|| format!("{}: cannot write", path.display())),
+        None => emit(&format!("{text}\n")),
+    }
+}
+
+/// A duration argument given in seconds: finite, >= 0, at most a year.
+pub fn duration_arg(flag: &str, seconds: f64) -> anyhow::Result<std::time::Duration> {
+    const YEAR_S: f64 = 365.25 * 86_400.0;
+    (0.0..=YEAR_S)
+        .contains(&seconds)
+        .then(|| std::time::Duration::try_from_secs_f64(seconds).ok())
+        .flatten()
+        .with_context(|| format!("{flag}: {seconds} s must lie in [0, one year]"))
+}

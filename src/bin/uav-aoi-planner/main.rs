@@ -1,0 +1,90 @@
+//! The `uav-aoi-planner` command: generate instances, plan flights, train the networks, run the
+//! ROS 2 node, replay recordings, compare strategies. One module per command; this file only
+//! parses the command line and dispatches.
+
+mod bench;
+mod common;
+mod gen;
+mod node;
+mod plan;
+mod recordings;
+mod train;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Plans AoI-minimal data-collection flights for a UAV over a clustered IoT network.
+///
+/// Instances are JSON: {"start": {"x": 0.0, "y": 0.0}, "clusters": [{"id": 7, "x": 1200.5,
+/// "y": 330.0, "node_count": 15}, ...]} with metres in one planar map frame. Parameters (the
+/// paper's Table I, the strategy and its knobs) come from a ROS 2 parameter file; see
+/// config/uav_aoi_planner.yaml for every key with its default.
+#[derive(Parser)]
+#[command(version, about, long_about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Write a random instance from the paper's distribution (heads uniform on [0, 3000]^2 m,
+    /// node counts uniform on {5, 10, ..., 30}, base at the origin). The same seed gives the
+    /// same file on every machine.
+    Gen(gen::GenArgs),
+    /// Plan a flight over every cluster of an instance and write the plan as JSON.
+    ///
+    /// Exit status: 0 with a plan (also for an empty instance, status "no_clusters"); 3 when the
+    /// SNR threshold cannot be met anywhere (status "infeasible", the plan is still written);
+    /// 1 on bad input; 2 on bad command-line usage.
+    Plan(plan::PlanArgs),
+    /// Train the transformer by REINFORCE with a greedy-rollout baseline. Writes into OUT:
+    /// training.json, validation.csv (one row per epoch), checkpoint/ (every epoch) and model/
+    /// (the best policy so far, loadable with `plan --model OUT/model`).
+    Train(train::TrainArgs),
+    /// Run the ROS 2 node: subscribes `cluster_reports`, publishes `plan`, serves `~/replan` and
+    /// `~/clear`, in namespace /uav unless remapped. Takes ROS arguments:
+    /// `node --ros-args -r __ns:=/uav3 -r __node:=NAME --params-file FILE -p NAME:=VALUE`.
+    /// Honours ROS_DOMAIN_ID, ROS_LOCALHOST_ONLY=1 and ROS_AUTOMATIC_DISCOVERY_RANGE. Stops
+    /// cleanly on SIGINT and SIGTERM.
+    Node(node::NodeArgs),
+    /// Stand in for the ground network: publish the clusters of an instance (a file, or drawn
+    /// like `gen`) as ClusterReports to a running node and print the plan it answers with.
+    SimulateHeads(node::SimulateHeadsArgs),
+    /// Re-plan every plan of a node's MCAP recording from the inputs and parameters logged with
+    /// it and compare with the logged plan. Exit 0 when all match; otherwise every difference
+    /// and exit 4.
+    Replay(recordings::ReplayArgs),
+    /// Rescue a recording cut short (kill -9, power loss): copy every record up to the last
+    /// complete chunk of IN into a new, finished MCAP file OUT.
+    Recover(recordings::RecoverArgs),
+    /// Compare strategies on seeded test sets; appends to a CSV (resuming an earlier run) and
+    /// prints a Markdown summary. Instance i of size M is `gen --clusters M --seed (SEED + i)`.
+    Bench(bench::BenchArgs),
+    /// Re-run the paper's section IV evaluation (Figs. 5-8, Table II, optimality gaps): one
+    /// resumable CSV per experiment in OUT, then figures (SVG + PNG) and tables.md drawn from
+    /// them. Instance i of size M is `gen --clusters M --seed (SEED + i)`.
+    Evaluate(bench::EvaluateArgs),
+}
+
+fn main() -> ExitCode {
+    let outcome = match Cli::parse().command {
+        Command::Gen(args) => gen::run(args),
+        Command::Plan(args) => plan::run(args),
+        Command::Train(args) => train::run(args),
+        Command::Node(args) => node::run(args),
+        Command::SimulateHeads(args) => node::simulate_heads(args),
+        Command::Replay(args) => recordings::replay(args),
+        Command::Recover(args) => recordings::recover(args),
+        Command::Bench(args) => bench::bench(args),
+        Command::Evaluate(args) => bench::evaluate(args),
+    };
+    match outcome {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,101 @@
+//! `node` (the ROS 2 node) and `simulate-heads` (a stand-in for the ground network).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use anyhow::Context;
+use uav_aoi_planner::instance::InstanceDistribution;
+use uav_aoi_planner::ros::args::RosArgs;
+use uav_aoi_planner::ros::messages::Plan as PlanMessage;
+use uav_aoi_planner::ros::node::{self, NodeSetup};
+use uav_aoi_planner::ros::simulated_heads;
+use uav_aoi_planner::Instance;
+
+use crate::common::{duration_arg, emit};
+
+#[derive(clap::Args)]
+pub struct NodeArgs {
+    #[arg(
+        trailing_var_arg = true,
+        allow_hyphen_values = true,
+        value_name = "ROS_ARGS"
+    )]
+    ros_args: Vec<String>,
+}
+
+#[derive(clap::Args)]
+pub struct SimulateHeadsArgs {
+    /// Instance JSON file; without it, an instance is drawn with --clusters and --seed.
+    #[arg(long)]
+    instance: Option<PathBuf>,
+    #[arg(long, default_value_t = 10)]
+    clusters: usize,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Namespace of the node.
+    #[arg(long, default_value = "/uav")]
+    namespace: String,
+    #[arg(long, default_value = "map")]
+    frame_id: String,
+    /// Give up after this many seconds.
+    #[arg(long, default_value_t = 30.0)]
+    timeout_s: f64,
+}
+
+pub fn run(args: NodeArgs) -> anyhow::Result<ExitCode> {
+    let setup = NodeSetup::from_args(&RosArgs::parse(&args.ros_args)?)?;
+    let shutdown = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, Arc::clone(&shutdown))
+            .context("cannot install the signal handler")?;
+    }
+    node::run(setup, shutdown)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn simulate_heads(args: SimulateHeadsArgs) -> anyhow::Result<ExitCode> {
+    let instance = match &args.instance {
+        Some(path) => Instance::from_json_file(path)?,
+        None => InstanceDistribution::default().generate(args.clusters, args.seed),
+    };
+    let timeout = duration_arg("--timeout-s", args.timeout_s)?;
+    let plan =
+        simulated_heads::report_and_wait(&instance, &args.namespace, &args.frame_id, timeout)?
+            .with_context(|| {
+                format!(
+                    "no plan from a node in {} within {} s",
+                    args.namespace, args.timeout_s
+                )
+            })?;
+    emit(&plan_text(&plan))?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A plan message as lines for a person.
+fn plan_text(plan: &PlanMessage) -> String {
+    let mut text = format!(
+        "plan {} ({}): {} waypoints, total AoI {:.1} s, oldest packet {:.1} s, mission {:.1} s, \
+         energy {:.1} kJ, planned in {:.1} ms\n",
+        plan.plan_seq,
+        plan.strategy,
+        plan.waypoints.len(),
+        plan.total_aoi,
+        plan.oldest_aoi,
+        plan.mission_time,
+        plan.energy / 1e3,
+        plan.planning_time.as_secs_f64() * 1e3
+    );
+    for w in &plan.waypoints {
+        text.push_str(&format!(
+            "  cluster {:>4}: hover at ({:8.1}, {:8.1}) m for {:5.1} s, arrive at {:7.1} s\n",
+            w.cluster_id,
+            w.position.x,
+            w.position.y,
+            w.hover_duration.as_secs_f64(),
+            w.time_from_start.as_secs_f64()
+        ));
+    }
+    text
+}

@@ -1,0 +1,72 @@
+//! `plan`: one instance, one plan.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use uav_aoi_planner::progress::Progress;
+use uav_aoi_planner::{Instance, PlanStatus, Planner, Strategy};
+
+use crate::common::{load_params, write_output, ModelArgs};
+
+/// Exit status of `plan` when no hover point can meet the SNR threshold.
+const EXIT_INFEASIBLE: u8 = 3;
+
+#[derive(clap::Args)]
+pub struct PlanArgs {
+    /// Instance JSON file.
+    #[arg(long)]
+    instance: PathBuf,
+    /// exact (optimal, M <= 13), ls (local search), ga or sa (the paper's baselines), the
+    /// transformer: greedy, sampling, beam, sampling-ls (sampling, then ls from the best
+    /// sampled tour), or the pointer network: ptr-greedy, ptr-sampling. Overrides the
+    /// parameter file.
+    #[arg(long)]
+    strategy: Option<Strategy>,
+    /// ROS 2 parameter file (default: built-in defaults).
+    #[arg(long)]
+    params_file: Option<PathBuf>,
+    /// Seed of the strategy's random choices. Overrides the parameter file.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// W: tours sampled (sampling, sampling-ls, ptr-sampling) or beams kept (beam).
+    #[arg(long)]
+    width: Option<u32>,
+    #[command(flatten)]
+    model: ModelArgs,
+    /// Output file (default: stdout).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
+    let mut params = load_params(args.params_file.as_deref())?;
+    if let Some(strategy) = args.strategy {
+        params.strategy = strategy;
+    }
+    if let Some(seed) = args.seed {
+        params.seed = seed;
+    }
+    if let Some(width) = args.width {
+        match params.strategy {
+            Strategy::Beam => params.beam_width = width,
+            _ => params.sampling_width = width,
+        }
+    }
+    args.model.apply(&mut params);
+    params.validate()?;
+    let instance = Instance::from_json_file(&args.instance)?;
+    instance
+        .validate_extent(params.map_extent_m)
+        .with_context(|| args.instance.display().to_string())?;
+    let planner = Planner::new(params)?;
+    let progress = Progress::stderr(planner.strategy().name(), 1);
+    let plan = planner.plan(&instance, &progress)?;
+    let json = serde_json::to_string_pretty(&plan)?;
+    write_output(args.out.as_deref(), &json)?;
+    if plan.status == PlanStatus::Infeasible {
+        eprintln!("{}", plan.reason.as_deref().unwrap_or("infeasible"));
+        return Ok(ExitCode::from(EXIT_INFEASIBLE));
+    }
+    Ok(ExitCode::SUCCESS)
+}

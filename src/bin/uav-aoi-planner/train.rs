@@ -1,0 +1,188 @@
+//! `train`: the transformer (REINFORCE, greedy-rollout baseline) or the pointer network
+//! (actor-critic). Every option left out keeps `TrainingConfig`'s, `PolicyConfig`'s or
+//! `PointerConfig`'s default, so the defaults live in one place.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use uav_aoi_planner::params::PolicyDevice;
+use uav_aoi_planner::policy::training::{
+    load_training_config, train, Architecture, TrainingConfig, TrainingRun,
+};
+use uav_aoi_planner::policy::{device, PointerConfig, PolicyConfig};
+use uav_aoi_planner::progress::Progress;
+use uav_aoi_planner::Params;
+
+use crate::common::{duration_arg, emit, load_params, parse_device};
+
+#[derive(clap::Args)]
+pub struct TrainArgs {
+    /// Run folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Continue the run in OUT from its last checkpoint, with its training.json (only
+    /// --epochs, --learning-rate, --max-minutes and --device may change; training.json is
+    /// rewritten with the new values).
+    #[arg(long)]
+    resume: bool,
+    #[command(flatten)]
+    training: TrainingArgs,
+    /// Stop after the epoch that ends past this many minutes of this invocation.
+    #[arg(long)]
+    max_minutes: Option<f64>,
+    /// cpu, or gpu in builds with --features gpu.
+    #[arg(long, default_value = "cpu", value_parser = parse_device)]
+    device: PolicyDevice,
+    /// ROS 2 parameter file of the physical model (default: the paper's Table I).
+    #[arg(long)]
+    params_file: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ArchitectureArg {
+    /// TWA*'s transformer, greedy-rollout baseline.
+    Transformer,
+    /// Ptr-A*'s LSTM pointer network, critic baseline.
+    Pointer,
+}
+
+#[derive(clap::Args)]
+struct TrainingArgs {
+    #[arg(long, value_enum, default_value = "transformer")]
+    architecture: ArchitectureArg,
+    /// Comma-separated cluster counts of the training instances, cycled step by step.
+    #[arg(long, value_delimiter = ',', default_value = "10")]
+    clusters: Vec<usize>,
+    /// Epochs in all (default 100); with --resume, the resumed run's count unless given.
+    #[arg(long)]
+    epochs: Option<usize>,
+    /// Steps per epoch (default 100).
+    #[arg(long)]
+    steps_per_epoch: Option<usize>,
+    /// Instances per step (default 64).
+    #[arg(long)]
+    batch: Option<usize>,
+    /// Tours sampled per instance; they share the instance's baseline (default 8).
+    #[arg(long)]
+    rollouts: Option<usize>,
+    /// Adam's learning rate (default 3e-4); with --resume, the rate from the resumed epoch on.
+    #[arg(long)]
+    learning_rate: Option<f64>,
+    /// Gradient norm clip (default 1).
+    #[arg(long)]
+    max_grad_norm: Option<f64>,
+    /// Validation instances (default 512).
+    #[arg(long)]
+    validation_instances: Option<usize>,
+    /// Clusters of each validation instance (default 10).
+    #[arg(long)]
+    validation_clusters: Option<usize>,
+    /// Seed of the initial weights and of every training instance (default 0).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Width d of the model (default 64; the paper: 512).
+    #[arg(long)]
+    d_model: Option<usize>,
+    /// Encoder layers L (default 3; the paper: 6).
+    #[arg(long)]
+    encoder_layers: Option<usize>,
+    /// Attention heads (default 8).
+    #[arg(long)]
+    heads: Option<usize>,
+    /// Feed-forward width (default 256).
+    #[arg(long)]
+    feed_forward: Option<usize>,
+    /// Width of the pointer network's LSTMs and attention (default 128, as Bello et al.).
+    #[arg(long)]
+    hidden: Option<usize>,
+    /// Adam's learning rate for the pointer network's critic (default 1e-3).
+    #[arg(long)]
+    critic_learning_rate: Option<f64>,
+}
+
+/// `field = value` for every option that was given.
+macro_rules! override_given {
+    ($config:ident, $($field:ident <- $value:expr),+ $(,)?) => {
+        $(if let Some(value) = $value {
+            $config.$field = value;
+        })+
+    };
+}
+
+impl TrainingArgs {
+    fn config(&self, params: &Params) -> TrainingConfig {
+        let candidates = (params.grid_cells_per_side * params.grid_cells_per_side) as usize;
+        let policy = match self.architecture {
+            ArchitectureArg::Transformer => {
+                let mut policy = PolicyConfig::new().with_candidates_per_cluster(candidates);
+                override_given!(policy,
+                    d_model <- self.d_model,
+                    encoder_layers <- self.encoder_layers,
+                    heads <- self.heads,
+                    feed_forward <- self.feed_forward,
+                );
+                Architecture::Transformer(policy)
+            }
+            ArchitectureArg::Pointer => {
+                let mut pointer = PointerConfig::new().with_candidates_per_cluster(candidates);
+                override_given!(pointer, hidden <- self.hidden);
+                Architecture::Pointer(pointer)
+            }
+        };
+        let mut config = TrainingConfig::new(policy, self.clusters.clone());
+        override_given!(config,
+            epochs <- self.epochs,
+            steps_per_epoch <- self.steps_per_epoch,
+            batch_instances <- self.batch,
+            rollouts_per_instance <- self.rollouts,
+            learning_rate <- self.learning_rate,
+            max_grad_norm <- self.max_grad_norm,
+            validation_instances <- self.validation_instances,
+            validation_clusters <- self.validation_clusters,
+            seed <- self.seed,
+            critic_learning_rate <- self.critic_learning_rate,
+        );
+        config
+    }
+}
+
+pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
+    let params = load_params(args.params_file.as_deref())?;
+    let config = if args.resume {
+        let mut config = load_training_config(&args.out)?;
+        override_given!(config,
+            epochs <- args.training.epochs,
+            learning_rate <- args.training.learning_rate,
+        );
+        config
+    } else {
+        args.training.config(&params)
+    };
+    let device = device(args.device)?;
+    let progress = Progress::stderr("train", 1);
+    let run = TrainingRun {
+        params: &params,
+        folder: &args.out,
+        device: &device,
+        resume: args.resume,
+        time_limit: args
+            .max_minutes
+            .map(|m| duration_arg("--max-minutes", m * 60.0))
+            .transpose()?,
+        progress: &progress,
+    };
+    let reports = train(&config, &run)?;
+    if let Some(last) = reports.last() {
+        emit(&format!(
+            "{}: epoch {} done after {:.0} s; greedy validation mean {:.1} s{}\n",
+            args.out.display(),
+            last.epoch,
+            last.wall_s,
+            last.validation_mean_s,
+            last.validation_gap_percent
+                .map(|g| format!(" ({g:.2} % above the optimum)"))
+                .unwrap_or_default()
+        ))?;
+    }
+    Ok(ExitCode::SUCCESS)
+}

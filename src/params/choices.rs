@@ -1,0 +1,152 @@
+//! The named choices among the parameters: which strategy plans, how hover points are selected,
+//! where the networks run, which ROS 2 distribution's layouts the node speaks. Serde names are
+//! the parameter values (`strategy: sampling-ls`), so a wrong one is refused with the list.
+
+use serde::{Deserialize, Serialize};
+
+/// A planning strategy. The classical ones are solved by `solvers`, the learned ones by
+/// `policy` (in builds with the `learned` feature).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Strategy {
+    #[serde(rename = "exact")]
+    Exact,
+    #[serde(rename = "ls")]
+    LocalSearch,
+    #[serde(rename = "ga")]
+    Genetic,
+    #[serde(rename = "sa")]
+    SimulatedAnnealing,
+    #[serde(rename = "greedy")]
+    Greedy,
+    #[serde(rename = "sampling")]
+    Sampling,
+    #[serde(rename = "beam")]
+    Beam,
+    #[serde(rename = "sampling-ls")]
+    SamplingLocalSearch,
+    #[serde(rename = "ptr-greedy")]
+    PointerGreedy,
+    #[serde(rename = "ptr-sampling")]
+    PointerSampling,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown strategy {0:?} (expected one of: {list})", list = Strategy::names().join(", "))]
+pub struct UnknownStrategy(pub String);
+
+impl Strategy {
+    pub const ALL: [Strategy; 10] = [
+        Strategy::Exact,
+        Strategy::LocalSearch,
+        Strategy::Genetic,
+        Strategy::SimulatedAnnealing,
+        Strategy::Greedy,
+        Strategy::Sampling,
+        Strategy::Beam,
+        Strategy::SamplingLocalSearch,
+        Strategy::PointerGreedy,
+        Strategy::PointerSampling,
+    ];
+
+    /// The parameter value that names this strategy (its serde name).
+    pub fn name(self) -> &'static str {
+        match self {
+            Strategy::Exact => "exact",
+            Strategy::LocalSearch => "ls",
+            Strategy::Genetic => "ga",
+            Strategy::SimulatedAnnealing => "sa",
+            Strategy::Greedy => "greedy",
+            Strategy::Sampling => "sampling",
+            Strategy::Beam => "beam",
+            Strategy::SamplingLocalSearch => "sampling-ls",
+            Strategy::PointerGreedy => "ptr-greedy",
+            Strategy::PointerSampling => "ptr-sampling",
+        }
+    }
+
+    pub fn names() -> Vec<&'static str> {
+        Self::ALL.iter().map(|s| s.name()).collect()
+    }
+
+    pub fn from_name(name: &str) -> Result<Self, UnknownStrategy> {
+        Self::ALL
+            .into_iter()
+            .find(|s| s.name() == name)
+            .ok_or_else(|| UnknownStrategy(name.to_owned()))
+    }
+
+    /// Whether a trained network chooses the order (the transformer or the pointer network).
+    pub fn is_learned(self) -> bool {
+        !matches!(
+            self,
+            Strategy::Exact
+                | Strategy::LocalSearch
+                | Strategy::Genetic
+                | Strategy::SimulatedAnnealing
+        )
+    }
+}
+
+impl std::fmt::Display for Strategy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Strategy {
+    type Err = UnknownStrategy;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::from_name(s)
+    }
+}
+
+/// How hover points are chosen for a visiting order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HoverSelectionKind {
+    /// The paper's weighted A* (`astar_weight`).
+    Astar,
+    /// The exact layered dynamic programme.
+    Dp,
+}
+
+/// Where the networks run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PolicyDevice {
+    /// burn's `flex` CPU backend.
+    Cpu,
+    /// wgpu, in builds with the `gpu` feature.
+    Gpu,
+}
+
+/// ROS 2 distributions whose wire layouts differ for the node's outputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RosDistro {
+    /// Humble (LTS, 2022): `visualization_msgs/Marker` without texture and mesh-file fields.
+    Humble,
+    /// Jazzy (LTS, 2024), also Iron and Kilted: the current layout.
+    Jazzy,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_match_serde() {
+        for strategy in Strategy::ALL {
+            assert_eq!(Strategy::from_name(strategy.name()), Ok(strategy));
+            assert_eq!(
+                serde_json::to_value(strategy).unwrap(),
+                serde_json::json!(strategy.name())
+            );
+        }
+        let err = Strategy::from_name("magic").unwrap_err().to_string();
+        assert!(
+            err.contains("magic") && err.contains("sampling-ls"),
+            "{err}"
+        );
+    }
+}

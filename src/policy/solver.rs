@@ -1,0 +1,216 @@
+//! The learned strategies: a network proposes visiting orders, weighted A* (or the configured
+//! hover selection) chooses the hover points of each, and the tour with the lowest total AoI wins
+//! (spec: not the most probable one). The transformer (TWA*) gives `greedy`, `sampling`, `beam`
+//! and `sampling-ls`; the pointer network (Ptr-A*) gives `ptr-greedy` and `ptr-sampling`.
+//!
+//! - `greedy`: the most probable cluster at every step; one tour.
+//! - `sampling`: `sampling_width` tours sampled from the policy, seeded by `seed`.
+//! - `beam`: beam search keeping `beam_width` partial tours; all final beams are scored.
+//! - `sampling-ls`: `sampling`, then the `ls` local search (with its time limit) started from
+//!   the best sampled tour: the best plan when a second or so is affordable.
+
+use std::collections::HashSet;
+use std::path::Path;
+use std::sync::Arc;
+
+use super::decoding::{beam_search, rollout, sample_tours, Choice};
+use super::features::FeatureBatch;
+use super::{
+    device, NetworkConfig, PointerConfig, PolicyConfig, PolicyError, TourNetwork, Trained,
+};
+use crate::evaluation::Tour;
+use crate::hover_selection::{HoverSelection, SelectedTour};
+use crate::model::Problem;
+use crate::params::{Params, Strategy};
+use crate::solvers::{local_search, LocalSearchSolver, SolveContext, SolveError, Solver};
+
+/// Sampled tours decoded together (the chunks run on all cores; see `sample_tours`).
+const SAMPLING_CHUNK: usize = 320;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Decoding {
+    Greedy,
+    Sampling { width: usize },
+    Beam { width: usize },
+}
+
+pub struct LearnedSolver<C: NetworkConfig> {
+    pub strategy: Strategy,
+    pub model: Arc<Trained<C>>,
+    pub decoding: Decoding,
+    /// Set for `sampling-ls`: the search that polishes the best sampled tour.
+    pub polish: Option<LocalSearchSolver>,
+}
+
+impl<C: NetworkConfig> Solver for LearnedSolver<C> {
+    fn strategy(&self) -> Strategy {
+        self.strategy
+    }
+
+    fn solve(&self, problem: &Problem, context: &mut SolveContext) -> Result<Tour, SolveError> {
+        let orders = self.propose_orders(problem, context);
+        let best = best_tour(problem, orders, context.hover_selection);
+        Ok(match &self.polish {
+            Some(search) => search.improve(problem, best.tour, context),
+            None => best.tour,
+        })
+    }
+}
+
+impl<C: NetworkConfig> LearnedSolver<C> {
+    /// The visiting orders the policy proposes for `problem`.
+    pub fn propose_orders(&self, problem: &Problem, context: &mut SolveContext) -> Vec<Vec<usize>> {
+        let model = &*self.model;
+        let features = FeatureBatch::new(&model.config.feature_scales(), &[problem], &model.device)
+            .expect("build_learned checked that the model reads this grid of candidates");
+        let encoded = model.network.encode(features);
+        match self.decoding {
+            Decoding::Greedy => rollout(&model.network, &encoded, Choice::Greedy, false).orders,
+            Decoding::Sampling { width } => sample_tours(
+                &model.network,
+                &encoded,
+                width,
+                SAMPLING_CHUNK,
+                &mut context.rng,
+            ),
+            Decoding::Beam { width } => beam_search(&model.network, &encoded, width),
+        }
+    }
+}
+
+/// The lowest-AoI tour among `orders` (duplicates scored once), hover points chosen on all cores.
+fn best_tour(
+    problem: &Problem,
+    orders: Vec<Vec<usize>>,
+    hover_selection: HoverSelection,
+) -> SelectedTour {
+    let mut seen = HashSet::new();
+    let distinct: Vec<Vec<usize>> = orders
+        .into_iter()
+        .filter(|o| seen.insert(o.clone()))
+        .collect();
+    let threads = std::thread::available_parallelism()
+        .map_or(1, usize::from)
+        .min(distinct.len().div_ceil(32).max(1));
+    let chunk = distinct.len().div_ceil(threads);
+    let best_of = |orders: &[Vec<usize>]| {
+        orders
+            .iter()
+            .map(|order| hover_selection.select(problem, order))
+            .min_by(|a, b| a.total_aoi_s.total_cmp(&b.total_aoi_s))
+    };
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = distinct
+            .chunks(chunk)
+            .map(|orders| scope.spawn(move || best_of(orders)))
+            .collect();
+        workers
+            .into_iter()
+            .filter_map(|worker| worker.join().expect("hover selection does not panic"))
+            .min_by(|a, b| a.total_aoi_s.total_cmp(&b.total_aoi_s))
+            .expect("the policy proposes at least one order")
+    })
+}
+
+/// The solver of a learned strategy with its knobs from `params`; it loads its model here
+/// (`model_path` / `pointer_model_path`, or the shipped one) onto `policy_device`. `None` for a
+/// classical strategy.
+pub fn build_learned(
+    strategy: Strategy,
+    params: &Params,
+) -> Option<Result<Box<dyn Solver>, PolicyError>> {
+    let transformer = |decoding, polish| {
+        learned_solver::<PolicyConfig>(strategy, params, &params.model_path, decoding, polish)
+    };
+    let pointer = |decoding| {
+        learned_solver::<PointerConfig>(
+            strategy,
+            params,
+            &params.pointer_model_path,
+            decoding,
+            None,
+        )
+    };
+    let sampling = Decoding::Sampling {
+        width: params.sampling_width as usize,
+    };
+    Some(match strategy {
+        Strategy::Greedy => transformer(Decoding::Greedy, None),
+        Strategy::Sampling => transformer(sampling, None),
+        Strategy::Beam => transformer(
+            Decoding::Beam {
+                width: params.beam_width as usize,
+            },
+            None,
+        ),
+        Strategy::SamplingLocalSearch => transformer(sampling, Some(local_search(params))),
+        Strategy::PointerGreedy => pointer(Decoding::Greedy),
+        Strategy::PointerSampling => pointer(sampling),
+        Strategy::Exact
+        | Strategy::LocalSearch
+        | Strategy::Genetic
+        | Strategy::SimulatedAnnealing => return None,
+    })
+}
+
+/// A learned strategy whose network `C` comes from the folder `path` (the shipped one when
+/// empty).
+fn learned_solver<C: NetworkConfig>(
+    strategy: Strategy,
+    params: &Params,
+    path: &str,
+    decoding: Decoding,
+    polish: Option<LocalSearchSolver>,
+) -> Result<Box<dyn Solver>, PolicyError> {
+    Ok(Box::new(LearnedSolver {
+        strategy,
+        model: Arc::new(load_model::<C>(params, path)?),
+        decoding,
+        polish,
+    }))
+}
+
+/// The model in the folder `path` (the shipped one when empty), checked against the candidate
+/// grid it will be given.
+fn load_model<C: NetworkConfig>(params: &Params, path: &str) -> Result<Trained<C>, PolicyError> {
+    let device = device(params.policy_device)?;
+    let model = if path.is_empty() {
+        Trained::<C>::embedded(&device)?
+    } else {
+        Trained::<C>::load(Path::new(path), &device)?
+    };
+    let candidates = (params.grid_cells_per_side * params.grid_cells_per_side) as usize;
+    let model_reads = model.config.feature_scales().candidates_per_cluster;
+    if model_reads != candidates {
+        return Err(PolicyError::CandidateCountMismatch {
+            model: model_reads,
+            problem: candidates,
+        });
+    }
+    Ok(model)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::instance::InstanceDistribution;
+    use crate::progress::Progress;
+
+    #[test]
+    fn every_learned_strategy_is_valid_and_seeded() {
+        let params = Params::default();
+        let instance = InstanceDistribution::default().generate(8, 11);
+        let problem = Problem::new(&instance, &params).unwrap();
+        let progress = Progress::hidden();
+        for strategy in Strategy::ALL.into_iter().filter(|s| s.is_learned()) {
+            let solver = build_learned(strategy, &params).unwrap().unwrap();
+            let solve = || solver.solve(&problem, &mut SolveContext::new(&params, &progress));
+            let first = solve().unwrap();
+            let mut order = first.order(&problem);
+            order.sort_unstable();
+            assert_eq!(order, (0..problem.cluster_count()).collect::<Vec<_>>());
+            assert_eq!(first, solve().unwrap(), "{strategy}");
+        }
+        assert!(build_learned(Strategy::Exact, &params).is_none());
+    }
+}
