@@ -18,6 +18,7 @@ pub mod benchmark;
 pub mod evaluation;
 pub mod hover_selection;
 pub mod instance;
+pub mod interfaces;
 pub mod limits;
 pub mod logging;
 pub mod model;

@@ -16,15 +16,15 @@ use ros2_client::{
 };
 use uav_aoi_planner::evaluation::{evaluate, Visit};
 use uav_aoi_planner::instance::{Instance, PlanarPoint};
-use uav_aoi_planner::logging::{recover, replay};
-use uav_aoi_planner::model::Problem;
-use uav_aoi_planner::params::RosDistro;
-use uav_aoi_planner::ros::messages::{
+use uav_aoi_planner::interfaces::messages::{
     ClusterReport, DiagnosticArray, DiagnosticStatus, Header, HumbleMarkerArray, Plan, Point,
     TriggerRequest, TriggerResponse,
 };
+use uav_aoi_planner::logging::{recover, replay};
+use uav_aoi_planner::model::Problem;
+use uav_aoi_planner::params::RosDistro;
 use uav_aoi_planner::ros::node::{self, NodeSetup};
-use uav_aoi_planner::ros::topics;
+use uav_aoi_planner::ros::topics::{self, DdsTopic};
 use uav_aoi_planner::{Params, Strategy};
 
 fn node_params() -> Params {

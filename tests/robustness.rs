@@ -8,11 +8,11 @@ use std::sync::OnceLock;
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use uav_aoi_planner::instance::{Cluster, Instance, PlanarPoint};
+use uav_aoi_planner::interfaces::cluster_set::ClusterSet;
+use uav_aoi_planner::interfaces::messages::{ClusterReport, Header, Point};
 use uav_aoi_planner::limits;
 use uav_aoi_planner::plan::{Plan, PlanStatus, Planner};
 use uav_aoi_planner::progress::Progress;
-use uav_aoi_planner::ros::cluster_set::ClusterSet;
-use uav_aoi_planner::ros::messages::{ClusterReport, Header, Point};
 use uav_aoi_planner::{Params, Strategy as PlanningStrategy};
 
 /// Fixed seed: CI explores the same cases on every machine; a case that hangs fails.

@@ -11,6 +11,7 @@ if ! command -v ip >/dev/null || ! command -v unshare >/dev/null; then
   apt-get update -qq && apt-get install -y -qq iproute2 util-linux >/dev/null
 fi
 
+python3 tests/check_layers.py
 cargo test --release
 python3 tests/reference/worked_example.py
 

@@ -5,4 +5,3 @@
 pub mod recorder;
 pub mod recover;
 pub mod replay;
-pub mod schemas;

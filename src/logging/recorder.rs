@@ -8,8 +8,6 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
-use serde::Serialize;
-
 use crate::instance::Instance;
 use crate::params::Params;
 
@@ -31,10 +29,10 @@ pub enum RecorderError {
         path: PathBuf,
         source: mcap::McapError,
     },
-    #[error("cannot encode a message as CDR: {0}")]
-    Cdr(String),
-    #[error("cannot encode a plan input as JSON: {0}")]
-    Json(String),
+    #[error("cannot record a message")]
+    Cdr(#[from] crate::interfaces::cdr::CdrError),
+    #[error("cannot encode a plan input as JSON")]
+    Json(#[from] serde_json::Error),
     #[error("no recording file is open since a write error; the next checkpoint opens one")]
     NoOpenFile,
     #[error("no recorded topic with index {0}")]
@@ -73,17 +71,6 @@ pub fn offered_qos_yaml(depth: usize, transient_local: bool) -> String {
          avoid_ros_namespace_conventions: false",
         if transient_local { 1 } else { 2 }
     )
-}
-
-/// CDR bytes of a message as they travel on the wire: the little-endian encapsulation header,
-/// then the body.
-pub fn cdr_bytes<T: Serialize>(message: &T) -> Result<Vec<u8>, RecorderError> {
-    let body = cdr_encoding::to_vec::<T, byteorder::LittleEndian>(message)
-        .map_err(|e| RecorderError::Cdr(e.to_string()))?;
-    let mut bytes = Vec::with_capacity(body.len() + 4);
-    bytes.extend_from_slice(&[0x00, 0x01, 0x00, 0x00]);
-    bytes.extend_from_slice(&body);
-    Ok(bytes)
 }
 
 struct OpenFile {
@@ -281,18 +268,12 @@ impl Recorder {
         instance: &Instance,
         params: &Params,
     ) -> Result<(), RecorderError> {
-        let json = |value: serde_json::Result<String>| {
-            value.map_err(|e| RecorderError::Json(e.to_string()))
-        };
         let metadata = mcap::records::Metadata {
             name: PLAN_INPUT_RECORD.to_owned(),
             metadata: BTreeMap::from([
                 ("plan_seq".to_owned(), plan_seq.to_string()),
-                (
-                    "instance".to_owned(),
-                    json(serde_json::to_string(instance))?,
-                ),
-                ("params".to_owned(), json(serde_json::to_string(params))?),
+                ("instance".to_owned(), serde_json::to_string(instance)?),
+                ("params".to_owned(), serde_json::to_string(params)?),
                 (
                     "planner".to_owned(),
                     concat!("uav_aoi_planner ", env!("CARGO_PKG_VERSION")).to_owned(),
@@ -424,8 +405,9 @@ fn file_name(path: &Path) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::logging::schemas;
-    use crate::ros::messages::{ClusterReport, Header, Point};
+    use crate::interfaces::cdr;
+    use crate::interfaces::messages::{ClusterReport, Header, Point};
+    use crate::interfaces::schemas;
 
     fn report(id: u32) -> ClusterReport {
         ClusterReport {
@@ -455,7 +437,7 @@ mod tests {
         }];
         let mut recorder = Recorder::create(dir.path(), "run", topics, 1000).unwrap();
         for i in 0..100u32 {
-            let cdr = cdr_bytes(&report(i)).unwrap();
+            let cdr = cdr::encode(&report(i)).unwrap();
             recorder
                 .record(0, 1_000_000_000 + u64::from(i), &cdr)
                 .unwrap();
@@ -472,7 +454,7 @@ mod tests {
         files.sort();
         assert!(files.len() > 1, "{files:?}");
         let metadata = std::fs::read_to_string(folder.join("metadata.yaml")).unwrap();
-        let yaml: serde_yaml::Value = serde_yaml::from_str(&metadata).unwrap();
+        let yaml: serde_norway::Value = serde_norway::from_str(&metadata).unwrap();
         let info = &yaml["rosbag2_bagfile_information"];
         assert_eq!(info["message_count"].as_u64(), Some(100));
         assert_eq!(
@@ -530,7 +512,7 @@ mod tests {
             let mut recorder = Recorder::create(dir.path(), "run", report_topic(), 1).unwrap();
             let blocker = dir.path().join("run/run_1.mcap");
             block(&blocker).unwrap();
-            let cdr = cdr_bytes(&report(1)).unwrap();
+            let cdr = cdr::encode(&report(1)).unwrap();
             recorder.record(0, 1, &cdr).unwrap();
             assert!(recorder.checkpoint().is_err(), "run_1.mcap cannot be used");
             assert!(recorder.is_recording(), "the full file stays in use");
@@ -547,15 +529,5 @@ mod tests {
             assert!(metadata.contains("message_count: 3"), "{metadata}");
             assert!(metadata.contains(resumed_in), "{metadata}");
         }
-    }
-
-    #[test]
-    fn cdr_bytes_carry_the_little_endian_encapsulation() {
-        let bytes = cdr_bytes(&report(7)).unwrap();
-        assert_eq!(&bytes[..4], &[0, 1, 0, 0]);
-        let (decoded, _) =
-            cdr_encoding::from_bytes::<ClusterReport, byteorder::LittleEndian>(&bytes[4..])
-                .unwrap();
-        assert_eq!(decoded, report(7));
     }
 }

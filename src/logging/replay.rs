@@ -6,10 +6,11 @@ use std::path::{Path, PathBuf};
 
 use super::recorder::PLAN_INPUT_RECORD;
 use crate::instance::Instance;
+use crate::interfaces::cdr;
+use crate::interfaces::messages::Plan as PlanMessage;
 use crate::params::Params;
 use crate::plan::plan_reusing;
 use crate::progress::Progress;
-use crate::ros::messages::Plan as PlanMessage;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
@@ -57,11 +58,16 @@ pub fn replay(path: &Path) -> Result<ReplayReport, ReplayError> {
             mcap::records::Record::Message { header, data }
                 if plan_channels.contains_key(&header.channel_id) =>
             {
-                match decode_plan(&data) {
+                match cdr::decode::<PlanMessage>(&data) {
                     Ok(plan) => {
                         logged_plans.insert(plan.plan_seq, plan);
                     }
-                    Err(e) => unusable.push(format!("plan message {}: {e}", header.sequence)),
+                    Err(e) => {
+                        let cause = std::error::Error::source(&e)
+                            .map(|source| format!(": {source}"))
+                            .unwrap_or_default();
+                        unusable.push(format!("plan message {}: {e}{cause}", header.sequence))
+                    }
                 }
             }
             mcap::records::Record::Metadata(metadata) if metadata.name == PLAN_INPUT_RECORD => {
@@ -141,16 +147,6 @@ pub fn replay(path: &Path) -> Result<ReplayReport, ReplayError> {
             .push("the recording holds plan inputs but no plan messages".to_owned());
     }
     Ok(report)
-}
-
-/// A logged `Plan` message: the CDR encapsulation header, then the body.
-fn decode_plan(data: &[u8]) -> Result<PlanMessage, String> {
-    let body = data
-        .get(4..)
-        .ok_or("shorter than its CDR encapsulation header")?;
-    cdr_encoding::from_bytes::<PlanMessage, byteorder::LittleEndian>(body)
-        .map(|(plan, _)| plan)
-        .map_err(|e| format!("not a Plan: {e}"))
 }
 
 /// A readable account of how a logged plan differs from its replay.

@@ -265,11 +265,11 @@ impl Params {
         origin: &Path,
         node_names: &[&str],
     ) -> Result<Self, ParamsError> {
-        let yaml_error = |e: serde_yaml::Error| ParamsError::Yaml {
+        let yaml_error = |e: serde_norway::Error| ParamsError::Yaml {
             path: origin.to_owned(),
             message: e.to_string(),
         };
-        let document: serde_yaml::Value = serde_yaml::from_str(text).map_err(yaml_error)?;
+        let document: serde_norway::Value = serde_norway::from_str(text).map_err(yaml_error)?;
         let section = node_names
             .iter()
             .chain(&["/**"])

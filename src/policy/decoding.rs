@@ -10,7 +10,7 @@ use burn::tensor::{Tensor, TensorData};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::model::index_tensor;
+use super::network::index_tensor;
 use super::network::{EncodedBatch, TourNetwork};
 
 pub enum Choice<'a> {

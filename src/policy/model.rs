@@ -16,10 +16,10 @@ use burn::tensor::activation::{log_softmax, relu, softmax};
 use burn::tensor::{Bool, Device, Int, Tensor, TensorData};
 
 use super::features::{FeatureBatch, FeatureScales, START_FEATURES};
-use super::network::{EmbeddedModel, EncodedBatch, NetworkConfig, TourNetwork};
-
-/// Added to masked attention scores; `exp` of it underflows to 0 in f32.
-pub(crate) const MASKED_SCORE: f64 = -1.0e4;
+use super::network::{
+    index_tensor, visited_mask, EmbeddedModel, EncodedBatch, NetworkConfig, TourNetwork,
+    MASKED_SCORE,
+};
 
 #[derive(Config, Debug, PartialEq)]
 pub struct PolicyConfig {
@@ -411,21 +411,6 @@ fn step_encoding(step: usize, d: usize, device: &Device) -> Tensor<3> {
         })
         .collect();
     Tensor::from_data(TensorData::new(values, [1, 1, d]), device)
-}
-
-/// `[batch, clusters]`, true where a row has visited a cluster.
-pub(crate) fn visited_mask(
-    visited: &[bool],
-    batch: usize,
-    clusters: usize,
-    device: &Device,
-) -> Tensor<2, Bool> {
-    Tensor::from_data(TensorData::new(visited.to_vec(), [batch, clusters]), device)
-}
-
-pub(crate) fn index_tensor(indices: &[usize], device: &Device) -> Tensor<1, Int> {
-    let values: Vec<i64> = indices.iter().map(|&i| i as i64).collect();
-    Tensor::from_data(TensorData::new(values, [indices.len()]), device)
 }
 
 #[cfg(test)]

@@ -7,12 +7,11 @@
 
 use burn::config::Config;
 use burn::module::{Module, ModuleMapper, Param};
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::tensor::{Bool, Device, Int, Tensor, TensorData};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::features::{FeatureBatch, FeatureScales};
-use super::model::index_tensor;
 
 /// The configuration of a network kind: it builds the network and names its shipped model.
 pub trait NetworkConfig: Config + PartialEq + std::fmt::Debug + Send + Sync + 'static {
@@ -139,4 +138,22 @@ impl ModuleMapper for SeededInit {
         let id = param.id;
         param.transform_for_load(tensor, id)
     }
+}
+
+/// Added to masked attention scores; `exp` of it underflows to 0 in f32.
+pub(crate) const MASKED_SCORE: f64 = -1.0e4;
+
+/// `[batch, clusters]`, true where a row has visited a cluster.
+pub(crate) fn visited_mask(
+    visited: &[bool],
+    batch: usize,
+    clusters: usize,
+    device: &Device,
+) -> Tensor<2, Bool> {
+    Tensor::from_data(TensorData::new(visited.to_vec(), [batch, clusters]), device)
+}
+
+pub(crate) fn index_tensor(indices: &[usize], device: &Device) -> Tensor<1, Int> {
+    let values: Vec<i64> = indices.iter().map(|&i| i as i64).collect();
+    Tensor::from_data(TensorData::new(values, [indices.len()]), device)
 }

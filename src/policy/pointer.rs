@@ -16,7 +16,7 @@ use burn::tensor::activation::{log_softmax, softmax};
 use burn::tensor::{Bool, Device, Tensor};
 
 use super::features::{FeatureBatch, FeatureScales, START_FEATURES};
-use super::model::{index_tensor, visited_mask, MASKED_SCORE};
+use super::network::{index_tensor, visited_mask, MASKED_SCORE};
 use super::network::{EmbeddedModel, EncodedBatch, NetworkConfig, TourNetwork};
 
 #[derive(Config, Debug, PartialEq)]

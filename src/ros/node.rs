@@ -19,16 +19,18 @@ use ros2_client::{
 use rustdds::DomainParticipantBuilder;
 
 use super::args::RosArgs;
-use super::cluster_set::ClusterSet;
-use super::messages::{
+pub use super::error::NodeError;
+use super::error::{dds_error, yaml_error};
+use super::topics::{self, DdsTopic, TopicDef};
+use crate::instance::{Instance, PlanarPoint};
+use crate::interfaces::cdr;
+use crate::interfaces::cluster_set::ClusterSet;
+use crate::interfaces::messages::{
     ClusterReport, DiagnosticArray, DiagnosticStatus, DistroMarkerArray, Header, KeyValue,
     Path as PathMessage, Plan as PlanMessage, Time, TriggerRequest, TriggerResponse,
 };
-use super::topics::{self, TopicDef};
-use super::visualization;
-use crate::instance::{Instance, PlanarPoint};
-use crate::logging::recorder::{cdr_bytes, offered_qos_yaml, Recorder, RecorderError, TopicSpec};
-use crate::logging::schemas;
+use crate::interfaces::{schemas, visualization};
+use crate::logging::recorder::{offered_qos_yaml, Recorder, RecorderError, TopicSpec};
 use crate::model::channel::Channel;
 use crate::params::{Params, NODE_NAME};
 use crate::plan::{check_model_folders, plan_reusing, Plan, PlanStatus};
@@ -42,32 +44,6 @@ const POLL_PERIOD: StdDuration = StdDuration::from_millis(2);
 
 /// How often the node publishes its health on `/diagnostics` (`diagnostic_updater`'s 1 Hz).
 const DIAGNOSTICS_PERIOD: StdDuration = StdDuration::from_secs(1);
-
-#[derive(Debug, thiserror::Error)]
-pub enum NodeError {
-    #[error(transparent)]
-    Params(#[from] crate::params::ParamsError),
-    #[error("`-p {key}:={value}`: not YAML: {message}")]
-    OverrideYaml {
-        key: String,
-        value: String,
-        message: String,
-    },
-    #[error("ROS_DOMAIN_ID={0:?}: expected an integer in 0..=232")]
-    DomainId(String),
-    #[error("invalid ROS name: {0}")]
-    Name(String),
-    #[error("DDS: {0}")]
-    Dds(String),
-    #[error("MCAP log: {0}")]
-    Recorder(#[from] RecorderError),
-    #[error("the planner thread stopped: {0}")]
-    PlannerStopped(String),
-}
-
-pub(crate) fn dds_error(e: impl std::fmt::Debug) -> NodeError {
-    NodeError::Dds(format!("{e:?}"))
-}
 
 /// Where the node lives on the ROS graph and how it is configured.
 #[derive(Debug, Clone, PartialEq)]
@@ -95,11 +71,7 @@ impl NodeSetup {
         }
         for (key, yaml) in &args.overrides {
             let value: serde_json::Value =
-                serde_yaml::from_str(yaml).map_err(|e| NodeError::OverrideYaml {
-                    key: key.clone(),
-                    value: yaml.clone(),
-                    message: e.to_string(),
-                })?;
+                serde_norway::from_str(yaml).map_err(|e| yaml_error(key, yaml, e))?;
             params = params.with_value(key, value)?;
         }
         Ok(Self {
@@ -256,9 +228,9 @@ impl Outputs {
     fn record(&self, recorder: &mut Recorder, job: &Job) -> Result<(), RecorderError> {
         let time_ns = now_ns();
         recorder.record_plan_input(self.plan.plan_seq, &job.instance, &job.params)?;
-        recorder.record(PLAN_TOPIC, time_ns, &cdr_bytes(&self.plan)?)?;
-        recorder.record(PATH_TOPIC, time_ns, &cdr_bytes(&self.path)?)?;
-        recorder.record(MARKERS_TOPIC, time_ns, &cdr_bytes(&self.markers)?)?;
+        recorder.record(PLAN_TOPIC, time_ns, &cdr::encode(&self.plan)?)?;
+        recorder.record(PATH_TOPIC, time_ns, &cdr::encode(&self.path)?)?;
+        recorder.record(MARKERS_TOPIC, time_ns, &cdr::encode(&self.markers)?)?;
         recorder.checkpoint()
     }
 
@@ -444,7 +416,8 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
         let mut changed = params_changed.swap(false, Ordering::SeqCst);
         while let Ok(Some((report, _info))) = reports.take() {
             if let Some(recording) = recording.as_mut() {
-                let recorded = cdr_bytes(&report)
+                let recorded = cdr::encode(&report)
+                    .map_err(RecorderError::from)
                     .and_then(|cdr| recording.recorder.record(REPORTS_TOPIC, now_ns(), &cdr));
                 recording.note(&node, "a report", recorded);
             }

@@ -5,10 +5,11 @@ use std::time::{Duration, Instant};
 
 use ros2_client::{Context, NodeName, NodeOptions};
 
-use super::messages::{ClusterReport, Header, Plan, Point};
-use super::node::{dds_error, participant, NodeError};
-use super::topics;
+use super::error::{dds_error, NodeError};
+use super::node::participant;
+use super::topics::{self, DdsTopic};
 use crate::instance::Instance;
+use crate::interfaces::messages::{ClusterReport, Header, Plan, Point};
 
 /// Publishes `instance`'s clusters to `namespace/cluster_reports` until a plan that covers them
 /// arrives on `namespace/plan`, and returns that plan; `None` if none came within `timeout`.

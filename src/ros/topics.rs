@@ -1,68 +1,26 @@
-//! The node's topics: name (relative to the node's namespace), ROS type and QoS, shared by the
-//! node, its recorder and every peer of it in this repository.
+//! The DDS side of the node's topics (`interfaces::topics`): their QoS and the topics on a
+//! node, and the ros2-client message trait for every message type the node sends or takes.
 
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{MessageTypeName, Name, Node, QosProfile};
 
-use super::node::{dds_error, NodeError};
+use super::error::{dds_error, NodeError};
+use crate::interfaces::messages::{
+    ClusterReport, DiagnosticArray, HumbleMarkerArray, MarkerArray, Path, Plan, TriggerRequest,
+    TriggerResponse,
+};
+pub use crate::interfaces::topics::*;
 
-/// Reports the node's reader buffers between two turns of its loop.
-pub const REPORTS_DEPTH: usize = 100;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct TopicDef {
-    pub base_name: &'static str,
-    pub package: &'static str,
-    pub type_name: &'static str,
-    /// Transient local with depth 1 (a late joiner gets the current plan), rather than volatile.
-    pub latched: bool,
+/// A `TopicDef` as DDS sees it.
+pub trait DdsTopic {
+    /// Reliable; transient local with depth 1 when latched, else volatile with the def's depth.
+    fn qos(&self) -> QosProfile;
+    /// The DDS topic on `node`, in `namespace` (`""`: the node's own namespace).
+    fn create(&self, node: &Node, namespace: &str) -> Result<rustdds::Topic, NodeError>;
 }
 
-/// In: reliable, volatile, keep last `REPORTS_DEPTH` (accepts `ros2 topic pub`'s defaults).
-pub const CLUSTER_REPORTS: TopicDef = TopicDef {
-    base_name: "cluster_reports",
-    package: "uav_aoi_planner",
-    type_name: "ClusterReport",
-    latched: false,
-};
-pub const PLAN: TopicDef = TopicDef {
-    base_name: "plan",
-    package: "uav_aoi_planner",
-    type_name: "Plan",
-    latched: true,
-};
-pub const PLAN_PATH: TopicDef = TopicDef {
-    base_name: "plan_path",
-    package: "nav_msgs",
-    type_name: "Path",
-    latched: true,
-};
-pub const PLAN_MARKERS: TopicDef = TopicDef {
-    base_name: "plan_markers",
-    package: "visualization_msgs",
-    type_name: "MarkerArray",
-    latched: true,
-};
-
-/// Out: the node's health, on the absolute topic `/diagnostics` that fleet monitors read
-/// (reliable, volatile, like `diagnostic_updater`).
-pub const DIAGNOSTICS: TopicDef = TopicDef {
-    base_name: "diagnostics",
-    package: "diagnostic_msgs",
-    type_name: "DiagnosticArray",
-    latched: false,
-};
-
-impl TopicDef {
-    pub fn depth(&self) -> usize {
-        if self.latched {
-            1
-        } else {
-            REPORTS_DEPTH
-        }
-    }
-
-    pub fn qos(&self) -> QosProfile {
+impl DdsTopic for TopicDef {
+    fn qos(&self) -> QosProfile {
         let durability = if self.latched {
             Durability::TransientLocal
         } else {
@@ -76,18 +34,7 @@ impl TopicDef {
             })
     }
 
-    /// The ROS type as rosbag2 writes it (`uav_aoi_planner/msg/Plan`).
-    pub fn ros_type(&self) -> String {
-        format!("{}/msg/{}", self.package, self.type_name)
-    }
-
-    /// The fully qualified topic name in `namespace` (`/uav/plan`).
-    pub fn full_name(&self, namespace: &str) -> String {
-        format!("{}/{}", namespace.trim_end_matches('/'), self.base_name)
-    }
-
-    /// The DDS topic on `node`, in `namespace` (`""`: the node's own namespace).
-    pub fn create(&self, node: &Node, namespace: &str) -> Result<rustdds::Topic, NodeError> {
+    fn create(&self, node: &Node, namespace: &str) -> Result<rustdds::Topic, NodeError> {
         let name = Name::new(namespace, self.base_name)
             .map_err(|e| NodeError::Name(format!("{namespace}/{}: {e:?}", self.base_name)))?;
         node.create_topic(
@@ -98,3 +45,12 @@ impl TopicDef {
         .map_err(dds_error)
     }
 }
+
+impl ros2_client::Message for ClusterReport {}
+impl ros2_client::Message for Plan {}
+impl ros2_client::Message for TriggerRequest {}
+impl ros2_client::Message for TriggerResponse {}
+impl ros2_client::Message for Path {}
+impl ros2_client::Message for MarkerArray {}
+impl ros2_client::Message for HumbleMarkerArray {}
+impl ros2_client::Message for DiagnosticArray {}

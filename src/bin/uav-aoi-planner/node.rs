@@ -7,8 +7,8 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use uav_aoi_planner::instance::InstanceDistribution;
+use uav_aoi_planner::interfaces::messages::Plan as PlanMessage;
 use uav_aoi_planner::ros::args::RosArgs;
-use uav_aoi_planner::ros::messages::Plan as PlanMessage;
 use uav_aoi_planner::ros::node::{self, NodeSetup};
 use uav_aoi_planner::ros::simulated_heads;
 use uav_aoi_planner::Instance;

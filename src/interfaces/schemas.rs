@@ -1,6 +1,6 @@
 //! `ros2msg` definitions of every message type the node records: each schema is the type's own
 //! definition followed by the definitions of every type it uses, the way rosbag2 writes them.
-//! The Rust types in `ros::messages` are checked against these texts (and `msg/*.msg`) by tests.
+//! The Rust types in `interfaces::messages` are checked against these texts (and `msg/*.msg`) by tests.
 
 use crate::params::RosDistro;
 

@@ -389,15 +389,6 @@ pub struct TriggerResponse {
     pub message: String,
 }
 
-impl ros2_client::Message for ClusterReport {}
-impl ros2_client::Message for Plan {}
-impl ros2_client::Message for TriggerRequest {}
-impl ros2_client::Message for TriggerResponse {}
-impl ros2_client::Message for Path {}
-impl ros2_client::Message for MarkerArray {}
-impl ros2_client::Message for DiagnosticArray {}
-impl ros2_client::Message for HumbleMarkerArray {}
-
 #[cfg(test)]
 mod tests {
     use std::collections::BTreeMap;
@@ -405,7 +396,7 @@ mod tests {
     use serde_reflection::{ContainerFormat, Format, Named, Samples, Tracer, TracerConfig};
 
     use super::*;
-    use crate::logging::schemas;
+    use crate::interfaces::schemas;
 
     /// A `.msg` file: fields as (name, type) in order, constants as (name, type, value).
     struct MsgFile {

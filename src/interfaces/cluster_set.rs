@@ -131,7 +131,7 @@ impl ClusterSet {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ros::messages::{Header, Point};
+    use crate::interfaces::messages::{Header, Point};
 
     fn report(id: u32, x: f64, node_count: u32, action: u8) -> ClusterReport {
         ClusterReport {

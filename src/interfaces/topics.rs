@@ -1,0 +1,70 @@
+//! The node's topics: name (relative to the node's namespace), ROS type and QoS, shared by the
+//! node, its recorder and every peer of it in this repository. Data only: `ros::topics` turns a
+//! `TopicDef` into a DDS topic.
+
+/// Reports the node's reader buffers between two turns of its loop.
+pub const REPORTS_DEPTH: usize = 100;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TopicDef {
+    pub base_name: &'static str,
+    pub package: &'static str,
+    pub type_name: &'static str,
+    /// Transient local with depth 1 (a late joiner gets the current plan), rather than volatile.
+    pub latched: bool,
+}
+
+/// In: reliable, volatile, keep last `REPORTS_DEPTH` (accepts `ros2 topic pub`'s defaults).
+pub const CLUSTER_REPORTS: TopicDef = TopicDef {
+    base_name: "cluster_reports",
+    package: "uav_aoi_planner",
+    type_name: "ClusterReport",
+    latched: false,
+};
+pub const PLAN: TopicDef = TopicDef {
+    base_name: "plan",
+    package: "uav_aoi_planner",
+    type_name: "Plan",
+    latched: true,
+};
+pub const PLAN_PATH: TopicDef = TopicDef {
+    base_name: "plan_path",
+    package: "nav_msgs",
+    type_name: "Path",
+    latched: true,
+};
+pub const PLAN_MARKERS: TopicDef = TopicDef {
+    base_name: "plan_markers",
+    package: "visualization_msgs",
+    type_name: "MarkerArray",
+    latched: true,
+};
+
+/// Out: the node's health, on the absolute topic `/diagnostics` that fleet monitors read
+/// (reliable, volatile, like `diagnostic_updater`).
+pub const DIAGNOSTICS: TopicDef = TopicDef {
+    base_name: "diagnostics",
+    package: "diagnostic_msgs",
+    type_name: "DiagnosticArray",
+    latched: false,
+};
+
+impl TopicDef {
+    pub fn depth(&self) -> usize {
+        if self.latched {
+            1
+        } else {
+            REPORTS_DEPTH
+        }
+    }
+
+    /// The ROS type as rosbag2 writes it (`uav_aoi_planner/msg/Plan`).
+    pub fn ros_type(&self) -> String {
+        format!("{}/msg/{}", self.package, self.type_name)
+    }
+
+    /// The fully qualified topic name in `namespace` (`/uav/plan`).
+    pub fn full_name(&self, namespace: &str) -> String {
+        format!("{}/{}", namespace.trim_end_matches('/'), self.base_name)
+    }
+}
