@@ -24,8 +24,10 @@ pub mod logging;
 pub mod model;
 pub mod params;
 pub mod plan;
+#[cfg(feature = "learned")]
 pub mod policy;
 pub mod progress;
+#[cfg(feature = "ros")]
 pub mod ros;
 pub mod solvers;
 pub mod statistics;

@@ -70,8 +70,14 @@ pub enum PlanError {
     Params(#[from] ParamsError),
     #[error(transparent)]
     Solve(#[from] SolveError),
+    #[cfg(feature = "learned")]
     #[error(transparent)]
     Policy(#[from] crate::policy::PolicyError),
+    #[error("strategy `{strategy}` needs a build with the `{feature}` feature")]
+    NotBuilt {
+        strategy: Strategy,
+        feature: &'static str,
+    },
     #[error(transparent)]
     Instance(#[from] InstanceError),
     #[error("the planner produced a non-finite {what}: refusing the plan")]
@@ -170,16 +176,23 @@ pub fn build_solver(strategy: Strategy, params: &Params) -> Result<Box<dyn Solve
     if let Some(solver) = build_classical(strategy, params) {
         return Ok(solver);
     }
-    match crate::policy::build_learned(strategy, params) {
-        Some(built) => Ok(built?),
-        None => unreachable!("every strategy is classical or learned"),
+    #[cfg(feature = "learned")]
+    if let Some(built) = crate::policy::build_learned(strategy, params) {
+        return Ok(built?);
     }
+    Err(PlanError::NotBuilt {
+        strategy,
+        feature: "learned",
+    })
 }
 
 /// Checks that the model folders the parameters name (`model_path`, `pointer_model_path`)
 /// hold a model, so that a wrong path is named by its key. File-system I/O: done when a planner
 /// is built and when the node takes a parameter, not by `Params::validate`.
+#[cfg_attr(not(feature = "learned"), allow(unused_variables))]
 pub fn check_model_folders(params: &Params) -> Result<(), ParamsError> {
+    // Without the learned strategies there is no model to find.
+    #[cfg(feature = "learned")]
     for (key, path) in [
         ("model_path", &params.model_path),
         ("pointer_model_path", &params.pointer_model_path),

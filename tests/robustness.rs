@@ -37,8 +37,14 @@ fn config() -> ProptestConfig {
 fn planners() -> &'static Vec<Planner> {
     static PLANNERS: OnceLock<Vec<Planner>> = OnceLock::new();
     PLANNERS.get_or_init(|| {
-        ["exact", "ls", "ga", "sa", "greedy", "beam", "ptr-greedy"]
-            .into_iter()
+        let learned: &[&str] = if cfg!(feature = "learned") {
+            &["greedy", "beam", "ptr-greedy"]
+        } else {
+            &[]
+        };
+        ["exact", "ls", "ga", "sa"]
+            .iter()
+            .chain(learned)
             .map(|strategy| {
                 Planner::new(Params {
                     strategy: strategy.parse().unwrap(),

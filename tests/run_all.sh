@@ -12,6 +12,7 @@ if ! command -v ip >/dev/null || ! command -v unshare >/dev/null; then
 fi
 
 python3 tests/check_layers.py
+cargo test --release --no-default-features   # the planning core alone: no burn, DDS or plotters
 cargo test --release
 python3 tests/reference/worked_example.py
 

@@ -4,7 +4,9 @@
 //! Runs resume: rows already in the CSV are read back and not planned again. `suite` runs the
 //! paper's section IV evaluation on top of this and `plots` draws it.
 
+#[cfg(feature = "plots")]
 pub mod plots;
+#[cfg(feature = "plots")]
 pub mod suite;
 
 use std::collections::{BTreeMap, HashSet};
@@ -261,7 +263,7 @@ mod tests {
             cluster_counts: vec![5, 7],
             instances: 3,
             seed: 40,
-            strategies: Strategy::ALL.to_vec(),
+            strategies: Strategy::built(),
             params: Params {
                 ga_iterations: 300,
                 ls_max_stall: 30,
@@ -270,7 +272,7 @@ mod tests {
             node_count: None,
         };
         let rows = run(&config, &csv).unwrap();
-        assert_eq!(rows.len(), 2 * 3 * Strategy::ALL.len());
+        assert_eq!(rows.len(), 2 * 3 * Strategy::built().len());
         assert_eq!(read_rows(&csv).unwrap(), rows);
         // A second run finds everything done and plans nothing.
         assert_eq!(run(&config, &csv).unwrap(), rows);

@@ -75,6 +75,14 @@ impl Strategy {
             .ok_or_else(|| UnknownStrategy(name.to_owned()))
     }
 
+    /// The strategies this build can plan with (the learned ones need the `learned` feature).
+    pub fn built() -> Vec<Strategy> {
+        Self::ALL
+            .into_iter()
+            .filter(|s| cfg!(feature = "learned") || !s.is_learned())
+            .collect()
+    }
+
     /// Whether a trained network chooses the order (the transformer or the pointer network).
     pub fn is_learned(self) -> bool {
         !matches!(

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
+#[cfg(feature = "plots")]
 use uav_aoi_planner::benchmark::suite::{run_suite, SuiteConfig};
 use uav_aoi_planner::benchmark::{self, BenchConfig};
 use uav_aoi_planner::Strategy;
@@ -32,6 +33,7 @@ pub struct BenchArgs {
     csv: PathBuf,
 }
 
+#[cfg(feature = "plots")]
 #[derive(clap::Args)]
 pub struct EvaluateArgs {
     #[arg(long, default_value = "results/paper")]
@@ -73,6 +75,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+#[cfg(feature = "plots")]
 pub fn evaluate(args: EvaluateArgs) -> anyhow::Result<ExitCode> {
     let mut params = load_params(args.params_file.as_deref())?;
     args.model.apply(&mut params);

@@ -66,6 +66,7 @@ pub fn write_output(path: Option<&Path>, text: &str) -> anyhow::Result<()> {
 }
 
 /// A duration argument given in seconds: finite, >= 0, at most a year.
+#[cfg(any(feature = "learned", feature = "ros"))]
 pub fn duration_arg(flag: &str, seconds: f64) -> anyhow::Result<std::time::Duration> {
     const YEAR_S: f64 = 365.25 * 86_400.0;
     (0.0..=YEAR_S)

@@ -5,9 +5,11 @@
 mod bench;
 mod common;
 mod gen;
+#[cfg(feature = "ros")]
 mod node;
 mod plan;
 mod recordings;
+#[cfg(feature = "learned")]
 mod train;
 
 use std::process::ExitCode;
@@ -42,15 +44,18 @@ enum Command {
     /// Train the transformer by REINFORCE with a greedy-rollout baseline. Writes into OUT:
     /// training.json, validation.csv (one row per epoch), checkpoint/ (every epoch) and model/
     /// (the best policy so far, loadable with `plan --model OUT/model`).
+    #[cfg(feature = "learned")]
     Train(train::TrainArgs),
     /// Run the ROS 2 node: subscribes `cluster_reports`, publishes `plan`, serves `~/replan` and
     /// `~/clear`, in namespace /uav unless remapped. Takes ROS arguments:
     /// `node --ros-args -r __ns:=/uav3 -r __node:=NAME --params-file FILE -p NAME:=VALUE`.
     /// Honours ROS_DOMAIN_ID, ROS_LOCALHOST_ONLY=1 and ROS_AUTOMATIC_DISCOVERY_RANGE. Stops
     /// cleanly on SIGINT and SIGTERM.
+    #[cfg(feature = "ros")]
     Node(node::NodeArgs),
     /// Stand in for the ground network: publish the clusters of an instance (a file, or drawn
     /// like `gen`) as ClusterReports to a running node and print the plan it answers with.
+    #[cfg(feature = "ros")]
     SimulateHeads(node::SimulateHeadsArgs),
     /// Re-plan every plan of a node's MCAP recording from the inputs and parameters logged with
     /// it and compare with the logged plan. Exit 0 when all match; otherwise every difference
@@ -65,6 +70,7 @@ enum Command {
     /// Re-run the paper's section IV evaluation (Figs. 5-8, Table II, optimality gaps): one
     /// resumable CSV per experiment in OUT, then figures (SVG + PNG) and tables.md drawn from
     /// them. Instance i of size M is `gen --clusters M --seed (SEED + i)`.
+    #[cfg(feature = "plots")]
     Evaluate(bench::EvaluateArgs),
 }
 
@@ -72,12 +78,16 @@ fn main() -> ExitCode {
     let outcome = match Cli::parse().command {
         Command::Gen(args) => gen::run(args),
         Command::Plan(args) => plan::run(args),
+        #[cfg(feature = "learned")]
         Command::Train(args) => train::run(args),
+        #[cfg(feature = "ros")]
         Command::Node(args) => node::run(args),
+        #[cfg(feature = "ros")]
         Command::SimulateHeads(args) => node::simulate_heads(args),
         Command::Replay(args) => recordings::replay(args),
         Command::Recover(args) => recordings::recover(args),
         Command::Bench(args) => bench::bench(args),
+        #[cfg(feature = "plots")]
         Command::Evaluate(args) => bench::evaluate(args),
     };
     match outcome {
