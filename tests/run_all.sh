@@ -14,6 +14,11 @@ fi
 python3 tests/check_layers.py
 cargo test --release --no-default-features   # the planning core alone: no burn, DDS or plotters
 cargo test --release
+# The demo's `cargo build --release` must reuse the build the tests just made.
+if cargo build --release 2>&1 | grep -E "^\s*Compiling"; then
+  echo "cargo build --release recompiled after cargo test: the feature pins in Cargo.toml are stale" >&2
+  exit 1
+fi
 python3 tests/reference/worked_example.py
 
 venv=.venv
