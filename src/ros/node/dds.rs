@@ -1,0 +1,238 @@
+//! Setting the node up on DDS: the participant, the node with every parameter declared and
+//! validated by `Params`, its subscription, publishers and services.
+
+use std::net::{IpAddr, Ipv4Addr};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+
+use ros2_client::{
+    Context, Name, Node, NodeName, NodeOptions, ParameterValue, QosProfile, ServiceMapping,
+    ServiceTypeName,
+};
+use rustdds::DomainParticipantBuilder;
+
+use super::{NodeError, NodeSetup};
+use crate::interfaces::messages::{
+    ClusterReport, DiagnosticArray, DistroMarkerArray, Path as PathMessage, Plan as PlanMessage,
+    TriggerRequest, TriggerResponse,
+};
+use crate::params::Params;
+use crate::plan::check_model_folders;
+use crate::ros::error::dds_error;
+use crate::ros::topics::{self, DdsTopic};
+
+/// The node's parameters as the parameter services change them, and whether they changed since
+/// the loop last looked.
+#[derive(Clone)]
+pub struct SharedParams {
+    pub current: Arc<Mutex<Params>>,
+    pub changed: Arc<AtomicBool>,
+}
+
+impl SharedParams {
+    fn new(params: &Params) -> Self {
+        Self {
+            current: Arc::new(Mutex::new(params.clone())),
+            changed: Arc::new(AtomicBool::new(false)),
+        }
+    }
+
+    /// The current parameters, and whether a set request changed them since the last call.
+    pub fn take(&self) -> (Params, bool) {
+        let changed = self.changed.swap(false, Ordering::SeqCst);
+        (self.current.lock().expect("params lock").clone(), changed)
+    }
+}
+
+/// Everything the node has on DDS.
+pub struct Dds {
+    pub node: Node,
+    pub params: SharedParams,
+    pub reports: ros2_client::Subscription<ClusterReport>,
+    pub publishers: Publishers,
+    pub replan: TriggerServer,
+    pub clear: TriggerServer,
+    pub private_namespace: String,
+}
+
+pub struct Publishers {
+    pub plan: ros2_client::Publisher<PlanMessage>,
+    pub path: ros2_client::Publisher<PathMessage>,
+    pub markers: ros2_client::Publisher<DistroMarkerArray>,
+    pub diagnostics: ros2_client::Publisher<DiagnosticArray>,
+}
+
+impl Dds {
+    /// The node `setup` names on a new participant, with its topics and services.
+    pub fn open(setup: &NodeSetup) -> Result<Self, NodeError> {
+        let context = Context::from_domain_participant(participant()?).map_err(dds_error)?;
+        let params = SharedParams::new(&setup.params);
+        let node_name = NodeName::new(&setup.namespace, &setup.node_name).map_err(|e| {
+            NodeError::Name(format!("{}/{}: {e:?}", setup.namespace, setup.node_name))
+        })?;
+        let mut node = context
+            .new_node(node_name, parameter_options(&setup.params, &params))
+            .map_err(dds_error)?;
+        // Topic names are relative: they live in the node's namespace; /diagnostics is global.
+        let reports_topic = topics::CLUSTER_REPORTS.create(&node, "")?;
+        let reports = node
+            .create_subscription::<ClusterReport>(&reports_topic, None)
+            .map_err(dds_error)?;
+        let publishers = Publishers {
+            plan: publisher(&mut node, topics::PLAN, "")?,
+            path: publisher(&mut node, topics::PLAN_PATH, "")?,
+            markers: publisher(&mut node, topics::PLAN_MARKERS, "")?,
+            diagnostics: publisher(&mut node, topics::DIAGNOSTICS, "/")?,
+        };
+        let private_namespace = format!(
+            "{}/{}",
+            setup.namespace.trim_end_matches('/'),
+            setup.node_name
+        );
+        Ok(Self {
+            replan: trigger_server(&mut node, &private_namespace, "replan")?,
+            clear: trigger_server(&mut node, &private_namespace, "clear")?,
+            node,
+            params,
+            reports,
+            publishers,
+            private_namespace,
+        })
+    }
+}
+
+fn publisher<M: serde::Serialize>(
+    node: &mut Node,
+    topic: topics::TopicDef,
+    namespace: &str,
+) -> Result<ros2_client::Publisher<M>, NodeError> {
+    let topic = topic.create(node, namespace)?;
+    node.create_publisher(&topic, None).map_err(dds_error)
+}
+
+/// Every parameter declared with its value; a set request is validated by `Params` (and the
+/// model folders it names checked), then applied and flagged for the loop.
+fn parameter_options(initial: &Params, shared: &SharedParams) -> NodeOptions {
+    let mut options = NodeOptions::new().enable_rosout(true);
+    for (name, value) in initial.to_json_map() {
+        options = options.declare_parameter(&name, parameter_value(&value));
+    }
+    let validated = Arc::clone(&shared.current);
+    options = options.parameter_validator(Box::new(move |name, value| {
+        let value =
+            json_value(value).ok_or_else(|| format!("{name}: unsupported parameter type"))?;
+        let current = validated.lock().expect("params lock").clone();
+        let changed = current.with_value(name, value).map_err(|e| e.to_string())?;
+        check_model_folders(&changed).map_err(|e| e.to_string())
+    }));
+    let applied = Arc::clone(&shared.current);
+    let changed = Arc::clone(&shared.changed);
+    options.parameter_set_action(Box::new(move |name, value| {
+        let value =
+            json_value(value).ok_or_else(|| format!("{name}: unsupported parameter type"))?;
+        let mut current = applied.lock().expect("params lock");
+        *current = current.with_value(name, value).map_err(|e| e.to_string())?;
+        changed.store(true, Ordering::SeqCst);
+        Ok(())
+    }))
+}
+
+/// A DDS participant on `ROS_DOMAIN_ID`, confined to loopback when `ROS_LOCALHOST_ONLY=1` or
+/// `ROS_AUTOMATIC_DISCOVERY_RANGE` is `LOCALHOST` or `OFF`.
+pub(crate) fn participant() -> Result<rustdds::DomainParticipant, NodeError> {
+    let domain = match std::env::var("ROS_DOMAIN_ID") {
+        Ok(text) if !text.trim().is_empty() => text
+            .trim()
+            .parse::<u16>()
+            .ok()
+            .filter(|d| *d <= 232)
+            .ok_or(NodeError::DomainId(text))?,
+        _ => 0,
+    };
+    let localhost_only = std::env::var("ROS_LOCALHOST_ONLY").is_ok_and(|v| v == "1")
+        || std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE")
+            .is_ok_and(|v| matches!(v.as_str(), "LOCALHOST" | "OFF"));
+    let mut builder = DomainParticipantBuilder::new(domain);
+    if localhost_only {
+        builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+    }
+    builder.build().map_err(dds_error)
+}
+
+pub fn parameter_value(value: &serde_json::Value) -> ParameterValue {
+    match value {
+        serde_json::Value::Bool(b) => ParameterValue::Boolean(*b),
+        serde_json::Value::Number(n) if n.is_f64() => {
+            ParameterValue::Double(n.as_f64().unwrap_or_default())
+        }
+        serde_json::Value::Number(n) => ParameterValue::Integer(n.as_i64().unwrap_or(i64::MAX)),
+        serde_json::Value::String(s) => ParameterValue::String(s.clone()),
+        other => ParameterValue::String(other.to_string()),
+    }
+}
+
+fn json_value(value: &ParameterValue) -> Option<serde_json::Value> {
+    Some(match value {
+        ParameterValue::Boolean(b) => serde_json::json!(b),
+        ParameterValue::Integer(i) => serde_json::json!(i),
+        ParameterValue::Double(d) => serde_json::json!(d),
+        ParameterValue::String(s) => serde_json::json!(s),
+        _ => return None,
+    })
+}
+
+pub type TriggerServer = ros2_client::Server<TriggerRequest, TriggerResponse>;
+
+/// A `std_srvs/Trigger` service named `namespace/base` (a `~/base` private service).
+fn trigger_server(
+    node: &mut Node,
+    namespace: &str,
+    base: &str,
+) -> Result<TriggerServer, NodeError> {
+    let name =
+        Name::new(namespace, base).map_err(|e| NodeError::Name(format!("~/{base}: {e:?}")))?;
+    node.create_server(
+        ServiceMapping::Enhanced,
+        &name,
+        &ServiceTypeName::new("std_srvs", "Trigger"),
+        QosProfile::publisher_default(),
+        QosProfile::publisher_default(),
+    )
+    .map_err(dds_error)
+}
+
+/// What a `ros_distro` that this build's discovery layout does not match leaves out. Only the
+/// discovery layout is fixed at build time (ros2-client's features); the marker layout follows
+/// the parameter.
+pub fn distro_mismatch(wanted: crate::params::RosDistro) -> Option<String> {
+    use ros2_client::RosDistro as Built;
+    let built = ros2_client::COMPILED_ROS_DISTRO;
+    let humble_layout = built <= Built::Humble;
+    let wants_humble = wanted == crate::params::RosDistro::Humble;
+    (humble_layout != wants_humble).then(|| {
+        format!(
+            "ros_distro is {wanted:?} but this build announces ros_discovery_info in {built}'s \
+             layout: plan_markers follow ros_distro, while `ros2 node list` on {wanted:?} will \
+             not list this node (build with --features {} to match)",
+            if wants_humble {
+                "humble --no-default-features"
+            } else {
+                "jazzy"
+            }
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[cfg(feature = "jazzy")]
+    #[test]
+    fn a_humble_ros_distro_on_a_jazzy_build_is_warned_about() {
+        use crate::params::RosDistro;
+        assert_eq!(distro_mismatch(RosDistro::Jazzy), None);
+        let warning = distro_mismatch(RosDistro::Humble).unwrap();
+        assert!(warning.contains("ros2 node list"), "{warning}");
+    }
+}

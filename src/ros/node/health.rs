@@ -1,0 +1,109 @@
+//! The node's health on `/diagnostics`, the ROS convention that fleet monitors read.
+
+use std::time::{Duration, Instant};
+
+use super::outputs::Recording;
+use crate::interfaces::messages::{DiagnosticArray, DiagnosticStatus, Header, KeyValue, Time};
+use crate::plan::{Plan, PlanStatus};
+
+/// How often the node publishes its health (`diagnostic_updater`'s 1 Hz).
+pub const DIAGNOSTICS_PERIOD: Duration = Duration::from_secs(1);
+
+/// What `/diagnostics` reports about the node.
+pub struct Health {
+    name: String,
+    hardware_id: String,
+    pub reports_accepted: u64,
+    pub reports_dropped: u64,
+    plans_published: u64,
+    plans_failed: u64,
+    last_plan: Option<(Instant, PlanStatus, String)>,
+}
+
+impl Health {
+    pub fn new(qualified_name: String) -> Self {
+        Self {
+            name: format!("uav_aoi_planner: {qualified_name}"),
+            hardware_id: qualified_name,
+            reports_accepted: 0,
+            reports_dropped: 0,
+            plans_published: 0,
+            plans_failed: 0,
+            last_plan: None,
+        }
+    }
+
+    pub fn plan_published(&mut self, plan: &Plan) {
+        self.plans_published += 1;
+        if plan.status == PlanStatus::Failed {
+            self.plans_failed += 1;
+        }
+        let reason = plan.reason.clone().unwrap_or_default();
+        self.last_plan = Some((Instant::now(), plan.status, reason));
+    }
+
+    /// ERROR while the latest plan failed; WARN while the recorder is failing; OK otherwise.
+    pub fn status(&self, clusters: usize, recording: Option<&Recording>) -> DiagnosticStatus {
+        let recorder_state = match recording {
+            None => "disabled".to_owned(),
+            Some(r) if r.failing || !r.recorder.is_recording() => format!(
+                "failing ({} messages dropped)",
+                r.recorder.dropped_messages()
+            ),
+            Some(_) => "recording".to_owned(),
+        };
+        let (level, message) = match &self.last_plan {
+            Some((_, PlanStatus::Failed, reason)) => (
+                DiagnosticStatus::ERROR,
+                format!("the last plan failed: {reason}"),
+            ),
+            _ if recording.is_some_and(|r| r.failing) => (
+                DiagnosticStatus::WARN,
+                "planning; the recorder is failing".to_owned(),
+            ),
+            _ => (DiagnosticStatus::OK, "planning".to_owned()),
+        };
+        let last_plan_age_s = self
+            .last_plan
+            .as_ref()
+            .map_or("none".to_owned(), |(at, _, _)| {
+                format!("{:.3}", at.elapsed().as_secs_f64())
+            });
+        let values = [
+            ("planner", "alive".to_owned()),
+            ("last_plan_age_s", last_plan_age_s),
+            ("plans_published", self.plans_published.to_string()),
+            ("plans_failed", self.plans_failed.to_string()),
+            ("clusters", clusters.to_string()),
+            ("reports_accepted", self.reports_accepted.to_string()),
+            ("reports_dropped", self.reports_dropped.to_string()),
+            ("recorder", recorder_state),
+        ];
+        DiagnosticStatus {
+            level,
+            name: self.name.clone(),
+            message,
+            hardware_id: self.hardware_id.clone(),
+            values: values
+                .into_iter()
+                .map(|(key, value)| KeyValue {
+                    key: key.to_owned(),
+                    value,
+                })
+                .collect(),
+        }
+    }
+}
+
+impl Health {
+    /// The message for `/diagnostics` now.
+    pub fn diagnostics(&self, clusters: usize, recording: Option<&Recording>) -> DiagnosticArray {
+        DiagnosticArray {
+            header: Header {
+                stamp: Time::now(),
+                frame_id: String::new(),
+            },
+            status: vec![self.status(clusters, recording)],
+        }
+    }
+}

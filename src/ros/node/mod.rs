@@ -1,0 +1,359 @@
+//! The ROS 2 node: cluster reports in, plans out.
+//!
+//! `dds` sets the node up (participant, parameters, topics, services); `planner` is the planner
+//! thread behind a one-slot mailbox, so a burst of reports queues at most one plan and the
+//! newest cluster set wins; `outputs` publishes and records each plan; `health` reports on
+//! `/diagnostics`. This file holds the loop, which sleeps until something happens: a report, a
+//! service request, a finished plan, the debounce deadline or the diagnostics tick (and checks
+//! the shutdown flag at least every `SHUTDOWN_CHECK`).
+
+mod dds;
+mod health;
+mod outputs;
+mod planner;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use ros2_client::log::LogLevel;
+use ros2_client::rosout;
+use ros2_client::service::RmwRequestId;
+
+use self::dds::{distro_mismatch, Dds};
+use self::health::{Health, DIAGNOSTICS_PERIOD};
+use self::outputs::{now_ns, open_recorder, Outputs, Recording, REPORTS_TOPIC};
+use self::planner::{finished_plans, planner_gone, Job, Mailbox, Planned};
+use super::args::RosArgs;
+use super::error::yaml_error;
+pub use super::error::NodeError;
+use crate::instance::PlanarPoint;
+use crate::interfaces::cdr;
+use crate::interfaces::cluster_set::ClusterSet;
+use crate::interfaces::messages::{ClusterReport, TriggerResponse};
+use crate::logging::recorder::RecorderError;
+use crate::params::{Params, NODE_NAME};
+use crate::plan::PlanStatus;
+pub(crate) use dds::participant;
+
+/// The namespace the node runs in unless `-r __ns:=` says otherwise.
+pub const DEFAULT_NAMESPACE: &str = "/uav";
+
+/// The longest the loop sleeps without looking at the shutdown flag (set by a signal handler).
+const SHUTDOWN_CHECK: Duration = Duration::from_secs(1);
+
+/// Where the node lives on the ROS graph and how it is configured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeSetup {
+    pub namespace: String,
+    pub node_name: String,
+    pub params: Params,
+}
+
+impl NodeSetup {
+    /// Defaults, then every `--params-file` in order, then every `-p name:=value`.
+    pub fn from_args(args: &RosArgs) -> Result<Self, NodeError> {
+        let namespace = args
+            .namespace
+            .clone()
+            .unwrap_or_else(|| DEFAULT_NAMESPACE.to_owned());
+        let node_name = args
+            .node_name
+            .clone()
+            .unwrap_or_else(|| NODE_NAME.to_owned());
+        let qualified = format!("{}/{node_name}", namespace.trim_end_matches('/'));
+        let mut params = Params::default();
+        for file in &args.params_files {
+            params = params.overlay_yaml_file(file, &[&qualified, &node_name])?;
+        }
+        for (key, yaml) in &args.overrides {
+            let value: serde_json::Value =
+                serde_norway::from_str(yaml).map_err(|e| yaml_error(key, yaml, e))?;
+            params = params.with_value(key, value)?;
+        }
+        Ok(Self {
+            namespace,
+            node_name,
+            params,
+        })
+    }
+}
+
+/// What wakes the loop.
+enum Event {
+    Report(ClusterReport),
+    Replan(RmwRequestId),
+    Clear(RmwRequestId),
+    Planned(Box<Planned>),
+    PlannerGone,
+    /// A deadline passed, or nothing happened for `SHUTDOWN_CHECK`.
+    Tick,
+}
+
+/// The next event, or `Tick` at `deadline`. Each source is awaited without taking anything
+/// from the others, so whatever is not returned stays queued for the next call.
+async fn next_event(
+    dds: &Dds,
+    plans: &smol::channel::Receiver<Planned>,
+    deadline: Instant,
+) -> Event {
+    use smol::future::race;
+    let report = async {
+        loop {
+            if let Ok((report, _)) = dds.reports.async_take().await {
+                return Event::Report(report);
+            }
+        }
+    };
+    let replan = async {
+        loop {
+            if let Ok((id, _)) = dds.replan.async_receive_request().await {
+                return Event::Replan(id);
+            }
+        }
+    };
+    let clear = async {
+        loop {
+            if let Ok((id, _)) = dds.clear.async_receive_request().await {
+                return Event::Clear(id);
+            }
+        }
+    };
+    let planned = async {
+        match plans.recv().await {
+            Ok(planned) => Event::Planned(Box::new(planned)),
+            Err(_) => Event::PlannerGone,
+        }
+    };
+    let tick = async {
+        smol::Timer::at(deadline).await;
+        Event::Tick
+    };
+    race(report, race(replan, race(clear, race(planned, tick)))).await
+}
+
+/// The node's state between events.
+struct Serving {
+    dds: Dds,
+    clusters: ClusterSet,
+    recording: Option<Recording>,
+    health: Health,
+    mailbox: Arc<Mailbox>,
+    /// When the debounced replan is due, if one is.
+    replan_due: Option<Instant>,
+    next_diagnostics: Instant,
+    plan_seq: u32,
+}
+
+impl Serving {
+    fn report(&mut self, report: ClusterReport) -> bool {
+        if let Some(recording) = self.recording.as_mut() {
+            let recorded = cdr::encode(&report)
+                .map_err(RecorderError::from)
+                .and_then(|cdr| recording.recorder.record(REPORTS_TOPIC, now_ns(), &cdr));
+            recording.note(&self.dds.node, "a report", recorded);
+        }
+        match self.clusters.apply(&report) {
+            Ok(changed) => {
+                self.health.reports_accepted += 1;
+                changed
+            }
+            Err(e) => {
+                self.health.reports_dropped += 1;
+                rosout!(self.dds.node, LogLevel::Warn, "dropped cluster report: {e}");
+                false
+            }
+        }
+    }
+
+    fn replan_request(&mut self, id: RmwRequestId) {
+        let response = TriggerResponse {
+            success: true,
+            message: format!("replanning {} clusters", self.clusters.len()),
+        };
+        let _ = self.dds.replan.send_response(id, response);
+    }
+
+    fn clear_request(&mut self, id: RmwRequestId) -> bool {
+        let had = self.clusters.len();
+        let changed = self.clusters.clear();
+        let response = TriggerResponse {
+            success: true,
+            message: format!("cleared {had} clusters"),
+        };
+        let _ = self.dds.clear.send_response(id, response);
+        changed
+    }
+
+    fn planned(&mut self, (job, plan): Planned) {
+        self.plan_seq = self.plan_seq.wrapping_add(1);
+        let plan_seq = self.plan_seq;
+        if plan.status == PlanStatus::Failed {
+            let reason = plan.reason.as_deref().unwrap_or_default();
+            rosout!(
+                self.dds.node,
+                LogLevel::Error,
+                "plan {plan_seq} failed: {reason}"
+            );
+        }
+        self.health.plan_published(&plan);
+        let outputs = Outputs::of(&job, &plan, plan_seq);
+        if let Some(recording) = self.recording.as_mut() {
+            let recorded = outputs.record(&mut recording.recorder, &job);
+            recording.note(&self.dds.node, "a plan", recorded);
+        }
+        if let Err(e) = outputs.publish(&self.dds.publishers) {
+            rosout!(
+                self.dds.node,
+                LogLevel::Error,
+                "cannot publish plan {plan_seq}: {e}"
+            );
+        }
+    }
+
+    /// Handles `first` and everything else already waiting, then what is due.
+    fn handle(
+        &mut self,
+        first: Event,
+        plans: &smol::channel::Receiver<Planned>,
+    ) -> Result<(), NodeError> {
+        let (params, params_changed) = self.dds.params.take();
+        let mut changed = params_changed;
+        let mut replan_now = false;
+        match first {
+            Event::Report(report) => changed |= self.report(report),
+            Event::Replan(id) => {
+                replan_now = true;
+                self.replan_request(id);
+            }
+            Event::Clear(id) => changed |= self.clear_request(id),
+            Event::Planned(planned) => self.planned(*planned),
+            Event::PlannerGone => return Err(planner_gone()),
+            Event::Tick => {}
+        }
+        for planned in finished_plans(plans)? {
+            self.planned(planned);
+        }
+        while let Ok(Some((report, _))) = self.dds.reports.take() {
+            changed |= self.report(report);
+        }
+        while let Ok(Some((id, _))) = self.dds.replan.receive_request() {
+            replan_now = true;
+            self.replan_request(id);
+        }
+        while let Ok(Some((id, _))) = self.dds.clear.receive_request() {
+            changed |= self.clear_request(id);
+        }
+        if changed && self.replan_due.is_none() {
+            self.replan_due =
+                Some(Instant::now() + Duration::from_millis(params.replan_debounce_ms));
+        }
+        if replan_now || self.replan_due.is_some_and(|due| Instant::now() >= due) {
+            self.replan_due = None;
+            self.post(params);
+        }
+        if Instant::now() >= self.next_diagnostics {
+            self.next_diagnostics = Instant::now() + DIAGNOSTICS_PERIOD;
+            let array = self
+                .health
+                .diagnostics(self.clusters.len(), self.recording.as_ref());
+            if let Err(e) = self.dds.publishers.diagnostics.publish(array) {
+                rosout!(
+                    self.dds.node,
+                    LogLevel::Warn,
+                    "cannot publish diagnostics: {e:?}"
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// Posts the current cluster set, planned with `params`, to the planner.
+    fn post(&self, params: Params) {
+        let start = PlanarPoint {
+            x: params.start_x_m,
+            y: params.start_y_m,
+        };
+        self.mailbox.post(Job {
+            instance: self.clusters.instance(start),
+            params,
+        });
+    }
+
+    /// When the loop must wake up at the latest.
+    fn deadline(&self) -> Instant {
+        let check = Instant::now() + SHUTDOWN_CHECK;
+        self.replan_due
+            .into_iter()
+            .chain([self.next_diagnostics, check])
+            .min()
+            .unwrap_or(check)
+    }
+}
+
+/// Runs the node until `shutdown` is set (by SIGINT or SIGTERM in the binary).
+pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError> {
+    let mut dds = Dds::open(&setup)?;
+    let spinner = dds.node.spinner().map_err(super::error::dds_error)?;
+    let spinner_thread = std::thread::Builder::new()
+        .name("dds-spinner".into())
+        .spawn(move || smol::block_on(spinner.spin()))
+        .map_err(|e| NodeError::PlannerStopped(format!("cannot start the DDS spinner: {e}")))?;
+    let mailbox = Arc::new(Mailbox::default());
+    let (planner_thread, plans) = planner::spawn(Arc::clone(&mailbox))?;
+
+    rosout!(
+        dds.node,
+        LogLevel::Info,
+        "uav_aoi_planner ready in {}",
+        dds.private_namespace
+    );
+    if let Some(warning) = distro_mismatch(setup.params.ros_distro) {
+        rosout!(dds.node, LogLevel::Warn, "{warning}");
+    }
+    let namespace = setup.namespace.trim_end_matches('/');
+    let recording = match setup.params.log_enabled {
+        true => Some(Recording::new(open_recorder(&setup, namespace)?)),
+        false => None,
+    };
+    let mut serving = Serving {
+        clusters: ClusterSet::new(
+            &setup.params.frame_id,
+            setup.params.max_clusters as usize,
+            setup.params.map_extent_m,
+        ),
+        recording,
+        health: Health::new(format!("{namespace}/{}", setup.node_name)),
+        mailbox: Arc::clone(&mailbox),
+        // Plan once at start-up, so that late joiners learn the (empty) state at once.
+        replan_due: Some(Instant::now()),
+        next_diagnostics: Instant::now(),
+        plan_seq: 0,
+        dds,
+    };
+    let outcome = loop {
+        if shutdown.load(Ordering::SeqCst) {
+            break Ok(());
+        }
+        let event = smol::block_on(next_event(&serving.dds, &plans, serving.deadline()));
+        if let Err(e) = serving.handle(event, &plans) {
+            rosout!(serving.dds.node, LogLevel::Fatal, "{e}");
+            break Err(e);
+        }
+    };
+    rosout!(
+        serving.dds.node,
+        LogLevel::Info,
+        "uav_aoi_planner shutting down"
+    );
+    let finished = serving.recording.take().map(|r| r.recorder.finish());
+    mailbox.close();
+    let _ = planner_thread.join();
+    serving.dds.node.stop_spinner();
+    let _ = spinner_thread.join();
+    outcome?;
+    if let Some(finished) = finished {
+        finished?;
+    }
+    Ok(())
+}

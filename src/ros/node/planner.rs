@@ -1,0 +1,159 @@
+//! The planner thread and its one-slot mailbox: a burst of reports queues at most one job (the
+//! newest cluster set wins), and every finished plan, a failed one included, comes back on a
+//! channel that wakes the node's loop.
+
+use std::sync::{Arc, Condvar, Mutex};
+
+use super::NodeError;
+use crate::instance::Instance;
+use crate::params::Params;
+use crate::plan::{plan_reusing, Plan};
+use crate::progress::Progress;
+
+/// A finished job and its plan.
+pub type Planned = (Job, Plan);
+
+/// A planning job: the instance and the parameters it is to be planned with.
+#[derive(Debug)]
+pub struct Job {
+    pub instance: Instance,
+    pub params: Params,
+}
+
+/// The one-slot mailbox between the node's loop and the planner thread.
+#[derive(Default)]
+pub struct Mailbox {
+    slot: Mutex<(Option<Job>, bool)>,
+    wake: Condvar,
+}
+
+impl Mailbox {
+    /// Replaces any job not yet taken.
+    pub fn post(&self, job: Job) {
+        self.slot.lock().expect("mailbox lock").0 = Some(job);
+        self.wake.notify_one();
+    }
+
+    pub fn close(&self) {
+        self.slot.lock().expect("mailbox lock").1 = true;
+        self.wake.notify_one();
+    }
+
+    /// The next job, or `None` once closed.
+    fn take(&self) -> Option<Job> {
+        let mut slot = self.slot.lock().expect("mailbox lock");
+        loop {
+            if let Some(job) = slot.0.take() {
+                return Some(job);
+            }
+            if slot.1 {
+                return None;
+            }
+            slot = self.wake.wait(slot).expect("mailbox lock");
+        }
+    }
+}
+
+/// Starts the planner thread; it plans every job posted to `mailbox` until the mailbox closes,
+/// and sends each plan on the returned channel.
+pub fn spawn(
+    mailbox: Arc<Mailbox>,
+) -> Result<
+    (
+        std::thread::JoinHandle<()>,
+        smol::channel::Receiver<Planned>,
+    ),
+    NodeError,
+> {
+    let (plans_tx, plans_rx) = smol::channel::unbounded();
+    let thread = std::thread::Builder::new()
+        .name("planner".into())
+        .spawn(move || {
+            // Kept while the parameters stay the same, so a learned strategy loads its model
+            // once rather than for every plan.
+            let mut planner = None;
+            while let Some(job) = mailbox.take() {
+                // Every failure, a solver's panic included, comes back as a `failed` plan.
+                let plan = plan_reusing(
+                    &mut planner,
+                    &job.params,
+                    &job.instance,
+                    &Progress::hidden(),
+                );
+                if plans_tx.send_blocking((job, plan)).is_err() {
+                    break;
+                }
+            }
+        })
+        .map_err(|e| NodeError::PlannerStopped(format!("cannot start it: {e}")))?;
+    Ok((thread, plans_rx))
+}
+
+/// Every plan the planner thread has finished; an error once that thread is gone (after the
+/// plans it sent before it went), so that the node exits and a launcher can restart it.
+pub fn finished_plans(plans: &smol::channel::Receiver<Planned>) -> Result<Vec<Planned>, NodeError> {
+    let mut finished = Vec::new();
+    loop {
+        match plans.try_recv() {
+            Ok(done) => finished.push(done),
+            Err(smol::channel::TryRecvError::Empty) => return Ok(finished),
+            Err(smol::channel::TryRecvError::Closed) if finished.is_empty() => {
+                return Err(planner_gone())
+            }
+            Err(smol::channel::TryRecvError::Closed) => return Ok(finished),
+        }
+    }
+}
+
+/// The error that ends the node when the planner thread has ended.
+pub fn planner_gone() -> NodeError {
+    NodeError::PlannerStopped(
+        "it ended unexpectedly; exiting so that a launcher can restart the node".to_owned(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::instance::PlanarPoint;
+
+    #[test]
+    fn a_vanished_planner_thread_is_an_error_after_its_last_plans() {
+        let (sender, receiver) = smol::channel::unbounded();
+        let instance = Instance {
+            start: PlanarPoint { x: 0.0, y: 0.0 },
+            clusters: Vec::new(),
+        };
+        let params = Params::default();
+        let plan = Plan::failed("ls", &instance, &params, "test");
+        sender
+            .send_blocking((Job { instance, params }, plan))
+            .unwrap();
+        assert_eq!(finished_plans(&receiver).unwrap().len(), 1);
+        assert_eq!(
+            finished_plans(&receiver).unwrap().len(),
+            0,
+            "alive, nothing new"
+        );
+        drop(sender);
+        let err = finished_plans(&receiver).unwrap_err();
+        assert!(matches!(err, NodeError::PlannerStopped(_)), "{err}");
+    }
+
+    #[test]
+    fn the_mailbox_keeps_only_the_newest_job() {
+        let mailbox = Mailbox::default();
+        let job = |x: f64| Job {
+            instance: Instance {
+                start: PlanarPoint { x, y: 0.0 },
+                clusters: Vec::new(),
+            },
+            params: Params::default(),
+        };
+        mailbox.post(job(1.0));
+        mailbox.post(job(2.0));
+        assert_eq!(mailbox.take().unwrap().instance.start.x, 2.0);
+        mailbox.close();
+        assert!(mailbox.take().is_none());
+    }
+}
