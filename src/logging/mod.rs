@@ -1,7 +1,8 @@
 //! Recording what the node hears and says to MCAP (`recorder`), and replaying a recording to
 //! prove the planner still gives the same plans (`replay`); `recover` rescues a recording that was
-//! cut short.
+//! cut short; `rosbag2` writes the `metadata.yaml` that makes a recording folder a rosbag2 bag.
 
 pub mod recorder;
 pub mod recover;
 pub mod replay;
+pub mod rosbag2;

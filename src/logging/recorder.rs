@@ -8,6 +8,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
+use super::rosbag2::{metadata_yaml, FileSummary, TopicSummary};
 use crate::instance::Instance;
 use crate::params::Params;
 
@@ -33,6 +34,8 @@ pub enum RecorderError {
     Cdr(#[from] crate::interfaces::cdr::CdrError),
     #[error("cannot encode a plan input as JSON")]
     Json(#[from] serde_json::Error),
+    #[error("cannot write metadata.yaml")]
+    Metadata(#[from] serde_norway::Error),
     #[error("no recording file is open since a write error; the next checkpoint opens one")]
     NoOpenFile,
     #[error("no recorded topic with index {0}")]
@@ -100,13 +103,6 @@ fn file_counts(file: &mut OpenFile, bytes: usize, time_ns: u64) {
     file.first_ns.get_or_insert(time_ns);
     file.last_ns = file.last_ns.max(time_ns);
     file.messages += 1;
-}
-
-struct FileSummary {
-    name: String,
-    first_ns: u64,
-    last_ns: u64,
-    messages: u64,
 }
 
 /// A recording in progress. A write error never stops the caller: the file it hit is abandoned
@@ -335,60 +331,20 @@ impl Recorder {
 
     /// rosbag2's `metadata.yaml`, so `ros2 bag info` and `ros2 bag play` accept the folder.
     fn write_metadata_yaml(&self) -> Result<(), RecorderError> {
-        let mut files: Vec<FileSummary> = self
-            .closed
+        let mut files = self.closed.clone();
+        files.extend(self.current.as_ref().map(OpenFile::summary));
+        let topics: Vec<TopicSummary> = self
+            .topics
             .iter()
-            .map(|f| FileSummary {
-                name: f.name.clone(),
-                ..*f
+            .zip(&self.per_topic_messages)
+            .map(|(topic, &messages)| TopicSummary {
+                name: &topic.name,
+                type_name: &topic.type_name,
+                offered_qos: &topic.offered_qos,
+                messages,
             })
             .collect();
-        files.extend(self.current.as_ref().map(OpenFile::summary));
-        let starts = files.iter().filter(|f| f.messages > 0).map(|f| f.first_ns);
-        let start_ns = starts.min().unwrap_or(0);
-        let end_ns = files
-            .iter()
-            .map(|f| f.last_ns)
-            .max()
-            .unwrap_or(0)
-            .max(start_ns);
-        let total: u64 = files.iter().map(|f| f.messages).sum();
-        let mut yaml = format!(
-            "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n  duration:\n    \
-             nanoseconds: {}\n  starting_time:\n    nanoseconds_since_epoch: {start_ns}\n  \
-             message_count: {total}\n  topics_with_message_count:\n",
-            end_ns - start_ns
-        );
-        for (topic, count) in self.topics.iter().zip(&self.per_topic_messages) {
-            let qos = topic.offered_qos.replace('\n', "\\n");
-            yaml.push_str(&format!(
-                "    - topic_metadata:\n        name: {}\n        type: {}\n        \
-                 serialization_format: cdr\n        offered_qos_profiles: \"{qos}\"\n      \
-                 message_count: {count}\n",
-                topic.name, topic.type_name
-            ));
-        }
-        yaml.push_str(
-            "  compression_format: \"\"\n  compression_mode: \"\"\n  relative_file_paths:\n",
-        );
-        for file in &files {
-            yaml.push_str(&format!("    - {}\n", file.name));
-        }
-        yaml.push_str("  files:\n");
-        for file in &files {
-            let first = if file.messages > 0 {
-                file.first_ns
-            } else {
-                start_ns
-            };
-            yaml.push_str(&format!(
-                "    - path: {}\n      starting_time:\n        nanoseconds_since_epoch: {first}\n      \
-                 duration:\n        nanoseconds: {}\n      message_count: {}\n",
-                file.name,
-                file.last_ns.max(first) - first,
-                file.messages
-            ));
-        }
+        let yaml = metadata_yaml(&topics, &files)?;
         let path = self.folder.join("metadata.yaml");
         crate::atomic_file::write(&path, yaml.as_bytes())
             .map_err(|source| RecorderError::Io { path, source })
