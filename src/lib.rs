@@ -1,16 +1,20 @@
 //! uav_aoi_planner: plans the data-collection flight of a UAV over a clustered IoT network so
 //! that the collected data is as fresh as possible (minimal total Age of Information).
 //!
-//! The modules follow the data: `limits` (every bound on an input), `params` (every tunable
-//! value) and `instance` (what is to be planned) feed `model` (the paper's physical model, precomputed per instance as a `Problem`);
-//! `hover_selection` picks one hover point per cluster for a visiting order; `solvers` choose the
-//! order, among them the transformer of `policy` (the paper's TWA*); `evaluation` scores a trajectory; `plan` turns a tour into what users receive;
-//! `benchmark` compares strategies on seeded test sets.
+//! Layers, each using only those before it (checked by `tests/check_layers.py`; one sentence
+//! per module in `docs/ARCHITECTURE.md`):
+//!
+//! `limits, atomic_file, progress, statistics -> params, instance -> model -> evaluation ->
+//! hover_selection -> solvers (classical) -> policy (learned) -> plan -> interfaces, benchmark ->
+//! logging -> ros -> bin`.
+//!
+//! `policy` needs the `learned` feature (burn), `ros` the `ros` feature (DDS), and
+//! `benchmark::{plots, suite}` the `plots` feature; the rest is the planning core.
 
 #[cfg(all(feature = "jazzy", feature = "humble"))]
 compile_error!(
     "features `jazzy` and `humble` exclude each other: build for Humble with \
-     --no-default-features --features humble"
+     --no-default-features --features learned,plots,humble"
 );
 
 pub mod atomic_file;

@@ -215,7 +215,7 @@ pub fn distro_mismatch(wanted: crate::params::RosDistro) -> Option<String> {
              layout: plan_markers follow ros_distro, while `ros2 node list` on {wanted:?} will \
              not list this node (build with --features {} to match)",
             if wants_humble {
-                "humble --no-default-features"
+                "learned,plots,humble --no-default-features"
             } else {
                 "jazzy"
             }
