@@ -22,6 +22,20 @@
 //! stream `2^32 + s` (disjoint from `gen`'s streams, which are the cluster counts), and the
 //! sampling of step `s` continues that stream, so a resumed run draws what an unbroken run draws.
 
+mod baseline;
+mod clipping;
+mod run_folder;
+mod validation;
+
+use baseline::{greedy_costs, Baseline, CriticBaseline, RolloutBaseline};
+use clipping::clip_global_norm;
+pub use run_folder::load_training_config;
+use run_folder::{
+    append_csv_row, folder_error, load_checkpoint, load_optimizer, prepare_fresh_folder,
+    save_checkpoint, save_optimizer, save_training_config,
+};
+use validation::{exact_reference, validation_problems};
+
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -34,18 +48,18 @@ use burn::tensor::{Device, Tensor, TensorData};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::critic::{reference_aoi_s, Critic};
-use super::decoding::{rollout, Choice};
-use super::features::FeatureBatch;
-use super::model::PolicyConfig;
-use super::network::{EncodedBatch, NetworkConfig, TourNetwork};
-use super::pointer::{PointerConfig, PointerNetwork};
-use super::weights::{save_network, Trained};
-use super::PolicyError;
 use crate::hover_selection::select_layered_dp;
 use crate::instance::InstanceDistribution;
 use crate::model::{Problem, ProblemError};
 use crate::params::Params;
+use crate::policy::critic::{reference_aoi_s, Critic};
+use crate::policy::decoding::{rollout, Choice};
+use crate::policy::features::FeatureBatch;
+use crate::policy::model::PolicyConfig;
+use crate::policy::network::{EncodedBatch, NetworkConfig, TourNetwork};
+use crate::policy::pointer::{PointerConfig, PointerNetwork};
+use crate::policy::weights::{save_network, Trained};
+use crate::policy::PolicyError;
 use crate::progress::Progress;
 use crate::solvers::{ExactSolver, SolveContext, Solver};
 use crate::statistics::paired_t_test_less;
@@ -209,31 +223,6 @@ impl<C: NetworkConfig> Setup<'_, C> {
     ) -> Result<FeatureBatch, PolicyError> {
         FeatureBatch::new(&self.network.feature_scales(), problems, device)
     }
-}
-
-/// How a training step gets its baseline costs, and how the baseline learns and is saved.
-trait Baseline<C: NetworkConfig>: Sized {
-    fn fresh(setup: &Setup<C>, initial_policy: &C::Network) -> Result<Self, TrainingError>;
-    fn load(setup: &Setup<C>, checkpoint: &Path) -> Result<Self, TrainingError>;
-    fn save(&self, setup: &Setup<C>, staging: &Path) -> Result<(), TrainingError>;
-    /// The baseline cost (s) of each problem of a step; `features` are theirs on the training
-    /// device.
-    fn costs(
-        &mut self,
-        setup: &Setup<C>,
-        problems: &[&Problem],
-        features: &FeatureBatch,
-    ) -> Result<Vec<f64>, TrainingError>;
-    /// Learns from the sampled costs of the step `costs` was last asked for (the rollouts of
-    /// one problem consecutive).
-    fn learn(&mut self, setup: &Setup<C>, sampled_costs: &[f64]);
-    /// After the epoch's greedy validation of `candidate`, which scored `candidate_costs`.
-    fn end_epoch(
-        &mut self,
-        setup: &Setup<C>,
-        candidate: &C::Network,
-        candidate_costs: &[f64],
-    ) -> Result<BaselineVerdict, TrainingError>;
 }
 
 fn train_with<C: NetworkConfig, B: Baseline<C>>(
@@ -413,416 +402,8 @@ fn train_step<C: NetworkConfig, B: Baseline<C>>(
     Ok((model, mean_cost))
 }
 
-/// Total AoI (optimal hover points) of the greedy tour of `policy` on each problem.
-fn greedy_costs<C: NetworkConfig>(
-    config: &C,
-    policy: &C::Network,
-    problems: &[&Problem],
-    device: &Device,
-) -> Result<Vec<f64>, TrainingError> {
-    let mut costs = Vec::with_capacity(problems.len());
-    for chunk in problems.chunks(VALIDATION_BATCH) {
-        let features = FeatureBatch::new(&config.feature_scales(), chunk, device)?;
-        let encoded = policy.encode(features);
-        let orders = rollout(policy, &encoded, Choice::Greedy, false).orders;
-        costs.extend(
-            orders
-                .iter()
-                .zip(chunk)
-                .map(|(order, problem)| select_layered_dp(problem, order).total_aoi_s),
-        );
-    }
-    Ok(costs)
-}
-
-/// The greedy tours of a frozen copy of the policy, replaced when the policy is significantly
-/// better on the validation set.
-struct RolloutBaseline<C: NetworkConfig> {
-    policy: C::Network,
-    validation_costs: Vec<f64>,
-}
-
-impl<C: NetworkConfig> Baseline<C> for RolloutBaseline<C> {
-    fn fresh(setup: &Setup<C>, initial_policy: &C::Network) -> Result<Self, TrainingError> {
-        let validation_costs = greedy_costs(
-            setup.network,
-            initial_policy,
-            &setup.validation(),
-            setup.run.device,
-        )?;
-        Ok(Self {
-            policy: initial_policy.clone(),
-            validation_costs,
-        })
-    }
-
-    fn load(setup: &Setup<C>, checkpoint: &Path) -> Result<Self, TrainingError> {
-        let policy = Trained::<C>::load(&checkpoint.join("baseline"), setup.run.device)?.network;
-        Self::fresh(setup, &policy)
-    }
-
-    fn save(&self, setup: &Setup<C>, staging: &Path) -> Result<(), TrainingError> {
-        Ok(save_network(
-            setup.network,
-            self.policy.clone(),
-            &staging.join("baseline"),
-        )?)
-    }
-
-    fn costs(
-        &mut self,
-        setup: &Setup<C>,
-        problems: &[&Problem],
-        _features: &FeatureBatch,
-    ) -> Result<Vec<f64>, TrainingError> {
-        greedy_costs(setup.network, &self.policy, problems, setup.run.device)
-    }
-
-    fn learn(&mut self, _setup: &Setup<C>, _sampled_costs: &[f64]) {}
-
-    fn end_epoch(
-        &mut self,
-        setup: &Setup<C>,
-        candidate: &C::Network,
-        candidate_costs: &[f64],
-    ) -> Result<BaselineVerdict, TrainingError> {
-        let p_value = paired_t_test_less(candidate_costs, &self.validation_costs);
-        let updated = p_value < setup.config.significance
-            && mean(candidate_costs) < mean(&self.validation_costs);
-        let verdict = BaselineVerdict {
-            validation_mean_s: mean(&self.validation_costs),
-            p_value: Some(p_value),
-            updated: Some(updated),
-        };
-        if updated {
-            self.policy = candidate.clone();
-            self.validation_costs = candidate_costs.to_vec();
-        }
-        Ok(verdict)
-    }
-}
-
-/// The critic (on the training device) with its optimizer, and what the last step predicted.
-struct CriticBaseline {
-    critic: Critic,
-    optimizer: ModuleOptimizer,
-    /// The last step's predictions (`[instances]`, with their graph) and reference AoIs (s).
-    pending: Option<(Tensor<1>, Vec<f64>)>,
-}
-
-const CRITIC_WEIGHTS_FILE: &str = "critic.bpk";
-const CRITIC_OPTIMIZER_FILE: &str = "critic_optimizer.bpk";
-
-impl CriticBaseline {
-    /// The critic's estimate (s) for each problem, and its raw predictions.
-    fn estimate(
-        critic: &Critic,
-        problems: &[&Problem],
-        features: FeatureBatch,
-    ) -> (Vec<f64>, Tensor<1>, Vec<f64>) {
-        let references: Vec<f64> = problems.iter().map(|p| reference_aoi_s(p)).collect();
-        let predictions = critic.forward(features);
-        let host: Vec<f32> = predictions
-            .clone()
-            .into_data()
-            .try_to_vec()
-            .expect("the critic computes in f32 on every backend");
-        let estimates = host
-            .iter()
-            .zip(&references)
-            .map(|(&log_ratio, reference)| reference * f64::from(log_ratio).exp())
-            .collect();
-        (estimates, predictions, references)
-    }
-}
-
-impl Baseline<PointerConfig> for CriticBaseline {
-    fn fresh(
-        setup: &Setup<PointerConfig>,
-        _initial: &PointerNetwork,
-    ) -> Result<Self, TrainingError> {
-        let seed = setup.config.seed.wrapping_add(1);
-        Ok(Self {
-            critic: Critic::new(setup.network, &setup.training_device, seed),
-            optimizer: AdamConfig::new().init(),
-            pending: None,
-        })
-    }
-
-    fn load(setup: &Setup<PointerConfig>, checkpoint: &Path) -> Result<Self, TrainingError> {
-        let weights = checkpoint.join(CRITIC_WEIGHTS_FILE);
-        let record = ModuleRecord::load(&weights).map_err(|e| folder_error(&weights, e))?;
-        let critic = Critic::new(setup.network, &setup.training_device, 0)
-            .try_load_record(record)
-            .map_err(|e| folder_error(&weights, e))?;
-        Ok(Self {
-            critic,
-            optimizer: load_optimizer(&checkpoint.join(CRITIC_OPTIMIZER_FILE))?,
-            pending: None,
-        })
-    }
-
-    fn save(&self, _setup: &Setup<PointerConfig>, staging: &Path) -> Result<(), TrainingError> {
-        let weights = staging.join(CRITIC_WEIGHTS_FILE);
-        self.critic
-            .clone()
-            .save_file(&weights)
-            .map_err(|e| folder_error(&weights, e))?;
-        save_optimizer(&self.optimizer, &staging.join(CRITIC_OPTIMIZER_FILE))
-    }
-
-    fn costs(
-        &mut self,
-        _setup: &Setup<PointerConfig>,
-        problems: &[&Problem],
-        features: &FeatureBatch,
-    ) -> Result<Vec<f64>, TrainingError> {
-        let (estimates, predictions, references) =
-            Self::estimate(&self.critic, problems, features.clone());
-        self.pending = Some((predictions, references));
-        Ok(estimates)
-    }
-
-    fn learn(&mut self, setup: &Setup<PointerConfig>, sampled_costs: &[f64]) {
-        let Some((predictions, references)) = self.pending.take() else {
-            return;
-        };
-        let rollouts = sampled_costs.len() / references.len();
-        let targets: Vec<f32> = sampled_costs
-            .chunks(rollouts)
-            .zip(&references)
-            .map(|(costs, reference)| {
-                (costs.iter().map(|c| (c / reference).ln()).sum::<f64>() / rollouts as f64) as f32
-            })
-            .collect();
-        let targets = Tensor::<1>::from_data(
-            TensorData::new(targets, [references.len()]),
-            &setup.training_device,
-        );
-        let loss = (predictions - targets).powi_scalar(2).mean();
-        let gradients = GradientsParams::from_grads(loss.backward(), &self.critic);
-        let gradients = clip_global_norm(&self.critic, gradients, setup.config.max_grad_norm);
-        self.critic = self.optimizer.step(
-            setup.config.critic_learning_rate,
-            self.critic.clone(),
-            gradients,
-        );
-    }
-
-    fn end_epoch(
-        &mut self,
-        setup: &Setup<PointerConfig>,
-        _candidate: &PointerNetwork,
-        _candidate_costs: &[f64],
-    ) -> Result<BaselineVerdict, TrainingError> {
-        let validation = setup.validation();
-        let mut estimates = Vec::with_capacity(validation.len());
-        let critic = self.critic.valid();
-        for chunk in validation.chunks(VALIDATION_BATCH) {
-            let features = setup.features(chunk, setup.run.device)?;
-            estimates.extend(Self::estimate(&critic, chunk, features).0);
-        }
-        Ok(BaselineVerdict {
-            validation_mean_s: mean(&estimates),
-            p_value: None,
-            updated: None,
-        })
-    }
-}
-
-fn validation_problems(
-    config: &TrainingConfig,
-    params: &Params,
-) -> Result<Vec<Problem>, TrainingError> {
-    let distribution = InstanceDistribution::default();
-    (0..config.validation_instances as u64)
-        .map(|i| {
-            let instance = distribution.generate(config.validation_clusters, VALIDATION_SEED + i);
-            Ok(Problem::new(&instance, params)?)
-        })
-        .collect()
-}
-
-/// The optimal total AoI of every validation instance, where `exact` can afford it.
-fn exact_reference(
-    config: &TrainingConfig,
-    validation: &[&Problem],
-    params: &Params,
-    progress: &Progress,
-) -> Option<Vec<f64>> {
-    if config.validation_clusters > 12 {
-        return None;
-    }
-    let solver = ExactSolver {
-        max_clusters: params.exact_max_clusters,
-    };
-    let hidden = Progress::hidden();
-    progress.reset("exact reference", validation.len() as u64);
-    validation
-        .iter()
-        .map(|problem| {
-            let mut context = SolveContext::new(params, &hidden);
-            let tour = solver.solve(problem, &mut context).ok()?;
-            progress.inc(1);
-            Some(tour.total_aoi_s(problem))
-        })
-        .collect()
-}
-
-struct GlobalNorm<'a> {
-    gradients: &'a GradientsParams,
-    squared: f64,
-}
-
-impl ModuleVisitor for GlobalNorm<'_> {
-    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-        if let Some(gradient) = self.gradients.get::<D>(param.id) {
-            self.squared += f64::from(gradient.powi_scalar(2).sum().into_scalar::<f32>());
-        }
-    }
-}
-
-struct Rescale {
-    gradients: GradientsParams,
-    factor: f64,
-}
-
-impl ModuleVisitor for Rescale {
-    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-        if let Some(gradient) = self.gradients.remove::<D>(param.id) {
-            self.gradients
-                .register(param.id, gradient.mul_scalar(self.factor));
-        }
-    }
-}
-
-/// Scales all gradients together so that their joint L2 norm is at most `max_norm` (burn's
-/// `GradientClipping::Norm` clips each tensor on its own).
-fn clip_global_norm<M: Module>(
-    model: &M,
-    gradients: GradientsParams,
-    max_norm: f64,
-) -> GradientsParams {
-    let mut norm = GlobalNorm {
-        gradients: &gradients,
-        squared: 0.0,
-    };
-    model.visit(&mut norm);
-    let length = norm.squared.sqrt();
-    if length <= max_norm || !length.is_finite() {
-        return gradients;
-    }
-    let mut rescale = Rescale {
-        gradients,
-        factor: max_norm / length,
-    };
-    model.visit(&mut rescale);
-    rescale.gradients
-}
-
 fn mean(values: &[f64]) -> f64 {
     values.iter().sum::<f64>() / values.len() as f64
-}
-
-fn folder_error(path: &Path, reason: impl std::fmt::Display) -> TrainingError {
-    TrainingError::RunFolder {
-        path: path.to_owned(),
-        reason: reason.to_string(),
-    }
-}
-
-fn prepare_fresh_folder(config: &TrainingConfig, folder: &Path) -> Result<(), TrainingError> {
-    if crate::atomic_file::existing_folder(&folder.join("checkpoint")).is_some() {
-        return Err(folder_error(
-            folder,
-            "holds a checkpoint already: pass --resume to continue it, or choose a new folder",
-        ));
-    }
-    std::fs::create_dir_all(folder).map_err(|e| folder_error(folder, e))?;
-    save_training_config(config, folder)?;
-    let csv = folder.join("validation.csv");
-    std::fs::write(&csv, format!("{CSV_HEADER}\n")).map_err(|e| folder_error(&csv, e))
-}
-
-/// `training.json`: what the run was started (or last resumed) with.
-fn save_training_config(config: &TrainingConfig, folder: &Path) -> Result<(), TrainingError> {
-    let path = folder.join("training.json");
-    config.save(&path).map_err(|e| folder_error(&path, e))
-}
-
-fn append_csv_row(path: &Path, report: &EpochReport) -> Result<(), TrainingError> {
-    let mut file = std::fs::OpenOptions::new()
-        .append(true)
-        .open(path)
-        .map_err(|e| folder_error(path, e))?;
-    writeln!(file, "{}", report.csv_row()).map_err(|e| folder_error(path, e))
-}
-
-fn save_checkpoint<C: NetworkConfig, B: Baseline<C>>(
-    setup: &Setup<C>,
-    checkpoint: &Path,
-    model: &C::Network,
-    baseline: &B,
-    optimizer: &ModuleOptimizer,
-    state: &TrainingState,
-) -> Result<(), TrainingError> {
-    // Written beside and swapped into place, so a run killed mid-save keeps the last checkpoint.
-    let staging = checkpoint.with_extension("partial");
-    let _ = std::fs::remove_dir_all(&staging);
-    save_network(setup.network, model.clone(), &staging)?;
-    baseline.save(setup, &staging)?;
-    save_optimizer(optimizer, &staging.join(OPTIMIZER_FILE))?;
-    let state_path = staging.join("state.json");
-    let json = serde_json::to_string_pretty(state).map_err(|e| folder_error(&state_path, e))?;
-    std::fs::write(&state_path, json).map_err(|e| folder_error(&state_path, e))?;
-    crate::atomic_file::replace_folder(&staging, checkpoint)
-        .map_err(|e| folder_error(checkpoint, e))
-}
-
-/// The policy's Adam state in a checkpoint.
-const OPTIMIZER_FILE: &str = "optimizer.bpk";
-
-fn save_optimizer(optimizer: &ModuleOptimizer, path: &Path) -> Result<(), TrainingError> {
-    optimizer.save(path).map_err(|e| folder_error(path, e))
-}
-
-fn load_optimizer(path: &Path) -> Result<ModuleOptimizer, TrainingError> {
-    AdamConfig::new()
-        .init()
-        .load(path)
-        .map_err(|e| folder_error(path, e))
-}
-
-type Restored<C, B> = (
-    <C as NetworkConfig>::Network,
-    B,
-    ModuleOptimizer,
-    TrainingState,
-);
-
-fn load_checkpoint<C: NetworkConfig, B: Baseline<C>>(
-    setup: &Setup<C>,
-    checkpoint: &Path,
-) -> Result<Restored<C, B>, TrainingError> {
-    let trained = Trained::<C>::load(checkpoint, &setup.training_device)?;
-    if &trained.config != setup.network {
-        return Err(folder_error(
-            checkpoint,
-            "its policy configuration differs from the run's training.json",
-        ));
-    }
-    let baseline = B::load(setup, checkpoint)?;
-    let optimizer = load_optimizer(&checkpoint.join(OPTIMIZER_FILE))?;
-    let state_path = checkpoint.join("state.json");
-    let text = std::fs::read_to_string(&state_path).map_err(|e| folder_error(&state_path, e))?;
-    let state = serde_json::from_str(&text).map_err(|e| folder_error(&state_path, e))?;
-    Ok((trained.network, baseline, optimizer, state))
-}
-
-/// Reads a run's `training.json` (what `--resume` continues).
-pub fn load_training_config(folder: &Path) -> Result<TrainingConfig, TrainingError> {
-    let path = folder.join("training.json");
-    TrainingConfig::load(&path).map_err(|e| folder_error(&path, e))
 }
 
 #[cfg(test)]

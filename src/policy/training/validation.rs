@@ -1,0 +1,42 @@
+//! The fixed validation set of a run and its exact optima (the yardstick of the gap).
+
+use super::*;
+
+pub(super) fn validation_problems(
+    config: &TrainingConfig,
+    params: &Params,
+) -> Result<Vec<Problem>, TrainingError> {
+    let distribution = InstanceDistribution::default();
+    (0..config.validation_instances as u64)
+        .map(|i| {
+            let instance = distribution.generate(config.validation_clusters, VALIDATION_SEED + i);
+            Ok(Problem::new(&instance, params)?)
+        })
+        .collect()
+}
+
+/// The optimal total AoI of every validation instance, where `exact` can afford it.
+pub(super) fn exact_reference(
+    config: &TrainingConfig,
+    validation: &[&Problem],
+    params: &Params,
+    progress: &Progress,
+) -> Option<Vec<f64>> {
+    if config.validation_clusters > 12 {
+        return None;
+    }
+    let solver = ExactSolver {
+        max_clusters: params.exact_max_clusters,
+    };
+    let hidden = Progress::hidden();
+    progress.reset("exact reference", validation.len() as u64);
+    validation
+        .iter()
+        .map(|problem| {
+            let mut context = SolveContext::new(params, &hidden);
+            let tour = solver.solve(problem, &mut context).ok()?;
+            progress.inc(1);
+            Some(tour.total_aoi_s(problem))
+        })
+        .collect()
+}
