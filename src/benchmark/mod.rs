@@ -10,7 +10,6 @@ pub mod plots;
 pub mod suite;
 
 use std::collections::{BTreeMap, HashSet};
-use std::io::{BufRead, Write};
 use std::path::Path;
 
 use crate::instance::InstanceDistribution;
@@ -30,7 +29,8 @@ pub struct BenchConfig {
     pub node_count: Option<u32>,
 }
 
-#[derive(Debug, Clone, PartialEq)]
+/// One row of a benchmark CSV (`csv` + serde; the header names the fields).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BenchRow {
     pub clusters: usize,
     /// Instance i of a size is `gen --clusters M --seed (seed + i)`.
@@ -42,49 +42,8 @@ pub struct BenchRow {
     pub planning_time_s: f64,
     /// Total hover time of the tour (s), the hover share of the oldest packet's AoI; absent in
     /// CSVs written before the column existed.
+    #[serde(default)]
     pub hover_time_s: Option<f64>,
-}
-
-pub const CSV_HEADER: &str = "clusters,instance_seed,strategy,total_aoi_s,oldest_aoi_s,\
-effective_energy_j,planning_time_s,hover_time_s";
-
-impl BenchRow {
-    fn to_csv(&self) -> String {
-        format!(
-            "{},{},{},{},{},{},{},{}",
-            self.clusters,
-            self.instance_seed,
-            self.strategy,
-            self.total_aoi_s,
-            self.oldest_aoi_s,
-            self.effective_energy_j,
-            self.planning_time_s,
-            self.hover_time_s.map(|h| h.to_string()).unwrap_or_default()
-        )
-    }
-
-    fn from_csv(line: &str) -> anyhow::Result<Self> {
-        let fields: Vec<&str> = line.split(',').collect();
-        anyhow::ensure!(
-            fields.len() == 7 || fields.len() == 8,
-            "expected 8 fields (7 in older files), found {}",
-            fields.len()
-        );
-        let hover_time_s = match fields.get(7) {
-            Some(field) if !field.is_empty() => Some(field.parse()?),
-            _ => None,
-        };
-        Ok(Self {
-            clusters: fields[0].parse()?,
-            instance_seed: fields[1].parse()?,
-            strategy: fields[2].parse()?,
-            total_aoi_s: fields[3].parse()?,
-            oldest_aoi_s: fields[4].parse()?,
-            effective_energy_j: fields[5].parse()?,
-            planning_time_s: fields[6].parse()?,
-            hover_time_s,
-        })
-    }
 }
 
 /// Reads the rows of an earlier run; a missing file is an empty run.
@@ -94,18 +53,12 @@ pub fn read_rows(csv_path: &Path) -> anyhow::Result<Vec<BenchRow>> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
         Err(e) => return Err(anyhow::anyhow!("{}: {e}", csv_path.display())),
     };
-    let mut rows = Vec::new();
-    for (number, line) in std::io::BufReader::new(file).lines().enumerate() {
-        let line = line?;
-        if number == 0 || line.trim().is_empty() {
-            continue;
-        }
-        rows.push(
-            BenchRow::from_csv(&line)
-                .map_err(|e| anyhow::anyhow!("{}:{}: {e}", csv_path.display(), number + 1))?,
-        );
-    }
-    Ok(rows)
+    csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_reader(file)
+        .deserialize()
+        .map(|row| row.map_err(|e| anyhow::anyhow!("{}: {e}", csv_path.display())))
+        .collect()
 }
 
 /// Plans every missing (size, instance, strategy) and appends it to `csv_path`; returns all rows.
@@ -116,15 +69,16 @@ pub fn run(config: &BenchConfig, csv_path: &Path) -> anyhow::Result<Vec<BenchRow
         .iter()
         .map(|r| (r.clusters, r.instance_seed, r.strategy))
         .collect();
-    let fresh = rows.is_empty();
-    let mut csv = std::fs::OpenOptions::new()
+    let file = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
         .open(csv_path)
         .map_err(|e| anyhow::anyhow!("{}: {e}", csv_path.display()))?;
-    if fresh {
-        writeln!(csv, "{CSV_HEADER}")?;
-    }
+    // The header goes into a new (empty) file only; later runs append rows.
+    let empty = file.metadata()?.len() == 0;
+    let mut csv = csv::WriterBuilder::new()
+        .has_headers(empty)
+        .from_writer(file);
     let planners: Vec<Planner> = config
         .strategies
         .iter()
@@ -169,7 +123,7 @@ pub fn run(config: &BenchConfig, csv_path: &Path) -> anyhow::Result<Vec<BenchRow
                     planning_time_s: plan.planning_time,
                     hover_time_s: Some(plan.waypoints.iter().map(|w| w.hover_duration).sum()),
                 };
-                writeln!(csv, "{}", row.to_csv())?;
+                csv.serialize(&row)?;
                 csv.flush()?;
                 rows.push(row);
             }
