@@ -32,4 +32,4 @@ if [ ! -x "$venv/bin/python" ]; then
   fi
 fi
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
-"$venv/bin/python" tests/python/interop.py target/release/uav-aoi-planner
+"$venv/bin/python" tests/python/interop.py "${CARGO_TARGET_DIR:-target}/release/uav-aoi-planner"
