@@ -211,8 +211,11 @@ pub enum ParamsError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("{path}: not valid YAML: {message}")]
-    Yaml { path: PathBuf, message: String },
+    #[error("{path}: not valid YAML")]
+    Yaml {
+        path: PathBuf,
+        source: serde_norway::Error,
+    },
     #[error(
         "{path}: expected a top-level key `{NODE_NAME}:` or `/**:` holding `ros__parameters:`"
     )]
@@ -265,9 +268,9 @@ impl Params {
         origin: &Path,
         node_names: &[&str],
     ) -> Result<Self, ParamsError> {
-        let yaml_error = |e: serde_norway::Error| ParamsError::Yaml {
+        let yaml_error = |source| ParamsError::Yaml {
             path: origin.to_owned(),
-            message: e.to_string(),
+            source,
         };
         let document: serde_norway::Value = serde_norway::from_str(text).map_err(yaml_error)?;
         let section = node_names

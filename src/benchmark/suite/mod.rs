@@ -1,0 +1,187 @@
+//! The paper's section IV evaluation, re-run with this project's numbers: every experiment is a
+//! resumable benchmark CSV in the output folder, and the figures (SVG + PNG) and `tables.md` are
+//! drawn from those CSVs.
+//!
+//! - `main.csv`: every strategy for M = 10, 15, ..., 45 (`exact` where M <= exact_max_clusters):
+//!   Fig. 5a (total AoI), Fig. 5b (oldest packet), Fig. 6 (effective energy relative to
+//!   `sampling`), Table II (running time).
+//! - `small.csv`: every strategy for M = 6, 8, 12 with `exact`: with M = 10 of `main.csv`, the
+//!   optimality gaps the paper does not report.
+//! - `snr_10db.csv`, `snr_20db.csv`, `snr_30db.csv`: Fig. 7, total AoI and the hover share of the
+//!   oldest packet's AoI per SNR threshold, every cluster of 20 nodes as in the paper.
+//! - `nodes_N.csv`: M = 20 with every cluster of N nodes, N = 5, ..., 30: Fig. 8.
+//!
+//! `--quick` runs the same pipeline on a few small instances (CI), and every run checks that
+//! `exact` is never beaten where it ran.
+
+mod aggregate;
+mod figures;
+mod tables;
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use self::figures::write_figures;
+use self::tables::tables;
+use super::plots::{write_chart, Chart, Series, SeriesPoint};
+use super::{run, BenchConfig, BenchRow};
+use crate::params::Params;
+use crate::params::Strategy;
+
+pub struct SuiteConfig {
+    pub out: PathBuf,
+    pub instances: usize,
+    pub seed: u64,
+    pub quick: bool,
+    /// Draw the figures and tables from the CSVs as they are, planning nothing (for a partial or
+    /// interrupted run).
+    pub plots_only: bool,
+    pub params: Params,
+}
+
+/// The SNR sweep: the paper's Fig. 7 shows `sampling` only; `greedy` is added (it costs
+/// nothing), the baselines are left out (they would cost most of the sweep's time).
+const SNR_SWEEP_STRATEGIES: [Strategy; 2] = [Strategy::Greedy, Strategy::Sampling];
+
+/// The cluster-size sweep: the paper's Fig. 8 compares `sampling` with `ga` and `sa`.
+const NODE_SWEEP_STRATEGIES: [Strategy; 5] = [
+    Strategy::Greedy,
+    Strategy::Sampling,
+    Strategy::Genetic,
+    Strategy::SimulatedAnnealing,
+    Strategy::LocalSearch,
+];
+
+const SNR_THRESHOLDS_DB: [f64; 3] = [10.0, 20.0, 30.0];
+
+/// The paper's SNR study gives every cluster 20 nodes.
+const SNR_SWEEP_NODE_COUNT: u32 = 20;
+
+struct Sizes {
+    main: Vec<usize>,
+    small: Vec<usize>,
+    node_sweep_clusters: usize,
+    node_counts: Vec<u32>,
+}
+
+impl Sizes {
+    fn for_suite(quick: bool) -> Self {
+        if quick {
+            Self {
+                main: vec![5, 6, 7],
+                small: vec![4],
+                node_sweep_clusters: 6,
+                node_counts: vec![5, 30],
+            }
+        } else {
+            Self {
+                main: (10..=45).step_by(5).collect(),
+                small: vec![6, 8, 12],
+                node_sweep_clusters: 20,
+                node_counts: (5..=30).step_by(5).collect(),
+            }
+        }
+    }
+}
+
+/// Runs (or resumes) every experiment, then writes the figures and `tables.md` into `out`.
+pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
+    std::fs::create_dir_all(&suite.out)
+        .map_err(|e| anyhow::anyhow!("{}: cannot create: {e}", suite.out.display()))?;
+    let sizes = Sizes::for_suite(suite.quick);
+    let bench =
+        |name: &str, clusters: Vec<usize>, strategies: &[Strategy], params: Params, node_count| {
+            let config = BenchConfig {
+                cluster_counts: clusters,
+                instances: suite.instances,
+                seed: suite.seed,
+                strategies: strategies.to_vec(),
+                params,
+                node_count,
+            };
+            let csv = suite.out.join(format!("{name}.csv"));
+            if suite.plots_only {
+                super::read_rows(&csv)
+            } else {
+                run(&config, &csv)
+            }
+        };
+    let mut by_snr = Vec::new();
+    for threshold in SNR_THRESHOLDS_DB {
+        let params = Params {
+            snr_threshold_db: threshold,
+            ..suite.params.clone()
+        };
+        let rows = bench(
+            &format!("snr_{threshold}db"),
+            sizes.main.clone(),
+            &SNR_SWEEP_STRATEGIES,
+            params,
+            Some(SNR_SWEEP_NODE_COUNT),
+        )?;
+        by_snr.push((threshold, rows));
+    }
+    let mut by_nodes = Vec::new();
+    for &nodes in &sizes.node_counts {
+        let rows = bench(
+            &format!("nodes_{nodes}"),
+            vec![sizes.node_sweep_clusters],
+            &NODE_SWEEP_STRATEGIES,
+            suite.params.clone(),
+            Some(nodes),
+        )?;
+        by_nodes.push((nodes, rows));
+    }
+    let main = bench(
+        "main",
+        sizes.main.clone(),
+        &Strategy::ALL,
+        suite.params.clone(),
+        None,
+    )?;
+    let small = bench(
+        "small",
+        sizes.small.clone(),
+        &Strategy::ALL,
+        suite.params.clone(),
+        None,
+    )?;
+    check_exact_is_never_beaten(main.iter().chain(&small))?;
+    write_figures(&suite.out, &main, &by_snr, &by_nodes)?;
+    let tables = tables(
+        suite,
+        &main,
+        &small,
+        &by_snr,
+        &by_nodes,
+        sizes.node_sweep_clusters,
+    );
+    let path = suite.out.join("tables.md");
+    std::fs::write(&path, tables).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+}
+
+/// Where `exact` ran, no strategy may find a lower total AoI on the same instance.
+fn check_exact_is_never_beaten<'a>(
+    rows: impl Iterator<Item = &'a BenchRow> + Clone,
+) -> anyhow::Result<()> {
+    let optimum: BTreeMap<(usize, u64), f64> = rows
+        .clone()
+        .filter(|r| r.strategy == Strategy::Exact)
+        .map(|r| ((r.clusters, r.instance_seed), r.total_aoi_s))
+        .collect();
+    for row in rows {
+        if let Some(&best) = optimum.get(&(row.clusters, row.instance_seed)) {
+            anyhow::ensure!(
+                row.total_aoi_s >= best * (1.0 - 1e-9),
+                "M={} seed {}: {} found {} s, below the optimum {} s of exact",
+                row.clusters,
+                row.instance_seed,
+                row.strategy,
+                row.total_aoi_s,
+                best
+            );
+        }
+    }
+    Ok(())
+}
