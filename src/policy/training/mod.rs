@@ -36,7 +36,6 @@ use run_folder::{
 };
 use validation::{exact_reference, validation_problems};
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -156,24 +155,35 @@ pub struct BaselineVerdict {
     pub updated: Option<bool>,
 }
 
-const CSV_HEADER: &str = "epoch,steps,wall_s,train_cost_mean_s,validation_greedy_mean_s,\
-validation_gap_to_exact_percent,baseline_validation_mean_s,p_value,baseline_updated";
+/// One row of `validation.csv` (the header is its field names), at fixed precisions.
+#[derive(serde::Serialize)]
+struct ValidationRow {
+    epoch: usize,
+    steps: usize,
+    wall_s: String,
+    train_cost_mean_s: String,
+    validation_greedy_mean_s: String,
+    validation_gap_to_exact_percent: Option<String>,
+    baseline_validation_mean_s: String,
+    p_value: Option<String>,
+    baseline_updated: Option<bool>,
+}
 
-impl EpochReport {
-    fn csv_row(&self) -> String {
-        let optional = |value: Option<String>| value.unwrap_or_default();
-        format!(
-            "{},{},{:.1},{:.3},{:.3},{},{:.3},{},{}",
-            self.epoch,
-            self.steps,
-            self.wall_s,
-            self.train_cost_mean_s,
-            self.validation_mean_s,
-            optional(self.validation_gap_percent.map(|g| format!("{g:.3}"))),
-            self.baseline.validation_mean_s,
-            optional(self.baseline.p_value.map(|p| format!("{p:.3e}"))),
-            optional(self.baseline.updated.map(|u| u.to_string())),
-        )
+impl From<&EpochReport> for ValidationRow {
+    fn from(report: &EpochReport) -> Self {
+        Self {
+            epoch: report.epoch,
+            steps: report.steps,
+            wall_s: format!("{:.1}", report.wall_s),
+            train_cost_mean_s: format!("{:.3}", report.train_cost_mean_s),
+            validation_greedy_mean_s: format!("{:.3}", report.validation_mean_s),
+            validation_gap_to_exact_percent: report
+                .validation_gap_percent
+                .map(|g| format!("{g:.3}")),
+            baseline_validation_mean_s: format!("{:.3}", report.baseline.validation_mean_s),
+            p_value: report.baseline.p_value.map(|p| format!("{p:.3e}")),
+            baseline_updated: report.baseline.updated,
+        }
     }
 }
 

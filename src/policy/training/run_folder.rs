@@ -22,8 +22,9 @@ pub(super) fn prepare_fresh_folder(
     }
     std::fs::create_dir_all(folder).map_err(|e| folder_error(folder, e))?;
     save_training_config(config, folder)?;
+    // Empty until the first epoch's row brings the header.
     let csv = folder.join("validation.csv");
-    std::fs::write(&csv, format!("{CSV_HEADER}\n")).map_err(|e| folder_error(&csv, e))
+    std::fs::write(&csv, "").map_err(|e| folder_error(&csv, e))
 }
 
 /// `training.json`: what the run was started (or last resumed) with.
@@ -36,11 +37,17 @@ pub(super) fn save_training_config(
 }
 
 pub(super) fn append_csv_row(path: &Path, report: &EpochReport) -> Result<(), TrainingError> {
-    let mut file = std::fs::OpenOptions::new()
+    let file = std::fs::OpenOptions::new()
         .append(true)
         .open(path)
         .map_err(|e| folder_error(path, e))?;
-    writeln!(file, "{}", report.csv_row()).map_err(|e| folder_error(path, e))
+    let empty = file.metadata().map_err(|e| folder_error(path, e))?.len() == 0;
+    let mut csv = csv::WriterBuilder::new()
+        .has_headers(empty)
+        .from_writer(file);
+    csv.serialize(ValidationRow::from(report))
+        .and_then(|()| csv.flush().map_err(csv::Error::from))
+        .map_err(|e| folder_error(path, e))
 }
 
 pub(super) fn save_checkpoint<C: NetworkConfig, B: Baseline<C>>(
