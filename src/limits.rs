@@ -14,6 +14,12 @@ pub const MAX_MAP_EXTENT_M: f64 = 1.0e7;
 /// packet weights stay exact in f64.
 pub const MAX_NODE_COUNT: u32 = 1_000_000;
 
+/// With at most this many cells per side every cell meets the disk, so each cluster has exactly
+/// `cells^2` candidates (the corner cell's inner corner lies at sqrt(2) (1 - 2/L) R < R).
+pub const MAX_GRID_CELLS_PER_SIDE: u32 = 6;
+/// The largest `exact_max_clusters`: the exact DP needs 2^M M K states.
+pub const MAX_EXACT_CLUSTERS: u32 = 20;
+
 /// The inclusive range of every numeric parameter: wide enough for any real UAV and network,
 /// narrow enough that the model's times, energies and AoI stay finite for every instance the
 /// map allows (the property tests in `tests/robustness.rs` plan with values drawn from them).
@@ -33,7 +39,7 @@ pub const PARAMETER_RANGES: [(&str, f64, f64); 38] = [
     ("speed_of_light_mps", 1.0e3, 1.0e10),
     ("packet_size_bit", 1.0, 1.0e12),
     ("node_collection_time_s", 0.0, 3.6e3),
-    ("grid_cells_per_side", 1.0, 6.0),
+    ("grid_cells_per_side", 1.0, MAX_GRID_CELLS_PER_SIDE as f64),
     ("speed_mps", 0.01, 1.0e3),
     ("comm_power_w", 0.0, 1.0e6),
     ("blade_profile_power_w", 0.0, 1.0e6),
@@ -45,7 +51,7 @@ pub const PARAMETER_RANGES: [(&str, f64, f64); 38] = [
     ("rotor_solidity", 0.0, 10.0),
     ("rotor_disk_area_m2", 0.0, 1.0e4),
     ("astar_weight", 1.0, 1.0e6),
-    ("exact_max_clusters", 0.0, 20.0),
+    ("exact_max_clusters", 0.0, MAX_EXACT_CLUSTERS as f64),
     ("ga_population", 0.0, 1.0e5),
     ("ga_iterations", 1.0, 1.0e8),
     ("sa_initial_temperature", 1.0e-9, 1.0e12),

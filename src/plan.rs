@@ -9,8 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::evaluation::{arrival_times_s, evaluate, Metrics, Visit};
 use crate::instance::{Instance, InstanceError};
 use crate::model::{Problem, ProblemError};
-use crate::params::Strategy;
-use crate::params::{Params, ParamsError};
+use crate::params::{Params, ParamsError, Strategy};
 use crate::progress::Progress;
 use crate::solvers::{build_classical, SolveContext, SolveError, Solver};
 

@@ -13,8 +13,7 @@ use std::collections::{BTreeMap, HashSet};
 use std::path::Path;
 
 use crate::instance::InstanceDistribution;
-use crate::params::Params;
-use crate::params::Strategy;
+use crate::params::{Params, Strategy};
 use crate::plan::{PlanStatus, Planner};
 use crate::progress::Progress;
 

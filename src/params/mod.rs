@@ -408,13 +408,13 @@ impl Params {
         check(
             "grid_cells_per_side",
             cells,
-            (1..=MAX_GRID_CELLS_PER_SIDE).contains(&cells),
+            (1..=limits::MAX_GRID_CELLS_PER_SIDE).contains(&cells),
             "must lie in 1..=6 (from 7 on, corner cells miss the disk)",
         )?;
         check(
             "exact_max_clusters",
             self.exact_max_clusters,
-            self.exact_max_clusters <= 20,
+            self.exact_max_clusters <= limits::MAX_EXACT_CLUSTERS,
             "must be <= 20 (the exact DP needs 2^M M K states)",
         )?;
         // Bounds that keep the model's numbers finite and a request's cost bounded.
@@ -458,10 +458,6 @@ impl Params {
         Ok(())
     }
 }
-
-/// With at most this many cells per side every cell meets the disk, so each cluster has exactly
-/// `cells^2` candidates (the corner cell's inner corner lies at sqrt(2) (1 - 2/L) R < R).
-pub const MAX_GRID_CELLS_PER_SIDE: u32 = 6;
 
 fn check(
     key: &'static str,

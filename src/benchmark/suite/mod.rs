@@ -26,8 +26,7 @@ use self::figures::write_figures;
 use self::tables::tables;
 use super::plots::{write_chart, Chart, Series, SeriesPoint};
 use super::{run, BenchConfig, BenchRow};
-use crate::params::Params;
-use crate::params::Strategy;
+use crate::params::{Params, Strategy};
 
 pub struct SuiteConfig {
     pub out: PathBuf,
