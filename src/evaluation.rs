@@ -63,38 +63,43 @@ impl Visit {
 
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Metrics {
-    /// Sum over every packet of its age on return to the base (s).
+    /// Sum over every packet of the mission (on board now or collected later) of its age on
+    /// landing at the base (s).
     pub total_aoi_s: f64,
-    /// Age of the first packet sampled, from the first hover to the return (s).
+    /// The oldest packet's age on landing: max(A_max + T_rem, first hover to landing) (s).
     pub oldest_aoi_s: f64,
-    /// From take-off at the start point to the return (s).
+    /// From now (take-off, or the UAV's state) to landing, T_rem (s).
     pub mission_time_s: f64,
-    /// Propulsion and communication energy of the whole mission (J).
+    /// Propulsion and communication energy from now to landing (J).
     pub energy_j: f64,
-    /// Energy from the first hover point to the return (J).
+    /// Energy from the first hover point to landing (J).
     pub effective_energy_j: f64,
 }
 
-/// Evaluates the trajectory start -> visits... -> start with the spec's formulas.
+/// Evaluates the trajectory u -> visits... -> c0 with the spec's formulas (*Missions in
+/// progress*; before take-off u = c0 and nothing is on board, the paper's case).
 pub fn evaluate(problem: &Problem, visits: impl IntoIterator<Item = Visit>) -> Metrics {
     let flight_power_w = problem.power.flight_power_w(problem.speed_mps);
     let hover_power_w = problem.power.hover_power_w();
     let flight_s = |a: Point2<f64>, b: Point2<f64>| (a - b).norm() / problem.speed_mps;
 
     let mut weighted_s = 0.0;
-    let mut packets = 0.0;
+    let mut packets = problem.packets_on_board;
     let mut since_first_hover_s = 0.0;
     let mut first_flight_s = 0.0;
     let mut effective_energy_j = 0.0;
     let mut previous: Option<Point2<f64>> = None;
     for visit in visits {
         let site = &problem.clusters[visit.cluster];
-        let leg_s = flight_s(previous.unwrap_or(problem.start_in_map), visit.point_in_map);
+        let leg_s = flight_s(
+            previous.unwrap_or(problem.departure_in_map),
+            visit.point_in_map,
+        );
+        // The leg into this visit carries what was on board before it (B on the first leg).
+        weighted_s += packets * leg_s;
         match previous {
             None => first_flight_s = leg_s,
             Some(_) => {
-                // The leg into this visit belongs to the previous cluster's term W_{g-1} (..).
-                weighted_s += packets * leg_s;
                 since_first_hover_s += leg_s;
                 effective_energy_j += flight_power_w * leg_s;
             }
@@ -106,26 +111,42 @@ pub fn evaluate(problem: &Problem, visits: impl IntoIterator<Item = Visit>) -> M
         effective_energy_j += hover_power_w * visit.hover_s + problem.power.comm_power_w * upload_s;
         previous = Some(visit.point_in_map);
     }
-    let Some(last) = previous else {
-        return Metrics::default();
+    let landing_s = flight_s(
+        previous.unwrap_or(problem.departure_in_map),
+        problem.start_in_map,
+    );
+    weighted_s += packets * landing_s;
+    let mission_time_s = match previous {
+        Some(_) => {
+            since_first_hover_s += landing_s;
+            effective_energy_j += flight_power_w * landing_s;
+            first_flight_s + since_first_hover_s
+        }
+        // Nothing left to visit: straight to the base.
+        None => {
+            first_flight_s = landing_s;
+            landing_s
+        }
     };
-    let return_s = flight_s(last, problem.start_in_map);
-    weighted_s += packets * return_s;
-    since_first_hover_s += return_s;
-    effective_energy_j += flight_power_w * return_s;
+    // Packets already on board are older than any collected from now on, if there are any.
+    let oldest_on_board_s = if problem.packets_on_board > 0.0 {
+        problem.oldest_age_on_board_s + mission_time_s
+    } else {
+        0.0
+    };
     Metrics {
         total_aoi_s: weighted_s - problem.aoi_offset_s,
-        oldest_aoi_s: since_first_hover_s,
-        mission_time_s: first_flight_s + since_first_hover_s,
+        oldest_aoi_s: since_first_hover_s.max(oldest_on_board_s),
+        mission_time_s,
         energy_j: effective_energy_j + flight_power_w * first_flight_s,
         effective_energy_j,
     }
 }
 
-/// When the UAV reaches each visit, counted from take-off (s).
+/// When the UAV reaches each visit, counted from now (take-off, or the UAV's state) (s).
 pub fn arrival_times_s(problem: &Problem, visits: &[Visit]) -> Vec<f64> {
     let mut clock_s = 0.0;
-    let mut position = problem.start_in_map;
+    let mut position = problem.departure_in_map;
     visits
         .iter()
         .map(|visit| {
@@ -141,7 +162,7 @@ pub fn arrival_times_s(problem: &Problem, visits: &[Visit]) -> Vec<f64> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::instance::{Cluster, Instance, PlanarPoint};
+    use crate::instance::{Cluster, Instance, PlanarPoint, UavState};
     use crate::params::Params;
 
     /// The spec's worked example: three clusters around the base at the origin.
@@ -159,6 +180,7 @@ pub(crate) mod tests {
                 cluster(1, 1000.0, 1000.0, 20),
                 cluster(2, 0.0, 1000.0, 30),
             ],
+            uav: None,
         }
     }
 
@@ -172,6 +194,7 @@ pub(crate) mod tests {
                 y: 400.0,
                 node_count: 10,
             }],
+            uav: None,
         };
         let problem = Problem::new(&instance, &Params::default()).unwrap();
         let head = Point2::new(300.0, 400.0);
@@ -191,10 +214,73 @@ pub(crate) mod tests {
         assert!((metrics.energy_j - effective - p_fly * return_s).abs() < 1e-6);
     }
 
+    /// The spec's mission in progress: the worked example's clusters, the UAV at (1500, 500)
+    /// with 15 packets whose ages sum to 3000 s (the oldest 400 s).
+    pub(crate) fn worked_example_in_flight() -> Instance {
+        Instance {
+            uav: Some(UavState {
+                x: 1500.0,
+                y: 500.0,
+                packets_on_board: 15,
+                age_on_board_s: 3000.0,
+                oldest_age_on_board_s: 400.0,
+            }),
+            ..worked_example()
+        }
+    }
+
     #[test]
-    fn empty_trajectory_is_all_zero() {
-        let problem = Problem::new(&worked_example(), &Params::default()).unwrap();
+    fn empty_trajectory_is_all_zero_before_take_off() {
+        let mut instance = worked_example();
+        instance.clusters.clear();
+        let problem = Problem::new(&instance, &Params::default()).unwrap();
         assert_eq!(evaluate(&problem, []), Metrics::default());
+    }
+
+    #[test]
+    fn in_flight_without_clusters_the_uav_flies_home() {
+        let mut instance = worked_example_in_flight();
+        instance.clusters.clear();
+        let problem = Problem::new(&instance, &Params::default()).unwrap();
+        let metrics = evaluate(&problem, []);
+        let home_s = (1500.0f64.powi(2) + 500.0f64.powi(2)).sqrt() / 15.0;
+        assert!((metrics.total_aoi_s - (3000.0 + 15.0 * home_s)).abs() < 1e-9);
+        assert!((metrics.mission_time_s - home_s).abs() < 1e-12);
+        assert!((metrics.oldest_aoi_s - (400.0 + home_s)).abs() < 1e-9);
+        let flight_power_w = problem.power.flight_power_w(15.0);
+        assert!((metrics.energy_j - flight_power_w * home_s).abs() < 1e-9);
+        assert_eq!(metrics.effective_energy_j, 0.0);
+    }
+
+    #[test]
+    fn in_flight_by_hand() {
+        // One cluster at the head, UAV at (300, 0) carrying B = 4 packets aged 50 s in all.
+        let instance = Instance {
+            start: PlanarPoint { x: 0.0, y: 0.0 },
+            clusters: vec![Cluster {
+                id: 1,
+                x: 300.0,
+                y: 400.0,
+                node_count: 10,
+            }],
+            uav: Some(UavState {
+                x: 300.0,
+                y: 0.0,
+                packets_on_board: 4,
+                age_on_board_s: 50.0,
+                oldest_age_on_board_s: 20.0,
+            }),
+        };
+        let problem = Problem::new(&instance, &Params::default()).unwrap();
+        let visit = Visit::at_point(&problem, 0, Point2::new(300.0, 400.0));
+        let (out_s, home_s) = (400.0 / 15.0, 500.0 / 15.0);
+        let metrics = evaluate(&problem, [visit]);
+        let total = 50.0 + 4.0 * out_s + 14.0 * (visit.hover_s + home_s) - 0.1 * 45.0;
+        assert!((metrics.total_aoi_s - total).abs() < 1e-9);
+        let remaining_s = out_s + visit.hover_s + home_s;
+        assert!((metrics.mission_time_s - remaining_s).abs() < 1e-9);
+        assert!((metrics.oldest_aoi_s - (20.0 + remaining_s)).abs() < 1e-9);
+        assert_eq!(arrival_times_s(&problem, &[visit]), vec![out_s]);
     }
 
     #[test]

@@ -1,5 +1,6 @@
-//! Planning instances: the start point and the cluster heads, as read from and written to JSON,
-//! and the paper's random instance generator (section IV-A).
+//! Planning instances: the start point (base), the cluster heads and, for a mission in progress,
+//! the UAV's state, as read from and written to JSON; the paper's random instance generator
+//! (section IV-A) and a generator of mid-mission states.
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -8,7 +9,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::limits::MAX_NODE_COUNT;
+use crate::limits::{MAX_AGE_ON_BOARD_S, MAX_NODE_COUNT};
 
 /// A planar position in the map frame (m).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -28,11 +29,41 @@ pub struct Cluster {
     pub node_count: u32,
 }
 
+/// A UAV in flight (spec, *Missions in progress*): its position (map frame, m) and the packets
+/// it carries, whose current ages sum to `age_on_board_s` (the oldest: `oldest_age_on_board_s`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UavState {
+    pub x: f64,
+    pub y: f64,
+    #[serde(default)]
+    pub packets_on_board: u32,
+    #[serde(default)]
+    pub age_on_board_s: f64,
+    #[serde(default)]
+    pub oldest_age_on_board_s: f64,
+}
+
+impl UavState {
+    /// A UAV at `point` with nothing on board: the paper's take-off when `point` is the base.
+    pub fn empty_at(point: PlanarPoint) -> Self {
+        Self {
+            x: point.x,
+            y: point.y,
+            ..Self::default()
+        }
+    }
+}
+
+/// What to plan: the clusters still to visit, the base `start` (where the UAV lands) and, for a
+/// mission in progress, the UAV's state (`None`: it takes off from `start` with nothing on board).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Instance {
     pub start: PlanarPoint,
     pub clusters: Vec<Cluster>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uav: Option<UavState>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -138,17 +169,27 @@ impl Instance {
                 ));
             }
         }
+        if let Some(uav) = &self.uav {
+            uav.validate("uav")?;
+        }
         Ok(())
+    }
+
+    /// The UAV's state: the given one, or take-off from the base with nothing on board.
+    pub fn uav_state(&self) -> UavState {
+        self.uav.unwrap_or_else(|| UavState::empty_at(self.start))
     }
 
     /// Checks that every position lies in the map, |x|, |y| <= `extent_m` (`map_extent_m`).
     pub fn validate_extent(&self, extent_m: f64) -> Result<(), InstanceError> {
-        let positions = std::iter::once(("start".to_owned(), self.start.x, self.start.y)).chain(
-            self.clusters
-                .iter()
-                .enumerate()
-                .map(|(i, c)| (format!("clusters[{i}]"), c.x, c.y)),
-        );
+        let positions = std::iter::once(("start".to_owned(), self.start.x, self.start.y))
+            .chain(self.uav.map(|uav| ("uav".to_owned(), uav.x, uav.y)))
+            .chain(
+                self.clusters
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| (format!("clusters[{i}]"), c.x, c.y)),
+            );
         for (name, x, y) in positions {
             for (axis, value) in [("x", x), ("y", y)] {
                 if value.abs() > extent_m {
@@ -165,6 +206,50 @@ impl Instance {
 
     pub fn to_json_pretty(&self) -> String {
         serde_json::to_string_pretty(self).expect("an instance always serialises")
+    }
+}
+
+impl UavState {
+    /// Finite position; ages finite, non-negative and at most `MAX_AGE_ON_BOARD_S`; no age
+    /// without packets; the oldest age at most the sum. `field` names the state in errors.
+    pub fn validate(&self, field: &str) -> Result<(), InstanceError> {
+        let invalid = |name: &str, value: f64, reason| InstanceError::Invalid {
+            field: format!("{field}.{name}"),
+            value: value.to_string(),
+            reason,
+        };
+        for (name, value) in [("x", self.x), ("y", self.y)] {
+            if !value.is_finite() {
+                return Err(invalid(name, value, "must be finite"));
+            }
+        }
+        for (name, value) in [
+            ("age_on_board_s", self.age_on_board_s),
+            ("oldest_age_on_board_s", self.oldest_age_on_board_s),
+        ] {
+            if !(0.0..=MAX_AGE_ON_BOARD_S).contains(&value) {
+                return Err(invalid(
+                    name,
+                    value,
+                    "must lie in 0..=1e9 s (limits::MAX_AGE_ON_BOARD_S)",
+                ));
+            }
+            if self.packets_on_board == 0 && value > 0.0 {
+                return Err(invalid(
+                    name,
+                    value,
+                    "must be 0 while packets_on_board is 0 (no packet, no age)",
+                ));
+            }
+        }
+        if self.oldest_age_on_board_s > self.age_on_board_s {
+            return Err(invalid(
+                "oldest_age_on_board_s",
+                self.oldest_age_on_board_s,
+                "must not exceed age_on_board_s (the sum of the ages on board)",
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -212,9 +297,41 @@ impl InstanceDistribution {
         Instance {
             start: PlanarPoint { x: 0.0, y: 0.0 },
             clusters,
+            uav: None,
         }
     }
+
+    /// A mission in progress drawn for `clusters` clusters still to visit: the UAV anywhere in
+    /// the square, with 0..=`max_packets_on_board` packets aged as if collected by a flight of
+    /// up to an hour (each age uniform on [0, 3600] s). Seeded like `generate`, on a stream of
+    /// its own, so the same seed gives the same state on every machine.
+    pub fn generate_mid_mission(
+        &self,
+        clusters: usize,
+        max_packets_on_board: u32,
+        seed: u64,
+    ) -> Instance {
+        let mut instance = self.generate(clusters, seed);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(MID_MISSION_STREAM + clusters as u64);
+        let packets_on_board = rng.gen_range(0..=max_packets_on_board);
+        let ages: Vec<f64> = (0..packets_on_board)
+            .map(|_| rng.gen_range(0.0..=3600.0))
+            .collect();
+        instance.uav = Some(UavState {
+            x: rng.gen_range(0.0..=self.side_m),
+            y: rng.gen_range(0.0..=self.side_m),
+            packets_on_board,
+            age_on_board_s: ages.iter().sum(),
+            oldest_age_on_board_s: ages.iter().copied().fold(0.0, f64::max),
+        });
+        instance
+    }
 }
+
+/// Mid-mission states draw from streams above every cluster count's, so adding a state to a
+/// seed's instance leaves the instance itself as `generate` makes it.
+const MID_MISSION_STREAM: u64 = 1 << 32;
 
 #[cfg(test)]
 mod tests {
@@ -296,6 +413,64 @@ mod tests {
             let message = error_of(&text);
             assert!(message.contains(expected), "{text}\n -> {message}");
         }
+    }
+
+    #[test]
+    fn uav_state_defaults_and_bad_values() {
+        let base = r#""start": {"x": 0, "y": 0}, "clusters": []"#;
+        let parsed =
+            Instance::from_json_str(&format!(r#"{{{base}, "uav": {{"x": 5, "y": 6}}}}"#)).unwrap();
+        assert_eq!(
+            parsed.uav,
+            Some(UavState {
+                x: 5.0,
+                y: 6.0,
+                ..UavState::default()
+            })
+        );
+        let cases = [
+            (
+                r#"{"x": 0, "y": 0, "packets_on_board": -1}"#,
+                "uav.packets_on_board: invalid value",
+            ),
+            (
+                r#"{"x": 0, "y": 0, "packets_on_board": 2, "age_on_board_s": -1}"#,
+                "uav.age_on_board_s = -1",
+            ),
+            (
+                r#"{"x": 0, "y": 0, "age_on_board_s": 5}"#,
+                "while packets_on_board is 0",
+            ),
+            (
+                r#"{"x": 0, "y": 0, "packets_on_board": 2, "age_on_board_s": 5, "oldest_age_on_board_s": 6}"#,
+                "must not exceed age_on_board_s",
+            ),
+            (r#"{"x": 1e999, "y": 0}"#, "uav.x"),
+            (r#"{"y": 0}"#, "missing field `x`"),
+            (
+                r#"{"x": 0, "y": 0, "packets": 3}"#,
+                "unknown field `packets`",
+            ),
+        ];
+        for (uav, expected) in cases {
+            let message = error_of(&format!(r#"{{{base}, "uav": {uav}}}"#));
+            assert!(message.contains(expected), "{uav}\n -> {message}");
+        }
+        let far = Instance::from_json_str(&format!(r#"{{{base}, "uav": {{"x": 2e6, "y": 0}}}}"#))
+            .unwrap();
+        let message = far.validate_extent(1e6).unwrap_err().to_string();
+        assert!(message.contains("uav.x = 2000000"), "{message}");
+    }
+
+    #[test]
+    fn mid_mission_generator_is_reproducible_and_keeps_the_instance() {
+        let distribution = InstanceDistribution::default();
+        let state = distribution.generate_mid_mission(12, 300, 5);
+        assert_eq!(state, distribution.generate_mid_mission(12, 300, 5));
+        assert_eq!(state.clusters, distribution.generate(12, 5).clusters);
+        let uav = state.uav.unwrap();
+        assert!(uav.packets_on_board <= 300);
+        state.validate().unwrap();
     }
 
     #[test]

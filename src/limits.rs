@@ -14,6 +14,10 @@ pub const MAX_MAP_EXTENT_M: f64 = 1.0e7;
 /// packet weights stay exact in f64.
 pub const MAX_NODE_COUNT: u32 = 1_000_000;
 
+/// The largest age a packet on board may report (s): about 32 years, far beyond any flight,
+/// small enough that `B * age` stays finite.
+pub const MAX_AGE_ON_BOARD_S: f64 = 1.0e9;
+
 /// With at most this many cells per side every cell meets the disk, so each cluster has exactly
 /// `cells^2` candidates (the corner cell's inner corner lies at sqrt(2) (1 - 2/L) R < R).
 pub const MAX_GRID_CELLS_PER_SIDE: u32 = 6;

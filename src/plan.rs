@@ -39,7 +39,7 @@ pub struct Waypoint {
     pub z: f64,
     /// Time spent hovering here to collect the cluster's data (s).
     pub hover_duration: f64,
-    /// Arrival here, counted from take-off at the start (s).
+    /// Arrival here, counted from take-off at the start, or from the UAV's state in flight (s).
     pub time_from_start: f64,
     pub node_count: u32,
 }
@@ -49,7 +49,12 @@ pub struct Waypoint {
 pub struct Plan {
     pub status: PlanStatus,
     pub strategy: String,
+    /// The base, where the flight lands (and, before take-off, starts).
     pub start: Position,
+    /// Where a mission in progress continues from: the UAV's position in the instance's `uav`
+    /// state (absent before take-off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub departure: Option<Position>,
     pub waypoints: Vec<Waypoint>,
     pub total_aoi: f64,
     pub oldest_aoi: f64,
@@ -107,32 +112,41 @@ impl Planner {
         self.solver.strategy()
     }
 
-    /// Plans a flight over every cluster of `instance`, seeded by `params.seed`.
+    /// Plans a flight over every cluster of `instance` (from its UAV state, if it has one),
+    /// seeded by `params.seed`.
     pub fn plan(&self, instance: &Instance, progress: &Progress) -> Result<Plan, PlanError> {
         let started = Instant::now();
-        let start = Position {
-            x: instance.start.x,
-            y: instance.start.y,
-            z: self.params.height_m,
-        };
         let empty = |status, reason: Option<String>| Plan {
             planning_time: started.elapsed().as_secs_f64(),
-            ..Plan::without_flight(status, self.strategy().name(), start, reason)
+            ..Plan::without_flight(
+                status,
+                self.strategy().name(),
+                instance,
+                &self.params,
+                reason,
+            )
         };
         instance.validate()?;
         instance.validate_extent(self.params.map_extent_m)?;
-        if instance.clusters.is_empty() {
-            return Ok(empty(
-                PlanStatus::NoClusters,
-                Some("the instance has no clusters".to_owned()),
-            ));
-        }
         let problem = match Problem::new(instance, &self.params) {
             Ok(problem) => problem,
-            Err(err @ ProblemError::Infeasible { .. }) => {
+            Err(err @ ProblemError::Infeasible { .. }) if !instance.clusters.is_empty() => {
                 return Ok(empty(PlanStatus::Infeasible, Some(err.to_string())))
             }
+            Err(ProblemError::Infeasible { .. }) => {
+                return Ok(empty(PlanStatus::NoClusters, Some(NO_CLUSTERS.to_owned())))
+            }
         };
+        if instance.clusters.is_empty() {
+            // In flight, the plan is the way home: its figures are the packets on board's.
+            let landing = with_metrics(
+                empty(PlanStatus::NoClusters, Some(NO_CLUSTERS.to_owned())),
+                evaluate(&problem, []),
+                started,
+            );
+            landing.check_finite()?;
+            return Ok(landing);
+        }
         let mut context = SolveContext::new(&self.params, progress);
         let tour = self.solver.solve(&problem, &mut context)?;
         progress.finish();
@@ -169,6 +183,8 @@ impl Planner {
         }
     }
 }
+
+const NO_CLUSTERS: &str = "no clusters to visit: the flight goes straight to the base";
 
 /// The solver for `strategy`: classical ones from `solvers`, learned ones from `policy`.
 pub fn build_solver(strategy: Strategy, params: &Params) -> Result<Box<dyn Solver>, PlanError> {
@@ -288,30 +304,33 @@ impl Plan {
         params: &Params,
         reason: impl std::fmt::Display,
     ) -> Self {
-        let start = Position {
-            x: instance.start.x,
-            y: instance.start.y,
-            z: params.height_m,
-        };
         Self::without_flight(
             PlanStatus::Failed,
             strategy,
-            start,
+            instance,
+            params,
             Some(reason.to_string()),
         )
     }
 
-    /// A plan with no waypoints and zero figures.
+    /// A plan for `instance` with no waypoints and zero figures.
     fn without_flight(
         status: PlanStatus,
         strategy: &str,
-        start: Position,
+        instance: &Instance,
+        params: &Params,
         reason: Option<String>,
     ) -> Self {
+        let at_height = |x, y| Position {
+            x,
+            y,
+            z: params.height_m,
+        };
         Plan {
             status,
             strategy: strategy.to_owned(),
-            start,
+            start: at_height(instance.start.x, instance.start.y),
+            departure: instance.uav.map(|uav| at_height(uav.x, uav.y)),
             waypoints: Vec::new(),
             total_aoi: 0.0,
             oldest_aoi: 0.0,
@@ -356,6 +375,13 @@ impl Plan {
     /// for the waypoints it lists. Returns the first discrepancy.
     pub fn check_against(&self, instance: &Instance, params: &Params) -> Result<(), String> {
         let problem = Problem::new(instance, params).map_err(|e| e.to_string())?;
+        let departure = instance.uav.map(|uav| (uav.x, uav.y, params.height_m));
+        if self.departure.map(|d| (d.x, d.y, d.z)) != departure {
+            return Err(format!(
+                "departure {:?}: the instance's UAV state gives {departure:?}",
+                self.departure
+            ));
+        }
         let index_of_id: std::collections::HashMap<u32, usize> = problem
             .clusters
             .iter()
@@ -543,6 +569,7 @@ mod tests {
         let empty = Instance {
             start: crate::instance::PlanarPoint { x: 1.0, y: 2.0 },
             clusters: Vec::new(),
+            uav: None,
         };
         let plan = plan_with(Params::default(), &empty);
         assert_eq!(plan.status, PlanStatus::NoClusters);

@@ -342,6 +342,7 @@ fn small_instance() -> Instance {
                 node_count: 30,
             },
         ],
+        uav: None,
     }
 }
 
@@ -369,6 +370,7 @@ fn the_extremes_the_bounds_allow_plan_with_every_strategy() {
                 node_count: limits::MAX_NODE_COUNT,
             })
             .collect(),
+        uav: None,
     };
     plan_with_every_strategy(&instance);
 
@@ -399,6 +401,7 @@ fn the_extremes_the_bounds_allow_plan_with_every_strategy() {
                 node_count: limits::MAX_NODE_COUNT,
             },
         ],
+        uav: None,
     };
     let plan = Planner::new(params)
         .unwrap()

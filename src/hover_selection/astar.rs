@@ -4,13 +4,14 @@
 //! `W_g (T_hov(p) + dist(p, disk_{g+1}) / v)` plus, for every later layer `j`, `W_j` times the
 //! cheapest "hover here, then reach the next disk" of any of its candidates. Candidates lie within
 //! `candidate_reach_m` of their head, so `|p - head_{g+1}| - reach` bounds the flight from below;
-//! the last layer's bound is the exact return flight. The bound is consistent, so with weight 1
+//! the last layer's bound is the exact return flight. The first flight, from the UAV's position,
+//! is part of every path's start cost. The bound is consistent, so with weight 1
 //! the first time the goal leaves the frontier its cost is optimal.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use super::{leg_cost, SelectedTour};
+use super::{leg_cost, no_visits, SelectedTour};
 use crate::evaluation::Tour;
 use crate::model::Problem;
 
@@ -18,10 +19,7 @@ pub fn select_weighted_astar(problem: &Problem, order: &[usize], weight: f64) ->
     let k = problem.candidates_per_cluster;
     let layers = order.len();
     if layers == 0 {
-        return SelectedTour {
-            tour: Tour { points: Vec::new() },
-            total_aoi_s: 0.0,
-        };
+        return no_visits(problem);
     }
     let packets = problem.cumulative_packets(order.iter().copied());
     let next_leg_bound_s = |layer: usize, point: usize| -> f64 {
@@ -54,11 +52,12 @@ pub fn select_weighted_astar(problem: &Problem, order: &[usize], weight: f64) ->
     let mut parent = vec![usize::MAX; goal + 1];
     let mut closed = vec![false; goal + 1];
     let mut frontier = BinaryHeap::with_capacity(4 * k);
-    // The first flight carries no packet: every first-layer candidate is reached at no cost.
-    best[..k].fill(0.0);
+    // The first flight carries the packets on board (none before take-off).
     for c in 0..k {
+        let point = order[0] * k + c;
+        best[c] = problem.departure_cost_s(point);
         frontier.push(Reverse((
-            Priority(weight * heuristic(0, order[0] * k + c)),
+            Priority(best[c] + weight * heuristic(0, point)),
             c,
         )));
     }

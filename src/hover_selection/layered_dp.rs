@@ -1,20 +1,19 @@
 //! The exact layered dynamic programme: O(M K^2) for M layers of K candidates.
 
-use super::{leg_cost, SelectedTour};
+use super::{leg_cost, no_visits, SelectedTour};
 use crate::evaluation::Tour;
 use crate::model::Problem;
 
 pub fn select_layered_dp(problem: &Problem, order: &[usize]) -> SelectedTour {
     let k = problem.candidates_per_cluster;
-    let Some((&last_cluster, _)) = order.split_last() else {
-        return SelectedTour {
-            tour: Tour { points: Vec::new() },
-            total_aoi_s: 0.0,
-        };
+    let (Some(&first_cluster), Some(&last_cluster)) = (order.first(), order.last()) else {
+        return no_visits(problem);
     };
     let packets = problem.cumulative_packets(order.iter().copied());
     // cost[p]: the cheapest way to arrive at candidate p of the current layer.
-    let mut cost = vec![0.0; k];
+    let mut cost: Vec<f64> = (first_cluster * k..(first_cluster + 1) * k)
+        .map(|p| problem.departure_cost_s(p))
+        .collect();
     let mut next_cost = vec![0.0; k];
     let mut parent = vec![0u8; order.len() * k];
     for (layer, pair) in order.windows(2).enumerate() {

@@ -2,7 +2,8 @@
 //!
 //! The clusters in visiting order form the layers of a graph; the edge from candidate `p` of
 //! layer `g` to candidate `q` of layer `g + 1` costs `W_g (T_hov(p) + |p - q| / v)`, and the last
-//! layer connects back to the start. The first flight carries no packet and costs nothing.
+//! layer connects back to the start. The first flight, from where the UAV is, carries the
+//! packets on board `B` and costs `B * T_fly(u, p_1)` (nothing before take-off).
 //! `astar` is the paper's weighted A*; `dp` is the exact layered dynamic programme.
 
 mod astar;
@@ -11,7 +12,7 @@ mod layered_dp;
 pub use astar::select_weighted_astar;
 pub use layered_dp::select_layered_dp;
 
-use crate::evaluation::Tour;
+use crate::evaluation::{evaluate, Tour};
 use crate::model::Problem;
 use crate::params::{HoverSelectionKind, Params};
 
@@ -60,6 +61,14 @@ fn leg_cost(problem: &Problem, packets: f64, from: usize, to: Option<usize>) -> 
     packets * problem.leg_time_s(from, to)
 }
 
+/// An empty visiting order: the UAV flies straight to the base.
+fn no_visits(problem: &Problem) -> SelectedTour {
+    SelectedTour {
+        tour: Tour { points: Vec::new() },
+        total_aoi_s: evaluate(problem, []).total_aoi_s,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use proptest::prelude::*;
@@ -69,8 +78,13 @@ mod tests {
     use super::*;
     use crate::instance::InstanceDistribution;
 
+    /// Odd seeds give a mission in progress (the UAV anywhere, up to 300 packets on board).
     fn random_problem_and_order(clusters: usize, seed: u64) -> (Problem, Vec<usize>) {
-        let instance = InstanceDistribution::default().generate(clusters, seed);
+        let distribution = InstanceDistribution::default();
+        let instance = match seed % 2 {
+            0 => distribution.generate(clusters, seed),
+            _ => distribution.generate_mid_mission(clusters, 300, seed),
+        };
         let problem = Problem::new(&instance, &Params::default()).unwrap();
         let mut order: Vec<usize> = (0..clusters).collect();
         order.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x5eed));
@@ -139,7 +153,7 @@ mod tests {
 
     #[test]
     fn empty_order_selects_nothing() {
-        let (problem, _) = random_problem_and_order(0, 1);
+        let (problem, _) = random_problem_and_order(0, 2);
         for selection in [
             HoverSelection::LayeredDp,
             HoverSelection::WeightedAStar { weight: 1.5 },

@@ -124,6 +124,7 @@ impl ClusterSet {
         Instance {
             start,
             clusters: self.clusters.values().copied().collect(),
+            uav: None,
         }
     }
 }

@@ -31,7 +31,14 @@ pub struct ClusterSite {
 
 #[derive(Debug, Clone)]
 pub struct Problem {
+    /// The base `c0`, where every mission lands (and, before take-off, starts).
     pub start_in_map: Point2<f64>,
+    /// Where the UAV is now, `u` (the base before take-off).
+    pub departure_in_map: Point2<f64>,
+    /// B, the packets on board now; every leg's weight is raised by it.
+    pub packets_on_board: f64,
+    /// A_max, the age of the oldest packet on board now (s).
+    pub oldest_age_on_board_s: f64,
     pub height_m: f64,
     pub speed_mps: f64,
     /// R*, the radius of every hover disk (m).
@@ -46,7 +53,8 @@ pub struct Problem {
     pub candidate_y_m: Vec<f64>,
     /// Hover time T_hov of each global candidate (s).
     pub candidate_hover_s: Vec<f64>,
-    /// The constant tau * sum N (N - 1) / 2 that the total AoI subtracts (s).
+    /// The constant the total AoI subtracts from the weighted leg times:
+    /// tau * sum N (N - 1) / 2 - A, with A the sum of the ages on board (s).
     pub aoi_offset_s: f64,
     pub channel: Channel,
     pub power: PowerModel,
@@ -71,8 +79,12 @@ impl Problem {
                 node_count: c.node_count,
             })
             .collect();
+        let uav = instance.uav_state();
         let mut problem = Self {
             start_in_map: Point2::new(instance.start.x, instance.start.y),
+            departure_in_map: Point2::new(uav.x, uav.y),
+            packets_on_board: f64::from(uav.packets_on_board),
+            oldest_age_on_board_s: uav.oldest_age_on_board_s,
             height_m: params.height_m,
             speed_mps: params.speed_mps,
             hover_radius_m,
@@ -104,7 +116,8 @@ impl Problem {
                     let n = f64::from(c.node_count);
                     n * (n - 1.0) / 2.0
                 })
-                .sum::<f64>();
+                .sum::<f64>()
+            - uav.age_on_board_s;
         Ok(problem)
     }
 
@@ -137,6 +150,16 @@ impl Problem {
         (self.candidate_in_map(from) - self.start_in_map).norm() / self.speed_mps
     }
 
+    /// Flight time from where the UAV is now to a global candidate (s).
+    pub fn departure_time_s(&self, to: usize) -> f64 {
+        (self.candidate_in_map(to) - self.departure_in_map).norm() / self.speed_mps
+    }
+
+    /// The weighted cost of the first flight, B * T_fly(u, p_1): zero before take-off.
+    pub fn departure_cost_s(&self, to: usize) -> f64 {
+        self.packets_on_board * self.departure_time_s(to)
+    }
+
     /// Hover at candidate `from`, then fly to candidate `to` (`None`: back to the start) (s).
     pub fn leg_time_s(&self, from: usize, to: Option<usize>) -> f64 {
         self.candidate_hover_s[from]
@@ -157,11 +180,11 @@ impl Problem {
             + self.upload_time_s_at_distance(node_count, horizontal_m)
     }
 
-    /// The packets on board after each visit of `order`: W_g = N_pi(1) + ... + N_pi(g).
+    /// The packets on board after each visit of `order`: B + W_g, W_g = N_pi(1) + ... + N_pi(g).
     pub fn cumulative_packets(&self, order: impl IntoIterator<Item = usize>) -> Vec<f64> {
         order
             .into_iter()
-            .scan(0.0, |packets, cluster| {
+            .scan(self.packets_on_board, |packets, cluster| {
                 *packets += f64::from(self.clusters[cluster].node_count);
                 Some(*packets)
             })
@@ -189,6 +212,7 @@ mod tests {
                 y: 0.0,
                 node_count: 5,
             }],
+            uav: None,
         };
         let params = Params {
             snr_threshold_db: 60.0,

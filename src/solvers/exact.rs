@@ -1,6 +1,6 @@
 //! The exact optimum: a Held-Karp style dynamic programme over (visited set, last cluster, hover
-//! point). The weight of the leg leaving the last cluster is the number of packets collected so
-//! far, which depends only on the visited set, so the programme is exact.
+//! point). The weight of the leg leaving the last cluster is the number of packets on board, B
+//! plus those collected so far, which depends only on the visited set, so the programme is exact.
 
 use super::{SolveContext, SolveError, Solver, Strategy};
 use crate::evaluation::Tour;
@@ -44,18 +44,20 @@ fn held_karp(problem: &Problem, context: &SolveContext) -> Tour {
         .collect();
     let packets_of_set: Vec<f64> = (0..1usize << m)
         .map(|set| {
-            (0..m)
-                .filter(|&c| set & (1 << c) != 0)
-                .map(|c| f64::from(problem.clusters[c].node_count))
-                .sum()
+            problem.packets_on_board
+                + (0..m)
+                    .filter(|&c| set & (1 << c) != 0)
+                    .map(|c| f64::from(problem.clusters[c].node_count))
+                    .sum::<f64>()
         })
         .collect();
     // cost[set * points + p]: cheapest arrival at global candidate p (whose cluster is in `set`
     // and visited last) having visited exactly `set`.
     let mut cost = vec![f64::INFINITY; (1 << m) * points];
     let mut parent = vec![u16::MAX; (1 << m) * points];
-    for c in 0..m {
-        cost[(1 << c) * points + c * k..(1 << c) * points + (c + 1) * k].fill(0.0);
+    for p in 0..points {
+        let first = 1 << problem.cluster_of(p);
+        cost[first * points + p] = problem.departure_cost_s(p);
     }
     context.progress.reset("exact", 1 << m);
     for set in 1..(1usize << m) {
@@ -112,7 +114,7 @@ fn held_karp(problem: &Problem, context: &SolveContext) -> Tour {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::evaluation::tests::worked_example;
+    use crate::evaluation::tests::{worked_example, worked_example_in_flight};
     use crate::hover_selection::select_layered_dp;
     use crate::instance::InstanceDistribution;
     use crate::params::Params;
@@ -169,6 +171,43 @@ mod tests {
         let reverse = select_layered_dp(&problem, &[2, 1, 0]).total_aoi_s;
         assert!((reverse - 7181.93).abs() < 0.05, "reverse {reverse}");
         assert!((reverse - 7181.968).abs() < 1e-3, "reverse {reverse}");
+    }
+
+    #[test]
+    fn worked_example_in_flight_optimum() {
+        let params = Params::default();
+        let problem = Problem::new(&worked_example_in_flight(), &params).unwrap();
+        let tour = solve_with(Strategy::Exact, &params, &problem).unwrap();
+        assert_eq!(tour.order(&problem), vec![0, 1, 2]);
+        // The spec rounds to 11994.20 s and 12616.84 s; tests/reference/worked_example.py
+        // gives 11994.2246 s and 12616.8696 s, the rounding of the paper's case above.
+        let aoi = tour.total_aoi_s(&problem);
+        assert!((aoi - 11994.20).abs() < 0.05, "total AoI {aoi}");
+        assert!((aoi - 11994.2246).abs() < 1e-3, "total AoI {aoi}");
+        let other = select_layered_dp(&problem, &[1, 0, 2]).total_aoi_s;
+        assert!((other - 12616.84).abs() < 0.05, "other order {other}");
+        assert!((other - 12616.8696).abs() < 1e-3, "other order {other}");
+    }
+
+    #[test]
+    fn matches_brute_force_in_flight() {
+        let params = Params::default();
+        let distribution = InstanceDistribution::default();
+        for (clusters, seed) in [(1, 11), (3, 12), (5, 13), (6, 14)] {
+            let instance = distribution.generate_mid_mission(clusters, 300, seed);
+            let problem = Problem::new(&instance, &params).unwrap();
+            let exact = solve_with(Strategy::Exact, &params, &problem).unwrap();
+            assert_valid_tour(&problem, &exact);
+            let brute = permutations((0..clusters).collect())
+                .into_iter()
+                .map(|order| select_layered_dp(&problem, &order).total_aoi_s)
+                .fold(f64::INFINITY, f64::min);
+            let found = exact.total_aoi_s(&problem);
+            assert!(
+                (found - brute).abs() <= 1e-9 * brute,
+                "M={clusters}: exact {found} brute force {brute}"
+            );
+        }
     }
 
     #[test]

@@ -103,7 +103,7 @@ impl LocalSearchSolver {
     }
 }
 
-/// The clusters nearest head first from the start.
+/// The clusters nearest head first from where the UAV is.
 pub fn nearest_neighbour_order(problem: &Problem) -> Vec<usize> {
     Tour {
         points: nearest_neighbour_tour(problem),
@@ -111,11 +111,11 @@ pub fn nearest_neighbour_order(problem: &Problem) -> Vec<usize> {
     .order(problem)
 }
 
-/// Visits the heads nearest-first from the start, each at the candidate closest to its head.
+/// Visits the heads nearest-first from where the UAV is, each at the candidate closest to its head.
 fn nearest_neighbour_tour(problem: &Problem) -> Vec<usize> {
     let k = problem.candidates_per_cluster;
     let mut left: Vec<usize> = (0..problem.cluster_count()).collect();
-    let mut position = problem.start_in_map;
+    let mut position = problem.departure_in_map;
     let mut tour = Vec::with_capacity(left.len());
     while !left.is_empty() {
         let nearest = (0..left.len())
@@ -204,7 +204,8 @@ impl Stretch {
 struct Descent {
     /// packets[g]: W_g, the packets on board when leaving visit g.
     packets: Vec<f64>,
-    /// weighted[g]: sum of W_i c_i over the legs i < g (c_i: hover at visit i, fly on).
+    /// weighted[g]: the first flight's cost plus the sum of W_i c_i over the legs i < g (c_i:
+    /// hover at visit i, fly on).
     weighted: Vec<f64>,
     /// unweighted[g]: sum of c_i over the legs i < g.
     unweighted: Vec<f64>,
@@ -339,7 +340,8 @@ impl Descent {
         self.packets
             .extend(problem.cumulative_packets(tour.iter().map(|&p| problem.cluster_of(p))));
         self.weighted.clear();
-        self.weighted.push(0.0);
+        self.weighted
+            .push(tour.first().map_or(0.0, |&p| problem.departure_cost_s(p)));
         self.unweighted.clear();
         self.unweighted.push(0.0);
         for (g, &p) in tour.iter().enumerate() {
@@ -363,7 +365,7 @@ impl Descent {
         let node_count =
             |g: usize| f64::from(problem.clusters[problem.cluster_of(tour[g])].node_count);
         let (mut total, mut packets, mut previous) = match lo {
-            0 => (0.0, 0.0, None),
+            0 => (0.0, problem.packets_on_board, None),
             _ => (
                 self.weighted[lo - 1],
                 self.packets[lo - 1],
@@ -372,9 +374,10 @@ impl Descent {
         };
         for s in stretches {
             let entry = tour[if s.reversed { s.last } else { s.first }];
-            if let Some(previous) = previous {
-                total += packets * problem.leg_time_s(previous, Some(entry));
-            }
+            total += match previous {
+                Some(previous) => packets * problem.leg_time_s(previous, Some(entry)),
+                None => problem.departure_cost_s(entry),
+            };
             if s.reversed {
                 for g in (s.first..=s.last).rev() {
                     packets += node_count(g);
@@ -385,7 +388,7 @@ impl Descent {
                 previous = Some(tour[s.first]);
             } else {
                 let packets_before = if s.first == 0 {
-                    0.0
+                    problem.packets_on_board
                 } else {
                     self.packets[s.first - 1]
                 };
@@ -412,12 +415,22 @@ mod tests {
 
     #[test]
     fn window_cost_equals_full_evaluation() {
-        let instance = InstanceDistribution::default().generate(12, 21);
-        let problem = Problem::new(&instance, &Params::default()).unwrap();
+        let distribution = InstanceDistribution::default();
+        for instance in [
+            distribution.generate(12, 21),
+            distribution.generate_mid_mission(12, 300, 21),
+        ] {
+            window_cost_equals_full_evaluation_for(
+                &Problem::new(&instance, &Params::default()).unwrap(),
+            );
+        }
+    }
+
+    fn window_cost_equals_full_evaluation_for(problem: &Problem) {
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
-        let tour = random_tour(&problem, &mut rng);
+        let tour = random_tour(problem, &mut rng);
         let mut descent = Descent::new(12);
-        descent.rebuild(&problem, &tour);
+        descent.rebuild(problem, &tour);
         let cases = [
             (0, 11, vec![Stretch::new(0, 11, true)]),
             (0, 3, vec![Stretch::forward(2, 3), Stretch::new(0, 1, true)]),
@@ -452,8 +465,8 @@ mod tests {
                 }
             }
             changed.extend_from_slice(&tour[hi + 1..]);
-            let full = total_aoi_of_points_s(&problem, &changed) + problem.aoi_offset_s;
-            let windowed = descent.cost_with_window(&problem, &tour, lo, hi, &stretches);
+            let full = total_aoi_of_points_s(problem, &changed) + problem.aoi_offset_s;
+            let windowed = descent.cost_with_window(problem, &tour, lo, hi, &stretches);
             assert!(
                 (full - windowed).abs() < 1e-9 * full,
                 "{lo}..={hi}: {full} vs {windowed}"

@@ -140,4 +140,30 @@ pub(crate) mod tests {
             }
         }
     }
+
+    #[test]
+    fn every_classical_strategy_plans_a_mission_in_progress() {
+        let params = Params {
+            ga_iterations: 200,
+            ..Params::default()
+        };
+        let instance = InstanceDistribution::default().generate_mid_mission(8, 400, 12);
+        let problem = Problem::new(&instance, &params).unwrap();
+        assert!(problem.packets_on_board > 0.0);
+        let optimum = solve_with(Strategy::Exact, &params, &problem)
+            .unwrap()
+            .total_aoi_s(&problem);
+        for strategy in Strategy::ALL.into_iter().filter(|s| !s.is_learned()) {
+            let tour = solve_with(strategy, &params, &problem).unwrap();
+            assert_valid_tour(&problem, &tour);
+            let aoi = tour.total_aoi_s(&problem);
+            assert!(
+                aoi >= optimum * (1.0 - 1e-12),
+                "{strategy}: {aoi} < {optimum}"
+            );
+            if strategy == Strategy::LocalSearch {
+                assert!(aoi <= optimum * 1.01, "ls {aoi} vs exact {optimum}");
+            }
+        }
+    }
 }

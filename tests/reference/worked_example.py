@@ -5,6 +5,8 @@ Computes R* by bisection, the 25 candidate centroids by numeric integration over
 chords, and the optimal hover points for both visiting orders by a layered DP, with the
 defaults of shared/spec/model.md. Prints both totals and fails if they drift from the values
 the Rust tests pin (6021.5404 s and 7181.968 s; the spec rounds them to 6021.53 / 7181.93).
+The same for the spec's mission in progress (UAV at (1500, 500) with B = 15 packets aged
+A = 3000 s in all: 11994.20 s, the other order 12616.84 s).
 """
 import math
 
@@ -50,9 +52,10 @@ for row in range(5):
 HEADS = [(1000.0, 0.0, 10), (1000.0, 1000.0, 20), (0.0, 1000.0, 30)]
 
 
-def best_total_aoi(order):
-    packets = 0
-    arrive = [0.0] * 25
+def best_total_aoi(order, uav=(0.0, 0.0), on_board=0, age_on_board=0.0):
+    packets = on_board
+    hx, hy, _ = HEADS[order[0]]
+    arrive = [on_board * math.dist(uav, (hx + cx, hy + cy)) / SPEED for cx, cy in centroids]
     for step, cluster in enumerate(order):
         hx, hy, n = HEADS[cluster]
         packets += n
@@ -67,7 +70,7 @@ def best_total_aoi(order):
             min(arrive[p] + packets * (hover[p] + math.dist(points[p], t) / SPEED) for p in range(25))
             for t in targets
         ]
-    return arrive[0] - TAU * sum(n * (n - 1) / 2 for _, _, n in HEADS)
+    return age_on_board + arrive[0] - TAU * sum(n * (n - 1) / 2 for _, _, n in HEADS)
 
 
 forward, reverse = best_total_aoi([0, 1, 2]), best_total_aoi([2, 1, 0])
@@ -75,3 +78,9 @@ print(f"R* = {R:.4f} m, optimum {forward:.4f} s, reverse {reverse:.4f} s")
 assert abs(R - 440.5606) < 1e-3
 assert abs(forward - 6021.5404) < 2e-3, forward
 assert abs(reverse - 7181.968) < 2e-3, reverse
+
+in_flight = dict(uav=(1500.0, 500.0), on_board=15, age_on_board=3000.0)
+mid, mid_other = best_total_aoi([0, 1, 2], **in_flight), best_total_aoi([1, 0, 2], **in_flight)
+print(f"in flight: optimum {mid:.4f} s, order (1000,1000) first {mid_other:.4f} s")
+assert abs(mid - 11994.20) < 0.05, mid
+assert abs(mid_other - 12616.84) < 0.05, mid_other

@@ -123,6 +123,7 @@ mod tests {
         let instance = Instance {
             start: PlanarPoint { x: 0.0, y: 0.0 },
             clusters: Vec::new(),
+            uav: None,
         };
         let params = Params::default();
         let plan = Plan::failed("ls", &instance, &params, "test");
@@ -147,6 +148,7 @@ mod tests {
             instance: Instance {
                 start: PlanarPoint { x, y: 0.0 },
                 clusters: Vec::new(),
+                uav: None,
             },
             params: Params::default(),
         };
