@@ -1,4 +1,5 @@
-# A data-collection flight: take off at start, hover at each waypoint in order, return to start.
+# A data-collection flight: take off at start (or continue from departure, the UAV's position in
+# flight), hover at each waypoint in order, land at start.
 uint8 STATUS_OK=0
 uint8 STATUS_NO_CLUSTERS=1
 uint8 STATUS_INFEASIBLE=2
@@ -13,14 +14,20 @@ string strategy
 geometry_msgs/Point start
 # Hover stops in visiting order.
 Waypoint[] waypoints
-# Sum over all packets of their age on return to the start (s).
+# Sum over all packets of the mission (on board now or collected later) of their age on landing (s).
 float64 total_aoi
 # Age of the first packet collected (s).
 float64 oldest_aoi
-# From take-off to landing (s).
+# From take-off (or the UAV state's time) to landing (s).
 float64 mission_time
 # Propulsion and communication energy of the whole flight (J).
 float64 energy
 builtin_interfaces/Duration planning_time
 # Why there is no plan when status is not STATUS_OK (empty otherwise).
 string reason
+# Where the flight continues from: the UAV state's position (start when planned before take-off).
+geometry_msgs/Point departure
+# The uav_state the plan was planned from: its number among the states the node accepted
+# (0: none, the flight takes off at start with nothing on board) and its header stamp.
+uint32 uav_state_seq
+builtin_interfaces/Time uav_state_stamp

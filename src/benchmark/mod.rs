@@ -26,6 +26,9 @@ pub struct BenchConfig {
     pub params: Params,
     /// Every cluster gets this many nodes instead of a random count (paper Fig. 8).
     pub node_count: Option<u32>,
+    /// Missions in progress: every instance gets a UAV state with up to this many packets on
+    /// board (`InstanceDistribution::generate_mid_mission`).
+    pub mid_mission_packets: Option<u32>,
 }
 
 /// One row of a benchmark CSV (`csv` + serde; the header names the fields).
@@ -97,7 +100,12 @@ pub fn run(config: &BenchConfig, csv_path: &Path) -> anyhow::Result<Vec<BenchRow
     for &clusters in &config.cluster_counts {
         for i in 0..config.instances as u64 {
             let instance_seed = config.seed + i;
-            let instance = distribution.generate(clusters, instance_seed);
+            let instance = match config.mid_mission_packets {
+                Some(packets) => {
+                    distribution.generate_mid_mission(clusters, packets, instance_seed)
+                }
+                None => distribution.generate(clusters, instance_seed),
+            };
             for planner in &planners {
                 progress.inc(1);
                 let refused = planner.strategy() == Strategy::Exact
@@ -223,6 +231,7 @@ mod tests {
                 ..Params::default()
             },
             node_count: None,
+            mid_mission_packets: None,
         };
         let rows = run(&config, &csv).unwrap();
         assert_eq!(rows.len(), 2 * 3 * Strategy::built().len());

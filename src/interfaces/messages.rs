@@ -80,6 +80,25 @@ impl ClusterReport {
     pub const ACTION_REMOVE: u8 = 1;
 }
 
+/// `uav_aoi_planner/msg/UavState`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct UavState {
+    pub header: Header,
+    pub position: Point,
+    pub collected_cluster_ids: Vec<u32>,
+    pub packets_on_board: u32,
+    pub age_on_board_s: f64,
+    pub oldest_age_on_board_s: f64,
+}
+
+/// Which accepted `uav_state` a plan was planned from (recorded with the plan's inputs).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StateRef {
+    /// 1 for the first state the node accepted, and so on.
+    pub seq: u32,
+    pub stamp: Time,
+}
+
 /// `uav_aoi_planner/msg/Waypoint`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Waypoint {
@@ -105,6 +124,9 @@ pub struct Plan {
     pub energy: f64,
     pub planning_time: Duration,
     pub reason: String,
+    pub departure: Point,
+    pub uav_state_seq: u32,
+    pub uav_state_stamp: Time,
 }
 
 impl Plan {
@@ -113,8 +135,20 @@ impl Plan {
     pub const STATUS_INFEASIBLE: u8 = 2;
     pub const STATUS_FAILED: u8 = 3;
 
-    /// The message for a plan of the planning core.
-    pub fn from_plan(plan: &PlanJson, header: Header, plan_seq: u32) -> Self {
+    /// The message for a plan of the planning core, planned from the `uav_state` `state` (if
+    /// any).
+    pub fn from_plan(
+        plan: &PlanJson,
+        header: Header,
+        plan_seq: u32,
+        state: Option<StateRef>,
+    ) -> Self {
+        let point = |p: &crate::plan::Position| Point {
+            x: p.x,
+            y: p.y,
+            z: p.z,
+        };
+        let state = state.unwrap_or_default();
         Self {
             header,
             plan_seq,
@@ -125,11 +159,7 @@ impl Plan {
                 PlanStatus::Failed => Self::STATUS_FAILED,
             },
             strategy: plan.strategy.clone(),
-            start: Point {
-                x: plan.start.x,
-                y: plan.start.y,
-                z: plan.start.z,
-            },
+            start: point(&plan.start),
             waypoints: plan
                 .waypoints
                 .iter()
@@ -151,6 +181,9 @@ impl Plan {
             energy: plan.energy,
             planning_time: Duration::from_secs_f64(plan.planning_time),
             reason: plan.reason.clone().unwrap_or_default(),
+            departure: point(plan.departure.as_ref().unwrap_or(&plan.start)),
+            uav_state_seq: state.seq,
+            uav_state_stamp: state.stamp,
         }
     }
 }
@@ -442,7 +475,7 @@ mod tests {
     }
 
     /// Each Rust message type and the ROS definition it must match.
-    const DEFINITIONS: [(&str, (&str, &str)); 23] = [
+    const DEFINITIONS: [(&str, (&str, &str)); 24] = [
         ("Time", schemas::TIME),
         ("Duration", schemas::DURATION),
         ("Header", schemas::HEADER),
@@ -461,6 +494,7 @@ mod tests {
         ("HumbleMarker", schemas::HUMBLE_MARKER),
         ("HumbleMarkerArray", schemas::HUMBLE_MARKER_ARRAY),
         ("ClusterReport", schemas::CLUSTER_REPORT),
+        ("UavState", schemas::UAV_STATE),
         ("Waypoint", schemas::WAYPOINT),
         ("Plan", schemas::PLAN),
         ("KeyValue", schemas::KEY_VALUE),
@@ -481,6 +515,7 @@ mod tests {
         let mut tracer = Tracer::new(TracerConfig::default());
         let samples = Samples::new();
         tracer.trace_type::<ClusterReport>(&samples).unwrap();
+        tracer.trace_type::<UavState>(&samples).unwrap();
         tracer.trace_type::<Plan>(&samples).unwrap();
         tracer.trace_type::<Path>(&samples).unwrap();
         tracer.trace_type::<MarkerArray>(&samples).unwrap();
@@ -550,7 +585,7 @@ mod tests {
         ]
         .into_iter()
         .collect();
-        for name in ["ClusterReport", "Waypoint", "Plan"] {
+        for name in ["ClusterReport", "UavState", "Waypoint", "Plan"] {
             let text = std::fs::read_to_string(msg_dir.join(format!("{name}.msg"))).unwrap();
             assert_eq!(
                 fields_of(&registry, name),

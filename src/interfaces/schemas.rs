@@ -82,6 +82,10 @@ pub const CLUSTER_REPORT: (&str, &str) = (
     "uav_aoi_planner/ClusterReport",
     include_str!("../../msg/ClusterReport.msg"),
 );
+pub const UAV_STATE: (&str, &str) = (
+    "uav_aoi_planner/UavState",
+    include_str!("../../msg/UavState.msg"),
+);
 pub const WAYPOINT: (&str, &str) = (
     "uav_aoi_planner/Waypoint",
     include_str!("../../msg/Waypoint.msg"),
@@ -100,6 +104,10 @@ fn with_dependencies(main: (&str, &str), dependencies: &[(&str, &str)]) -> Strin
 
 pub fn cluster_report() -> String {
     with_dependencies(CLUSTER_REPORT, &[HEADER, TIME, POINT])
+}
+
+pub fn uav_state() -> String {
+    with_dependencies(UAV_STATE, &[HEADER, TIME, POINT])
 }
 
 pub fn plan() -> String {

@@ -10,8 +10,10 @@ pub struct TopicDef {
     pub base_name: &'static str,
     pub package: &'static str,
     pub type_name: &'static str,
-    /// Transient local with depth 1 (a late joiner gets the current plan), rather than volatile.
+    /// Transient local (a late joiner gets the current plan), rather than volatile.
     pub latched: bool,
+    /// History depth: keep last this many.
+    pub depth: usize,
 }
 
 /// In: reliable, volatile, keep last `REPORTS_DEPTH` (accepts `ros2 topic pub`'s defaults).
@@ -20,24 +22,37 @@ pub const CLUSTER_REPORTS: TopicDef = TopicDef {
     package: "uav_aoi_planner",
     type_name: "ClusterReport",
     latched: false,
+    depth: REPORTS_DEPTH,
+};
+/// In: reliable, volatile, keep last 1: only the newest state matters (and `ros2 topic pub`'s
+/// defaults match).
+pub const UAV_STATE: TopicDef = TopicDef {
+    base_name: "uav_state",
+    package: "uav_aoi_planner",
+    type_name: "UavState",
+    latched: false,
+    depth: 1,
 };
 pub const PLAN: TopicDef = TopicDef {
     base_name: "plan",
     package: "uav_aoi_planner",
     type_name: "Plan",
     latched: true,
+    depth: 1,
 };
 pub const PLAN_PATH: TopicDef = TopicDef {
     base_name: "plan_path",
     package: "nav_msgs",
     type_name: "Path",
     latched: true,
+    depth: 1,
 };
 pub const PLAN_MARKERS: TopicDef = TopicDef {
     base_name: "plan_markers",
     package: "visualization_msgs",
     type_name: "MarkerArray",
     latched: true,
+    depth: 1,
 };
 
 /// Out: the node's health, on the absolute topic `/diagnostics` that fleet monitors read
@@ -47,17 +62,10 @@ pub const DIAGNOSTICS: TopicDef = TopicDef {
     package: "diagnostic_msgs",
     type_name: "DiagnosticArray",
     latched: false,
+    depth: REPORTS_DEPTH,
 };
 
 impl TopicDef {
-    pub fn depth(&self) -> usize {
-        if self.latched {
-            1
-        } else {
-            REPORTS_DEPTH
-        }
-    }
-
     /// The ROS type as rosbag2 writes it (`uav_aoi_planner/msg/Plan`).
     pub fn ros_type(&self) -> String {
         format!("{}/msg/{}", self.package, self.type_name)

@@ -10,10 +10,13 @@ use std::path::{Path, PathBuf};
 
 use super::rosbag2::{metadata_yaml, FileSummary, TopicSummary};
 use crate::instance::Instance;
+use crate::interfaces::messages::StateRef;
 use crate::params::Params;
 
 /// Name of the metadata record that carries one plan's inputs.
 pub const PLAN_INPUT_RECORD: &str = "uav_aoi_planner/plan_input";
+/// Its key for the `uav_state` the plan came from (JSON `StateRef`; absent: none).
+pub const PLAN_INPUT_UAV_STATE: &str = "uav_state";
 
 /// MCAP chunks of at most this many bytes: a chunk is the unit that survives a crash.
 const CHUNK_BYTES: u64 = 256 * 1024;
@@ -257,14 +260,16 @@ impl Recorder {
         Ok(())
     }
 
-    /// Records the inputs of plan `plan_seq` as a metadata record.
+    /// Records the inputs of plan `plan_seq` as a metadata record: the instance (with the UAV's
+    /// state), the parameters and which `uav_state` message the state came from.
     pub fn record_plan_input(
         &mut self,
         plan_seq: u32,
         instance: &Instance,
         params: &Params,
+        uav_state: Option<StateRef>,
     ) -> Result<(), RecorderError> {
-        let metadata = mcap::records::Metadata {
+        let mut metadata = mcap::records::Metadata {
             name: PLAN_INPUT_RECORD.to_owned(),
             metadata: BTreeMap::from([
                 ("plan_seq".to_owned(), plan_seq.to_string()),
@@ -276,6 +281,12 @@ impl Recorder {
                 ),
             ]),
         };
+        if let Some(state) = uav_state {
+            metadata.metadata.insert(
+                PLAN_INPUT_UAV_STATE.to_owned(),
+                serde_json::to_string(&state)?,
+            );
+        }
         let file = self.open_file()?;
         if let Err(source) = file.writer.write_metadata(&metadata) {
             let path = file.path.clone();

@@ -4,10 +4,10 @@
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
-use super::recorder::PLAN_INPUT_RECORD;
+use super::recorder::{PLAN_INPUT_RECORD, PLAN_INPUT_UAV_STATE};
 use crate::instance::Instance;
 use crate::interfaces::cdr;
-use crate::interfaces::messages::Plan as PlanMessage;
+use crate::interfaces::messages::{Plan as PlanMessage, StateRef};
 use crate::params::Params;
 use crate::plan::plan_reusing;
 use crate::progress::Progress;
@@ -33,6 +33,7 @@ pub struct ReplayReport {
 struct LoggedInput {
     instance: Instance,
     params: Params,
+    uav_state: Option<StateRef>,
 }
 
 /// Replays `path`; an `Err` means the file itself could not be used.
@@ -95,7 +96,17 @@ pub fn replay(path: &Path) -> Result<ReplayReport, ReplayError> {
                         let params = field("params")?;
                         let params: Params =
                             serde_json::from_str(params).map_err(|e| format!("params: {e}"))?;
-                        Ok(LoggedInput { instance, params })
+                        let uav_state = metadata
+                            .metadata
+                            .get(PLAN_INPUT_UAV_STATE)
+                            .map(|text| serde_json::from_str(text))
+                            .transpose()
+                            .map_err(|e| format!("{PLAN_INPUT_UAV_STATE}: {e}"))?;
+                        Ok(LoggedInput {
+                            instance,
+                            params,
+                            uav_state,
+                        })
                     });
                 inputs.insert(plan_seq, input);
             }
@@ -131,7 +142,12 @@ pub fn replay(path: &Path) -> Result<ReplayReport, ReplayError> {
             &input.instance,
             &Progress::hidden(),
         );
-        let mut expected = PlanMessage::from_plan(&replanned, logged.header.clone(), *plan_seq);
+        let mut expected = PlanMessage::from_plan(
+            &replanned,
+            logged.header.clone(),
+            *plan_seq,
+            input.uav_state,
+        );
         // Planning time is a measurement, not a result.
         expected.planning_time = logged.planning_time;
         report.plans_checked += 1;
@@ -195,8 +211,19 @@ fn describe_difference(plan_seq: u32, logged: &PlanMessage, replayed: &PlanMessa
             ));
         }
     }
+    if (logged.uav_state_seq, logged.uav_state_stamp)
+        != (replayed.uav_state_seq, replayed.uav_state_stamp)
+    {
+        lines.push(format!(
+            "  uav_state: logged {} at {:?}, replayed {} at {:?}",
+            logged.uav_state_seq,
+            logged.uav_state_stamp,
+            replayed.uav_state_seq,
+            replayed.uav_state_stamp
+        ));
+    }
     if lines.len() == 1 {
-        lines.push("  (start point or header)".to_owned());
+        lines.push("  (start point, departure or header)".to_owned());
     }
     lines.join("\n")
 }

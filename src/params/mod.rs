@@ -131,6 +131,10 @@ pub struct Params {
     pub frame_id: String,
     /// After a change of the cluster set, wait this long for more reports before planning (ms).
     pub replan_debounce_ms: u64,
+    /// While a UAV reports its state: replan from a state that only moved on (same clusters
+    /// collected) once this long has passed since the last plan (s); 0: only when the set of
+    /// collected clusters or of clusters changes.
+    pub replan_period_s: f64,
     /// The most clusters the node keeps; reports of further new clusters are dropped, so that
     /// a flood of ids cannot exhaust memory.
     pub max_clusters: u32,
@@ -195,6 +199,7 @@ impl Default for Params {
             policy_device: PolicyDevice::Cpu,
             frame_id: "map".to_owned(),
             replan_debounce_ms: 200,
+            replan_period_s: 0.0,
             max_clusters: 1000,
             log_enabled: true,
             log_dir: "uav_aoi_logs".to_owned(),

@@ -1,14 +1,17 @@
 //! The model's input (spec "The transformer"): per cluster the 25 candidates' (x, y, z), the head
-//! (x, y, 0) and N_m, 79 numbers; for the start token `c0` its (x, y, 0). Every number is scaled
-//! by a fixed constant of the model's config, never per instance, so one model reads instances of
-//! any size and extent alike.
+//! (x, y, 0) and N_m, 79 numbers; for the start token where the UAV is, (x, y, 0): the base `c0`
+//! before take-off, the UAV's position `u` in flight. The network is not told the packets on
+//! board nor the landing point (`docs/POLICY.md`, *Missions in progress*); the hover selection
+//! and every comparison of tours use the exact cost. Every number is scaled by a fixed constant
+//! of the model's config, never per instance, so one model reads instances of any size and
+//! extent alike.
 
 use burn::tensor::{Device, Tensor, TensorData};
 
 use super::PolicyError;
 use crate::model::Problem;
 
-/// Numbers per start token: (x, y, z) of `c0`.
+/// Numbers per start token: (x, y, z) of where the UAV is.
 pub const START_FEATURES: usize = 3;
 
 /// What a network's configuration fixes about its input.
@@ -54,8 +57,8 @@ impl FeatureBatch {
             push_cluster_features(config, problem, &mut cluster_values);
             let scale = config.position_scale_m;
             start_values.extend([
-                (problem.start_in_map.x / scale) as f32,
-                (problem.start_in_map.y / scale) as f32,
+                (problem.departure_in_map.x / scale) as f32,
+                (problem.departure_in_map.y / scale) as f32,
                 0.0,
             ]);
         }

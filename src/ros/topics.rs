@@ -7,13 +7,13 @@ use ros2_client::{MessageTypeName, Name, Node, QosProfile};
 use super::error::{dds_error, NodeError};
 use crate::interfaces::messages::{
     ClusterReport, DiagnosticArray, HumbleMarkerArray, MarkerArray, Path, Plan, TriggerRequest,
-    TriggerResponse,
+    TriggerResponse, UavState,
 };
 pub use crate::interfaces::topics::*;
 
 /// A `TopicDef` as DDS sees it.
 pub trait DdsTopic {
-    /// Reliable; transient local with depth 1 when latched, else volatile with the def's depth.
+    /// Reliable; transient local when latched, else volatile; keep last the def's depth.
     fn qos(&self) -> QosProfile;
     /// The DDS topic on `node`, in `namespace` (`""`: the node's own namespace).
     fn create(&self, node: &Node, namespace: &str) -> Result<rustdds::Topic, NodeError>;
@@ -29,9 +29,7 @@ impl DdsTopic for TopicDef {
         QosProfile::subscription_default()
             .reliability_reliable(WhenFull::DEFAULT)
             .durability(durability)
-            .history(History::KeepLast {
-                depth: self.depth(),
-            })
+            .history(History::KeepLast { depth: self.depth })
     }
 
     fn create(&self, node: &Node, namespace: &str) -> Result<rustdds::Topic, NodeError> {
@@ -47,6 +45,7 @@ impl DdsTopic for TopicDef {
 }
 
 impl ros2_client::Message for ClusterReport {}
+impl ros2_client::Message for UavState {}
 impl ros2_client::Message for Plan {}
 impl ros2_client::Message for TriggerRequest {}
 impl ros2_client::Message for TriggerResponse {}

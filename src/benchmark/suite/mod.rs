@@ -98,6 +98,7 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
                 strategies: strategies.to_vec(),
                 params,
                 node_count,
+                mid_mission_packets: None,
             };
             let csv = suite.out.join(format!("{name}.csv"));
             if suite.plots_only {

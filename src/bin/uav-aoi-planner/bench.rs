@@ -28,6 +28,10 @@ pub struct BenchArgs {
     params_file: Option<PathBuf>,
     #[command(flatten)]
     model: ModelArgs,
+    /// Missions in progress: every instance gets a UAV state anywhere in the area with up to
+    /// this many packets on board (`gen --mid-mission-packets`); use a CSV of its own.
+    #[arg(long)]
+    mid_mission_packets: Option<u32>,
     /// The CSV to append to.
     #[arg(long, default_value = "results/bench.csv")]
     csv: PathBuf,
@@ -69,6 +73,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
         strategies: args.strategies,
         params,
         node_count: None,
+        mid_mission_packets: args.mid_mission_packets,
     };
     let rows = benchmark::run(&config, &args.csv)?;
     emit(&benchmark::summary_table(&benchmark::summarize(&rows)))?;

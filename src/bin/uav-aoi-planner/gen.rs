@@ -1,4 +1,4 @@
-//! `gen`: a random instance from the paper's distribution.
+//! `gen`: a random instance from the paper's distribution, optionally a mission in progress.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -17,6 +17,10 @@ pub struct GenArgs {
     /// Give every cluster this many nodes instead of drawing them.
     #[arg(long)]
     node_count: Option<u32>,
+    /// A mission in progress: add a `uav` state anywhere in the area with up to this many
+    /// packets on board (each aged up to an hour).
+    #[arg(long)]
+    mid_mission_packets: Option<u32>,
     /// Output file (default: stdout).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -27,7 +31,10 @@ pub fn run(args: GenArgs) -> anyhow::Result<ExitCode> {
         fixed_node_count: args.node_count,
         ..InstanceDistribution::default()
     };
-    let instance = distribution.generate(args.clusters, args.seed);
+    let instance = match args.mid_mission_packets {
+        Some(packets) => distribution.generate_mid_mission(args.clusters, packets, args.seed),
+        None => distribution.generate(args.clusters, args.seed),
+    };
     write_output(args.out.as_deref(), &instance.to_json_pretty())?;
     Ok(ExitCode::SUCCESS)
 }

@@ -14,7 +14,7 @@ use rustdds::DomainParticipantBuilder;
 use super::{NodeError, NodeSetup};
 use crate::interfaces::messages::{
     ClusterReport, DiagnosticArray, DistroMarkerArray, Path as PathMessage, Plan as PlanMessage,
-    TriggerRequest, TriggerResponse,
+    TriggerRequest, TriggerResponse, UavState,
 };
 use crate::params::Params;
 use crate::plan::check_model_folders;
@@ -49,6 +49,7 @@ pub struct Dds {
     pub node: Node,
     pub params: SharedParams,
     pub reports: ros2_client::Subscription<ClusterReport>,
+    pub uav_states: ros2_client::Subscription<UavState>,
     pub publishers: Publishers,
     pub replan: TriggerServer,
     pub clear: TriggerServer,
@@ -78,6 +79,10 @@ impl Dds {
         let reports = node
             .create_subscription::<ClusterReport>(&reports_topic, None)
             .map_err(dds_error)?;
+        let uav_state_topic = topics::UAV_STATE.create(&node, "")?;
+        let uav_states = node
+            .create_subscription::<UavState>(&uav_state_topic, None)
+            .map_err(dds_error)?;
         let publishers = Publishers {
             plan: publisher(&mut node, topics::PLAN, "")?,
             path: publisher(&mut node, topics::PLAN_PATH, "")?,
@@ -95,6 +100,7 @@ impl Dds {
             node,
             params,
             reports,
+            uav_states,
             publishers,
             private_namespace,
         })

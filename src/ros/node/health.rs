@@ -15,6 +15,8 @@ pub struct Health {
     hardware_id: String,
     pub reports_accepted: u64,
     pub reports_dropped: u64,
+    pub states_accepted: u64,
+    pub states_dropped: u64,
     plans_published: u64,
     plans_failed: u64,
     last_plan: Option<(Instant, PlanStatus, String)>,
@@ -27,6 +29,8 @@ impl Health {
             hardware_id: qualified_name,
             reports_accepted: 0,
             reports_dropped: 0,
+            states_accepted: 0,
+            states_dropped: 0,
             plans_published: 0,
             plans_failed: 0,
             last_plan: None,
@@ -77,6 +81,8 @@ impl Health {
             ("clusters", clusters.to_string()),
             ("reports_accepted", self.reports_accepted.to_string()),
             ("reports_dropped", self.reports_dropped.to_string()),
+            ("uav_states_accepted", self.states_accepted.to_string()),
+            ("uav_states_dropped", self.states_dropped.to_string()),
             ("recorder", recorder_state),
         ];
         DiagnosticStatus {

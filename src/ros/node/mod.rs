@@ -4,8 +4,8 @@
 //! thread behind a one-slot mailbox, so a burst of reports queues at most one plan and the
 //! newest cluster set wins; `outputs` publishes and records each plan; `health` reports on
 //! `/diagnostics`. This file holds the loop, which sleeps until something happens: a report, a
-//! service request, a finished plan, the debounce deadline or the diagnostics tick (and checks
-//! the shutdown flag at least every `SHUTDOWN_CHECK`).
+//! UAV state, a service request, a finished plan, the debounce deadline or the diagnostics tick
+//! (and checks the shutdown flag at least every `SHUTDOWN_CHECK`).
 
 mod dds;
 mod health;
@@ -22,7 +22,7 @@ use ros2_client::service::RmwRequestId;
 
 use self::dds::{distro_mismatch, Dds};
 use self::health::{Health, DIAGNOSTICS_PERIOD};
-use self::outputs::{now_ns, open_recorder, Outputs, Recording, REPORTS_TOPIC};
+use self::outputs::{now_ns, open_recorder, Outputs, Recording, REPORTS_TOPIC, UAV_STATE_TOPIC};
 use self::planner::{finished_plans, planner_gone, Job, Mailbox, Planned};
 use super::args::RosArgs;
 use super::error::yaml_error;
@@ -30,7 +30,8 @@ pub use super::error::NodeError;
 use crate::instance::PlanarPoint;
 use crate::interfaces::cdr;
 use crate::interfaces::cluster_set::ClusterSet;
-use crate::interfaces::messages::{ClusterReport, TriggerResponse};
+use crate::interfaces::messages::{ClusterReport, TriggerResponse, UavState};
+use crate::interfaces::mission::{Mission, StateChange};
 use crate::logging::recorder::RecorderError;
 use crate::params::{Params, NODE_NAME};
 use crate::plan::PlanStatus;
@@ -82,6 +83,7 @@ impl NodeSetup {
 /// What wakes the loop.
 enum Event {
     Report(ClusterReport),
+    State(UavState),
     Replan(RmwRequestId),
     Clear(RmwRequestId),
     Planned(Box<Planned>),
@@ -102,6 +104,13 @@ async fn next_event(
         loop {
             if let Ok((report, _)) = dds.reports.async_take().await {
                 return Event::Report(report);
+            }
+        }
+    };
+    let state = async {
+        loop {
+            if let Ok((state, _)) = dds.uav_states.async_take().await {
+                return Event::State(state);
             }
         }
     };
@@ -129,18 +138,25 @@ async fn next_event(
         smol::Timer::at(deadline).await;
         Event::Tick
     };
-    race(report, race(replan, race(clear, race(planned, tick)))).await
+    race(
+        report,
+        race(state, race(replan, race(clear, race(planned, tick)))),
+    )
+    .await
 }
 
 /// The node's state between events.
 struct Serving {
     dds: Dds,
     clusters: ClusterSet,
+    mission: Mission,
     recording: Option<Recording>,
     health: Health,
     mailbox: Arc<Mailbox>,
     /// When the debounced replan is due, if one is.
     replan_due: Option<Instant>,
+    /// When the last job was posted (for `replan_period_s`).
+    last_post: Instant,
     next_diagnostics: Instant,
     plan_seq: u32,
 }
@@ -161,6 +177,30 @@ impl Serving {
             Err(e) => {
                 self.health.reports_dropped += 1;
                 rosout!(self.dds.node, LogLevel::Warn, "dropped cluster report: {e}");
+                false
+            }
+        }
+    }
+
+    /// Records and applies a UAV state; whether it calls for a replan: a change of the collected
+    /// clusters, or a state that only moved on once `replan_period_s` has passed.
+    fn uav_state(&mut self, state: UavState, params: &Params) -> bool {
+        if let Some(recording) = self.recording.as_mut() {
+            let recorded = cdr::encode(&state)
+                .map_err(RecorderError::from)
+                .and_then(|cdr| recording.recorder.record(UAV_STATE_TOPIC, now_ns(), &cdr));
+            recording.note(&self.dds.node, "a UAV state", recorded);
+        }
+        match self.mission.apply(&state) {
+            Ok(change) => {
+                self.health.states_accepted += 1;
+                let period_passed = params.replan_period_s > 0.0
+                    && self.last_post.elapsed().as_secs_f64() >= params.replan_period_s;
+                change == StateChange::Collected || period_passed
+            }
+            Err(e) => {
+                self.health.states_dropped += 1;
+                rosout!(self.dds.node, LogLevel::Warn, "ignored UAV state: {e}");
                 false
             }
         }
@@ -222,6 +262,7 @@ impl Serving {
         let mut replan_now = false;
         match first {
             Event::Report(report) => changed |= self.report(report),
+            Event::State(state) => changed |= self.uav_state(state, &params),
             Event::Replan(id) => {
                 replan_now = true;
                 self.replan_request(id);
@@ -236,6 +277,9 @@ impl Serving {
         }
         while let Ok(Some((report, _))) = self.dds.reports.take() {
             changed |= self.report(report);
+        }
+        while let Ok(Some((state, _))) = self.dds.uav_states.take() {
+            changed |= self.uav_state(state, &params);
         }
         while let Ok(Some((id, _))) = self.dds.replan.receive_request() {
             replan_now = true;
@@ -268,16 +312,20 @@ impl Serving {
         Ok(())
     }
 
-    /// Posts the current cluster set, planned with `params`, to the planner.
-    fn post(&self, params: Params) {
+    /// Posts the clusters still to visit and the newest UAV state, planned with `params`, to
+    /// the planner.
+    fn post(&mut self, params: Params) {
         let start = PlanarPoint {
             x: params.start_x_m,
             y: params.start_y_m,
         };
+        let (instance, uav_state) = self.mission.instance(&self.clusters, start);
         self.mailbox.post(Job {
-            instance: self.clusters.instance(start),
+            instance,
             params,
+            uav_state,
         });
+        self.last_post = Instant::now();
     }
 
     /// When the loop must wake up at the latest.
@@ -322,11 +370,13 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
             setup.params.max_clusters as usize,
             setup.params.map_extent_m,
         ),
+        mission: Mission::new(&setup.params.frame_id, setup.params.map_extent_m),
         recording,
         health: Health::new(format!("{namespace}/{}", setup.node_name)),
         mailbox: Arc::clone(&mailbox),
         // Plan once at start-up, so that late joiners learn the (empty) state at once.
         replan_due: Some(Instant::now()),
+        last_post: Instant::now(),
         next_diagnostics: Instant::now(),
         plan_seq: 0,
         dds,

@@ -24,6 +24,7 @@ pub const REPORTS_TOPIC: usize = 0;
 const PLAN_TOPIC: usize = 1;
 const PATH_TOPIC: usize = 2;
 const MARKERS_TOPIC: usize = 3;
+pub const UAV_STATE_TOPIC: usize = 4;
 
 /// The three messages that announce one plan.
 pub struct Outputs {
@@ -40,7 +41,7 @@ impl Outputs {
         };
         let hover_radius_m = Channel::new(&job.params).hover_radius_m();
         Self {
-            plan: PlanMessage::from_plan(plan, header.clone(), plan_seq),
+            plan: PlanMessage::from_plan(plan, header.clone(), plan_seq, job.uav_state),
             path: visualization::path(plan, &header),
             markers: DistroMarkerArray::new(
                 visualization::markers(plan, &job.instance, hover_radius_m, &header),
@@ -52,7 +53,12 @@ impl Outputs {
     /// Records the plan's inputs and the three messages, then makes them durable.
     pub fn record(&self, recorder: &mut Recorder, job: &Job) -> Result<(), RecorderError> {
         let time_ns = now_ns();
-        recorder.record_plan_input(self.plan.plan_seq, &job.instance, &job.params)?;
+        recorder.record_plan_input(
+            self.plan.plan_seq,
+            &job.instance,
+            &job.params,
+            job.uav_state,
+        )?;
         recorder.record(PLAN_TOPIC, time_ns, &cdr::encode(&self.plan)?)?;
         recorder.record(PATH_TOPIC, time_ns, &cdr::encode(&self.path)?)?;
         recorder.record(MARKERS_TOPIC, time_ns, &cdr::encode(&self.markers)?)?;
@@ -88,7 +94,7 @@ pub fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Recorder, Nod
         name: topic.full_name(namespace),
         type_name: topic.ros_type(),
         schema,
-        offered_qos: offered_qos_yaml(topic.depth(), topic.latched),
+        offered_qos: offered_qos_yaml(topic.depth, topic.latched),
     };
     let topics = vec![
         spec(topics::CLUSTER_REPORTS, schemas::cluster_report()),
@@ -98,6 +104,7 @@ pub fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Recorder, Nod
             topics::PLAN_MARKERS,
             schemas::marker_array(setup.params.ros_distro),
         ),
+        spec(topics::UAV_STATE, schemas::uav_state()),
     ];
     let stem = format!(
         "{}_{}_{}",

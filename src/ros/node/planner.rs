@@ -6,6 +6,7 @@ use std::sync::{Arc, Condvar, Mutex};
 
 use super::NodeError;
 use crate::instance::Instance;
+use crate::interfaces::messages::StateRef;
 use crate::params::Params;
 use crate::plan::{plan_reusing, Plan};
 use crate::progress::Progress;
@@ -13,11 +14,13 @@ use crate::progress::Progress;
 /// A finished job and its plan.
 pub type Planned = (Job, Plan);
 
-/// A planning job: the instance and the parameters it is to be planned with.
+/// A planning job: the instance and the parameters it is to be planned with, and the UAV state
+/// (if any) that the instance's `uav` came from.
 #[derive(Debug)]
 pub struct Job {
     pub instance: Instance,
     pub params: Params,
+    pub uav_state: Option<StateRef>,
 }
 
 /// The one-slot mailbox between the node's loop and the planner thread.
@@ -128,7 +131,14 @@ mod tests {
         let params = Params::default();
         let plan = Plan::failed("ls", &instance, &params, "test");
         sender
-            .send_blocking((Job { instance, params }, plan))
+            .send_blocking((
+                Job {
+                    instance,
+                    params,
+                    uav_state: None,
+                },
+                plan,
+            ))
             .unwrap();
         assert_eq!(finished_plans(&receiver).unwrap().len(), 1);
         assert_eq!(
@@ -151,6 +161,7 @@ mod tests {
                 uav: None,
             },
             params: Params::default(),
+            uav_state: None,
         };
         mailbox.post(job(1.0));
         mailbox.post(job(2.0));
