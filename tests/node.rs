@@ -15,6 +15,7 @@ use ros2_client::{
     ServiceTypeName,
 };
 use uav_aoi_planner::evaluation::{evaluate, Visit};
+use uav_aoi_planner::instance::Cluster;
 use uav_aoi_planner::instance::{Instance, PlanarPoint};
 use uav_aoi_planner::interfaces::messages::{
     ClusterReport, DiagnosticArray, DiagnosticStatus, Header, HumbleMarkerArray, Plan, Point,
@@ -24,6 +25,7 @@ use uav_aoi_planner::logging::{recover, replay};
 use uav_aoi_planner::model::Problem;
 use uav_aoi_planner::params::RosDistro;
 use uav_aoi_planner::ros::node::{self, NodeSetup};
+use uav_aoi_planner::ros::simulated_flight::{self, FlightConfig, FlightReport};
 use uav_aoi_planner::ros::topics::{self, DdsTopic};
 use uav_aoi_planner::{Params, Strategy};
 
@@ -286,6 +288,130 @@ fn reports_in_plans_out() {
     std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
     let err = replay::replay(&truncated).unwrap_err();
     assert!(err.to_string().contains("truncated or corrupt"), "{err}");
+}
+
+/// Every plan message of a recording, in order.
+fn recorded_plans(recording: &std::path::Path) -> Vec<Plan> {
+    let bytes = std::fs::read(recording).unwrap();
+    mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|message| message.unwrap())
+        .filter(|message| message.channel.topic == "/uav/plan")
+        .map(|message| uav_aoi_planner::interfaces::cdr::decode(&message.data).unwrap())
+        .collect()
+}
+
+/// Flies `heads` (and two heads added after the third collection) with the simulated UAV
+/// against an in-process node with `params`; returns the flight, every plan the node recorded
+/// and the instance of all heads.
+fn fly_against_node(
+    params: Params,
+    time_scale: f64,
+    log_dir: &std::path::Path,
+) -> (FlightReport, Vec<Plan>, Instance) {
+    let (shutdown, node_thread) = spawn_node(Params {
+        log_enabled: true,
+        log_dir: log_dir.to_string_lossy().into_owned(),
+        ..params.clone()
+    });
+    let distribution = uav_aoi_planner::instance::InstanceDistribution::default();
+    let instance = distribution.generate(6, 31);
+    let new_heads: Vec<Cluster> = distribution
+        .generate(2, 32)
+        .clusters
+        .into_iter()
+        .map(|c| Cluster {
+            id: c.id + 100,
+            ..c
+        })
+        .collect();
+    let config = FlightConfig {
+        namespace: "/uav".into(),
+        frame_id: "map".into(),
+        speed_mps: params.speed_mps,
+        node_collection_time_s: params.node_collection_time_s,
+        time_scale,
+        new_heads: new_heads.clone(),
+        new_heads_after: 3,
+        plan_timeout: Duration::from_secs(30),
+    };
+    let flight = simulated_flight::fly(&instance, &config).unwrap();
+    shutdown.store(true, Ordering::SeqCst);
+    node_thread.join().unwrap().unwrap();
+    let recording = recorded_file(log_dir);
+    let report = replay::replay(&recording).unwrap();
+    assert!(report.differences.is_empty(), "{:?}", report.differences);
+    let plans = recorded_plans(&recording);
+    assert_eq!(report.plans_checked, plans.len());
+    let mut everything = instance;
+    everything.clusters.extend(new_heads);
+    (flight, plans, everything)
+}
+
+#[test]
+fn a_simulated_flight_replans_from_uav_state() {
+    if !support::in_loopback_namespace("a_simulated_flight_replans_from_uav_state") {
+        return;
+    }
+    let params = Params {
+        strategy: Strategy::LocalSearch,
+        ..node_params()
+    };
+    let log_dir = tempfile::tempdir().unwrap();
+    let (flight, plans, everything) = fly_against_node(params.clone(), 1e5, log_dir.path());
+
+    // Every cluster, the two added mid-flight included, collected exactly once.
+    let mut flown: Vec<u32> = flight.visits.iter().map(|v| v.cluster_id).collect();
+    flown.sort_unstable();
+    let mut all: Vec<u32> = everything.clusters.iter().map(|c| c.id).collect();
+    all.sort_unstable();
+    assert_eq!(flown, all);
+    // The simulator's packet ages on landing are the spec's total AoI of the flown route, and
+    // what the last plan (from the last state) predicted.
+    let problem = Problem::new(&everything, &params).unwrap();
+    let index_of = |id: u32| everything.clusters.iter().position(|c| c.id == id).unwrap();
+    let visits = flight
+        .visits
+        .iter()
+        .map(|v| Visit::at_point(&problem, index_of(v.cluster_id), Point2::new(v.x, v.y)));
+    let spec = evaluate(&problem, visits);
+    assert!((flight.total_aoi_s - spec.total_aoi_s).abs() <= 1e-9 * spec.total_aoi_s);
+    assert!((flight.mission_time_s - spec.mission_time_s).abs() <= 1e-6);
+    assert!((flight.last_plan_total_aoi_s - spec.total_aoi_s).abs() <= 1e-9 * spec.total_aoi_s);
+    // One plan followed per collection; plans from a state start where that state was: at a
+    // hover point, never at a halfway point (a position-only update does not replan).
+    assert_eq!(flight.plans_followed.len(), flight.visits.len() + 1);
+    let hover_points: Vec<(f64, f64)> = flight.visits.iter().map(|v| (v.x, v.y)).collect();
+    let from_states: Vec<&Plan> = plans.iter().filter(|p| p.uav_state_seq != 0).collect();
+    assert!(from_states.len() >= flight.visits.len());
+    for plan in &from_states {
+        let departure = (plan.departure.x, plan.departure.y);
+        let at = hover_points.iter().position(|&p| p == departure);
+        let at = at.unwrap_or_else(|| panic!("plan {} departs off a hover point", plan.plan_seq));
+        // What was collected up to there is not planned again.
+        let collected = &flight.visits[..=at];
+        assert!(plan
+            .waypoints
+            .iter()
+            .all(|w| collected.iter().all(|v| v.cluster_id != w.cluster_id)));
+    }
+    assert_eq!(flight.plans_for_position_updates, 0);
+
+    // With replan_period_s, a state that only moved on replans too (flown slowly enough that
+    // the debounce does not merge it with the next collection).
+    let periodic = Params {
+        replan_period_s: 1e-3,
+        replan_debounce_ms: 5,
+        ..params
+    };
+    let log_dir = tempfile::tempdir().unwrap();
+    let (flight, plans, _) = fly_against_node(periodic, 2000.0, log_dir.path());
+    let hover_points: Vec<(f64, f64)> = flight.visits.iter().map(|v| (v.x, v.y)).collect();
+    let from_halfway = plans
+        .iter()
+        .filter(|p| p.uav_state_seq != 0)
+        .any(|p| !hover_points.contains(&(p.departure.x, p.departure.y)));
+    assert!(from_halfway, "no plan from a position-only state");
 }
 
 /// An in-process node in `/uav` with `params`; set the flag to stop it.

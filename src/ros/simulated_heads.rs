@@ -8,7 +8,7 @@ use ros2_client::{Context, NodeName, NodeOptions};
 use super::error::{dds_error, NodeError};
 use super::node::participant;
 use super::topics::{self, DdsTopic};
-use crate::instance::Instance;
+use crate::instance::{Cluster, Instance};
 use crate::interfaces::messages::{ClusterReport, Header, Plan, Point};
 
 /// Publishes `instance`'s clusters to `namespace/cluster_reports` until a plan that covers them
@@ -38,21 +38,9 @@ pub fn report_and_wait(
     while Instant::now() < deadline {
         // Reports sent before discovery completes are lost, so keep reporting until answered.
         for cluster in &instance.clusters {
-            let report = ClusterReport {
-                header: Header {
-                    frame_id: frame_id.to_owned(),
-                    ..Header::default()
-                },
-                cluster_id: cluster.id,
-                position: Point {
-                    x: cluster.x,
-                    y: cluster.y,
-                    z: 0.0,
-                },
-                node_count: cluster.node_count,
-                action: ClusterReport::ACTION_UPSERT,
-            };
-            reports.publish(report).map_err(dds_error)?;
+            reports
+                .publish(report_of(cluster, frame_id))
+                .map_err(dds_error)?;
         }
         let answered_by = Instant::now() + Duration::from_millis(500);
         while Instant::now() < answered_by {
@@ -69,4 +57,22 @@ pub fn report_and_wait(
         }
     }
     Ok(None)
+}
+
+/// The report that announces `cluster` (an upsert in `frame_id`).
+pub(crate) fn report_of(cluster: &Cluster, frame_id: &str) -> ClusterReport {
+    ClusterReport {
+        header: Header {
+            frame_id: frame_id.to_owned(),
+            ..Header::default()
+        },
+        cluster_id: cluster.id,
+        position: Point {
+            x: cluster.x,
+            y: cluster.y,
+            z: 0.0,
+        },
+        node_count: cluster.node_count,
+        action: ClusterReport::ACTION_UPSERT,
+    }
 }

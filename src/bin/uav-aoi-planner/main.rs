@@ -19,7 +19,10 @@ use clap::{Parser, Subcommand};
 /// Plans AoI-minimal data-collection flights for a UAV over a clustered IoT network.
 ///
 /// Instances are JSON: {"start": {"x": 0.0, "y": 0.0}, "clusters": [{"id": 7, "x": 1200.5,
-/// "y": 330.0, "node_count": 15}, ...]} with metres in one planar map frame. Parameters (the
+/// "y": 330.0, "node_count": 15}, ...]} with metres in one planar map frame; a mission in
+/// progress adds "uav": {"x": .., "y": .., "packets_on_board": B, "age_on_board_s": A,
+/// "oldest_age_on_board_s": A_max} (all but x, y optional, default 0) and is planned from there
+/// to a landing at start. Parameters (the
 /// paper's Table I, the strategy and its knobs) come from a ROS 2 parameter file; see
 /// config/uav_aoi_planner.yaml for every key with its default.
 #[derive(Parser)]
@@ -57,6 +60,12 @@ enum Command {
     /// like `gen`) as ClusterReports to a running node and print the plan it answers with.
     #[cfg(feature = "ros")]
     SimulateHeads(node::SimulateHeadsArgs),
+    /// Stand in for a UAV: report the clusters of an instance to a running node, fly its plan
+    /// in accelerated time, publish `uav_state` halfway along each leg and after each hover,
+    /// add new heads mid-flight, follow every replan, land, and print the flight as JSON (each
+    /// hover, the plans followed, the total AoI from the simulator's own packet ages).
+    #[cfg(feature = "ros")]
+    SimulateFlight(node::SimulateFlightArgs),
     /// Re-plan every plan of a node's MCAP recording from the inputs and parameters logged with
     /// it and compare with the logged plan. Exit 0 when all match; otherwise every difference
     /// and exit 4.
@@ -84,6 +93,8 @@ fn main() -> ExitCode {
         Command::Node(args) => node::run(args),
         #[cfg(feature = "ros")]
         Command::SimulateHeads(args) => node::simulate_heads(args),
+        #[cfg(feature = "ros")]
+        Command::SimulateFlight(args) => node::simulate_flight(args),
         Command::Replay(args) => recordings::replay(args),
         Command::Recover(args) => recordings::recover(args),
         Command::Bench(args) => bench::bench(args),

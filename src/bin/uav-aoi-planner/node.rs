@@ -1,4 +1,5 @@
-//! `node` (the ROS 2 node) and `simulate-heads` (a stand-in for the ground network).
+//! `node` (the ROS 2 node), `simulate-heads` (a stand-in for the ground network) and
+//! `simulate-flight` (a stand-in for a UAV flying the node's plans).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -10,10 +11,11 @@ use uav_aoi_planner::instance::InstanceDistribution;
 use uav_aoi_planner::interfaces::messages::Plan as PlanMessage;
 use uav_aoi_planner::ros::args::RosArgs;
 use uav_aoi_planner::ros::node::{self, NodeSetup};
+use uav_aoi_planner::ros::simulated_flight::{self, FlightConfig};
 use uav_aoi_planner::ros::simulated_heads;
 use uav_aoi_planner::Instance;
 
-use crate::common::{duration_arg, emit};
+use crate::common::{duration_arg, emit, load_params, write_output};
 
 #[derive(clap::Args)]
 pub struct NodeArgs {
@@ -44,6 +46,40 @@ pub struct SimulateHeadsArgs {
     timeout_s: f64,
 }
 
+#[derive(clap::Args)]
+pub struct SimulateFlightArgs {
+    /// Instance JSON file (its start is the base); without it, one is drawn with --clusters
+    /// and --seed.
+    #[arg(long)]
+    instance: Option<PathBuf>,
+    #[arg(long, default_value_t = 8)]
+    clusters: usize,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Heads that appear mid-flight (drawn like `gen --seed SEED+1`, with new ids).
+    #[arg(long, default_value_t = 2)]
+    new_heads: usize,
+    /// They appear once this many clusters are collected (default: half of them).
+    #[arg(long)]
+    new_heads_after: Option<usize>,
+    /// The node's parameter file, for the speed and tau the UAV flies with (default: defaults).
+    #[arg(long)]
+    params_file: Option<PathBuf>,
+    /// Simulated seconds per second of wall clock.
+    #[arg(long, default_value_t = 100.0)]
+    time_scale: f64,
+    #[arg(long, default_value = "/uav")]
+    namespace: String,
+    #[arg(long, default_value = "map")]
+    frame_id: String,
+    /// Give up waiting for any one plan after this many seconds.
+    #[arg(long, default_value_t = 30.0)]
+    timeout_s: f64,
+    /// Write the flight's JSON here (default: stdout).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
 pub fn run(args: NodeArgs) -> anyhow::Result<ExitCode> {
     let setup = NodeSetup::from_args(&RosArgs::parse(&args.ros_args)?)?;
     let shutdown = Arc::new(AtomicBool::new(false));
@@ -70,6 +106,50 @@ pub fn simulate_heads(args: SimulateHeadsArgs) -> anyhow::Result<ExitCode> {
                 )
             })?;
     emit(&plan_text(&plan))?;
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn simulate_flight(args: SimulateFlightArgs) -> anyhow::Result<ExitCode> {
+    let distribution = InstanceDistribution::default();
+    let instance = match &args.instance {
+        Some(path) => Instance::from_json_file(path)?,
+        None => distribution.generate(args.clusters, args.seed),
+    };
+    anyhow::ensure!(
+        args.time_scale.is_finite() && args.time_scale > 0.0,
+        "--time-scale: {} must be finite and > 0",
+        args.time_scale
+    );
+    let params = load_params(args.params_file.as_deref())?;
+    params.validate()?;
+    let first_new_id = instance
+        .clusters
+        .iter()
+        .map(|c| c.id + 1)
+        .max()
+        .unwrap_or(0);
+    let new_heads = distribution
+        .generate(args.new_heads, args.seed.wrapping_add(1))
+        .clusters
+        .into_iter()
+        .zip(first_new_id..)
+        .map(|(cluster, id)| uav_aoi_planner::instance::Cluster { id, ..cluster })
+        .collect();
+    let config = FlightConfig {
+        namespace: args.namespace,
+        frame_id: args.frame_id,
+        speed_mps: params.speed_mps,
+        node_collection_time_s: params.node_collection_time_s,
+        time_scale: args.time_scale,
+        new_heads,
+        new_heads_after: args
+            .new_heads_after
+            .unwrap_or(instance.clusters.len().div_ceil(2).max(1)),
+        plan_timeout: duration_arg("--timeout-s", args.timeout_s)?,
+    };
+    let report = simulated_flight::fly(&instance, &config)?;
+    let json = serde_json::to_string_pretty(&report).context("the flight report")?;
+    write_output(args.out.as_deref(), &json)?;
     Ok(ExitCode::SUCCESS)
 }
 

@@ -1,0 +1,315 @@
+//! A stand-in for a UAV that flies the node's plans: it reports the clusters of an instance,
+//! flies the plan at the spec's speed in accelerated time, publishes `uav_state` halfway along
+//! every leg (a position-only update) and after every hover (a collection, which replans), adds
+//! new heads mid-flight, and follows each new plan. Its own bookkeeping of every packet's age
+//! gives the mission's total AoI on landing, to compare with the spec's formula.
+
+use std::collections::BTreeSet;
+use std::time::{Duration, Instant};
+
+use nalgebra::Point2;
+use ros2_client::{Context, NodeName, NodeOptions};
+use serde::Serialize;
+
+use super::error::{dds_error, NodeError};
+use super::node::participant;
+use super::simulated_heads::report_of;
+use super::topics::{self, DdsTopic};
+use crate::instance::{Cluster, Instance};
+use crate::interfaces::messages::{ClusterReport, Header, Plan, Point, Time, UavState};
+
+#[derive(Debug, thiserror::Error)]
+pub enum FlightError {
+    #[error(transparent)]
+    Dds(#[from] NodeError),
+    #[error("no plan from a node in {namespace} {waiting_for} within {timeout:?}")]
+    NoPlan {
+        namespace: String,
+        waiting_for: String,
+        timeout: Duration,
+    },
+}
+
+/// How the simulated UAV flies.
+#[derive(Debug, Clone)]
+pub struct FlightConfig {
+    pub namespace: String,
+    pub frame_id: String,
+    /// Flight speed v (m/s): the node's `speed_mps`.
+    pub speed_mps: f64,
+    /// tau (s): the node's `node_collection_time_s`, the time between two packets sampled.
+    pub node_collection_time_s: f64,
+    /// Simulated seconds per wall-clock second.
+    pub time_scale: f64,
+    /// Heads that appear once `new_heads_after` clusters are collected.
+    pub new_heads: Vec<Cluster>,
+    pub new_heads_after: usize,
+    /// The longest wait for each plan.
+    pub plan_timeout: Duration,
+}
+
+/// One hover of the flight.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FlownVisit {
+    pub cluster_id: u32,
+    pub x: f64,
+    pub y: f64,
+    pub node_count: u32,
+    pub hover_s: f64,
+    /// Arrival, from take-off (s).
+    pub arrival_s: f64,
+    /// The plan that sent the UAV here.
+    pub plan_seq: u32,
+}
+
+/// What the flight did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FlightReport {
+    pub visits: Vec<FlownVisit>,
+    /// Sum of every packet's age on landing, from the simulator's own bookkeeping (s).
+    pub total_aoi_s: f64,
+    /// From take-off to landing (s).
+    pub mission_time_s: f64,
+    /// What the last plan followed predicted for the whole mission (s).
+    pub last_plan_total_aoi_s: f64,
+    /// The plans followed, in order (the first from the base, then one per collection).
+    pub plans_followed: Vec<u32>,
+    /// Plans that answered a position-only state (none unless `replan_period_s` is set).
+    pub plans_for_position_updates: usize,
+}
+
+/// The packets on board: how many, and the sum and minimum of the times they were sampled.
+#[derive(Debug, Default)]
+struct OnBoard {
+    packets: u32,
+    sampled_at_sum_s: f64,
+    first_sampled_at_s: Option<f64>,
+}
+
+impl OnBoard {
+    /// Hovering from `hover_start_s` collects `node_count` packets, one every tau.
+    fn collect(&mut self, node_count: u32, hover_start_s: f64, tau_s: f64) {
+        let n = f64::from(node_count);
+        self.packets += node_count;
+        self.sampled_at_sum_s += n * hover_start_s + tau_s * n * (n - 1.0) / 2.0;
+        self.first_sampled_at_s.get_or_insert(hover_start_s);
+    }
+
+    fn age_sum_s(&self, now_s: f64) -> f64 {
+        f64::from(self.packets) * now_s - self.sampled_at_sum_s
+    }
+
+    fn oldest_age_s(&self, now_s: f64) -> f64 {
+        self.first_sampled_at_s.map_or(0.0, |first| now_s - first)
+    }
+}
+
+/// The simulated UAV's DDS side and what it has seen of the node's plans.
+struct Link<'a> {
+    config: &'a FlightConfig,
+    reports: ros2_client::Publisher<ClusterReport>,
+    states: ros2_client::Publisher<UavState>,
+    plans: ros2_client::Subscription<Plan>,
+    /// Stamps of the position-only states sent, and how many plans answered one.
+    position_stamps: Vec<Time>,
+    plans_for_position_updates: usize,
+    last_stamp: Time,
+}
+
+impl<'a> Link<'a> {
+    fn open(node: &mut ros2_client::Node, config: &'a FlightConfig) -> Result<Self, NodeError> {
+        let namespace = config.namespace.as_str();
+        let reports_topic = topics::CLUSTER_REPORTS.create(node, namespace)?;
+        let states_topic = topics::UAV_STATE.create(node, namespace)?;
+        let plans_topic = topics::PLAN.create(node, namespace)?;
+        Ok(Self {
+            config,
+            reports: node
+                .create_publisher(&reports_topic, None)
+                .map_err(dds_error)?,
+            states: node
+                .create_publisher(&states_topic, None)
+                .map_err(dds_error)?,
+            plans: node
+                .create_subscription(&plans_topic, None)
+                .map_err(dds_error)?,
+            position_stamps: Vec::new(),
+            plans_for_position_updates: 0,
+            last_stamp: Time::default(),
+        })
+    }
+
+    fn report(&self, clusters: &[Cluster]) -> Result<(), NodeError> {
+        for cluster in clusters {
+            let report = report_of(cluster, &self.config.frame_id);
+            self.reports.publish(report).map_err(dds_error)?;
+        }
+        Ok(())
+    }
+
+    /// A stamp later than every earlier one.
+    fn next_stamp(&mut self) -> Time {
+        let now = Time::now();
+        let last = self.last_stamp;
+        self.last_stamp = if (now.sec, now.nanosec) > (last.sec, last.nanosec) {
+            now
+        } else if last.nanosec < 999_999_999 {
+            Time {
+                nanosec: last.nanosec + 1,
+                ..last
+            }
+        } else {
+            Time {
+                sec: last.sec + 1,
+                nanosec: 0,
+            }
+        };
+        self.last_stamp
+    }
+
+    /// Publishes `clusters` and `state` until a plan answers `state` (`None`: a plan from the
+    /// base) and visits exactly `expected`; what is published before discovery completes is
+    /// lost, so it is published again every half second.
+    fn plan_for(
+        &mut self,
+        clusters: &[Cluster],
+        state: Option<&UavState>,
+        expected: &BTreeSet<u32>,
+    ) -> Result<Option<Plan>, NodeError> {
+        let deadline = Instant::now() + self.config.plan_timeout;
+        while Instant::now() < deadline {
+            self.report(clusters)?;
+            if let Some(state) = state {
+                self.states.publish(state.clone()).map_err(dds_error)?;
+            }
+            let answered_by = Instant::now() + Duration::from_millis(500);
+            while Instant::now() < answered_by {
+                while let Ok(Some((plan, _))) = self.plans.take() {
+                    let from_state = plan.uav_state_seq != 0;
+                    if from_state && self.position_stamps.contains(&plan.uav_state_stamp) {
+                        self.plans_for_position_updates += 1;
+                    }
+                    let answers = match state {
+                        None => !from_state,
+                        Some(state) => from_state && plan.uav_state_stamp == state.header.stamp,
+                    };
+                    let ids: BTreeSet<u32> = plan.waypoints.iter().map(|w| w.cluster_id).collect();
+                    if answers && ids == *expected {
+                        return Ok(Some(plan));
+                    }
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        }
+        Ok(None)
+    }
+
+    fn state(
+        &mut self,
+        point: Point2<f64>,
+        clock_s: f64,
+        on_board: &OnBoard,
+        collected: &[u32],
+    ) -> UavState {
+        UavState {
+            header: Header {
+                stamp: self.next_stamp(),
+                frame_id: self.config.frame_id.clone(),
+            },
+            position: Point {
+                x: point.x,
+                y: point.y,
+                z: 0.0,
+            },
+            collected_cluster_ids: collected.to_vec(),
+            packets_on_board: on_board.packets,
+            age_on_board_s: on_board.age_sum_s(clock_s),
+            oldest_age_on_board_s: on_board.oldest_age_s(clock_s),
+        }
+    }
+}
+
+/// Flies `instance` (whose `start` is the base) against the node in `config.namespace`.
+pub fn fly(instance: &Instance, config: &FlightConfig) -> Result<FlightReport, FlightError> {
+    let context = Context::from_domain_participant(participant()?).map_err(dds_error)?;
+    let node_name =
+        NodeName::new("/simulated", "uav").map_err(|e| NodeError::Name(format!("{e:?}")))?;
+    let mut node = context
+        .new_node(node_name, NodeOptions::new())
+        .map_err(dds_error)?;
+    let mut link = Link::open(&mut node, config)?;
+    let no_plan = |waiting_for: String| FlightError::NoPlan {
+        namespace: config.namespace.clone(),
+        waiting_for,
+        timeout: config.plan_timeout,
+    };
+
+    let mut to_visit: BTreeSet<u32> = instance.clusters.iter().map(|c| c.id).collect();
+    let mut plan = link
+        .plan_for(&instance.clusters, None, &to_visit)?
+        .ok_or_else(|| no_plan("for the clusters before take-off".to_owned()))?;
+    let base = Point2::new(instance.start.x, instance.start.y);
+    let mut position = base;
+    let mut clock_s = 0.0;
+    let mut on_board = OnBoard::default();
+    let mut collected: Vec<u32> = Vec::new();
+    let mut visits = Vec::new();
+    let mut plans_followed = vec![plan.plan_seq];
+    while let Some(target) = plan.waypoints.first().cloned() {
+        let point = Point2::new(target.position.x, target.position.y);
+        let leg_s = (point - position).norm() / config.speed_mps;
+        // Halfway: a position-only update, which must not replan.
+        pause(leg_s / 2.0, config.time_scale);
+        let halfway = position + (point - position) / 2.0;
+        let moved = link.state(halfway, clock_s + leg_s / 2.0, &on_board, &collected);
+        link.position_stamps.push(moved.header.stamp);
+        link.states.publish(moved).map_err(dds_error)?;
+        pause(leg_s / 2.0, config.time_scale);
+        clock_s += leg_s;
+        position = point;
+
+        let hover_s = target.hover_duration.as_secs_f64();
+        visits.push(FlownVisit {
+            cluster_id: target.cluster_id,
+            x: point.x,
+            y: point.y,
+            node_count: target.node_count,
+            hover_s,
+            arrival_s: clock_s,
+            plan_seq: plan.plan_seq,
+        });
+        on_board.collect(target.node_count, clock_s, config.node_collection_time_s);
+        pause(hover_s, config.time_scale);
+        clock_s += hover_s;
+        collected.push(target.cluster_id);
+        to_visit.remove(&target.cluster_id);
+
+        let new_heads = match collected.len() == config.new_heads_after {
+            true => config.new_heads.as_slice(),
+            false => &[],
+        };
+        to_visit.extend(new_heads.iter().map(|c| c.id));
+        let state = link.state(position, clock_s, &on_board, &collected);
+        plan = link
+            .plan_for(new_heads, Some(&state), &to_visit)?
+            .ok_or_else(|| no_plan(format!("after collecting cluster {}", target.cluster_id)))?;
+        plans_followed.push(plan.plan_seq);
+    }
+    let home_s = (base - position).norm() / config.speed_mps;
+    pause(home_s, config.time_scale);
+    clock_s += home_s;
+    Ok(FlightReport {
+        visits,
+        total_aoi_s: on_board.age_sum_s(clock_s),
+        mission_time_s: clock_s,
+        last_plan_total_aoi_s: plan.total_aoi,
+        plans_followed,
+        plans_for_position_updates: link.plans_for_position_updates,
+    })
+}
+
+/// Sleeps for `simulated_s` of mission time, at most a second of wall clock.
+fn pause(simulated_s: f64, time_scale: f64) {
+    let wall_s = (simulated_s / time_scale).clamp(0.0, 1.0);
+    std::thread::sleep(Duration::from_secs_f64(wall_s));
+}
