@@ -565,6 +565,50 @@ mod tests {
     }
 
     #[test]
+    fn in_flight_plans_check_out_and_go_home_when_nothing_is_left() {
+        let params = Params::default();
+        let mut instance = crate::evaluation::tests::worked_example_in_flight();
+        let plan = plan_with(params.clone(), &instance);
+        assert_eq!(plan.status, PlanStatus::Ok);
+        assert!(
+            (plan.total_aoi - 11994.2246).abs() < 1e-3,
+            "{}",
+            plan.total_aoi
+        );
+        let departure = plan.departure.unwrap();
+        assert_eq!(
+            (departure.x, departure.y, departure.z),
+            (1500.0, 500.0, 100.0)
+        );
+        let json = serde_json::to_string(&plan).unwrap();
+        let parsed: Plan = serde_json::from_str(&json).unwrap();
+        parsed.check_against(&instance, &params).unwrap();
+        // The same plan read as one from the base is refused.
+        let mut from_base = parsed.clone();
+        from_base.departure = None;
+        assert!(from_base.check_against(&instance, &params).is_err());
+        // The first arrival counts from the state's time, not from take-off.
+        let first_leg_m = (Point2::new(departure.x, departure.y)
+            - Point2::new(plan.waypoints[0].x, plan.waypoints[0].y))
+        .norm();
+        assert!((plan.waypoints[0].time_from_start - first_leg_m / 15.0).abs() < 1e-9);
+
+        instance.clusters.clear();
+        let home = plan_with(params, &instance);
+        assert_eq!(home.status, PlanStatus::NoClusters);
+        let home_s = (1500.0f64.powi(2) + 500.0f64.powi(2)).sqrt() / 15.0;
+        assert!((home.mission_time - home_s).abs() < 1e-9);
+        assert!((home.total_aoi - (3000.0 + 15.0 * home_s)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_plan_before_take_off_has_no_departure() {
+        let plan = plan_with(Params::default(), &worked_example());
+        assert_eq!(plan.departure, None);
+        assert!(!serde_json::to_string(&plan).unwrap().contains("departure"));
+    }
+
+    #[test]
     fn empty_and_infeasible_instances() {
         let empty = Instance {
             start: crate::instance::PlanarPoint { x: 1.0, y: 2.0 },

@@ -233,6 +233,105 @@ fn bad_instances_are_rejected_with_a_clear_line() {
 }
 
 #[test]
+fn bad_uav_states_are_rejected_with_a_clear_line() {
+    let with_uav = |uav: &str| {
+        format!(
+            r#"{{{START}, "uav": {uav}, "clusters": [{{"id": 1, "x": 500.0, "y": 0.0, "node_count": 3}}]}}"#
+        )
+    };
+    let cases = [
+        (
+            "uav_negative_count.json",
+            r#"{"x": 1, "y": 2, "packets_on_board": -4}"#,
+            &["uav.packets_on_board", "-4"][..],
+        ),
+        (
+            "uav_negative_age.json",
+            r#"{"x": 1, "y": 2, "packets_on_board": 4, "age_on_board_s": -1}"#,
+            &["uav.age_on_board_s = -1"][..],
+        ),
+        (
+            "uav_infinite.json",
+            r#"{"x": 1e400, "y": 2}"#,
+            &["uav.x", "number out of range"][..],
+        ),
+        (
+            "uav_off_map.json",
+            r#"{"x": 1e200, "y": 2}"#,
+            &["uav.x", "outside the map"][..],
+        ),
+        (
+            "uav_age_without_packets.json",
+            r#"{"x": 1, "y": 2, "age_on_board_s": 7}"#,
+            &["uav.age_on_board_s = 7", "packets_on_board is 0"][..],
+        ),
+        (
+            "uav_oldest_over_sum.json",
+            r#"{"x": 1, "y": 2, "packets_on_board": 2, "age_on_board_s": 5, "oldest_age_on_board_s": 9}"#,
+            &["uav.oldest_age_on_board_s = 9"][..],
+        ),
+        (
+            "uav_missing_y.json",
+            r#"{"x": 1}"#,
+            &["uav", "missing field `y`"][..],
+        ),
+    ];
+    for (file_name, uav, expected) in cases {
+        assert_rejected(file_name, &with_uav(uav), &[], expected);
+    }
+}
+
+#[test]
+fn a_mission_in_progress_is_planned_from_the_uav() {
+    let dir = tempfile::tempdir().unwrap();
+    // The spec's worked example of a mission in progress.
+    let instance = r#"{"start": {"x": 0, "y": 0},
+        "uav": {"x": 1500, "y": 500, "packets_on_board": 15, "age_on_board_s": 3000},
+        "clusters": [{"id": 0, "x": 1000, "y": 0, "node_count": 10},
+                     {"id": 1, "x": 1000, "y": 1000, "node_count": 20},
+                     {"id": 2, "x": 0, "y": 1000, "node_count": 30}]}"#;
+    let path = write(dir.path(), "in_flight.json", instance);
+    let output = run(&[
+        "plan",
+        "--instance",
+        path.to_str().unwrap(),
+        "--strategy",
+        "exact",
+    ]);
+    assert!(output.status.success(), "{}", stderr_of(&output));
+    let plan: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert!(
+        (plan["total_aoi"].as_f64().unwrap() - 11994.20).abs() < 0.05,
+        "{plan}"
+    );
+    assert_eq!(plan["departure"]["x"], 1500.0);
+    assert_eq!(plan["start"]["x"], 0.0);
+    let order: Vec<u64> = plan["waypoints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w["cluster_id"].as_u64().unwrap())
+        .collect();
+    assert_eq!(order, vec![0, 1, 2]);
+    // gen draws missions in progress reproducibly.
+    let drawn = |seed: &str| {
+        run(&[
+            "gen",
+            "--clusters",
+            "5",
+            "--seed",
+            seed,
+            "--mid-mission-packets",
+            "200",
+        ])
+        .stdout
+    };
+    assert_eq!(drawn("4"), drawn("4"));
+    let state: serde_json::Value = serde_json::from_slice(&drawn("4")).unwrap();
+    assert!(state["uav"]["packets_on_board"].as_u64().unwrap() <= 200);
+}
+
+#[test]
 fn bad_parameter_files_are_rejected_with_a_clear_line() {
     let dir = tempfile::tempdir().unwrap();
     let instance = generate(dir.path(), 3, 1);

@@ -14,7 +14,8 @@ const HOVER_POINT_SIZE_M: f64 = 40.0;
 /// Width of the route line (m).
 const ROUTE_WIDTH_M: f64 = 10.0;
 
-/// The flight as poses: start, every hover point in order, back to start.
+/// The flight as poses: start (or, in flight, the departure), every hover point in order, then
+/// the landing at start.
 pub fn path(plan: &Plan, header: &Header) -> Path {
     let poses = route(plan)
         .map(|position| PoseStamped {
@@ -32,19 +33,22 @@ pub fn path(plan: &Plan, header: &Header) -> Path {
 }
 
 fn route(plan: &Plan) -> impl Iterator<Item = Point> + '_ {
-    let start = Point {
-        x: plan.start.x,
-        y: plan.start.y,
-        z: plan.start.z,
+    let point = |p: &crate::plan::Position| Point {
+        x: p.x,
+        y: p.y,
+        z: p.z,
     };
+    let start = point(&plan.start);
     let stops = plan.waypoints.iter().map(|w| Point {
         x: w.x,
         y: w.y,
         z: w.z,
     });
-    std::iter::once(start)
+    // Before take-off an empty plan has no route; in flight it is the way home.
+    let flies = !plan.waypoints.is_empty() || plan.departure.is_some();
+    std::iter::once(plan.departure.as_ref().map_or(start, point))
         .chain(stops)
-        .chain((!plan.waypoints.is_empty()).then_some(start))
+        .chain(flies.then_some(start))
 }
 
 /// Markers for a plan over `instance` with hover radius `hover_radius_m`: a DELETEALL that
@@ -130,7 +134,7 @@ pub fn markers(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::evaluation::tests::worked_example;
+    use crate::evaluation::tests::{worked_example, worked_example_in_flight};
     use crate::plan::Planner;
     use crate::progress::Progress;
     use crate::Params;
@@ -155,5 +159,24 @@ mod tests {
         assert_eq!(markers.markers[5].points.len(), 5);
         let ids: std::collections::HashSet<i32> = markers.markers.iter().map(|m| m.id).collect();
         assert_eq!(ids.len(), markers.markers.len(), "ids are unique");
+    }
+
+    #[test]
+    fn in_flight_the_path_starts_at_the_uav_and_lands_at_the_base() {
+        let planner = Planner::new(Params::default()).unwrap();
+        let mut instance = worked_example_in_flight();
+        let plan = planner.plan(&instance, &Progress::hidden()).unwrap();
+        let poses = path(&plan, &Header::default()).poses;
+        assert_eq!(poses.len(), plan.waypoints.len() + 2);
+        assert_eq!(
+            (poses[0].pose.position.x, poses[0].pose.position.y),
+            (1500.0, 500.0)
+        );
+        let last = poses.last().unwrap().pose.position;
+        assert_eq!((last.x, last.y), (0.0, 0.0));
+        // Nothing left to collect: the way home.
+        instance.clusters.clear();
+        let home = planner.plan(&instance, &Progress::hidden()).unwrap();
+        assert_eq!(path(&home, &Header::default()).poses.len(), 2);
     }
 }
