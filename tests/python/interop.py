@@ -5,7 +5,8 @@ Inside a network namespace whose only interface is loopback (the script re-runs 
 `unshare -rn`), it starts `uav-aoi-planner node`, then:
 
 1. Eclipse Cyclone DDS publishes ClusterReports and reads Plans through the ROS 2 DDS mapping
-   (`rt/uav/cluster_reports`, `uav_aoi_planner::msg::dds_::ClusterReport_`), field by field;
+   (`rt/uav/cluster_reports`, `uav_aoi_planner::msg::dds_::ClusterReport_`), field by field,
+   then publishes UavStates and reads the plans of the rest of the mission;
 2. SIGINT stops the node, which must leave a complete recording;
 3. the recording is decoded by `mcap-ros2-support` and by `rosbags`, and
    `uav-aoi-planner replay` must pass on it.
@@ -107,6 +108,19 @@ class Plan(IdlStruct, typename="uav_aoi_planner::msg::dds_::Plan_"):
     energy: float64
     planning_time: Duration
     reason: str
+    departure: Point
+    uav_state_seq: uint32
+    uav_state_stamp: Time
+
+
+@dataclass
+class UavState(IdlStruct, typename="uav_aoi_planner::msg::dds_::UavState_"):
+    header: Header
+    position: Point
+    collected_cluster_ids: sequence[uint32]
+    packets_on_board: uint32
+    age_on_board_s: float64
+    oldest_age_on_board_s: float64
 
 
 @dataclass
@@ -222,7 +236,43 @@ def exchange_with_cyclone():
     status, values = health
     check(status.level == 0 and values["planner"] == "alive" and values["recorder"] == "recording",
           f"/diagnostics: OK, planner alive, recording ({status.message})")
+    check_missions_in_progress(participant, reader, deadline)
     return plan
+
+
+def plan_answering(reader, writer, state, wanted, deadline):
+    """Publishes `state` until a plan planned from it (by stamp) satisfies `wanted`."""
+    while time.time() < deadline:
+        writer.write(state)
+        time.sleep(0.3)
+        for sample in reader.take(N=10):
+            if sample.uav_state_seq != 0 and sample.uav_state_stamp == state.header.stamp and wanted(sample):
+                return sample
+    return None
+
+
+def check_missions_in_progress(participant, reader, deadline):
+    state_qos = Qos(
+        Policy.Reliability.Reliable(duration(seconds=1)),
+        Policy.Durability.Volatile,
+        Policy.History.KeepLast(1),
+    )
+    writer = DataWriter(participant, Topic(participant, "rt/uav/uav_state", UavState), state_qos)
+    # The spec's mission in progress: at (1500, 500) with 15 packets aged 3000 s in all.
+    state = UavState(Header(Time(1, 0), "map"), Point(1500.0, 500.0, 0.0), [], 15, 3000.0, 400.0)
+    plan = plan_answering(reader, writer, state, lambda p: len(p.waypoints) == len(HEADS), deadline)
+    check(plan is not None, "a UavState from Cyclone DDS replans")
+    check([w.cluster_id for w in plan.waypoints] == [3, 8, 5] and abs(plan.total_aoi - 11994.2246) < 1e-3,
+          f"mid-mission optimum {plan.total_aoi:.4f} s (spec: 11994.20)")
+    check((plan.departure.x, plan.departure.y) == (1500.0, 500.0), "the plan departs from the UAV's position")
+    collected = UavState(Header(Time(2, 0), "map"), Point(1000.0, 0.0, 0.0), [3], 25, 3500.0, 500.0)
+    plan = plan_answering(reader, writer, collected, lambda p: True, deadline)
+    check(plan is not None and sorted(w.cluster_id for w in plan.waypoints) == [5, 8],
+          "a collected cluster is not planned again")
+    # Landed and emptied: a new mission from the base plans every cluster again.
+    landed = UavState(Header(Time(3, 0), "map"), Point(0.0, 0.0, 0.0), [], 0, 0.0, 0.0)
+    plan = plan_answering(reader, writer, landed, lambda p: len(p.waypoints) == len(HEADS), deadline)
+    check(plan is not None and abs(plan.total_aoi - 6021.5404) < 1e-3, "a new mission from the base")
 
 
 def check_recording(binary, log_dir, received):
@@ -238,6 +288,8 @@ def check_recording(binary, log_dir, received):
     check(len(decoded.get("/uav/cluster_reports", [])) >= len(HEADS), "mcap-ros2-support decodes the reports")
     plans = decoded.get("/uav/plan", [])
     check(plans and len(plans[-1].waypoints) == len(HEADS), "mcap-ros2-support decodes the plans")
+    states = decoded.get("/uav/uav_state", [])
+    check(len(states) >= 3 and states[0].packets_on_board == 15, "mcap-ros2-support decodes the UAV states")
     logged = next(p for p in plans if p.plan_seq == received.plan_seq)
     same = (
         logged.total_aoi == received.total_aoi
