@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Demo: starts the node and a simulated network of cluster heads, prints the plan, stops the
-# node and replays its recording. Everything runs in a private network namespace that has only
+# Demo: starts the node and a simulated network of cluster heads, prints the plan, flies it with
+# a simulated UAV that reports its state and meets two new heads mid-flight (the node replans
+# the rest of the mission each time), stops the node and replays its recording. Everything runs in a private network namespace that has only
 # loopback, so no DDS traffic leaves the machine.
 # Usage: launch_scripts/demo.sh [CLUSTERS] [STRATEGY] [SEED]
 set -euo pipefail
@@ -19,6 +20,7 @@ exec unshare -rn sh -c '
     -p "strategy:=$2" -p "log_dir:=$4" &
   node=$!
   $bin simulate-heads --clusters "$1" --seed "$3"
+  $bin simulate-flight --clusters "$1" --seed "$3" --time-scale 500 --out "$4/flight.json"
   kill -INT $node && wait $node
   echo "recording: $(ls "$4"/*/*.mcap)"
   $bin replay "$4"/*/*.mcap

@@ -148,9 +148,30 @@ pub fn simulate_flight(args: SimulateFlightArgs) -> anyhow::Result<ExitCode> {
         plan_timeout: duration_arg("--timeout-s", args.timeout_s)?,
     };
     let report = simulated_flight::fly(&instance, &config)?;
+    eprint!("{}", flight_text(&report));
     let json = serde_json::to_string_pretty(&report).context("the flight report")?;
     write_output(args.out.as_deref(), &json)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// A flight as lines for a person.
+fn flight_text(report: &simulated_flight::FlightReport) -> String {
+    let mut text = format!(
+        "flew {} clusters following plans {:?}\n",
+        report.visits.len(),
+        report.plans_followed
+    );
+    for v in &report.visits {
+        text.push_str(&format!(
+            "  {:7.1} s: cluster {:>4} at ({:8.1}, {:8.1}) m, {:5.1} s hover (plan {})\n",
+            v.arrival_s, v.cluster_id, v.x, v.y, v.hover_s, v.plan_seq
+        ));
+    }
+    text.push_str(&format!(
+        "landed after {:.1} s: total AoI {:.1} s (the last plan predicted {:.1} s)\n",
+        report.mission_time_s, report.total_aoi_s, report.last_plan_total_aoi_s
+    ));
+    text
 }
 
 /// A plan message as lines for a person.
