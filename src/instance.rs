@@ -314,18 +314,24 @@ impl InstanceDistribution {
         let mut instance = self.generate(clusters, seed);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(MID_MISSION_STREAM + clusters as u64);
+        instance.uav = Some(self.draw_uav_state(max_packets_on_board, &mut rng));
+        instance
+    }
+
+    /// A UAV anywhere in the square with 0..=`max_packets_on_board` packets, each aged uniform
+    /// on [0, 3600] s.
+    pub fn draw_uav_state(&self, max_packets_on_board: u32, rng: &mut impl Rng) -> UavState {
         let packets_on_board = rng.gen_range(0..=max_packets_on_board);
         let ages: Vec<f64> = (0..packets_on_board)
             .map(|_| rng.gen_range(0.0..=3600.0))
             .collect();
-        instance.uav = Some(UavState {
+        UavState {
             x: rng.gen_range(0.0..=self.side_m),
             y: rng.gen_range(0.0..=self.side_m),
             packets_on_board,
             age_on_board_s: ages.iter().sum(),
             oldest_age_on_board_s: ages.iter().copied().fold(0.0, f64::max),
-        });
-        instance
+        }
     }
 }
 

@@ -53,11 +53,11 @@ pub fn select_weighted_astar(problem: &Problem, order: &[usize], weight: f64) ->
     let mut closed = vec![false; goal + 1];
     let mut frontier = BinaryHeap::with_capacity(4 * k);
     // The first flight carries the packets on board (none before take-off).
-    for c in 0..k {
+    for (c, reached) in best[..k].iter_mut().enumerate() {
         let point = order[0] * k + c;
-        best[c] = problem.departure_cost_s(point);
+        *reached = problem.departure_cost_s(point);
         frontier.push(Reverse((
-            Priority(best[c] + weight * heuristic(0, point)),
+            Priority(*reached + weight * heuristic(0, point)),
             c,
         )));
     }

@@ -1,10 +1,10 @@
 //! The model's input (spec "The transformer"): per cluster the 25 candidates' (x, y, z), the head
 //! (x, y, 0) and N_m, 79 numbers; for the start token where the UAV is, (x, y, 0): the base `c0`
-//! before take-off, the UAV's position `u` in flight. The network is not told the packets on
-//! board nor the landing point (`docs/POLICY.md`, *Missions in progress*); the hover selection
-//! and every comparison of tours use the exact cost. Every number is scaled by a fixed constant
-//! of the model's config, never per instance, so one model reads instances of any size and
-//! extent alike.
+//! before take-off, the UAV's position `u` in flight. A model conditioned on the mission's state
+//! (`state_conditioned`) also reads, in the start token, the landing point (x, y) and the packets
+//! on board `B` (`docs/POLICY.md`, *Missions in progress*). Every number is scaled by a fixed
+//! constant of the model's config, never per instance, so one model reads instances of any size
+//! and extent alike.
 
 use burn::tensor::{Device, Tensor, TensorData};
 
@@ -12,7 +12,9 @@ use super::PolicyError;
 use crate::model::Problem;
 
 /// Numbers per start token: (x, y, z) of where the UAV is.
-pub const START_FEATURES: usize = 3;
+const UNCONDITIONED_START_FEATURES: usize = 3;
+/// ... and, conditioned on the state, the landing point's (x, y) and B.
+const CONDITIONED_START_FEATURES: usize = 6;
 
 /// What a network's configuration fixes about its input.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,9 +25,20 @@ pub struct FeatureScales {
     pub position_scale_m: f64,
     /// Node counts are divided by this before they enter the model.
     pub node_count_scale: f64,
+    /// `Some(scale)`: the start token also carries the landing point and the packets on board
+    /// divided by `scale`.
+    pub packets_on_board_scale: Option<f64>,
 }
 
 impl FeatureScales {
+    /// Numbers per start token.
+    pub fn start_features(&self) -> usize {
+        match self.packets_on_board_scale {
+            Some(_) => CONDITIONED_START_FEATURES,
+            None => UNCONDITIONED_START_FEATURES,
+        }
+    }
+
     /// Numbers per cluster token: the candidates' (x, y, z), the head (x, y, 0) and N_m.
     pub fn cluster_features(&self) -> usize {
         3 * self.candidates_per_cluster + 4
@@ -37,7 +50,7 @@ impl FeatureScales {
 pub struct FeatureBatch {
     /// `[batch, clusters, cluster_features]`.
     pub clusters: Tensor<3>,
-    /// `[batch, 1, START_FEATURES]`.
+    /// `[batch, 1, start_features]`.
     pub start: Tensor<3>,
 }
 
@@ -51,7 +64,8 @@ impl FeatureBatch {
         let clusters = first.cluster_count();
         let features = config.cluster_features();
         let mut cluster_values = Vec::with_capacity(problems.len() * clusters * features);
-        let mut start_values = Vec::with_capacity(problems.len() * START_FEATURES);
+        let start_features = config.start_features();
+        let mut start_values = Vec::with_capacity(problems.len() * start_features);
         for problem in problems {
             check_fits(config, problem, clusters)?;
             push_cluster_features(config, problem, &mut cluster_values);
@@ -61,6 +75,13 @@ impl FeatureBatch {
                 (problem.departure_in_map.y / scale) as f32,
                 0.0,
             ]);
+            if let Some(packets_scale) = config.packets_on_board_scale {
+                start_values.extend([
+                    (problem.start_in_map.x / scale) as f32,
+                    (problem.start_in_map.y / scale) as f32,
+                    (problem.packets_on_board / packets_scale) as f32,
+                ]);
+            }
         }
         let batch = problems.len();
         Ok(Self {
@@ -69,7 +90,7 @@ impl FeatureBatch {
                 device,
             ),
             start: Tensor::from_data(
-                TensorData::new(start_values, [batch, 1, START_FEATURES]),
+                TensorData::new(start_values, [batch, 1, start_features]),
                 device,
             ),
         })

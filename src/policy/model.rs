@@ -15,7 +15,7 @@ use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
 use burn::tensor::activation::{log_softmax, relu, softmax};
 use burn::tensor::{Bool, Device, Int, Tensor, TensorData};
 
-use super::features::{FeatureBatch, FeatureScales, START_FEATURES};
+use super::features::{FeatureBatch, FeatureScales};
 use super::network::{
     index_tensor, visited_mask, EmbeddedModel, EncodedBatch, NetworkConfig, TourNetwork,
     MASKED_SCORE,
@@ -45,6 +45,11 @@ pub struct PolicyConfig {
     /// Node counts are divided by this before they enter the model.
     #[config(default = 30.0)]
     pub node_count_scale: f64,
+    /// Conditioned on the mission's state: the start token also reads the landing point and
+    /// the packets on board, divided by this (`None`: a model that reads only where the UAV
+    /// is, like every model trained before missions in progress).
+    #[config(default = "None")]
+    pub packets_on_board_scale: Option<f64>,
 }
 
 impl NetworkConfig for PolicyConfig {
@@ -61,6 +66,7 @@ impl NetworkConfig for PolicyConfig {
             candidates_per_cluster: self.candidates_per_cluster,
             position_scale_m: self.position_scale_m,
             node_count_scale: self.node_count_scale,
+            packets_on_board_scale: self.packets_on_board_scale,
         }
     }
 
@@ -75,7 +81,8 @@ impl NetworkConfig for PolicyConfig {
         Policy {
             cluster_embedding: LinearConfig::new(self.feature_scales().cluster_features(), d)
                 .init(device),
-            start_embedding: LinearConfig::new(START_FEATURES, d).init(device),
+            start_embedding: LinearConfig::new(self.feature_scales().start_features(), d)
+                .init(device),
             encoder: (0..self.encoder_layers)
                 .map(|_| EncoderLayer {
                     attention: attention(),
@@ -428,7 +435,7 @@ mod tests {
         let refs: Vec<&Problem> = problems.iter().collect();
         let features = FeatureBatch::new(&config.feature_scales(), &refs, &device).unwrap();
         assert_eq!(features.clusters.dims(), [3, 5, 79]);
-        assert_eq!(features.start.dims(), [3, 1, START_FEATURES]);
+        assert_eq!(features.start.dims(), [3, 1, 3]);
         let encoded = policy.encode(features);
         assert_eq!((encoded.batch(), encoded.clusters()), (3, 5));
         assert_eq!(encoded.tokens.dims(), [3, 6, 16]);
@@ -461,6 +468,45 @@ mod tests {
             [3, 2, 2, 8],
             "two tokens consumed, two heads of 8"
         );
+    }
+
+    #[test]
+    fn a_state_conditioned_model_reads_the_landing_point_and_the_packets_on_board() {
+        let device = Device::flex();
+        let config = tiny_config().with_packets_on_board_scale(Some(300.0));
+        let policy = config.init_seeded(&device, 0);
+        let distribution = crate::instance::InstanceDistribution::default();
+        let params = crate::Params::default();
+        let in_flight = |packets| {
+            let mut instance = distribution.generate(5, 1);
+            instance.uav = Some(crate::instance::UavState {
+                x: 600.0,
+                y: 900.0,
+                packets_on_board: packets,
+                ..Default::default()
+            });
+            Problem::new(&instance, &params).unwrap()
+        };
+        let (light, heavy) = (in_flight(0), in_flight(150));
+        let features =
+            FeatureBatch::new(&config.feature_scales(), &[&light, &heavy], &device).unwrap();
+        let start: Vec<f32> = features.start.clone().into_data().try_to_vec().unwrap();
+        assert_eq!(
+            start,
+            vec![0.2, 0.3, 0.0, 0.0, 0.0, 0.0, 0.2, 0.3, 0.0, 0.0, 0.0, 0.5]
+        );
+        // What is on board changes the first choice's distribution.
+        let encoded = policy.encode(features);
+        let mut state = policy.start_decoding(&encoded);
+        let first: Vec<f32> = policy
+            .step(&encoded, &mut state, &[false; 10])
+            .into_data()
+            .try_to_vec()
+            .unwrap();
+        assert_ne!(first[..5], first[5..]);
+        // An unconditioned model reads only where the UAV is.
+        let unconditioned = FeatureBatch::new(&tiny_config().feature_scales(), &[&light], &device);
+        assert_eq!(unconditioned.unwrap().start.dims(), [1, 1, 3]);
     }
 
     #[test]

@@ -15,7 +15,7 @@ use burn::nn::{Linear, LinearConfig, Lstm, LstmConfig, LstmState};
 use burn::tensor::activation::{log_softmax, softmax};
 use burn::tensor::{Bool, Device, Tensor};
 
-use super::features::{FeatureBatch, FeatureScales, START_FEATURES};
+use super::features::{FeatureBatch, FeatureScales};
 use super::network::{index_tensor, visited_mask, MASKED_SCORE};
 use super::network::{EmbeddedModel, EncodedBatch, NetworkConfig, TourNetwork};
 
@@ -55,6 +55,8 @@ impl NetworkConfig for PointerConfig {
             candidates_per_cluster: self.candidates_per_cluster,
             position_scale_m: self.position_scale_m,
             node_count_scale: self.node_count_scale,
+            // The baseline of the paper reads only where the UAV is.
+            packets_on_board_scale: None,
         }
     }
 
@@ -84,7 +86,7 @@ impl SequenceEmbedding {
     pub(crate) fn new(scales: &FeatureScales, hidden: usize, device: &Device) -> Self {
         Self {
             cluster: LinearConfig::new(scales.cluster_features(), hidden).init(device),
-            start: LinearConfig::new(START_FEATURES, hidden).init(device),
+            start: LinearConfig::new(scales.start_features(), hidden).init(device),
         }
     }
 

@@ -98,6 +98,17 @@ struct TrainingArgs {
     /// Adam's learning rate for the pointer network's critic (default 1e-3).
     #[arg(long)]
     critic_learning_rate: Option<f64>,
+    /// Share of training instances that are missions in progress (default 0); odd validation
+    /// instances are too when it is > 0.
+    #[arg(long)]
+    mid_mission_fraction: Option<f64>,
+    /// At most this many packets on board in those (default 300).
+    #[arg(long)]
+    max_packets_on_board: Option<u32>,
+    /// Condition the transformer on the mission's state: its start token also reads the landing
+    /// point and the packets on board, divided by this (e.g. 300).
+    #[arg(long)]
+    packets_on_board_scale: Option<f64>,
 }
 
 /// `field = value` for every option that was given.
@@ -121,6 +132,7 @@ impl TrainingArgs {
                     heads <- self.heads,
                     feed_forward <- self.feed_forward,
                 );
+                policy.packets_on_board_scale = self.packets_on_board_scale;
                 Architecture::Transformer(policy)
             }
             ArchitectureArg::Pointer => {
@@ -141,6 +153,8 @@ impl TrainingArgs {
             validation_clusters <- self.validation_clusters,
             seed <- self.seed,
             critic_learning_rate <- self.critic_learning_rate,
+            mid_mission_fraction <- self.mid_mission_fraction,
+            max_packets_on_board <- self.max_packets_on_board,
         );
         config
     }

@@ -44,7 +44,7 @@ use burn::module::{Module, ModuleVisitor, Param};
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::store::ModuleRecord;
 use burn::tensor::{Device, Tensor, TensorData};
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::hover_selection::select_layered_dp;
@@ -110,6 +110,13 @@ pub struct TrainingConfig {
     /// Adam's learning rate for the critic (architectures with a critic baseline).
     #[config(default = 1e-3)]
     pub critic_learning_rate: f64,
+    /// The share of training instances (and of odd-numbered validation instances, when > 0)
+    /// that are missions in progress: the UAV anywhere, up to `max_packets_on_board` packets
+    /// on board (`InstanceDistribution::draw_uav_state`).
+    #[config(default = 0.0)]
+    pub mid_mission_fraction: f64,
+    #[config(default = 300)]
+    pub max_packets_on_board: u32,
     #[config(default = 0)]
     pub seed: u64,
 }
@@ -335,6 +342,9 @@ fn check_config(config: &TrainingConfig) -> Result<(), TrainingError> {
     if config.steps_per_epoch == 0 || config.validation_instances < 2 {
         return invalid("`steps_per_epoch` must be >= 1 and `validation_instances` >= 2");
     }
+    if !(0.0..=1.0).contains(&config.mid_mission_fraction) {
+        return invalid("`mid_mission_fraction` must lie in [0, 1]");
+    }
     match &config.policy {
         Architecture::Transformer(policy) if policy.d_model % policy.heads != 0 => {
             invalid("`policy.d_model` must be a multiple of `policy.heads`")
@@ -361,10 +371,13 @@ fn train_step<C: NetworkConfig, B: Baseline<C>>(
     let distribution = InstanceDistribution::default();
     let problems = (0..config.batch_instances)
         .map(|_| {
-            Problem::new(
-                &distribution.generate_with(clusters, &mut rng),
-                setup.run.params,
-            )
+            let mut instance = distribution.generate_with(clusters, &mut rng);
+            // Runs without missions in progress draw exactly what they drew before them.
+            if config.mid_mission_fraction > 0.0 && rng.gen_bool(config.mid_mission_fraction) {
+                let state = distribution.draw_uav_state(config.max_packets_on_board, &mut rng);
+                instance.uav = Some(state);
+            }
+            Problem::new(&instance, setup.run.params)
         })
         .collect::<Result<Vec<_>, _>>()?;
     let problem_refs: Vec<&Problem> = problems.iter().collect();

@@ -7,9 +7,14 @@ pub(super) fn validation_problems(
     params: &Params,
 ) -> Result<Vec<Problem>, TrainingError> {
     let distribution = InstanceDistribution::default();
+    let (clusters, max_packets) = (config.validation_clusters, config.max_packets_on_board);
     (0..config.validation_instances as u64)
         .map(|i| {
-            let instance = distribution.generate(config.validation_clusters, VALIDATION_SEED + i);
+            let seed = VALIDATION_SEED + i;
+            let instance = match config.mid_mission_fraction > 0.0 && i % 2 == 1 {
+                true => distribution.generate_mid_mission(clusters, max_packets, seed),
+                false => distribution.generate(clusters, seed),
+            };
             Ok(Problem::new(&instance, params)?)
         })
         .collect()
