@@ -181,6 +181,7 @@ pub(crate) mod tests {
                 cluster(2, 0.0, 1000.0, 30),
             ],
             uav: None,
+            uavs: None,
         }
     }
 
@@ -195,6 +196,7 @@ pub(crate) mod tests {
                 node_count: 10,
             }],
             uav: None,
+            uavs: None,
         };
         let problem = Problem::new(&instance, &Params::default()).unwrap();
         let head = Point2::new(300.0, 400.0);
@@ -270,6 +272,7 @@ pub(crate) mod tests {
                 age_on_board_s: 50.0,
                 oldest_age_on_board_s: 20.0,
             }),
+            uavs: None,
         };
         let problem = Problem::new(&instance, &Params::default()).unwrap();
         let visit = Visit::at_point(&problem, 0, Point2::new(300.0, 400.0));

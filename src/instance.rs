@@ -55,8 +55,50 @@ impl UavState {
     }
 }
 
+/// One UAV of a fleet (spec, *A fleet of UAVs*): its name, where it is (default: its base),
+/// what it carries (default: nothing) and where it lands (default: the instance's `start`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FleetUav {
+    pub id: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<PlanarPoint>,
+    #[serde(default)]
+    pub packets_on_board: u32,
+    #[serde(default)]
+    pub age_on_board_s: f64,
+    #[serde(default)]
+    pub oldest_age_on_board_s: f64,
+}
+
+impl FleetUav {
+    /// Where it lands: its own base, or the instance's `start`.
+    pub fn base_or(&self, start: PlanarPoint) -> PlanarPoint {
+        self.base.unwrap_or(start)
+    }
+
+    /// Its state (at its base with nothing on board unless told otherwise); `None` when that
+    /// is take-off from the base, the paper's case.
+    pub fn state(&self, start: PlanarPoint) -> Option<UavState> {
+        let base = self.base_or(start);
+        let state = UavState {
+            x: self.x.unwrap_or(base.x),
+            y: self.y.unwrap_or(base.y),
+            packets_on_board: self.packets_on_board,
+            age_on_board_s: self.age_on_board_s,
+            oldest_age_on_board_s: self.oldest_age_on_board_s,
+        };
+        (state != UavState::empty_at(base)).then_some(state)
+    }
+}
+
 /// What to plan: the clusters still to visit, the base `start` (where the UAV lands) and, for a
-/// mission in progress, the UAV's state (`None`: it takes off from `start` with nothing on board).
+/// mission in progress, the UAV's state (`None`: it takes off from `start` with nothing on board),
+/// or, for a fleet, its UAVs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Instance {
@@ -64,6 +106,8 @@ pub struct Instance {
     pub clusters: Vec<Cluster>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub uav: Option<UavState>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uavs: Option<Vec<FleetUav>>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -172,6 +216,64 @@ impl Instance {
         if let Some(uav) = &self.uav {
             uav.validate("uav")?;
         }
+        if let Some(uavs) = &self.uavs {
+            self.validate_fleet(uavs)?;
+        }
+        Ok(())
+    }
+
+    fn validate_fleet(&self, uavs: &[FleetUav]) -> Result<(), InstanceError> {
+        let invalid = |field: String, value: String, reason| InstanceError::Invalid {
+            field,
+            value,
+            reason,
+        };
+        if self.uav.is_some() {
+            return Err(invalid(
+                "uav".to_owned(),
+                "(a state)".to_owned(),
+                "give either `uav` (one UAV) or `uavs` (a fleet), not both",
+            ));
+        }
+        if uavs.is_empty() {
+            return Err(invalid(
+                "uavs".to_owned(),
+                "[]".to_owned(),
+                "a fleet needs at least one UAV",
+            ));
+        }
+        let mut ids = HashSet::with_capacity(uavs.len());
+        for (i, uav) in uavs.iter().enumerate() {
+            if uav.id.is_empty() || !ids.insert(uav.id.as_str()) {
+                return Err(invalid(
+                    format!("uavs[{i}].id"),
+                    format!("{:?}", uav.id),
+                    "UAV ids must be unique and not empty",
+                ));
+            }
+            if uav.x.is_some() != uav.y.is_some() {
+                return Err(invalid(
+                    format!("uavs[{i}]"),
+                    format!("x {:?}, y {:?}", uav.x, uav.y),
+                    "give both x and y, or neither (the UAV is at its base)",
+                ));
+            }
+            if let Some(base) = uav.base {
+                for (axis, value) in [("x", base.x), ("y", base.y)] {
+                    if !value.is_finite() {
+                        return Err(invalid(
+                            format!("uavs[{i}].base.{axis}"),
+                            value.to_string(),
+                            "must be finite",
+                        ));
+                    }
+                }
+            }
+            let state = uav
+                .state(self.start)
+                .unwrap_or_else(|| UavState::empty_at(uav.base_or(self.start)));
+            state.validate(&format!("uavs[{i}]"))?;
+        }
         Ok(())
     }
 
@@ -182,8 +284,19 @@ impl Instance {
 
     /// Checks that every position lies in the map, |x|, |y| <= `extent_m` (`map_extent_m`).
     pub fn validate_extent(&self, extent_m: f64) -> Result<(), InstanceError> {
+        let fleet = self.uavs.iter().flatten().enumerate().flat_map(|(i, uav)| {
+            let base = uav.base_or(self.start);
+            let position = uav
+                .state(self.start)
+                .map_or((base.x, base.y), |s| (s.x, s.y));
+            [
+                (format!("uavs[{i}].base"), base.x, base.y),
+                (format!("uavs[{i}]"), position.0, position.1),
+            ]
+        });
         let positions = std::iter::once(("start".to_owned(), self.start.x, self.start.y))
             .chain(self.uav.map(|uav| ("uav".to_owned(), uav.x, uav.y)))
+            .chain(fleet)
             .chain(
                 self.clusters
                     .iter()
@@ -298,6 +411,7 @@ impl InstanceDistribution {
             start: PlanarPoint { x: 0.0, y: 0.0 },
             clusters,
             uav: None,
+            uavs: None,
         }
     }
 

@@ -5,8 +5,8 @@
 //! per module in `docs/ARCHITECTURE.md`):
 //!
 //! `limits, atomic_file, progress, statistics -> params, instance -> model -> evaluation ->
-//! hover_selection -> solvers (classical) -> policy (learned) -> plan -> interfaces, benchmark ->
-//! logging -> ros -> bin`.
+//! hover_selection -> solvers (classical) -> policy (learned) -> plan -> fleet -> interfaces,
+//! benchmark -> logging -> ros -> bin`.
 //!
 //! `policy` needs the `learned` feature (burn), `ros` the `ros` feature (DDS), and
 //! `benchmark::{plots, suite}` the `plots` feature; the rest is the planning core.
@@ -20,6 +20,7 @@ compile_error!(
 pub mod atomic_file;
 pub mod benchmark;
 pub mod evaluation;
+pub mod fleet;
 pub mod hover_selection;
 pub mod instance;
 pub mod interfaces;

@@ -86,6 +86,8 @@ pub enum PlanError {
     Instance(#[from] InstanceError),
     #[error("the planner produced a non-finite {what}: refusing the plan")]
     NonFinite { what: &'static str },
+    #[error("the instance lists `uavs` (a fleet): plan it with the fleet planner (`fleet::FleetPlanner`)")]
+    FleetInstance,
 }
 
 /// A configured strategy, built once and used for any number of instances.
@@ -128,6 +130,9 @@ impl Planner {
         };
         instance.validate()?;
         instance.validate_extent(self.params.map_extent_m)?;
+        if instance.uavs.is_some() {
+            return Err(PlanError::FleetInstance);
+        }
         let problem = match Problem::new(instance, &self.params) {
             Ok(problem) => problem,
             Err(err @ ProblemError::Infeasible { .. }) if !instance.clusters.is_empty() => {
@@ -614,6 +619,7 @@ mod tests {
             start: crate::instance::PlanarPoint { x: 1.0, y: 2.0 },
             clusters: Vec::new(),
             uav: None,
+            uavs: None,
         };
         let plan = plan_with(Params::default(), &empty);
         assert_eq!(plan.status, PlanStatus::NoClusters);

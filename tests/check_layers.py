@@ -25,6 +25,7 @@ LAYERS = [
     ["solvers"],
     ["policy"],
     ["plan"],
+    ["fleet"],
     ["interfaces", "benchmark"],
     ["logging"],
     ["ros"],

@@ -179,6 +179,7 @@ fn assert_valid(plan: &Plan, heads: &[(u32, f64, f64, u32)]) {
             )
             .collect(),
         uav: None,
+        uavs: None,
     };
     let problem = Problem::new(&instance, &node_params()).unwrap();
     let mut ids: Vec<u32> = plan.waypoints.iter().map(|w| w.cluster_id).collect();

@@ -343,6 +343,7 @@ fn small_instance() -> Instance {
             },
         ],
         uav: None,
+        uavs: None,
     }
 }
 
@@ -371,6 +372,7 @@ fn the_extremes_the_bounds_allow_plan_with_every_strategy() {
             })
             .collect(),
         uav: None,
+        uavs: None,
     };
     plan_with_every_strategy(&instance);
 
@@ -402,6 +404,7 @@ fn the_extremes_the_bounds_allow_plan_with_every_strategy() {
             },
         ],
         uav: None,
+        uavs: None,
     };
     let plan = Planner::new(params)
         .unwrap()

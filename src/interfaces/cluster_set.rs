@@ -125,6 +125,7 @@ impl ClusterSet {
             start,
             clusters: self.clusters.values().copied().collect(),
             uav: None,
+            uavs: None,
         }
     }
 }

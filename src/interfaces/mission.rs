@@ -89,6 +89,7 @@ impl Mission {
             start: PlanarPoint { x: 0.0, y: 0.0 },
             clusters: Vec::new(),
             uav: Some(state),
+            uavs: None,
         };
         probe.validate_extent(self.map_extent_m)?;
         let collected: BTreeSet<u32> = message.collected_cluster_ids.iter().copied().collect();

@@ -37,6 +37,8 @@ pub struct Problem {
     pub departure_in_map: Point2<f64>,
     /// B, the packets on board now; every leg's weight is raised by it.
     pub packets_on_board: f64,
+    /// A, the sum of the ages of the packets on board now (s).
+    pub age_on_board_s: f64,
     /// A_max, the age of the oldest packet on board now (s).
     pub oldest_age_on_board_s: f64,
     pub height_m: f64,
@@ -84,6 +86,7 @@ impl Problem {
             start_in_map: Point2::new(instance.start.x, instance.start.y),
             departure_in_map: Point2::new(uav.x, uav.y),
             packets_on_board: f64::from(uav.packets_on_board),
+            age_on_board_s: uav.age_on_board_s,
             oldest_age_on_board_s: uav.oldest_age_on_board_s,
             height_m: params.height_m,
             speed_mps: params.speed_mps,
@@ -213,6 +216,7 @@ mod tests {
                 node_count: 5,
             }],
             uav: None,
+            uavs: None,
         };
         let params = Params {
             snr_threshold_db: 60.0,

@@ -127,6 +127,7 @@ mod tests {
             start: PlanarPoint { x: 0.0, y: 0.0 },
             clusters: Vec::new(),
             uav: None,
+            uavs: None,
         };
         let params = Params::default();
         let plan = Plan::failed("ls", &instance, &params, "test");
@@ -159,6 +160,7 @@ mod tests {
                 start: PlanarPoint { x, y: 0.0 },
                 clusters: Vec::new(),
                 uav: None,
+                uavs: None,
             },
             params: Params::default(),
             uav_state: None,

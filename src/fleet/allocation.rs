@@ -1,0 +1,237 @@
+//! Splitting the clusters among the UAVs. `sweep` is the naive baseline: clusters sorted by
+//! angle around the base, cut into equal-count sectors, sector k to UAV k. `search` starts from
+//! several sweeps (rotated, every assignment of sectors to UAVs for small fleets) and improves
+//! the best with inter-route moves: relocate one cluster to another UAV, or swap two nearby
+//! clusters of two UAVs. A move is screened with the routes' hover points fixed and applied only
+//! if, after re-ordering both routes and re-choosing their hover points (layered DP), the two
+//! routes' exact total AoI went down. Everything is deterministic.
+
+use nalgebra::Point2;
+
+use super::routes::{Route, UavProblem, RELATIVE_GAIN};
+
+/// Clusters of each UAV, unordered, from the equal-count sweep around `center` whose sectors
+/// start `rotation` clusters past the first one east of it, sector k to UAV `sector_owner[k]`.
+pub fn sweep_shares(
+    heads: &[Point2<f64>],
+    center: Point2<f64>,
+    rotation: usize,
+    sector_owner: &[usize],
+) -> Vec<Vec<usize>> {
+    let k = sector_owner.len();
+    let mut by_angle: Vec<usize> = (0..heads.len()).collect();
+    let angle = |c: usize| {
+        let d = heads[c] - center;
+        d.y.atan2(d.x).rem_euclid(std::f64::consts::TAU)
+    };
+    by_angle.sort_by(|&a, &b| angle(a).total_cmp(&angle(b)).then(a.cmp(&b)));
+    if !by_angle.is_empty() {
+        let shift = rotation % by_angle.len();
+        by_angle.rotate_left(shift);
+    }
+    let mut shares = vec![Vec::new(); k];
+    let (size, extra) = (heads.len() / k, heads.len() % k);
+    let mut next = by_angle.into_iter();
+    for (sector, &owner) in sector_owner.iter().enumerate() {
+        let count = size + usize::from(sector < extra);
+        shares[owner].extend(next.by_ref().take(count));
+    }
+    shares
+}
+
+/// The route of `share` for a UAV: nearest-neighbour order from where it is, improved.
+pub fn route_of(uav: &UavProblem, share: &[usize]) -> Route {
+    let order = nearest_neighbour_among(uav, share);
+    uav.improve_order(uav.route(order))
+}
+
+/// `share` nearest head first from where the UAV is.
+fn nearest_neighbour_among(uav: &UavProblem, share: &[usize]) -> Vec<usize> {
+    let heads: Vec<Point2<f64>> = uav.problem.clusters.iter().map(|c| c.head_in_map).collect();
+    let mut left: Vec<usize> = share.to_vec();
+    let mut position = uav.problem.departure_in_map;
+    let mut order = Vec::with_capacity(share.len());
+    while !left.is_empty() {
+        let nearest = (0..left.len())
+            .min_by(|&a, &b| {
+                let distance = |i: usize| (heads[left[i]] - position).norm();
+                distance(a)
+                    .total_cmp(&distance(b))
+                    .then(left[a].cmp(&left[b]))
+            })
+            .expect("clusters are left");
+        let cluster = left.swap_remove(nearest);
+        position = heads[cluster];
+        order.push(cluster);
+    }
+    order
+}
+
+/// Every way to give K sectors to K UAVs, for fleets small enough to try them all; otherwise
+/// sector k to UAV k.
+fn sector_owners(k: usize) -> Vec<Vec<usize>> {
+    if k > MAX_PERMUTED_FLEET {
+        return vec![(0..k).collect()];
+    }
+    let mut all: Vec<Vec<usize>> = vec![Vec::new()];
+    for _ in 0..k {
+        let mut longer = Vec::with_capacity(all.len() * k);
+        for partial in &all {
+            for uav in (0..k).filter(|u| !partial.contains(u)) {
+                let mut next = partial.clone();
+                next.push(uav);
+                longer.push(next);
+            }
+        }
+        all = longer;
+    }
+    all
+}
+
+/// Fleets up to this size try every assignment of sweep sectors to UAVs (4! = 24).
+const MAX_PERMUTED_FLEET: usize = 4;
+/// Rotated sweeps tried as starts, spread over one sector's width.
+const SWEEP_ROTATIONS: usize = 4;
+/// Each cluster's swap partners: its nearest heads.
+const SWAP_NEIGHBOURS: usize = 8;
+
+/// The routes of the searched split.
+pub fn search(uavs: &[UavProblem], center: Point2<f64>) -> Vec<Route> {
+    let heads: Vec<Point2<f64>> = uavs[0]
+        .problem
+        .clusters
+        .iter()
+        .map(|c| c.head_in_map)
+        .collect();
+    let k = uavs.len();
+    let sector_width = heads.len().div_ceil(k).max(1);
+    let mut best: Option<(f64, Vec<Route>)> = None;
+    for step in 0..SWEEP_ROTATIONS {
+        let rotation = step * sector_width / SWEEP_ROTATIONS;
+        for owners in sector_owners(k) {
+            let shares = sweep_shares(&heads, center, rotation, &owners);
+            let routes: Vec<Route> = uavs
+                .iter()
+                .zip(&shares)
+                .map(|(uav, share)| route_of(uav, share))
+                .collect();
+            let cost: f64 = routes.iter().map(|r| r.cost_s).sum();
+            if best.as_ref().is_none_or(|(b, _)| cost < *b) {
+                best = Some((cost, routes));
+            }
+        }
+    }
+    let (_, mut routes) = best.expect("at least one start");
+    improve(uavs, &heads, &mut routes);
+    routes
+}
+
+/// Relocations and swaps between routes until none helps.
+fn improve(uavs: &[UavProblem], heads: &[Point2<f64>], routes: &mut [Route]) {
+    let m = heads.len();
+    let neighbours: Vec<Vec<usize>> = (0..m)
+        .map(|c| {
+            let mut others: Vec<usize> = (0..m).filter(|&d| d != c).collect();
+            others.sort_by(|&a, &b| {
+                let distance = |d: usize| (heads[d] - heads[c]).norm();
+                distance(a).total_cmp(&distance(b)).then(a.cmp(&b))
+            });
+            others.truncate(SWAP_NEIGHBOURS);
+            others
+        })
+        .collect();
+    loop {
+        let mut improved = false;
+        for cluster in 0..m {
+            improved |= relocate(uavs, routes, cluster);
+        }
+        for cluster in 0..m {
+            for &other in &neighbours[cluster] {
+                improved |= swap(uavs, routes, cluster, other);
+            }
+        }
+        if !improved {
+            return;
+        }
+    }
+}
+
+fn owner_of(routes: &[Route], cluster: usize) -> (usize, usize) {
+    routes
+        .iter()
+        .enumerate()
+        .find_map(|(r, route)| {
+            route
+                .order
+                .iter()
+                .position(|&c| c == cluster)
+                .map(|at| (r, at))
+        })
+        .expect("every cluster is on a route")
+}
+
+fn without(points: &[usize], at: usize) -> Vec<usize> {
+    let mut rest = points.to_vec();
+    rest.remove(at);
+    rest
+}
+
+/// Moves `cluster` to the UAV where it saves most, if any.
+fn relocate(uavs: &[UavProblem], routes: &mut [Route], cluster: usize) -> bool {
+    let (from, at) = owner_of(routes, cluster);
+    let rest = without(&routes[from].points, at);
+    let rest_cost = uavs[from].fixed_points_cost_s(&rest);
+    let best = (0..routes.len())
+        .filter(|&to| to != from)
+        .map(|to| {
+            let (cost, points) = uavs[to].cheapest_insertion(&routes[to].points, cluster);
+            let delta = rest_cost + cost - routes[from].cost_s - routes[to].cost_s;
+            (delta, to, points)
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    let Some((delta, to, points)) = best else {
+        return false;
+    };
+    let before = routes[from].cost_s + routes[to].cost_s;
+    if delta >= -RELATIVE_GAIN * before {
+        return false;
+    }
+    confirm(uavs, routes, (from, &rest), (to, &points))
+}
+
+/// Exchanges `cluster` and `other` if they are on different routes and that pays.
+fn swap(uavs: &[UavProblem], routes: &mut [Route], cluster: usize, other: usize) -> bool {
+    let ((a, at_a), (b, at_b)) = (owner_of(routes, cluster), owner_of(routes, other));
+    if a == b {
+        return false;
+    }
+    let (cost_a, points_a) = uavs[a].cheapest_insertion(&without(&routes[a].points, at_a), other);
+    let (cost_b, points_b) = uavs[b].cheapest_insertion(&without(&routes[b].points, at_b), cluster);
+    let before = routes[a].cost_s + routes[b].cost_s;
+    if cost_a + cost_b >= before * (1.0 - RELATIVE_GAIN) {
+        return false;
+    }
+    confirm(uavs, routes, (a, &points_a), (b, &points_b))
+}
+
+/// Re-orders the two changed routes, re-chooses their hover points, and keeps them if their
+/// exact cost went down.
+fn confirm(
+    uavs: &[UavProblem],
+    routes: &mut [Route],
+    (a, points_a): (usize, &[usize]),
+    (b, points_b): (usize, &[usize]),
+) -> bool {
+    let order_of = |uav: &UavProblem, points: &[usize]| -> Vec<usize> {
+        points.iter().map(|&p| uav.problem.cluster_of(p)).collect()
+    };
+    let new_a = uavs[a].improve_order(uavs[a].route(order_of(&uavs[a], points_a)));
+    let new_b = uavs[b].improve_order(uavs[b].route(order_of(&uavs[b], points_b)));
+    let before = routes[a].cost_s + routes[b].cost_s;
+    if new_a.cost_s + new_b.cost_s >= before * (1.0 - RELATIVE_GAIN) {
+        return false;
+    }
+    routes[a] = new_a;
+    routes[b] = new_b;
+    true
+}

@@ -1,0 +1,237 @@
+//! A fleet of UAVs (spec, *A fleet of UAVs*): every cluster goes to exactly one UAV, each UAV
+//! flies from its own state to its own base, and the fleet minimises the sum of the UAVs' total
+//! AoI. `allocation` splits the clusters (the sweep baseline, and the search that is the
+//! default), `exact` is the optimum for small fleets, `routes` the cost of one UAV's share;
+//! then each share is planned by the configured single-UAV strategy (`plan::Planner`), so a
+//! fleet plan is K ordinary plans. `docs/FLEET.md` explains the choices.
+
+pub mod allocation;
+pub mod exact;
+pub mod routes;
+
+use std::time::Instant;
+
+use nalgebra::Point2;
+use serde::{Deserialize, Serialize};
+
+use self::exact::MAX_EXACT_FLEET_CLUSTERS;
+use self::routes::UavProblem;
+use crate::instance::{Instance, InstanceError};
+use crate::model::{Problem, ProblemError};
+use crate::params::{Params, Strategy};
+use crate::plan::{Plan, PlanError, PlanStatus, Planner};
+use crate::progress::Progress;
+
+/// How the clusters are split among the UAVs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Allocation {
+    /// Sweeps, then inter-route local search (the default).
+    Search,
+    /// Equal-count angular sectors around the base, sector k to UAV k: the naive baseline.
+    Sweep,
+    /// The optimum over every split (M <= `MAX_EXACT_FLEET_CLUSTERS`), each share planned by
+    /// the exact single-UAV DP when comparing splits.
+    Exact,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum FleetError {
+    #[error(transparent)]
+    Instance(#[from] InstanceError),
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    #[error("the instance has no `uavs`: plan it with the single-UAV planner")]
+    NotAFleet,
+    #[error(
+        "the exact fleet optimum takes at most {MAX_EXACT_FLEET_CLUSTERS} clusters (it plans \
+         2^M subsets per UAV); this instance has {0}"
+    )]
+    TooLargeForExact(usize),
+}
+
+/// One UAV's plan within a fleet plan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UavPlan {
+    pub uav: String,
+    #[serde(flatten)]
+    pub plan: Plan,
+}
+
+/// The plans of every UAV and the fleet's figures: total AoI and energy summed, oldest-packet
+/// AoI and mission time the largest of any UAV.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FleetPlan {
+    pub status: PlanStatus,
+    pub strategy: String,
+    pub plans: Vec<UavPlan>,
+    pub total_aoi: f64,
+    pub oldest_aoi: f64,
+    pub mission_time: f64,
+    pub energy: f64,
+    /// Wall-clock time of the whole fleet plan, split and every UAV's plan (s).
+    pub planning_time: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+}
+
+/// A configured single-UAV strategy that plans fleets.
+pub struct FleetPlanner {
+    planner: Planner,
+}
+
+impl FleetPlanner {
+    pub fn new(params: Params) -> Result<Self, PlanError> {
+        Ok(Self {
+            planner: Planner::new(params)?,
+        })
+    }
+
+    pub fn params(&self) -> &Params {
+        self.planner.params()
+    }
+
+    /// Splits the clusters of `instance` (which lists `uavs`) by `allocation` and plans every
+    /// UAV's share.
+    pub fn plan(
+        &self,
+        instance: &Instance,
+        allocation: Allocation,
+        progress: &Progress,
+    ) -> Result<FleetPlan, FleetError> {
+        let started = Instant::now();
+        let params = self.planner.params();
+        instance.validate()?;
+        instance.validate_extent(params.map_extent_m)?;
+        let uavs = instance.uavs.as_ref().ok_or(FleetError::NotAFleet)?;
+        let shares = match self.uav_problems(instance) {
+            // Without clusters, or when no point meets the SNR threshold, every UAV gets
+            // nothing and its plan says why.
+            Err(ProblemError::Infeasible { .. }) => vec![Vec::new(); uavs.len()],
+            Ok(_) if instance.clusters.is_empty() => vec![Vec::new(); uavs.len()],
+            Ok(problems) => match allocation {
+                Allocation::Search => {
+                    let center = Point2::new(instance.start.x, instance.start.y);
+                    allocation::search(&problems, center)
+                        .into_iter()
+                        .map(|route| route.order)
+                        .collect()
+                }
+                Allocation::Sweep => {
+                    let heads: Vec<Point2<f64>> = instance
+                        .clusters
+                        .iter()
+                        .map(|c| Point2::new(c.x, c.y))
+                        .collect();
+                    let center = Point2::new(instance.start.x, instance.start.y);
+                    let owners: Vec<usize> = (0..uavs.len()).collect();
+                    allocation::sweep_shares(&heads, center, 0, &owners)
+                }
+                Allocation::Exact => self.exact_shares(instance)?,
+            },
+        };
+        let mut plans = Vec::with_capacity(uavs.len());
+        for (k, share) in shares.iter().enumerate() {
+            let plan = self
+                .planner
+                .plan(&share_instance(instance, k, share), progress)?;
+            plans.push(UavPlan {
+                uav: uavs[k].id.clone(),
+                plan,
+            });
+        }
+        Ok(fleet_plan(
+            self.planner.strategy(),
+            plans,
+            started.elapsed().as_secs_f64(),
+        ))
+    }
+
+    /// One problem per UAV over every cluster, from its state to its base.
+    fn uav_problems(&self, instance: &Instance) -> Result<Vec<UavProblem>, ProblemError> {
+        let uavs = instance.uavs.as_deref().unwrap_or_default();
+        (0..uavs.len())
+            .map(|k| {
+                let all: Vec<usize> = (0..instance.clusters.len()).collect();
+                let problem = Problem::new(&share_instance(instance, k, &all), self.params())?;
+                Ok(UavProblem { problem })
+            })
+            .collect()
+    }
+
+    /// The optimal split: every UAV's exact optimum for every subset, then the best partition.
+    fn exact_shares(&self, instance: &Instance) -> Result<Vec<Vec<usize>>, FleetError> {
+        let m = instance.clusters.len();
+        if m > MAX_EXACT_FLEET_CLUSTERS {
+            return Err(FleetError::TooLargeForExact(m));
+        }
+        let exact = Planner::new(Params {
+            strategy: Strategy::Exact,
+            exact_max_clusters: m as u32,
+            ..self.params().clone()
+        })?;
+        let uavs = instance.uavs.as_deref().unwrap_or_default();
+        let members =
+            |set: usize| -> Vec<usize> { (0..m).filter(|c| set & (1 << c) != 0).collect() };
+        let mut failure = None;
+        let (parts, _) = exact::best_partition(uavs.len(), m, |k, set| {
+            let share = share_instance(instance, k, &members(set));
+            match exact.plan(&share, &Progress::hidden()) {
+                Ok(plan) => plan.total_aoi,
+                Err(e) => {
+                    failure.get_or_insert(e);
+                    f64::INFINITY
+                }
+            }
+        });
+        if let Some(e) = failure {
+            return Err(e.into());
+        }
+        Ok(parts.into_iter().map(members).collect())
+    }
+}
+
+/// The single-UAV instance of UAV `k` with the clusters `share` (indices into the instance):
+/// its base as `start`, its state as `uav`.
+pub fn share_instance(instance: &Instance, k: usize, share: &[usize]) -> Instance {
+    let uav = &instance.uavs.as_deref().unwrap_or_default()[k];
+    Instance {
+        start: uav.base_or(instance.start),
+        clusters: share.iter().map(|&c| instance.clusters[c]).collect(),
+        uav: uav.state(instance.start),
+        uavs: None,
+    }
+}
+
+/// The fleet's plan from its UAVs' plans.
+fn fleet_plan(strategy: Strategy, plans: Vec<UavPlan>, planning_time: f64) -> FleetPlan {
+    let worst = [
+        PlanStatus::Failed,
+        PlanStatus::Infeasible,
+        PlanStatus::Ok,
+        PlanStatus::NoClusters,
+    ];
+    let status = worst
+        .into_iter()
+        .find(|status| plans.iter().any(|p| p.plan.status == *status))
+        .unwrap_or(PlanStatus::NoClusters);
+    let reason = plans
+        .iter()
+        .filter(|p| p.plan.status == status && status != PlanStatus::Ok)
+        .find_map(|p| p.plan.reason.as_ref().map(|r| format!("{}: {r}", p.uav)));
+    let sum = |f: fn(&Plan) -> f64| plans.iter().map(|p| f(&p.plan)).sum::<f64>();
+    let max = |f: fn(&Plan) -> f64| plans.iter().map(|p| f(&p.plan)).fold(0.0, f64::max);
+    FleetPlan {
+        status,
+        strategy: strategy.name().to_owned(),
+        total_aoi: sum(|p| p.total_aoi),
+        oldest_aoi: max(|p| p.oldest_aoi),
+        mission_time: max(|p| p.mission_time),
+        energy: sum(|p| p.energy),
+        planning_time,
+        reason,
+        plans,
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,224 @@
+use super::*;
+use crate::evaluation::tests::worked_example;
+use crate::instance::{FleetUav, InstanceDistribution, PlanarPoint};
+
+fn fleet_of(instance: Instance, ids: &[&str]) -> Instance {
+    Instance {
+        uavs: Some(
+            ids.iter()
+                .map(|id| FleetUav {
+                    id: (*id).to_owned(),
+                    ..FleetUav::default()
+                })
+                .collect(),
+        ),
+        ..instance
+    }
+}
+
+fn planner(strategy: Strategy) -> FleetPlanner {
+    FleetPlanner::new(Params {
+        strategy,
+        ..Params::default()
+    })
+    .unwrap()
+}
+
+/// Every cluster on exactly one UAV; every UAV's plan checks out against its own share.
+fn assert_valid(plan: &FleetPlan, instance: &Instance) {
+    let mut ids: Vec<u32> = plan
+        .plans
+        .iter()
+        .flat_map(|p| p.plan.waypoints.iter().map(|w| w.cluster_id))
+        .collect();
+    ids.sort_unstable();
+    let mut expected: Vec<u32> = instance.clusters.iter().map(|c| c.id).collect();
+    expected.sort_unstable();
+    assert_eq!(ids, expected);
+    let params = Params::default();
+    for (k, uav_plan) in plan.plans.iter().enumerate() {
+        let share: Vec<usize> = uav_plan
+            .plan
+            .waypoints
+            .iter()
+            .map(|w| {
+                instance
+                    .clusters
+                    .iter()
+                    .position(|c| c.id == w.cluster_id)
+                    .unwrap()
+            })
+            .collect();
+        let own = share_instance(instance, k, &share);
+        if !share.is_empty() {
+            uav_plan.plan.check_against(&own, &params).unwrap();
+        }
+    }
+    let total: f64 = plan.plans.iter().map(|p| p.plan.total_aoi).sum();
+    assert!((plan.total_aoi - total).abs() <= 1e-9 * total.max(1.0));
+}
+
+#[test]
+fn worked_example_two_uavs() {
+    let instance = fleet_of(worked_example(), &["uav1", "uav2"]);
+    for allocation in [Allocation::Exact, Allocation::Search] {
+        let plan = planner(Strategy::Exact)
+            .plan(&instance, allocation, &Progress::hidden())
+            .unwrap();
+        assert_valid(&plan, &instance);
+        // The spec rounds to 4541.71 s.
+        assert!(
+            (plan.total_aoi - 4541.71).abs() < 0.05,
+            "{allocation:?}: {}",
+            plan.total_aoi
+        );
+        let mut shares: Vec<Vec<u32>> = plan
+            .plans
+            .iter()
+            .map(|p| {
+                let mut ids: Vec<u32> = p.plan.waypoints.iter().map(|w| w.cluster_id).collect();
+                ids.sort_unstable();
+                ids
+            })
+            .collect();
+        shares.sort();
+        assert_eq!(shares, vec![vec![0, 1], vec![2]], "{allocation:?}");
+    }
+    let alone = planner(Strategy::Exact)
+        .plan(
+            &fleet_of(worked_example(), &["solo"]),
+            Allocation::Search,
+            &Progress::hidden(),
+        )
+        .unwrap();
+    assert!(
+        (alone.total_aoi - 6021.54).abs() < 0.01,
+        "{}",
+        alone.total_aoi
+    );
+}
+
+#[test]
+fn search_is_near_the_optimum_and_beats_the_sweep() {
+    let distribution = InstanceDistribution::default();
+    let exact = planner(Strategy::Exact);
+    for seed in 0..3 {
+        let instance = fleet_of(distribution.generate(7, 50 + seed), &["a", "b"]);
+        let optimum = exact
+            .plan(&instance, Allocation::Exact, &Progress::hidden())
+            .unwrap();
+        let searched = exact
+            .plan(&instance, Allocation::Search, &Progress::hidden())
+            .unwrap();
+        assert_valid(&searched, &instance);
+        assert!(searched.total_aoi >= optimum.total_aoi * (1.0 - 1e-12));
+        assert!(
+            searched.total_aoi <= optimum.total_aoi * 1.02,
+            "seed {seed}"
+        );
+    }
+    let ls = planner(Strategy::LocalSearch);
+    let instance = fleet_of(distribution.generate(30, 7), &["a", "b", "c"]);
+    let sweep = ls
+        .plan(&instance, Allocation::Sweep, &Progress::hidden())
+        .unwrap();
+    let searched = ls
+        .plan(&instance, Allocation::Search, &Progress::hidden())
+        .unwrap();
+    assert_valid(&sweep, &instance);
+    assert_valid(&searched, &instance);
+    assert!(
+        searched.total_aoi < sweep.total_aoi,
+        "{} vs {}",
+        searched.total_aoi,
+        sweep.total_aoi
+    );
+    let again = ls
+        .plan(&instance, Allocation::Search, &Progress::hidden())
+        .unwrap();
+    assert_eq!(
+        again
+            .plans
+            .iter()
+            .map(|p| &p.plan.waypoints)
+            .collect::<Vec<_>>(),
+        searched
+            .plans
+            .iter()
+            .map(|p| &p.plan.waypoints)
+            .collect::<Vec<_>>(),
+        "deterministic"
+    );
+}
+
+#[test]
+fn uavs_in_flight_and_idle_ones() {
+    let mut instance = fleet_of(worked_example(), &["busy", "idle"]);
+    let uavs = instance.uavs.as_mut().unwrap();
+    uavs[0].x = Some(1500.0);
+    uavs[0].y = Some(500.0);
+    uavs[0].packets_on_board = 15;
+    uavs[0].age_on_board_s = 3000.0;
+    uavs[1].base = Some(PlanarPoint {
+        x: 5000.0,
+        y: 5000.0,
+    });
+    let plan = planner(Strategy::Exact)
+        .plan(&instance, Allocation::Exact, &Progress::hidden())
+        .unwrap();
+    assert_valid(&plan, &instance);
+    // The idle UAV's base is far away: the busy one collects everything, from its state.
+    assert_eq!(plan.plans[1].plan.waypoints.len(), 0);
+    assert_eq!(plan.plans[1].plan.total_aoi, 0.0);
+    assert!((plan.plans[0].plan.total_aoi - 11994.2246).abs() < 1e-3);
+    assert_eq!(plan.status, PlanStatus::Ok);
+
+    // No clusters at all: the busy UAV flies home with what it carries.
+    instance.clusters.clear();
+    let home = planner(Strategy::LocalSearch)
+        .plan(&instance, Allocation::Search, &Progress::hidden())
+        .unwrap();
+    assert_eq!(home.status, PlanStatus::NoClusters);
+    let home_s = (1500.0f64.powi(2) + 500.0f64.powi(2)).sqrt() / 15.0;
+    assert!((home.total_aoi - (3000.0 + 15.0 * home_s)).abs() < 1e-9);
+}
+
+#[test]
+fn bad_fleets_are_refused_by_name() {
+    let base = r#""start": {"x": 0, "y": 0}, "clusters": []"#;
+    let cases = [
+        (r#""uavs": [{"id": "a"}, {"id": "a"}]"#, "uavs[1].id"),
+        (r#""uavs": [{"id": ""}]"#, "uavs[0].id"),
+        (r#""uavs": []"#, "at least one UAV"),
+        (r#""uavs": [{"id": "a", "x": 3}]"#, "give both x and y"),
+        (
+            r#""uavs": [{"id": "a", "packets_on_board": 2, "age_on_board_s": -1}]"#,
+            "uavs[0].age_on_board_s = -1",
+        ),
+        (
+            r#""uavs": [{"id": "a"}], "uav": {"x": 0, "y": 0}"#,
+            "not both",
+        ),
+        (r#""uavs": [{"name": "a"}]"#, "unknown field `name`"),
+    ];
+    for (fleet, expected) in cases {
+        let text = format!("{{{base}, {fleet}}}");
+        let message = Instance::from_json_str(&text).unwrap_err().to_string();
+        assert!(message.contains(expected), "{fleet}\n -> {message}");
+    }
+    let far = Instance::from_json_str(&format!(
+        r#"{{{base}, "uavs": [{{"id": "a", "base": {{"x": 5e6, "y": 0}}}}]}}"#
+    ))
+    .unwrap();
+    let refused = planner(Strategy::LocalSearch)
+        .plan(&far, Allocation::Search, &Progress::hidden())
+        .unwrap_err();
+    assert!(refused.to_string().contains("uavs[0].base.x"), "{refused}");
+    // A fleet instance given to the single-UAV planner is refused, not half planned.
+    let single = Planner::new(Params::default()).unwrap();
+    let fleet = fleet_of(worked_example(), &["a"]);
+    assert!(matches!(
+        single.plan(&fleet, &Progress::hidden()),
+        Err(PlanError::FleetInstance)
+    ));
+}
