@@ -4,6 +4,7 @@
 //! Runs resume: rows already in the CSV are read back and not planned again. `suite` runs the
 //! paper's section IV evaluation on top of this and `plots` draws it.
 
+pub mod fleet;
 #[cfg(feature = "plots")]
 pub mod plots;
 #[cfg(feature = "plots")]
@@ -50,6 +51,11 @@ pub struct BenchRow {
 
 /// Reads the rows of an earlier run; a missing file is an empty run.
 pub fn read_rows(csv_path: &Path) -> anyhow::Result<Vec<BenchRow>> {
+    read_csv(csv_path)
+}
+
+/// The rows of a CSV written by `append_csv`; a missing file has none.
+fn read_csv<Row: serde::de::DeserializeOwned>(csv_path: &Path) -> anyhow::Result<Vec<Row>> {
     let file = match std::fs::File::open(csv_path) {
         Ok(file) => file,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
@@ -71,16 +77,7 @@ pub fn run(config: &BenchConfig, csv_path: &Path) -> anyhow::Result<Vec<BenchRow
         .iter()
         .map(|r| (r.clusters, r.instance_seed, r.strategy))
         .collect();
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(csv_path)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", csv_path.display()))?;
-    // The header goes into a new (empty) file only; later runs append rows.
-    let empty = file.metadata()?.len() == 0;
-    let mut csv = csv::WriterBuilder::new()
-        .has_headers(empty)
-        .from_writer(file);
+    let mut csv = append_csv(csv_path)?;
     let planners: Vec<Planner> = config
         .strategies
         .iter()
@@ -138,6 +135,19 @@ pub fn run(config: &BenchConfig, csv_path: &Path) -> anyhow::Result<Vec<BenchRow
     }
     progress.finish();
     Ok(rows)
+}
+
+/// A CSV writer that appends to `csv_path`; the header goes into a new (empty) file only.
+fn append_csv(csv_path: &Path) -> anyhow::Result<csv::Writer<std::fs::File>> {
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(csv_path)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", csv_path.display()))?;
+    let empty = file.metadata()?.len() == 0;
+    Ok(csv::WriterBuilder::new()
+        .has_headers(empty)
+        .from_writer(file))
 }
 
 #[derive(Debug, Clone, PartialEq)]

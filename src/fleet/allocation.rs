@@ -90,12 +90,14 @@ fn sector_owners(k: usize) -> Vec<Vec<usize>> {
 
 /// Fleets up to this size try every assignment of sweep sectors to UAVs (4! = 24).
 const MAX_PERMUTED_FLEET: usize = 4;
-/// Rotated sweeps tried as starts, spread over one sector's width.
-const SWEEP_ROTATIONS: usize = 4;
+/// Sweeps the local search starts from.
+const SEARCH_STARTS: usize = 4;
 /// Each cluster's swap partners: its nearest heads.
 const SWAP_NEIGHBOURS: usize = 8;
 
-/// The routes of the searched split.
+/// The routes of the searched split: every distinct sweep (each rotation within a sector's
+/// width, every assignment of sectors to UAVs for small fleets) is costed with nearest-neighbour
+/// orders; the `SEARCH_STARTS` cheapest are improved by the local search; the best result wins.
 pub fn search(uavs: &[UavProblem], center: Point2<f64>) -> Vec<Route> {
     let heads: Vec<Point2<f64>> = uavs[0]
         .problem
@@ -105,25 +107,38 @@ pub fn search(uavs: &[UavProblem], center: Point2<f64>) -> Vec<Route> {
         .collect();
     let k = uavs.len();
     let sector_width = heads.len().div_ceil(k).max(1);
-    let mut best: Option<(f64, Vec<Route>)> = None;
-    for step in 0..SWEEP_ROTATIONS {
-        let rotation = step * sector_width / SWEEP_ROTATIONS;
+    let mut starts: Vec<(f64, Vec<Vec<usize>>)> = Vec::new();
+    for rotation in 0..sector_width {
         for owners in sector_owners(k) {
             let shares = sweep_shares(&heads, center, rotation, &owners);
-            let routes: Vec<Route> = uavs
+            let cost: f64 = uavs
+                .iter()
+                .zip(&shares)
+                .map(|(uav, share)| uav.route(nearest_neighbour_among(uav, share)).cost_s)
+                .sum();
+            starts.push((cost, shares));
+        }
+    }
+    starts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    starts.dedup_by(|a, b| a.1 == b.1);
+    starts
+        .into_iter()
+        .take(SEARCH_STARTS)
+        .map(|(_, shares)| {
+            let mut routes: Vec<Route> = uavs
                 .iter()
                 .zip(&shares)
                 .map(|(uav, share)| route_of(uav, share))
                 .collect();
-            let cost: f64 = routes.iter().map(|r| r.cost_s).sum();
-            if best.as_ref().is_none_or(|(b, _)| cost < *b) {
-                best = Some((cost, routes));
-            }
-        }
-    }
-    let (_, mut routes) = best.expect("at least one start");
-    improve(uavs, &heads, &mut routes);
-    routes
+            improve(uavs, &heads, &mut routes);
+            routes
+        })
+        .min_by(|a, b| total_cost(a).total_cmp(&total_cost(b)))
+        .expect("at least one start")
+}
+
+fn total_cost(routes: &[Route]) -> f64 {
+    routes.iter().map(|r| r.cost_s).sum()
 }
 
 /// Relocations and swaps between routes until none helps.

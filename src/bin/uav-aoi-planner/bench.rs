@@ -1,9 +1,11 @@
-//! `bench` (strategies on seeded test sets) and `evaluate` (the paper's section IV).
+//! `bench` (strategies on seeded test sets), `bench-fleet` (fleet allocations) and `evaluate`
+//! (the paper's section IV).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
+use uav_aoi_planner::benchmark::fleet::{self as fleet_bench, FleetBenchConfig};
 #[cfg(feature = "plots")]
 use uav_aoi_planner::benchmark::suite::{run_suite, SuiteConfig};
 use uav_aoi_planner::benchmark::{self, BenchConfig};
@@ -34,6 +36,31 @@ pub struct BenchArgs {
     mid_mission_packets: Option<u32>,
     /// The CSV to append to.
     #[arg(long, default_value = "results/bench.csv")]
+    csv: PathBuf,
+}
+
+#[derive(clap::Args)]
+pub struct BenchFleetArgs {
+    /// Comma-separated fleet sizes K (UAVs, all at the base).
+    #[arg(long, value_delimiter = ',', default_value = "2,3")]
+    uavs: Vec<usize>,
+    /// Comma-separated cluster counts M.
+    #[arg(long, value_delimiter = ',', default_value = "8")]
+    clusters: Vec<usize>,
+    /// Instances per (K, M).
+    #[arg(long, default_value_t = 20)]
+    instances: usize,
+    #[arg(long, default_value_t = 1000)]
+    seed: u64,
+    /// The single-UAV strategy that plans every UAV's share.
+    #[arg(long, default_value = "ls")]
+    strategy: Strategy,
+    #[arg(long)]
+    params_file: Option<PathBuf>,
+    #[command(flatten)]
+    model: ModelArgs,
+    /// The CSV to append to.
+    #[arg(long, default_value = "results/fleet.csv")]
     csv: PathBuf,
 }
 
@@ -77,6 +104,31 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
     };
     let rows = benchmark::run(&config, &args.csv)?;
     emit(&benchmark::summary_table(&benchmark::summarize(&rows)))?;
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn bench_fleet(args: BenchFleetArgs) -> anyhow::Result<ExitCode> {
+    let mut params = load_params(args.params_file.as_deref())?;
+    args.model.apply(&mut params);
+    params.strategy = args.strategy;
+    params.validate()?;
+    anyhow::ensure!(
+        !args.uavs.contains(&0),
+        "--uavs: a fleet has at least one UAV"
+    );
+    if let Some(dir) = args.csv.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create", dir.display()))?;
+    }
+    let config = FleetBenchConfig {
+        fleet_sizes: args.uavs,
+        cluster_counts: args.clusters,
+        instances: args.instances,
+        seed: args.seed,
+        params,
+    };
+    let rows = fleet_bench::run(&config, &args.csv)?;
+    emit(&fleet_bench::summary_table(&fleet_bench::summarize(&rows)))?;
     Ok(ExitCode::SUCCESS)
 }
 

@@ -76,6 +76,10 @@ enum Command {
     /// Compare strategies on seeded test sets; appends to a CSV (resuming an earlier run) and
     /// prints a Markdown summary. Instance i of size M is `gen --clusters M --seed (SEED + i)`.
     Bench(bench::BenchArgs),
+    /// Compare fleet allocations (the search, the equal-count sweep baseline, the exact optimum
+    /// for M <= 12) with K UAVs at the base; appends to a CSV (resuming) and prints a Markdown
+    /// summary. Instance i of size M is `gen --clusters M --seed (SEED + i)`.
+    BenchFleet(bench::BenchFleetArgs),
     /// Re-run the paper's section IV evaluation (Figs. 5-8, Table II, optimality gaps): one
     /// resumable CSV per experiment in OUT, then figures (SVG + PNG) and tables.md drawn from
     /// them. Instance i of size M is `gen --clusters M --seed (SEED + i)`.
@@ -98,6 +102,7 @@ fn main() -> ExitCode {
         Command::Replay(args) => recordings::replay(args),
         Command::Recover(args) => recordings::recover(args),
         Command::Bench(args) => bench::bench(args),
+        Command::BenchFleet(args) => bench::bench_fleet(args),
         #[cfg(feature = "plots")]
         Command::Evaluate(args) => bench::evaluate(args),
     };

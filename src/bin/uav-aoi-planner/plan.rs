@@ -1,9 +1,10 @@
-//! `plan`: one instance, one plan.
+//! `plan`: one instance, one plan (a fleet plan when the instance lists `uavs`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
+use uav_aoi_planner::fleet::{Allocation, FleetPlanner};
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::{Instance, PlanStatus, Planner, Strategy};
 
@@ -34,9 +35,22 @@ pub struct PlanArgs {
     width: Option<u32>,
     #[command(flatten)]
     model: ModelArgs,
+    /// For a fleet (`uavs` in the instance): how the clusters are split among the UAVs.
+    #[arg(long, value_enum, default_value = "search")]
+    allocation: AllocationArg,
     /// Output file (default: stdout).
     #[arg(long)]
     out: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum AllocationArg {
+    /// Sweeps, then inter-route local search.
+    Search,
+    /// Equal-count angular sectors around the base (the naive baseline).
+    Sweep,
+    /// The optimum over every split (M <= 12).
+    Exact,
 }
 
 pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
@@ -59,13 +73,30 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
     instance
         .validate_extent(params.map_extent_m)
         .with_context(|| args.instance.display().to_string())?;
-    let planner = Planner::new(params)?;
-    let progress = Progress::stderr(planner.strategy().name(), 1);
-    let plan = planner.plan(&instance, &progress)?;
-    let json = serde_json::to_string_pretty(&plan)?;
+    let progress = Progress::stderr(params.strategy.name(), 1);
+    let (json, status, reason) = if instance.uavs.is_some() {
+        let allocation = match args.allocation {
+            AllocationArg::Search => Allocation::Search,
+            AllocationArg::Sweep => Allocation::Sweep,
+            AllocationArg::Exact => Allocation::Exact,
+        };
+        let plan = FleetPlanner::new(params)?.plan(&instance, allocation, &progress)?;
+        (
+            serde_json::to_string_pretty(&plan)?,
+            plan.status,
+            plan.reason,
+        )
+    } else {
+        let plan = Planner::new(params)?.plan(&instance, &progress)?;
+        (
+            serde_json::to_string_pretty(&plan)?,
+            plan.status,
+            plan.reason,
+        )
+    };
     write_output(args.out.as_deref(), &json)?;
-    if plan.status == PlanStatus::Infeasible {
-        eprintln!("{}", plan.reason.as_deref().unwrap_or("infeasible"));
+    if status == PlanStatus::Infeasible {
+        eprintln!("{}", reason.as_deref().unwrap_or("infeasible"));
         return Ok(ExitCode::from(EXIT_INFEASIBLE));
     }
     Ok(ExitCode::SUCCESS)
