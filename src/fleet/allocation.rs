@@ -96,8 +96,10 @@ const SEARCH_STARTS: usize = 4;
 const SWAP_NEIGHBOURS: usize = 8;
 
 /// The routes of the searched split: every distinct sweep (each rotation within a sector's
-/// width, every assignment of sectors to UAVs for small fleets) is costed with nearest-neighbour
-/// orders; the `SEARCH_STARTS` cheapest are improved by the local search; the best result wins.
+/// width; for UAVs that differ, every assignment of sectors to UAVs in small fleets) is costed
+/// with nearest-neighbour orders; the baseline sweep and the `SEARCH_STARTS - 1` cheapest
+/// others get improved orders and the local search; the best result wins, so the search never
+/// ends above the baseline sweep's own routes.
 pub fn search(uavs: &[UavProblem], center: Point2<f64>) -> Vec<Route> {
     let heads: Vec<Point2<f64>> = uavs[0]
         .problem
@@ -107,10 +109,19 @@ pub fn search(uavs: &[UavProblem], center: Point2<f64>) -> Vec<Route> {
         .collect();
     let k = uavs.len();
     let sector_width = heads.len().div_ceil(k).max(1);
+    let identical = uavs.iter().all(|u| same_uav(&u.problem, &uavs[0].problem));
+    let owner_choices = match identical {
+        true => vec![(0..k).collect()],
+        false => sector_owners(k),
+    };
+    let baseline: Vec<usize> = (0..k).collect();
     let mut starts: Vec<(f64, Vec<Vec<usize>>)> = Vec::new();
     for rotation in 0..sector_width {
-        for owners in sector_owners(k) {
-            let shares = sweep_shares(&heads, center, rotation, &owners);
+        for owners in &owner_choices {
+            if rotation == 0 && *owners == baseline {
+                continue;
+            }
+            let shares = sweep_shares(&heads, center, rotation, owners);
             let cost: f64 = uavs
                 .iter()
                 .zip(&shares)
@@ -121,10 +132,11 @@ pub fn search(uavs: &[UavProblem], center: Point2<f64>) -> Vec<Route> {
     }
     starts.sort_by(|a, b| a.0.total_cmp(&b.0));
     starts.dedup_by(|a, b| a.1 == b.1);
-    starts
-        .into_iter()
+    let baseline_shares = sweep_shares(&heads, center, 0, &baseline);
+    std::iter::once(baseline_shares)
+        .chain(starts.into_iter().map(|(_, shares)| shares))
         .take(SEARCH_STARTS)
-        .map(|(_, shares)| {
+        .map(|shares| {
             let mut routes: Vec<Route> = uavs
                 .iter()
                 .zip(&shares)
@@ -135,6 +147,21 @@ pub fn search(uavs: &[UavProblem], center: Point2<f64>) -> Vec<Route> {
         })
         .min_by(|a, b| total_cost(a).total_cmp(&total_cost(b)))
         .expect("at least one start")
+}
+
+/// Two UAVs the allocation cannot tell apart: same position, packets, ages and base.
+fn same_uav(a: &crate::model::Problem, b: &crate::model::Problem) -> bool {
+    (
+        a.departure_in_map,
+        a.start_in_map,
+        a.packets_on_board,
+        a.age_on_board_s,
+    ) == (
+        b.departure_in_map,
+        b.start_in_map,
+        b.packets_on_board,
+        b.age_on_board_s,
+    )
 }
 
 fn total_cost(routes: &[Route]) -> f64 {

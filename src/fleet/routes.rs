@@ -7,6 +7,7 @@
 use crate::evaluation::{evaluate, Visit};
 use crate::hover_selection::select_layered_dp;
 use crate::model::Problem;
+use crate::solvers::descend;
 
 /// One UAV's share: clusters (indices into the instance) in visiting order, a hover point
 /// (global candidate of the UAV's problem) per visit, and its total AoI (s).
@@ -92,51 +93,16 @@ impl UavProblem {
         best
     }
 
-    /// Improves the order of `route` by moving one visit elsewhere or reversing a stretch,
-    /// screened with fixed points and confirmed by the DP, until neither helps.
-    pub fn improve_order(&self, mut route: Route) -> Route {
-        loop {
-            let Some(order) = self.better_order(&route.points, route.cost_s) else {
-                return route;
-            };
-            let improved = self.route(order);
-            if improved.cost_s >= route.cost_s * (1.0 - RELATIVE_GAIN) {
-                return route;
-            }
-            route = improved;
+    /// `route` re-ordered by one descent of the local search (`solvers::descend`), if that
+    /// lowers its cost.
+    pub fn improve_order(&self, route: Route) -> Route {
+        let points = descend(&self.problem, route.points.clone());
+        let order = points.iter().map(|&p| self.problem.cluster_of(p)).collect();
+        let improved = self.route(order);
+        match improved.cost_s < route.cost_s {
+            true => improved,
+            false => route,
         }
-    }
-
-    /// The first relocation or reversal that lowers the fixed-points cost below `cost_s`.
-    fn better_order(&self, points: &[usize], cost_s: f64) -> Option<Vec<usize>> {
-        let n = points.len();
-        let threshold = cost_s * (1.0 - RELATIVE_GAIN);
-        let mut candidate = points.to_vec();
-        for from in 0..n {
-            for to in 0..n {
-                if from == to {
-                    continue;
-                }
-                candidate.copy_from_slice(points);
-                let moved = candidate.remove(from);
-                candidate.insert(to, moved);
-                if self.fixed_points_cost_s(&candidate) < threshold {
-                    return Some(self.order_of(&candidate));
-                }
-                if from < to {
-                    candidate.copy_from_slice(points);
-                    candidate[from..=to].reverse();
-                    if self.fixed_points_cost_s(&candidate) < threshold {
-                        return Some(self.order_of(&candidate));
-                    }
-                }
-            }
-        }
-        None
-    }
-
-    fn order_of(&self, points: &[usize]) -> Vec<usize> {
-        points.iter().map(|&p| self.problem.cluster_of(p)).collect()
     }
 }
 

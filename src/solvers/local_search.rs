@@ -103,6 +103,12 @@ impl LocalSearchSolver {
     }
 }
 
+/// One descent from `points`, a tour over any subset of the problem's clusters: a local optimum
+/// of the order moves, hover points re-chosen by the DP (the fleet search orders routes so).
+pub fn descend(problem: &Problem, points: Vec<usize>) -> Vec<usize> {
+    Descent::new(points.len()).run(problem, points, false).0
+}
+
 /// The clusters nearest head first from where the UAV is.
 pub fn nearest_neighbour_order(problem: &Problem) -> Vec<usize> {
     Tour {
