@@ -129,14 +129,30 @@ impl FleetPlanner {
                 Allocation::Exact => self.exact_shares(instance)?,
             },
         };
+        // The shares are independent: plan them on every core.
+        let planned: Vec<Result<Plan, PlanError>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = shares
+                .iter()
+                .enumerate()
+                .map(|(k, share)| {
+                    let own = share_instance(instance, k, share);
+                    scope.spawn(move || self.planner.plan(&own, &Progress::hidden()))
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| {
+                    h.join()
+                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+                })
+                .collect()
+        });
+        progress.finish();
         let mut plans = Vec::with_capacity(uavs.len());
-        for (k, share) in shares.iter().enumerate() {
-            let plan = self
-                .planner
-                .plan(&share_instance(instance, k, share), progress)?;
+        for (uav, plan) in uavs.iter().zip(planned) {
             plans.push(UavPlan {
-                uav: uavs[k].id.clone(),
-                plan,
+                uav: uav.id.clone(),
+                plan: plan?,
             });
         }
         Ok(fleet_plan(
