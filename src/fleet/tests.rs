@@ -222,3 +222,4 @@ fn bad_fleets_are_refused_by_name() {
         Err(PlanError::FleetInstance)
     ));
 }
+
