@@ -187,8 +187,8 @@ fn improve(uavs: &[UavProblem], heads: &[Point2<f64>], routes: &mut [Route]) {
         for cluster in 0..m {
             improved |= relocate(uavs, routes, cluster);
         }
-        for cluster in 0..m {
-            for &other in &neighbours[cluster] {
+        for (cluster, near) in neighbours.iter().enumerate() {
+            for &other in near {
                 improved |= swap(uavs, routes, cluster, other);
             }
         }

@@ -222,4 +222,3 @@ fn bad_fleets_are_refused_by_name() {
         Err(PlanError::FleetInstance)
     ));
 }
-

@@ -48,7 +48,7 @@ enum Command {
     /// training.json, validation.csv (one row per epoch), checkpoint/ (every epoch) and model/
     /// (the best policy so far, loadable with `plan --model OUT/model`).
     #[cfg(feature = "learned")]
-    Train(train::TrainArgs),
+    Train(Box<train::TrainArgs>),
     /// Run the ROS 2 node: subscribes `cluster_reports`, publishes `plan`, serves `~/replan` and
     /// `~/clear`, in namespace /uav unless remapped. Takes ROS arguments:
     /// `node --ros-args -r __ns:=/uav3 -r __node:=NAME --params-file FILE -p NAME:=VALUE`.
@@ -92,7 +92,7 @@ fn main() -> ExitCode {
         Command::Gen(args) => gen::run(args),
         Command::Plan(args) => plan::run(args),
         #[cfg(feature = "learned")]
-        Command::Train(args) => train::run(args),
+        Command::Train(args) => train::run(*args),
         #[cfg(feature = "ros")]
         Command::Node(args) => node::run(args),
         #[cfg(feature = "ros")]
