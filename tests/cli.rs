@@ -282,6 +282,50 @@ fn bad_uav_states_are_rejected_with_a_clear_line() {
 }
 
 #[test]
+fn plans_and_fleet_plans_are_drawn_as_maps() {
+    let dir = tempfile::tempdir().unwrap();
+    let instance = generate(dir.path(), 8, 3);
+    let svg = dir.path().join("map.svg");
+    let output = run(&[
+        "plan",
+        "--instance",
+        instance.to_str().unwrap(),
+        "--strategy",
+        "exact",
+        "--svg",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", stderr_of(&output));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        text.starts_with("<svg") && text.contains("total AoI"),
+        "{}",
+        &text[..200]
+    );
+    // One route line per UAV, in its own colour.
+    let mut fleet: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&instance).unwrap()).unwrap();
+    fleet["uavs"] = serde_json::json!([{"id": "north"}, {"id": "east", "x": 2000.0, "y": 100.0}]);
+    let fleet_file = write(dir.path(), "fleet.json", &fleet.to_string());
+    let fleet_svg = dir.path().join("fleet.svg");
+    let output = run(&[
+        "plan",
+        "--instance",
+        fleet_file.to_str().unwrap(),
+        "--svg",
+        fleet_svg.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", stderr_of(&output));
+    let text = std::fs::read_to_string(&fleet_svg).unwrap();
+    assert!(
+        text.contains("north:") && text.contains("east:"),
+        "legend names both UAVs"
+    );
+    let plan: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(plan["plans"].as_array().unwrap().len(), 2);
+}
+
+#[test]
 fn a_mission_in_progress_is_planned_from_the_uav() {
     let dir = tempfile::tempdir().unwrap();
     // The spec's worked example of a mission in progress.

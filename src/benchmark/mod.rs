@@ -6,6 +6,8 @@
 
 pub mod fleet;
 #[cfg(feature = "plots")]
+pub mod plan_map;
+#[cfg(feature = "plots")]
 pub mod plots;
 #[cfg(feature = "plots")]
 pub mod suite;

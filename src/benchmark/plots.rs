@@ -36,6 +36,17 @@ pub fn write_chart(stem: &Path, chart: &Chart) -> anyhow::Result<()> {
     if chart.series.iter().all(|s| s.points.is_empty()) {
         return Ok(());
     }
+    register_font();
+    let svg = stem.with_extension("svg");
+    draw(SVGBackend::new(&svg, SIZE).into_drawing_area(), chart)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", svg.display()))?;
+    let png = stem.with_extension("png");
+    draw(BitMapBackend::new(&png, SIZE).into_drawing_area(), chart)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", png.display()))
+}
+
+/// Makes the embedded DejaVu Sans the "sans-serif" of every chart (once per process).
+pub(crate) fn register_font() {
     static FONT: Once = Once::new();
     FONT.call_once(|| {
         // Only fails for a font file that is not TrueType; the embedded one is.
@@ -45,12 +56,6 @@ pub fn write_chart(stem: &Path, chart: &Chart) -> anyhow::Result<()> {
             dejavu::sans::regular(),
         );
     });
-    let svg = stem.with_extension("svg");
-    draw(SVGBackend::new(&svg, SIZE).into_drawing_area(), chart)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", svg.display()))?;
-    let png = stem.with_extension("png");
-    draw(BitMapBackend::new(&png, SIZE).into_drawing_area(), chart)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", png.display()))
 }
 
 fn draw<B: DrawingBackend>(root: DrawingArea<B, Shift>, chart: &Chart) -> Result<(), String>

@@ -4,6 +4,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
+#[cfg(feature = "plots")]
+use uav_aoi_planner::benchmark::plan_map::{write_plan_map, MapRoute};
 use uav_aoi_planner::fleet::{Allocation, FleetPlanner};
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::{Instance, PlanStatus, Planner, Strategy};
@@ -41,6 +43,10 @@ pub struct PlanArgs {
     /// Output file (default: stdout).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Also draw the plan as a map into this SVG file.
+    #[cfg(feature = "plots")]
+    #[arg(long)]
+    svg: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -51,6 +57,18 @@ enum AllocationArg {
     Sweep,
     /// The optimum over every split (M <= 12).
     Exact,
+}
+
+#[cfg(feature = "plots")]
+fn draw_map(
+    svg: &std::path::Path,
+    instance: &Instance,
+    routes: &[MapRoute],
+    params: &uav_aoi_planner::Params,
+    caption: &str,
+) -> anyhow::Result<()> {
+    let hover_radius_m = uav_aoi_planner::model::channel::Channel::new(params).hover_radius_m();
+    write_plan_map(svg, instance, routes, hover_radius_m, caption)
 }
 
 pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
@@ -80,19 +98,47 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
             AllocationArg::Sweep => Allocation::Sweep,
             AllocationArg::Exact => Allocation::Exact,
         };
-        let plan = FleetPlanner::new(params)?.plan(&instance, allocation, &progress)?;
-        (
-            serde_json::to_string_pretty(&plan)?,
-            plan.status,
-            plan.reason,
-        )
+        let plan = FleetPlanner::new(params.clone())?.plan(&instance, allocation, &progress)?;
+        #[cfg(feature = "plots")]
+        if let Some(svg) = &args.svg {
+            let routes: Vec<MapRoute> = plan
+                .plans
+                .iter()
+                .map(|p| MapRoute {
+                    label: &p.uav,
+                    plan: &p.plan,
+                })
+                .collect();
+            let caption = format!(
+                "{} UAVs, {}: fleet total AoI {:.0} s, longest mission {:.0} s",
+                plan.plans.len(),
+                plan.strategy,
+                plan.total_aoi,
+                plan.mission_time
+            );
+            draw_map(svg, &instance, &routes, &params, &caption)?;
+        }
+        let json = serde_json::to_string_pretty(&plan)?;
+        (json, plan.status, plan.reason)
     } else {
-        let plan = Planner::new(params)?.plan(&instance, &progress)?;
-        (
-            serde_json::to_string_pretty(&plan)?,
-            plan.status,
-            plan.reason,
-        )
+        let plan = Planner::new(params.clone())?.plan(&instance, &progress)?;
+        #[cfg(feature = "plots")]
+        if let Some(svg) = &args.svg {
+            let routes = [MapRoute {
+                label: "UAV",
+                plan: &plan,
+            }];
+            let caption = format!(
+                "{} clusters, {}: total AoI {:.0} s, mission {:.0} s",
+                plan.waypoints.len(),
+                plan.strategy,
+                plan.total_aoi,
+                plan.mission_time
+            );
+            draw_map(svg, &instance, &routes, &params, &caption)?;
+        }
+        let json = serde_json::to_string_pretty(&plan)?;
+        (json, plan.status, plan.reason)
     };
     write_output(args.out.as_deref(), &json)?;
     if status == PlanStatus::Infeasible {
