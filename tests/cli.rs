@@ -739,6 +739,7 @@ fn evaluate_quick_writes_every_result_file() {
         "fig7a_snr_total_aoi",
         "fig7b_snr_hover_share",
         "fig8_cluster_size",
+        "fig9_fleet_gain",
     ];
     for stem in figures {
         let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
@@ -755,9 +756,12 @@ fn evaluate_quick_writes_every_result_file() {
         "Gap to the optimum",
         "Fig. 7",
         "Fig. 8",
+        "Fig. 9",
     ] {
         assert!(tables.contains(heading), "tables.md lacks {heading}");
     }
+    let fleet = std::fs::read_to_string(out.join("fleet.csv")).unwrap();
+    assert_eq!(fleet.lines().count(), 1 + 2 * 3, "K = 1, 2 x search, sweep, exact: {fleet}");
     // Exact runs on every quick size, so the gap table has a row per size with exact at 0.
     assert!(tables.contains("| 4 | 0.000 / 0.000 |"), "{tables}");
 

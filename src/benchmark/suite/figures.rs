@@ -8,7 +8,9 @@ pub(super) fn write_figures(
     main: &[BenchRow],
     by_snr: &[(f64, Vec<BenchRow>)],
     by_nodes: &[(u32, Vec<BenchRow>)],
+    fleet: &[FleetBenchRow],
 ) -> anyhow::Result<()> {
+    write_fleet_figure(out, fleet)?;
     let per_strategy = |value: &dyn Fn(&BenchRow) -> Option<f64>| -> Vec<Series> {
         by_strategy_and_size(main, value)
             .iter()
@@ -101,6 +103,51 @@ pub(super) fn write_figures(
             x_label: "nodes per cluster N",
             y_label: "total AoI (s)",
             series: node_series,
+        },
+    )
+}
+
+/// Fig. 9: per M, the fleet search's gain over the equal-count sweep against K (mean, min, max
+/// over the instances).
+fn write_fleet_figure(out: &Path, fleet: &[FleetBenchRow]) -> anyhow::Result<()> {
+    let sweep: BTreeMap<(usize, usize, u64), f64> = fleet
+        .iter()
+        .filter(|r| r.allocation == "sweep")
+        .map(|r| ((r.uavs, r.clusters, r.instance_seed), r.total_aoi_s))
+        .collect();
+    let mut gains: BTreeMap<usize, BTreeMap<usize, Vec<f64>>> = BTreeMap::new();
+    for row in fleet.iter().filter(|r| r.allocation == "search") {
+        if let Some(base) = sweep.get(&(row.uavs, row.clusters, row.instance_seed)) {
+            gains
+                .entry(row.clusters)
+                .or_default()
+                .entry(row.uavs)
+                .or_default()
+                .push(100.0 * (base - row.total_aoi_s) / base);
+        }
+    }
+    let series = gains
+        .into_iter()
+        .map(|(clusters, by_uavs)| Series {
+            name: format!("M = {clusters}"),
+            points: by_uavs
+                .into_iter()
+                .map(|(uavs, values)| SeriesPoint {
+                    x: uavs as f64,
+                    mean: values.iter().sum::<f64>() / values.len() as f64,
+                    low: values.iter().copied().fold(f64::INFINITY, f64::min),
+                    high: values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                })
+                .collect(),
+        })
+        .collect();
+    write_chart(
+        &out.join("fig9_fleet_gain"),
+        &Chart {
+            title: "Fleet: total AoI saved by the search over the equal-count sweep",
+            x_label: "UAVs K",
+            y_label: "saving over the sweep (%)",
+            series,
         },
     )
 }

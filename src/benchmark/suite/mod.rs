@@ -10,6 +10,9 @@
 //! - `snr_10db.csv`, `snr_20db.csv`, `snr_30db.csv`: Fig. 7, total AoI and the hover share of the
 //!   oldest packet's AoI per SNR threshold, every cluster of 20 nodes as in the paper.
 //! - `nodes_N.csv`: M = 20 with every cluster of N nodes, N = 5, ..., 30: Fig. 8.
+//! - `fleet.csv`: K = 1..4 UAVs at the base, M = 20, 60, 100, the fleet search against the
+//!   equal-count sweep (each share planned by `ls`), 10 instances each: Fig. 9 and its table
+//!   (not in the paper, which plans one UAV).
 //!
 //! `--quick` runs the same pipeline on a few small instances (CI), and every run checks that
 //! `exact` is never beaten where it ran.
@@ -24,6 +27,7 @@ use std::path::{Path, PathBuf};
 
 use self::figures::write_figures;
 use self::tables::tables;
+use super::fleet::{FleetBenchConfig, FleetBenchRow};
 use super::plots::{write_chart, Chart, Series, SeriesPoint};
 use super::{run, BenchConfig, BenchRow};
 use crate::params::{Params, Strategy};
@@ -62,6 +66,10 @@ struct Sizes {
     small: Vec<usize>,
     node_sweep_clusters: usize,
     node_counts: Vec<u32>,
+    fleet_uavs: Vec<usize>,
+    fleet_clusters: Vec<usize>,
+    /// At most this many instances per (K, M) of the fleet experiment.
+    fleet_instances: usize,
 }
 
 impl Sizes {
@@ -72,6 +80,9 @@ impl Sizes {
                 small: vec![4],
                 node_sweep_clusters: 6,
                 node_counts: vec![5, 30],
+                fleet_uavs: vec![1, 2],
+                fleet_clusters: vec![6],
+                fleet_instances: 1,
             }
         } else {
             Self {
@@ -79,6 +90,9 @@ impl Sizes {
                 small: vec![6, 8, 12],
                 node_sweep_clusters: 20,
                 node_counts: (5..=30).step_by(5).collect(),
+                fleet_uavs: vec![1, 2, 3, 4],
+                fleet_clusters: vec![20, 60, 100],
+                fleet_instances: 10,
             }
         }
     }
@@ -148,8 +162,23 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
         None,
     )?;
     check_exact_is_never_beaten(main.iter().chain(&small))?;
-    write_figures(&suite.out, &main, &by_snr, &by_nodes)?;
-    let tables = tables(
+    let fleet_config = FleetBenchConfig {
+        fleet_sizes: sizes.fleet_uavs.clone(),
+        cluster_counts: sizes.fleet_clusters.clone(),
+        instances: suite.instances.min(sizes.fleet_instances),
+        seed: suite.seed,
+        params: Params {
+            strategy: Strategy::LocalSearch,
+            ..suite.params.clone()
+        },
+    };
+    let fleet_csv = suite.out.join("fleet.csv");
+    let fleet = match suite.plots_only {
+        true => super::read_csv(&fleet_csv)?,
+        false => super::fleet::run(&fleet_config, &fleet_csv)?,
+    };
+    write_figures(&suite.out, &main, &by_snr, &by_nodes, &fleet)?;
+    let mut tables = tables(
         suite,
         &main,
         &small,
@@ -157,6 +186,13 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
         &by_nodes,
         sizes.node_sweep_clusters,
     );
+    tables.push_str(
+        "\n## A fleet of K UAVs at the base: the search against the equal-count sweep (each share \
+         planned by `ls`), Fig. 9\n\n",
+    );
+    tables.push_str(&super::fleet::summary_table(&super::fleet::summarize(
+        &fleet,
+    )));
     let path = suite.out.join("tables.md");
     std::fs::write(&path, tables).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
