@@ -761,7 +761,11 @@ fn evaluate_quick_writes_every_result_file() {
         assert!(tables.contains(heading), "tables.md lacks {heading}");
     }
     let fleet = std::fs::read_to_string(out.join("fleet.csv")).unwrap();
-    assert_eq!(fleet.lines().count(), 1 + 2 * 3, "K = 1, 2 x search, sweep, exact: {fleet}");
+    assert_eq!(
+        fleet.lines().count(),
+        1 + 2 * 3,
+        "K = 1, 2 x search, sweep, exact: {fleet}"
+    );
     // Exact runs on every quick size, so the gap table has a row per size with exact at 0.
     assert!(tables.contains("| 4 | 0.000 / 0.000 |"), "{tables}");
 

@@ -57,9 +57,7 @@ pub fn read_rows(csv_path: &Path) -> anyhow::Result<Vec<BenchRow>> {
 }
 
 /// The rows of a CSV written by `append_csv`; a missing file has none.
-fn read_csv<Row: serde::de::DeserializeOwned>(
-    csv_path: &Path,
-) -> anyhow::Result<Vec<Row>> {
+fn read_csv<Row: serde::de::DeserializeOwned>(csv_path: &Path) -> anyhow::Result<Vec<Row>> {
     let file = match std::fs::File::open(csv_path) {
         Ok(file) => file,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),

@@ -103,33 +103,69 @@ impl FleetPlanner {
         instance.validate()?;
         instance.validate_extent(params.map_extent_m)?;
         let uavs = instance.uavs.as_ref().ok_or(FleetError::NotAFleet)?;
-        let shares = match self.uav_problems(instance) {
+        let center = Point2::new(instance.start.x, instance.start.y);
+        let heads: Vec<Point2<f64>> = instance
+            .clusters
+            .iter()
+            .map(|c| Point2::new(c.x, c.y))
+            .collect();
+        let baseline: Vec<usize> = (0..uavs.len()).collect();
+        let sweep = || allocation::sweep_shares(&heads, center, 0, &baseline);
+        // The splits to plan with the strategy; the cheapest fleet plan wins.
+        let candidates: Vec<Vec<Vec<usize>>> = match self.uav_problems(instance) {
             // Without clusters, or when no point meets the SNR threshold, every UAV gets
             // nothing and its plan says why.
-            Err(ProblemError::Infeasible { .. }) => vec![Vec::new(); uavs.len()],
-            Ok(_) if instance.clusters.is_empty() => vec![Vec::new(); uavs.len()],
+            Err(ProblemError::Infeasible { .. }) => vec![vec![Vec::new(); uavs.len()]],
+            Ok(_) if instance.clusters.is_empty() => vec![vec![Vec::new(); uavs.len()]],
             Ok(problems) => match allocation {
+                // The search's split is costed with its own route orders; the strategy may
+                // order the sweep's shares better still, so both are planned.
                 Allocation::Search => {
-                    let center = Point2::new(instance.start.x, instance.start.y);
-                    allocation::search(&problems, center)
+                    let searched: Vec<Vec<usize>> = allocation::search(&problems, center)
                         .into_iter()
                         .map(|route| route.order)
-                        .collect()
-                }
-                Allocation::Sweep => {
-                    let heads: Vec<Point2<f64>> = instance
-                        .clusters
-                        .iter()
-                        .map(|c| Point2::new(c.x, c.y))
                         .collect();
-                    let center = Point2::new(instance.start.x, instance.start.y);
-                    let owners: Vec<usize> = (0..uavs.len()).collect();
-                    allocation::sweep_shares(&heads, center, 0, &owners)
+                    let swept = sweep();
+                    let same = searched.iter().zip(&swept).all(|(a, b)| {
+                        let mut a = a.clone();
+                        let mut b = b.clone();
+                        a.sort_unstable();
+                        b.sort_unstable();
+                        a == b
+                    });
+                    match same {
+                        true => vec![searched],
+                        false => vec![searched, swept],
+                    }
                 }
-                Allocation::Exact => self.exact_shares(instance)?,
+                Allocation::Sweep => vec![sweep()],
+                Allocation::Exact => vec![self.exact_shares(instance)?],
             },
         };
-        // The shares are independent: plan them on every core.
+        let mut best: Option<Vec<UavPlan>> = None;
+        for shares in &candidates {
+            let plans = self.plan_shares(instance, shares)?;
+            let total = |plans: &[UavPlan]| plans.iter().map(|p| p.plan.total_aoi).sum::<f64>();
+            if best.as_ref().is_none_or(|b| total(&plans) < total(b)) {
+                best = Some(plans);
+            }
+        }
+        progress.finish();
+        let plans = best.expect("at least one split");
+        Ok(fleet_plan(
+            self.planner.strategy(),
+            plans,
+            started.elapsed().as_secs_f64(),
+        ))
+    }
+
+    /// Every UAV's plan of its share, the shares planned on every core.
+    fn plan_shares(
+        &self,
+        instance: &Instance,
+        shares: &[Vec<usize>],
+    ) -> Result<Vec<UavPlan>, PlanError> {
+        let uavs = instance.uavs.as_deref().unwrap_or_default();
         let planned: Vec<Result<Plan, PlanError>> = std::thread::scope(|scope| {
             let handles: Vec<_> = shares
                 .iter()
@@ -147,19 +183,15 @@ impl FleetPlanner {
                 })
                 .collect()
         });
-        progress.finish();
-        let mut plans = Vec::with_capacity(uavs.len());
-        for (uav, plan) in uavs.iter().zip(planned) {
-            plans.push(UavPlan {
-                uav: uav.id.clone(),
-                plan: plan?,
-            });
-        }
-        Ok(fleet_plan(
-            self.planner.strategy(),
-            plans,
-            started.elapsed().as_secs_f64(),
-        ))
+        uavs.iter()
+            .zip(planned)
+            .map(|(uav, plan)| {
+                Ok(UavPlan {
+                    uav: uav.id.clone(),
+                    plan: plan?,
+                })
+            })
+            .collect()
     }
 
     /// One problem per UAV over every cluster, from its state to its base.
