@@ -117,8 +117,20 @@ pub enum InstanceError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("{path}: {message}")]
-    Json { path: PathBuf, message: String },
+    /// Not JSON, or JSON of the wrong shape. The typed `cause` (which names the field's path,
+    /// line and column) is kept; its text is part of this message rather than a `source`,
+    /// because every consumer prints one line that must name the field.
+    #[error("{path}: {cause}")]
+    Json {
+        path: PathBuf,
+        cause: Box<serde_path_to_error::Error<serde_json::Error>>,
+    },
+    /// A check JSON's types cannot make, failed in the file `path`.
+    #[error("{path}: {cause}")]
+    InFile {
+        path: PathBuf,
+        cause: Box<InstanceError>,
+    },
     #[error("{field} = {value} m: outside the map (|x|, |y| <= map_extent_m = {extent_m} m)")]
     OutsideMap {
         field: String,
@@ -137,9 +149,9 @@ impl InstanceError {
     /// Prefixes an `Invalid` error with the file it came from.
     fn in_file(self, path: &Path) -> Self {
         match self {
-            InstanceError::Invalid { .. } => InstanceError::Json {
+            InstanceError::Invalid { .. } => InstanceError::InFile {
                 path: path.to_owned(),
-                message: self.to_string(),
+                cause: Box::new(self),
             },
             other => other,
         }
@@ -163,9 +175,11 @@ impl Instance {
     fn parse(text: &str, origin: &Path) -> Result<Self, InstanceError> {
         let deserializer = &mut serde_json::Deserializer::from_str(text);
         let instance: Instance =
-            serde_path_to_error::deserialize(deserializer).map_err(|e| InstanceError::Json {
-                path: origin.to_owned(),
-                message: e.to_string(),
+            serde_path_to_error::deserialize(deserializer).map_err(|cause| {
+                InstanceError::Json {
+                    path: origin.to_owned(),
+                    cause: Box::new(cause),
+                }
             })?;
         instance.validate().map_err(|e| e.in_file(origin))?;
         Ok(instance)

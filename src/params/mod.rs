@@ -225,8 +225,24 @@ pub enum ParamsError {
         "{path}: expected a top-level key `{NODE_NAME}:` or `/**:` holding `ros__parameters:`"
     )]
     MissingSection { path: PathBuf },
-    #[error("{path}: {message}")]
-    Field { path: PathBuf, message: String },
+    /// A value of the wrong type or shape. The typed `cause` (which names the field's path) is
+    /// kept; its text is part of this message rather than a `source`, because every consumer
+    /// (CLI, `ros2 param set` replies, rosout) prints one line that must name the field.
+    #[error("{path}: {section}{cause}")]
+    Field {
+        path: PathBuf,
+        /// `"ros__parameters: "` for a file, empty for one parameter.
+        section: &'static str,
+        cause: Box<serde_path_to_error::Error<serde_json::Error>>,
+    },
+    #[error("{path}: ros__parameters.{key}: {cause}")]
+    NotJson {
+        path: PathBuf,
+        key: String,
+        cause: serde_json::Error,
+    },
+    #[error("<parameter>: unknown parameter `{key}`")]
+    UnknownKey { key: String },
     #[error("parameter `{key}` = {value}: must lie in [{min}, {max}]")]
     OutOfRange {
         key: &'static str,
@@ -289,17 +305,19 @@ impl Params {
         if let Some(keys) = section.as_mapping() {
             for (key, value) in keys {
                 let key = key.as_str().unwrap_or_default().to_owned();
-                let value = serde_json::to_value(value).map_err(|e| ParamsError::Field {
+                let value = serde_json::to_value(value).map_err(|cause| ParamsError::NotJson {
                     path: origin.to_owned(),
-                    message: format!("ros__parameters.{key}: {e}"),
+                    key: key.clone(),
+                    cause,
                 })?;
                 merged[key] = value;
             }
         }
         let params: Params =
-            serde_path_to_error::deserialize(merged).map_err(|e| ParamsError::Field {
+            serde_path_to_error::deserialize(merged).map_err(|cause| ParamsError::Field {
                 path: origin.to_owned(),
-                message: format!("ros__parameters: {e}"),
+                section: "ros__parameters: ",
+                cause: Box::new(cause),
             })?;
         params.validate()?;
         Ok(params)
@@ -309,15 +327,15 @@ impl Params {
     /// `ros2 param set`), validated; the error names the key.
     pub fn with_value(&self, key: &str, value: serde_json::Value) -> Result<Self, ParamsError> {
         let mut merged = serde_json::to_value(self).expect("parameters always serialise");
-        let slot = merged.get_mut(key).ok_or_else(|| ParamsError::Field {
-            path: PathBuf::from("<parameter>"),
-            message: format!("unknown parameter `{key}`"),
+        let slot = merged.get_mut(key).ok_or_else(|| ParamsError::UnknownKey {
+            key: key.to_owned(),
         })?;
         *slot = value;
         let params: Params =
-            serde_path_to_error::deserialize(merged).map_err(|e| ParamsError::Field {
+            serde_path_to_error::deserialize(merged).map_err(|cause| ParamsError::Field {
                 path: PathBuf::from("<parameter>"),
-                message: e.to_string(),
+                section: "",
+                cause: Box::new(cause),
             })?;
         params.validate()?;
         Ok(params)
