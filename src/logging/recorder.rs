@@ -90,6 +90,14 @@ struct OpenFile {
 }
 
 impl OpenFile {
+    /// Counts one message of `bytes` at `time_ns`.
+    fn count(&mut self, bytes: usize, time_ns: u64) {
+        self.payload_bytes += bytes as u64;
+        self.first_ns.get_or_insert(time_ns);
+        self.last_ns = self.last_ns.max(time_ns);
+        self.messages += 1;
+    }
+
     fn summary(&self) -> FileSummary {
         FileSummary {
             name: file_name(&self.path),
@@ -100,13 +108,6 @@ impl OpenFile {
     }
 }
 
-/// Counts one message of `bytes` at `time_ns` in `file`.
-fn file_counts(file: &mut OpenFile, bytes: usize, time_ns: u64) {
-    file.payload_bytes += bytes as u64;
-    file.first_ns.get_or_insert(time_ns);
-    file.last_ns = file.last_ns.max(time_ns);
-    file.messages += 1;
-}
 
 /// A recording in progress. A write error never stops the caller: the file it hit is abandoned
 /// (what was flushed before stays readable, `recover` finishes it), messages are dropped and
@@ -120,7 +121,9 @@ pub struct Recorder {
     /// `None` after a write error, until a checkpoint opens the next file.
     current: Option<OpenFile>,
     closed: Vec<FileSummary>,
-    /// Number of the next file: abandoned files keep their numbers.
+    /// Number of the next file. A number is used up once a file of it was created (an
+    /// abandoned or half-written file keeps it), so no file of the recording is overwritten; a
+    /// failed create leaves it for the retry.
     next_file: usize,
     per_topic_messages: Vec<u64>,
     sequence: u32,
@@ -255,7 +258,7 @@ impl Recorder {
             self.abandon_current();
             return Err(RecorderError::Mcap { path, source });
         }
-        file_counts(file, cdr.len(), time_ns);
+        file.count(cdr.len(), time_ns);
         self.per_topic_messages[topic] += 1;
         Ok(())
     }

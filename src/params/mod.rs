@@ -351,49 +351,8 @@ impl Params {
 
     /// Checks every value for physical sense; the error names the first offending key.
     pub fn validate(&self) -> Result<(), ParamsError> {
-        let positive = [
-            ("height_m", self.height_m),
-            ("los_a", self.los_a),
-            ("los_b", self.los_b),
-            ("ch_tx_power_w", self.ch_tx_power_w),
-            ("carrier_frequency_hz", self.carrier_frequency_hz),
-            ("bandwidth_hz", self.bandwidth_hz),
-            ("speed_of_light_mps", self.speed_of_light_mps),
-            ("packet_size_bit", self.packet_size_bit),
-            ("speed_mps", self.speed_mps),
-            ("rotor_tip_speed_mps", self.rotor_tip_speed_mps),
-            ("mean_induced_velocity_mps", self.mean_induced_velocity_mps),
-            ("air_density_kg_per_m3", self.air_density_kg_per_m3),
-            ("sa_initial_temperature", self.sa_initial_temperature),
-            ("ls_time_limit_s", self.ls_time_limit_s),
-        ];
-        for (key, value) in positive {
-            check(
-                key,
-                value,
-                value.is_finite() && value > 0.0,
-                "must be finite and > 0",
-            )?;
-        }
-        let non_negative = [
-            ("node_collection_time_s", self.node_collection_time_s),
-            ("comm_power_w", self.comm_power_w),
-            ("blade_profile_power_w", self.blade_profile_power_w),
-            ("induced_power_w", self.induced_power_w),
-            ("fuselage_drag_ratio", self.fuselage_drag_ratio),
-            ("rotor_solidity", self.rotor_solidity),
-            ("rotor_disk_area_m2", self.rotor_disk_area_m2),
-            ("excess_loss_los_db", self.excess_loss_los_db),
-            ("excess_loss_nlos_db", self.excess_loss_nlos_db),
-        ];
-        for (key, value) in non_negative {
-            check(
-                key,
-                value,
-                value.is_finite() && value >= 0.0,
-                "must be finite and >= 0",
-            )?;
-        }
+        // Every numeric parameter's range (`limits::PARAMETER_RANGES`, checked below) also
+        // says whether it must be positive or non-negative.
         let finite = [
             ("start_x_m", self.start_x_m),
             ("start_y_m", self.start_y_m),
