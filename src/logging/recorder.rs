@@ -108,7 +108,6 @@ impl OpenFile {
     }
 }
 
-
 /// A recording in progress. A write error never stops the caller: the file it hit is abandoned
 /// (what was flushed before stays readable, `recover` finishes it), messages are dropped and
 /// counted until the next `checkpoint` opens a fresh file, and every call reports the error so
