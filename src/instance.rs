@@ -318,15 +318,7 @@ impl Instance {
                     .map(|(i, c)| (format!("clusters[{i}]"), c.x, c.y)),
             );
         for (name, x, y) in positions {
-            for (axis, value) in [("x", x), ("y", y)] {
-                if value.abs() > extent_m {
-                    return Err(InstanceError::OutsideMap {
-                        field: format!("{name}.{axis}"),
-                        value,
-                        extent_m,
-                    });
-                }
-            }
+            check_in_map(&name, x, y, extent_m)?;
         }
         Ok(())
     }
@@ -334,6 +326,20 @@ impl Instance {
     pub fn to_json_pretty(&self) -> String {
         serde_json::to_string_pretty(self).expect("an instance always serialises")
     }
+}
+
+/// Checks that the position `name` = (x, y) lies in the map, |x|, |y| <= `extent_m`.
+pub fn check_in_map(name: &str, x: f64, y: f64, extent_m: f64) -> Result<(), InstanceError> {
+    for (axis, value) in [("x", x), ("y", y)] {
+        if value.abs() > extent_m {
+            return Err(InstanceError::OutsideMap {
+                field: format!("{name}.{axis}"),
+                value,
+                extent_m,
+            });
+        }
+    }
+    Ok(())
 }
 
 impl UavState {

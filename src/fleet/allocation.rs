@@ -9,6 +9,7 @@
 use nalgebra::Point2;
 
 use super::routes::{Route, UavProblem, RELATIVE_GAIN};
+use crate::solvers::nearest_neighbour_order_among;
 
 /// Clusters of each UAV, unordered, from the equal-count sweep around `center` whose sectors
 /// start `rotation` clusters past the first one east of it, sector k to UAV `sector_owner[k]`.
@@ -41,30 +42,8 @@ pub fn sweep_shares(
 
 /// The route of `share` for a UAV: nearest-neighbour order from where it is, improved.
 pub fn route_of(uav: &UavProblem, share: &[usize]) -> Route {
-    let order = nearest_neighbour_among(uav, share);
+    let order = nearest_neighbour_order_among(&uav.problem, share);
     uav.improve_order(uav.route(order))
-}
-
-/// `share` nearest head first from where the UAV is.
-fn nearest_neighbour_among(uav: &UavProblem, share: &[usize]) -> Vec<usize> {
-    let heads: Vec<Point2<f64>> = uav.problem.clusters.iter().map(|c| c.head_in_map).collect();
-    let mut left: Vec<usize> = share.to_vec();
-    let mut position = uav.problem.departure_in_map;
-    let mut order = Vec::with_capacity(share.len());
-    while !left.is_empty() {
-        let nearest = (0..left.len())
-            .min_by(|&a, &b| {
-                let distance = |i: usize| (heads[left[i]] - position).norm();
-                distance(a)
-                    .total_cmp(&distance(b))
-                    .then(left[a].cmp(&left[b]))
-            })
-            .expect("clusters are left");
-        let cluster = left.swap_remove(nearest);
-        position = heads[cluster];
-        order.push(cluster);
-    }
-    order
 }
 
 /// Every way to give K sectors to K UAVs, for fleets small enough to try them all; otherwise
@@ -125,7 +104,10 @@ pub fn search(uavs: &[UavProblem], center: Point2<f64>) -> Vec<Route> {
             let cost: f64 = uavs
                 .iter()
                 .zip(&shares)
-                .map(|(uav, share)| uav.route(nearest_neighbour_among(uav, share)).cost_s)
+                .map(|(uav, share)| {
+                    uav.route(nearest_neighbour_order_among(&uav.problem, share))
+                        .cost_s
+                })
                 .sum();
             starts.push((cost, shares));
         }

@@ -48,15 +48,7 @@ impl UavProblem {
     /// The constant the total AoI of `order`'s clusters subtracts: tau sum N (N - 1) / 2 - A.
     /// `Problem::aoi_offset_s` holds it for every cluster; a route has only its own.
     fn offset_s(&self, order: &[usize]) -> f64 {
-        let problem = &self.problem;
-        let pairs: f64 = order
-            .iter()
-            .map(|&c| {
-                let n = f64::from(problem.clusters[c].node_count);
-                n * (n - 1.0) / 2.0
-            })
-            .sum();
-        problem.node_collection_time_s * pairs - problem.age_on_board_s
+        self.problem.sampling_offset_s(order) - self.problem.age_on_board_s
     }
 
     /// `points` with `cluster` inserted where it costs least: at each position, the candidate

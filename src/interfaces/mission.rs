@@ -6,7 +6,7 @@ use std::collections::BTreeSet;
 
 use super::cluster_set::ClusterSet;
 use super::messages::{StateRef, Time, UavState as UavStateMessage};
-use crate::instance::{Instance, InstanceError, PlanarPoint, UavState};
+use crate::instance::{check_in_map, Instance, InstanceError, PlanarPoint, UavState};
 
 #[derive(Debug, thiserror::Error)]
 pub enum StateError {
@@ -85,13 +85,7 @@ impl Mission {
             oldest_age_on_board_s: message.oldest_age_on_board_s,
         };
         state.validate("uav_state")?;
-        let probe = Instance {
-            start: PlanarPoint { x: 0.0, y: 0.0 },
-            clusters: Vec::new(),
-            uav: Some(state),
-            uavs: None,
-        };
-        probe.validate_extent(self.map_extent_m)?;
+        check_in_map("uav", state.x, state.y, self.map_extent_m)?;
         let collected: BTreeSet<u32> = message.collected_cluster_ids.iter().copied().collect();
         let change = match &self.latest {
             Some(latest) if latest.collected == collected => StateChange::Moved,

@@ -111,17 +111,22 @@ impl Problem {
                 problem.candidate_hover_s.push(hover_s);
             }
         }
-        problem.aoi_offset_s = params.node_collection_time_s
-            * problem
-                .clusters
-                .iter()
-                .map(|c| {
-                    let n = f64::from(c.node_count);
-                    n * (n - 1.0) / 2.0
-                })
-                .sum::<f64>()
-            - uav.age_on_board_s;
+        let all: Vec<usize> = (0..problem.cluster_count()).collect();
+        problem.aoi_offset_s = problem.sampling_offset_s(&all) - uav.age_on_board_s;
         Ok(problem)
+    }
+
+    /// tau * sum N (N - 1) / 2 over `clusters`: within a hover the n-th packet is sampled
+    /// (n - 1) tau after the first, so it is that much younger on landing (s).
+    pub fn sampling_offset_s(&self, clusters: &[usize]) -> f64 {
+        let pairs: f64 = clusters
+            .iter()
+            .map(|&c| {
+                let n = f64::from(self.clusters[c].node_count);
+                n * (n - 1.0) / 2.0
+            })
+            .sum();
+        self.node_collection_time_s * pairs
     }
 
     pub fn cluster_count(&self) -> usize {

@@ -116,7 +116,7 @@ mod tests {
     use super::*;
     use crate::evaluation::tests::{worked_example, worked_example_in_flight};
     use crate::hover_selection::select_layered_dp;
-    use crate::instance::InstanceDistribution;
+    use crate::instance::{Instance, InstanceDistribution};
     use crate::params::Params;
     use crate::solvers::tests::{assert_valid_tour, solve_with};
 
@@ -136,11 +136,11 @@ mod tests {
         all
     }
 
-    #[test]
-    fn matches_brute_force_over_all_orders() {
+    /// The exact DP finds the cheapest of all orders (each with optimal hover points).
+    fn assert_matches_brute_force(instances: impl IntoIterator<Item = Instance>) {
         let params = Params::default();
-        for (clusters, seed) in [(1, 1), (2, 2), (3, 3), (4, 4), (5, 5), (6, 6), (6, 7)] {
-            let instance = InstanceDistribution::default().generate(clusters, seed);
+        for instance in instances {
+            let clusters = instance.clusters.len();
             let problem = Problem::new(&instance, &params).unwrap();
             let exact = solve_with(Strategy::Exact, &params, &problem).unwrap();
             assert_valid_tour(&problem, &exact);
@@ -154,6 +154,13 @@ mod tests {
                 "M={clusters}: exact {found} brute force {brute}"
             );
         }
+    }
+
+    #[test]
+    fn matches_brute_force_over_all_orders() {
+        let distribution = InstanceDistribution::default();
+        let cases = [(1, 1), (2, 2), (3, 3), (4, 4), (5, 5), (6, 6), (6, 7)];
+        assert_matches_brute_force(cases.map(|(m, seed)| distribution.generate(m, seed)));
     }
 
     #[test]
@@ -191,23 +198,11 @@ mod tests {
 
     #[test]
     fn matches_brute_force_in_flight() {
-        let params = Params::default();
         let distribution = InstanceDistribution::default();
-        for (clusters, seed) in [(1, 11), (3, 12), (5, 13), (6, 14)] {
-            let instance = distribution.generate_mid_mission(clusters, 300, seed);
-            let problem = Problem::new(&instance, &params).unwrap();
-            let exact = solve_with(Strategy::Exact, &params, &problem).unwrap();
-            assert_valid_tour(&problem, &exact);
-            let brute = permutations((0..clusters).collect())
-                .into_iter()
-                .map(|order| select_layered_dp(&problem, &order).total_aoi_s)
-                .fold(f64::INFINITY, f64::min);
-            let found = exact.total_aoi_s(&problem);
-            assert!(
-                (found - brute).abs() <= 1e-9 * brute,
-                "M={clusters}: exact {found} brute force {brute}"
-            );
-        }
+        let cases = [(1, 11), (3, 12), (5, 13), (6, 14)];
+        assert_matches_brute_force(
+            cases.map(|(m, seed)| distribution.generate_mid_mission(m, 300, seed)),
+        );
     }
 
     #[test]

@@ -111,18 +111,16 @@ pub fn descend(problem: &Problem, points: Vec<usize>) -> Vec<usize> {
 
 /// The clusters nearest head first from where the UAV is.
 pub fn nearest_neighbour_order(problem: &Problem) -> Vec<usize> {
-    Tour {
-        points: nearest_neighbour_tour(problem),
-    }
-    .order(problem)
+    let all: Vec<usize> = (0..problem.cluster_count()).collect();
+    nearest_neighbour_order_among(problem, &all)
 }
 
-/// Visits the heads nearest-first from where the UAV is, each at the candidate closest to its head.
-fn nearest_neighbour_tour(problem: &Problem) -> Vec<usize> {
-    let k = problem.candidates_per_cluster;
-    let mut left: Vec<usize> = (0..problem.cluster_count()).collect();
+/// The clusters of `share` nearest head first from where the UAV is (the fleet orders one
+/// UAV's share so).
+pub fn nearest_neighbour_order_among(problem: &Problem, share: &[usize]) -> Vec<usize> {
+    let mut left = share.to_vec();
     let mut position = problem.departure_in_map;
-    let mut tour = Vec::with_capacity(left.len());
+    let mut order = Vec::with_capacity(left.len());
     while !left.is_empty() {
         let nearest = (0..left.len())
             .min_by(|&a, &b| {
@@ -131,17 +129,28 @@ fn nearest_neighbour_tour(problem: &Problem) -> Vec<usize> {
             })
             .expect("clusters are left");
         let cluster = left.swap_remove(nearest);
-        let head = problem.clusters[cluster].head_in_map;
-        let closest = (cluster * k..(cluster + 1) * k)
-            .min_by(|&a, &b| {
-                let offset = |p: usize| (problem.candidate_in_map(p) - head).norm();
-                offset(a).total_cmp(&offset(b))
-            })
-            .expect("a cluster has candidates");
-        tour.push(closest);
-        position = head;
+        position = problem.clusters[cluster].head_in_map;
+        order.push(cluster);
     }
-    tour
+    order
+}
+
+/// Visits the heads nearest-first from where the UAV is, each at the candidate closest to its
+/// head.
+fn nearest_neighbour_tour(problem: &Problem) -> Vec<usize> {
+    let k = problem.candidates_per_cluster;
+    nearest_neighbour_order(problem)
+        .into_iter()
+        .map(|cluster| {
+            let head = problem.clusters[cluster].head_in_map;
+            (cluster * k..(cluster + 1) * k)
+                .min_by(|&a, &b| {
+                    let offset = |p: usize| (problem.candidate_in_map(p) - head).norm();
+                    offset(a).total_cmp(&offset(b))
+                })
+                .expect("a cluster has candidates")
+        })
+        .collect()
 }
 
 /// The first relocation or 2-opt move of `order` that lowers `total_aoi_s` once the DP has

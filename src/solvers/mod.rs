@@ -11,7 +11,9 @@ mod tour_moves;
 
 pub use exact::ExactSolver;
 pub use genetic::GeneticSolver;
-pub use local_search::{descend, nearest_neighbour_order, LocalSearchSolver};
+pub use local_search::{
+    descend, nearest_neighbour_order, nearest_neighbour_order_among, LocalSearchSolver,
+};
 pub use simulated_annealing::SimulatedAnnealingSolver;
 
 use rand::SeedableRng;

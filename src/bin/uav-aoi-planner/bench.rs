@@ -85,14 +85,20 @@ pub struct EvaluateArgs {
     model: ModelArgs,
 }
 
+/// Creates the folder a CSV is to be written into.
+fn create_parent(csv: &std::path::Path) -> anyhow::Result<()> {
+    if let Some(dir) = csv.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create", dir.display()))?;
+    }
+    Ok(())
+}
+
 pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
     let mut params = load_params(args.params_file.as_deref())?;
     args.model.apply(&mut params);
     params.validate()?;
-    if let Some(dir) = args.csv.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("{}: cannot create", dir.display()))?;
-    }
+    create_parent(&args.csv)?;
     let config = BenchConfig {
         cluster_counts: args.clusters,
         instances: args.instances,
@@ -116,10 +122,7 @@ pub fn bench_fleet(args: BenchFleetArgs) -> anyhow::Result<ExitCode> {
         !args.uavs.contains(&0),
         "--uavs: a fleet has at least one UAV"
     );
-    if let Some(dir) = args.csv.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("{}: cannot create", dir.display()))?;
-    }
+    create_parent(&args.csv)?;
     let config = FleetBenchConfig {
         fleet_sizes: args.uavs,
         cluster_counts: args.clusters,

@@ -59,14 +59,18 @@ enum AllocationArg {
     Exact,
 }
 
+/// Draws the map of `routes` into `svg`, when `--svg` asked for one.
 #[cfg(feature = "plots")]
 fn draw_map(
-    svg: &std::path::Path,
+    svg: Option<&std::path::Path>,
     instance: &Instance,
     routes: &[MapRoute],
     params: &uav_aoi_planner::Params,
     caption: &str,
 ) -> anyhow::Result<()> {
+    let Some(svg) = svg else {
+        return Ok(());
+    };
     let hover_radius_m = uav_aoi_planner::model::channel::Channel::new(params).hover_radius_m();
     write_plan_map(svg, instance, routes, hover_radius_m, caption)
 }
@@ -100,7 +104,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
         };
         let plan = FleetPlanner::new(params.clone())?.plan(&instance, allocation, &progress)?;
         #[cfg(feature = "plots")]
-        if let Some(svg) = &args.svg {
+        {
             let routes: Vec<MapRoute> = plan
                 .plans
                 .iter()
@@ -116,14 +120,14 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
                 plan.total_aoi,
                 plan.mission_time
             );
-            draw_map(svg, &instance, &routes, &params, &caption)?;
+            draw_map(args.svg.as_deref(), &instance, &routes, &params, &caption)?;
         }
         let json = serde_json::to_string_pretty(&plan)?;
         (json, plan.status, plan.reason)
     } else {
         let plan = Planner::new(params.clone())?.plan(&instance, &progress)?;
         #[cfg(feature = "plots")]
-        if let Some(svg) = &args.svg {
+        {
             let routes = [MapRoute {
                 label: "UAV",
                 plan: &plan,
@@ -135,7 +139,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
                 plan.total_aoi,
                 plan.mission_time
             );
-            draw_map(svg, &instance, &routes, &params, &caption)?;
+            draw_map(args.svg.as_deref(), &instance, &routes, &params, &caption)?;
         }
         let json = serde_json::to_string_pretty(&plan)?;
         (json, plan.status, plan.reason)

@@ -100,34 +100,10 @@ async fn next_event(
     deadline: Instant,
 ) -> Event {
     use smol::future::race;
-    let report = async {
-        loop {
-            if let Ok((report, _)) = dds.reports.async_take().await {
-                return Event::Report(report);
-            }
-        }
-    };
-    let state = async {
-        loop {
-            if let Ok((state, _)) = dds.uav_states.async_take().await {
-                return Event::State(state);
-            }
-        }
-    };
-    let replan = async {
-        loop {
-            if let Ok((id, _)) = dds.replan.async_receive_request().await {
-                return Event::Replan(id);
-            }
-        }
-    };
-    let clear = async {
-        loop {
-            if let Ok((id, _)) = dds.clear.async_receive_request().await {
-                return Event::Clear(id);
-            }
-        }
-    };
+    let report = async { Event::Report(next_sample(&dds.reports).await) };
+    let state = async { Event::State(next_sample(&dds.uav_states).await) };
+    let replan = async { Event::Replan(next_request(&dds.replan).await) };
+    let clear = async { Event::Clear(next_request(&dds.clear).await) };
     let planned = async {
         match plans.recv().await {
             Ok(planned) => Event::Planned(Box::new(planned)),
@@ -143,6 +119,27 @@ async fn next_event(
         race(state, race(replan, race(clear, race(planned, tick)))),
     )
     .await
+}
+
+/// The next message `subscription` delivers (one that fails to decode is skipped).
+async fn next_sample<M>(subscription: &ros2_client::Subscription<M>) -> M
+where
+    M: serde::de::DeserializeOwned + 'static,
+{
+    loop {
+        if let Ok((message, _)) = subscription.async_take().await {
+            return message;
+        }
+    }
+}
+
+/// The id of the next request `server` receives.
+async fn next_request(server: &dds::TriggerServer) -> RmwRequestId {
+    loop {
+        if let Ok((id, _)) = server.async_receive_request().await {
+            return id;
+        }
+    }
 }
 
 /// The node's state between events.
