@@ -28,7 +28,7 @@ pub const MAX_EXACT_CLUSTERS: u32 = 20;
 /// narrow enough that the model's times, energies and AoI stay finite for every instance the
 /// map allows (the property tests in `tests/robustness.rs` plan with values drawn from them).
 /// `start_x_m` / `start_y_m` are bounded by `map_extent_m` instead.
-pub const PARAMETER_RANGES: [(&str, f64, f64); 39] = [
+pub const PARAMETER_RANGES: [(&str, f64, f64); 43] = [
     ("height_m", 1.0, 1.0e5),
     ("map_extent_m", 1.0, MAX_MAP_EXTENT_M),
     ("los_a", 1.0e-3, 1.0e3),
@@ -63,6 +63,10 @@ pub const PARAMETER_RANGES: [(&str, f64, f64); 39] = [
     ("ls_time_limit_s", 1.0e-3, MAX_TIME_LIMIT_S),
     ("sampling_width", 1.0, 65_536.0),
     ("beam_width", 1.0, 8_192.0),
+    ("rc_replans", 0.0, 1.0e7),
+    ("rc_max_stall", 1.0, 1.0e6),
+    ("rc_segment_clusters", 2.0, 1_000.0),
+    ("rc_samples", 1.0, 4_096.0),
     ("replan_debounce_ms", 0.0, 6.0e4),
     ("replan_period_s", 0.0, 86_400.0),
     ("max_clusters", 1.0, 1.0e5),

@@ -72,6 +72,7 @@ fn every_strategy_plans_a_valid_flight() {
         "sampling-ls",
         "ptr-greedy",
         "ptr-sampling",
+        "reconstruct",
     ] {
         let out = dir.path().join(format!("plan_{strategy}.json"));
         let output = run(&[

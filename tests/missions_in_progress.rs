@@ -18,6 +18,7 @@ fn planners() -> Vec<Planner> {
             "sampling-ls",
             "ptr-greedy",
             "ptr-sampling",
+            "reconstruct",
         ]
     } else {
         &[]
@@ -32,6 +33,7 @@ fn planners() -> Vec<Planner> {
                 ga_iterations: 30,
                 sampling_width: 16,
                 beam_width: 4,
+                rc_replans: 8,
                 ..Params::default()
             })
             .unwrap()

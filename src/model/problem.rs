@@ -116,6 +116,43 @@ impl Problem {
         Ok(problem)
     }
 
+    /// A stretch of a tour as a mission of its own (spec, *Missions in progress*): the
+    /// `clusters` (indices of `self`) flown from `departure_in_map` with `packets_on_board`
+    /// packets collected before them, landing at `landing_in_map` (the next visit's hover point,
+    /// or the base). With every other visit kept, re-ordering the stretch changes the total AoI
+    /// of `self` by exactly what it changes the subproblem's: the legs before and after it keep
+    /// their packets and times. The ages on board are left out (they are a constant here).
+    pub fn subproblem(
+        &self,
+        clusters: &[usize],
+        departure_in_map: Point2<f64>,
+        landing_in_map: Point2<f64>,
+        packets_on_board: f64,
+    ) -> Problem {
+        let k = self.candidates_per_cluster;
+        let pick = |values: &[f64]| -> Vec<f64> {
+            clusters
+                .iter()
+                .flat_map(|&c| values[c * k..(c + 1) * k].iter().copied())
+                .collect()
+        };
+        let mut sub = Problem {
+            start_in_map: landing_in_map,
+            departure_in_map,
+            packets_on_board,
+            age_on_board_s: 0.0,
+            oldest_age_on_board_s: 0.0,
+            clusters: clusters.iter().map(|&c| self.clusters[c]).collect(),
+            candidate_x_m: pick(&self.candidate_x_m),
+            candidate_y_m: pick(&self.candidate_y_m),
+            candidate_hover_s: pick(&self.candidate_hover_s),
+            aoi_offset_s: 0.0,
+            ..*self
+        };
+        sub.aoi_offset_s = sub.sampling_offset_s(&(0..clusters.len()).collect::<Vec<_>>());
+        sub
+    }
+
     /// tau * sum N (N - 1) / 2 over `clusters`: within a hover the n-th packet is sampled
     /// (n - 1) tau after the first, so it is that much younger on landing (s).
     pub fn sampling_offset_s(&self, clusters: &[usize]) -> f64 {

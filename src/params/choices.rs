@@ -28,6 +28,8 @@ pub enum Strategy {
     PointerGreedy,
     #[serde(rename = "ptr-sampling")]
     PointerSampling,
+    #[serde(rename = "reconstruct")]
+    Reconstruct,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -35,7 +37,7 @@ pub enum Strategy {
 pub struct UnknownStrategy(pub String);
 
 impl Strategy {
-    pub const ALL: [Strategy; 10] = [
+    pub const ALL: [Strategy; 11] = [
         Strategy::Exact,
         Strategy::LocalSearch,
         Strategy::Genetic,
@@ -46,6 +48,7 @@ impl Strategy {
         Strategy::SamplingLocalSearch,
         Strategy::PointerGreedy,
         Strategy::PointerSampling,
+        Strategy::Reconstruct,
     ];
 
     /// The parameter value that names this strategy (its serde name).
@@ -61,6 +64,7 @@ impl Strategy {
             Strategy::SamplingLocalSearch => "sampling-ls",
             Strategy::PointerGreedy => "ptr-greedy",
             Strategy::PointerSampling => "ptr-sampling",
+            Strategy::Reconstruct => "reconstruct",
         }
     }
 
@@ -106,6 +110,17 @@ impl std::str::FromStr for Strategy {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Self::from_name(s)
     }
+}
+
+/// What proposes the new orders of a stretch that `reconstruct` re-plans.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ReconstructionProposals {
+    /// Tours sampled from the transformer, and its greedy tour to start from (the strategy).
+    Network,
+    /// Uniformly random orders, and the nearest-neighbour tour to start from: the ablation
+    /// that measures what the network adds to the same search.
+    Random,
 }
 
 /// How hover points are chosen for a visiting order.

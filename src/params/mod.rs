@@ -13,7 +13,9 @@ use crate::limits;
 
 mod choices;
 
-pub use choices::{HoverSelectionKind, PolicyDevice, RosDistro, Strategy, UnknownStrategy};
+pub use choices::{
+    HoverSelectionKind, PolicyDevice, ReconstructionProposals, RosDistro, Strategy, UnknownStrategy,
+};
 
 /// The node name under which the parameter file holds its `ros__parameters`.
 pub const NODE_NAME: &str = "uav_aoi_planner";
@@ -118,6 +120,16 @@ pub struct Params {
     pub sampling_width: u32,
     /// Beams that `beam` keeps (W).
     pub beam_width: u32,
+    /// Stretches `reconstruct` re-plans per search (its iteration budget).
+    pub rc_replans: u32,
+    /// A `reconstruct` search ends after this many rounds in a row without a better tour.
+    pub rc_max_stall: u32,
+    /// Visits per stretch that `reconstruct` re-plans.
+    pub rc_segment_clusters: u32,
+    /// Orders `reconstruct` samples per stretch and round.
+    pub rc_samples: u32,
+    /// What proposes `reconstruct`'s stretches: `network`, or `random` (the ablation).
+    pub rc_proposals: ReconstructionProposals,
     /// Folder of a trained transformer (`policy.json` + `policy.bpk`); empty: the shipped model.
     pub model_path: String,
     /// Folder of a trained pointer network for `ptr-greedy` / `ptr-sampling`; empty: the shipped
@@ -194,6 +206,11 @@ impl Default for Params {
             ls_max_stall: 300,
             sampling_width: 1280,
             beam_width: 100,
+            rc_replans: 150,
+            rc_max_stall: 10,
+            rc_segment_clusters: 20,
+            rc_samples: 16,
+            rc_proposals: ReconstructionProposals::Network,
             model_path: String::new(),
             pointer_model_path: String::new(),
             policy_device: PolicyDevice::Cpu,

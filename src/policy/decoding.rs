@@ -12,6 +12,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::network::index_tensor;
 use super::network::{EncodedBatch, TourNetwork};
+use super::parallel::map_in_parallel;
 
 pub enum Choice<'a> {
     Greedy,
@@ -92,34 +93,12 @@ pub fn sample_tours<N: TourNetwork>(
         .step_by(chunk)
         .map(|first| (chunk.min(count - first), rng.gen()))
         .collect();
-    let threads = std::thread::available_parallelism()
-        .map_or(1, usize::from)
-        .min(chunks.len());
     let sample_chunk = |&(rows, seed): &(usize, u64)| {
         let mut chunk_rng = ChaCha8Rng::seed_from_u64(seed);
         let repeated = encoded.with_rows_per_instance(rows);
         rollout(policy, &repeated, Choice::Sample(&mut chunk_rng), false).orders
     };
-    let mut per_chunk: Vec<Vec<Vec<usize>>> = vec![Vec::new(); chunks.len()];
-    std::thread::scope(|scope| {
-        let workers: Vec<_> = (0..threads)
-            .map(|thread| {
-                let chunks = &chunks;
-                scope.spawn(move || {
-                    (thread..chunks.len())
-                        .step_by(threads)
-                        .map(|index| (index, sample_chunk(&chunks[index])))
-                        .collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        for worker in workers {
-            for (index, tours) in worker.join().expect("decoding does not panic") {
-                per_chunk[index] = tours;
-            }
-        }
-    });
-    per_chunk.concat()
+    map_in_parallel(&chunks, sample_chunk).concat()
 }
 
 /// Beam search of width `width` on the single instance in `encoded`; returns the final beams,

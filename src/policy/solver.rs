@@ -15,6 +15,8 @@ use std::sync::Arc;
 
 use super::decoding::{beam_search, rollout, sample_tours, Choice};
 use super::features::FeatureBatch;
+use super::parallel::map_in_parallel;
+use super::reconstruct::ReconstructionSolver;
 use super::{
     device, NetworkConfig, PointerConfig, PolicyConfig, PolicyError, TourNetwork, Trained,
 };
@@ -26,6 +28,9 @@ use crate::solvers::{local_search, LocalSearchSolver, SolveContext, SolveError, 
 
 /// Sampled tours decoded together (the chunks run on all cores; see `sample_tours`).
 const SAMPLING_CHUNK: usize = 320;
+
+/// Proposed orders given hover points by one core at a time.
+const SCORING_CHUNK: usize = 32;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Decoding {
@@ -89,27 +94,18 @@ fn best_tour(
         .into_iter()
         .filter(|o| seen.insert(o.clone()))
         .collect();
-    let threads = std::thread::available_parallelism()
-        .map_or(1, usize::from)
-        .min(distinct.len().div_ceil(32).max(1));
-    let chunk = distinct.len().div_ceil(threads);
-    let best_of = |orders: &[Vec<usize>]| {
+    let best_of = |orders: &&[Vec<usize>]| {
         orders
             .iter()
             .map(|order| hover_selection.select(problem, order))
             .min_by(|a, b| a.total_aoi_s.total_cmp(&b.total_aoi_s))
     };
-    std::thread::scope(|scope| {
-        let workers: Vec<_> = distinct
-            .chunks(chunk)
-            .map(|orders| scope.spawn(move || best_of(orders)))
-            .collect();
-        workers
-            .into_iter()
-            .filter_map(|worker| worker.join().expect("hover selection does not panic"))
-            .min_by(|a, b| a.total_aoi_s.total_cmp(&b.total_aoi_s))
-            .expect("the policy proposes at least one order")
-    })
+    let chunks: Vec<&[Vec<usize>]> = distinct.chunks(SCORING_CHUNK).collect();
+    map_in_parallel(&chunks, best_of)
+        .into_iter()
+        .flatten()
+        .min_by(|a, b| a.total_aoi_s.total_cmp(&b.total_aoi_s))
+        .expect("the policy proposes at least one order")
 }
 
 /// The solver of a learned strategy with its knobs from `params`; it loads its model here
@@ -146,6 +142,18 @@ pub fn build_learned(
         Strategy::SamplingLocalSearch => transformer(sampling, Some(local_search(params))),
         Strategy::PointerGreedy => pointer(Decoding::Greedy),
         Strategy::PointerSampling => pointer(sampling),
+        Strategy::Reconstruct => {
+            load_model::<PolicyConfig>(params, &params.model_path).map(|model| {
+                Box::new(ReconstructionSolver {
+                    model: Arc::new(model),
+                    replans: params.rc_replans as usize,
+                    max_stall: params.rc_max_stall as usize,
+                    segment_clusters: params.rc_segment_clusters as usize,
+                    samples: params.rc_samples as usize,
+                    proposals: params.rc_proposals,
+                }) as Box<dyn Solver>
+            })
+        }
         Strategy::Exact
         | Strategy::LocalSearch
         | Strategy::Genetic

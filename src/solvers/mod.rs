@@ -7,7 +7,7 @@ mod exact;
 mod genetic;
 mod local_search;
 mod simulated_annealing;
-mod tour_moves;
+pub mod tour_moves;
 
 pub use exact::ExactSolver;
 pub use genetic::GeneticSolver;

@@ -22,8 +22,8 @@ pub struct PlanArgs {
     instance: PathBuf,
     /// exact (optimal, M <= 13), ls (local search), ga or sa (the paper's baselines), the
     /// transformer: greedy, sampling, beam, sampling-ls (sampling, then ls from the best
-    /// sampled tour), or the pointer network: ptr-greedy, ptr-sampling. Overrides the
-    /// parameter file.
+    /// sampled tour), reconstruct (the transformer re-plans stretches of the tour, any M),
+    /// or the pointer network: ptr-greedy, ptr-sampling. Overrides the parameter file.
     #[arg(long)]
     strategy: Option<Strategy>,
     /// ROS 2 parameter file (default: built-in defaults).

@@ -21,8 +21,9 @@ pub struct TrainArgs {
     #[arg(long)]
     out: PathBuf,
     /// Continue the run in OUT from its last checkpoint, with its training.json (only
-    /// --epochs, --learning-rate, --max-minutes and --device may change; training.json is
-    /// rewritten with the new values).
+    /// --epochs, --learning-rate, --segment-fraction, --segment-source-max-clusters,
+    /// --max-minutes and --device may change: a curriculum widens the data as it goes;
+    /// training.json is rewritten with the new values).
     #[arg(long)]
     resume: bool,
     #[command(flatten)]
@@ -105,6 +106,13 @@ struct TrainingArgs {
     /// At most this many packets on board in those (default 300).
     #[arg(long)]
     max_packets_on_board: Option<u32>,
+    /// Share of training instances that are stretches of a tour of a larger instance, what
+    /// re-construction re-plans (default 0); every third validation instance is too when > 0.
+    #[arg(long)]
+    segment_fraction: Option<f64>,
+    /// Those larger instances have up to this many clusters (default 200).
+    #[arg(long)]
+    segment_source_max_clusters: Option<usize>,
     /// Condition the transformer on the mission's state: its start token also reads the landing
     /// point and the packets on board, divided by this (e.g. 300).
     #[arg(long)]
@@ -155,6 +163,8 @@ impl TrainingArgs {
             critic_learning_rate <- self.critic_learning_rate,
             mid_mission_fraction <- self.mid_mission_fraction,
             max_packets_on_board <- self.max_packets_on_board,
+            segment_fraction <- self.segment_fraction,
+            segment_source_max_clusters <- self.segment_source_max_clusters,
         );
         config
     }
@@ -167,6 +177,8 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
         override_given!(config,
             epochs <- args.training.epochs,
             learning_rate <- args.training.learning_rate,
+            segment_fraction <- args.training.segment_fraction,
+            segment_source_max_clusters <- args.training.segment_source_max_clusters,
         );
         config
     } else {

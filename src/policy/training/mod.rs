@@ -25,6 +25,7 @@
 mod baseline;
 mod clipping;
 mod run_folder;
+mod segments;
 mod validation;
 
 use baseline::{greedy_costs, Baseline, CriticBaseline, RolloutBaseline};
@@ -117,6 +118,14 @@ pub struct TrainingConfig {
     pub mid_mission_fraction: f64,
     #[config(default = 300)]
     pub max_packets_on_board: u32,
+    /// The share of training instances (and of every third validation instance, when > 0) that
+    /// are stretches of a nearest-neighbour tour of a larger instance (`segments`): what
+    /// re-construction asks the network to re-plan.
+    #[config(default = 0.0)]
+    pub segment_fraction: f64,
+    /// Those larger instances have up to this many clusters.
+    #[config(default = 200)]
+    pub segment_source_max_clusters: usize,
     #[config(default = 0)]
     pub seed: u64,
 }
@@ -259,9 +268,14 @@ fn train_with<C: NetworkConfig, B: Baseline<C>>(
     let (mut model, mut baseline, mut optimizer, mut state) = if run.resume {
         // A save interrupted between its two renames leaves the previous checkpoint.
         let saved = crate::atomic_file::existing_folder(&checkpoint).unwrap_or(checkpoint.clone());
-        let restored = load_checkpoint::<C, B>(&setup, &saved)?;
+        let (model, baseline, optimizer, mut state) = load_checkpoint::<C, B>(&setup, &saved)?;
+        if !same_validation_set(&load_training_config(folder)?, config) {
+            // A curriculum stage with a new validation set: the best so far was measured on
+            // another one, so the first epoch of the stage sets it afresh.
+            state.best_validation_s = f64::INFINITY;
+        }
         save_training_config(config, folder)?;
-        restored
+        (model, baseline, optimizer, state)
     } else {
         prepare_fresh_folder(config, folder)?;
         let model = network.init_seeded(&setup.training_device, config.seed);
@@ -331,6 +345,17 @@ fn train_with<C: NetworkConfig, B: Baseline<C>>(
     Ok(reports)
 }
 
+/// Whether two configurations validate on the same instances (`validation_problems`).
+fn same_validation_set(a: &TrainingConfig, b: &TrainingConfig) -> bool {
+    let segments =
+        |c: &TrainingConfig| (c.segment_fraction > 0.0).then_some(c.segment_source_max_clusters);
+    a.validation_instances == b.validation_instances
+        && a.validation_clusters == b.validation_clusters
+        && (a.mid_mission_fraction > 0.0) == (b.mid_mission_fraction > 0.0)
+        && a.max_packets_on_board == b.max_packets_on_board
+        && segments(a) == segments(b)
+}
+
 fn check_config(config: &TrainingConfig) -> Result<(), TrainingError> {
     let invalid = |reason: &str| Err(TrainingError::Config(reason.to_owned()));
     if config.clusters.is_empty() || config.clusters.contains(&0) {
@@ -344,6 +369,12 @@ fn check_config(config: &TrainingConfig) -> Result<(), TrainingError> {
     }
     if !(0.0..=1.0).contains(&config.mid_mission_fraction) {
         return invalid("`mid_mission_fraction` must lie in [0, 1]");
+    }
+    if !(0.0..=1.0).contains(&config.segment_fraction) {
+        return invalid("`segment_fraction` must lie in [0, 1]");
+    }
+    if config.segment_source_max_clusters > segments::MAX_SOURCE_CLUSTERS {
+        return invalid("`segment_source_max_clusters` must be at most 10000");
     }
     match &config.policy {
         Architecture::Transformer(policy) if policy.d_model % policy.heads != 0 => {
@@ -371,6 +402,15 @@ fn train_step<C: NetworkConfig, B: Baseline<C>>(
     let distribution = InstanceDistribution::default();
     let problems = (0..config.batch_instances)
         .map(|_| {
+            // Runs without segments draw exactly what they drew before them.
+            if config.segment_fraction > 0.0 && rng.gen_bool(config.segment_fraction) {
+                return segments::draw_segment(
+                    clusters,
+                    config.segment_source_max_clusters,
+                    setup.run.params,
+                    &mut rng,
+                );
+            }
             let mut instance = distribution.generate_with(clusters, &mut rng);
             // Runs without missions in progress draw exactly what they drew before them.
             if config.mid_mission_fraction > 0.0 && rng.gen_bool(config.mid_mission_fraction) {

@@ -2,6 +2,11 @@
 
 use super::*;
 
+/// Validation segments draw from their own stream of the instance's seed.
+const VALIDATION_SEGMENT_STREAM: u64 = 1 << 40;
+
+/// The validation set: instances `gen --seed 900000 + i`; with missions in progress in training,
+/// odd ones are missions in progress; with segments, every third one is a segment instead.
 pub(super) fn validation_problems(
     config: &TrainingConfig,
     params: &Params,
@@ -11,6 +16,14 @@ pub(super) fn validation_problems(
     (0..config.validation_instances as u64)
         .map(|i| {
             let seed = VALIDATION_SEED + i;
+            if config.segment_fraction > 0.0 && i % 3 == 2 {
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                rng.set_stream(VALIDATION_SEGMENT_STREAM);
+                let source_max = config.segment_source_max_clusters;
+                return Ok(segments::draw_segment(
+                    clusters, source_max, params, &mut rng,
+                )?);
+            }
             let instance = match config.mid_mission_fraction > 0.0 && i % 2 == 1 {
                 true => distribution.generate_mid_mission(clusters, max_packets, seed),
                 false => distribution.generate(clusters, seed),

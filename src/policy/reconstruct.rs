@@ -1,0 +1,415 @@
+//! `reconstruct`: TWA* at any size by re-construction (LEHD's random re-construction, Luo et al.
+//! 2023, on this objective). The network builds a tour greedily; the local search's descent
+//! (`solvers::descend`) brings it to a local optimum; then every round cuts the tour at a
+//! random offset into stretches of `segment_clusters` visits separated by one kept visit, has
+//! the network re-plan every stretch as a mission of its own (`Problem::subproblem`: departing
+//! from the visit before, landing at the visit after, the packets collected before on board),
+//! keeps each re-planned stretch that lowers the total AoI, and descends again. The network only
+//! ever plans stretches of its training size, so it plans tours of any length; stretches are
+//! independent (the kept visits between them stay where they are), so one round re-plans all
+//! of them in one batch.
+//!
+//! The rounds are an iteration budget, not a time limit, so a plan depends only on the
+//! instance, the parameters and the seed (`replay` reproduces it on any machine).
+
+use std::sync::Arc;
+
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::decoding::{rollout, Choice};
+use super::features::FeatureBatch;
+use super::network::{EncodedBatch, NetworkConfig, TourNetwork};
+use super::parallel::map_in_parallel;
+use super::{PolicyConfig, Trained};
+use crate::evaluation::{total_aoi_of_points_s, Tour};
+use crate::hover_selection::select_layered_dp;
+use crate::model::Problem;
+use crate::params::{ReconstructionProposals, Strategy};
+use crate::progress::Progress;
+use crate::solvers::tour_moves::double_bridge;
+use crate::solvers::{descend, nearest_neighbour_order, SolveContext, SolveError, Solver};
+
+pub struct ReconstructionSolver {
+    pub model: Arc<Trained<PolicyConfig>>,
+    /// Stretch re-plans per search (its iteration budget; a round re-plans every stretch once).
+    pub replans: usize,
+    /// A search ends after this many rounds in a row without a better tour.
+    pub max_stall: usize,
+    /// Visits per re-planned stretch (the network's training size).
+    pub segment_clusters: usize,
+    /// Orders proposed per stretch and round.
+    pub samples: usize,
+    pub proposals: ReconstructionProposals,
+}
+
+/// A re-planned stretch must gain at least this share of the tour's cost, so rounding cannot
+/// cycle.
+const RELATIVE_GAIN: f64 = 1e-10;
+
+/// Stretches decoded together by one core.
+const STRETCHES_PER_BATCH: usize = 4;
+
+/// A stretch of the tour being re-planned: visits `first..first + problem.cluster_count()`.
+struct Stretch {
+    first: usize,
+    /// Its clusters (indices of the whole problem), in the tour's current order.
+    clusters: Vec<usize>,
+    problem: Problem,
+    /// The cost of the stretch as it is, with optimal hover points (s).
+    current_s: f64,
+}
+
+impl Solver for ReconstructionSolver {
+    fn strategy(&self) -> Strategy {
+        Strategy::Reconstruct
+    }
+
+    fn solve(&self, problem: &Problem, context: &mut SolveContext) -> Result<Tour, SolveError> {
+        let starts = self.first_orders(problem);
+        let seeds: Vec<(Vec<usize>, u64)> = starts
+            .into_iter()
+            .map(|order| (order, context.rng.gen()))
+            .collect();
+        context.progress.reset("reconstruct", self.replans as u64);
+        let progress = context.progress;
+        let searched = map_in_parallel(&seeds, |(order, seed)| {
+            let first = select_layered_dp(problem, order).tour.points;
+            let mut rng = ChaCha8Rng::seed_from_u64(*seed);
+            self.search(problem, descend(problem, first), &mut rng, progress)
+        });
+        let best = searched
+            .into_iter()
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("there is a first tour");
+        Ok(Tour { points: best.0 })
+    }
+}
+
+impl ReconstructionSolver {
+    /// Where the searches start: the network's greedy tour and the nearest-neighbour tour (a
+    /// second basin to search from, on a core that one search alone would leave idle on small
+    /// instances); only the latter for the ablation.
+    fn first_orders(&self, problem: &Problem) -> Vec<Vec<usize>> {
+        let nearest = nearest_neighbour_order(problem);
+        match self.proposals {
+            ReconstructionProposals::Network => vec![self.greedy_order(problem), nearest],
+            ReconstructionProposals::Random => vec![nearest],
+        }
+    }
+
+    /// Re-construction rounds from `points` (a local optimum) until `replans` stretches were
+    /// re-planned or `max_stall` rounds in a row found nothing; the tour and its total AoI.
+    fn search(
+        &self,
+        problem: &Problem,
+        mut points: Vec<usize>,
+        rng: &mut ChaCha8Rng,
+        progress: &Progress,
+    ) -> (Vec<usize>, f64) {
+        let mut best_s = total_aoi_of_points_s(problem, &points);
+        let mut best = points.clone();
+        let (mut replanned, mut stall) = (0, 0);
+        while replanned < self.replans {
+            let (count, improved) = self.reconstruct_round(problem, &mut points, rng);
+            if improved {
+                points = descend(problem, points);
+                stall = 0;
+            } else {
+                stall += 1;
+            }
+            let total_s = total_aoi_of_points_s(problem, &points);
+            if total_s < best_s {
+                (best_s, best) = (total_s, points.clone());
+            }
+            if stall >= self.max_stall {
+                // Stuck: kick the best tour into another basin, as the local search does.
+                points = best.clone();
+                double_bridge(&mut points, rng);
+                points = descend(problem, points);
+                stall = 0;
+            }
+            // A tour too short to cut still counts its one stretch, so the loop ends.
+            replanned += count.max(1);
+            progress.inc(count as u64);
+        }
+        (best, best_s)
+    }
+
+    fn greedy_order(&self, problem: &Problem) -> Vec<usize> {
+        let encoded = self.encode(&[problem]);
+        let network = &self.model.network;
+        let mut orders = rollout(network, &encoded, Choice::Greedy, false).orders;
+        orders.swap_remove(0)
+    }
+
+    fn encode(&self, problems: &[&Problem]) -> <super::Policy as TourNetwork>::Encoded {
+        let model = &*self.model;
+        let features = FeatureBatch::new(&model.config.feature_scales(), problems, &model.device)
+            .expect("build_learned checked that the model reads this grid of candidates");
+        model.network.encode(features)
+    }
+
+    /// One round over `points` (a tour of global candidates): how many stretches it re-planned,
+    /// and whether any improved.
+    fn reconstruct_round(
+        &self,
+        problem: &Problem,
+        points: &mut [usize],
+        rng: &mut ChaCha8Rng,
+    ) -> (usize, bool) {
+        let stretches = stretches(problem, points, self.segment_clusters, rng);
+        // Stretches of equal length are decoded as one batch (all but the first and last are),
+        // `STRETCHES_PER_BATCH` at a time, each batch with a generator of its own seeded in
+        // order, so the plan does not depend on the number of cores.
+        let mut lengths: Vec<usize> = stretches
+            .iter()
+            .map(|s| s.problem.cluster_count())
+            .collect();
+        lengths.sort_unstable();
+        lengths.dedup();
+        let batches: Vec<(Vec<&Stretch>, u64)> = lengths
+            .iter()
+            .flat_map(|&length| {
+                let same: Vec<&Stretch> = stretches
+                    .iter()
+                    .filter(|s| s.problem.cluster_count() == length)
+                    .collect();
+                same.chunks(STRETCHES_PER_BATCH)
+                    .map(<[_]>::to_vec)
+                    .collect::<Vec<_>>()
+            })
+            .map(|batch| (batch, rng.gen()))
+            .collect();
+        let replanned = map_in_parallel(&batches, |(batch, seed)| {
+            let mut batch_rng = ChaCha8Rng::seed_from_u64(*seed);
+            let proposals = self.propose(batch, &mut batch_rng);
+            batch
+                .iter()
+                .zip(proposals)
+                .map(|(stretch, orders)| {
+                    let best = orders
+                        .iter()
+                        .map(|order| select_layered_dp(&stretch.problem, order))
+                        .min_by(|a, b| a.total_aoi_s.total_cmp(&b.total_aoi_s))
+                        .expect("every stretch gets proposals");
+                    let gain = stretch.current_s - best.total_aoi_s;
+                    (gain > RELATIVE_GAIN * stretch.current_s.abs()).then_some(best.tour.points)
+                })
+                .collect::<Vec<_>>()
+        });
+        let k = problem.candidates_per_cluster;
+        let mut improved = false;
+        for ((batch, _), results) in batches.iter().zip(replanned) {
+            for (stretch, better) in batch.iter().zip(results) {
+                let Some(better) = better else { continue };
+                for (offset, &point) in better.iter().enumerate() {
+                    let cluster = stretch.clusters[point / k];
+                    points[stretch.first + offset] = cluster * k + point % k;
+                }
+                improved = true;
+            }
+        }
+        (stretches.len(), improved)
+    }
+
+    /// `samples` orders (indices of each stretch's own clusters) per stretch of `batch`.
+    fn propose(&self, batch: &[&Stretch], rng: &mut ChaCha8Rng) -> Vec<Vec<Vec<usize>>> {
+        let clusters = batch[0].problem.cluster_count();
+        match self.proposals {
+            ReconstructionProposals::Network => {
+                let problems: Vec<&Problem> = batch.iter().map(|s| &s.problem).collect();
+                let encoded = self.encode(&problems).with_rows_per_instance(self.samples);
+                let orders =
+                    rollout(&self.model.network, &encoded, Choice::Sample(rng), false).orders;
+                orders.chunks(self.samples).map(<[_]>::to_vec).collect()
+            }
+            ReconstructionProposals::Random => batch
+                .iter()
+                .map(|_| {
+                    (0..self.samples)
+                        .map(|_| {
+                            let mut order: Vec<usize> = (0..clusters).collect();
+                            order.shuffle(rng);
+                            order
+                        })
+                        .collect()
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The tour cut at a random offset into stretches of at most `length` visits, one kept visit
+/// between each two; stretches of fewer than two visits are left alone.
+fn stretches(
+    problem: &Problem,
+    points: &[usize],
+    length: usize,
+    rng: &mut impl Rng,
+) -> Vec<Stretch> {
+    let visits = points.len();
+    let k = problem.candidates_per_cluster;
+    // Kept visits are those at `anchor + j (length + 1)`; with a short tour, none.
+    let period = length + 1;
+    let anchor = if visits <= length {
+        visits
+    } else {
+        rng.gen_range(0..period)
+    };
+    let mut cuts: Vec<usize> = (anchor..visits).step_by(period).collect();
+    cuts.push(visits);
+    let mut first = 0;
+    let mut out = Vec::new();
+    for cut in cuts {
+        if cut - first >= 2 {
+            let departure = match first {
+                0 => problem.departure_in_map,
+                _ => problem.candidate_in_map(points[first - 1]),
+            };
+            let landing = match cut == visits {
+                true => problem.start_in_map,
+                false => problem.candidate_in_map(points[cut]),
+            };
+            let before: Vec<usize> = points[..first].iter().map(|&p| p / k).collect();
+            let packets = problem
+                .cumulative_packets(before.iter().copied())
+                .last()
+                .copied()
+                .unwrap_or(problem.packets_on_board);
+            let clusters: Vec<usize> = points[first..cut].iter().map(|&p| p / k).collect();
+            let sub = problem.subproblem(&clusters, departure, landing, packets);
+            let identity: Vec<usize> = (0..clusters.len()).collect();
+            let current_s = select_layered_dp(&sub, &identity).total_aoi_s;
+            out.push(Stretch {
+                first,
+                clusters,
+                problem: sub,
+                current_s,
+            });
+        }
+        first = cut + 1;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::instance::InstanceDistribution;
+    use crate::params::Params;
+
+    fn solver(proposals: ReconstructionProposals, replans: usize) -> ReconstructionSolver {
+        let device = crate::policy::device(crate::params::PolicyDevice::Cpu).unwrap();
+        ReconstructionSolver {
+            model: Arc::new(Trained::embedded(&device).unwrap()),
+            replans,
+            max_stall: 3,
+            segment_clusters: 6,
+            samples: 4,
+            proposals,
+        }
+    }
+
+    fn problem(clusters: usize, seed: u64, packets_on_board: u32) -> Problem {
+        let distribution = InstanceDistribution::default();
+        let instance = match packets_on_board {
+            0 => distribution.generate(clusters, seed),
+            packets => distribution.generate_mid_mission(clusters, packets, seed),
+        };
+        Problem::new(&instance, &Params::default()).unwrap()
+    }
+
+    #[test]
+    fn a_stretch_costs_what_it_changes_in_the_whole_tour() {
+        let problem = problem(30, 7, 120);
+        let points = select_layered_dp(&problem, &nearest_neighbour_order(&problem))
+            .tour
+            .points;
+        let (first, end) = (9, 19);
+        let k = problem.candidates_per_cluster;
+        let clusters: Vec<usize> = points[first..end].iter().map(|&p| p / k).collect();
+        let before: Vec<usize> = points[..first].iter().map(|&p| p / k).collect();
+        let packets = *problem.cumulative_packets(before).last().unwrap();
+        let sub = problem.subproblem(
+            &clusters,
+            problem.candidate_in_map(points[first - 1]),
+            problem.candidate_in_map(points[end]),
+            packets,
+        );
+        // The stretch reversed, every visit keeping its hover point, in both problems.
+        let sub_points: Vec<usize> = (0..clusters.len())
+            .map(|i| i * k + points[first + i] % k)
+            .collect();
+        let mut reversed_sub = sub_points.clone();
+        reversed_sub.reverse();
+        let mut reversed = points.clone();
+        reversed[first..end].reverse();
+        let whole_change =
+            total_aoi_of_points_s(&problem, &reversed) - total_aoi_of_points_s(&problem, &points);
+        let sub_change =
+            total_aoi_of_points_s(&sub, &reversed_sub) - total_aoi_of_points_s(&sub, &sub_points);
+        assert!(whole_change.abs() > 1.0, "the test must move something");
+        assert!(
+            (whole_change - sub_change).abs() <= 1e-6 * whole_change.abs(),
+            "{whole_change} vs {sub_change}"
+        );
+    }
+
+    #[test]
+    fn plans_are_valid_seeded_and_no_worse_than_the_first_tours() {
+        let params = Params::default();
+        let hidden = Progress::hidden();
+        for (clusters, packets) in [(1, 0), (2, 0), (7, 0), (25, 0), (25, 200)] {
+            let problem = problem(clusters, 3, packets);
+            for proposals in [
+                ReconstructionProposals::Network,
+                ReconstructionProposals::Random,
+            ] {
+                let solver = solver(proposals, 20);
+                let solve = || {
+                    let mut context = SolveContext::new(&params, &hidden);
+                    solver.solve(&problem, &mut context).unwrap()
+                };
+                let tour = solve();
+                let mut order = tour.order(&problem);
+                order.sort_unstable();
+                assert_eq!(order, (0..clusters).collect::<Vec<_>>());
+                assert_eq!(tour, solve(), "M = {clusters}, {proposals:?}");
+                let first_best = solver
+                    .first_orders(&problem)
+                    .iter()
+                    .map(|o| {
+                        let first = select_layered_dp(&problem, o).tour.points;
+                        total_aoi_of_points_s(&problem, &descend(&problem, first))
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                assert!(tour.total_aoi_s(&problem) <= first_best + 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn the_network_finds_the_optimum_of_small_instances() {
+        let params = Params::default();
+        let hidden = Progress::hidden();
+        let exact = crate::solvers::ExactSolver { max_clusters: 13 };
+        for seed in 0..3 {
+            let problem = problem(9, 100 + seed, 0);
+            let mut context = SolveContext::new(&params, &hidden);
+            let optimum = exact
+                .solve(&problem, &mut context)
+                .unwrap()
+                .total_aoi_s(&problem);
+            let found = solver(ReconstructionProposals::Network, 60)
+                .solve(&problem, &mut context)
+                .unwrap()
+                .total_aoi_s(&problem);
+            assert!(
+                found <= optimum * 1.001,
+                "seed {seed}: {found} vs {optimum}"
+            );
+        }
+    }
+}
