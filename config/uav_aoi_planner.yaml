@@ -39,7 +39,7 @@ uav_aoi_planner:
     rotor_disk_area_m2: 0.5         # delta
 
     # --- Planning ---
-    strategy: "ls"                  # exact | ls | ga | sa | greedy | sampling | beam | sampling-ls | ptr-greedy | ptr-sampling | reconstruct
+    strategy: "reconstruct"         # exact | ls | ga | sa | greedy | sampling | beam | sampling-ls | ptr-greedy | ptr-sampling | reconstruct
     seed: 0                         # seeds every random choice of the strategy
     hover_selection: "astar"        # astar (paper's weighted A*) | dp (exact layered DP)
     astar_weight: 1.0               # w in f = g + w h; 1 is optimal, > 1 trades quality for speed
@@ -55,10 +55,10 @@ uav_aoi_planner:
     ls_max_stall: 300               # local search stops after this many fruitless kicks
     sampling_width: 1280            # W: tours drawn by `sampling` and `sampling-ls` (1 .. 65536)
     beam_width: 100                 # W: beams kept by `beam` (1 .. 8192)
-    rc_replans: 150                 # `reconstruct`: stretches re-planned per search, its budget (0 .. 1e7)
-    rc_max_stall: 10                # `reconstruct`: rounds without a better tour before a kick (1 .. 1e6)
+    rc_replans: 300                 # `reconstruct`: stretches re-planned per search, its budget (0 .. 1e7)
+    rc_max_stall: 20                # `reconstruct`: rounds without a better tour before a kick (1 .. 1e6)
     rc_segment_clusters: 20         # `reconstruct`: visits per re-planned stretch (2 .. 1000)
-    rc_samples: 16                  # `reconstruct`: orders sampled per stretch and round (1 .. 4096)
+    rc_samples: 8                   # `reconstruct`: orders sampled per stretch and round (1 .. 4096)
     rc_proposals: "network"         # `reconstruct`: network | random (the ablation: no network)
     model_path: ""                  # trained transformer folder; "" = the model shipped in the binary
     pointer_model_path: ""          # trained pointer network folder (ptr-*); "" = the shipped one

@@ -17,7 +17,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 def generate_launch_description():
     args = [
         DeclareLaunchArgument("namespace", default_value="/uav"),
-        DeclareLaunchArgument("strategy", default_value="ls"),
+        DeclareLaunchArgument("strategy", default_value="reconstruct"),
         DeclareLaunchArgument("params_file", default_value=os.path.join(ROOT, "config", "uav_aoi_planner.yaml")),
         DeclareLaunchArgument("binary", default_value=os.path.join(ROOT, "target", "release", "uav-aoi-planner")),
     ]

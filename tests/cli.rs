@@ -119,7 +119,7 @@ fn plan_goes_to_stdout_without_out() {
     assert!(output.status.success());
     let plan: Plan = serde_json::from_slice(&output.stdout).unwrap();
     assert_eq!(plan.waypoints.len(), 4);
-    assert_eq!(plan.strategy, "ls");
+    assert_eq!(plan.strategy, "reconstruct", "the default strategy");
 }
 
 #[test]

@@ -165,10 +165,11 @@ pub struct Summary {
 }
 
 /// Per size and strategy, the gap of each instance to the best total AoI any strategy found
-/// on it (the optimum wherever `exact` ran).
-pub fn summarize(rows: &[BenchRow]) -> Vec<Summary> {
+/// on it (the optimum wherever `exact` ran), the `reference` rows (e.g. a long `ls` run)
+/// included; those are not summarised themselves.
+pub fn summarize(rows: &[BenchRow], reference: &[BenchRow]) -> Vec<Summary> {
     let mut best: BTreeMap<(usize, u64), f64> = BTreeMap::new();
-    for row in rows {
+    for row in rows.iter().chain(reference) {
         let entry = best
             .entry((row.clusters, row.instance_seed))
             .or_insert(f64::INFINITY);
@@ -251,12 +252,22 @@ mod tests {
         // A second run finds everything done and plans nothing.
         assert_eq!(run(&config, &csv).unwrap(), rows);
         assert_eq!(read_rows(&csv).unwrap().len(), rows.len());
-        for summary in summarize(&rows) {
+        for summary in summarize(&rows, &[]) {
             if summary.strategy == Strategy::Exact {
                 assert!(summary.max_gap_percent < 1e-9);
             }
             assert!(summary.mean_gap_percent >= 0.0);
         }
-        assert!(summary_table(&summarize(&rows)).contains("| 7 | ga | 3 |"));
+        assert!(summary_table(&summarize(&rows, &[])).contains("| 7 | ga | 3 |"));
+        // A reference that beats every strategy on an instance sets every gap there.
+        let mut reference = rows[0].clone();
+        reference.total_aoi_s /= 2.0;
+        let (clusters, strategy) = (rows[0].clusters, rows[0].strategy);
+        let against = summarize(&rows, &[reference]);
+        let summary = against
+            .iter()
+            .find(|s| s.clusters == clusters && s.strategy == strategy)
+            .unwrap();
+        assert!(summary.max_gap_percent >= 100.0 - 1e-9);
     }
 }

@@ -37,6 +37,14 @@ pub enum Strategy {
 pub struct UnknownStrategy(pub String);
 
 impl Strategy {
+    /// The default: `reconstruct`, the best plans at every size in about `ls`'s time
+    /// (`docs/BENCHMARKS.md`, *Every size*); `ls` in builds without the `learned` feature.
+    pub const DEFAULT: Strategy = if cfg!(feature = "learned") {
+        Strategy::Reconstruct
+    } else {
+        Strategy::LocalSearch
+    };
+
     pub const ALL: [Strategy; 11] = [
         Strategy::Exact,
         Strategy::LocalSearch,

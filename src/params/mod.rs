@@ -190,7 +190,7 @@ impl Default for Params {
             air_density_kg_per_m3: 1.225,
             rotor_solidity: 0.0001,
             rotor_disk_area_m2: 0.5,
-            strategy: Strategy::LocalSearch,
+            strategy: Strategy::DEFAULT,
             seed: 0,
             hover_selection: HoverSelectionKind::Astar,
             astar_weight: 1.0,
@@ -206,10 +206,10 @@ impl Default for Params {
             ls_max_stall: 300,
             sampling_width: 1280,
             beam_width: 100,
-            rc_replans: 150,
-            rc_max_stall: 10,
+            rc_replans: 300,
+            rc_max_stall: 20,
             rc_segment_clusters: 20,
-            rc_samples: 16,
+            rc_samples: 8,
             rc_proposals: ReconstructionProposals::Network,
             model_path: String::new(),
             pointer_model_path: String::new(),
@@ -486,7 +486,18 @@ mod tests {
     #[test]
     fn shipped_config_equals_built_in_defaults() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/uav_aoi_planner.yaml");
-        assert_eq!(Params::from_yaml_file(&path).unwrap(), Params::default());
+        let shipped = Params::from_yaml_file(&path).unwrap();
+        // The file names the full build's default; a build without `learned` defaults to `ls`.
+        assert_eq!(shipped.strategy, Strategy::Reconstruct);
+        let expected = Params {
+            strategy: shipped.strategy,
+            ..Params::default()
+        };
+        assert_eq!(shipped, expected);
+        assert_eq!(
+            Params::default().strategy.is_learned(),
+            cfg!(feature = "learned")
+        );
     }
 
     #[test]
@@ -545,7 +556,11 @@ mod tests {
             let err = overlaid.with_value(key, value).unwrap_err();
             assert!(err.to_string().contains(key), "{err}");
         }
-        assert_eq!(base.to_json_map()["strategy"], serde_json::json!("ls"));
+        let default_name = Strategy::DEFAULT.name();
+        assert_eq!(
+            base.to_json_map()["strategy"],
+            serde_json::json!(default_name)
+        );
     }
 
     #[test]

@@ -52,6 +52,15 @@ pub struct PolicyConfig {
     pub packets_on_board_scale: Option<f64>,
 }
 
+/// The transformer `reconstruct` uses: `models/twa` trained further on stretches of long tours
+/// (`train --segment-fraction`), better at re-planning stretches and worse at whole tours than
+/// the model it started from (`models/twa-rc/MODEL_CARD.md`).
+pub const RECONSTRUCTION_MODEL: EmbeddedModel = EmbeddedModel {
+    folder: "models/twa-rc",
+    config_json: include_str!("../../models/twa-rc/policy.json"),
+    weights: include_bytes!("../../models/twa-rc/policy.bpk"),
+};
+
 impl NetworkConfig for PolicyConfig {
     type Network = Policy;
     const KIND: &'static str = "transformer";

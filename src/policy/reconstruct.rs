@@ -24,12 +24,14 @@ use super::network::{EncodedBatch, NetworkConfig, TourNetwork};
 use super::parallel::map_in_parallel;
 use super::{PolicyConfig, Trained};
 use crate::evaluation::{total_aoi_of_points_s, Tour};
-use crate::hover_selection::select_layered_dp;
+use crate::hover_selection::{select_layered_dp, SelectedTour};
 use crate::model::Problem;
 use crate::params::{ReconstructionProposals, Strategy};
 use crate::progress::Progress;
 use crate::solvers::tour_moves::double_bridge;
-use crate::solvers::{descend, nearest_neighbour_order, SolveContext, SolveError, Solver};
+use crate::solvers::{
+    descend, descend_polished, nearest_neighbour_order, SolveContext, SolveError, Solver,
+};
 
 pub struct ReconstructionSolver {
     pub model: Arc<Trained<PolicyConfig>>,
@@ -47,6 +49,9 @@ pub struct ReconstructionSolver {
 /// A re-planned stretch must gain at least this share of the tour's cost, so rounding cannot
 /// cycle.
 const RELATIVE_GAIN: f64 = 1e-10;
+
+/// A search kicks its best tour after this many rounds in a row without a better tour.
+const KICK_AFTER_ROUNDS: usize = 2;
 
 /// Stretches decoded together by one core.
 const STRETCHES_PER_BATCH: usize = 4;
@@ -67,17 +72,21 @@ impl Solver for ReconstructionSolver {
     }
 
     fn solve(&self, problem: &Problem, context: &mut SolveContext) -> Result<Tour, SolveError> {
-        let starts = self.first_orders(problem);
-        let seeds: Vec<(Vec<usize>, u64)> = starts
+        let seeds: Vec<(Vec<usize>, u64)> = self
+            .first_tours(problem, &mut context.rng)
             .into_iter()
-            .map(|order| (order, context.rng.gen()))
+            .map(|points| (points, context.rng.gen()))
             .collect();
         context.progress.reset("reconstruct", self.replans as u64);
         let progress = context.progress;
-        let searched = map_in_parallel(&seeds, |(order, seed)| {
-            let first = select_layered_dp(problem, order).tour.points;
+        let searched = map_in_parallel(&seeds, |(points, seed)| {
             let mut rng = ChaCha8Rng::seed_from_u64(*seed);
-            self.search(problem, descend(problem, first), &mut rng, progress)
+            self.search(
+                problem,
+                descend(problem, points.clone()),
+                &mut rng,
+                progress,
+            )
         });
         let best = searched
             .into_iter()
@@ -88,19 +97,35 @@ impl Solver for ReconstructionSolver {
 }
 
 impl ReconstructionSolver {
-    /// Where the searches start: the network's greedy tour and the nearest-neighbour tour (a
-    /// second basin to search from, on a core that one search alone would leave idle on small
-    /// instances); only the latter for the ablation.
-    fn first_orders(&self, problem: &Problem) -> Vec<Vec<usize>> {
+    /// Where the searches start (with optimal hover points): the network's greedy tour and the
+    /// nearest-neighbour tour (for the ablation: that and a random tour). A small tour, whose
+    /// round is a single batch of stretches, is searched from both, each on a core of its own;
+    /// a larger one, whose rounds keep all cores busy, from the better of the two.
+    fn first_tours(&self, problem: &Problem, rng: &mut ChaCha8Rng) -> Vec<Vec<usize>> {
         let nearest = nearest_neighbour_order(problem);
-        match self.proposals {
-            ReconstructionProposals::Network => vec![self.greedy_order(problem), nearest],
-            ReconstructionProposals::Random => vec![nearest],
+        let other = match self.proposals {
+            ReconstructionProposals::Network => self.greedy_order(problem),
+            ReconstructionProposals::Random => {
+                let mut order = nearest.clone();
+                order.shuffle(rng);
+                order
+            }
+        };
+        let mut tours: Vec<SelectedTour> = [other, nearest]
+            .iter()
+            .map(|order| select_layered_dp(problem, order))
+            .collect();
+        if !self.is_small(problem) {
+            tours.sort_by(|a, b| a.total_aoi_s.total_cmp(&b.total_aoi_s));
+            tours.truncate(1);
         }
+        tours.into_iter().map(|t| t.tour.points).collect()
     }
 
     /// Re-construction rounds from `points` (a local optimum) until `replans` stretches were
-    /// re-planned or `max_stall` rounds in a row found nothing; the tour and its total AoI.
+    /// re-planned; after `max_stall` rounds in a row without a better tour, a double-bridge kick
+    /// of the best one (or, for a tour short enough to re-plan whole, the end). The best tour
+    /// and its total AoI.
     fn search(
         &self,
         problem: &Problem,
@@ -108,33 +133,55 @@ impl ReconstructionSolver {
         rng: &mut ChaCha8Rng,
         progress: &Progress,
     ) -> (Vec<usize>, f64) {
+        let small = self.is_small(problem);
         let mut best_s = total_aoi_of_points_s(problem, &points);
         let mut best = points.clone();
-        let (mut replanned, mut stall) = (0, 0);
-        while replanned < self.replans {
+        // Rounds in a row without a better current tour, and without a new best.
+        let (mut replanned, mut stuck, mut fruitless) = (0, 0, 0);
+        while replanned < self.replans && fruitless < self.max_stall {
             let (count, improved) = self.reconstruct_round(problem, &mut points, rng);
             if improved {
-                points = descend(problem, points);
-                stall = 0;
+                if small {
+                    points = descend(problem, points);
+                }
+                stuck = 0;
             } else {
-                stall += 1;
+                stuck += 1;
             }
             let total_s = total_aoi_of_points_s(problem, &points);
             if total_s < best_s {
                 (best_s, best) = (total_s, points.clone());
+                fruitless = 0;
+            } else {
+                fruitless += 1;
             }
-            if stall >= self.max_stall {
+            if stuck >= KICK_AFTER_ROUNDS {
                 // Stuck: kick the best tour into another basin, as the local search does.
                 points = best.clone();
                 double_bridge(&mut points, rng);
                 points = descend(problem, points);
-                stall = 0;
+                stuck = 0;
             }
             // A tour too short to cut still counts its one stretch, so the loop ends.
             replanned += count.max(1);
             progress.inc(count as u64);
         }
-        (best, best_s)
+        // Large tours were not descended since the last kick; small ones get the polish `ls`
+        // gives its best tours.
+        let finished = descend_polished(problem, best.clone());
+        let finished_s = total_aoi_of_points_s(problem, &finished);
+        match finished_s < best_s {
+            true => (finished, finished_s),
+            false => (best, best_s),
+        }
+    }
+
+    /// Whether one round of `problem` is a single batch of stretches: then a descent costs
+    /// less than a round and follows every improving one, and a second search has a core of
+    /// its own. On larger tours a descent (O(M^2) moves) costs several rounds (O(M)), so it
+    /// follows only kicks and ends the search.
+    fn is_small(&self, problem: &Problem) -> bool {
+        problem.cluster_count() <= STRETCHES_PER_BATCH * (self.segment_clusters + 1)
     }
 
     fn greedy_order(&self, problem: &Problem) -> Vec<usize> {
@@ -303,7 +350,10 @@ mod tests {
     fn solver(proposals: ReconstructionProposals, replans: usize) -> ReconstructionSolver {
         let device = crate::policy::device(crate::params::PolicyDevice::Cpu).unwrap();
         ReconstructionSolver {
-            model: Arc::new(Trained::embedded(&device).unwrap()),
+            model: Arc::new(
+                Trained::from_embedded(&crate::policy::model::RECONSTRUCTION_MODEL, &device)
+                    .unwrap(),
+            ),
             replans,
             max_stall: 3,
             segment_clusters: 6,
@@ -377,13 +427,11 @@ mod tests {
                 order.sort_unstable();
                 assert_eq!(order, (0..clusters).collect::<Vec<_>>());
                 assert_eq!(tour, solve(), "M = {clusters}, {proposals:?}");
+                let mut rng = SolveContext::new(&params, &hidden).rng;
                 let first_best = solver
-                    .first_orders(&problem)
-                    .iter()
-                    .map(|o| {
-                        let first = select_layered_dp(&problem, o).tour.points;
-                        total_aoi_of_points_s(&problem, &descend(&problem, first))
-                    })
+                    .first_tours(&problem, &mut rng)
+                    .into_iter()
+                    .map(|first| total_aoi_of_points_s(&problem, &descend(&problem, first)))
                     .fold(f64::INFINITY, f64::min);
                 assert!(tour.total_aoi_s(&problem) <= first_best + 1e-9);
             }

@@ -15,6 +15,8 @@ use std::sync::Arc;
 
 use super::decoding::{beam_search, rollout, sample_tours, Choice};
 use super::features::FeatureBatch;
+use super::model::RECONSTRUCTION_MODEL;
+use super::network::EmbeddedModel;
 use super::parallel::map_in_parallel;
 use super::reconstruct::ReconstructionSolver;
 use super::{
@@ -142,8 +144,8 @@ pub fn build_learned(
         Strategy::SamplingLocalSearch => transformer(sampling, Some(local_search(params))),
         Strategy::PointerGreedy => pointer(Decoding::Greedy),
         Strategy::PointerSampling => pointer(sampling),
-        Strategy::Reconstruct => {
-            load_model::<PolicyConfig>(params, &params.model_path).map(|model| {
+        Strategy::Reconstruct => load_model_or(params, &params.model_path, &RECONSTRUCTION_MODEL)
+            .map(|model| {
                 Box::new(ReconstructionSolver {
                     model: Arc::new(model),
                     replans: params.rc_replans as usize,
@@ -152,8 +154,7 @@ pub fn build_learned(
                     samples: params.rc_samples as usize,
                     proposals: params.rc_proposals,
                 }) as Box<dyn Solver>
-            })
-        }
+            }),
         Strategy::Exact
         | Strategy::LocalSearch
         | Strategy::Genetic
@@ -178,12 +179,22 @@ fn learned_solver<C: NetworkConfig>(
     }))
 }
 
-/// The model in the folder `path` (the shipped one when empty), checked against the candidate
-/// grid it will be given.
+/// The model in the folder `path` (`C`'s shipped one when empty), checked against the
+/// candidate grid it will be given.
 fn load_model<C: NetworkConfig>(params: &Params, path: &str) -> Result<Trained<C>, PolicyError> {
+    load_model_or(params, path, &C::EMBEDDED)
+}
+
+/// The model in the folder `path` (`shipped` when empty), checked against the candidate grid
+/// it will be given.
+fn load_model_or<C: NetworkConfig>(
+    params: &Params,
+    path: &str,
+    shipped: &EmbeddedModel,
+) -> Result<Trained<C>, PolicyError> {
     let device = device(params.policy_device)?;
     let model = if path.is_empty() {
-        Trained::<C>::embedded(&device)?
+        Trained::<C>::from_embedded(shipped, &device)?
     } else {
         Trained::<C>::load(Path::new(path), &device)?
     };

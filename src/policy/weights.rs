@@ -9,7 +9,7 @@ use burn::store::ModuleRecord;
 use burn::tensor::{Bytes, Device};
 
 use super::model::PolicyConfig;
-use super::network::NetworkConfig;
+use super::network::{EmbeddedModel, NetworkConfig};
 use super::pointer::PointerConfig;
 use super::PolicyError;
 
@@ -30,9 +30,14 @@ pub type TrainedPointer = Trained<PointerConfig>;
 impl<C: NetworkConfig> Trained<C> {
     /// The model compiled into the binary.
     pub fn embedded(device: &Device) -> Result<Self, PolicyError> {
-        let origin = std::path::PathBuf::from(format!("<embedded {}>", C::EMBEDDED.folder));
-        let config = parse_config::<C>(C::EMBEDDED.config_json, &origin.join(CONFIG_FILE))?;
-        let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(C::EMBEDDED.weights.to_vec()))
+        Self::from_embedded(&C::EMBEDDED, device)
+    }
+
+    /// `shipped`, one of the models compiled into the binary.
+    pub fn from_embedded(shipped: &EmbeddedModel, device: &Device) -> Result<Self, PolicyError> {
+        let origin = std::path::PathBuf::from(format!("<embedded {}>", shipped.folder));
+        let config = parse_config::<C>(shipped.config_json, &origin.join(CONFIG_FILE))?;
+        let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(shipped.weights.to_vec()))
             .map_err(|e| model_file_error(&origin.join(WEIGHTS_FILE), e))?;
         Self::from_record(config, record, &origin.join(WEIGHTS_FILE), device)
     }

@@ -37,6 +37,10 @@ pub struct BenchArgs {
     /// The CSV to append to.
     #[arg(long, default_value = "results/bench.csv")]
     csv: PathBuf,
+    /// Comma-separated other `bench` CSVs (e.g. `ls` with a long time limit) whose rows count
+    /// as candidates for each instance's best total AoI, the yardstick of every gap.
+    #[arg(long, value_delimiter = ',')]
+    reference: Vec<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -108,8 +112,17 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
         node_count: None,
         mid_mission_packets: args.mid_mission_packets,
     };
+    let mut reference = Vec::new();
+    for path in &args.reference {
+        if !path.exists() {
+            anyhow::bail!("--reference {}: no such file", path.display());
+        }
+        reference.extend(benchmark::read_rows(path)?);
+    }
     let rows = benchmark::run(&config, &args.csv)?;
-    emit(&benchmark::summary_table(&benchmark::summarize(&rows)))?;
+    emit(&benchmark::summary_table(&benchmark::summarize(
+        &rows, &reference,
+    )))?;
     Ok(ExitCode::SUCCESS)
 }
 
