@@ -724,7 +724,14 @@ fn evaluate_quick_writes_every_result_file() {
     let output = evaluate();
     assert!(output.status.success(), "{}", stderr_of(&output));
     let csvs = [
-        "main", "small", "snr_10db", "snr_30db", "nodes_5", "nodes_30",
+        "main",
+        "small",
+        "snr_10db",
+        "snr_30db",
+        "nodes_5",
+        "nodes_30",
+        "scale",
+        "scale_reference",
     ];
     for name in csvs {
         let rows = uav_aoi_planner::benchmark::read_rows(&out.join(format!("{name}.csv"))).unwrap();
@@ -741,6 +748,8 @@ fn evaluate_quick_writes_every_result_file() {
         "fig7b_snr_hover_share",
         "fig8_cluster_size",
         "fig9_fleet_gain",
+        "fig10_scale_relative_aoi",
+        "fig10b_scale_time",
     ];
     for stem in figures {
         let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
@@ -758,6 +767,7 @@ fn evaluate_quick_writes_every_result_file() {
         "Fig. 7",
         "Fig. 8",
         "Fig. 9",
+        "Fig. 10",
     ] {
         assert!(tables.contains(heading), "tables.md lacks {heading}");
     }
@@ -767,6 +777,10 @@ fn evaluate_quick_writes_every_result_file() {
         1 + 2 * 3,
         "K = 1, 2 x search, sweep, exact: {fleet}"
     );
+    // The scale experiment: every strategy on every quick size, once (one instance each).
+    let scale = uav_aoi_planner::benchmark::read_rows(&out.join("scale.csv")).unwrap();
+    assert_eq!(scale.len(), 2 * 7, "M = 8, 10 x 7 strategies");
+    assert!(tables.contains("| 10 | reconstruct | 1 |"), "{tables}");
     // Exact runs on every quick size, so the gap table has a row per size with exact at 0.
     assert!(tables.contains("| 4 | 0.000 / 0.000 |"), "{tables}");
 

@@ -151,3 +151,48 @@ fn write_fleet_figure(out: &Path, fleet: &[FleetBenchRow]) -> anyhow::Result<()>
         },
     )
 }
+
+/// Fig. 10: each strategy's total AoI relative to the best known tour of the instance (the best
+/// of every row and of the reference), per M; Fig. 10b: planning time per M.
+pub(super) fn write_scale_figures(
+    out: &Path,
+    scale: &[BenchRow],
+    reference: &[BenchRow],
+) -> anyhow::Result<()> {
+    let best = super::super::best_per_instance(scale.iter().chain(reference));
+    let mut with_reference: Vec<Series> = by_strategy_and_size(scale, |r| {
+        Some(r.total_aoi_s / best[&(r.clusters, r.instance_seed)])
+    })
+    .iter()
+    .map(|(strategy, groups)| series_of(strategy.to_string(), groups))
+    .collect();
+    let reference_groups = by_strategy_and_size(reference, |r| {
+        Some(r.total_aoi_s / best[&(r.clusters, r.instance_seed)])
+    });
+    with_reference.extend(
+        reference_groups
+            .iter()
+            .map(|(_, groups)| series_of("ls, reference time limit".to_owned(), groups)),
+    );
+    write_chart(
+        &out.join("fig10_scale_relative_aoi"),
+        &Chart {
+            title: "Total AoI relative to the best known tour (mean +- std)",
+            x_label: "clusters M",
+            y_label: "total AoI / best known",
+            series: with_reference,
+        },
+    )?;
+    write_chart(
+        &out.join("fig10b_scale_time"),
+        &Chart {
+            title: "Planning time (mean +- std)",
+            x_label: "clusters M",
+            y_label: "planning time (s)",
+            series: by_strategy_and_size(scale, |r| Some(r.planning_time_s))
+                .iter()
+                .map(|(strategy, groups)| series_of(strategy.to_string(), groups))
+                .collect(),
+        },
+    )
+}

@@ -14,6 +14,12 @@
 //!   equal-count sweep (each share planned by `ls`), 10 instances each: Fig. 9 and its table
 //!   (not in the paper, which plans one UAV).
 //!
+//! - `scale.csv`: M = 45, 60, 100, 150, 200 (20 instances, 10 at 150, 3 at 200), the default
+//!   `reconstruct` against `ls`, `greedy`, `sampling`, `ga`, `sa` and `ptr-sampling`;
+//!   `scale_reference.csv`: `ls` with 30 s per instance on the same instances, the reference
+//!   every gap of `scale.csv` is measured against (with the best of the other rows): Fig. 10
+//!   (total AoI relative to the best known tour), Fig. 10b (time), their table.
+//!
 //! `--quick` runs the same pipeline on a few small instances (CI), and every run checks that
 //! `exact` is never beaten where it ran.
 
@@ -25,7 +31,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use self::figures::write_figures;
+use self::figures::{write_figures, write_scale_figures};
 use self::tables::tables;
 use super::fleet::{FleetBenchConfig, FleetBenchRow};
 use super::plots::{write_chart, Chart, Series, SeriesPoint};
@@ -56,13 +62,31 @@ const NODE_SWEEP_STRATEGIES: [Strategy; 5] = [
     Strategy::LocalSearch,
 ];
 
+/// The reference `ls` of the scale experiment stops at its time limit, not by stalling.
+const SCALE_REFERENCE_MAX_STALL: u32 = 100_000;
+
 const SNR_THRESHOLDS_DB: [f64; 3] = [10.0, 20.0, 30.0];
 
 /// The paper's SNR study gives every cluster 20 nodes.
 const SNR_SWEEP_NODE_COUNT: u32 = 20;
 
+/// The scale experiment: the default against the classical and learned strategies.
+const SCALE_STRATEGIES: [Strategy; 7] = [
+    Strategy::Reconstruct,
+    Strategy::LocalSearch,
+    Strategy::Greedy,
+    Strategy::Sampling,
+    Strategy::Genetic,
+    Strategy::SimulatedAnnealing,
+    Strategy::PointerSampling,
+];
+
 struct Sizes {
     main: Vec<usize>,
+    /// The scale experiment's sizes with their instance counts.
+    scale: Vec<(usize, usize)>,
+    /// `ls`'s time limit for the scale experiment's reference (s).
+    scale_reference_time_limit_s: f64,
     small: Vec<usize>,
     node_sweep_clusters: usize,
     node_counts: Vec<u32>,
@@ -77,6 +101,8 @@ impl Sizes {
         if quick {
             Self {
                 main: vec![5, 6, 7],
+                scale: vec![(8, 1), (10, 1)],
+                scale_reference_time_limit_s: 0.2,
                 small: vec![4],
                 node_sweep_clusters: 6,
                 node_counts: vec![5, 30],
@@ -87,6 +113,8 @@ impl Sizes {
         } else {
             Self {
                 main: (10..=45).step_by(5).collect(),
+                scale: vec![(45, 20), (60, 20), (100, 20), (150, 10), (200, 3)],
+                scale_reference_time_limit_s: 30.0,
                 small: vec![6, 8, 12],
                 node_sweep_clusters: 20,
                 node_counts: (5..=30).step_by(5).collect(),
@@ -103,24 +131,38 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
     std::fs::create_dir_all(&suite.out)
         .map_err(|e| anyhow::anyhow!("{}: cannot create: {e}", suite.out.display()))?;
     let sizes = Sizes::for_suite(suite.quick);
-    let bench =
-        |name: &str, clusters: Vec<usize>, strategies: &[Strategy], params: Params, node_count| {
-            let config = BenchConfig {
-                cluster_counts: clusters,
-                instances: suite.instances,
-                seed: suite.seed,
-                strategies: strategies.to_vec(),
-                params,
-                node_count,
-                mid_mission_packets: None,
-            };
-            let csv = suite.out.join(format!("{name}.csv"));
-            if suite.plots_only {
-                super::read_rows(&csv)
-            } else {
-                run(&config, &csv)
-            }
+    let bench_of = |name: &str,
+                    clusters: Vec<usize>,
+                    instances: usize,
+                    strategies: &[Strategy],
+                    params: Params,
+                    node_count| {
+        let config = BenchConfig {
+            cluster_counts: clusters,
+            instances,
+            seed: suite.seed,
+            strategies: strategies.to_vec(),
+            params,
+            node_count,
+            mid_mission_packets: None,
         };
+        let csv = suite.out.join(format!("{name}.csv"));
+        if suite.plots_only {
+            super::read_rows(&csv)
+        } else {
+            run(&config, &csv)
+        }
+    };
+    let bench = |name: &str, clusters, strategies: &[Strategy], params, node_count| {
+        bench_of(
+            name,
+            clusters,
+            suite.instances,
+            strategies,
+            params,
+            node_count,
+        )
+    };
     let mut by_snr = Vec::new();
     for threshold in SNR_THRESHOLDS_DB {
         let params = Params {
@@ -162,6 +204,32 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
         None,
     )?;
     check_exact_is_never_beaten(main.iter().chain(&small))?;
+    let reference_params = Params {
+        ls_time_limit_s: sizes.scale_reference_time_limit_s,
+        ls_max_stall: SCALE_REFERENCE_MAX_STALL,
+        ..suite.params.clone()
+    };
+    let (mut scale, mut scale_reference) = (Vec::new(), Vec::new());
+    for &(clusters, instances) in &sizes.scale {
+        let instances = instances.min(suite.instances);
+        // One size at a time, so each has its own instance count; `bench` resumes per row.
+        scale = bench_of(
+            "scale",
+            vec![clusters],
+            instances,
+            &SCALE_STRATEGIES,
+            suite.params.clone(),
+            None,
+        )?;
+        scale_reference = bench_of(
+            "scale_reference",
+            vec![clusters],
+            instances,
+            &[Strategy::LocalSearch],
+            reference_params.clone(),
+            None,
+        )?;
+    }
     let fleet_config = FleetBenchConfig {
         fleet_sizes: sizes.fleet_uavs.clone(),
         cluster_counts: sizes.fleet_clusters.clone(),
@@ -178,6 +246,7 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
         false => super::fleet::run(&fleet_config, &fleet_csv)?,
     };
     write_figures(&suite.out, &main, &by_snr, &by_nodes, &fleet)?;
+    write_scale_figures(&suite.out, &scale, &scale_reference)?;
     let mut tables = tables(
         suite,
         &main,
@@ -192,6 +261,15 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
     );
     tables.push_str(&super::fleet::summary_table(&super::fleet::summarize(
         &fleet,
+    )));
+    tables.push_str(&format!(
+        "\n## Every size: the default against every strategy, gaps to the best known tour \
+         (`ls` with {} s included), Fig. 10\n\n",
+        sizes.scale_reference_time_limit_s
+    ));
+    tables.push_str(&super::summary_table(&super::summarize(
+        &scale,
+        &scale_reference,
     )));
     let path = suite.out.join("tables.md");
     std::fs::write(&path, tables).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
