@@ -53,6 +53,9 @@ const RELATIVE_GAIN: f64 = 1e-10;
 /// A search kicks its best tour after this many rounds in a row without a better tour.
 const KICK_AFTER_ROUNDS: usize = 2;
 
+/// A tour of at most this many stretches is small (`is_small`).
+const SMALL_TOUR_STRETCHES: usize = 4;
+
 /// Stretches decoded together by one core.
 const STRETCHES_PER_BATCH: usize = 4;
 
@@ -181,7 +184,7 @@ impl ReconstructionSolver {
     /// its own. On larger tours a descent (O(M^2) moves) costs several rounds (O(M)), so it
     /// follows only kicks and ends the search.
     fn is_small(&self, problem: &Problem) -> bool {
-        problem.cluster_count() <= STRETCHES_PER_BATCH * (self.segment_clusters + 1)
+        problem.cluster_count() <= SMALL_TOUR_STRETCHES * (self.segment_clusters + 1)
     }
 
     fn greedy_order(&self, problem: &Problem) -> Vec<usize> {
