@@ -264,6 +264,25 @@ fn reports_in_plans_out() {
     let report = replay::replay(&recording).unwrap();
     assert!(report.plans_checked >= 3, "{report:?}");
     assert!(report.differences.is_empty(), "{:?}", report.differences);
+    if cfg!(feature = "plots") {
+        // `replay --svg DIR` passes the same replay and draws one map per replayed plan.
+        let maps = log_dir.path().join("maps");
+        let output = std::process::Command::new(env!("CARGO_BIN_EXE_uav-aoi-planner"))
+            .arg("replay")
+            .arg(&recording)
+            .arg("--svg")
+            .arg(&maps)
+            .output()
+            .unwrap();
+        assert!(output.status.success(), "{output:?}");
+        let drawn: Vec<_> = std::fs::read_dir(&maps).unwrap().collect();
+        assert_eq!(drawn.len(), report.plans_checked);
+        let first = std::fs::read_to_string(maps.join("plan_00001.svg")).unwrap();
+        assert!(
+            first.contains("<svg") && first.contains("plan 1: "),
+            "{first:.300}"
+        );
+    }
     let tampered = log_dir.path().join("tampered.mcap");
     tampered_copy(&recording, &tampered);
     let report = replay::replay(&tampered).unwrap();

@@ -9,7 +9,7 @@ use crate::instance::Instance;
 use crate::interfaces::cdr;
 use crate::interfaces::messages::{Plan as PlanMessage, StateRef};
 use crate::params::Params;
-use crate::plan::plan_reusing;
+use crate::plan::{plan_reusing, Plan};
 use crate::progress::Progress;
 
 #[derive(Debug, thiserror::Error)]
@@ -36,8 +36,24 @@ struct LoggedInput {
     uav_state: Option<StateRef>,
 }
 
+/// A plan as its replay made it, with what it was planned from.
+pub struct ReplayedPlan<'a> {
+    pub plan_seq: u32,
+    pub instance: &'a Instance,
+    pub params: &'a Params,
+    pub plan: &'a Plan,
+}
+
 /// Replays `path`; an `Err` means the file itself could not be used.
 pub fn replay(path: &Path) -> Result<ReplayReport, ReplayError> {
+    replay_each(path, |_| {})
+}
+
+/// `replay`, handing every replanned plan to `on_replayed` (e.g. to draw it), in plan order.
+pub fn replay_each(
+    path: &Path,
+    mut on_replayed: impl FnMut(ReplayedPlan<'_>),
+) -> Result<ReplayReport, ReplayError> {
     let bytes = std::fs::read(path).map_err(|source| ReplayError::Io {
         path: path.to_owned(),
         source,
@@ -150,6 +166,12 @@ pub fn replay(path: &Path) -> Result<ReplayReport, ReplayError> {
         );
         // Planning time is a measurement, not a result.
         expected.planning_time = logged.planning_time;
+        on_replayed(ReplayedPlan {
+            plan_seq: *plan_seq,
+            instance: &input.instance,
+            params: &input.params,
+            plan: &replanned,
+        });
         report.plans_checked += 1;
         if expected != *logged {
             report

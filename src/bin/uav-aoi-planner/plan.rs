@@ -61,7 +61,7 @@ enum AllocationArg {
 
 /// Draws the map of `routes` into `svg`, when `--svg` asked for one.
 #[cfg(feature = "plots")]
-fn draw_map(
+pub(crate) fn draw_map(
     svg: Option<&std::path::Path>,
     instance: &Instance,
     routes: &[MapRoute],
@@ -73,6 +73,26 @@ fn draw_map(
     };
     let hover_radius_m = uav_aoi_planner::model::channel::Channel::new(params).hover_radius_m();
     write_plan_map(svg, instance, routes, hover_radius_m, caption)
+}
+
+/// Draws the map of one UAV's `plan` into `svg` (when given), its caption led by `title`.
+#[cfg(feature = "plots")]
+pub(crate) fn draw_single(
+    svg: Option<&std::path::Path>,
+    instance: &Instance,
+    plan: &uav_aoi_planner::Plan,
+    params: &uav_aoi_planner::Params,
+    title: &str,
+) -> anyhow::Result<()> {
+    let routes = [MapRoute { label: "UAV", plan }];
+    let caption = format!(
+        "{title}{} clusters, {}: total AoI {:.0} s, mission {:.0} s",
+        plan.waypoints.len(),
+        plan.strategy,
+        plan.total_aoi,
+        plan.mission_time
+    );
+    draw_map(svg, instance, &routes, params, &caption)
 }
 
 pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
@@ -128,18 +148,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
         let plan = Planner::new(params.clone())?.plan(&instance, &progress)?;
         #[cfg(feature = "plots")]
         {
-            let routes = [MapRoute {
-                label: "UAV",
-                plan: &plan,
-            }];
-            let caption = format!(
-                "{} clusters, {}: total AoI {:.0} s, mission {:.0} s",
-                plan.waypoints.len(),
-                plan.strategy,
-                plan.total_aoi,
-                plan.mission_time
-            );
-            draw_map(args.svg.as_deref(), &instance, &routes, &params, &caption)?;
+            draw_single(args.svg.as_deref(), &instance, &plan, &params, "")?;
         }
         let json = serde_json::to_string_pretty(&plan)?;
         (json, plan.status, plan.reason)

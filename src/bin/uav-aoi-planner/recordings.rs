@@ -6,6 +6,10 @@ use std::process::ExitCode;
 use uav_aoi_planner::logging::{recover as recovery, replay as replaying};
 
 use crate::common::emit;
+#[cfg(feature = "plots")]
+use crate::plan::draw_single;
+#[cfg(feature = "plots")]
+use anyhow::Context;
 
 /// Exit status of `replay` when a plan differs from its replay (or there was none to replay).
 const EXIT_REPLAY_MISMATCH: u8 = 4;
@@ -14,6 +18,10 @@ const EXIT_REPLAY_MISMATCH: u8 = 4;
 pub struct ReplayArgs {
     /// An `.mcap` file of a recording folder.
     file: PathBuf,
+    /// Also draw every replayed plan as a map, `DIR/plan_<plan_seq>.svg`.
+    #[cfg(feature = "plots")]
+    #[arg(long, value_name = "DIR")]
+    svg: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -23,6 +31,12 @@ pub struct RecoverArgs {
 }
 
 pub fn replay(args: ReplayArgs) -> anyhow::Result<ExitCode> {
+    #[cfg(feature = "plots")]
+    let report = match &args.svg {
+        Some(dir) => replay_drawing(&args.file, dir)?,
+        None => replaying::replay(&args.file)?,
+    };
+    #[cfg(not(feature = "plots"))]
     let report = replaying::replay(&args.file)?;
     let mut text: String = report
         .differences
@@ -43,6 +57,37 @@ pub fn replay(args: ReplayArgs) -> anyhow::Result<ExitCode> {
             ExitCode::from(EXIT_REPLAY_MISMATCH)
         },
     )
+}
+
+/// `replay`, drawing the map of every replayed plan into `dir`; the first drawing error ends
+/// the drawing (and is returned after the replay), not the replay.
+#[cfg(feature = "plots")]
+fn replay_drawing(
+    file: &std::path::Path,
+    dir: &std::path::Path,
+) -> anyhow::Result<replaying::ReplayReport> {
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    let mut drawing_error = None;
+    let report = replaying::replay_each(file, |replayed| {
+        if drawing_error.is_some() {
+            return;
+        }
+        let svg = dir.join(format!("plan_{:05}.svg", replayed.plan_seq));
+        let title = format!("plan {}: ", replayed.plan_seq);
+        if let Err(e) = draw_single(
+            Some(&svg),
+            replayed.instance,
+            replayed.plan,
+            replayed.params,
+            &title,
+        ) {
+            drawing_error = Some(e);
+        }
+    })?;
+    match drawing_error {
+        Some(e) => Err(e),
+        None => Ok(report),
+    }
 }
 
 pub fn recover(args: RecoverArgs) -> anyhow::Result<ExitCode> {
