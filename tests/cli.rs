@@ -742,11 +742,14 @@ fn evaluate_quick_writes_every_result_file() {
     }
     let figures = [
         "fig5a_total_aoi",
+        "fig5a_total_aoi_relative",
         "fig5b_oldest_aoi",
+        "fig5b_oldest_aoi_relative",
         "fig6_energy_vs_sampling",
         "fig7a_snr_total_aoi",
         "fig7b_snr_hover_share",
         "fig8_cluster_size",
+        "fig8_cluster_size_relative",
         "fig9_fleet_gain",
         "fig10_scale_relative_aoi",
         "fig10b_scale_time",

@@ -168,7 +168,7 @@ pub struct Summary {
 /// on it (the optimum wherever `exact` ran), the `reference` rows (e.g. a long `ls` run)
 /// included; those are not summarised themselves.
 pub fn summarize(rows: &[BenchRow], reference: &[BenchRow]) -> Vec<Summary> {
-    let best = best_per_instance(rows.iter().chain(reference));
+    let best = best_per_instance(rows.iter().chain(reference), |r| r.total_aoi_s);
     let mut groups: BTreeMap<(usize, usize), Vec<&BenchRow>> = BTreeMap::new();
     for row in rows {
         let rank = Strategy::ALL
@@ -198,16 +198,17 @@ pub fn summarize(rows: &[BenchRow], reference: &[BenchRow]) -> Vec<Summary> {
         .collect()
 }
 
-/// The lowest total AoI of each (size, instance seed) among `rows`.
+/// The lowest `value` (e.g. the total AoI) of each (size, instance seed) among `rows`.
 pub fn best_per_instance<'a>(
     rows: impl Iterator<Item = &'a BenchRow>,
+    value: impl Fn(&BenchRow) -> f64,
 ) -> BTreeMap<(usize, u64), f64> {
     let mut best: BTreeMap<(usize, u64), f64> = BTreeMap::new();
     for row in rows {
         let entry = best
             .entry((row.clusters, row.instance_seed))
             .or_insert(f64::INFINITY);
-        *entry = entry.min(row.total_aoi_s);
+        *entry = entry.min(value(row));
     }
     best
 }

@@ -83,6 +83,8 @@ where
         .configure_mesh()
         .x_desc(chart.x_label)
         .y_desc(chart.y_label)
+        .x_label_formatter(&|v| tick_label(*v))
+        .y_label_formatter(&|v| tick_label(*v))
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(error)?;
@@ -117,10 +119,49 @@ where
     root.present().map_err(error)
 }
 
+/// An axis number as people write it: 900 k, 1.5 M, 40, 1.05 (not "900000.0").
+fn tick_label(value: f64) -> String {
+    let trimmed = |text: String| match text.contains('.') {
+        true => text.trim_end_matches('0').trim_end_matches('.').to_owned(),
+        false => text,
+    };
+    let magnitude = value.abs();
+    if magnitude >= 1e6 {
+        format!("{} M", trimmed(format!("{:.2}", value / 1e6)))
+    } else if magnitude >= 1e4 {
+        format!("{} k", trimmed(format!("{:.1}", value / 1e3)))
+    } else if (value - value.round()).abs() < 1e-9 {
+        format!("{value:.0}")
+    } else {
+        trimmed(format!("{value:.3}"))
+    }
+}
+
 fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
     values
         .filter(|v| v.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
             (lo.min(v), hi.max(v))
         })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick_label;
+
+    #[test]
+    fn tick_labels_read_like_numbers() {
+        for (value, label) in [
+            (900_000.0, "900 k"),
+            (1_500_000.0, "1.5 M"),
+            (12_500.0, "12.5 k"),
+            (40.0, "40"),
+            (-2.0, "-2"),
+            (1.05, "1.05"),
+            (0.1234, "0.123"),
+            (0.0, "0"),
+        ] {
+            assert_eq!(tick_label(value), label);
+        }
+    }
 }

@@ -64,6 +64,18 @@ pub(super) fn relative_to_sampling(
     }
 }
 
+/// The value of each row relative to the lowest value any strategy reached on the same instance.
+pub(super) fn relative_to_best(
+    rows: &[BenchRow],
+    value: impl Fn(&BenchRow) -> f64,
+) -> impl Fn(&BenchRow) -> Option<f64> {
+    let best = super::super::best_per_instance(rows.iter(), &value);
+    move |row| {
+        best.get(&(row.clusters, row.instance_seed))
+            .map(|best| value(row) / best)
+    }
+}
+
 pub(super) fn hover_share(row: &BenchRow) -> Option<f64> {
     row.hover_time_s.map(|hover| hover / row.oldest_aoi_s)
 }

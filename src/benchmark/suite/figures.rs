@@ -1,6 +1,8 @@
 //! The figures of the evaluation (SVG + PNG), drawn from the rows of its CSVs.
 
-use super::aggregate::{by_strategy_and_size, hover_share, relative_to_sampling, series_of};
+use super::aggregate::{
+    by_strategy_and_size, hover_share, relative_to_best, relative_to_sampling, series_of,
+};
 use super::*;
 
 pub(super) fn write_figures(
@@ -25,10 +27,22 @@ pub(super) fn write_figures(
             per_strategy(&|r| Some(r.total_aoi_s)),
         ),
         (
+            "fig5a_total_aoi_relative",
+            "Total AoI relative to the best strategy on each instance (mean +- std)",
+            "total AoI / best on the instance",
+            per_strategy(&relative_to_best(main, |r| r.total_aoi_s)),
+        ),
+        (
             "fig5b_oldest_aoi",
             "AoI of the oldest packet",
             "oldest packet AoI (s)",
             per_strategy(&|r| Some(r.oldest_aoi_s)),
+        ),
+        (
+            "fig5b_oldest_aoi_relative",
+            "Oldest packet's AoI relative to the lowest on each instance (mean +- std)",
+            "oldest packet AoI / lowest on the instance",
+            per_strategy(&relative_to_best(main, |r| r.oldest_aoi_s)),
         ),
         (
             "fig6_energy_vs_sampling",
@@ -77,32 +91,45 @@ pub(super) fn write_figures(
             series: sampling_per_snr(&hover_share),
         },
     )?;
-    let node_series: Vec<Series> = NODE_SWEEP_STRATEGIES
-        .iter()
-        .map(|&strategy| {
-            let groups: BTreeMap<usize, Vec<f64>> = by_nodes
-                .iter()
-                .map(|(nodes, rows)| {
-                    let values = rows
-                        .iter()
-                        .filter(|r| r.strategy == strategy)
-                        .map(|r| r.total_aoi_s)
-                        .collect();
-                    (*nodes as usize, values)
-                })
-                .filter(|(_, values): &(usize, Vec<f64>)| !values.is_empty())
-                .collect();
-            series_of(strategy.to_string(), &groups)
-        })
-        .filter(|series| !series.points.is_empty())
-        .collect();
+    // Fig. 8 absolute, and relative to the best strategy on each instance of its node count.
+    let node_series = |value: &dyn Fn(&[BenchRow]) -> Box<dyn Fn(&BenchRow) -> Option<f64>>| {
+        NODE_SWEEP_STRATEGIES
+            .iter()
+            .map(|&strategy| {
+                let groups: BTreeMap<usize, Vec<f64>> = by_nodes
+                    .iter()
+                    .map(|(nodes, rows)| {
+                        let value = value(rows);
+                        let values = rows
+                            .iter()
+                            .filter(|r| r.strategy == strategy)
+                            .filter_map(|r| value(r))
+                            .collect();
+                        (*nodes as usize, values)
+                    })
+                    .filter(|(_, values): &(usize, Vec<f64>)| !values.is_empty())
+                    .collect();
+                series_of(strategy.to_string(), &groups)
+            })
+            .filter(|series| !series.points.is_empty())
+            .collect::<Vec<Series>>()
+    };
     write_chart(
         &out.join("fig8_cluster_size"),
         &Chart {
             title: "Total AoI vs nodes per cluster",
             x_label: "nodes per cluster N",
             y_label: "total AoI (s)",
-            series: node_series,
+            series: node_series(&|_| Box::new(|r| Some(r.total_aoi_s))),
+        },
+    )?;
+    write_chart(
+        &out.join("fig8_cluster_size_relative"),
+        &Chart {
+            title: "Total AoI relative to the best strategy on each instance (mean +- std)",
+            x_label: "nodes per cluster N",
+            y_label: "total AoI / best on the instance",
+            series: node_series(&|rows| Box::new(relative_to_best(rows, |r| r.total_aoi_s))),
         },
     )
 }
@@ -159,7 +186,7 @@ pub(super) fn write_scale_figures(
     scale: &[BenchRow],
     reference: &[BenchRow],
 ) -> anyhow::Result<()> {
-    let best = super::super::best_per_instance(scale.iter().chain(reference));
+    let best = super::super::best_per_instance(scale.iter().chain(reference), |r| r.total_aoi_s);
     let mut with_reference: Vec<Series> = by_strategy_and_size(scale, |r| {
         Some(r.total_aoi_s / best[&(r.clusters, r.instance_seed)])
     })
