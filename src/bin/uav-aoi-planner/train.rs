@@ -45,6 +45,8 @@ enum ArchitectureArg {
     Transformer,
     /// Ptr-A*'s LSTM pointer network, critic baseline.
     Pointer,
+    /// The pointer network with the greedy-rollout baseline (an ablation of the critic).
+    PointerRollout,
 }
 
 #[derive(clap::Args)]
@@ -143,10 +145,13 @@ impl TrainingArgs {
                 policy.packets_on_board_scale = self.packets_on_board_scale;
                 Architecture::Transformer(policy)
             }
-            ArchitectureArg::Pointer => {
+            ArchitectureArg::Pointer | ArchitectureArg::PointerRollout => {
                 let mut pointer = PointerConfig::new().with_candidates_per_cluster(candidates);
                 override_given!(pointer, hidden <- self.hidden);
-                Architecture::Pointer(pointer)
+                match self.architecture {
+                    ArchitectureArg::Pointer => Architecture::Pointer(pointer),
+                    _ => Architecture::PointerRollout(pointer),
+                }
             }
         };
         let mut config = TrainingConfig::new(policy, self.clusters.clone());

@@ -80,6 +80,9 @@ pub enum Architecture {
     Transformer(PolicyConfig),
     /// Ptr-A*: the LSTM pointer network, with a critic as baseline.
     Pointer(PointerConfig),
+    /// The pointer network with the transformer's greedy-rollout baseline: the ablation that
+    /// tells the network from its baseline (`docs/POINTER.md`).
+    PointerRollout(PointerConfig),
 }
 
 #[derive(Config, Debug)]
@@ -225,6 +228,9 @@ pub fn train(
             train_with::<_, RolloutBaseline<PolicyConfig>>(config, network, run)
         }
         Architecture::Pointer(network) => train_with::<_, CriticBaseline>(config, network, run),
+        Architecture::PointerRollout(network) => {
+            train_with::<_, RolloutBaseline<PointerConfig>>(config, network, run)
+        }
     }
 }
 
@@ -380,7 +386,9 @@ fn check_config(config: &TrainingConfig) -> Result<(), TrainingError> {
         Architecture::Transformer(policy) if policy.d_model % policy.heads != 0 => {
             invalid("`policy.d_model` must be a multiple of `policy.heads`")
         }
-        Architecture::Pointer(pointer) if pointer.hidden == 0 => {
+        Architecture::Pointer(pointer) | Architecture::PointerRollout(pointer)
+            if pointer.hidden == 0 =>
+        {
             invalid("`policy.hidden` must be >= 1")
         }
         _ => Ok(()),
@@ -487,10 +495,11 @@ mod tests {
             .with_seed(3)
     }
 
-    fn architectures() -> [Architecture; 2] {
+    fn architectures() -> [Architecture; 3] {
         [
             Architecture::Transformer(tiny_config()),
             Architecture::Pointer(tiny_pointer_config()),
+            Architecture::PointerRollout(tiny_pointer_config()),
         ]
     }
 
@@ -522,7 +531,9 @@ mod tests {
         }
         match &config.policy {
             Architecture::Transformer(network) => greedy_mean(network, config),
-            Architecture::Pointer(network) => greedy_mean(network, config),
+            Architecture::Pointer(network) | Architecture::PointerRollout(network) => {
+                greedy_mean(network, config)
+            }
         }
     }
 
@@ -554,7 +565,7 @@ mod tests {
                         network
                     )
                 }
-                Architecture::Pointer(network) => {
+                Architecture::Pointer(network) | Architecture::PointerRollout(network) => {
                     assert_eq!(
                         TrainedPointer::load(&saved, &Device::flex())
                             .unwrap()
