@@ -7,7 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 clusters="${1:-12}"
-strategy="${2:-ls}"
+strategy="${2:-reconstruct}"
 seed="${3:-1}"
 cargo build --release --quiet
 logs="$(mktemp -d)"
