@@ -5,6 +5,9 @@ use super::aggregate::{
 };
 use super::*;
 
+/// What a figure plots of each row (`None`: the row is left out).
+type RowValue = Box<dyn Fn(&BenchRow) -> Option<f64>>;
+
 pub(super) fn write_figures(
     out: &Path,
     main: &[BenchRow],
@@ -92,7 +95,7 @@ pub(super) fn write_figures(
         },
     )?;
     // Fig. 8 absolute, and relative to the best strategy on each instance of its node count.
-    let node_series = |value: &dyn Fn(&[BenchRow]) -> Box<dyn Fn(&BenchRow) -> Option<f64>>| {
+    let node_series = |value: &dyn Fn(&[BenchRow]) -> RowValue| {
         NODE_SWEEP_STRATEGIES
             .iter()
             .map(|&strategy| {
@@ -103,7 +106,7 @@ pub(super) fn write_figures(
                         let values = rows
                             .iter()
                             .filter(|r| r.strategy == strategy)
-                            .filter_map(|r| value(r))
+                            .filter_map(value.as_ref())
                             .collect();
                         (*nodes as usize, values)
                     })
