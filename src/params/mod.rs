@@ -122,7 +122,7 @@ pub struct Params {
     pub beam_width: u32,
     /// Stretches `reconstruct` re-plans per search (its iteration budget).
     pub rc_replans: u32,
-    /// A `reconstruct` search ends after this many rounds in a row without a better tour.
+    /// A `reconstruct` search ends after this many rounds in a row without a new best tour.
     pub rc_max_stall: u32,
     /// Visits per stretch that `reconstruct` re-plans.
     pub rc_segment_clusters: u32,

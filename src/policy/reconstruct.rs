@@ -4,7 +4,8 @@
 //! random offset into stretches of `segment_clusters` visits separated by one kept visit, has
 //! the network re-plan every stretch as a mission of its own (`Problem::subproblem`: departing
 //! from the visit before, landing at the visit after, the packets collected before on board),
-//! keeps each re-planned stretch that lowers the total AoI, and descends again. The network only
+//! keeps each re-planned stretch that lowers the total AoI, and (on small tours) descends again;
+//! a search that stops improving kicks its best tour, as `ls` does. The network only
 //! ever plans stretches of its training size, so it plans tours of any length; stretches are
 //! independent (the kept visits between them stay where they are), so one round re-plans all
 //! of them in one batch.
@@ -126,9 +127,9 @@ impl ReconstructionSolver {
     }
 
     /// Re-construction rounds from `points` (a local optimum) until `replans` stretches were
-    /// re-planned; after `max_stall` rounds in a row without a better tour, a double-bridge kick
-    /// of the best one (or, for a tour short enough to re-plan whole, the end). The best tour
-    /// and its total AoI.
+    /// re-planned or `max_stall` rounds in a row found no new best; after `KICK_AFTER_ROUNDS`
+    /// rounds without a better tour, a double-bridge kick of the best one. The best tour
+    /// (polished) and its total AoI.
     fn search(
         &self,
         problem: &Problem,
