@@ -73,3 +73,7 @@ uav_aoi_planner:
     log_dir: "uav_aoi_logs"         # one recording folder per run is created in here
     log_max_file_mib: 256           # start a new MCAP file of the recording at this size
     ros_distro: "jazzy"             # plan_markers layout: jazzy (also iron, kilted) | humble
+
+    # --- Fleet (node only) ---
+    fleet: []                       # UAV names, e.g. ["uav1", "uav2"]: plan /<name>/plan for each from /<name>/uav_state; [] = one UAV
+    fleet_state_timeout_s: 10.0     # a fleet UAV silent this long loses its clusters to the others until it reports again; 0 = never

@@ -242,23 +242,35 @@ pub fn plan_reusing(
     instance: &Instance,
     progress: &Progress,
 ) -> Plan {
-    let ready = match cached.take().filter(|p| p.params() == params) {
-        Some(kept) => kept,
-        None => match std::panic::catch_unwind(|| Planner::new(params.clone())) {
-            Ok(Ok(built)) => built,
-            Ok(Err(e)) => return Plan::failed(params.strategy.name(), instance, params, e),
-            Err(panic) => {
-                let reason = format!(
-                    "building the planner panicked: {}",
-                    panic_message(panic.as_ref())
-                );
-                return Plan::failed(params.strategy.name(), instance, params, reason);
-            }
-        },
-    };
-    let plan = ready.plan_or_failure(instance, progress);
-    *cached = Some(ready);
-    plan
+    match kept_or_built(cached.take(), params, Planner::params, Planner::new) {
+        Ok(ready) => {
+            let plan = ready.plan_or_failure(instance, progress);
+            *cached = Some(ready);
+            plan
+        }
+        Err(reason) => Plan::failed(params.strategy.name(), instance, params, reason),
+    }
+}
+
+/// `cached` while it was built from `params`, else a new one from `build`; a failure to build,
+/// a panic included, is its reason. Shared by the single-UAV and the fleet planner.
+pub fn kept_or_built<P>(
+    cached: Option<P>,
+    params: &Params,
+    params_of: fn(&P) -> &Params,
+    build: fn(Params) -> Result<P, PlanError>,
+) -> Result<P, String> {
+    if let Some(kept) = cached.filter(|p| params_of(p) == params) {
+        return Ok(kept);
+    }
+    match std::panic::catch_unwind(|| build(params.clone())) {
+        Ok(Ok(built)) => Ok(built),
+        Ok(Err(e)) => Err(e.to_string()),
+        Err(panic) => Err(format!(
+            "building the planner panicked: {}",
+            panic_message(panic.as_ref())
+        )),
+    }
 }
 
 /// The text of a panic payload (`panic!` with a literal or a formatted message).
@@ -311,6 +323,23 @@ impl Plan {
     ) -> Self {
         Self::without_flight(
             PlanStatus::Failed,
+            strategy,
+            instance,
+            params,
+            Some(reason.to_string()),
+        )
+    }
+
+    /// A plan with status `no_clusters` for a UAV that is given nothing to do (a fleet UAV left
+    /// out of a plan): no waypoints, zero figures, `reason` says why.
+    pub fn withdrawn(
+        strategy: &str,
+        instance: &Instance,
+        params: &Params,
+        reason: impl std::fmt::Display,
+    ) -> Self {
+        Self::without_flight(
+            PlanStatus::NoClusters,
             strategy,
             instance,
             params,

@@ -19,7 +19,7 @@ use self::routes::UavProblem;
 use crate::instance::{Instance, InstanceError};
 use crate::model::{Problem, ProblemError};
 use crate::params::{Params, Strategy};
-use crate::plan::{Plan, PlanError, PlanStatus, Planner};
+use crate::plan::{kept_or_built, panic_message, Plan, PlanError, PlanStatus, Planner};
 use crate::progress::Progress;
 
 /// How the clusters are split among the UAVs.
@@ -159,6 +159,20 @@ impl FleetPlanner {
         ))
     }
 
+    /// Like `plan` with the default allocation, but every failure, a panic inside a solver
+    /// included, becomes a fleet plan with status `failed` and the reason, as the node needs.
+    pub fn plan_or_failure(&self, instance: &Instance, progress: &Progress) -> FleetPlan {
+        let planned = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            self.plan(instance, Allocation::Search, progress)
+        }));
+        let reason = match planned {
+            Ok(Ok(plan)) => return plan,
+            Ok(Err(e)) => e.to_string(),
+            Err(panic) => format!("the planner panicked: {}", panic_message(panic.as_ref())),
+        };
+        FleetPlan::failed(self.params(), instance, reason)
+    }
+
     /// Every UAV's plan of its share, the shares planned on every core.
     fn plan_shares(
         &self,
@@ -235,6 +249,51 @@ impl FleetPlanner {
             return Err(e.into());
         }
         Ok(parts.into_iter().map(members).collect())
+    }
+}
+
+impl FleetPlan {
+    /// A fleet plan with status `failed`: every UAV of `instance` gets a failed plan, `reason`
+    /// says why.
+    pub fn failed(params: &Params, instance: &Instance, reason: impl std::fmt::Display) -> Self {
+        let reason = reason.to_string();
+        let strategy = params.strategy.name();
+        let uavs = instance.uavs.as_deref().unwrap_or_default();
+        let plans = uavs
+            .iter()
+            .enumerate()
+            .map(|(k, uav)| UavPlan {
+                uav: uav.id.clone(),
+                plan: Plan::failed(strategy, &share_instance(instance, k, &[]), params, &reason),
+            })
+            .collect();
+        Self {
+            reason: Some(reason),
+            ..fleet_plan(params.strategy, plans, 0.0)
+        }
+    }
+}
+
+/// Plans the fleet `instance` with `params` the way the node and `replay` do, reusing `cached`
+/// while its parameters are the same; every failure is a `failed` fleet plan.
+pub fn plan_fleet_reusing(
+    cached: &mut Option<FleetPlanner>,
+    params: &Params,
+    instance: &Instance,
+    progress: &Progress,
+) -> FleetPlan {
+    match kept_or_built(
+        cached.take(),
+        params,
+        FleetPlanner::params,
+        FleetPlanner::new,
+    ) {
+        Ok(ready) => {
+            let plan = ready.plan_or_failure(instance, progress);
+            *cached = Some(ready);
+            plan
+        }
+        Err(reason) => FleetPlan::failed(params, instance, reason),
     }
 }
 

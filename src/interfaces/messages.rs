@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::fleet::FleetPlan as FleetPlanJson;
 use crate::params::RosDistro;
 use crate::plan::{Plan as PlanJson, PlanStatus};
 
@@ -135,6 +136,16 @@ impl Plan {
     pub const STATUS_INFEASIBLE: u8 = 2;
     pub const STATUS_FAILED: u8 = 3;
 
+    /// The message's code for `status` (`FleetPlan` uses the same codes).
+    pub fn status_code(status: PlanStatus) -> u8 {
+        match status {
+            PlanStatus::Ok => Self::STATUS_OK,
+            PlanStatus::NoClusters => Self::STATUS_NO_CLUSTERS,
+            PlanStatus::Infeasible => Self::STATUS_INFEASIBLE,
+            PlanStatus::Failed => Self::STATUS_FAILED,
+        }
+    }
+
     /// The message for a plan of the planning core, planned from the `uav_state` `state` (if
     /// any).
     pub fn from_plan(
@@ -152,12 +163,7 @@ impl Plan {
         Self {
             header,
             plan_seq,
-            status: match plan.status {
-                PlanStatus::Ok => Self::STATUS_OK,
-                PlanStatus::NoClusters => Self::STATUS_NO_CLUSTERS,
-                PlanStatus::Infeasible => Self::STATUS_INFEASIBLE,
-                PlanStatus::Failed => Self::STATUS_FAILED,
-            },
+            status: Self::status_code(plan.status),
             strategy: plan.strategy.clone(),
             start: point(&plan.start),
             waypoints: plan
@@ -184,6 +190,71 @@ impl Plan {
             departure: point(plan.departure.as_ref().unwrap_or(&plan.start)),
             uav_state_seq: state.seq,
             uav_state_stamp: state.stamp,
+        }
+    }
+}
+
+/// `uav_aoi_planner/msg/UavAssignment`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct UavAssignment {
+    pub uav: String,
+    pub cluster_ids: Vec<u32>,
+    pub total_aoi: f64,
+    pub mission_time: f64,
+    pub uav_state_seq: u32,
+}
+
+/// `uav_aoi_planner/msg/FleetPlan`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct FleetPlan {
+    pub header: Header,
+    pub plan_seq: u32,
+    pub status: u8,
+    pub strategy: String,
+    pub assignments: Vec<UavAssignment>,
+    pub lost_uavs: Vec<String>,
+    pub total_aoi: f64,
+    pub oldest_aoi: f64,
+    pub mission_time: f64,
+    pub energy: f64,
+    pub planning_time: Duration,
+    pub reason: String,
+}
+
+impl FleetPlan {
+    /// The summary of `fleet`, whose UAV `k` was planned from `states[k]`; `lost` were left out.
+    pub fn from_fleet_plan(
+        fleet: &FleetPlanJson,
+        header: Header,
+        plan_seq: u32,
+        states: &[Option<StateRef>],
+        lost: &[String],
+    ) -> Self {
+        let assignments = fleet
+            .plans
+            .iter()
+            .zip(states.iter().chain(std::iter::repeat(&None)))
+            .map(|(uav, state)| UavAssignment {
+                uav: uav.uav.clone(),
+                cluster_ids: uav.plan.waypoints.iter().map(|w| w.cluster_id).collect(),
+                total_aoi: uav.plan.total_aoi,
+                mission_time: uav.plan.mission_time,
+                uav_state_seq: state.map_or(0, |s| s.seq),
+            })
+            .collect();
+        Self {
+            header,
+            plan_seq,
+            status: Plan::status_code(fleet.status),
+            strategy: fleet.strategy.clone(),
+            assignments,
+            lost_uavs: lost.to_vec(),
+            total_aoi: fleet.total_aoi,
+            oldest_aoi: fleet.oldest_aoi,
+            mission_time: fleet.mission_time,
+            energy: fleet.energy,
+            planning_time: Duration::from_secs_f64(fleet.planning_time),
+            reason: fleet.reason.clone().unwrap_or_default(),
         }
     }
 }
@@ -475,7 +546,7 @@ mod tests {
     }
 
     /// Each Rust message type and the ROS definition it must match.
-    const DEFINITIONS: [(&str, (&str, &str)); 24] = [
+    const DEFINITIONS: [(&str, (&str, &str)); 26] = [
         ("Time", schemas::TIME),
         ("Duration", schemas::DURATION),
         ("Header", schemas::HEADER),
@@ -497,6 +568,8 @@ mod tests {
         ("UavState", schemas::UAV_STATE),
         ("Waypoint", schemas::WAYPOINT),
         ("Plan", schemas::PLAN),
+        ("UavAssignment", schemas::UAV_ASSIGNMENT),
+        ("FleetPlan", schemas::FLEET_PLAN),
         ("KeyValue", schemas::KEY_VALUE),
         ("DiagnosticStatus", schemas::DIAGNOSTIC_STATUS),
         ("DiagnosticArray", schemas::DIAGNOSTIC_ARRAY),
@@ -517,6 +590,7 @@ mod tests {
         tracer.trace_type::<ClusterReport>(&samples).unwrap();
         tracer.trace_type::<UavState>(&samples).unwrap();
         tracer.trace_type::<Plan>(&samples).unwrap();
+        tracer.trace_type::<FleetPlan>(&samples).unwrap();
         tracer.trace_type::<Path>(&samples).unwrap();
         tracer.trace_type::<MarkerArray>(&samples).unwrap();
         tracer.trace_type::<HumbleMarkerArray>(&samples).unwrap();
@@ -585,7 +659,15 @@ mod tests {
         ]
         .into_iter()
         .collect();
-        for name in ["ClusterReport", "UavState", "Waypoint", "Plan"] {
+        let own = [
+            "ClusterReport",
+            "UavState",
+            "Waypoint",
+            "Plan",
+            "UavAssignment",
+            "FleetPlan",
+        ];
+        for name in own {
             let text = std::fs::read_to_string(msg_dir.join(format!("{name}.msg"))).unwrap();
             assert_eq!(
                 fields_of(&registry, name),

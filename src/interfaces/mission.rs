@@ -6,7 +6,7 @@ use std::collections::BTreeSet;
 
 use super::cluster_set::ClusterSet;
 use super::messages::{StateRef, Time, UavState as UavStateMessage};
-use crate::instance::{check_in_map, Instance, InstanceError, PlanarPoint, UavState};
+use crate::instance::{check_in_map, FleetUav, Instance, InstanceError, PlanarPoint, UavState};
 
 #[derive(Debug, thiserror::Error)]
 pub enum StateError {
@@ -121,6 +121,37 @@ impl Mission {
                 (instance, Some(latest.reference))
             }
         }
+    }
+
+    /// This UAV as a member of a fleet named `id`: at its newest state (before any state: at
+    /// the base with nothing on board), and which state that is.
+    pub fn fleet_uav(&self, id: &str) -> (FleetUav, Option<StateRef>) {
+        let mut uav = FleetUav {
+            id: id.to_owned(),
+            x: None,
+            y: None,
+            base: None,
+            packets_on_board: 0,
+            age_on_board_s: 0.0,
+            oldest_age_on_board_s: 0.0,
+        };
+        let Some(latest) = &self.latest else {
+            return (uav, None);
+        };
+        let state = latest.state;
+        uav.x = Some(state.x);
+        uav.y = Some(state.y);
+        uav.packets_on_board = state.packets_on_board;
+        uav.age_on_board_s = state.age_on_board_s;
+        uav.oldest_age_on_board_s = state.oldest_age_on_board_s;
+        (uav, Some(latest.reference))
+    }
+
+    /// The clusters the newest state says are collected.
+    pub fn collected(&self) -> impl Iterator<Item = u32> + '_ {
+        self.latest
+            .iter()
+            .flat_map(|latest| latest.collected.iter().copied())
     }
 
     /// How many states were accepted.

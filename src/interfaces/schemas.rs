@@ -91,6 +91,14 @@ pub const WAYPOINT: (&str, &str) = (
     include_str!("../../msg/Waypoint.msg"),
 );
 pub const PLAN: (&str, &str) = ("uav_aoi_planner/Plan", include_str!("../../msg/Plan.msg"));
+pub const UAV_ASSIGNMENT: (&str, &str) = (
+    "uav_aoi_planner/UavAssignment",
+    include_str!("../../msg/UavAssignment.msg"),
+);
+pub const FLEET_PLAN: (&str, &str) = (
+    "uav_aoi_planner/FleetPlan",
+    include_str!("../../msg/FleetPlan.msg"),
+);
 
 fn with_dependencies(main: (&str, &str), dependencies: &[(&str, &str)]) -> String {
     let mut text = main.1.to_owned();
@@ -112,6 +120,10 @@ pub fn uav_state() -> String {
 
 pub fn plan() -> String {
     with_dependencies(PLAN, &[HEADER, TIME, POINT, WAYPOINT, DURATION])
+}
+
+pub fn fleet_plan() -> String {
+    with_dependencies(FLEET_PLAN, &[HEADER, TIME, UAV_ASSIGNMENT, DURATION])
 }
 
 pub fn path() -> String {

@@ -55,6 +55,15 @@ pub const PLAN_MARKERS: TopicDef = TopicDef {
     depth: 1,
 };
 
+/// Out, in fleet mode: the assignment of every fleet plan, in the node's namespace.
+pub const FLEET_PLAN: TopicDef = TopicDef {
+    base_name: "fleet_plan",
+    package: "uav_aoi_planner",
+    type_name: "FleetPlan",
+    latched: true,
+    depth: 1,
+};
+
 /// Out: the node's health, on the absolute topic `/diagnostics` that fleet monitors read
 /// (reliable, volatile, like `diagnostic_updater`).
 pub const DIAGNOSTICS: TopicDef = TopicDef {

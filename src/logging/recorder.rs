@@ -9,14 +9,17 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use super::rosbag2::{metadata_yaml, FileSummary, TopicSummary};
-use crate::instance::Instance;
-use crate::interfaces::messages::StateRef;
-use crate::params::Params;
+use crate::interfaces::plan_input::PlanInput;
 
 /// Name of the metadata record that carries one plan's inputs.
 pub const PLAN_INPUT_RECORD: &str = "uav_aoi_planner/plan_input";
 /// Its key for the `uav_state` the plan came from (JSON `StateRef`; absent: none).
 pub const PLAN_INPUT_UAV_STATE: &str = "uav_state";
+/// Fleet mode: its key for the states of the UAVs planned (JSON list of `StateRef` or null, in
+/// the order of the instance's `uavs`), instead of `uav_state`.
+pub const PLAN_INPUT_UAV_STATES: &str = "uav_states";
+/// Fleet mode: its key for the UAVs left out (JSON list of `LostUav`).
+pub const PLAN_INPUT_LOST_UAVS: &str = "lost_uavs";
 
 /// MCAP chunks of at most this many bytes: a chunk is the unit that survives a crash.
 const CHUNK_BYTES: u64 = 256 * 1024;
@@ -263,31 +266,41 @@ impl Recorder {
     }
 
     /// Records the inputs of plan `plan_seq` as a metadata record: the instance (with the UAV's
-    /// state), the parameters and which `uav_state` message the state came from.
+    /// state, or the fleet), the parameters and which `uav_state` messages the states came from.
     pub fn record_plan_input(
         &mut self,
         plan_seq: u32,
-        instance: &Instance,
-        params: &Params,
-        uav_state: Option<StateRef>,
+        input: &PlanInput,
     ) -> Result<(), RecorderError> {
         let mut metadata = mcap::records::Metadata {
             name: PLAN_INPUT_RECORD.to_owned(),
             metadata: BTreeMap::from([
                 ("plan_seq".to_owned(), plan_seq.to_string()),
-                ("instance".to_owned(), serde_json::to_string(instance)?),
-                ("params".to_owned(), serde_json::to_string(params)?),
+                (
+                    "instance".to_owned(),
+                    serde_json::to_string(&input.instance)?,
+                ),
+                ("params".to_owned(), serde_json::to_string(&input.params)?),
                 (
                     "planner".to_owned(),
                     concat!("uav_aoi_planner ", env!("CARGO_PKG_VERSION")).to_owned(),
                 ),
             ]),
         };
-        if let Some(state) = uav_state {
-            metadata.metadata.insert(
-                PLAN_INPUT_UAV_STATE.to_owned(),
-                serde_json::to_string(&state)?,
-            );
+        let mut insert = |key: &str, json: String| metadata.metadata.insert(key.to_owned(), json);
+        match input.instance.uavs {
+            Some(_) => {
+                insert(
+                    PLAN_INPUT_UAV_STATES,
+                    serde_json::to_string(&input.uav_states)?,
+                );
+                insert(PLAN_INPUT_LOST_UAVS, serde_json::to_string(&input.lost)?);
+            }
+            None => {
+                if let Some(state) = input.uav_states.first().copied().flatten() {
+                    insert(PLAN_INPUT_UAV_STATE, serde_json::to_string(&state)?);
+                }
+            }
         }
         let file = self.open_file()?;
         if let Err(source) = file.writer.write_metadata(&metadata) {

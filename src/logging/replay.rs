@@ -4,13 +4,14 @@
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
-use super::recorder::{PLAN_INPUT_RECORD, PLAN_INPUT_UAV_STATE};
+use super::recorder::{
+    PLAN_INPUT_LOST_UAVS, PLAN_INPUT_RECORD, PLAN_INPUT_UAV_STATE, PLAN_INPUT_UAV_STATES,
+};
 use crate::instance::Instance;
 use crate::interfaces::cdr;
-use crate::interfaces::messages::{Plan as PlanMessage, StateRef};
+use crate::interfaces::messages::{FleetPlan as FleetPlanMessage, Plan as PlanMessage};
+use crate::interfaces::plan_input::{Outcome, PlanInput, Planners};
 use crate::params::Params;
-use crate::plan::{plan_reusing, Plan};
-use crate::progress::Progress;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
@@ -30,23 +31,145 @@ pub struct ReplayReport {
     pub differences: Vec<String>,
 }
 
-struct LoggedInput {
-    instance: Instance,
-    params: Params,
-    uav_state: Option<StateRef>,
-}
-
 /// A plan as its replay made it, with what it was planned from.
 pub struct ReplayedPlan<'a> {
     pub plan_seq: u32,
-    pub instance: &'a Instance,
-    pub params: &'a Params,
-    pub plan: &'a Plan,
+    pub input: &'a PlanInput,
+    pub outcome: &'a Outcome,
 }
 
 /// Replays `path`; an `Err` means the file itself could not be used.
 pub fn replay(path: &Path) -> Result<ReplayReport, ReplayError> {
     replay_each(path, |_| {})
+}
+
+/// What a recording holds: the plan messages by topic and plan_seq, the fleet summaries, the
+/// inputs, and what could not be used.
+#[derive(Default)]
+struct Recorded {
+    plans: BTreeMap<u32, BTreeMap<String, PlanMessage>>,
+    fleet_plans: BTreeMap<u32, FleetPlanMessage>,
+    inputs: BTreeMap<u32, Result<PlanInput, String>>,
+    unusable: Vec<String>,
+}
+
+/// A message decoded, or why not (with the decoder's cause).
+fn decoded<M: serde::de::DeserializeOwned>(
+    data: &[u8],
+    what: &str,
+    sequence: u32,
+) -> Result<M, String> {
+    cdr::decode::<M>(data).map_err(|e| {
+        let cause = std::error::Error::source(&e)
+            .map(|source| format!(": {source}"))
+            .unwrap_or_default();
+        format!("{what} message {sequence}: {e}{cause}")
+    })
+}
+
+/// `value`, the JSON of field `key`, as a `T`.
+fn typed<T: serde::de::DeserializeOwned>(key: &str, value: serde_json::Value) -> Result<T, String> {
+    serde_json::from_value(value).map_err(|e| format!("{key}: {e}"))
+}
+
+/// One plan's logged inputs, from the fields of its metadata record.
+fn logged_input(metadata: &BTreeMap<String, String>) -> Result<PlanInput, String> {
+    let field = |key: &str| {
+        metadata
+            .get(key)
+            .ok_or_else(|| format!("{PLAN_INPUT_RECORD} without `{key}`"))
+    };
+    let json = |key: &str| -> Result<Option<serde_json::Value>, String> {
+        metadata
+            .get(key)
+            .map(|text| serde_json::from_str(text))
+            .transpose()
+            .map_err(|e| format!("{key}: {e}"))
+    };
+    let instance =
+        Instance::from_json_str(field("instance")?).map_err(|e| format!("instance: {e}"))?;
+    let params: Params =
+        serde_json::from_str(field("params")?).map_err(|e| format!("params: {e}"))?;
+    let (uav_states, lost) = match instance.uavs {
+        Some(_) => {
+            let states = json(PLAN_INPUT_UAV_STATES)?.ok_or_else(|| {
+                format!("{PLAN_INPUT_RECORD} of a fleet without `{PLAN_INPUT_UAV_STATES}`")
+            })?;
+            let lost = json(PLAN_INPUT_LOST_UAVS)?.unwrap_or(serde_json::json!([]));
+            (
+                typed(PLAN_INPUT_UAV_STATES, states)?,
+                typed(PLAN_INPUT_LOST_UAVS, lost)?,
+            )
+        }
+        None => {
+            let state = json(PLAN_INPUT_UAV_STATE)?
+                .map(|state| typed(PLAN_INPUT_UAV_STATE, state))
+                .transpose()?;
+            (vec![state], Vec::new())
+        }
+    };
+    Ok(PlanInput {
+        instance,
+        params,
+        uav_states,
+        lost,
+    })
+}
+
+fn read_recording(
+    bytes: &[u8],
+    corrupt: impl Fn(mcap::McapError) -> ReplayError,
+) -> Result<Recorded, ReplayError> {
+    let mut plan_channels = HashMap::new();
+    let mut fleet_channels = HashMap::new();
+    let mut recorded = Recorded::default();
+    // Records that cannot be used are reported with the differences, and the replay goes on.
+    for record in mcap::read::ChunkFlattener::new(bytes).map_err(&corrupt)? {
+        match record.map_err(&corrupt)? {
+            mcap::records::Record::Channel(channel) if channel.topic.ends_with("/fleet_plan") => {
+                fleet_channels.insert(channel.id, channel.topic);
+            }
+            mcap::records::Record::Channel(channel) if channel.topic.ends_with("/plan") => {
+                plan_channels.insert(channel.id, channel.topic);
+            }
+            mcap::records::Record::Message { header, data } => {
+                if let Some(topic) = plan_channels.get(&header.channel_id) {
+                    match decoded::<PlanMessage>(&data, "plan", header.sequence) {
+                        Ok(plan) => {
+                            let by_topic = recorded.plans.entry(plan.plan_seq).or_default();
+                            by_topic.insert(topic.clone(), plan);
+                        }
+                        Err(e) => recorded.unusable.push(e),
+                    }
+                } else if fleet_channels.contains_key(&header.channel_id) {
+                    match decoded::<FleetPlanMessage>(&data, "fleet plan", header.sequence) {
+                        Ok(plan) => {
+                            recorded.fleet_plans.insert(plan.plan_seq, plan);
+                        }
+                        Err(e) => recorded.unusable.push(e),
+                    }
+                }
+            }
+            mcap::records::Record::Metadata(metadata) if metadata.name == PLAN_INPUT_RECORD => {
+                let plan_seq = match metadata.metadata.get("plan_seq") {
+                    None => Err(format!("{PLAN_INPUT_RECORD} without `plan_seq`")),
+                    Some(text) => text
+                        .parse::<u32>()
+                        .map_err(|e| format!("{PLAN_INPUT_RECORD}: plan_seq {text:?}: {e}")),
+                };
+                match plan_seq {
+                    Ok(plan_seq) => {
+                        recorded
+                            .inputs
+                            .insert(plan_seq, logged_input(&metadata.metadata));
+                    }
+                    Err(e) => recorded.unusable.push(e),
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(recorded)
 }
 
 /// `replay`, handing every replanned plan to `on_replayed` (e.g. to draw it), in plan order.
@@ -62,80 +185,14 @@ pub fn replay_each(
         path: path.to_owned(),
         message: e.to_string(),
     };
-    let mut plan_channels = HashMap::new();
-    let mut inputs: BTreeMap<u32, Result<LoggedInput, String>> = BTreeMap::new();
-    let mut logged_plans: BTreeMap<u32, PlanMessage> = BTreeMap::new();
-    // Records that cannot be used are reported with the differences, and the replay goes on.
-    let mut unusable = Vec::new();
-    for record in mcap::read::ChunkFlattener::new(&bytes).map_err(corrupt)? {
-        match record.map_err(corrupt)? {
-            mcap::records::Record::Channel(channel) if channel.topic.ends_with("/plan") => {
-                plan_channels.insert(channel.id, channel.topic);
-            }
-            mcap::records::Record::Message { header, data }
-                if plan_channels.contains_key(&header.channel_id) =>
-            {
-                match cdr::decode::<PlanMessage>(&data) {
-                    Ok(plan) => {
-                        logged_plans.insert(plan.plan_seq, plan);
-                    }
-                    Err(e) => {
-                        let cause = std::error::Error::source(&e)
-                            .map(|source| format!(": {source}"))
-                            .unwrap_or_default();
-                        unusable.push(format!("plan message {}: {e}{cause}", header.sequence))
-                    }
-                }
-            }
-            mcap::records::Record::Metadata(metadata) if metadata.name == PLAN_INPUT_RECORD => {
-                let field = |key: &str| {
-                    metadata
-                        .metadata
-                        .get(key)
-                        .ok_or_else(|| format!("{PLAN_INPUT_RECORD} without `{key}`"))
-                };
-                let plan_seq = match field("plan_seq").and_then(|text| {
-                    text.parse::<u32>()
-                        .map_err(|e| format!("{PLAN_INPUT_RECORD}: plan_seq {text:?}: {e}"))
-                }) {
-                    Ok(plan_seq) => plan_seq,
-                    Err(e) => {
-                        unusable.push(e);
-                        continue;
-                    }
-                };
-                let input = field("instance")
-                    .and_then(|text| {
-                        Instance::from_json_str(text).map_err(|e| format!("instance: {e}"))
-                    })
-                    .and_then(|instance| {
-                        let params = field("params")?;
-                        let params: Params =
-                            serde_json::from_str(params).map_err(|e| format!("params: {e}"))?;
-                        let uav_state = metadata
-                            .metadata
-                            .get(PLAN_INPUT_UAV_STATE)
-                            .map(|text| serde_json::from_str(text))
-                            .transpose()
-                            .map_err(|e| format!("{PLAN_INPUT_UAV_STATE}: {e}"))?;
-                        Ok(LoggedInput {
-                            instance,
-                            params,
-                            uav_state,
-                        })
-                    });
-                inputs.insert(plan_seq, input);
-            }
-            _ => {}
-        }
-    }
+    let recorded = read_recording(&bytes, corrupt)?;
     let mut report = ReplayReport {
         plans_checked: 0,
-        differences: unusable,
+        differences: recorded.unusable,
     };
-    let mut planner = None;
-    for (plan_seq, logged) in &logged_plans {
-        let input = match inputs.get(plan_seq) {
+    let mut planners = Planners::default();
+    for (plan_seq, logged) in &recorded.plans {
+        let input = match recorded.inputs.get(plan_seq) {
             Some(Ok(input)) => input,
             Some(Err(e)) => {
                 report
@@ -152,34 +209,49 @@ pub fn replay_each(
         };
         // Planned the way the node plans: a failure is a `failed` plan to compare, not a
         // reason to stop.
-        let replanned = plan_reusing(
-            &mut planner,
-            &input.params,
-            &input.instance,
-            &Progress::hidden(),
-        );
-        let mut expected = PlanMessage::from_plan(
-            &replanned,
-            logged.header.clone(),
-            *plan_seq,
-            input.uav_state,
-        );
-        // Planning time is a measurement, not a result.
-        expected.planning_time = logged.planning_time;
+        let outcome = planners.plan(input);
+        for part in input.parts(&outcome) {
+            let topic_of_uav = format!("/{}/plan", part.uav);
+            // A single UAV's plans are on the recording's one plan topic.
+            let found = match part.uav.is_empty() {
+                true => logged.iter().next(),
+                false => logged.get_key_value(&topic_of_uav),
+            };
+            let Some((topic, logged)) = found else {
+                report.differences.push(format!(
+                    "plan {plan_seq}: no message on {topic_of_uav} in the recording"
+                ));
+                continue;
+            };
+            let mut expected =
+                PlanMessage::from_plan(&part.plan, logged.header.clone(), *plan_seq, part.state);
+            // Planning time is a measurement, not a result.
+            expected.planning_time = logged.planning_time;
+            report.plans_checked += 1;
+            if expected != *logged {
+                report
+                    .differences
+                    .push(describe_difference(*plan_seq, topic, logged, &expected));
+            }
+        }
+        if let Some(logged) = recorded.fleet_plans.get(plan_seq) {
+            let mut expected = input.fleet_summary(&outcome, logged.header.clone(), *plan_seq);
+            if let Some(expected) = expected.as_mut() {
+                expected.planning_time = logged.planning_time;
+            }
+            if expected.as_ref() != Some(logged) {
+                report.differences.push(format!(
+                    "plan {plan_seq}: the fleet plan's assignment differs from its replay"
+                ));
+            }
+        }
         on_replayed(ReplayedPlan {
             plan_seq: *plan_seq,
-            instance: &input.instance,
-            params: &input.params,
-            plan: &replanned,
+            input,
+            outcome: &outcome,
         });
-        report.plans_checked += 1;
-        if expected != *logged {
-            report
-                .differences
-                .push(describe_difference(*plan_seq, logged, &expected));
-        }
     }
-    if logged_plans.is_empty() && !inputs.is_empty() {
+    if recorded.plans.is_empty() && !recorded.inputs.is_empty() {
         report
             .differences
             .push("the recording holds plan inputs but no plan messages".to_owned());
@@ -188,8 +260,15 @@ pub fn replay_each(
 }
 
 /// A readable account of how a logged plan differs from its replay.
-fn describe_difference(plan_seq: u32, logged: &PlanMessage, replayed: &PlanMessage) -> String {
-    let mut lines = vec![format!("plan {plan_seq} differs from its replay:")];
+fn describe_difference(
+    plan_seq: u32,
+    topic: &str,
+    logged: &PlanMessage,
+    replayed: &PlanMessage,
+) -> String {
+    let mut lines = vec![format!(
+        "plan {plan_seq} on {topic} differs from its replay:"
+    )];
     let scalars = [
         (
             "status",

@@ -158,6 +158,14 @@ pub struct Params {
     pub log_max_file_mib: u64,
     /// The ROS 2 distribution whose `visualization_msgs/Marker` layout `plan_markers` uses.
     pub ros_distro: RosDistro,
+
+    // --- Fleet (node only; the CLI reads a fleet from the instance's `uavs`) ---
+    /// The UAVs one node plans for, by name: each reports on `/<name>/uav_state` and gets its
+    /// share on `/<name>/plan`. Empty: one UAV, the node's own namespace. Fixed at start-up.
+    pub fleet: Vec<String>,
+    /// A fleet UAV whose `uav_state` has not arrived for this long is left out of the next plan
+    /// and its clusters go to the others, until its state arrives again (s); 0: never.
+    pub fleet_state_timeout_s: f64,
 }
 
 impl Default for Params {
@@ -222,6 +230,8 @@ impl Default for Params {
             log_dir: "uav_aoi_logs".to_owned(),
             log_max_file_mib: 256,
             ros_distro: RosDistro::Jazzy,
+            fleet: Vec::new(),
+            fleet_state_timeout_s: 10.0,
         }
     }
 }
@@ -454,8 +464,37 @@ impl Params {
                 "must not be empty",
             )?;
         }
-        Ok(())
+        check_fleet(&self.fleet)
     }
+}
+
+/// Fleet names become namespaces (`/<name>/plan`): each a ROS name token, none twice.
+fn check_fleet(fleet: &[String]) -> Result<(), ParamsError> {
+    let shown = || format!("{fleet:?}");
+    check(
+        "fleet",
+        shown(),
+        fleet.len() <= limits::MAX_FLEET_UAVS,
+        "lists more UAVs than one node plans for (at most 64)",
+    )?;
+    for (k, name) in fleet.iter().enumerate() {
+        let mut chars = name.chars();
+        let token = chars.next().is_some_and(|c| c.is_ascii_alphabetic())
+            && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
+        check(
+            "fleet",
+            shown(),
+            token,
+            "every UAV name must be a ROS name token: a letter, then letters, digits or `_`",
+        )?;
+        check(
+            "fleet",
+            shown(),
+            !fleet[..k].contains(name),
+            "names a UAV twice",
+        )?;
+    }
+    Ok(())
 }
 
 fn check(

@@ -6,8 +6,8 @@ use ros2_client::{MessageTypeName, Name, Node, QosProfile};
 
 use super::error::{dds_error, NodeError};
 use crate::interfaces::messages::{
-    ClusterReport, DiagnosticArray, HumbleMarkerArray, MarkerArray, Path, Plan, TriggerRequest,
-    TriggerResponse, UavState,
+    ClusterReport, DiagnosticArray, FleetPlan, HumbleMarkerArray, MarkerArray, Path, Plan,
+    TriggerRequest, TriggerResponse, UavState,
 };
 pub use crate::interfaces::topics::*;
 
@@ -47,6 +47,7 @@ impl DdsTopic for TopicDef {
 impl ros2_client::Message for ClusterReport {}
 impl ros2_client::Message for UavState {}
 impl ros2_client::Message for Plan {}
+impl ros2_client::Message for FleetPlan {}
 impl ros2_client::Message for TriggerRequest {}
 impl ros2_client::Message for TriggerResponse {}
 impl ros2_client::Message for Path {}

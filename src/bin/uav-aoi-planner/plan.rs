@@ -95,6 +95,34 @@ pub(crate) fn draw_single(
     draw_map(svg, instance, &routes, params, &caption)
 }
 
+/// Draws the map of every UAV's route of `plan` into `svg` (when given), its caption led by
+/// `title`.
+#[cfg(feature = "plots")]
+pub(crate) fn draw_fleet(
+    svg: Option<&std::path::Path>,
+    instance: &Instance,
+    plan: &uav_aoi_planner::fleet::FleetPlan,
+    params: &uav_aoi_planner::Params,
+    title: &str,
+) -> anyhow::Result<()> {
+    let routes: Vec<MapRoute> = plan
+        .plans
+        .iter()
+        .map(|p| MapRoute {
+            label: &p.uav,
+            plan: &p.plan,
+        })
+        .collect();
+    let caption = format!(
+        "{title}{} UAVs, {}: fleet total AoI {:.0} s, longest mission {:.0} s",
+        plan.plans.len(),
+        plan.strategy,
+        plan.total_aoi,
+        plan.mission_time
+    );
+    draw_map(svg, instance, &routes, params, &caption)
+}
+
 pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
     let mut params = load_params(args.params_file.as_deref())?;
     if let Some(strategy) = args.strategy {
@@ -125,22 +153,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
         let plan = FleetPlanner::new(params.clone())?.plan(&instance, allocation, &progress)?;
         #[cfg(feature = "plots")]
         {
-            let routes: Vec<MapRoute> = plan
-                .plans
-                .iter()
-                .map(|p| MapRoute {
-                    label: &p.uav,
-                    plan: &p.plan,
-                })
-                .collect();
-            let caption = format!(
-                "{} UAVs, {}: fleet total AoI {:.0} s, longest mission {:.0} s",
-                plan.plans.len(),
-                plan.strategy,
-                plan.total_aoi,
-                plan.mission_time
-            );
-            draw_map(args.svg.as_deref(), &instance, &routes, &params, &caption)?;
+            draw_fleet(args.svg.as_deref(), &instance, &plan, &params, "")?;
         }
         let json = serde_json::to_string_pretty(&plan)?;
         (json, plan.status, plan.reason)

@@ -7,9 +7,11 @@ use uav_aoi_planner::logging::{recover as recovery, replay as replaying};
 
 use crate::common::emit;
 #[cfg(feature = "plots")]
-use crate::plan::draw_single;
+use crate::plan::{draw_fleet, draw_single};
 #[cfg(feature = "plots")]
 use anyhow::Context;
+#[cfg(feature = "plots")]
+use uav_aoi_planner::interfaces::plan_input::Outcome;
 
 /// Exit status of `replay` when a plan differs from its replay (or there was none to replay).
 const EXIT_REPLAY_MISMATCH: u8 = 4;
@@ -74,13 +76,12 @@ fn replay_drawing(
         }
         let svg = dir.join(format!("plan_{:05}.svg", replayed.plan_seq));
         let title = format!("plan {}: ", replayed.plan_seq);
-        if let Err(e) = draw_single(
-            Some(&svg),
-            replayed.instance,
-            replayed.plan,
-            replayed.params,
-            &title,
-        ) {
+        let (instance, params) = (&replayed.input.instance, &replayed.input.params);
+        let drawn = match replayed.outcome {
+            Outcome::Single(plan) => draw_single(Some(&svg), instance, plan, params, &title),
+            Outcome::Fleet(plan) => draw_fleet(Some(&svg), instance, plan, params, &title),
+        };
+        if let Err(e) = drawn {
             drawing_error = Some(e);
         }
     })?;

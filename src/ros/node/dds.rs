@@ -13,8 +13,8 @@ use rustdds::DomainParticipantBuilder;
 
 use super::{NodeError, NodeSetup};
 use crate::interfaces::messages::{
-    ClusterReport, DiagnosticArray, DistroMarkerArray, Path as PathMessage, Plan as PlanMessage,
-    TriggerRequest, TriggerResponse, UavState,
+    ClusterReport, DiagnosticArray, DistroMarkerArray, FleetPlan as FleetPlanMessage,
+    Path as PathMessage, Plan as PlanMessage, TriggerRequest, TriggerResponse, UavState,
 };
 use crate::params::Params;
 use crate::plan::check_model_folders;
@@ -49,18 +49,40 @@ pub struct Dds {
     pub node: Node,
     pub params: SharedParams,
     pub reports: ros2_client::Subscription<ClusterReport>,
-    pub uav_states: ros2_client::Subscription<UavState>,
-    pub publishers: Publishers,
+    /// One UAV in the node's namespace, or each UAV of `fleet` in its own.
+    pub uavs: Vec<UavTopics>,
+    pub diagnostics: ros2_client::Publisher<DiagnosticArray>,
+    /// Fleet mode: the assignment of every fleet plan.
+    pub fleet_plan: Option<ros2_client::Publisher<FleetPlanMessage>>,
     pub replan: TriggerServer,
     pub clear: TriggerServer,
     pub private_namespace: String,
 }
 
-pub struct Publishers {
+/// What one UAV sends and is sent.
+pub struct UavTopics {
+    /// Its fleet name; empty for the node's own UAV.
+    pub name: String,
+    pub states: ros2_client::Subscription<UavState>,
     pub plan: ros2_client::Publisher<PlanMessage>,
     pub path: ros2_client::Publisher<PathMessage>,
     pub markers: ros2_client::Publisher<DistroMarkerArray>,
-    pub diagnostics: ros2_client::Publisher<DiagnosticArray>,
+}
+
+impl UavTopics {
+    /// The topics of the UAV `name` in `namespace` (`""`: the node's own).
+    fn open(node: &mut Node, name: &str, namespace: &str) -> Result<Self, NodeError> {
+        let state_topic = topics::UAV_STATE.create(node, namespace)?;
+        Ok(Self {
+            name: name.to_owned(),
+            states: node
+                .create_subscription::<UavState>(&state_topic, None)
+                .map_err(dds_error)?,
+            plan: publisher(node, topics::PLAN, namespace)?,
+            path: publisher(node, topics::PLAN_PATH, namespace)?,
+            markers: publisher(node, topics::PLAN_MARKERS, namespace)?,
+        })
+    }
 }
 
 impl Dds {
@@ -74,20 +96,23 @@ impl Dds {
         let mut node = context
             .new_node(node_name, parameter_options(&setup.params, &params))
             .map_err(dds_error)?;
-        // Topic names are relative: they live in the node's namespace; /diagnostics is global.
+        // Topic names are relative: they live in the node's namespace (a fleet UAV's in its
+        // own, `/<uav>/...`); /diagnostics is global.
         let reports_topic = topics::CLUSTER_REPORTS.create(&node, "")?;
         let reports = node
             .create_subscription::<ClusterReport>(&reports_topic, None)
             .map_err(dds_error)?;
-        let uav_state_topic = topics::UAV_STATE.create(&node, "")?;
-        let uav_states = node
-            .create_subscription::<UavState>(&uav_state_topic, None)
-            .map_err(dds_error)?;
-        let publishers = Publishers {
-            plan: publisher(&mut node, topics::PLAN, "")?,
-            path: publisher(&mut node, topics::PLAN_PATH, "")?,
-            markers: publisher(&mut node, topics::PLAN_MARKERS, "")?,
-            diagnostics: publisher(&mut node, topics::DIAGNOSTICS, "/")?,
+        let fleet = &setup.params.fleet;
+        let uavs = match fleet.is_empty() {
+            true => vec![UavTopics::open(&mut node, "", "")?],
+            false => fleet
+                .iter()
+                .map(|name| UavTopics::open(&mut node, name, &format!("/{name}")))
+                .collect::<Result<_, _>>()?,
+        };
+        let fleet_plan = match fleet.is_empty() {
+            true => None,
+            false => Some(publisher(&mut node, topics::FLEET_PLAN, "")?),
         };
         let private_namespace = format!(
             "{}/{}",
@@ -97,11 +122,12 @@ impl Dds {
         Ok(Self {
             replan: trigger_server(&mut node, &private_namespace, "replan")?,
             clear: trigger_server(&mut node, &private_namespace, "clear")?,
+            diagnostics: publisher(&mut node, topics::DIAGNOSTICS, "/")?,
             node,
             params,
             reports,
-            uav_states,
-            publishers,
+            uavs,
+            fleet_plan,
             private_namespace,
         })
     }
@@ -125,6 +151,11 @@ fn parameter_options(initial: &Params, shared: &SharedParams) -> NodeOptions {
     }
     let validated = Arc::clone(&shared.current);
     options = options.parameter_validator(Box::new(move |name, value| {
+        if name == "fleet" {
+            return Err(
+                "fleet is fixed when the node starts: restart the node to change it".into(),
+            );
+        }
         let value =
             json_value(value).ok_or_else(|| format!("{name}: unsupported parameter type"))?;
         let current = validated.lock().expect("params lock").clone();
@@ -173,6 +204,16 @@ pub fn parameter_value(value: &serde_json::Value) -> ParameterValue {
         }
         serde_json::Value::Number(n) => ParameterValue::Integer(n.as_i64().unwrap_or(i64::MAX)),
         serde_json::Value::String(s) => ParameterValue::String(s.clone()),
+        // The only list parameter, `fleet`, is a list of names.
+        serde_json::Value::Array(items) => ParameterValue::StringArray(
+            items
+                .iter()
+                .map(|item| {
+                    item.as_str()
+                        .map_or_else(|| item.to_string(), str::to_owned)
+                })
+                .collect(),
+        ),
         other => ParameterValue::String(other.to_string()),
     }
 }
@@ -183,6 +224,7 @@ fn json_value(value: &ParameterValue) -> Option<serde_json::Value> {
         ParameterValue::Integer(i) => serde_json::json!(i),
         ParameterValue::Double(d) => serde_json::json!(d),
         ParameterValue::String(s) => serde_json::json!(s),
+        ParameterValue::StringArray(items) => serde_json::json!(items),
         _ => return None,
     })
 }

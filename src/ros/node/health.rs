@@ -4,7 +4,7 @@ use std::time::{Duration, Instant};
 
 use super::outputs::Recording;
 use crate::interfaces::messages::{DiagnosticArray, DiagnosticStatus, Header, KeyValue, Time};
-use crate::plan::{Plan, PlanStatus};
+use crate::plan::PlanStatus;
 
 /// How often the node publishes its health (`diagnostic_updater`'s 1 Hz).
 pub const DIAGNOSTICS_PERIOD: Duration = Duration::from_secs(1);
@@ -37,13 +37,13 @@ impl Health {
         }
     }
 
-    pub fn plan_published(&mut self, plan: &Plan) {
+    pub fn plan_published(&mut self, status: PlanStatus, reason: Option<&str>) {
         self.plans_published += 1;
-        if plan.status == PlanStatus::Failed {
+        if status == PlanStatus::Failed {
             self.plans_failed += 1;
         }
-        let reason = plan.reason.clone().unwrap_or_default();
-        self.last_plan = Some((Instant::now(), plan.status, reason));
+        let reason = reason.unwrap_or_default().to_owned();
+        self.last_plan = Some((Instant::now(), status, reason));
     }
 
     /// ERROR while the latest plan failed; WARN while the recorder is failing; OK otherwise.

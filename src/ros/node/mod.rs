@@ -4,8 +4,13 @@
 //! thread behind a one-slot mailbox, so a burst of reports queues at most one plan and the
 //! newest cluster set wins; `outputs` publishes and records each plan; `health` reports on
 //! `/diagnostics`. This file holds the loop, which sleeps until something happens: a report, a
-//! UAV state, a service request, a finished plan, the debounce deadline or the diagnostics tick
-//! (and checks the shutdown flag at least every `SHUTDOWN_CHECK`).
+//! UAV state, a service request, a finished plan, the debounce deadline, a fleet UAV's state
+//! timeout or the diagnostics tick (and checks the shutdown flag at least every
+//! `SHUTDOWN_CHECK`).
+//!
+//! With the `fleet` parameter the node plans for several UAVs (`docs/FLEET.md`, *The node*):
+//! reports in its own namespace, each UAV's state from `/<uav>/uav_state`, each UAV's share to
+//! `/<uav>/plan`, the assignment to `fleet_plan`.
 
 mod dds;
 mod health;
@@ -22,16 +27,19 @@ use ros2_client::service::RmwRequestId;
 
 use self::dds::{distro_mismatch, Dds};
 use self::health::{Health, DIAGNOSTICS_PERIOD};
-use self::outputs::{now_ns, open_recorder, Outputs, Recording, REPORTS_TOPIC, UAV_STATE_TOPIC};
-use self::planner::{finished_plans, planner_gone, Job, Mailbox, Planned};
+use self::outputs::{
+    now_ns, open_recorder, uav_topic, Outputs, Recording, UavTopic, REPORTS_TOPIC,
+};
+use self::planner::{finished_plans, planner_gone, Mailbox, Planned};
 use super::args::RosArgs;
 use super::error::yaml_error;
 pub use super::error::NodeError;
-use crate::instance::PlanarPoint;
+use crate::instance::{Instance, PlanarPoint};
 use crate::interfaces::cdr;
 use crate::interfaces::cluster_set::ClusterSet;
 use crate::interfaces::messages::{ClusterReport, TriggerResponse, UavState};
 use crate::interfaces::mission::{Mission, StateChange};
+use crate::interfaces::plan_input::{LostUav, PlanInput};
 use crate::logging::recorder::RecorderError;
 use crate::params::{Params, NODE_NAME};
 use crate::plan::PlanStatus;
@@ -83,7 +91,8 @@ impl NodeSetup {
 /// What wakes the loop.
 enum Event {
     Report(ClusterReport),
-    State(UavState),
+    /// A state of the node's UAV number `.0`.
+    State(usize, UavState),
     Replan(RmwRequestId),
     Clear(RmwRequestId),
     Planned(Box<Planned>),
@@ -101,7 +110,10 @@ async fn next_event(
 ) -> Event {
     use smol::future::race;
     let report = async { Event::Report(next_sample(&dds.reports).await) };
-    let state = async { Event::State(next_sample(&dds.uav_states).await) };
+    let state = async {
+        let (k, state) = next_state(&dds.uavs).await;
+        Event::State(k, state)
+    };
     let replan = async { Event::Replan(next_request(&dds.replan).await) };
     let clear = async { Event::Clear(next_request(&dds.clear).await) };
     let planned = async {
@@ -133,6 +145,31 @@ where
     }
 }
 
+/// The next state any of `uavs` sends, and whose it is.
+async fn next_state(uavs: &[dds::UavTopics]) -> (usize, UavState) {
+    use std::future::Future;
+    use std::pin::Pin;
+    use std::task::Poll;
+    type Pending<'a> = Pin<Box<dyn Future<Output = (usize, UavState)> + 'a>>;
+    let mut pending: Vec<Pending<'_>> = uavs
+        .iter()
+        .enumerate()
+        .map(|(k, uav)| -> Pending<'_> {
+            Box::pin(async move { (k, next_sample(&uav.states).await) })
+        })
+        .collect();
+    std::future::poll_fn(|cx| {
+        pending
+            .iter_mut()
+            .find_map(|state| match state.as_mut().poll(cx) {
+                Poll::Ready(ready) => Some(ready),
+                Poll::Pending => None,
+            })
+            .map_or(Poll::Pending, Poll::Ready)
+    })
+    .await
+}
+
 /// The id of the next request `server` receives.
 async fn next_request(server: &dds::TriggerServer) -> RmwRequestId {
     loop {
@@ -142,11 +179,21 @@ async fn next_request(server: &dds::TriggerServer) -> RmwRequestId {
     }
 }
 
+/// One UAV as the node knows it.
+struct UavMission {
+    mission: Mission,
+    /// When its last state was accepted.
+    last_state: Option<Instant>,
+    /// Fleet mode: left out of plans, its state having stopped arriving.
+    lost: bool,
+}
+
 /// The node's state between events.
 struct Serving {
     dds: Dds,
     clusters: ClusterSet,
-    mission: Mission,
+    /// One per `dds.uavs`.
+    uavs: Vec<UavMission>,
     recording: Option<Recording>,
     health: Health,
     mailbox: Arc<Mailbox>,
@@ -179,28 +226,88 @@ impl Serving {
         }
     }
 
-    /// Records and applies a UAV state; whether it calls for a replan: a change of the collected
-    /// clusters, or a state that only moved on once `replan_period_s` has passed.
-    fn uav_state(&mut self, state: UavState, params: &Params) -> bool {
+    /// Records and applies a state of UAV `k`; whether it calls for a replan: a change of the
+    /// collected clusters, a lost UAV back, or a state that only moved on once
+    /// `replan_period_s` has passed.
+    fn uav_state(&mut self, k: usize, state: UavState, params: &Params) -> bool {
         if let Some(recording) = self.recording.as_mut() {
+            let topic = uav_topic(k, UavTopic::State);
             let recorded = cdr::encode(&state)
                 .map_err(RecorderError::from)
-                .and_then(|cdr| recording.recorder.record(UAV_STATE_TOPIC, now_ns(), &cdr));
+                .and_then(|cdr| recording.recorder.record(topic, now_ns(), &cdr));
             recording.note(&self.dds.node, "a UAV state", recorded);
         }
-        match self.mission.apply(&state) {
+        let uav = &mut self.uavs[k];
+        match uav.mission.apply(&state) {
             Ok(change) => {
                 self.health.states_accepted += 1;
+                uav.last_state = Some(Instant::now());
+                let back = std::mem::take(&mut uav.lost);
+                if back {
+                    let name = &self.dds.uavs[k].name;
+                    rosout!(
+                        self.dds.node,
+                        LogLevel::Info,
+                        "{name} reports again: replanning with it"
+                    );
+                }
                 let period_passed = params.replan_period_s > 0.0
                     && self.last_post.elapsed().as_secs_f64() >= params.replan_period_s;
-                change == StateChange::Collected || period_passed
+                change == StateChange::Collected || back || period_passed
             }
             Err(e) => {
                 self.health.states_dropped += 1;
-                rosout!(self.dds.node, LogLevel::Warn, "ignored UAV state: {e}");
+                let name = &self.dds.uavs[k].name;
+                let whose = if name.is_empty() {
+                    String::new()
+                } else {
+                    format!(" of {name}")
+                };
+                rosout!(
+                    self.dds.node,
+                    LogLevel::Warn,
+                    "ignored UAV state{whose}: {e}"
+                );
                 false
             }
         }
+    }
+
+    /// When fleet UAV `uav` counts as lost (`None`: it cannot be).
+    fn lost_at(uav: &UavMission, params: &Params) -> Option<Instant> {
+        let timeout = Duration::try_from_secs_f64(params.fleet_state_timeout_s).ok()?;
+        let fleet = !params.fleet.is_empty() && !timeout.is_zero();
+        fleet
+            .then(|| uav.last_state.map(|at| at + timeout))
+            .flatten()
+    }
+
+    /// Marks the fleet UAVs whose state timed out as lost (unless that would leave no UAV at
+    /// all: then the clusters stay where they are); whether that changed the fleet.
+    fn find_lost(&mut self, params: &Params) -> bool {
+        let now = Instant::now();
+        let timed_out: Vec<bool> = self
+            .uavs
+            .iter()
+            .map(|uav| Self::lost_at(uav, params).is_some_and(|at| at <= now))
+            .collect();
+        let all = timed_out.iter().all(|&t| t);
+        let mut changed = false;
+        for (k, uav) in self.uavs.iter_mut().enumerate() {
+            let lost = timed_out[k] && !all;
+            if lost && !uav.lost {
+                let name = &self.dds.uavs[k].name;
+                rosout!(
+                    self.dds.node,
+                    LogLevel::Warn,
+                    "no uav_state from {name} for {} s: its clusters go to the other UAVs",
+                    params.fleet_state_timeout_s
+                );
+            }
+            changed |= lost != uav.lost;
+            uav.lost = lost;
+        }
+        changed
     }
 
     fn replan_request(&mut self, id: RmwRequestId) {
@@ -222,24 +329,26 @@ impl Serving {
         changed
     }
 
-    fn planned(&mut self, (job, plan): Planned) {
+    fn planned(&mut self, (job, outcome): Planned) {
         self.plan_seq = self.plan_seq.wrapping_add(1);
         let plan_seq = self.plan_seq;
-        if plan.status == PlanStatus::Failed {
-            let reason = plan.reason.as_deref().unwrap_or_default();
+        if outcome.status() == PlanStatus::Failed {
+            let reason = outcome.reason().unwrap_or_default();
             rosout!(
                 self.dds.node,
                 LogLevel::Error,
                 "plan {plan_seq} failed: {reason}"
             );
         }
-        self.health.plan_published(&plan);
-        let outputs = Outputs::of(&job, &plan, plan_seq);
+        self.health
+            .plan_published(outcome.status(), outcome.reason());
+        let names: Vec<&str> = self.dds.uavs.iter().map(|uav| uav.name.as_str()).collect();
+        let outputs = Outputs::of(&job, &outcome, plan_seq, &names);
         if let Some(recording) = self.recording.as_mut() {
-            let recorded = outputs.record(&mut recording.recorder, &job);
+            let recorded = outputs.record(&mut recording.recorder, &job, plan_seq);
             recording.note(&self.dds.node, "a plan", recorded);
         }
-        if let Err(e) = outputs.publish(&self.dds.publishers) {
+        if let Err(e) = outputs.publish(&self.dds) {
             rosout!(
                 self.dds.node,
                 LogLevel::Error,
@@ -259,7 +368,7 @@ impl Serving {
         let mut replan_now = false;
         match first {
             Event::Report(report) => changed |= self.report(report),
-            Event::State(state) => changed |= self.uav_state(state, &params),
+            Event::State(k, state) => changed |= self.uav_state(k, state, &params),
             Event::Replan(id) => {
                 replan_now = true;
                 self.replan_request(id);
@@ -275,9 +384,12 @@ impl Serving {
         while let Ok(Some((report, _))) = self.dds.reports.take() {
             changed |= self.report(report);
         }
-        while let Ok(Some((state, _))) = self.dds.uav_states.take() {
-            changed |= self.uav_state(state, &params);
+        for k in 0..self.uavs.len() {
+            while let Ok(Some((state, _))) = self.dds.uavs[k].states.take() {
+                changed |= self.uav_state(k, state, &params);
+            }
         }
+        changed |= self.find_lost(&params);
         while let Ok(Some((id, _))) = self.dds.replan.receive_request() {
             replan_now = true;
             self.replan_request(id);
@@ -298,7 +410,7 @@ impl Serving {
             let array = self
                 .health
                 .diagnostics(self.clusters.len(), self.recording.as_ref());
-            if let Err(e) = self.dds.publishers.diagnostics.publish(array) {
+            if let Err(e) = self.dds.diagnostics.publish(array) {
                 rosout!(
                     self.dds.node,
                     LogLevel::Warn,
@@ -309,27 +421,77 @@ impl Serving {
         Ok(())
     }
 
-    /// Posts the clusters still to visit and the newest UAV state, planned with `params`, to
+    /// Posts the clusters still to visit and the newest UAV states, planned with `params`, to
     /// the planner.
     fn post(&mut self, params: Params) {
         let start = PlanarPoint {
             x: params.start_x_m,
             y: params.start_y_m,
         };
-        let (instance, uav_state) = self.mission.instance(&self.clusters, start);
-        self.mailbox.post(Job {
-            instance,
-            params,
-            uav_state,
-        });
+        let job = match params.fleet.is_empty() {
+            true => {
+                let (instance, uav_state) = self.uavs[0].mission.instance(&self.clusters, start);
+                PlanInput {
+                    instance,
+                    params,
+                    uav_states: vec![uav_state],
+                    lost: Vec::new(),
+                }
+            }
+            false => self.fleet_job(params, start),
+        };
+        self.mailbox.post(job);
         self.last_post = Instant::now();
+    }
+
+    /// The fleet's job: the clusters no UAV has collected, for every UAV not lost.
+    fn fleet_job(&self, params: Params, start: PlanarPoint) -> PlanInput {
+        let mut instance = self.clusters.instance(start);
+        let collected: std::collections::BTreeSet<u32> = self
+            .uavs
+            .iter()
+            .flat_map(|uav| uav.mission.collected())
+            .collect();
+        instance.clusters.retain(|c| !collected.contains(&c.id));
+        let mut planned = Vec::new();
+        let mut uav_states = Vec::new();
+        let mut lost = Vec::new();
+        for (uav, topics) in self.uavs.iter().zip(&self.dds.uavs) {
+            let (fleet_uav, state) = uav.mission.fleet_uav(&topics.name);
+            match uav.lost {
+                true => lost.push(LostUav {
+                    uav: fleet_uav,
+                    state,
+                }),
+                false => {
+                    planned.push(fleet_uav);
+                    uav_states.push(state);
+                }
+            }
+        }
+        PlanInput {
+            instance: Instance {
+                uavs: Some(planned),
+                ..instance
+            },
+            params,
+            uav_states,
+            lost,
+        }
     }
 
     /// When the loop must wake up at the latest.
     fn deadline(&self) -> Instant {
         let check = Instant::now() + SHUTDOWN_CHECK;
+        let params = self.dds.params.current.lock().expect("params lock").clone();
+        let losses = self
+            .uavs
+            .iter()
+            .filter(|uav| !uav.lost)
+            .filter_map(|uav| Self::lost_at(uav, &params));
         self.replan_due
             .into_iter()
+            .chain(losses)
             .chain([self.next_diagnostics, check])
             .min()
             .unwrap_or(check)
@@ -367,7 +529,13 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
             setup.params.max_clusters as usize,
             setup.params.map_extent_m,
         ),
-        mission: Mission::new(&setup.params.frame_id, setup.params.map_extent_m),
+        uavs: (0..dds.uavs.len())
+            .map(|_| UavMission {
+                mission: Mission::new(&setup.params.frame_id, setup.params.map_extent_m),
+                last_state: None,
+                lost: false,
+            })
+            .collect(),
         recording,
         health: Health::new(format!("{namespace}/{}", setup.node_name)),
         mailbox: Arc::clone(&mailbox),

@@ -1,83 +1,146 @@
-//! What the node writes for a plan: the `plan`, `plan_path` and `plan_markers` messages, and
-//! their recording, whose faults are logged once rather than stopping the node.
+//! What the node writes for a plan: each UAV's `plan`, `plan_path` and `plan_markers` messages
+//! (and, for a fleet, the `fleet_plan` summary), and their recording, whose faults are logged
+//! once rather than stopping the node.
 
 use std::path::Path;
 
 use ros2_client::log::LogLevel;
 use ros2_client::{rosout, Node};
 
-use super::dds::Publishers;
+use super::dds::Dds;
 use super::planner::Job;
 use super::{NodeError, NodeSetup};
 use crate::interfaces::cdr;
 use crate::interfaces::messages::{
-    DistroMarkerArray, Header, Path as PathMessage, Plan as PlanMessage, Time,
+    DistroMarkerArray, FleetPlan as FleetPlanMessage, Header, Path as PathMessage,
+    Plan as PlanMessage, Time,
 };
+use crate::interfaces::plan_input::Outcome;
 use crate::interfaces::topics::{self, TopicDef};
 use crate::interfaces::{schemas, visualization};
 use crate::logging::recorder::{offered_qos_yaml, Recorder, RecorderError, TopicSpec};
 use crate::model::channel::Channel;
-use crate::plan::Plan;
 
-/// Indices of the recorded topics in `open_recorder`'s specs.
+/// Index of the reports topic in `open_recorder`'s specs; then four per UAV (`UavTopic`), then
+/// the fleet plan (fleet mode).
 pub const REPORTS_TOPIC: usize = 0;
-const PLAN_TOPIC: usize = 1;
-const PATH_TOPIC: usize = 2;
-const MARKERS_TOPIC: usize = 3;
-pub const UAV_STATE_TOPIC: usize = 4;
 
-/// The three messages that announce one plan.
-pub struct Outputs {
+/// The recorded topics of one UAV, in the order `open_recorder` lists them.
+#[derive(Debug, Clone, Copy)]
+pub enum UavTopic {
+    Plan,
+    Path,
+    Markers,
+    State,
+}
+
+/// The recorded topic index of UAV `k`'s `topic`.
+pub fn uav_topic(k: usize, topic: UavTopic) -> usize {
+    1 + 4 * k + topic as usize
+}
+
+/// The recorded topic index of the fleet plan of a fleet of `uav_count` UAVs.
+pub fn fleet_plan_topic(uav_count: usize) -> usize {
+    1 + 4 * uav_count
+}
+
+/// The messages that announce one plan to one UAV.
+struct UavOutputs {
+    /// Its index in `Dds::uavs` (and in the recorded topics).
+    k: usize,
     plan: PlanMessage,
     path: PathMessage,
     markers: DistroMarkerArray,
 }
 
+/// Everything that announces one plan.
+pub struct Outputs {
+    uavs: Vec<UavOutputs>,
+    fleet: Option<FleetPlanMessage>,
+}
+
 impl Outputs {
-    pub fn of(job: &Job, plan: &Plan, plan_seq: u32) -> Self {
+    /// The messages of `outcome` for the UAVs named `names` (the node's UAVs, in order).
+    pub fn of(job: &Job, outcome: &Outcome, plan_seq: u32, names: &[&str]) -> Self {
         let header = Header {
             stamp: Time::now(),
             frame_id: job.params.frame_id.clone(),
         };
         let hover_radius_m = Channel::new(&job.params).hover_radius_m();
+        let uavs = job
+            .parts(outcome)
+            .into_iter()
+            .filter_map(|part| {
+                let k = names.iter().position(|name| *name == part.uav)?;
+                let markers =
+                    visualization::markers(&part.plan, &part.instance, hover_radius_m, &header);
+                Some(UavOutputs {
+                    k,
+                    plan: PlanMessage::from_plan(&part.plan, header.clone(), plan_seq, part.state),
+                    path: visualization::path(&part.plan, &header),
+                    markers: DistroMarkerArray::new(markers, job.params.ros_distro),
+                })
+            })
+            .collect();
         Self {
-            plan: PlanMessage::from_plan(plan, header.clone(), plan_seq, job.uav_state),
-            path: visualization::path(plan, &header),
-            markers: DistroMarkerArray::new(
-                visualization::markers(plan, &job.instance, hover_radius_m, &header),
-                job.params.ros_distro,
-            ),
+            uavs,
+            fleet: job.fleet_summary(outcome, header, plan_seq),
         }
     }
 
-    /// Records the plan's inputs and the three messages, then makes them durable.
-    pub fn record(&self, recorder: &mut Recorder, job: &Job) -> Result<(), RecorderError> {
+    /// Records the plan's inputs and every message, then makes them durable.
+    pub fn record(
+        &self,
+        recorder: &mut Recorder,
+        job: &Job,
+        plan_seq: u32,
+    ) -> Result<(), RecorderError> {
         let time_ns = now_ns();
-        recorder.record_plan_input(
-            self.plan.plan_seq,
-            &job.instance,
-            &job.params,
-            job.uav_state,
-        )?;
-        recorder.record(PLAN_TOPIC, time_ns, &cdr::encode(&self.plan)?)?;
-        recorder.record(PATH_TOPIC, time_ns, &cdr::encode(&self.path)?)?;
-        recorder.record(MARKERS_TOPIC, time_ns, &cdr::encode(&self.markers)?)?;
+        recorder.record_plan_input(plan_seq, job)?;
+        for uav in &self.uavs {
+            let topic = |which| uav_topic(uav.k, which);
+            recorder.record(topic(UavTopic::Plan), time_ns, &cdr::encode(&uav.plan)?)?;
+            recorder.record(topic(UavTopic::Path), time_ns, &cdr::encode(&uav.path)?)?;
+            recorder.record(
+                topic(UavTopic::Markers),
+                time_ns,
+                &cdr::encode(&uav.markers)?,
+            )?;
+        }
+        if let Some(fleet) = &self.fleet {
+            let topic = fleet_plan_topic(job.params.fleet.len());
+            recorder.record(topic, time_ns, &cdr::encode(fleet)?)?;
+        }
         recorder.checkpoint()
     }
 
-    pub fn publish(self, publishers: &Publishers) -> Result<(), String> {
-        publishers
-            .path
-            .publish(self.path)
-            .map_err(|e| format!("plan_path: {e:?}"))?;
-        publishers
-            .markers
-            .publish(self.markers)
-            .map_err(|e| format!("plan_markers: {e:?}"))?;
-        publishers
-            .plan
-            .publish(self.plan)
-            .map_err(|e| format!("plan: {e:?}"))?;
+    /// Publishes every UAV's messages, the plan last (an executor that reads the plan finds its
+    /// path and markers already there), then the fleet summary.
+    pub fn publish(self, dds: &Dds) -> Result<(), String> {
+        for uav in self.uavs {
+            let topics = &dds.uavs[uav.k];
+            let named = |topic: &str| match topics.name.is_empty() {
+                true => topic.to_owned(),
+                false => format!("/{}/{topic}", topics.name),
+            };
+            topics
+                .path
+                .publish(uav.path)
+                .map_err(|e| format!("{}: {e:?}", named("plan_path")))?;
+            topics
+                .markers
+                .publish(uav.markers)
+                .map_err(|e| format!("{}: {e:?}", named("plan_markers")))?;
+            topics
+                .plan
+                .publish(uav.plan)
+                .map_err(|e| format!("{}: {e:?}", named("plan")))?;
+        }
+        if let (Some(fleet), Some(publisher)) = (self.fleet, &dds.fleet_plan) {
+            publisher
+                .publish(fleet)
+                .map_err(|e| format!("fleet_plan: {e:?}"))?;
+        }
         Ok(())
     }
 }
@@ -96,16 +159,35 @@ pub fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Recorder, Nod
         schema,
         offered_qos: offered_qos_yaml(topic.depth, topic.latched),
     };
-    let topics = vec![
-        spec(topics::CLUSTER_REPORTS, schemas::cluster_report()),
-        spec(topics::PLAN, schemas::plan()),
-        spec(topics::PLAN_PATH, schemas::path()),
-        spec(
-            topics::PLAN_MARKERS,
-            schemas::marker_array(setup.params.ros_distro),
-        ),
-        spec(topics::UAV_STATE, schemas::uav_state()),
-    ];
+    // In `uav_topic`'s order: reports, then each UAV's plan, path, markers and state.
+    let mut topics = vec![spec(topics::CLUSTER_REPORTS, schemas::cluster_report())];
+    let uav_namespaces: Vec<String> = match setup.params.fleet.is_empty() {
+        true => vec![namespace.to_owned()],
+        false => setup
+            .params
+            .fleet
+            .iter()
+            .map(|uav| format!("/{uav}"))
+            .collect(),
+    };
+    for uav_namespace in &uav_namespaces {
+        let uav_spec = |topic: TopicDef, schema: String| TopicSpec {
+            name: topic.full_name(uav_namespace),
+            ..spec(topic, schema)
+        };
+        topics.extend([
+            uav_spec(topics::PLAN, schemas::plan()),
+            uav_spec(topics::PLAN_PATH, schemas::path()),
+            uav_spec(
+                topics::PLAN_MARKERS,
+                schemas::marker_array(setup.params.ros_distro),
+            ),
+            uav_spec(topics::UAV_STATE, schemas::uav_state()),
+        ]);
+    }
+    if !setup.params.fleet.is_empty() {
+        topics.push(spec(topics::FLEET_PLAN, schemas::fleet_plan()));
+    }
     let stem = format!(
         "{}_{}_{}",
         setup.node_name,

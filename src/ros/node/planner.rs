@@ -5,23 +5,13 @@
 use std::sync::{Arc, Condvar, Mutex};
 
 use super::NodeError;
-use crate::instance::Instance;
-use crate::interfaces::messages::StateRef;
-use crate::params::Params;
-use crate::plan::{plan_reusing, Plan};
-use crate::progress::Progress;
+use crate::interfaces::plan_input::{Outcome, PlanInput, Planners};
+
+/// A planning job: what to plan (for one UAV or a fleet) and with which parameters.
+pub type Job = PlanInput;
 
 /// A finished job and its plan.
-pub type Planned = (Job, Plan);
-
-/// A planning job: the instance and the parameters it is to be planned with, and the UAV state
-/// (if any) that the instance's `uav` came from.
-#[derive(Debug)]
-pub struct Job {
-    pub instance: Instance,
-    pub params: Params,
-    pub uav_state: Option<StateRef>,
-}
+pub type Planned = (Job, Outcome);
 
 /// The one-slot mailbox between the node's loop and the planner thread.
 #[derive(Default)]
@@ -72,18 +62,11 @@ pub fn spawn(
     let thread = std::thread::Builder::new()
         .name("planner".into())
         .spawn(move || {
-            // Kept while the parameters stay the same, so a learned strategy loads its model
-            // once rather than for every plan.
-            let mut planner = None;
+            let mut planners = Planners::default();
             while let Some(job) = mailbox.take() {
                 // Every failure, a solver's panic included, comes back as a `failed` plan.
-                let plan = plan_reusing(
-                    &mut planner,
-                    &job.params,
-                    &job.instance,
-                    &Progress::hidden(),
-                );
-                if plans_tx.send_blocking((job, plan)).is_err() {
+                let outcome = planners.plan(&job);
+                if plans_tx.send_blocking((job, outcome)).is_err() {
                     break;
                 }
             }
@@ -118,7 +101,9 @@ pub fn planner_gone() -> NodeError {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::instance::PlanarPoint;
+    use crate::instance::{Instance, PlanarPoint};
+    use crate::params::Params;
+    use crate::plan::Plan;
 
     #[test]
     fn a_vanished_planner_thread_is_an_error_after_its_last_plans() {
@@ -136,9 +121,10 @@ mod tests {
                 Job {
                     instance,
                     params,
-                    uav_state: None,
+                    uav_states: vec![None],
+                    lost: Vec::new(),
                 },
-                plan,
+                Outcome::Single(plan),
             ))
             .unwrap();
         assert_eq!(finished_plans(&receiver).unwrap().len(), 1);
@@ -163,7 +149,8 @@ mod tests {
                 uavs: None,
             },
             params: Params::default(),
-            uav_state: None,
+            uav_states: vec![None],
+            lost: Vec::new(),
         };
         mailbox.post(job(1.0));
         mailbox.post(job(2.0));
