@@ -80,26 +80,26 @@ pub struct FlightReport {
 
 /// The packets on board: how many, and the sum and minimum of the times they were sampled.
 #[derive(Debug, Default)]
-struct OnBoard {
-    packets: u32,
+pub(super) struct OnBoard {
+    pub(super) packets: u32,
     sampled_at_sum_s: f64,
     first_sampled_at_s: Option<f64>,
 }
 
 impl OnBoard {
     /// Hovering from `hover_start_s` collects `node_count` packets, one every tau.
-    fn collect(&mut self, node_count: u32, hover_start_s: f64, tau_s: f64) {
+    pub(super) fn collect(&mut self, node_count: u32, hover_start_s: f64, tau_s: f64) {
         let n = f64::from(node_count);
         self.packets += node_count;
         self.sampled_at_sum_s += n * hover_start_s + tau_s * n * (n - 1.0) / 2.0;
         self.first_sampled_at_s.get_or_insert(hover_start_s);
     }
 
-    fn age_sum_s(&self, now_s: f64) -> f64 {
+    pub(super) fn age_sum_s(&self, now_s: f64) -> f64 {
         f64::from(self.packets) * now_s - self.sampled_at_sum_s
     }
 
-    fn oldest_age_s(&self, now_s: f64) -> f64 {
+    pub(super) fn oldest_age_s(&self, now_s: f64) -> f64 {
         self.first_sampled_at_s.map_or(0.0, |first| now_s - first)
     }
 }
@@ -149,21 +149,7 @@ impl<'a> Link<'a> {
 
     /// A stamp later than every earlier one.
     fn next_stamp(&mut self) -> Time {
-        let now = Time::now();
-        let last = self.last_stamp;
-        self.last_stamp = if (now.sec, now.nanosec) > (last.sec, last.nanosec) {
-            now
-        } else if last.nanosec < 999_999_999 {
-            Time {
-                nanosec: last.nanosec + 1,
-                ..last
-            }
-        } else {
-            Time {
-                sec: last.sec + 1,
-                nanosec: 0,
-            }
-        };
+        self.last_stamp = stamp_after(self.last_stamp);
         self.last_stamp
     }
 
@@ -308,8 +294,26 @@ pub fn fly(instance: &Instance, config: &FlightConfig) -> Result<FlightReport, F
     })
 }
 
+/// Now, or just after `last` if the clock has not passed it: stamps that only increase.
+pub(super) fn stamp_after(last: Time) -> Time {
+    let now = Time::now();
+    if (now.sec, now.nanosec) > (last.sec, last.nanosec) {
+        now
+    } else if last.nanosec < 999_999_999 {
+        Time {
+            nanosec: last.nanosec + 1,
+            ..last
+        }
+    } else {
+        Time {
+            sec: last.sec + 1,
+            nanosec: 0,
+        }
+    }
+}
+
 /// Sleeps for `simulated_s` of mission time, at most a second of wall clock.
-fn pause(simulated_s: f64, time_scale: f64) {
+pub(super) fn pause(simulated_s: f64, time_scale: f64) {
     let wall_s = (simulated_s / time_scale).clamp(0.0, 1.0);
     std::thread::sleep(Duration::from_secs_f64(wall_s));
 }

@@ -66,6 +66,12 @@ enum Command {
     /// hover, the plans followed, the total AoI from the simulator's own packet ages).
     #[cfg(feature = "ros")]
     SimulateFlight(node::SimulateFlightArgs),
+    /// Stand in for a fleet of UAVs against a fleet node (`fleet` parameter): report the
+    /// clusters of an instance to its namespace, fly every UAV's plan from /<uav>/plan in
+    /// accelerated time, publish /<uav>/uav_state after each hover and every second, follow
+    /// every replan, land, and print the flights as JSON.
+    #[cfg(feature = "ros")]
+    SimulateFleet(node::SimulateFleetArgs),
     /// Re-plan every plan of a node's MCAP recording from the inputs and parameters logged with
     /// it and compare with the logged plan. Exit 0 when all match; otherwise every difference
     /// and exit 4.
@@ -99,6 +105,8 @@ fn main() -> ExitCode {
         Command::SimulateHeads(args) => node::simulate_heads(args),
         #[cfg(feature = "ros")]
         Command::SimulateFlight(args) => node::simulate_flight(args),
+        #[cfg(feature = "ros")]
+        Command::SimulateFleet(args) => node::simulate_fleet(args),
         Command::Replay(args) => recordings::replay(args),
         Command::Recover(args) => recordings::recover(args),
         Command::Bench(args) => bench::bench(args),

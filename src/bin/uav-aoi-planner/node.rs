@@ -1,5 +1,6 @@
-//! `node` (the ROS 2 node), `simulate-heads` (a stand-in for the ground network) and
-//! `simulate-flight` (a stand-in for a UAV flying the node's plans).
+//! `node` (the ROS 2 node), `simulate-heads` (a stand-in for the ground network),
+//! `simulate-flight` (a stand-in for a UAV flying the node's plans) and `simulate-fleet` (for a
+//! fleet flying a fleet node's plans).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -11,6 +12,7 @@ use uav_aoi_planner::instance::InstanceDistribution;
 use uav_aoi_planner::interfaces::messages::Plan as PlanMessage;
 use uav_aoi_planner::ros::args::RosArgs;
 use uav_aoi_planner::ros::node::{self, NodeSetup};
+use uav_aoi_planner::ros::simulated_fleet::{self, FleetFlightConfig};
 use uav_aoi_planner::ros::simulated_flight::{self, FlightConfig};
 use uav_aoi_planner::ros::simulated_heads;
 use uav_aoi_planner::Instance;
@@ -76,6 +78,41 @@ pub struct SimulateFlightArgs {
     #[arg(long, default_value_t = 30.0)]
     timeout_s: f64,
     /// Write the flight's JSON here (default: stdout).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+pub struct SimulateFleetArgs {
+    /// Instance JSON file (its start is every UAV's base); without it, one is drawn with
+    /// --clusters and --seed.
+    #[arg(long)]
+    instance: Option<PathBuf>,
+    #[arg(long, default_value_t = 20)]
+    clusters: usize,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// The UAVs, as the node's `fleet` parameter lists them.
+    #[arg(long, value_delimiter = ',', default_value = "uav1,uav2,uav3")]
+    uavs: Vec<String>,
+    /// UAV:N: that UAV falls silent after its N-th collection (to see its clusters reassigned).
+    #[arg(long)]
+    silent_after: Option<String>,
+    /// The node's parameter file, for the speed and tau the UAVs fly with (default: defaults).
+    #[arg(long)]
+    params_file: Option<PathBuf>,
+    /// Simulated seconds per second of wall clock.
+    #[arg(long, default_value_t = 100.0)]
+    time_scale: f64,
+    /// Namespace of the fleet node.
+    #[arg(long, default_value = "/fleet")]
+    namespace: String,
+    #[arg(long, default_value = "map")]
+    frame_id: String,
+    /// Give up after this many seconds without progress.
+    #[arg(long, default_value_t = 30.0)]
+    timeout_s: f64,
+    /// Write the flights' JSON here (default: stdout).
     #[arg(long)]
     out: Option<PathBuf>,
 }
@@ -150,6 +187,58 @@ pub fn simulate_flight(args: SimulateFlightArgs) -> anyhow::Result<ExitCode> {
     let report = simulated_flight::fly(&instance, &config)?;
     eprint!("{}", flight_text(&report));
     let json = serde_json::to_string_pretty(&report).context("the flight report")?;
+    write_output(args.out.as_deref(), &json)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn simulate_fleet(args: SimulateFleetArgs) -> anyhow::Result<ExitCode> {
+    let instance = match &args.instance {
+        Some(path) => Instance::from_json_file(path)?,
+        None => InstanceDistribution::default().generate(args.clusters, args.seed),
+    };
+    anyhow::ensure!(
+        args.time_scale.is_finite() && args.time_scale > 0.0,
+        "--time-scale: {} must be finite and > 0",
+        args.time_scale
+    );
+    anyhow::ensure!(!args.uavs.is_empty(), "--uavs: name at least one UAV");
+    let silent_after = match &args.silent_after {
+        None => None,
+        Some(text) => {
+            let parsed = text.split_once(':').and_then(|(uav, n)| {
+                let k = args.uavs.iter().position(|name| name == uav)?;
+                Some((k, n.parse::<usize>().ok()?))
+            });
+            Some(parsed.with_context(|| {
+                format!("--silent-after {text:?}: expected UAV:N with UAV one of --uavs")
+            })?)
+        }
+    };
+    let params = load_params(args.params_file.as_deref())?;
+    params.validate()?;
+    let config = FleetFlightConfig {
+        namespace: args.namespace,
+        uavs: args.uavs,
+        frame_id: args.frame_id,
+        speed_mps: params.speed_mps,
+        node_collection_time_s: params.node_collection_time_s,
+        time_scale: args.time_scale,
+        silent_after,
+        timeout: duration_arg("--timeout-s", args.timeout_s)?,
+    };
+    let report = simulated_fleet::fly_fleet(&instance, &config)?;
+    for flight in &report.uavs {
+        let ids: Vec<u32> = flight.visits.iter().map(|v| v.cluster_id).collect();
+        eprintln!(
+            "{}: clusters {ids:?}, total AoI {:.1} s, mission {:.1} s{}",
+            flight.uav,
+            flight.total_aoi_s,
+            flight.mission_time_s,
+            if flight.silent { " (fell silent)" } else { "" }
+        );
+    }
+    eprintln!("fleet total AoI {:.1} s", report.total_aoi_s);
+    let json = serde_json::to_string_pretty(&report).context("the flights")?;
     write_output(args.out.as_deref(), &json)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -151,15 +151,15 @@ fn parameter_options(initial: &Params, shared: &SharedParams) -> NodeOptions {
     }
     let validated = Arc::clone(&shared.current);
     options = options.parameter_validator(Box::new(move |name, value| {
-        if name == "fleet" {
-            return Err(
-                "fleet is fixed when the node starts: restart the node to change it".into(),
-            );
-        }
         let value =
             json_value(value).ok_or_else(|| format!("{name}: unsupported parameter type"))?;
         let current = validated.lock().expect("params lock").clone();
         let changed = current.with_value(name, value).map_err(|e| e.to_string())?;
+        if changed.fleet != current.fleet {
+            return Err(
+                "fleet is fixed when the node starts: restart the node to change it".into(),
+            );
+        }
         check_model_folders(&changed).map_err(|e| e.to_string())
     }));
     let applied = Arc::clone(&shared.current);
