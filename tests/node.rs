@@ -18,13 +18,14 @@ use uav_aoi_planner::evaluation::{evaluate, Visit};
 use uav_aoi_planner::instance::Cluster;
 use uav_aoi_planner::instance::{Instance, PlanarPoint};
 use uav_aoi_planner::interfaces::messages::{
-    ClusterReport, DiagnosticArray, DiagnosticStatus, Header, HumbleMarkerArray, Plan, Point,
-    TriggerRequest, TriggerResponse,
+    ClusterReport, DiagnosticArray, DiagnosticStatus, FleetPlan, Header, HumbleMarkerArray, Plan,
+    Point, TriggerRequest, TriggerResponse,
 };
 use uav_aoi_planner::logging::{recover, replay};
 use uav_aoi_planner::model::Problem;
 use uav_aoi_planner::params::RosDistro;
 use uav_aoi_planner::ros::node::{self, NodeSetup};
+use uav_aoi_planner::ros::simulated_fleet::{self, FleetFlightConfig};
 use uav_aoi_planner::ros::simulated_flight::{self, FlightConfig, FlightReport};
 use uav_aoi_planner::ros::topics::{self, DdsTopic};
 use uav_aoi_planner::{Params, Strategy};
@@ -441,9 +442,20 @@ fn spawn_node(
     Arc<AtomicBool>,
     std::thread::JoinHandle<Result<(), node::NodeError>>,
 ) {
+    spawn_node_in("/uav", params)
+}
+
+/// `spawn_node` in `namespace`.
+fn spawn_node_in(
+    namespace: &str,
+    params: Params,
+) -> (
+    Arc<AtomicBool>,
+    std::thread::JoinHandle<Result<(), node::NodeError>>,
+) {
     let shutdown = Arc::new(AtomicBool::new(false));
     let setup = NodeSetup {
-        namespace: "/uav".into(),
+        namespace: namespace.into(),
         node_name: "uav_aoi_planner".into(),
         params,
     };
@@ -695,9 +707,25 @@ fn resident_kib(pid: u32) -> u64 {
     line.split_whitespace().nth(1).unwrap().parse().unwrap()
 }
 
-/// A client of the node's service `base` (in the node's private namespace) of type `type_name`.
+/// A client of the service `base` of the node `/uav/uav_aoi_planner` (in its private
+/// namespace) of type `type_name`.
 fn service_client<Req, Resp>(
     node: &mut ros2_client::Node,
+    base: &str,
+    package: &str,
+    type_name: &str,
+) -> ros2_client::Client<Req, Resp>
+where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    service_client_of(node, "/uav/uav_aoi_planner", base, package, type_name)
+}
+
+/// `service_client` of the node `node_path`.
+fn service_client_of<Req, Resp>(
+    node: &mut ros2_client::Node,
+    node_path: &str,
     base: &str,
     package: &str,
     type_name: &str,
@@ -709,7 +737,7 @@ where
     let qos = QosProfile::publisher_default();
     node.create_client(
         ServiceMapping::Enhanced,
-        &Name::new("/uav/uav_aoi_planner", base).unwrap(),
+        &Name::new(node_path, base).unwrap(),
         &ServiceTypeName::new(package, type_name),
         qos.clone(),
         qos,
@@ -935,4 +963,148 @@ fn node_process_stops_cleanly_on_sigterm() {
         report.plans_checked >= 1 && report.differences.is_empty(),
         "{report:?}"
     );
+}
+
+/// Every message on `topic` of `recording`, decoded.
+fn recorded_on<M: serde::de::DeserializeOwned>(recording: &std::path::Path, topic: &str) -> Vec<M> {
+    let bytes = std::fs::read(recording).unwrap();
+    mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|message| message.unwrap())
+        .filter(|message| message.channel.topic == topic)
+        .map(|message| uav_aoi_planner::interfaces::cdr::decode(&message.data).unwrap())
+        .collect()
+}
+
+#[test]
+fn a_fleet_node_splits_the_clusters_and_reassigns_a_silent_uav() {
+    if !support::in_loopback_namespace(
+        "a_fleet_node_splits_the_clusters_and_reassigns_a_silent_uav",
+    ) {
+        return;
+    }
+    let fleet: Vec<String> = ["uav1", "uav2", "uav3"].map(String::from).to_vec();
+    let log_dir = tempfile::tempdir().unwrap();
+    let params = Params {
+        strategy: Strategy::LocalSearch,
+        fleet: fleet.clone(),
+        fleet_state_timeout_s: 1.5,
+        log_enabled: true,
+        log_dir: log_dir.path().to_string_lossy().into_owned(),
+        ..node_params()
+    };
+    let (shutdown, node_thread) = spawn_node_in("/fleet", params.clone());
+    let instance = uav_aoi_planner::instance::InstanceDistribution::default().generate(10, 41);
+    let config = FleetFlightConfig {
+        namespace: "/fleet".into(),
+        uavs: fleet.clone(),
+        frame_id: "map".into(),
+        speed_mps: params.speed_mps,
+        node_collection_time_s: params.node_collection_time_s,
+        time_scale: 1000.0,
+        // uav2 falls silent after its first collection.
+        silent_after: Some((1, 1)),
+        timeout: Duration::from_secs(30),
+    };
+    let flight = simulated_fleet::fly_fleet(&instance, &config).unwrap();
+
+    // `fleet` is fixed at start-up: a set request is refused by name, the node goes on.
+    let context = Context::new().unwrap();
+    let mut peer = context
+        .new_node(
+            NodeName::new("/test", "fleet_peer").unwrap(),
+            NodeOptions::new(),
+        )
+        .unwrap();
+    let set_parameters = service_client_of(
+        &mut peer,
+        "/fleet/uav_aoi_planner",
+        "set_parameters",
+        "rcl_interfaces",
+        "SetParameters",
+    );
+    let spinner = peer.spinner().unwrap();
+    std::thread::spawn(move || smol::block_on(spinner.spin()));
+    let (ok, reason) = set_parameter(
+        &set_parameters,
+        "fleet",
+        ParameterValue::StringArray(vec!["uav1".into()]),
+    );
+    assert!(!ok && reason.contains("fleet is fixed"), "{reason}");
+    shutdown.store(true, Ordering::SeqCst);
+    node_thread.join().unwrap().unwrap();
+
+    // Every cluster collected exactly once: the silent UAV's one, the rest by the others.
+    let mut flown: Vec<u32> = flight
+        .uavs
+        .iter()
+        .flat_map(|uav| uav.visits.iter().map(|v| v.cluster_id))
+        .collect();
+    flown.sort_unstable();
+    let all: Vec<u32> = instance.clusters.iter().map(|c| c.id).collect();
+    assert_eq!(flown, all, "{flight:?}");
+    assert_eq!(flight.uavs[1].visits.len(), 1);
+    assert!(flight.uavs[1].silent);
+    // The others landed; each flew at least the spec's AoI of its route (more when a replan
+    // turned it in flight).
+    for uav in [&flight.uavs[0], &flight.uavs[2]] {
+        assert!(uav.landed, "{uav:?}");
+        let share = Instance {
+            clusters: instance
+                .clusters
+                .iter()
+                .filter(|c| uav.visits.iter().any(|v| v.cluster_id == c.id))
+                .copied()
+                .collect(),
+            ..instance.clone()
+        };
+        if share.clusters.is_empty() {
+            continue;
+        }
+        let problem = Problem::new(&share, &params).unwrap();
+        let index_of = |id: u32| share.clusters.iter().position(|c| c.id == id).unwrap();
+        let visits = uav
+            .visits
+            .iter()
+            .map(|v| Visit::at_point(&problem, index_of(v.cluster_id), Point2::new(v.x, v.y)));
+        let spec = evaluate(&problem, visits);
+        assert!(
+            uav.total_aoi_s >= spec.total_aoi_s * (1.0 - 1e-9),
+            "{uav:?}: {spec:?}"
+        );
+    }
+
+    // Every fleet plan assigns each cluster at most once; after the timeout uav2 is left out
+    // and gets a plan without waypoints that says why.
+    let recording = recorded_file(log_dir.path());
+    let summaries: Vec<FleetPlan> = recorded_on(&recording, "/fleet/fleet_plan");
+    assert!(summaries.iter().any(|s| s.assignments.len() == 3));
+    for summary in &summaries {
+        let mut ids: Vec<u32> = summary
+            .assignments
+            .iter()
+            .flat_map(|a| a.cluster_ids.clone())
+            .collect();
+        let count = ids.len();
+        ids.sort_unstable();
+        ids.dedup();
+        assert_eq!(ids.len(), count, "{summary:?}");
+    }
+    let last = summaries.last().unwrap();
+    assert_eq!(last.lost_uavs, vec!["uav2".to_owned()]);
+    assert!(last.assignments.iter().all(|a| a.uav != "uav2"));
+    let uav2_plans: Vec<Plan> = recorded_on(&recording, "/uav2/plan");
+    let withdrawn = uav2_plans.last().unwrap();
+    assert_eq!(withdrawn.plan_seq, last.plan_seq);
+    assert_eq!(withdrawn.status, Plan::STATUS_NO_CLUSTERS);
+    assert!(withdrawn.waypoints.is_empty());
+    assert!(
+        withdrawn.reason.contains("fleet_state_timeout_s"),
+        "{withdrawn:?}"
+    );
+
+    // The recording replays exactly: every UAV's plan and every assignment.
+    let report = replay::replay(&recording).unwrap();
+    assert!(report.differences.is_empty(), "{:?}", report.differences);
+    assert_eq!(report.plans_checked, 3 * summaries.len());
 }
