@@ -13,6 +13,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ClusterReport.msg"
   "msg/Waypoint.msg"
   "msg/Plan.msg"
+  "msg/UavState.msg"
+  "msg/UavAssignment.msg"
+  "msg/FleetPlan.msg"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 
