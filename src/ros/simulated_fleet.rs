@@ -11,16 +11,14 @@ use std::collections::BTreeSet;
 use std::time::{Duration, Instant};
 
 use nalgebra::Point2;
-use ros2_client::{Context, NodeName, NodeOptions};
 use serde::Serialize;
 
 use super::error::{dds_error, NodeError};
-use super::node::participant;
-use super::simulated_flight::{pause, stamp_after, FlownVisit, OnBoard};
+use super::simulated_flight::{pause, simulator_node, stamp_after, FlownVisit, OnBoard};
 use super::simulated_heads::report_of;
 use super::topics::{self, DdsTopic};
 use crate::instance::Instance;
-use crate::interfaces::messages::{ClusterReport, Header, Plan, Point, Time, UavState, Waypoint};
+use crate::interfaces::messages::{ClusterReport, Header, Plan, Time, UavState, Waypoint};
 
 /// How often (wall clock) every UAV that is not silent publishes its state.
 const STATE_PERIOD: Duration = Duration::from_secs(1);
@@ -119,21 +117,13 @@ impl SimulatedUav {
 
     fn publish_state(&mut self, clock_s: f64, frame_id: &str) -> Result<Time, NodeError> {
         self.last_stamp = stamp_after(self.last_stamp);
-        let state = UavState {
-            header: Header {
-                stamp: self.last_stamp,
-                frame_id: frame_id.to_owned(),
-            },
-            position: Point {
-                x: self.position.x,
-                y: self.position.y,
-                z: 0.0,
-            },
-            collected_cluster_ids: self.collected.clone(),
-            packets_on_board: self.on_board.packets,
-            age_on_board_s: self.on_board.age_sum_s(clock_s),
-            oldest_age_on_board_s: self.on_board.oldest_age_s(clock_s),
+        let header = Header {
+            stamp: self.last_stamp,
+            frame_id: frame_id.to_owned(),
         };
+        let state = self
+            .on_board
+            .state(header, self.position, clock_s, &self.collected);
         self.states.publish(state).map_err(dds_error)?;
         Ok(self.last_stamp)
     }
@@ -144,12 +134,7 @@ pub fn fly_fleet(
     instance: &Instance,
     config: &FleetFlightConfig,
 ) -> Result<FleetFlightReport, FleetFlightError> {
-    let context = Context::from_domain_participant(participant()?).map_err(dds_error)?;
-    let node_name =
-        NodeName::new("/simulated", "fleet").map_err(|e| NodeError::Name(format!("{e:?}")))?;
-    let mut node = context
-        .new_node(node_name, NodeOptions::new())
-        .map_err(dds_error)?;
+    let mut node = simulator_node("fleet")?;
     let reports_topic = topics::CLUSTER_REPORTS.create(&node, &config.namespace)?;
     let reports: ros2_client::Publisher<ClusterReport> = node
         .create_publisher(&reports_topic, None)

@@ -81,7 +81,7 @@ pub struct FlightReport {
 /// The packets on board: how many, and the sum and minimum of the times they were sampled.
 #[derive(Debug, Default)]
 pub(super) struct OnBoard {
-    pub(super) packets: u32,
+    packets: u32,
     sampled_at_sum_s: f64,
     first_sampled_at_s: Option<f64>,
 }
@@ -97,6 +97,28 @@ impl OnBoard {
 
     pub(super) fn age_sum_s(&self, now_s: f64) -> f64 {
         f64::from(self.packets) * now_s - self.sampled_at_sum_s
+    }
+
+    /// The `uav_state` of a UAV at `point` at `clock_s` carrying these packets.
+    pub(super) fn state(
+        &self,
+        header: Header,
+        point: Point2<f64>,
+        clock_s: f64,
+        collected: &[u32],
+    ) -> UavState {
+        UavState {
+            header,
+            position: Point {
+                x: point.x,
+                y: point.y,
+                z: 0.0,
+            },
+            collected_cluster_ids: collected.to_vec(),
+            packets_on_board: self.packets,
+            age_on_board_s: self.age_sum_s(clock_s),
+            oldest_age_on_board_s: self.oldest_age_s(clock_s),
+        }
     }
 
     pub(super) fn oldest_age_s(&self, now_s: f64) -> f64 {
@@ -197,32 +219,17 @@ impl<'a> Link<'a> {
         on_board: &OnBoard,
         collected: &[u32],
     ) -> UavState {
-        UavState {
-            header: Header {
-                stamp: self.next_stamp(),
-                frame_id: self.config.frame_id.clone(),
-            },
-            position: Point {
-                x: point.x,
-                y: point.y,
-                z: 0.0,
-            },
-            collected_cluster_ids: collected.to_vec(),
-            packets_on_board: on_board.packets,
-            age_on_board_s: on_board.age_sum_s(clock_s),
-            oldest_age_on_board_s: on_board.oldest_age_s(clock_s),
-        }
+        let header = Header {
+            stamp: self.next_stamp(),
+            frame_id: self.config.frame_id.clone(),
+        };
+        on_board.state(header, point, clock_s, collected)
     }
 }
 
 /// Flies `instance` (whose `start` is the base) against the node in `config.namespace`.
 pub fn fly(instance: &Instance, config: &FlightConfig) -> Result<FlightReport, FlightError> {
-    let context = Context::from_domain_participant(participant()?).map_err(dds_error)?;
-    let node_name =
-        NodeName::new("/simulated", "uav").map_err(|e| NodeError::Name(format!("{e:?}")))?;
-    let mut node = context
-        .new_node(node_name, NodeOptions::new())
-        .map_err(dds_error)?;
+    let mut node = simulator_node("uav")?;
     let mut link = Link::open(&mut node, config)?;
     let no_plan = |waiting_for: String| FlightError::NoPlan {
         namespace: config.namespace.clone(),
@@ -292,6 +299,16 @@ pub fn fly(instance: &Instance, config: &FlightConfig) -> Result<FlightReport, F
         plans_followed,
         plans_for_position_updates: link.plans_for_position_updates,
     })
+}
+
+/// A node `/simulated/<name>` on a participant of its own.
+pub(super) fn simulator_node(name: &str) -> Result<ros2_client::Node, NodeError> {
+    let context = Context::from_domain_participant(participant()?).map_err(dds_error)?;
+    let node_name =
+        NodeName::new("/simulated", name).map_err(|e| NodeError::Name(format!("{e:?}")))?;
+    context
+        .new_node(node_name, NodeOptions::new())
+        .map_err(dds_error)
 }
 
 /// Now, or just after `last` if the clock has not passed it: stamps that only increase.
