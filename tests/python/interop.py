@@ -9,7 +9,9 @@ Inside a network namespace whose only interface is loopback (the script re-runs 
    then publishes UavStates and reads the plans of the rest of the mission;
 2. SIGINT stops the node, which must leave a complete recording;
 3. the recording is decoded by `mcap-ros2-support` and by `rosbags`, and
-   `uav-aoi-planner replay` must pass on it.
+   `uav-aoi-planner replay` must pass on it;
+4. a fleet node (uav1, uav2 in /fleet) gets the worked example's clusters from Cyclone DDS,
+   which reads both UAVs' plans and the `fleet_plan` assignment.
 
 Usage: tests/python/interop.py [PATH_TO_BINARY]   (default target/release/uav-aoi-planner)
 Needs: pip install cyclonedds mcap mcap-ros2-support rosbags
@@ -121,6 +123,31 @@ class UavState(IdlStruct, typename="uav_aoi_planner::msg::dds_::UavState_"):
     packets_on_board: uint32
     age_on_board_s: float64
     oldest_age_on_board_s: float64
+
+
+@dataclass
+class UavAssignment(IdlStruct, typename="uav_aoi_planner::msg::dds_::UavAssignment_"):
+    uav: str
+    cluster_ids: sequence[uint32]
+    total_aoi: float64
+    mission_time: float64
+    uav_state_seq: uint32
+
+
+@dataclass
+class FleetPlan(IdlStruct, typename="uav_aoi_planner::msg::dds_::FleetPlan_"):
+    header: Header
+    plan_seq: uint32
+    status: uint8
+    strategy: str
+    assignments: sequence[UavAssignment]
+    lost_uavs: sequence[str]
+    total_aoi: float64
+    oldest_aoi: float64
+    mission_time: float64
+    energy: float64
+    planning_time: Duration
+    reason: str
 
 
 @dataclass
@@ -322,6 +349,45 @@ def check_recording(binary, log_dir, received):
     check(replay.returncode == 0, "replay of the node's own recording passes")
 
 
+def exchange_with_fleet_node():
+    """A fleet node for uav1 and uav2 in /fleet: Cyclone reports the worked example's clusters
+    and reads both UAVs' plans and the assignment."""
+    participant = DomainParticipant(0)
+    qos = lambda durability: Qos(  # noqa: E731
+        Policy.Reliability.Reliable(duration(seconds=1)), durability, Policy.History.KeepLast(10))
+    writer = DataWriter(participant, Topic(participant, "rt/fleet/cluster_reports", ClusterReport),
+                        qos(Policy.Durability.Volatile))
+    readers = {uav: DataReader(participant, Topic(participant, f"rt/{uav}/plan", Plan),
+                               qos(Policy.Durability.TransientLocal)) for uav in ("uav1", "uav2")}
+    summary_reader = DataReader(participant, Topic(participant, "rt/fleet/fleet_plan", FleetPlan),
+                                qos(Policy.Durability.TransientLocal))
+    deadline = time.time() + 30
+    plans, summary = {}, None
+    while time.time() < deadline:
+        for cluster_id, (x, y, n) in HEADS.items():
+            writer.write(ClusterReport(Header(Time(0, 0), "map"), cluster_id, Point(x, y, 0.0), n, 0))
+        time.sleep(0.5)
+        for uav, reader in readers.items():
+            for sample in reader.take(N=10):
+                plans[uav] = sample
+        for sample in summary_reader.take(N=10):
+            summary = sample
+        covered = sorted(w.cluster_id for p in plans.values() for w in p.waypoints)
+        if covered == sorted(HEADS) and summary is not None and len(set(p.plan_seq for p in plans.values())) == 1 \
+                and summary.plan_seq == plans["uav1"].plan_seq:
+            break
+    covered = sorted(w.cluster_id for p in plans.values() for w in p.waypoints)
+    check(covered == sorted(HEADS), f"the fleet's plans visit every cluster exactly once: {covered}")
+    check(summary is not None and [a.uav for a in summary.assignments] == ["uav1", "uav2"],
+          "Cyclone DDS reads the fleet_plan assignment")
+    for a in summary.assignments:
+        check(a.cluster_ids == [w.cluster_id for w in plans[a.uav].waypoints],
+              f"{a.uav}: the assignment matches its plan ({a.cluster_ids})")
+    total = sum(p.total_aoi for p in plans.values())
+    check(abs(summary.total_aoi - total) < 1e-6 and abs(total - 4541.73) < 0.05,
+          f"fleet total AoI {total:.2f} s (spec's worked example, two UAVs: 4541.71)")
+
+
 def main():
     binary = sys.argv[1] if len(sys.argv) > 1 else "target/release/uav-aoi-planner"
     with tempfile.TemporaryDirectory() as log_dir:
@@ -337,6 +403,17 @@ def main():
             code = node.wait(timeout=20)
         check(code == 0, "the node exits cleanly on SIGINT")
         check_recording(binary, log_dir, received)
+        fleet_node = subprocess.Popen(
+            [binary, "node", "--ros-args", "-r", "__ns:=/fleet", "-p", "fleet:=[uav1, uav2]",
+             "-p", "strategy:=exact", "-p", "replan_debounce_ms:=50", "-p", "log_enabled:=false"],
+            env=dict(os.environ, ROS_LOCALHOST_ONLY="1"),
+        )
+        try:
+            exchange_with_fleet_node()
+        finally:
+            fleet_node.send_signal(signal.SIGINT)
+            code = fleet_node.wait(timeout=20)
+        check(code == 0, "the fleet node exits cleanly on SIGINT")
     print("interop: all checks passed")
 
 
