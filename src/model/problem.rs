@@ -226,6 +226,33 @@ impl Problem {
     }
 
     /// The packets on board after each visit of `order`: B + W_g, W_g = N_pi(1) + ... + N_pi(g).
+    /// The stretch `range` of the tour `order` (clusters in visiting order) as a mission of its
+    /// own (`subproblem`): departing from visit `range.start - 1` (or where the UAV departs),
+    /// landing at visit `range.end` (or the base), with what is on board plus the packets of
+    /// the visits before it. `position_of_visit(i)` is where visit `i` is (its head, or its
+    /// hover point).
+    pub fn stretch_of_tour(
+        &self,
+        order: &[usize],
+        range: std::ops::Range<usize>,
+        position_of_visit: impl Fn(usize) -> Point2<f64>,
+    ) -> Problem {
+        let departure = match range.start {
+            0 => self.departure_in_map,
+            first => position_of_visit(first - 1),
+        };
+        let landing = match range.end == order.len() {
+            true => self.start_in_map,
+            false => position_of_visit(range.end),
+        };
+        let packets = self
+            .cumulative_packets(order[..range.start].iter().copied())
+            .last()
+            .copied()
+            .unwrap_or(self.packets_on_board);
+        self.subproblem(&order[range], departure, landing, packets)
+    }
+
     pub fn cumulative_packets(&self, order: impl IntoIterator<Item = usize>) -> Vec<f64> {
         order
             .into_iter()

@@ -302,6 +302,7 @@ fn stretches(
 ) -> Vec<Stretch> {
     let visits = points.len();
     let k = problem.candidates_per_cluster;
+    let order: Vec<usize> = points.iter().map(|&p| p / k).collect();
     // Kept visits are those at `anchor + j (length + 1)`; with a short tour, none.
     let period = length + 1;
     let anchor = if visits <= length {
@@ -315,22 +316,10 @@ fn stretches(
     let mut out = Vec::new();
     for cut in cuts {
         if cut - first >= 2 {
-            let departure = match first {
-                0 => problem.departure_in_map,
-                _ => problem.candidate_in_map(points[first - 1]),
-            };
-            let landing = match cut == visits {
-                true => problem.start_in_map,
-                false => problem.candidate_in_map(points[cut]),
-            };
-            let before: Vec<usize> = points[..first].iter().map(|&p| p / k).collect();
-            let packets = problem
-                .cumulative_packets(before.iter().copied())
-                .last()
-                .copied()
-                .unwrap_or(problem.packets_on_board);
-            let clusters: Vec<usize> = points[first..cut].iter().map(|&p| p / k).collect();
-            let sub = problem.subproblem(&clusters, departure, landing, packets);
+            let clusters = order[first..cut].to_vec();
+            let sub = problem.stretch_of_tour(&order, first..cut, |visit| {
+                problem.candidate_in_map(points[visit])
+            });
             let identity: Vec<usize> = (0..clusters.len()).collect();
             let current_s = select_layered_dp(&sub, &identity).total_aoi_s;
             out.push(Stretch {

@@ -189,16 +189,13 @@ pub(super) fn write_scale_figures(
     scale: &[BenchRow],
     reference: &[BenchRow],
 ) -> anyhow::Result<()> {
-    let best = super::super::best_per_instance(scale.iter().chain(reference), |r| r.total_aoi_s);
-    let mut with_reference: Vec<Series> = by_strategy_and_size(scale, |r| {
-        Some(r.total_aoi_s / best[&(r.clusters, r.instance_seed)])
-    })
-    .iter()
-    .map(|(strategy, groups)| series_of(strategy.to_string(), groups))
-    .collect();
-    let reference_groups = by_strategy_and_size(reference, |r| {
-        Some(r.total_aoi_s / best[&(r.clusters, r.instance_seed)])
-    });
+    let everything: Vec<BenchRow> = scale.iter().chain(reference).cloned().collect();
+    let relative = relative_to_best(&everything, |r| r.total_aoi_s);
+    let mut with_reference: Vec<Series> = by_strategy_and_size(scale, &relative)
+        .iter()
+        .map(|(strategy, groups)| series_of(strategy.to_string(), groups))
+        .collect();
+    let reference_groups = by_strategy_and_size(reference, &relative);
     with_reference.extend(
         reference_groups
             .iter()

@@ -29,20 +29,7 @@ pub(super) fn draw_segment(
     let order = nearest_neighbour_order(&source);
     let first = rng.gen_range(0..=source_clusters - clusters);
     let head = |position: usize| source.clusters[order[position]].head_in_map;
-    let departure = match first {
-        0 => source.departure_in_map,
-        _ => head(first - 1),
-    };
-    let after = first + clusters;
-    let landing = match after == source_clusters {
-        true => source.start_in_map,
-        false => head(after),
-    };
-    let packets_before: f64 = order[..first]
-        .iter()
-        .map(|&c| f64::from(source.clusters[c].node_count))
-        .sum();
-    Ok(source.subproblem(&order[first..after], departure, landing, packets_before))
+    Ok(source.stretch_of_tour(&order, first..first + clusters, head))
 }
 
 #[cfg(test)]
