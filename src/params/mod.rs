@@ -574,6 +574,29 @@ mod tests {
     }
 
     #[test]
+    fn fleet_names_must_be_distinct_ros_name_tokens() {
+        let fleet = |names: &[&str]| {
+            let value = serde_json::json!(names);
+            Params::default().with_value("fleet", value)
+        };
+        assert_eq!(fleet(&["uav1", "uav_2"]).unwrap().fleet, ["uav1", "uav_2"]);
+        for (names, reason) in [
+            (&["uav1", "uav1"][..], "twice"),
+            (&["1uav"][..], "name token"),
+            (&["uav/1"][..], "name token"),
+            (&[""][..], "name token"),
+        ] {
+            let err = fleet(names).unwrap_err().to_string();
+            assert!(err.contains("fleet") && err.contains(reason), "{names:?}: {err}");
+        }
+        let many: Vec<String> = (0..=limits::MAX_FLEET_UAVS).map(|k| format!("uav{k}")).collect();
+        let err = Params::default()
+            .with_value("fleet", serde_json::json!(many))
+            .unwrap_err();
+        assert!(err.to_string().contains("at most 64"), "{err}");
+    }
+
+    #[test]
     fn overlays_and_single_values() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("p.yaml");
