@@ -587,9 +587,14 @@ mod tests {
             (&[""][..], "name token"),
         ] {
             let err = fleet(names).unwrap_err().to_string();
-            assert!(err.contains("fleet") && err.contains(reason), "{names:?}: {err}");
+            assert!(
+                err.contains("fleet") && err.contains(reason),
+                "{names:?}: {err}"
+            );
         }
-        let many: Vec<String> = (0..=limits::MAX_FLEET_UAVS).map(|k| format!("uav{k}")).collect();
+        let many: Vec<String> = (0..=limits::MAX_FLEET_UAVS)
+            .map(|k| format!("uav{k}"))
+            .collect();
         let err = Params::default()
             .with_value("fleet", serde_json::json!(many))
             .unwrap_err();
