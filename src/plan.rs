@@ -173,19 +173,22 @@ impl Planner {
     /// Like `plan`, but every failure, a panic inside a solver included, becomes a plan with
     /// status `failed` and the reason: what a node must publish rather than go silent.
     pub fn plan_or_failure(&self, instance: &Instance, progress: &Progress) -> Plan {
-        let planned = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            self.plan(instance, progress)
-        }));
-        match planned {
-            Ok(Ok(plan)) => plan,
-            Ok(Err(e)) => Plan::failed(self.strategy().name(), instance, &self.params, e),
-            Err(panic) => Plan::failed(
-                self.strategy().name(),
-                instance,
-                &self.params,
-                format!("the planner panicked: {}", panic_message(panic.as_ref())),
-            ),
-        }
+        caught("the planner panicked", || self.plan(instance, progress)).unwrap_or_else(|reason| {
+            Plan::failed(self.strategy().name(), instance, &self.params, reason)
+        })
+    }
+}
+
+/// What `run` returns, or why not: its error, or `panicked` and the panic's message. How every
+/// planning step the node and `replay` take turns a failure into a reason.
+pub fn caught<T, E: std::fmt::Display>(
+    panicked: &str,
+    run: impl FnOnce() -> Result<T, E>,
+) -> Result<T, String> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)) {
+        Ok(Ok(value)) => Ok(value),
+        Ok(Err(e)) => Err(e.to_string()),
+        Err(panic) => Err(format!("{panicked}: {}", panic_message(panic.as_ref()))),
     }
 }
 
@@ -263,14 +266,7 @@ pub fn kept_or_built<P>(
     if let Some(kept) = cached.filter(|p| params_of(p) == params) {
         return Ok(kept);
     }
-    match std::panic::catch_unwind(|| build(params.clone())) {
-        Ok(Ok(built)) => Ok(built),
-        Ok(Err(e)) => Err(e.to_string()),
-        Err(panic) => Err(format!(
-            "building the planner panicked: {}",
-            panic_message(panic.as_ref())
-        )),
-    }
+    caught("building the planner panicked", || build(params.clone()))
 }
 
 /// The text of a panic payload (`panic!` with a literal or a formatted message).

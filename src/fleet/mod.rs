@@ -19,7 +19,7 @@ use self::routes::UavProblem;
 use crate::instance::{Instance, InstanceError};
 use crate::model::{Problem, ProblemError};
 use crate::params::{Params, Strategy};
-use crate::plan::{kept_or_built, panic_message, Plan, PlanError, PlanStatus, Planner};
+use crate::plan::{caught, kept_or_built, Plan, PlanError, PlanStatus, Planner};
 use crate::progress::Progress;
 
 /// How the clusters are split among the UAVs.
@@ -162,15 +162,10 @@ impl FleetPlanner {
     /// Like `plan` with the default allocation, but every failure, a panic inside a solver
     /// included, becomes a fleet plan with status `failed` and the reason, as the node needs.
     pub fn plan_or_failure(&self, instance: &Instance, progress: &Progress) -> FleetPlan {
-        let planned = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        caught("the planner panicked", || {
             self.plan(instance, Allocation::Search, progress)
-        }));
-        let reason = match planned {
-            Ok(Ok(plan)) => return plan,
-            Ok(Err(e)) => e.to_string(),
-            Err(panic) => format!("the planner panicked: {}", panic_message(panic.as_ref())),
-        };
-        FleetPlan::failed(self.params(), instance, reason)
+        })
+        .unwrap_or_else(|reason| FleetPlan::failed(self.params(), instance, reason))
     }
 
     /// Every UAV's plan of its share, the shares planned on every core.

@@ -67,9 +67,16 @@ fn decoded<M: serde::de::DeserializeOwned>(
     })
 }
 
-/// `value`, the JSON of field `key`, as a `T`.
-fn typed<T: serde::de::DeserializeOwned>(key: &str, value: serde_json::Value) -> Result<T, String> {
-    serde_json::from_value(value).map_err(|e| format!("{key}: {e}"))
+/// Field `key` of a metadata record, parsed from its JSON (`None`: absent).
+fn parsed<T: serde::de::DeserializeOwned>(
+    metadata: &BTreeMap<String, String>,
+    key: &str,
+) -> Result<Option<T>, String> {
+    metadata
+        .get(key)
+        .map(|text| serde_json::from_str(text))
+        .transpose()
+        .map_err(|e| format!("{key}: {e}"))
 }
 
 /// One plan's logged inputs, from the fields of its metadata record.
@@ -79,34 +86,19 @@ fn logged_input(metadata: &BTreeMap<String, String>) -> Result<PlanInput, String
             .get(key)
             .ok_or_else(|| format!("{PLAN_INPUT_RECORD} without `{key}`"))
     };
-    let json = |key: &str| -> Result<Option<serde_json::Value>, String> {
-        metadata
-            .get(key)
-            .map(|text| serde_json::from_str(text))
-            .transpose()
-            .map_err(|e| format!("{key}: {e}"))
-    };
     let instance =
         Instance::from_json_str(field("instance")?).map_err(|e| format!("instance: {e}"))?;
     let params: Params =
         serde_json::from_str(field("params")?).map_err(|e| format!("params: {e}"))?;
     let (uav_states, lost) = match instance.uavs {
         Some(_) => {
-            let states = json(PLAN_INPUT_UAV_STATES)?.ok_or_else(|| {
+            let states = parsed(metadata, PLAN_INPUT_UAV_STATES)?.ok_or_else(|| {
                 format!("{PLAN_INPUT_RECORD} of a fleet without `{PLAN_INPUT_UAV_STATES}`")
             })?;
-            let lost = json(PLAN_INPUT_LOST_UAVS)?.unwrap_or(serde_json::json!([]));
-            (
-                typed(PLAN_INPUT_UAV_STATES, states)?,
-                typed(PLAN_INPUT_LOST_UAVS, lost)?,
-            )
+            let lost = parsed(metadata, PLAN_INPUT_LOST_UAVS)?.unwrap_or_default();
+            (states, lost)
         }
-        None => {
-            let state = json(PLAN_INPUT_UAV_STATE)?
-                .map(|state| typed(PLAN_INPUT_UAV_STATE, state))
-                .transpose()?;
-            (vec![state], Vec::new())
-        }
+        None => (vec![parsed(metadata, PLAN_INPUT_UAV_STATE)?], Vec::new()),
     };
     Ok(PlanInput {
         instance,

@@ -175,17 +175,15 @@ pub fn fly_fleet(
         timeout: config.timeout,
     };
     loop {
-        // Reports sent before discovery completes are lost: again every half second until a
-        // plan covers every cluster.
+        // Before the first hover the plans must cover every cluster; reports sent before
+        // discovery completes are lost, so they go out again every half second until then.
         let covered: BTreeSet<u32> = uavs
             .iter()
             .filter_map(|uav| uav.newest.as_ref())
             .flat_map(|plan| plan.waypoints.iter().map(|w| w.cluster_id))
-            .chain(uavs.iter().flat_map(|uav| uav.collected.iter().copied()))
             .collect();
-        let started = uavs.iter().any(|uav| !uav.visits.is_empty());
-        if !started
-            && covered != all
+        let awaiting_first_plans = uavs.iter().all(|uav| uav.visits.is_empty()) && covered != all;
+        if awaiting_first_plans
             && reported_at.is_none_or(|at| at.elapsed() > Duration::from_millis(500))
         {
             for cluster in &instance.clusters {
@@ -233,7 +231,7 @@ pub fn fly_fleet(
             .iter()
             .any(|uav| !uav.silent && uav.newest.as_ref().map(|p| p.plan_seq) != newest_seq);
         let waiting = uavs.iter().any(|uav| uav.waiting_for.is_some());
-        if newest_seq.is_none() || behind || waiting || (!started && covered != all) {
+        if newest_seq.is_none() || behind || waiting || awaiting_first_plans {
             std::thread::sleep(Duration::from_millis(2));
             continue;
         }

@@ -273,23 +273,27 @@ impl Serving {
         }
     }
 
-    /// When fleet UAV `uav` counts as lost (`None`: it cannot be).
-    fn lost_at(uav: &UavMission, params: &Params) -> Option<Instant> {
+    /// How long a fleet UAV may go without a state before it is lost (`None`: never, or not a
+    /// fleet).
+    fn state_timeout(params: &Params) -> Option<Duration> {
         let timeout = Duration::try_from_secs_f64(params.fleet_state_timeout_s).ok()?;
-        let fleet = !params.fleet.is_empty() && !timeout.is_zero();
-        fleet
-            .then(|| uav.last_state.map(|at| at + timeout))
-            .flatten()
+        (!params.fleet.is_empty() && !timeout.is_zero()).then_some(timeout)
+    }
+
+    /// When `uav` counts as lost with `timeout` (`None`: it cannot be).
+    fn lost_at(uav: &UavMission, timeout: Option<Duration>) -> Option<Instant> {
+        Some(uav.last_state? + timeout?)
     }
 
     /// Marks the fleet UAVs whose state timed out as lost (unless that would leave no UAV at
     /// all: then the clusters stay where they are); whether that changed the fleet.
     fn find_lost(&mut self, params: &Params) -> bool {
         let now = Instant::now();
+        let timeout = Self::state_timeout(params);
         let timed_out: Vec<bool> = self
             .uavs
             .iter()
-            .map(|uav| Self::lost_at(uav, params).is_some_and(|at| at <= now))
+            .map(|uav| Self::lost_at(uav, timeout).is_some_and(|at| at <= now))
             .collect();
         let all = timed_out.iter().all(|&t| t);
         let mut changed = false;
@@ -483,12 +487,12 @@ impl Serving {
     /// When the loop must wake up at the latest.
     fn deadline(&self) -> Instant {
         let check = Instant::now() + SHUTDOWN_CHECK;
-        let params = self.dds.params.current.lock().expect("params lock").clone();
+        let timeout = Self::state_timeout(&self.dds.params.current.lock().expect("params lock"));
         let losses = self
             .uavs
             .iter()
             .filter(|uav| !uav.lost)
-            .filter_map(|uav| Self::lost_at(uav, &params));
+            .filter_map(|uav| Self::lost_at(uav, timeout));
         self.replan_due
             .into_iter()
             .chain(losses)
