@@ -203,6 +203,7 @@ mod tests {
     use super::super::features::FeatureBatch;
     use super::super::network::NetworkConfig;
     use super::super::tests::{problems, tiny_config, tiny_pointer_config};
+    use super::super::{ReadingOrder, References};
     use super::*;
     use crate::model::Problem;
     use burn::tensor::Device;
@@ -250,6 +251,16 @@ mod tests {
     fn every_decoding_returns_permutations() {
         every_decoding_returns_permutations_for(tiny_config());
         every_decoding_returns_permutations_for(tiny_pointer_config());
+        for references in [
+            References::Embeddings,
+            References::EncoderStatesPlusEmbeddings,
+        ] {
+            every_decoding_returns_permutations_for(
+                tiny_pointer_config()
+                    .with_references(Some(references))
+                    .with_reading_order(Some(ReadingOrder::AngleAroundStart)),
+            );
+        }
     }
 
     fn beam_search_is_ordered_for<C: NetworkConfig>(config: C) {

@@ -23,7 +23,7 @@ pub mod weights;
 
 pub use model::{Policy, PolicyConfig};
 pub use network::{NetworkConfig, TourNetwork};
-pub use pointer::{PointerConfig, PointerNetwork};
+pub use pointer::{PointerConfig, PointerNetwork, ReadingOrder, References};
 pub use solver::{build_learned, Decoding, LearnedSolver};
 pub use weights::{Trained, TrainedPointer, TrainedPolicy};
 

@@ -39,6 +39,33 @@ pub struct PointerConfig {
     /// Node counts are divided by this before they enter the model.
     #[config(default = 30.0)]
     pub node_count_scale: f64,
+    /// The order the encoder LSTM reads the clusters in (`None`: as given, Bello et al.'s).
+    pub reading_order: Option<ReadingOrder>,
+    /// What the glimpse and the pointer attend to (`None`: the encoder's states, Bello et al.'s).
+    pub references: Option<References>,
+}
+
+/// The order the encoder reads the clusters in; the references keep the clusters' own order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReadingOrder {
+    /// As the instance lists them (random for generated instances).
+    Given,
+    /// By the angle of the head around where the UAV is, counter-clockwise from east, so that
+    /// neighbouring clusters are read one after the other.
+    AngleAroundStart,
+}
+
+/// What the attention of the decoder reads for each cluster.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum References {
+    /// The encoder LSTM's state after reading the cluster.
+    EncoderStates,
+    /// The cluster's own embedding (the encoder then only gives the decoder its first state).
+    Embeddings,
+    /// Their sum: the encoder's context with a residual path for the cluster's own features.
+    EncoderStatesPlusEmbeddings,
 }
 
 impl NetworkConfig for PointerConfig {
@@ -71,6 +98,8 @@ impl NetworkConfig for PointerConfig {
             pointer: AdditiveAttention::new(h, device),
             glimpses: self.glimpses,
             tanh_clip: self.tanh_clip,
+            reading_order: self.reading_order.unwrap_or(ReadingOrder::Given),
+            references: self.references.unwrap_or(References::EncoderStates),
         }
     }
 }
@@ -166,6 +195,10 @@ pub struct PointerNetwork {
     pointer: AdditiveAttention,
     glimpses: usize,
     tanh_clip: f64,
+    #[module(skip)]
+    reading_order: ReadingOrder,
+    #[module(skip)]
+    references: References,
 }
 
 /// The encoder's output for a batch of instances, decoded `rows_per_instance` times each.
@@ -199,6 +232,60 @@ impl EncodedBatch for PointerEncoded {
     }
 }
 
+/// Flat token indices (`instance * tokens + token`) that put each instance's tokens in reading
+/// order, and those that put them back.
+struct TokenPermutation {
+    reading: Vec<usize>,
+    back: Vec<usize>,
+}
+
+/// The start first, then the clusters by the angle of their head around the start.
+fn angle_reading_order(features: &FeatureBatch) -> TokenPermutation {
+    let [instances, clusters, per_cluster] = features.clusters.dims();
+    let start_features = features.start.dims()[2];
+    let host = |tensor: &Tensor<3>| -> Vec<f32> {
+        tensor
+            .to_data()
+            .try_to_vec()
+            .expect("the features are f32 on every backend")
+    };
+    let (start, heads) = (host(&features.start), host(&features.clusters));
+    // The head's (x, y, 0, N) close each cluster's features.
+    let head_offset = per_cluster - 4;
+    let tokens = clusters + 1;
+    let mut reading = Vec::with_capacity(instances * tokens);
+    let mut back = vec![0; instances * tokens];
+    for instance in 0..instances {
+        let (x0, y0) = (
+            start[instance * start_features],
+            start[instance * start_features + 1],
+        );
+        let angle = |cluster: usize| {
+            let at = (instance * clusters + cluster) * per_cluster + head_offset;
+            (heads[at + 1] - y0).atan2(heads[at] - x0)
+        };
+        let mut order: Vec<usize> = (0..clusters).collect();
+        order.sort_by(|&a, &b| angle(a).total_cmp(&angle(b)).then(a.cmp(&b)));
+        let first = instance * tokens;
+        reading.push(first);
+        reading.extend(order.iter().map(|&cluster| first + cluster + 1));
+        for position in 0..tokens {
+            back[reading[first + position]] = first + position;
+        }
+    }
+    TokenPermutation { reading, back }
+}
+
+/// `tokens` (`[instances, tokens, d]`) with token `flat[i]` of the flattened batch at place `i`.
+fn select_tokens(tokens: &Tensor<3>, flat: &[usize]) -> Tensor<3> {
+    let [instances, count, d] = tokens.dims();
+    tokens
+        .clone()
+        .reshape([instances * count, d])
+        .select(0, index_tensor(flat, &tokens.device()))
+        .reshape([instances, count, d])
+}
+
 #[derive(Debug, Clone)]
 pub struct PointerState {
     /// `[batch, hidden]` each.
@@ -212,10 +299,27 @@ impl TourNetwork for PointerNetwork {
     type State = PointerState;
 
     fn encode(&self, features: FeatureBatch) -> PointerEncoded {
+        let reading = match self.reading_order {
+            ReadingOrder::Given => None,
+            ReadingOrder::AngleAroundStart => Some(angle_reading_order(&features)),
+        };
         let embedded = self.embedding.forward(features);
-        let (states, final_state) = self.encoder.forward(embedded.clone(), None);
+        let (states, final_state) = match &reading {
+            None => self.encoder.forward(embedded.clone(), None),
+            Some(order) => {
+                let (read, final_state) = self
+                    .encoder
+                    .forward(select_tokens(&embedded, &order.reading), None);
+                (select_tokens(&read, &order.back), final_state)
+            }
+        };
         let [instances, tokens, hidden] = states.dims();
-        let references = states.slice([0..instances, 1..tokens, 0..hidden]);
+        let references = match self.references {
+            References::EncoderStates => states,
+            References::Embeddings => embedded.clone(),
+            References::EncoderStatesPlusEmbeddings => states + embedded.clone(),
+        }
+        .slice([0..instances, 1..tokens, 0..hidden]);
         PointerEncoded {
             glimpse_references: self.glimpse.project(references.clone()),
             pointer_references: self.pointer.project(references),
@@ -287,5 +391,59 @@ impl TourNetwork for PointerNetwork {
             ),
             next_input: state.next_input.select(0, rows),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::instance::InstanceDistribution;
+    use crate::model::Problem;
+    use crate::params::Params;
+    use crate::policy::network::NetworkConfig;
+    use crate::policy::tests::tiny_pointer_config;
+
+    /// The first step's log probabilities of one instance, in the clusters' order.
+    fn first_step(config: &PointerConfig, network: &PointerNetwork, problem: &Problem) -> Vec<f32> {
+        let features = FeatureBatch::new(&config.feature_scales(), &[problem], &Device::flex())
+            .expect("the features fit the model");
+        let encoded = network.encode(features);
+        let mut state = network.start_decoding(&encoded);
+        let visited = vec![false; problem.cluster_count()];
+        network
+            .step(&encoded, &mut state, &visited)
+            .to_data()
+            .try_to_vec()
+            .expect("f32")
+    }
+
+    /// Largest difference between the log probabilities of the instance and of the same instance
+    /// with its clusters listed in reverse.
+    fn change_when_listed_in_reverse(config: PointerConfig) -> f32 {
+        let network = config.init_seeded(&Device::flex(), 3);
+        let params = Params::default();
+        let mut instance = InstanceDistribution::default().generate(8, 11);
+        let given = Problem::new(&instance, &params).expect("a valid instance");
+        instance.clusters.reverse();
+        let reversed = Problem::new(&instance, &params).expect("a valid instance");
+        let (given, mut reversed) = (
+            first_step(&config, &network, &given),
+            first_step(&config, &network, &reversed),
+        );
+        reversed.reverse();
+        given
+            .iter()
+            .zip(&reversed)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f32::max)
+    }
+
+    #[test]
+    fn reading_by_angle_makes_the_listed_order_irrelevant() {
+        let by_angle =
+            tiny_pointer_config().with_reading_order(Some(ReadingOrder::AngleAroundStart));
+        assert!(change_when_listed_in_reverse(by_angle) < 1e-5);
+        // Bello et al.'s encoder reads the clusters as listed, and its states show it.
+        assert!(change_when_listed_in_reverse(tiny_pointer_config()) > 1e-4);
     }
 }

@@ -9,7 +9,7 @@ use uav_aoi_planner::params::PolicyDevice;
 use uav_aoi_planner::policy::training::{
     load_training_config, train, Architecture, TrainingConfig, TrainingRun,
 };
-use uav_aoi_planner::policy::{device, PointerConfig, PolicyConfig};
+use uav_aoi_planner::policy::{device, PointerConfig, PolicyConfig, ReadingOrder, References};
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::Params;
 
@@ -47,6 +47,19 @@ enum ArchitectureArg {
     Pointer,
     /// The pointer network with the greedy-rollout baseline (an ablation of the critic).
     PointerRollout,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ReadingOrderArg {
+    Given,
+    AngleAroundStart,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ReferencesArg {
+    EncoderStates,
+    Embeddings,
+    EncoderStatesPlusEmbeddings,
 }
 
 #[derive(clap::Args)]
@@ -98,6 +111,12 @@ struct TrainingArgs {
     /// Width of the pointer network's LSTMs and attention (default 128, as Bello et al.).
     #[arg(long)]
     hidden: Option<usize>,
+    /// The order the pointer network's encoder reads the clusters in (default: given).
+    #[arg(long, value_enum)]
+    pointer_reading_order: Option<ReadingOrderArg>,
+    /// What the pointer network's attention reads per cluster (default: encoder states).
+    #[arg(long, value_enum)]
+    pointer_references: Option<ReferencesArg>,
     /// Adam's learning rate for the pointer network's critic (default 1e-3).
     #[arg(long)]
     critic_learning_rate: Option<f64>,
@@ -148,6 +167,17 @@ impl TrainingArgs {
             ArchitectureArg::Pointer | ArchitectureArg::PointerRollout => {
                 let mut pointer = PointerConfig::new().with_candidates_per_cluster(candidates);
                 override_given!(pointer, hidden <- self.hidden);
+                pointer.reading_order = self.pointer_reading_order.map(|order| match order {
+                    ReadingOrderArg::Given => ReadingOrder::Given,
+                    ReadingOrderArg::AngleAroundStart => ReadingOrder::AngleAroundStart,
+                });
+                pointer.references = self.pointer_references.map(|references| match references {
+                    ReferencesArg::EncoderStates => References::EncoderStates,
+                    ReferencesArg::Embeddings => References::Embeddings,
+                    ReferencesArg::EncoderStatesPlusEmbeddings => {
+                        References::EncoderStatesPlusEmbeddings
+                    }
+                });
                 match self.architecture {
                     ArchitectureArg::Pointer => Architecture::Pointer(pointer),
                     _ => Architecture::PointerRollout(pointer),
