@@ -230,6 +230,11 @@ struct Descent {
     weighted: Vec<f64>,
     /// unweighted[g]: sum of c_i over the legs i < g.
     unweighted: Vec<f64>,
+    /// backward[g]: sum over 0 < i <= g of b_i, the leg from visit i back to visit i - 1
+    /// (hover at i, fly to i - 1), what a reversed stretch flies.
+    backward: Vec<f64>,
+    /// weighted_backward[g]: sum over 0 < i <= g of W_(i-1) b_i.
+    weighted_backward: Vec<f64>,
     window: Vec<usize>,
 }
 
@@ -239,6 +244,8 @@ impl Descent {
             packets: Vec::with_capacity(clusters),
             weighted: Vec::with_capacity(clusters + 1),
             unweighted: Vec::with_capacity(clusters + 1),
+            backward: Vec::with_capacity(clusters),
+            weighted_backward: Vec::with_capacity(clusters),
             window: Vec::with_capacity(clusters),
         }
     }
@@ -370,11 +377,23 @@ impl Descent {
             self.weighted.push(self.weighted[g] + self.packets[g] * leg);
             self.unweighted.push(self.unweighted[g] + leg);
         }
+        self.backward.clear();
+        self.backward.push(0.0);
+        self.weighted_backward.clear();
+        self.weighted_backward.push(0.0);
+        for g in 1..tour.len() {
+            let leg = problem.leg_time_s(tour[g], Some(tour[g - 1]));
+            self.backward.push(self.backward[g - 1] + leg);
+            self.weighted_backward
+                .push(self.weighted_backward[g - 1] + self.packets[g - 1] * leg);
+        }
     }
 
     /// The weighted cost (without the AoI offset) of `tour` with positions `lo..=hi` replaced by
-    /// `stretches` of it, in O(number of stretches + length of the reversed ones): the legs inside
-    /// a forward stretch keep their times and all gain the same number of packets.
+    /// `stretches` of it, in O(number of stretches): the legs inside a forward stretch keep their
+    /// times and all gain the same number of packets; inside a reversed one, the leg from visit
+    /// g back to g - 1 carries the packets brought in plus those of visits g..=last, so its cost
+    /// is a difference of the `backward` and `weighted_backward` prefix sums too.
     fn cost_with_window(
         &self,
         problem: &Problem,
@@ -383,8 +402,10 @@ impl Descent {
         hi: usize,
         stretches: &[Stretch],
     ) -> f64 {
-        let node_count =
-            |g: usize| f64::from(problem.clusters[problem.cluster_of(tour[g])].node_count);
+        let packets_before = |g: usize| match g {
+            0 => problem.packets_on_board,
+            _ => self.packets[g - 1],
+        };
         let (mut total, mut packets, mut previous) = match lo {
             0 => (0.0, problem.packets_on_board, None),
             _ => (
@@ -400,20 +421,14 @@ impl Descent {
                 None => problem.departure_cost_s(entry),
             };
             if s.reversed {
-                for g in (s.first..=s.last).rev() {
-                    packets += node_count(g);
-                    if g > s.first {
-                        total += packets * problem.leg_time_s(tour[g], Some(tour[g - 1]));
-                    }
-                }
-                previous = Some(tour[s.first]);
+                let (first, last) = (s.first, s.last);
+                total += (packets + self.packets[last])
+                    * (self.backward[last] - self.backward[first])
+                    - (self.weighted_backward[last] - self.weighted_backward[first]);
+                packets += self.packets[last] - packets_before(first);
+                previous = Some(tour[first]);
             } else {
-                let packets_before = if s.first == 0 {
-                    problem.packets_on_board
-                } else {
-                    self.packets[s.first - 1]
-                };
-                let shift = packets - packets_before;
+                let shift = packets - packets_before(s.first);
                 total += self.weighted[s.last] - self.weighted[s.first]
                     + shift * (self.unweighted[s.last] - self.unweighted[s.first]);
                 packets = self.packets[s.last] + shift;
