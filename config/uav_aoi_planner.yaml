@@ -60,6 +60,7 @@ uav_aoi_planner:
     rc_segment_clusters: 20         # `reconstruct`: visits per re-planned stretch (2 .. 1000)
     rc_samples: 8                   # `reconstruct`: orders sampled per stretch and round (1 .. 4096)
     rc_proposals: "network"         # `reconstruct`: network | random (the ablation: no network)
+    rc_exact_max_clusters: 10       # `reconstruct`: plans of at most this many clusters are exact (0 .. 20; 0 = always the network)
     model_path: ""                  # trained transformer folder; "" = the model shipped in the binary
     pointer_model_path: ""          # trained pointer network folder (ptr-*); "" = the shipped one
     policy_device: "cpu"            # `cpu`, or `gpu` in builds with --features gpu

@@ -130,6 +130,9 @@ pub struct Params {
     pub rc_samples: u32,
     /// What proposes `reconstruct`'s stretches: `network`, or `random` (the ablation).
     pub rc_proposals: ReconstructionProposals,
+    /// `reconstruct` plans instances of at most this many clusters with the exact programme,
+    /// which is optimal and faster than the search there; 0: always the network.
+    pub rc_exact_max_clusters: u32,
     /// Folder of a trained transformer (`policy.json` + `policy.bpk`); empty: the shipped model.
     pub model_path: String,
     /// Folder of a trained pointer network for `ptr-greedy` / `ptr-sampling`; empty: the shipped
@@ -219,6 +222,7 @@ impl Default for Params {
             rc_segment_clusters: 20,
             rc_samples: 8,
             rc_proposals: ReconstructionProposals::Network,
+            rc_exact_max_clusters: 10,
             model_path: String::new(),
             pointer_model_path: String::new(),
             policy_device: PolicyDevice::Cpu,

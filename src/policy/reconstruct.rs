@@ -31,7 +31,8 @@ use crate::params::{ReconstructionProposals, Strategy};
 use crate::progress::Progress;
 use crate::solvers::tour_moves::double_bridge;
 use crate::solvers::{
-    descend, descend_polished, nearest_neighbour_order, SolveContext, SolveError, Solver,
+    descend, descend_polished, nearest_neighbour_order, ExactSolver, SolveContext, SolveError,
+    Solver,
 };
 
 pub struct ReconstructionSolver {
@@ -45,6 +46,8 @@ pub struct ReconstructionSolver {
     /// Orders proposed per stretch and round.
     pub samples: usize,
     pub proposals: ReconstructionProposals,
+    /// Plans instances up to its `max_clusters` (optimal, and faster than the search there).
+    pub exact: ExactSolver,
 }
 
 /// A re-planned stretch must gain at least this share of the tour's cost, so rounding cannot
@@ -76,6 +79,9 @@ impl Solver for ReconstructionSolver {
     }
 
     fn solve(&self, problem: &Problem, context: &mut SolveContext) -> Result<Tour, SolveError> {
+        if problem.cluster_count() <= self.exact.max_clusters as usize {
+            return self.exact.solve(problem, context);
+        }
         let seeds: Vec<(Vec<usize>, u64)> = self
             .first_tours(problem, &mut context.rng)
             .into_iter()
@@ -352,6 +358,8 @@ mod tests {
             segment_clusters: 6,
             samples: 4,
             proposals,
+            // The network's search, at every size.
+            exact: ExactSolver { max_clusters: 0 },
         }
     }
 
@@ -429,6 +437,35 @@ mod tests {
                 assert!(tour.total_aoi_s(&problem) <= first_best + 1e-9);
             }
         }
+    }
+
+    #[test]
+    fn instances_up_to_the_exact_limit_get_the_optimum() {
+        let params = Params::default();
+        let hidden = Progress::hidden();
+        let plan = |solver: &ReconstructionSolver, problem: &Problem| {
+            solver
+                .solve(problem, &mut SolveContext::new(&params, &hidden))
+                .unwrap()
+        };
+        let exact = ExactSolver { max_clusters: 10 };
+        let search = solver(ReconstructionProposals::Random, 1);
+        let hybrid = ReconstructionSolver {
+            exact: ExactSolver { max_clusters: 10 },
+            ..solver(ReconstructionProposals::Random, 1)
+        };
+        // An instance that one round of random proposals does not solve to optimality.
+        let (problem, optimum) = (0..40)
+            .map(|seed| problem(10, seed, 0))
+            .map(|problem| {
+                let optimum = exact
+                    .solve(&problem, &mut SolveContext::new(&params, &hidden))
+                    .unwrap();
+                (problem, optimum)
+            })
+            .find(|(problem, optimum)| plan(&search, problem) != *optimum)
+            .expect("the short search misses the optimum of some instance");
+        assert_eq!(plan(&hybrid, &problem), optimum);
     }
 
     #[test]

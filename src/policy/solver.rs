@@ -153,6 +153,9 @@ pub fn build_learned(
                     segment_clusters: params.rc_segment_clusters as usize,
                     samples: params.rc_samples as usize,
                     proposals: params.rc_proposals,
+                    exact: crate::solvers::ExactSolver {
+                        max_clusters: params.rc_exact_max_clusters,
+                    },
                 }) as Box<dyn Solver>
             }),
         Strategy::Exact
