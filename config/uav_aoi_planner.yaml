@@ -56,7 +56,7 @@ uav_aoi_planner:
     sampling_width: 1280            # W: tours drawn by `sampling` and `sampling-ls` (1 .. 65536)
     beam_width: 100                 # W: beams kept by `beam` (1 .. 8192)
     rc_replans: 300                 # `reconstruct`: stretches re-planned per search, its budget (0 .. 1e7)
-    rc_max_stall: 20                # `reconstruct`: a search ends after this many rounds without a new best (1 .. 1e6)
+    rc_max_stall: 30                # `reconstruct`: a search ends after this many rounds without a new best (1 .. 1e6)
     rc_segment_clusters: 20         # `reconstruct`: visits per re-planned stretch (2 .. 1000)
     rc_samples: 8                   # `reconstruct`: orders sampled per stretch and round (1 .. 4096)
     rc_proposals: "network"         # `reconstruct`: network | random (the ablation: no network)

@@ -218,7 +218,7 @@ impl Default for Params {
             sampling_width: 1280,
             beam_width: 100,
             rc_replans: 300,
-            rc_max_stall: 20,
+            rc_max_stall: 30,
             rc_segment_clusters: 20,
             rc_samples: 8,
             rc_proposals: ReconstructionProposals::Network,
