@@ -1,13 +1,15 @@
 //! Ptr-A*'s visiting-order network (Zhu et al., arXiv 2108.00354, after the pointer network of
 //! Bello et al.): an LSTM encoder over the start and the clusters, an LSTM decoder fed the
-//! embedding of the cluster visited last, and additive attention over the encoder states: one
-//! glimpse, then the pointer `C tanh(v . tanh(W_ref e_j + W_q g))`, visited clusters masked in
-//! both.
+//! embedding of the cluster visited last, and additive attention over one reference `e_j` per
+//! cluster: one glimpse, then the pointer `C tanh(v . tanh(W_ref e_j + W_q g))`, visited clusters
+//! masked in both.
 //!
 //! The encoder reads the clusters in their input order (an LSTM is not permutation invariant;
-//! that is one of the differences to the transformer the paper's comparison measures). The
-//! decoder starts from the encoder's final state, with the start's embedding as its first input.
-//! The references `W_ref e_j` are projected once per instance in `PointerEncoded`.
+//! that is one of the differences to the transformer the paper's comparison measures), or by
+//! angle (`ReadingOrder`). The decoder starts from the encoder's final state, with the start's
+//! embedding as its first input. The references are Bello et al.'s encoder states or, in the
+//! shipped model, the clusters' embeddings (`References`; with the encoder's states training
+//! stalls, `docs/POINTER.md`); `W_ref e_j` is projected once per instance in `PointerEncoded`.
 
 use burn::config::Config;
 use burn::module::Module;
