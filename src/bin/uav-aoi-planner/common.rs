@@ -35,8 +35,16 @@ impl ModelArgs {
 
 /// `cpu` or `gpu`, as the parameter `policy_device` spells them.
 pub fn parse_device(name: &str) -> Result<PolicyDevice, String> {
+    parse_named(name, "`cpu` or `gpu`")
+}
+
+/// A value spelled as in the library's files (its serde name), so the names live in one place.
+pub fn parse_named<T: serde::de::DeserializeOwned>(
+    name: &str,
+    expected: &str,
+) -> Result<T, String> {
     serde_json::from_value(serde_json::Value::String(name.to_owned()))
-        .map_err(|_| format!("{name:?}: expected `cpu` or `gpu`"))
+        .map_err(|_| format!("{name:?}: expected {expected}"))
 }
 
 /// The parameter file's values, or the built-in defaults without one.

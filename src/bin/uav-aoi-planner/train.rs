@@ -13,7 +13,7 @@ use uav_aoi_planner::policy::{device, PointerConfig, PolicyConfig, ReadingOrder,
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::Params;
 
-use crate::common::{duration_arg, emit, load_params, parse_device};
+use crate::common::{duration_arg, emit, load_params, parse_device, parse_named};
 
 #[derive(clap::Args)]
 pub struct TrainArgs {
@@ -47,19 +47,6 @@ enum ArchitectureArg {
     Pointer,
     /// The pointer network with the greedy-rollout baseline (an ablation of the critic).
     PointerRollout,
-}
-
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum ReadingOrderArg {
-    Given,
-    AngleAroundStart,
-}
-
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum ReferencesArg {
-    EncoderStates,
-    Embeddings,
-    EncoderStatesPlusEmbeddings,
 }
 
 #[derive(clap::Args)]
@@ -111,12 +98,14 @@ struct TrainingArgs {
     /// Width of the pointer network's LSTMs and attention (default 128, as Bello et al.).
     #[arg(long)]
     hidden: Option<usize>,
-    /// The order the pointer network's encoder reads the clusters in (default: given).
-    #[arg(long, value_enum)]
-    pointer_reading_order: Option<ReadingOrderArg>,
-    /// What the pointer network's attention reads per cluster (default: encoder states).
-    #[arg(long, value_enum)]
-    pointer_references: Option<ReferencesArg>,
+    /// The order the pointer network's encoder reads the clusters in: given (the default) or
+    /// angle-around-start.
+    #[arg(long, value_parser = parse_reading_order)]
+    pointer_reading_order: Option<ReadingOrder>,
+    /// What the pointer network's attention reads per cluster: encoder-states (the default),
+    /// embeddings or encoder-states-plus-embeddings.
+    #[arg(long, value_parser = parse_references)]
+    pointer_references: Option<References>,
     /// Adam's learning rate for the pointer network's critic (default 1e-3).
     #[arg(long)]
     critic_learning_rate: Option<f64>,
@@ -138,6 +127,17 @@ struct TrainingArgs {
     /// point and the packets on board, divided by this (e.g. 300).
     #[arg(long)]
     packets_on_board_scale: Option<f64>,
+}
+
+fn parse_reading_order(name: &str) -> Result<ReadingOrder, String> {
+    parse_named(name, "given or angle-around-start")
+}
+
+fn parse_references(name: &str) -> Result<References, String> {
+    parse_named(
+        name,
+        "encoder-states, embeddings or encoder-states-plus-embeddings",
+    )
 }
 
 /// `field = value` for every option that was given.
@@ -167,17 +167,8 @@ impl TrainingArgs {
             ArchitectureArg::Pointer | ArchitectureArg::PointerRollout => {
                 let mut pointer = PointerConfig::new().with_candidates_per_cluster(candidates);
                 override_given!(pointer, hidden <- self.hidden);
-                pointer.reading_order = self.pointer_reading_order.map(|order| match order {
-                    ReadingOrderArg::Given => ReadingOrder::Given,
-                    ReadingOrderArg::AngleAroundStart => ReadingOrder::AngleAroundStart,
-                });
-                pointer.references = self.pointer_references.map(|references| match references {
-                    ReferencesArg::EncoderStates => References::EncoderStates,
-                    ReferencesArg::Embeddings => References::Embeddings,
-                    ReferencesArg::EncoderStatesPlusEmbeddings => {
-                        References::EncoderStatesPlusEmbeddings
-                    }
-                });
+                pointer.reading_order = self.pointer_reading_order;
+                pointer.references = self.pointer_references;
                 match self.architecture {
                     ArchitectureArg::Pointer => Architecture::Pointer(pointer),
                     _ => Architecture::PointerRollout(pointer),
