@@ -1,17 +1,17 @@
-//! Turning a network (`TourNetwork`: the transformer or the pointer network) into visiting
-//! orders: greedy, sampling and beam search.
+//! Turning a network (a `Decoder`: the transformer or the pointer network in burn, or the
+//! transformer's CPU form) into visiting orders: greedy, sampling and beam search.
 //!
 //! The choice of each step is made on the host from the step's log probabilities: sampling draws
 //! by inverse CDF in f64 over the unvisited clusters only, so it can never return a visited
 //! cluster (burn's `categorical` can return the last index when its draw exceeds the f32 sum).
 //! The last cluster of a tour is forced and costs no network step.
 
-use burn::tensor::{Tensor, TensorData};
+use burn::tensor::Tensor;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::network::index_tensor;
-use super::network::{EncodedBatch, TourNetwork};
+use super::network::{Decoder, EncodedRows, HostLogProbs, TourNetwork};
 use super::parallel::map_in_parallel;
 
 pub enum Choice<'a> {
@@ -26,19 +26,52 @@ pub struct Rollouts {
     pub log_likelihood: Option<Tensor<1>>,
 }
 
-/// Decodes one complete tour per row of `encoded`.
+/// Decodes one complete tour per row of `encoded`, with the log probability of each when asked
+/// for (training).
 pub fn rollout<N: TourNetwork>(
     policy: &N,
     encoded: &N::Encoded,
-    mut choice: Choice,
+    choice: Choice,
     track_log_likelihood: bool,
 ) -> Rollouts {
+    let batch = encoded.batch();
+    let mut picked = Vec::new();
+    let orders = decode(policy, encoded, choice, |log_probs: &Tensor<2>, chosen| {
+        if track_log_likelihood {
+            let columns = index_tensor(chosen, &log_probs.device()).reshape([batch, 1]);
+            picked.push(log_probs.clone().gather(1, columns));
+        }
+    });
+    let log_likelihood = (track_log_likelihood && !picked.is_empty())
+        .then(|| Tensor::cat(picked, 1).sum_dim(1).reshape([batch]));
+    Rollouts {
+        orders,
+        log_likelihood,
+    }
+}
+
+/// One complete tour per row of `encoded` (inference).
+pub fn decode_orders<D: Decoder>(
+    policy: &D,
+    encoded: &D::Encoded,
+    choice: Choice,
+) -> Vec<Vec<usize>> {
+    decode(policy, encoded, choice, |_, _| {})
+}
+
+/// The decoding loop: one complete tour per row; `on_step` sees each network step's log
+/// probabilities and the clusters chosen from them (not the forced last one).
+fn decode<D: Decoder>(
+    policy: &D,
+    encoded: &D::Encoded,
+    mut choice: Choice,
+    mut on_step: impl FnMut(&D::LogProbs, &[usize]),
+) -> Vec<Vec<usize>> {
     let batch = encoded.batch();
     let clusters = encoded.clusters();
     let mut state = policy.start_decoding(encoded);
     let mut visited = vec![false; batch * clusters];
     let mut orders = vec![Vec::with_capacity(clusters); batch];
-    let mut picked = Vec::new();
     for step in 0..clusters {
         let chosen: Vec<usize> = if step + 1 == clusters {
             (0..batch)
@@ -46,7 +79,7 @@ pub fn rollout<N: TourNetwork>(
                 .collect()
         } else {
             let log_probs = policy.step(encoded, &mut state, &visited);
-            let host = host_values(&log_probs);
+            let host = log_probs.host();
             let chosen: Vec<usize> = (0..batch)
                 .map(|row| {
                     let range = row * clusters..(row + 1) * clusters;
@@ -57,10 +90,7 @@ pub fn rollout<N: TourNetwork>(
                     }
                 })
                 .collect();
-            if track_log_likelihood {
-                let columns = index_tensor(&chosen, &log_probs.device()).reshape([batch, 1]);
-                picked.push(log_probs.gather(1, columns));
-            }
+            on_step(&log_probs, &chosen);
             chosen
         };
         for (row, &cluster) in chosen.iter().enumerate() {
@@ -71,20 +101,15 @@ pub fn rollout<N: TourNetwork>(
             policy.advance(encoded, &mut state, &chosen);
         }
     }
-    let log_likelihood = (track_log_likelihood && !picked.is_empty())
-        .then(|| Tensor::cat(picked, 1).sum_dim(1).reshape([batch]));
-    Rollouts {
-        orders,
-        log_likelihood,
-    }
+    orders
 }
 
 /// `count` tours sampled from the single instance in `encoded`, `chunk` rows decoded together.
 /// Each chunk draws with its own generator, seeded in chunk order from `rng`, and the chunks
 /// run on all cores; the tours depend on the seed and `chunk` only, not on the core count.
-pub fn sample_tours<N: TourNetwork>(
-    policy: &N,
-    encoded: &N::Encoded,
+pub fn sample_tours<D: Decoder>(
+    policy: &D,
+    encoded: &D::Encoded,
     count: usize,
     chunk: usize,
     rng: &mut ChaCha8Rng,
@@ -96,18 +121,14 @@ pub fn sample_tours<N: TourNetwork>(
     let sample_chunk = |&(rows, seed): &(usize, u64)| {
         let mut chunk_rng = ChaCha8Rng::seed_from_u64(seed);
         let repeated = encoded.with_rows_per_instance(rows);
-        rollout(policy, &repeated, Choice::Sample(&mut chunk_rng), false).orders
+        decode_orders(policy, &repeated, Choice::Sample(&mut chunk_rng))
     };
     map_in_parallel(&chunks, sample_chunk).concat()
 }
 
 /// Beam search of width `width` on the single instance in `encoded`; returns the final beams,
 /// most probable first.
-pub fn beam_search<N: TourNetwork>(
-    policy: &N,
-    encoded: &N::Encoded,
-    width: usize,
-) -> Vec<Vec<usize>> {
+pub fn beam_search<D: Decoder>(policy: &D, encoded: &D::Encoded, width: usize) -> Vec<Vec<usize>> {
     struct Beam {
         order: Vec<usize>,
         visited: Vec<bool>,
@@ -123,7 +144,8 @@ pub fn beam_search<N: TourNetwork>(
     let mut expanded = encoded.clone();
     for step in 0..clusters.saturating_sub(1) {
         let visited: Vec<bool> = beams.iter().flat_map(|b| b.visited.clone()).collect();
-        let host = host_values(&policy.step(&expanded, &mut state, &visited));
+        let log_probs = policy.step(&expanded, &mut state, &visited);
+        let host = log_probs.host();
         let mut extensions: Vec<(usize, usize, f64)> = Vec::new();
         for (row, beam) in beams.iter().enumerate() {
             for cluster in (0..clusters).filter(|&c| !beam.visited[c]) {
@@ -148,7 +170,7 @@ pub fn beam_search<N: TourNetwork>(
             })
             .collect();
         if step + 2 < clusters {
-            state = N::reorder(state, &parents);
+            state = D::reorder(state, &parents);
             if expanded.batch() != beams.len() {
                 expanded = encoded.with_rows_per_instance(beams.len());
             }
@@ -163,12 +185,6 @@ pub fn beam_search<N: TourNetwork>(
             beam.order
         })
         .collect()
-}
-
-fn host_values(tensor: &Tensor<2>) -> Vec<f32> {
-    let data: TensorData = tensor.to_data();
-    data.try_to_vec::<f32>()
-        .expect("the policy computes in f32 on every backend")
 }
 
 fn last_unvisited(visited: &[bool]) -> usize {
@@ -212,7 +228,7 @@ mod tests {
         config: &C,
         network: &C::Network,
         problems: &[Problem],
-    ) -> <C::Network as TourNetwork>::Encoded {
+    ) -> <C::Network as Decoder>::Encoded {
         let refs: Vec<&Problem> = problems.iter().collect();
         let features = FeatureBatch::new(&config.feature_scales(), &refs, &Device::flex()).unwrap();
         network.encode(features)
@@ -273,7 +289,7 @@ mod tests {
             let mut visited = vec![false; 6];
             let mut total = 0.0;
             for (step, &cluster) in order.iter().enumerate().take(5) {
-                let host = host_values(&network.step(&encoded, &mut state, &visited));
+                let host = network.step(&encoded, &mut state, &visited).host().to_vec();
                 total += f64::from(host[cluster]);
                 visited[cluster] = true;
                 if step < 4 {

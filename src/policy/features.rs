@@ -45,25 +45,25 @@ impl FeatureScales {
     }
 }
 
-/// The model's input for a batch of problems with the same number of clusters.
+/// The model's input for a batch of problems with the same number of clusters, as host values.
 #[derive(Debug, Clone)]
-pub struct FeatureBatch {
-    /// `[batch, clusters, cluster_features]`.
-    pub clusters: Tensor<3>,
-    /// `[batch, 1, start_features]`.
-    pub start: Tensor<3>,
+pub struct HostFeatures {
+    pub instances: usize,
+    pub clusters: usize,
+    /// Row-major `[instances, clusters, cluster_features]`.
+    pub cluster_values: Vec<f32>,
+    /// Row-major `[instances, start_features]`.
+    pub start_values: Vec<f32>,
+    pub cluster_features: usize,
+    pub start_features: usize,
 }
 
-impl FeatureBatch {
-    pub fn new(
-        config: &FeatureScales,
-        problems: &[&Problem],
-        device: &Device,
-    ) -> Result<Self, PolicyError> {
+impl HostFeatures {
+    pub fn new(config: &FeatureScales, problems: &[&Problem]) -> Result<Self, PolicyError> {
         let first = problems.first().ok_or(PolicyError::EmptyBatch)?;
         let clusters = first.cluster_count();
-        let features = config.cluster_features();
-        let mut cluster_values = Vec::with_capacity(problems.len() * clusters * features);
+        let cluster_features = config.cluster_features();
+        let mut cluster_values = Vec::with_capacity(problems.len() * clusters * cluster_features);
         let start_features = config.start_features();
         let mut start_values = Vec::with_capacity(problems.len() * start_features);
         for problem in problems {
@@ -83,14 +83,44 @@ impl FeatureBatch {
                 ]);
             }
         }
-        let batch = problems.len();
+        Ok(Self {
+            instances: problems.len(),
+            clusters,
+            cluster_values,
+            start_values,
+            cluster_features,
+            start_features,
+        })
+    }
+}
+
+/// The model's input for a batch of problems with the same number of clusters, as tensors.
+#[derive(Debug, Clone)]
+pub struct FeatureBatch {
+    /// `[batch, clusters, cluster_features]`.
+    pub clusters: Tensor<3>,
+    /// `[batch, 1, start_features]`.
+    pub start: Tensor<3>,
+}
+
+impl FeatureBatch {
+    pub fn new(
+        config: &FeatureScales,
+        problems: &[&Problem],
+        device: &Device,
+    ) -> Result<Self, PolicyError> {
+        let host = HostFeatures::new(config, problems)?;
+        let batch = host.instances;
         Ok(Self {
             clusters: Tensor::from_data(
-                TensorData::new(cluster_values, [batch, clusters, features]),
+                TensorData::new(
+                    host.cluster_values,
+                    [batch, host.clusters, host.cluster_features],
+                ),
                 device,
             ),
             start: Tensor::from_data(
-                TensorData::new(start_values, [batch, 1, start_features]),
+                TensorData::new(host.start_values, [batch, 1, host.start_features]),
                 device,
             ),
         })

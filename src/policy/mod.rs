@@ -9,6 +9,7 @@
 //! backend is chosen at run time through the burn `Device` (`device`); `solver` is the learned
 //! strategies' `Solver`, built by `build_learned`.
 
+pub mod cpu;
 pub mod critic;
 pub mod decoding;
 pub mod features;

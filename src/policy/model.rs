@@ -17,9 +17,12 @@ use burn::tensor::{Bool, Device, Int, Tensor, TensorData};
 
 use super::features::{FeatureBatch, FeatureScales};
 use super::network::{
-    index_tensor, visited_mask, EmbeddedModel, EncodedBatch, NetworkConfig, TourNetwork,
-    MASKED_SCORE,
+    index_tensor, row_tokens, visited_mask, Decoder, EmbeddedModel, EncodedRows, NetworkConfig,
+    TourNetwork, MASKED_SCORE,
 };
+
+/// Every layer norm's epsilon (burn's default; the CPU form uses the same).
+pub(super) const LAYER_NORM_EPSILON: f64 = 1e-5;
 
 #[derive(Config, Debug, PartialEq)]
 pub struct PolicyConfig {
@@ -82,7 +85,11 @@ impl NetworkConfig for PolicyConfig {
     fn init(&self, device: &Device) -> Policy {
         let d = self.d_model;
         let attention = || AttentionConfig::new(d, self.heads).init(device);
-        let norm = || LayerNormConfig::new(d).init(device);
+        let norm = || {
+            LayerNormConfig::new(d)
+                .with_epsilon(LAYER_NORM_EPSILON)
+                .init(device)
+        };
         let feed_forward = || FeedForward {
             hidden: LinearConfig::new(d, self.feed_forward).init(device),
             output: LinearConfig::new(self.feed_forward, d).init(device),
@@ -140,12 +147,12 @@ impl AttentionConfig {
 /// Multi-head attention whose keys and values are computed separately, so callers can cache,
 /// grow and reorder them (burn's `MhaCache` can do neither of the last two).
 #[derive(Module, Debug)]
-struct Attention {
-    query: Linear,
-    key: Linear,
-    value: Linear,
-    output: Linear,
-    heads: usize,
+pub(super) struct Attention {
+    pub(super) query: Linear,
+    pub(super) key: Linear,
+    pub(super) value: Linear,
+    pub(super) output: Linear,
+    pub(super) heads: usize,
 }
 
 /// Keys and values split into heads: `[batch, heads, tokens, d_model / heads]` each.
@@ -207,9 +214,9 @@ impl Attention {
 }
 
 #[derive(Module, Debug)]
-struct FeedForward {
-    hidden: Linear,
-    output: Linear,
+pub(super) struct FeedForward {
+    pub(super) hidden: Linear,
+    pub(super) output: Linear,
 }
 
 impl FeedForward {
@@ -219,11 +226,11 @@ impl FeedForward {
 }
 
 #[derive(Module, Debug)]
-struct EncoderLayer {
-    attention: Attention,
-    attention_norm: LayerNorm,
-    feed_forward: FeedForward,
-    feed_forward_norm: LayerNorm,
+pub(super) struct EncoderLayer {
+    pub(super) attention: Attention,
+    pub(super) attention_norm: LayerNorm,
+    pub(super) feed_forward: FeedForward,
+    pub(super) feed_forward_norm: LayerNorm,
 }
 
 impl EncoderLayer {
@@ -238,25 +245,26 @@ impl EncoderLayer {
 }
 
 #[derive(Module, Debug)]
-struct DecoderLayer {
-    self_attention: Attention,
-    self_norm: LayerNorm,
-    cross_attention: Attention,
-    cross_norm: LayerNorm,
-    feed_forward: FeedForward,
-    feed_forward_norm: LayerNorm,
+pub(super) struct DecoderLayer {
+    pub(super) self_attention: Attention,
+    pub(super) self_norm: LayerNorm,
+    pub(super) cross_attention: Attention,
+    pub(super) cross_norm: LayerNorm,
+    pub(super) feed_forward: FeedForward,
+    pub(super) feed_forward_norm: LayerNorm,
 }
 
+/// The transformer; its fields are read by its CPU form (`cpu::CpuPolicy`).
 #[derive(Module, Debug)]
 pub struct Policy {
-    cluster_embedding: Linear,
-    start_embedding: Linear,
-    encoder: Vec<EncoderLayer>,
-    decoder: Vec<DecoderLayer>,
-    pointer_query: Linear,
-    pointer_key: Linear,
-    d_model: usize,
-    tanh_clip: f64,
+    pub(super) cluster_embedding: Linear,
+    pub(super) start_embedding: Linear,
+    pub(super) encoder: Vec<EncoderLayer>,
+    pub(super) decoder: Vec<DecoderLayer>,
+    pub(super) pointer_query: Linear,
+    pub(super) pointer_key: Linear,
+    pub(super) d_model: usize,
+    pub(super) tanh_clip: f64,
 }
 
 /// The encoder's output for a batch of instances with the same number of clusters, and what the
@@ -275,9 +283,13 @@ pub struct Encoded {
     rows_per_instance: usize,
 }
 
-impl EncodedBatch for Encoded {
-    fn tokens(&self) -> &Tensor<3> {
-        &self.tokens
+impl EncodedRows for Encoded {
+    fn instances(&self) -> usize {
+        self.tokens.dims()[0]
+    }
+
+    fn clusters(&self) -> usize {
+        self.tokens.dims()[1] - 1
     }
 
     fn rows_per_instance(&self) -> usize {
@@ -309,9 +321,6 @@ pub struct DecoderState {
 }
 
 impl TourNetwork for Policy {
-    type Encoded = Encoded;
-    type State = DecoderState;
-
     fn encode(&self, features: FeatureBatch) -> Encoded {
         let mut tokens = Tensor::cat(
             vec![
@@ -340,11 +349,17 @@ impl TourNetwork for Policy {
             rows_per_instance: 1,
         }
     }
+}
+
+impl Decoder for Policy {
+    type Encoded = Encoded;
+    type State = DecoderState;
+    type LogProbs = Tensor<2>;
 
     fn start_decoding(&self, encoded: &Encoded) -> DecoderState {
         DecoderState {
             history: vec![None; self.decoder.len()],
-            next_token: encoded.row_tokens(|_| 0),
+            next_token: row_tokens(&encoded.tokens, encoded.rows_per_instance, |_| 0),
             step: 0,
         }
     }
@@ -400,7 +415,9 @@ impl TourNetwork for Policy {
 
     /// Sets the token the next `step` consumes: cluster `chosen[i]` for row `i`.
     fn advance(&self, encoded: &Encoded, state: &mut DecoderState, chosen: &[usize]) {
-        state.next_token = encoded.row_tokens(|row| chosen[row] + 1);
+        state.next_token = row_tokens(&encoded.tokens, encoded.rows_per_instance, |row| {
+            chosen[row] + 1
+        });
     }
 
     fn reorder(state: DecoderState, rows: &[usize]) -> DecoderState {
@@ -419,14 +436,21 @@ impl TourNetwork for Policy {
 
 /// The sinusoidal encoding of decoding step `step`, `[1, 1, d]`.
 fn step_encoding(step: usize, d: usize, device: &Device) -> Tensor<3> {
-    let values: Vec<f32> = (0..d)
+    Tensor::from_data(
+        TensorData::new(step_encoding_values(step, d), [1, 1, d]),
+        device,
+    )
+}
+
+/// The sinusoidal encoding of decoding step `step`: `d` values.
+pub(super) fn step_encoding_values(step: usize, d: usize) -> Vec<f32> {
+    (0..d)
         .map(|i| {
             let frequency = 1.0 / 10_000f64.powf((2 * (i / 2)) as f64 / d as f64);
             let angle = step as f64 * frequency;
             (if i % 2 == 0 { angle.sin() } else { angle.cos() }) as f32
         })
-        .collect();
-    Tensor::from_data(TensorData::new(values, [1, 1, d]), device)
+        .collect()
 }
 
 #[cfg(test)]

@@ -5,6 +5,8 @@
 //! for every row (tour) of the batch: `step` gives the log probabilities of the next cluster,
 //! `advance` feeds back the clusters chosen, `reorder` lets beam search continue other rows.
 
+use std::borrow::Cow;
+
 use burn::config::Config;
 use burn::module::{Module, ModuleMapper, Param};
 use burn::tensor::{Bool, Device, Int, Tensor, TensorData};
@@ -12,6 +14,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::features::{FeatureBatch, FeatureScales};
+use super::PolicyError;
+use crate::model::Problem;
 
 /// The configuration of a network kind: it builds the network and names its shipped model.
 pub trait NetworkConfig: Config + PartialEq + std::fmt::Debug + Send + Sync + 'static {
@@ -50,19 +54,26 @@ pub struct EmbeddedModel {
     pub weights: &'static [u8],
 }
 
-pub trait TourNetwork: Module + Sync + 'static {
-    type Encoded: EncodedBatch;
+/// What decoding (`decoding`: greedy, sampling, beam search) needs of a network: the burn
+/// networks (`TourNetwork`) and the transformer's CPU form (`cpu::CpuPolicy`). A network decodes
+/// one cluster per step for every row (tour) of an encoded batch.
+pub trait Decoder: Sync {
+    type Encoded: EncodedRows;
     type State;
-
-    fn encode(&self, features: FeatureBatch) -> Self::Encoded;
+    /// `[batch, clusters]` log probabilities, row-major.
+    type LogProbs: HostLogProbs;
 
     fn start_decoding(&self, encoded: &Self::Encoded) -> Self::State;
 
-    /// One decoding step: returns `[batch, clusters]` log probabilities of the next cluster.
-    /// `visited` (row-major `[batch, clusters]`) is true for clusters already in the tour; they
-    /// get probability 0, and at least one per row must be false.
-    fn step(&self, encoded: &Self::Encoded, state: &mut Self::State, visited: &[bool])
-        -> Tensor<2>;
+    /// One decoding step: the log probabilities of the next cluster. `visited` (row-major
+    /// `[batch, clusters]`) is true for clusters already in the tour; they get probability 0,
+    /// and at least one per row must be false.
+    fn step(
+        &self,
+        encoded: &Self::Encoded,
+        state: &mut Self::State,
+        visited: &[bool],
+    ) -> Self::LogProbs;
 
     /// Feeds back the cluster chosen for each row (`chosen[row]`).
     fn advance(&self, encoded: &Self::Encoded, state: &mut Self::State, chosen: &[usize]);
@@ -71,41 +82,79 @@ pub trait TourNetwork: Module + Sync + 'static {
     fn reorder(state: Self::State, rows: &[usize]) -> Self::State;
 }
 
+/// A burn network: trainable (its log probabilities are tensors that carry gradients), saved
+/// and loaded as a burn `Module`.
+pub trait TourNetwork: Module + Decoder<LogProbs = Tensor<2>> + 'static {
+    fn encode(&self, features: FeatureBatch) -> Self::Encoded;
+}
+
+/// A network ready to plan: it encodes problems for its `Decoder`. A trained burn network
+/// (`weights::Trained`) is one, and so is the transformer's CPU form (`cpu::CpuPolicy`).
+pub trait Inference: Send + Sync {
+    type Decoder: Decoder;
+
+    fn decoder(&self) -> &Self::Decoder;
+
+    /// Problems with the same number of clusters, encoded together.
+    fn encode(
+        &self,
+        problems: &[&Problem],
+    ) -> Result<<Self::Decoder as Decoder>::Encoded, PolicyError>;
+}
+
+/// A step's log probabilities as host values, for the choice of each row.
+pub trait HostLogProbs {
+    fn host(&self) -> Cow<'_, [f32]>;
+}
+
+impl HostLogProbs for Tensor<2> {
+    fn host(&self) -> Cow<'_, [f32]> {
+        let data: TensorData = self.to_data();
+        Cow::Owned(
+            data.try_to_vec::<f32>()
+                .expect("the policy computes in f32 on every backend"),
+        )
+    }
+}
+
+impl HostLogProbs for Vec<f32> {
+    fn host(&self) -> Cow<'_, [f32]> {
+        Cow::Borrowed(self)
+    }
+}
+
 /// An encoded batch of instances with the same number of clusters, decoded `rows_per_instance`
 /// times each, instance-major: row `r` decodes instance `r / rows_per_instance`.
-pub trait EncodedBatch: Clone + Send + Sync {
-    /// `[instances, clusters + 1, d]`: each instance's start token, then its cluster tokens.
-    fn tokens(&self) -> &Tensor<3>;
+pub trait EncodedRows: Clone + Send + Sync {
+    fn instances(&self) -> usize;
+    fn clusters(&self) -> usize;
     fn rows_per_instance(&self) -> usize;
     /// The same encoding decoded `rows` times per instance (rollouts, samples, beams).
     fn with_rows_per_instance(&self, rows: usize) -> Self;
-
-    fn instances(&self) -> usize {
-        self.tokens().dims()[0]
-    }
-
-    fn clusters(&self) -> usize {
-        self.tokens().dims()[1] - 1
-    }
 
     /// Decoder rows: instances x rows per instance.
     fn batch(&self) -> usize {
         self.instances() * self.rows_per_instance()
     }
+}
 
-    /// `[rows, 1, d]`: for each decoder row, token `token_of(row)` of its instance.
-    fn row_tokens(&self, token_of: impl Fn(usize) -> usize) -> Tensor<3> {
-        let tokens = self.tokens();
-        let [instances, token_count, d] = tokens.dims();
-        let flat: Vec<usize> = (0..self.batch())
-            .map(|row| (row / self.rows_per_instance()) * token_count + token_of(row))
-            .collect();
-        tokens
-            .clone()
-            .reshape([instances * token_count, d])
-            .select(0, index_tensor(&flat, &tokens.device()))
-            .reshape([self.batch(), 1, d])
-    }
+/// `[rows, 1, d]`: for each decoder row (`rows_per_instance` per instance of `tokens`,
+/// `[instances, tokens, d]`), token `token_of(row)` of its instance.
+pub(crate) fn row_tokens(
+    tokens: &Tensor<3>,
+    rows_per_instance: usize,
+    token_of: impl Fn(usize) -> usize,
+) -> Tensor<3> {
+    let [instances, token_count, d] = tokens.dims();
+    let batch = instances * rows_per_instance;
+    let flat: Vec<usize> = (0..batch)
+        .map(|row| (row / rows_per_instance) * token_count + token_of(row))
+        .collect();
+    tokens
+        .clone()
+        .reshape([instances * token_count, d])
+        .select(0, index_tensor(&flat, &tokens.device()))
+        .reshape([batch, 1, d])
 }
 
 struct SeededInit {

@@ -18,8 +18,8 @@ use burn::tensor::activation::{log_softmax, softmax};
 use burn::tensor::{Bool, Device, Tensor};
 
 use super::features::{FeatureBatch, FeatureScales};
-use super::network::{index_tensor, visited_mask, MASKED_SCORE};
-use super::network::{EmbeddedModel, EncodedBatch, NetworkConfig, TourNetwork};
+use super::network::{index_tensor, row_tokens, visited_mask, MASKED_SCORE};
+use super::network::{Decoder, EmbeddedModel, EncodedRows, NetworkConfig, TourNetwork};
 
 #[derive(Config, Debug, PartialEq)]
 pub struct PointerConfig {
@@ -217,9 +217,13 @@ pub struct PointerEncoded {
     rows_per_instance: usize,
 }
 
-impl EncodedBatch for PointerEncoded {
-    fn tokens(&self) -> &Tensor<3> {
-        &self.embedded
+impl EncodedRows for PointerEncoded {
+    fn instances(&self) -> usize {
+        self.embedded.dims()[0]
+    }
+
+    fn clusters(&self) -> usize {
+        self.embedded.dims()[1] - 1
     }
 
     fn rows_per_instance(&self) -> usize {
@@ -297,9 +301,6 @@ pub struct PointerState {
 }
 
 impl TourNetwork for PointerNetwork {
-    type Encoded = PointerEncoded;
-    type State = PointerState;
-
     fn encode(&self, features: FeatureBatch) -> PointerEncoded {
         let reading = match self.reading_order {
             ReadingOrder::Given => None,
@@ -330,6 +331,12 @@ impl TourNetwork for PointerNetwork {
             rows_per_instance: 1,
         }
     }
+}
+
+impl Decoder for PointerNetwork {
+    type Encoded = PointerEncoded;
+    type State = PointerState;
+    type LogProbs = Tensor<2>;
 
     fn start_decoding(&self, encoded: &PointerEncoded) -> PointerState {
         let instance_of_row: Vec<usize> = (0..encoded.batch())
@@ -341,7 +348,7 @@ impl TourNetwork for PointerNetwork {
                 encoded.final_state.cell.clone().select(0, rows.clone()),
                 encoded.final_state.hidden.clone().select(0, rows),
             ),
-            next_input: encoded.row_tokens(|_| 0),
+            next_input: row_tokens(&encoded.embedded, encoded.rows_per_instance, |_| 0),
         }
     }
 
@@ -381,7 +388,9 @@ impl TourNetwork for PointerNetwork {
     }
 
     fn advance(&self, encoded: &PointerEncoded, state: &mut PointerState, chosen: &[usize]) {
-        state.next_input = encoded.row_tokens(|row| chosen[row] + 1);
+        state.next_input = row_tokens(&encoded.embedded, encoded.rows_per_instance, |row| {
+            chosen[row] + 1
+        });
     }
 
     fn reorder(state: PointerState, rows: &[usize]) -> PointerState {

@@ -13,17 +13,16 @@
 //! The rounds are an iteration budget, not a time limit, so a plan depends only on the
 //! instance, the parameters and the seed (`replay` reproduces it on any machine).
 
+use std::collections::HashSet;
 use std::sync::Arc;
 
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::decoding::{rollout, Choice};
-use super::features::FeatureBatch;
-use super::network::{EncodedBatch, NetworkConfig, TourNetwork};
+use super::decoding::{decode_orders, Choice};
+use super::network::{Decoder, EncodedRows, Inference};
 use super::parallel::map_in_parallel;
-use super::{PolicyConfig, Trained};
 use crate::evaluation::{total_aoi_of_points_s, Tour};
 use crate::hover_selection::{select_layered_dp, SelectedTour};
 use crate::model::Problem;
@@ -35,8 +34,9 @@ use crate::solvers::{
     Solver,
 };
 
-pub struct ReconstructionSolver {
-    pub model: Arc<Trained<PolicyConfig>>,
+pub struct ReconstructionSolver<I: Inference> {
+    /// The transformer (a state-conditioned one: stretches start in flight).
+    pub model: Arc<I>,
     /// Stretch re-plans per search (its iteration budget; a round re-plans every stretch once).
     pub replans: usize,
     /// A search ends after this many rounds in a row without a better tour.
@@ -73,7 +73,7 @@ struct Stretch {
     current_s: f64,
 }
 
-impl Solver for ReconstructionSolver {
+impl<I: Inference> Solver for ReconstructionSolver<I> {
     fn strategy(&self) -> Strategy {
         Strategy::Reconstruct
     }
@@ -106,7 +106,7 @@ impl Solver for ReconstructionSolver {
     }
 }
 
-impl ReconstructionSolver {
+impl<I: Inference> ReconstructionSolver<I> {
     /// Where the searches start (with optimal hover points): the network's greedy tour and the
     /// nearest-neighbour tour (for the ablation: that and a random tour). A small tour, whose
     /// round is a single batch of stretches, is searched from both, each on a core of its own;
@@ -196,16 +196,14 @@ impl ReconstructionSolver {
 
     fn greedy_order(&self, problem: &Problem) -> Vec<usize> {
         let encoded = self.encode(&[problem]);
-        let network = &self.model.network;
-        let mut orders = rollout(network, &encoded, Choice::Greedy, false).orders;
+        let mut orders = decode_orders(self.model.decoder(), &encoded, Choice::Greedy);
         orders.swap_remove(0)
     }
 
-    fn encode(&self, problems: &[&Problem]) -> <super::Policy as TourNetwork>::Encoded {
-        let model = &*self.model;
-        let features = FeatureBatch::new(&model.config.feature_scales(), problems, &model.device)
-            .expect("build_learned checked that the model reads this grid of candidates");
-        model.network.encode(features)
+    fn encode(&self, problems: &[&Problem]) -> <I::Decoder as Decoder>::Encoded {
+        self.model
+            .encode(problems)
+            .expect("build_learned checked that the model reads this grid of candidates")
     }
 
     /// One round over `points` (a tour of global candidates): how many stretches it re-planned,
@@ -246,8 +244,10 @@ impl ReconstructionSolver {
                 .iter()
                 .zip(proposals)
                 .map(|(stretch, orders)| {
+                    let mut seen = HashSet::new();
                     let best = orders
                         .iter()
+                        .filter(|order| seen.insert(*order))
                         .map(|order| select_layered_dp(&stretch.problem, order))
                         .min_by(|a, b| a.total_aoi_s.total_cmp(&b.total_aoi_s))
                         .expect("every stretch gets proposals");
@@ -278,8 +278,7 @@ impl ReconstructionSolver {
             ReconstructionProposals::Network => {
                 let problems: Vec<&Problem> = batch.iter().map(|s| &s.problem).collect();
                 let encoded = self.encode(&problems).with_rows_per_instance(self.samples);
-                let orders =
-                    rollout(&self.model.network, &encoded, Choice::Sample(rng), false).orders;
+                let orders = decode_orders(self.model.decoder(), &encoded, Choice::Sample(rng));
                 orders.chunks(self.samples).map(<[_]>::to_vec).collect()
             }
             ReconstructionProposals::Random => batch
@@ -345,14 +344,18 @@ mod tests {
     use super::*;
     use crate::instance::InstanceDistribution;
     use crate::params::Params;
+    use crate::policy::cpu::CpuPolicy;
+    use crate::policy::TrainedPolicy;
 
-    fn solver(proposals: ReconstructionProposals, replans: usize) -> ReconstructionSolver {
+    fn solver(
+        proposals: ReconstructionProposals,
+        replans: usize,
+    ) -> ReconstructionSolver<CpuPolicy> {
         let device = crate::policy::device(crate::params::PolicyDevice::Cpu).unwrap();
+        let model =
+            TrainedPolicy::from_embedded(&crate::policy::model::RECONSTRUCTION_MODEL, &device);
         ReconstructionSolver {
-            model: Arc::new(
-                Trained::from_embedded(&crate::policy::model::RECONSTRUCTION_MODEL, &device)
-                    .unwrap(),
-            ),
+            model: Arc::new(CpuPolicy::from_trained(&model.unwrap())),
             replans,
             max_stall: 3,
             segment_clusters: 6,
@@ -443,7 +446,7 @@ mod tests {
     fn instances_up_to_the_exact_limit_get_the_optimum() {
         let params = Params::default();
         let hidden = Progress::hidden();
-        let plan = |solver: &ReconstructionSolver, problem: &Problem| {
+        let plan = |solver: &ReconstructionSolver<CpuPolicy>, problem: &Problem| {
             solver
                 .solve(problem, &mut SolveContext::new(&params, &hidden))
                 .unwrap()

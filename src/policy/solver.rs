@@ -13,19 +13,17 @@ use std::collections::HashSet;
 use std::path::Path;
 use std::sync::Arc;
 
-use super::decoding::{beam_search, rollout, sample_tours, Choice};
-use super::features::FeatureBatch;
+use super::cpu::CpuPolicy;
+use super::decoding::{beam_search, decode_orders, sample_tours, Choice};
 use super::model::RECONSTRUCTION_MODEL;
-use super::network::EmbeddedModel;
+use super::network::{EmbeddedModel, Inference};
 use super::parallel::map_in_parallel;
 use super::reconstruct::ReconstructionSolver;
-use super::{
-    device, NetworkConfig, PointerConfig, PolicyConfig, PolicyError, TourNetwork, Trained,
-};
+use super::{device, NetworkConfig, PointerConfig, PolicyConfig, PolicyError, Trained};
 use crate::evaluation::Tour;
 use crate::hover_selection::{HoverSelection, SelectedTour};
 use crate::model::Problem;
-use crate::params::{Params, Strategy};
+use crate::params::{Params, PolicyDevice, Strategy};
 use crate::solvers::{local_search, LocalSearchSolver, SolveContext, SolveError, Solver};
 
 /// Sampled tours decoded together (the chunks run on all cores; see `sample_tours`).
@@ -41,15 +39,15 @@ pub enum Decoding {
     Beam { width: usize },
 }
 
-pub struct LearnedSolver<C: NetworkConfig> {
+pub struct LearnedSolver<I: Inference> {
     pub strategy: Strategy,
-    pub model: Arc<Trained<C>>,
+    pub model: Arc<I>,
     pub decoding: Decoding,
     /// Set for `sampling-ls`: the search that polishes the best sampled tour.
     pub polish: Option<LocalSearchSolver>,
 }
 
-impl<C: NetworkConfig> Solver for LearnedSolver<C> {
+impl<I: Inference> Solver for LearnedSolver<I> {
     fn strategy(&self) -> Strategy {
         self.strategy
     }
@@ -64,23 +62,20 @@ impl<C: NetworkConfig> Solver for LearnedSolver<C> {
     }
 }
 
-impl<C: NetworkConfig> LearnedSolver<C> {
+impl<I: Inference> LearnedSolver<I> {
     /// The visiting orders the policy proposes for `problem`.
     pub fn propose_orders(&self, problem: &Problem, context: &mut SolveContext) -> Vec<Vec<usize>> {
-        let model = &*self.model;
-        let features = FeatureBatch::new(&model.config.feature_scales(), &[problem], &model.device)
+        let encoded = self
+            .model
+            .encode(&[problem])
             .expect("build_learned checked that the model reads this grid of candidates");
-        let encoded = model.network.encode(features);
+        let network = self.model.decoder();
         match self.decoding {
-            Decoding::Greedy => rollout(&model.network, &encoded, Choice::Greedy, false).orders,
-            Decoding::Sampling { width } => sample_tours(
-                &model.network,
-                &encoded,
-                width,
-                SAMPLING_CHUNK,
-                &mut context.rng,
-            ),
-            Decoding::Beam { width } => beam_search(&model.network, &encoded, width),
+            Decoding::Greedy => decode_orders(network, &encoded, Choice::Greedy),
+            Decoding::Sampling { width } => {
+                sample_tours(network, &encoded, width, SAMPLING_CHUNK, &mut context.rng)
+            }
+            Decoding::Beam { width } => beam_search(network, &encoded, width),
         }
     }
 }
@@ -118,16 +113,17 @@ pub fn build_learned(
     params: &Params,
 ) -> Option<Result<Box<dyn Solver>, PolicyError>> {
     let transformer = |decoding, polish| {
-        learned_solver::<PolicyConfig>(strategy, params, &params.model_path, decoding, polish)
+        let model = load_model::<PolicyConfig>(params, &params.model_path)?;
+        Ok(match params.policy_device {
+            PolicyDevice::Cpu => {
+                learned_solver(strategy, CpuPolicy::from_trained(&model), decoding, polish)
+            }
+            PolicyDevice::Gpu => learned_solver(strategy, model, decoding, polish),
+        })
     };
     let pointer = |decoding| {
-        learned_solver::<PointerConfig>(
-            strategy,
-            params,
-            &params.pointer_model_path,
-            decoding,
-            None,
-        )
+        let model = load_model::<PointerConfig>(params, &params.pointer_model_path)?;
+        Ok(learned_solver(strategy, model, decoding, None))
     };
     let sampling = Decoding::Sampling {
         width: params.sampling_width as usize,
@@ -145,18 +141,9 @@ pub fn build_learned(
         Strategy::PointerGreedy => pointer(Decoding::Greedy),
         Strategy::PointerSampling => pointer(sampling),
         Strategy::Reconstruct => load_model_or(params, &params.model_path, &RECONSTRUCTION_MODEL)
-            .map(|model| {
-                Box::new(ReconstructionSolver {
-                    model: Arc::new(model),
-                    replans: params.rc_replans as usize,
-                    max_stall: params.rc_max_stall as usize,
-                    segment_clusters: params.rc_segment_clusters as usize,
-                    samples: params.rc_samples as usize,
-                    proposals: params.rc_proposals,
-                    exact: crate::solvers::ExactSolver {
-                        max_clusters: params.rc_exact_max_clusters,
-                    },
-                }) as Box<dyn Solver>
+            .map(|model| match params.policy_device {
+                PolicyDevice::Cpu => reconstruction_solver(CpuPolicy::from_trained(&model), params),
+                PolicyDevice::Gpu => reconstruction_solver(model, params),
             }),
         Strategy::Exact
         | Strategy::LocalSearch
@@ -165,21 +152,32 @@ pub fn build_learned(
     })
 }
 
-/// A learned strategy whose network `C` comes from the folder `path` (the shipped one when
-/// empty).
-fn learned_solver<C: NetworkConfig>(
+fn learned_solver<I: Inference + 'static>(
     strategy: Strategy,
-    params: &Params,
-    path: &str,
+    model: I,
     decoding: Decoding,
     polish: Option<LocalSearchSolver>,
-) -> Result<Box<dyn Solver>, PolicyError> {
-    Ok(Box::new(LearnedSolver {
+) -> Box<dyn Solver> {
+    Box::new(LearnedSolver {
         strategy,
-        model: Arc::new(load_model::<C>(params, path)?),
+        model: Arc::new(model),
         decoding,
         polish,
-    }))
+    })
+}
+
+fn reconstruction_solver<I: Inference + 'static>(model: I, params: &Params) -> Box<dyn Solver> {
+    Box::new(ReconstructionSolver {
+        model: Arc::new(model),
+        replans: params.rc_replans as usize,
+        max_stall: params.rc_max_stall as usize,
+        segment_clusters: params.rc_segment_clusters as usize,
+        samples: params.rc_samples as usize,
+        proposals: params.rc_proposals,
+        exact: crate::solvers::ExactSolver {
+            max_clusters: params.rc_exact_max_clusters,
+        },
+    })
 }
 
 /// The model in the folder `path` (`C`'s shipped one when empty), checked against the

@@ -8,10 +8,12 @@ use burn::module::Module;
 use burn::store::ModuleRecord;
 use burn::tensor::{Bytes, Device};
 
+use super::features::FeatureBatch;
 use super::model::PolicyConfig;
-use super::network::{EmbeddedModel, NetworkConfig};
+use super::network::{Decoder, EmbeddedModel, Inference, NetworkConfig, TourNetwork};
 use super::pointer::PointerConfig;
 use super::PolicyError;
+use crate::model::Problem;
 
 pub const CONFIG_FILE: &str = "policy.json";
 pub const WEIGHTS_FILE: &str = "policy.bpk";
@@ -22,6 +24,22 @@ pub struct Trained<C: NetworkConfig> {
     pub config: C,
     pub network: C::Network,
     pub device: Device,
+}
+
+impl<C: NetworkConfig> Inference for Trained<C> {
+    type Decoder = C::Network;
+
+    fn decoder(&self) -> &C::Network {
+        &self.network
+    }
+
+    fn encode(
+        &self,
+        problems: &[&Problem],
+    ) -> Result<<C::Network as Decoder>::Encoded, PolicyError> {
+        let features = FeatureBatch::new(&self.config.feature_scales(), problems, &self.device)?;
+        Ok(self.network.encode(features))
+    }
 }
 
 pub type TrainedPolicy = Trained<PolicyConfig>;
@@ -136,7 +154,7 @@ fn model_file_error(path: &Path, error: burn::store::RecordError) -> PolicyError
 #[cfg(test)]
 mod tests {
     use super::super::features::FeatureBatch;
-    use super::super::network::TourNetwork;
+    use super::super::network::{Decoder, TourNetwork};
     use super::super::tests::{problems, tiny_config, tiny_pointer_config};
     use super::*;
     use crate::model::Problem;

@@ -56,7 +56,7 @@ use crate::policy::critic::{reference_aoi_s, Critic};
 use crate::policy::decoding::{rollout, Choice};
 use crate::policy::features::FeatureBatch;
 use crate::policy::model::PolicyConfig;
-use crate::policy::network::{EncodedBatch, NetworkConfig, TourNetwork};
+use crate::policy::network::{EncodedRows, NetworkConfig, TourNetwork};
 use crate::policy::pointer::{PointerConfig, PointerNetwork};
 use crate::policy::weights::{save_network, Trained};
 use crate::policy::PolicyError;
