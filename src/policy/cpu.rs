@@ -101,6 +101,10 @@ impl CpuPolicy {
 
     /// Encodes each instance of `features`: its tokens, and what the decoder reads of them.
     pub fn encode_features(&self, features: &HostFeatures) -> CpuEncoded {
+        self.encode_instances(features)
+    }
+
+    fn encode_instances(&self, features: &HostFeatures) -> CpuEncoded {
         let d = self.d_model;
         let cluster_rows = features.clusters * features.cluster_features;
         let instances = (0..features.instances)
@@ -117,12 +121,16 @@ impl CpuPolicy {
                 let cross = self
                     .decoder
                     .iter()
-                    .map(|layer| KeysValues {
-                        keys: layer.cross_attention.key.forward(&tokens),
-                        values: layer.cross_attention.value.forward(&tokens),
+                    .map(|layer| {
+                        let attention = &layer.cross_attention;
+                        KeysValues::of(
+                            &attention.key.forward(&tokens),
+                            &attention.value.forward(&tokens),
+                            d,
+                        )
                     })
                     .collect();
-                let pointer_keys = self.pointer_key.forward(&tokens[d..]);
+                let pointer_keys = transposed(&self.pointer_key.forward(&tokens[d..]), d);
                 EncodedInstance {
                     tokens,
                     cross,
@@ -141,14 +149,13 @@ impl CpuPolicy {
 impl CpuEncoderLayer {
     fn forward(&self, tokens: Vec<f32>, heads: usize, d: usize) -> Vec<f32> {
         let queries = self.attention.query.forward(&tokens);
-        let keys_values = KeysValues {
-            keys: self.attention.key.forward(&tokens),
-            values: self.attention.value.forward(&tokens),
-        };
+        let keys_values = KeysValues::of(
+            &self.attention.key.forward(&tokens),
+            &self.attention.value.forward(&tokens),
+            d,
+        );
         let mut context = vec![0.0; tokens.len()];
-        for (query, out) in queries.chunks_exact(d).zip(context.chunks_exact_mut(d)) {
-            keys_values.attend(query, heads, |_| false, out);
-        }
+        keys_values.attend(&queries, heads, |_, _| false, &mut context);
         let mut x = add(&tokens, &self.attention.output.forward(&context));
         self.attention_norm.apply(&mut x);
         let mut x = add(&x, &self.feed_forward.forward(&x));
@@ -171,7 +178,7 @@ struct EncodedInstance {
     /// `[clusters + 1, d]`.
     tokens: Vec<f32>,
     cross: Vec<KeysValues>,
-    /// `[clusters, d]`.
+    /// `[d, clusters]`: the pointer's keys, transposed.
     pointer_keys: Vec<f32>,
 }
 
@@ -217,8 +224,10 @@ impl Decoder for CpuPolicy {
     type LogProbs = Vec<f32>;
 
     fn start_decoding(&self, encoded: &CpuEncoded) -> CpuState {
+        // A tour consumes one token per cluster but the last.
+        let history = KeysValues::with_capacity(self.d_model, encoded.clusters);
         let row = RowState {
-            history: vec![KeysValues::default(); self.decoder.len()],
+            history: vec![history; self.decoder.len()],
             next_token: 0,
         };
         CpuState {
@@ -228,6 +237,26 @@ impl Decoder for CpuPolicy {
     }
 
     fn step(&self, encoded: &CpuEncoded, state: &mut CpuState, visited: &[bool]) -> Vec<f32> {
+        self.step_rows(encoded, state, visited)
+    }
+
+    fn advance(&self, _encoded: &CpuEncoded, state: &mut CpuState, chosen: &[usize]) {
+        for (row_state, &cluster) in state.rows.iter_mut().zip(chosen) {
+            row_state.next_token = cluster + 1;
+        }
+    }
+
+    fn reorder(state: CpuState, rows: &[usize]) -> CpuState {
+        CpuState {
+            rows: rows.iter().map(|&row| state.rows[row].clone()).collect(),
+            step: state.step,
+        }
+    }
+}
+
+impl CpuPolicy {
+    /// `Decoder::step`.
+    fn step_rows(&self, encoded: &CpuEncoded, state: &mut CpuState, visited: &[bool]) -> Vec<f32> {
         let (d, heads, clusters) = (self.d_model, self.heads, encoded.clusters);
         let instance_of = |row: usize| &encoded.instances[row / encoded.rows_per_instance];
         let position = step_encoding_values(state.step, d);
@@ -247,24 +276,27 @@ impl Decoder for CpuPolicy {
             );
             for (row, row_state) in state.rows.iter_mut().enumerate() {
                 let seen = &mut row_state.history[layer_index];
-                seen.keys.extend_from_slice(&keys[row * d..(row + 1) * d]);
-                seen.values
-                    .extend_from_slice(&values[row * d..(row + 1) * d]);
+                seen.push(
+                    &keys[row * d..(row + 1) * d],
+                    &values[row * d..(row + 1) * d],
+                );
                 let out = &mut context[row * d..(row + 1) * d];
-                seen.attend(&queries[row * d..(row + 1) * d], heads, |_| false, out);
+                seen.attend(&queries[row * d..(row + 1) * d], heads, |_, _| false, out);
             }
             x = add(&x, &attention.output.forward(&context));
             layer.self_norm.apply(&mut x);
 
             let attention = &layer.cross_attention;
             let queries = attention.query.forward(&x);
-            for row in 0..state.rows.len() {
-                let row_visited = &visited[row * clusters..(row + 1) * clusters];
+            // The rows of one instance share its keys, so they attend together.
+            for rows in row_groups(state.rows.len(), encoded.rows_per_instance) {
                 // Token 0, the start, is never masked: the return leg is part of every tour.
-                let masked = |token: usize| token > 0 && row_visited[token - 1];
-                let out = &mut context[row * d..(row + 1) * d];
-                let cross = &instance_of(row).cross[layer_index];
-                cross.attend(&queries[row * d..(row + 1) * d], heads, masked, out);
+                let masked = |row: usize, token: usize| {
+                    token > 0 && visited[(rows.start + row) * clusters + token - 1]
+                };
+                let out = &mut context[rows.start * d..rows.end * d];
+                let cross = &instance_of(rows.start).cross[layer_index];
+                cross.attend(&queries[rows.start * d..rows.end * d], heads, masked, out);
             }
             x = add(&x, &attention.output.forward(&context));
             layer.cross_norm.apply(&mut x);
@@ -274,34 +306,30 @@ impl Decoder for CpuPolicy {
         }
         let queries = self.pointer_query.forward(&x);
         let scale = (d as f32).sqrt();
-        let mut log_probs = Vec::with_capacity(state.rows.len() * clusters);
-        for (row, query) in queries.chunks_exact(d).enumerate() {
-            let keys = &instance_of(row).pointer_keys;
-            let first = log_probs.len();
-            log_probs.extend(keys.chunks_exact(d).enumerate().map(|(cluster, key)| {
-                if visited[row * clusters + cluster] {
-                    MASKED_SCORE as f32
-                } else {
-                    (dot(query, key) / scale).tanh() * self.tanh_clip
-                }
-            }));
-            log_softmax_in_place(&mut log_probs[first..]);
+        let mut log_probs = vec![0.0; state.rows.len() * clusters];
+        for rows in row_groups(state.rows.len(), encoded.rows_per_instance) {
+            accumulate_scores(
+                &queries[rows.start * d..rows.end * d],
+                0..d,
+                (&instance_of(rows.start).pointer_keys, clusters, clusters),
+                &mut log_probs[rows.start * clusters..rows.end * clusters],
+            );
         }
+        for ((scores, row_visited), _) in log_probs
+            .chunks_exact_mut(clusters)
+            .zip(visited.chunks_exact(clusters))
+            .zip(&state.rows)
+        {
+            for (score, &visited) in scores.iter_mut().zip(row_visited) {
+                *score = match visited {
+                    true => MASKED_SCORE as f32,
+                    false => tanh(*score / scale) * self.tanh_clip,
+                };
+            }
+        }
+        log_softmax_rows(&mut log_probs, clusters);
         state.step += 1;
         log_probs
-    }
-
-    fn advance(&self, _encoded: &CpuEncoded, state: &mut CpuState, chosen: &[usize]) {
-        for (row_state, &cluster) in state.rows.iter_mut().zip(chosen) {
-            row_state.next_token = cluster + 1;
-        }
-    }
-
-    fn reorder(state: CpuState, rows: &[usize]) -> CpuState {
-        CpuState {
-            rows: rows.iter().map(|&row| state.rows[row].clone()).collect(),
-            step: state.step,
-        }
     }
 }
 
@@ -352,81 +380,107 @@ impl Dense {
     }
 }
 
-/// `y += x w` for `x` `[rows, inputs]`, `w` `[inputs, outputs]`, `y` `[rows, outputs]`: each
-/// output sums its products in input order, whatever the instruction set, so the kernels that
-/// run where AVX2 or AVX-512 is found give the same bits as the portable one (wider registers
-/// only compute more outputs at once, and no multiply-add is fused).
-fn multiply(x: &[f32], w: &[f32], inputs: usize, outputs: usize, y: &mut [f32]) {
+/// The widest vector registers this CPU has (checked at run time; cached by `std`). Each hot
+/// loop (`wide_registers!`) has a version compiled for each. The arithmetic is the same in all:
+/// each sum runs in the order the code states and no multiply-add is fused, so wider registers
+/// only compute more independent values at once and every version gives the same bits.
+#[derive(Clone, Copy, PartialEq)]
+enum Registers {
+    Avx512,
+    Avx2,
+    Portable,
+}
+
+fn registers() -> Registers {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has the feature the function is compiled for.
-            return unsafe { multiply_avx512(x, w, inputs, outputs, y) };
+            return Registers::Avx512;
         }
         if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: as above.
-            return unsafe { multiply_avx2(x, w, inputs, outputs, y) };
+            return Registers::Avx2;
         }
     }
-    multiply_tiled(x, w, inputs, outputs, y);
+    Registers::Portable
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn multiply_avx512(x: &[f32], w: &[f32], inputs: usize, outputs: usize, y: &mut [f32]) {
-    multiply_tiled(x, w, inputs, outputs, y);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn multiply_avx2(x: &[f32], w: &[f32], inputs: usize, outputs: usize, y: &mut [f32]) {
-    multiply_tiled(x, w, inputs, outputs, y);
+/// `fn name(args) body`, compiled three times (AVX-512, AVX2, portable) and dispatched by
+/// `registers()`: a small function of its own per hot loop, so each is vectorised well.
+macro_rules! wide_registers {
+    ($(#[$attribute:meta])* fn $name:ident($($arg:ident: $type:ty),* $(,)?) $body:block) => {
+        $(#[$attribute])*
+        fn $name($($arg: $type),*) {
+            #[inline(always)]
+            fn portable($($arg: $type),*) $body
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx512f")]
+            fn avx512($($arg: $type),*) {
+                portable($($arg),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2")]
+            fn avx2($($arg: $type),*) {
+                portable($($arg),*)
+            }
+            match registers() {
+                // SAFETY: the CPU has the feature each version is compiled for.
+                #[cfg(target_arch = "x86_64")]
+                Registers::Avx512 => unsafe { avx512($($arg),*) },
+                #[cfg(target_arch = "x86_64")]
+                Registers::Avx2 => unsafe { avx2($($arg),*) },
+                _ => portable($($arg),*),
+            }
+        }
+    };
 }
 
 /// Rows and outputs of one register tile.
 const TILE_ROWS: usize = 4;
 const TILE_OUTPUTS: usize = 32;
 
-/// `multiply` in tiles of `TILE_ROWS` x `TILE_OUTPUTS` accumulators, which the compiler keeps
-/// in registers; partial tiles at the edges take the plain loop, in the same order.
-#[inline(always)]
-fn multiply_tiled(x: &[f32], w: &[f32], inputs: usize, outputs: usize, y: &mut [f32]) {
-    let rows = x.len() / inputs;
-    let full_rows = rows - rows % TILE_ROWS;
-    let full_outputs = outputs - outputs % TILE_OUTPUTS;
-    for first_row in (0..full_rows).step_by(TILE_ROWS) {
-        for first_output in (0..full_outputs).step_by(TILE_OUTPUTS) {
-            let mut tile = [[0.0f32; TILE_OUTPUTS]; TILE_ROWS];
-            let rows: [&[f32]; TILE_ROWS] =
-                std::array::from_fn(|r| &x[(first_row + r) * inputs..][..inputs]);
-            for (i, weight_row) in w.chunks_exact(outputs).enumerate().take(inputs) {
-                let weights: &[f32; TILE_OUTPUTS] = weight_row[first_output..][..TILE_OUTPUTS]
-                    .try_into()
-                    .expect("a tile's width");
-                for (accumulators, row) in tile.iter_mut().zip(&rows) {
-                    let a = row[i];
-                    for (acc, &weight) in accumulators.iter_mut().zip(weights) {
-                        *acc += a * weight;
+wide_registers! {
+    /// `y += x w` for `x` `[rows, inputs]`, `w` `[inputs, outputs]`, `y` `[rows, outputs]`, each
+    /// output summing its products in input order: in tiles of `TILE_ROWS` x `TILE_OUTPUTS`
+    /// accumulators, which the compiler keeps in registers; partial tiles at the edges take the
+    /// plain loop, in the same order.
+    fn multiply(x: &[f32], w: &[f32], inputs: usize, outputs: usize, y: &mut [f32]) {
+        let rows = x.len() / inputs;
+        let full_rows = rows - rows % TILE_ROWS;
+        let full_outputs = outputs - outputs % TILE_OUTPUTS;
+        for first_row in (0..full_rows).step_by(TILE_ROWS) {
+            for first_output in (0..full_outputs).step_by(TILE_OUTPUTS) {
+                let mut tile = [[0.0f32; TILE_OUTPUTS]; TILE_ROWS];
+                let rows: [&[f32]; TILE_ROWS] =
+                    std::array::from_fn(|r| &x[(first_row + r) * inputs..][..inputs]);
+                for (i, weight_row) in w.chunks_exact(outputs).enumerate().take(inputs) {
+                    let weights: &[f32; TILE_OUTPUTS] = weight_row[first_output..][..TILE_OUTPUTS]
+                        .try_into()
+                        .expect("a tile's width");
+                    for (accumulators, row) in tile.iter_mut().zip(&rows) {
+                        let a = row[i];
+                        for (acc, &weight) in accumulators.iter_mut().zip(weights) {
+                            *acc += a * weight;
+                        }
+                    }
+                }
+                for (r, accumulators) in tile.iter().enumerate() {
+                    let out = &mut y[(first_row + r) * outputs + first_output..][..TILE_OUTPUTS];
+                    for (o, &acc) in out.iter_mut().zip(accumulators) {
+                        *o += acc;
                     }
                 }
             }
-            for (r, accumulators) in tile.iter().enumerate() {
-                let out = &mut y[(first_row + r) * outputs + first_output..][..TILE_OUTPUTS];
-                for (o, &acc) in out.iter_mut().zip(accumulators) {
-                    *o += acc;
-                }
-            }
         }
-    }
-    // The edges, row by row, each output still summed in input order.
-    for row in 0..rows {
-        let first_output = if row < full_rows { full_outputs } else { 0 };
-        let out = &mut y[row * outputs + first_output..(row + 1) * outputs];
-        for i in 0..inputs {
-            let a = x[row * inputs + i];
-            let weights = &w[i * outputs + first_output..(i + 1) * outputs];
-            for (o, &weight) in out.iter_mut().zip(weights) {
-                *o += a * weight;
+        // The edges, row by row, each output still summed in input order.
+        for row in 0..rows {
+            let first_output = if row < full_rows { full_outputs } else { 0 };
+            let out = &mut y[row * outputs + first_output..(row + 1) * outputs];
+            for i in 0..inputs {
+                let a = x[row * inputs + i];
+                let weights = &w[i * outputs + first_output..(i + 1) * outputs];
+                for (o, &weight) in out.iter_mut().zip(weights) {
+                    *o += a * weight;
+                }
             }
         }
     }
@@ -451,44 +505,107 @@ impl Heads {
     }
 }
 
-/// Keys and values of a sequence of tokens, `[tokens, d]` each.
-#[derive(Clone, Default)]
+/// Keys and values of a sequence of tokens: the keys transposed, `[d, capacity]` (so a query's
+/// scores are computed across tokens at once), the values `[tokens, d]`.
+#[derive(Clone)]
 struct KeysValues {
     keys: Vec<f32>,
     values: Vec<f32>,
+    tokens: usize,
+    capacity: usize,
 }
 
 impl KeysValues {
-    /// Multi-head attention of one query (`d` values) over these tokens, the tokens for which
-    /// `masked` is true ignored: writes the context (before the output projection) to `out`.
-    fn attend(&self, query: &[f32], heads: usize, masked: impl Fn(usize) -> bool, out: &mut [f32]) {
-        let d = query.len();
-        let head_dim = d / heads;
-        let scale = (head_dim as f32).sqrt();
-        let tokens = self.keys.len() / d;
-        let mut weights = vec![0.0; tokens];
-        for head in 0..heads {
-            let columns = head * head_dim..(head + 1) * head_dim;
-            let query = &query[columns.clone()];
-            for (token, weight) in weights.iter_mut().enumerate() {
-                *weight = if masked(token) {
-                    MASKED_SCORE as f32
-                } else {
-                    let key = &self.keys[token * d..(token + 1) * d];
-                    dot(query, &key[columns.clone()]) / scale
-                };
-            }
-            softmax_in_place(&mut weights);
-            let out = &mut out[columns.clone()];
-            out.fill(0.0);
-            for (token, &weight) in weights.iter().enumerate() {
-                let value = &self.values[token * d + head * head_dim..][..head_dim];
-                for (o, &v) in out.iter_mut().zip(value) {
-                    *o += weight * v;
-                }
-            }
+    /// Room for `capacity` tokens of `d` values, none there yet.
+    fn with_capacity(d: usize, capacity: usize) -> Self {
+        Self {
+            keys: vec![0.0; d * capacity],
+            values: Vec::with_capacity(d * capacity),
+            tokens: 0,
+            capacity,
         }
     }
+
+    /// `keys` and `values` `[tokens, d]`.
+    fn of(keys: &[f32], values: &[f32], d: usize) -> Self {
+        let tokens = keys.len() / d;
+        Self {
+            keys: transposed(keys, d),
+            values: values.to_vec(),
+            tokens,
+            capacity: tokens,
+        }
+    }
+
+    fn push(&mut self, key: &[f32], value: &[f32]) {
+        assert!(
+            self.tokens < self.capacity,
+            "a tour consumes at most its capacity"
+        );
+        for (dim, &k) in key.iter().enumerate() {
+            self.keys[dim * self.capacity + self.tokens] = k;
+        }
+        self.values.extend_from_slice(value);
+        self.tokens += 1;
+    }
+
+    /// Multi-head attention of a group of queries (`[rows, d]`) over these tokens, the tokens
+    /// for which `masked(row, token)` is true ignored: writes each row's context (before the
+    /// output projection) to `out` (`[rows, d]`). The rows are taken `ATTENTION_GROUP` at a
+    /// time, so each key is read once per group.
+    fn attend(
+        &self,
+        queries: &[f32],
+        heads: usize,
+        masked: impl Fn(usize, usize) -> bool,
+        out: &mut [f32],
+    ) {
+        let d = self.keys.len() / self.capacity.max(1);
+        let head_dim = d / heads;
+        let scale = (head_dim as f32).sqrt();
+        let (rows, tokens) = (queries.len() / d, self.tokens);
+        // Per head, per row of the group, per token.
+        let mut weights = vec![0.0; heads * ATTENTION_GROUP.min(rows) * tokens];
+        for first in (0..rows).step_by(ATTENTION_GROUP) {
+            let group = ATTENTION_GROUP.min(rows - first);
+            let group_queries = &queries[first * d..(first + group) * d];
+            let weights = &mut weights[..heads * group * tokens];
+            weights.fill(0.0);
+            for (head, head_weights) in weights.chunks_exact_mut(group * tokens).enumerate() {
+                let columns = head * head_dim..(head + 1) * head_dim;
+                let keys = (&self.keys[..], self.capacity, tokens);
+                accumulate_scores(group_queries, columns, keys, head_weights);
+                for (row, row_weights) in head_weights.chunks_exact_mut(tokens).enumerate() {
+                    for (token, weight) in row_weights.iter_mut().enumerate() {
+                        *weight = match masked(first + row, token) {
+                            true => MASKED_SCORE as f32,
+                            false => *weight / scale,
+                        };
+                    }
+                }
+            }
+            softmax_rows(weights, tokens);
+            let out = &mut out[first * d..(first + group) * d];
+            weighted_values(weights, (heads, group, tokens), &self.values, out);
+        }
+    }
+}
+
+/// Queries attended together over the same keys (`KeysValues::attend`).
+const ATTENTION_GROUP: usize = 8;
+
+/// The groups of consecutive rows that decode the same instance, at most `ATTENTION_GROUP`
+/// each.
+fn row_groups(
+    rows: usize,
+    rows_per_instance: usize,
+) -> impl Iterator<Item = std::ops::Range<usize>> {
+    (0..rows).step_by(rows_per_instance).flat_map(move |first| {
+        let end = (first + rows_per_instance).min(rows);
+        (first..end)
+            .step_by(ATTENTION_GROUP)
+            .map(move |start| start..(start + ATTENTION_GROUP).min(end))
+    })
 }
 
 /// The feed-forward block: `W2 relu(W1 x + b1) + b2`.
@@ -555,28 +672,155 @@ fn add(a: &[f32], b: &[f32]) -> Vec<f32> {
     a.iter().zip(b).map(|(x, y)| x + y).collect()
 }
 
-fn dot(a: &[f32], b: &[f32]) -> f32 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+/// `[n, d]` to `[d, n]`.
+fn transposed(x: &[f32], d: usize) -> Vec<f32> {
+    let n = x.len() / d;
+    let mut out = vec![0.0; x.len()];
+    for (i, row) in x.chunks_exact(d).enumerate() {
+        for (dim, &v) in row.iter().enumerate() {
+            out[dim * n + i] = v;
+        }
+    }
+    out
+}
+
+wide_registers! {
+    /// `scores[r][i] += sum over dims of queries[r][dim] keys[dim][i]` for each row `r` of `queries`
+    /// (`[rows, d]`) and `n` keys transposed with row stride `stride` (`keys[dim * stride + i]`),
+    /// summed in dimension order; `scores` is `[rows, n]`.
+    fn accumulate_scores(
+        queries: &[f32],
+        dims: std::ops::Range<usize>,
+        keys: (&[f32], usize, usize),
+        scores: &mut [f32],
+    ) {
+        let (keys, stride, n) = keys;
+        if n == 0 {
+            return;
+        }
+        let d = queries.len() / (scores.len() / n);
+        for dim in dims {
+            let keys = &keys[dim * stride..][..n];
+            for (query, row_scores) in queries.chunks_exact(d).zip(scores.chunks_exact_mut(n)) {
+                let q = query[dim];
+                for (score, &k) in row_scores.iter_mut().zip(keys) {
+                    *score += q * k;
+                }
+            }
+        }
+    }
+}
+
+wide_registers! {
+    /// Each row's context: `out[r][head] = sum over tokens t of weights[head][r][t] values[t][head]`
+    /// (`weights` `[heads, rows, tokens]`, `values` `[tokens, d]`, `out` `[rows, d]`), summed in
+    /// token order.
+    fn weighted_values(
+        weights: &[f32],
+        shape: (usize, usize, usize),
+        values: &[f32],
+        out: &mut [f32],
+    ) {
+        let (heads, rows, tokens) = shape;
+        let d = out.len() / rows;
+        let head_dim = d / heads;
+        for (row, out) in out.chunks_exact_mut(d).enumerate() {
+            out.fill(0.0);
+            for (token, value) in values.chunks_exact(d).take(tokens).enumerate() {
+                // A masked token (weight exactly 0 in every head) adds nothing.
+                let weight = |head: usize| weights[(head * rows + row) * tokens + token];
+                if (0..heads).all(|head| weight(head) == 0.0) {
+                    continue;
+                }
+                for (head, (out, value)) in out
+                    .chunks_exact_mut(head_dim)
+                    .zip(value.chunks_exact(head_dim))
+                    .enumerate()
+                {
+                    let weight = weight(head);
+                    for (o, &v) in out.iter_mut().zip(value) {
+                        *o += weight * v;
+                    }
+                }
+            }
+        }
+    }
+}
+
+wide_registers! {
+    /// The softmax of each `n`-row of `x`, in place.
+    fn softmax_rows(x: &mut [f32], n: usize) {
+        for row in x.chunks_exact_mut(n) {
+            softmax_in_place(row);
+        }
+    }
+}
+
+wide_registers! {
+    /// The log-softmax of each `n`-row of `x`, in place.
+    fn log_softmax_rows(x: &mut [f32], n: usize) {
+        for row in x.chunks_exact_mut(n) {
+            log_softmax_in_place(row);
+        }
+    }
 }
 
 fn softmax_in_place(x: &mut [f32]) {
     let max = x.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-    let mut total = 0.0;
     for v in x.iter_mut() {
-        *v = (*v - max).exp();
-        total += *v;
+        *v = exp(*v - max);
     }
+    let total: f32 = x.iter().sum();
     for v in x.iter_mut() {
         *v /= total;
     }
 }
 
+#[inline(always)]
 fn log_softmax_in_place(x: &mut [f32]) {
     let max = x.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-    let log_total = x.iter().map(|v| (v - max).exp()).sum::<f32>().ln();
+    let total: f32 = x.iter().map(|&v| exp(v - max)).sum();
+    // In f64: the f32 result is the same whichever libm rounds it.
+    let log_total = f64::from(total).ln() as f32;
     for v in x.iter_mut() {
         *v = *v - max - log_total;
     }
+}
+
+/// `e^x` from basic operations only (Cephes' `expf`: x = n ln 2 + r, a degree-6 polynomial in r,
+/// 2^n from the exponent bits), so it gives the same bits on every machine, unlike the
+/// platform's libm, whose implementation is picked by the CPU; within 2 ulp for x <= 88; 0 below
+/// -87.3 (where f32 underflows), which masked scores reach. Branch-free, so loops of it vectorise.
+#[inline(always)]
+fn exp(x: f32) -> f32 {
+    const LOG2_E: f32 = std::f32::consts::LOG2_E;
+    const LN2_HIGH: f32 = 0.693_359_4;
+    const LN2_LOW: f32 = -2.121_944_4e-4;
+    // Adding 1.5 * 2^23 rounds to an integer, which then sits in the low mantissa bits.
+    const ROUNDER: f32 = 12_582_912.0;
+    let clamped = x.clamp(-87.3, 88.0);
+    let biased = clamped * LOG2_E + ROUNDER;
+    let n = biased - ROUNDER;
+    let r = clamped - n * LN2_HIGH - n * LN2_LOW;
+    let p = ((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r
+        + 1.666_666_5e-1)
+        * r
+        + 0.5;
+    let y = p * r * r + r + 1.0;
+    let exponent = (biased.to_bits() as i32 - ROUNDER.to_bits() as i32 + 127) as u32;
+    let scaled = y * f32::from_bits(exponent << 23);
+    if x < -87.3 {
+        0.0
+    } else {
+        scaled
+    }
+}
+
+/// `tanh` through `exp`, for the same reason.
+#[inline(always)]
+fn tanh(x: f32) -> f32 {
+    let e = exp(-2.0 * x.abs());
+    ((1.0 - e) / (1.0 + e)).copysign(x)
 }
 
 #[cfg(test)]
@@ -635,6 +879,21 @@ mod tests {
         let burn_greedy = decode_orders(network, &trained.encode(&refs).unwrap(), Choice::Greedy);
         let cpu_greedy = decode_orders(&cpu, &cpu.encode(&refs).unwrap(), Choice::Greedy);
         assert_eq!(burn_greedy, cpu_greedy);
+    }
+
+    #[test]
+    fn exp_and_tanh_are_accurate() {
+        for i in -1000..=1000 {
+            let x = i as f32 * 0.087;
+            let exact = f64::from(x).exp();
+            let relative = (f64::from(exp(x)) - exact).abs() / exact;
+            assert!(relative < 3e-7, "exp({x}): {} vs {exact}", exp(x));
+            let exact = f64::from(x).tanh();
+            assert!((f64::from(tanh(x)) - exact).abs() < 3e-7, "tanh({x})");
+        }
+        assert_eq!(exp(-87.31), 0.0);
+        assert_eq!(exp(MASKED_SCORE as f32), 0.0);
+        assert!(exp(-87.29) > 0.0);
     }
 
     #[test]
