@@ -17,6 +17,23 @@ use super::parallel::map_in_parallel;
 pub enum Choice<'a> {
     Greedy,
     Sample(&'a mut ChaCha8Rng),
+    /// Sampling with uniform numbers drawn beforehand by `draw_uniforms` for a batch of
+    /// `stride` rows, of which these are the rows from `first_row` on: the tours `Sample` would
+    /// decode for them in the whole batch, so a batch can be decoded in parts side by side.
+    Drawn {
+        uniforms: &'a [f64],
+        stride: usize,
+        first_row: usize,
+    },
+}
+
+/// The uniform numbers `Choice::Sample` draws from `rng` when it decodes `rows` rows of
+/// `clusters` clusters, in its order: one per row and step, step-major (the last step is
+/// forced and draws none).
+pub fn draw_uniforms(rng: &mut ChaCha8Rng, clusters: usize, rows: usize) -> Vec<f64> {
+    (0..clusters.saturating_sub(1) * rows)
+        .map(|_| rng.gen::<f64>())
+        .collect()
 }
 
 pub struct Rollouts {
@@ -86,7 +103,15 @@ fn decode<D: Decoder>(
                     let (row_log_probs, row_visited) = (&host[range.clone()], &visited[range]);
                     match &mut choice {
                         Choice::Greedy => most_likely(row_log_probs, row_visited),
-                        Choice::Sample(rng) => sample(row_log_probs, row_visited, rng),
+                        Choice::Sample(rng) => sample(row_log_probs, row_visited, rng.gen()),
+                        Choice::Drawn {
+                            uniforms,
+                            stride,
+                            first_row,
+                        } => {
+                            let uniform = uniforms[step * *stride + *first_row + row];
+                            sample(row_log_probs, row_visited, uniform)
+                        }
                     }
                 })
                 .collect();
@@ -201,10 +226,11 @@ fn most_likely(log_probs: &[f32], visited: &[bool]) -> usize {
         .expect("a tour that is not complete has an unvisited cluster")
 }
 
-fn sample(log_probs: &[f32], visited: &[bool], rng: &mut ChaCha8Rng) -> usize {
+/// The open cluster at `uniform` (in [0, 1)) of the cumulative distribution (inverse CDF).
+fn sample(log_probs: &[f32], visited: &[bool], uniform: f64) -> usize {
     let open = || (0..log_probs.len()).filter(|&c| !visited[c]);
     let total: f64 = open().map(|c| f64::from(log_probs[c]).exp()).sum();
-    let mut remaining = rng.gen::<f64>() * total;
+    let mut remaining = uniform * total;
     for cluster in open() {
         remaining -= f64::from(log_probs[cluster]).exp();
         if remaining < 0.0 {
@@ -326,6 +352,35 @@ mod tests {
     }
 
     #[test]
+    fn a_batch_decoded_in_parts_with_drawn_uniforms_gives_the_sampled_tours() {
+        let config = tiny_config();
+        let network = config.init_seeded(&Device::flex(), 0);
+        let problems = problems(7, 3, 5);
+        let rows = 4;
+        let encoded = encode(&config, &network, &problems).with_rows_per_instance(rows);
+        let whole = decode_orders(
+            &network,
+            &encoded,
+            Choice::Sample(&mut ChaCha8Rng::seed_from_u64(8)),
+        );
+        let uniforms = draw_uniforms(&mut ChaCha8Rng::seed_from_u64(8), 7, 3 * rows);
+        let parts: Vec<Vec<usize>> = (0..3)
+            .flat_map(|instance| {
+                let part = encode(&config, &network, &problems[instance..instance + 1]);
+                let drawn = Choice::Drawn {
+                    uniforms: &uniforms,
+                    stride: 3 * rows,
+                    first_row: instance * rows,
+                };
+                decode_orders(&network, &part.with_rows_per_instance(rows), drawn)
+            })
+            .collect();
+        assert_eq!(parts, whole);
+        let distinct: std::collections::HashSet<_> = whole.iter().collect();
+        assert!(distinct.len() > 1, "the test must sample different tours");
+    }
+
+    #[test]
     fn sampling_is_determined_by_the_seed() {
         sampling_is_seeded_for(tiny_config());
         sampling_is_seeded_for(tiny_pointer_config());
@@ -339,7 +394,7 @@ mod tests {
         let visited = [true, false, false];
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         for _ in 0..100 {
-            assert_ne!(sample(&log_probs, &visited, &mut rng), 0);
+            assert_ne!(sample(&log_probs, &visited, rng.gen()), 0);
         }
     }
 }

@@ -20,7 +20,7 @@ use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::decoding::{decode_orders, Choice};
+use super::decoding::{decode_orders, draw_uniforms, Choice};
 use super::network::{Decoder, EncodedRows, Inference};
 use super::parallel::map_in_parallel;
 use crate::evaluation::{total_aoi_of_points_s, Tour};
@@ -60,7 +60,7 @@ const KICK_AFTER_ROUNDS: usize = 2;
 /// A tour of at most this many stretches is small (`is_small`).
 const SMALL_TOUR_STRETCHES: usize = 4;
 
-/// Stretches decoded together by one core.
+/// Stretches that draw from one generator (decoded one by one, side by side: the same tours).
 const STRETCHES_PER_BATCH: usize = 4;
 
 /// A stretch of the tour being re-planned: visits `first..first + problem.cluster_count()`.
@@ -215,9 +215,9 @@ impl<I: Inference> ReconstructionSolver<I> {
         rng: &mut ChaCha8Rng,
     ) -> (usize, bool) {
         let stretches = stretches(problem, points, self.segment_clusters, rng);
-        // Stretches of equal length are decoded as one batch (all but the first and last are),
-        // `STRETCHES_PER_BATCH` at a time, each batch with a generator of its own seeded in
-        // order, so the plan does not depend on the number of cores.
+        // Stretches of equal length (all but the first and last are) form batches of
+        // `STRETCHES_PER_BATCH`, each with a generator of its own seeded in order, so the plan
+        // does not depend on the number of cores.
         let mut lengths: Vec<usize> = stretches
             .iter()
             .map(|s| s.problem.cluster_count())
@@ -237,64 +237,99 @@ impl<I: Inference> ReconstructionSolver<I> {
             })
             .map(|batch| (batch, rng.gen()))
             .collect();
-        let replanned = map_in_parallel(&batches, |(batch, seed)| {
-            let mut batch_rng = ChaCha8Rng::seed_from_u64(*seed);
-            let proposals = self.propose(batch, &mut batch_rng);
-            batch
+        // Each batch's random numbers come from its generator in batch order; then every
+        // stretch is decoded and scored on its own, all of them side by side (the tours the
+        // batch decoded together would give: `Choice::Drawn`), so the cores share the work
+        // evenly however few batches a round has.
+        let draws: Vec<BatchDraws> = batches
+            .iter()
+            .map(|(batch, seed)| self.draw(batch, &mut ChaCha8Rng::seed_from_u64(*seed)))
+            .collect();
+        let jobs: Vec<(&Stretch, &BatchDraws, usize)> = batches
+            .iter()
+            .zip(&draws)
+            .flat_map(|((batch, _), draws)| {
+                batch
+                    .iter()
+                    .enumerate()
+                    .map(move |(index, stretch)| (*stretch, draws, index))
+            })
+            .collect();
+        let replanned = map_in_parallel(&jobs, |&(stretch, draws, index)| {
+            let orders = self.propose(stretch, draws, index);
+            let mut seen = HashSet::new();
+            let best = orders
                 .iter()
-                .zip(proposals)
-                .map(|(stretch, orders)| {
-                    let mut seen = HashSet::new();
-                    let best = orders
-                        .iter()
-                        .filter(|order| seen.insert(*order))
-                        .map(|order| select_layered_dp(&stretch.problem, order))
-                        .min_by(|a, b| a.total_aoi_s.total_cmp(&b.total_aoi_s))
-                        .expect("every stretch gets proposals");
-                    let gain = stretch.current_s - best.total_aoi_s;
-                    (gain > RELATIVE_GAIN * stretch.current_s.abs()).then_some(best.tour.points)
-                })
-                .collect::<Vec<_>>()
+                .filter(|order| seen.insert(*order))
+                .map(|order| select_layered_dp(&stretch.problem, order))
+                .min_by(|a, b| a.total_aoi_s.total_cmp(&b.total_aoi_s))
+                .expect("every stretch gets proposals");
+            let gain = stretch.current_s - best.total_aoi_s;
+            (gain > RELATIVE_GAIN * stretch.current_s.abs()).then_some(best.tour.points)
         });
         let k = problem.candidates_per_cluster;
         let mut improved = false;
-        for ((batch, _), results) in batches.iter().zip(replanned) {
-            for (stretch, better) in batch.iter().zip(results) {
-                let Some(better) = better else { continue };
-                for (offset, &point) in better.iter().enumerate() {
-                    let cluster = stretch.clusters[point / k];
-                    points[stretch.first + offset] = cluster * k + point % k;
-                }
-                improved = true;
+        for ((stretch, _, _), better) in jobs.iter().zip(replanned) {
+            let Some(better) = better else { continue };
+            for (offset, &point) in better.iter().enumerate() {
+                let cluster = stretch.clusters[point / k];
+                points[stretch.first + offset] = cluster * k + point % k;
             }
+            improved = true;
         }
         (stretches.len(), improved)
     }
 
-    /// `samples` orders (indices of each stretch's own clusters) per stretch of `batch`.
-    fn propose(&self, batch: &[&Stretch], rng: &mut ChaCha8Rng) -> Vec<Vec<Vec<usize>>> {
+    /// What a batch of stretches (of one length) draws from its generator.
+    fn draw(&self, batch: &[&Stretch], rng: &mut ChaCha8Rng) -> BatchDraws {
         let clusters = batch[0].problem.cluster_count();
         match self.proposals {
             ReconstructionProposals::Network => {
-                let problems: Vec<&Problem> = batch.iter().map(|s| &s.problem).collect();
-                let encoded = self.encode(&problems).with_rows_per_instance(self.samples);
-                let orders = decode_orders(self.model.decoder(), &encoded, Choice::Sample(rng));
-                orders.chunks(self.samples).map(<[_]>::to_vec).collect()
+                BatchDraws::Uniforms(draw_uniforms(rng, clusters, batch.len() * self.samples))
             }
-            ReconstructionProposals::Random => batch
-                .iter()
-                .map(|_| {
-                    (0..self.samples)
-                        .map(|_| {
-                            let mut order: Vec<usize> = (0..clusters).collect();
-                            order.shuffle(rng);
-                            order
-                        })
-                        .collect()
-                })
-                .collect(),
+            ReconstructionProposals::Random => BatchDraws::Orders(
+                batch
+                    .iter()
+                    .map(|_| {
+                        (0..self.samples)
+                            .map(|_| {
+                                let mut order: Vec<usize> = (0..clusters).collect();
+                                order.shuffle(rng);
+                                order
+                            })
+                            .collect()
+                    })
+                    .collect(),
+            ),
         }
     }
+
+    /// `samples` orders (indices of the stretch's own clusters) for stretch `index` of its
+    /// batch.
+    fn propose(&self, stretch: &Stretch, draws: &BatchDraws, index: usize) -> Vec<Vec<usize>> {
+        match draws {
+            BatchDraws::Uniforms(uniforms) => {
+                let rows = uniforms.len() / (stretch.problem.cluster_count() - 1);
+                let encoded = self
+                    .encode(&[&stretch.problem])
+                    .with_rows_per_instance(self.samples);
+                let drawn = Choice::Drawn {
+                    uniforms,
+                    stride: rows,
+                    first_row: index * self.samples,
+                };
+                decode_orders(self.model.decoder(), &encoded, drawn)
+            }
+            BatchDraws::Orders(orders) => orders[index].clone(),
+        }
+    }
+}
+
+/// A batch's random numbers: the network's sampling uniforms, or the ablation's random orders
+/// (per stretch).
+enum BatchDraws {
+    Uniforms(Vec<f64>),
+    Orders(Vec<Vec<Vec<usize>>>),
 }
 
 /// The tour cut at a random offset into stretches of at most `length` visits, one kept visit
