@@ -1,8 +1,7 @@
 //! The transformer (`model::Policy`) for inference on the CPU, in plain f32 loops: the same
-//! function (a test compares the two), without burn's per-operation tensors. At this model's
-//! size a decoding step multiplies a few dozen rows by 64 x 64 matrices, and burn's allocations,
-//! copies and dispatch per operation cost more than the arithmetic (`docs/POLICY.md`,
-//! *Inference on the CPU*).
+//! function (a test compares the two), without burn's per-operation tensors, which cost more than
+//! the arithmetic when few rows are decoded (`greedy` takes half the time), and with its own
+//! layouts for attention (`docs/POLICY.md`, *Inference on the CPU*).
 //!
 //! Every sum runs in the order the code states (vectorised across outputs, never reassociated)
 //! and uses no fused multiply-add, so the log probabilities, and with them every plan, are the
@@ -101,10 +100,6 @@ impl CpuPolicy {
 
     /// Encodes each instance of `features`: its tokens, and what the decoder reads of them.
     pub fn encode_features(&self, features: &HostFeatures) -> CpuEncoded {
-        self.encode_instances(features)
-    }
-
-    fn encode_instances(&self, features: &HostFeatures) -> CpuEncoded {
         let d = self.d_model;
         let cluster_rows = features.clusters * features.cluster_features;
         let instances = (0..features.instances)
@@ -237,26 +232,6 @@ impl Decoder for CpuPolicy {
     }
 
     fn step(&self, encoded: &CpuEncoded, state: &mut CpuState, visited: &[bool]) -> Vec<f32> {
-        self.step_rows(encoded, state, visited)
-    }
-
-    fn advance(&self, _encoded: &CpuEncoded, state: &mut CpuState, chosen: &[usize]) {
-        for (row_state, &cluster) in state.rows.iter_mut().zip(chosen) {
-            row_state.next_token = cluster + 1;
-        }
-    }
-
-    fn reorder(state: CpuState, rows: &[usize]) -> CpuState {
-        CpuState {
-            rows: rows.iter().map(|&row| state.rows[row].clone()).collect(),
-            step: state.step,
-        }
-    }
-}
-
-impl CpuPolicy {
-    /// `Decoder::step`.
-    fn step_rows(&self, encoded: &CpuEncoded, state: &mut CpuState, visited: &[bool]) -> Vec<f32> {
         let (d, heads, clusters) = (self.d_model, self.heads, encoded.clusters);
         let instance_of = |row: usize| &encoded.instances[row / encoded.rows_per_instance];
         let position = step_encoding_values(state.step, d);
@@ -315,10 +290,9 @@ impl CpuPolicy {
                 &mut log_probs[rows.start * clusters..rows.end * clusters],
             );
         }
-        for ((scores, row_visited), _) in log_probs
+        for (scores, row_visited) in log_probs
             .chunks_exact_mut(clusters)
             .zip(visited.chunks_exact(clusters))
-            .zip(&state.rows)
         {
             for (score, &visited) in scores.iter_mut().zip(row_visited) {
                 *score = match visited {
@@ -330,6 +304,19 @@ impl CpuPolicy {
         log_softmax_rows(&mut log_probs, clusters);
         state.step += 1;
         log_probs
+    }
+
+    fn advance(&self, _encoded: &CpuEncoded, state: &mut CpuState, chosen: &[usize]) {
+        for (row_state, &cluster) in state.rows.iter_mut().zip(chosen) {
+            row_state.next_token = cluster + 1;
+        }
+    }
+
+    fn reorder(state: CpuState, rows: &[usize]) -> CpuState {
+        CpuState {
+            rows: rows.iter().map(|&row| state.rows[row].clone()).collect(),
+            step: state.step,
+        }
     }
 }
 
