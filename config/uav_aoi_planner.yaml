@@ -63,7 +63,7 @@ uav_aoi_planner:
     rc_exact_max_clusters: 10       # `reconstruct`: plans of at most this many clusters are exact (0 .. 20; 0 = always the network)
     model_path: ""                  # trained transformer folder; "" = the model shipped in the binary
     pointer_model_path: ""          # trained pointer network folder (ptr-*); "" = the shipped one
-    policy_device: "cpu"            # `cpu`, or `gpu` in builds with --features gpu
+    policy_device: "cpu"            # `cpu` (the transformer in its own CPU kernels), or `gpu` in builds with --features gpu
 
     # --- ROS 2 node (the CLI ignores these) ---
     frame_id: "map"                 # frame of cluster reports and plans; "" in a report means this

@@ -138,7 +138,8 @@ pub struct Params {
     /// Folder of a trained pointer network for `ptr-greedy` / `ptr-sampling`; empty: the shipped
     /// model.
     pub pointer_model_path: String,
-    /// Where the networks run: `cpu`, or `gpu` in builds with the `gpu` feature.
+    /// Where the networks run: `cpu` (the transformer in its CPU form, `policy::cpu`; the
+    /// pointer network on burn), or `gpu` in builds with the `gpu` feature (burn, wgpu).
     pub policy_device: PolicyDevice,
 
     // --- ROS 2 node ---
