@@ -285,7 +285,11 @@ impl<I: Inference> ReconstructionSolver<I> {
         let clusters = batch[0].problem.cluster_count();
         match self.proposals {
             ReconstructionProposals::Network => {
-                BatchDraws::Uniforms(draw_uniforms(rng, clusters, batch.len() * self.samples))
+                let rows = batch.len() * self.samples;
+                BatchDraws::Uniforms {
+                    uniforms: draw_uniforms(rng, clusters, rows),
+                    rows,
+                }
             }
             ReconstructionProposals::Random => BatchDraws::Orders(
                 batch
@@ -308,14 +312,13 @@ impl<I: Inference> ReconstructionSolver<I> {
     /// batch.
     fn propose(&self, stretch: &Stretch, draws: &BatchDraws, index: usize) -> Vec<Vec<usize>> {
         match draws {
-            BatchDraws::Uniforms(uniforms) => {
-                let rows = uniforms.len() / (stretch.problem.cluster_count() - 1);
+            BatchDraws::Uniforms { uniforms, rows } => {
                 let encoded = self
                     .encode(&[&stretch.problem])
                     .with_rows_per_instance(self.samples);
                 let drawn = Choice::Drawn {
                     uniforms,
-                    stride: rows,
+                    stride: *rows,
                     first_row: index * self.samples,
                 };
                 decode_orders(self.model.decoder(), &encoded, drawn)
@@ -325,10 +328,10 @@ impl<I: Inference> ReconstructionSolver<I> {
     }
 }
 
-/// A batch's random numbers: the network's sampling uniforms, or the ablation's random orders
-/// (per stretch).
+/// A batch's random numbers: the network's sampling uniforms for its `rows` decoder rows, or the
+/// ablation's random orders (per stretch).
 enum BatchDraws {
-    Uniforms(Vec<f64>),
+    Uniforms { uniforms: Vec<f64>, rows: usize },
     Orders(Vec<Vec<Vec<usize>>>),
 }
 

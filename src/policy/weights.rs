@@ -153,16 +153,13 @@ fn model_file_error(path: &Path, error: burn::store::RecordError) -> PolicyError
 
 #[cfg(test)]
 mod tests {
-    use super::super::features::FeatureBatch;
-    use super::super::network::{Decoder, TourNetwork};
+    use super::super::network::Decoder;
     use super::super::tests::{problems, tiny_config, tiny_pointer_config};
     use super::*;
     use crate::model::Problem;
 
     fn first_step_log_probs<C: NetworkConfig>(model: &Trained<C>, problem: &Problem) -> Vec<f32> {
-        let features =
-            FeatureBatch::new(&model.config.feature_scales(), &[problem], &model.device).unwrap();
-        let encoded = model.network.encode(features);
+        let encoded = model.encode(&[problem]).unwrap();
         let mut state = model.network.start_decoding(&encoded);
         let clusters = problem.cluster_count();
         let log_probs = model
