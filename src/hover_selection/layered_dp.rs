@@ -15,17 +15,29 @@ pub fn select_layered_dp(problem: &Problem, order: &[usize]) -> SelectedTour {
         .map(|p| problem.departure_cost_s(p))
         .collect();
     let mut next_cost = vec![0.0; k];
+    let mut arrival = vec![0.0; k];
     let mut parent = vec![0u8; order.len() * k];
     for (layer, pair) in order.windows(2).enumerate() {
         let (from_base, to_base) = (pair[0] * k, pair[1] * k);
         next_cost.fill(f64::INFINITY);
         let layer_parent = &mut parent[(layer + 1) * k..(layer + 2) * k];
+        let to_x_m = &problem.candidate_x_m[to_base..to_base + k];
+        let to_y_m = &problem.candidate_y_m[to_base..to_base + k];
         for (p, &arrived) in cost.iter().enumerate() {
+            // `arrived + leg_cost(..)` for every q, spelled out over the candidates' coordinates
+            // so that it vectorises: the same operations in the same order, so the same sums
+            // as A*'s.
+            let from = from_base + p;
+            let (from_x_m, from_y_m) = (problem.candidate_x_m[from], problem.candidate_y_m[from]);
+            let hover_s = problem.candidate_hover_s[from];
             for q in 0..k {
-                let c =
-                    arrived + leg_cost(problem, packets[layer], from_base + p, Some(to_base + q));
-                if c < next_cost[q] {
-                    next_cost[q] = c;
+                let (dx, dy) = (from_x_m - to_x_m[q], from_y_m - to_y_m[q]);
+                let flight_s = (dx * dx + dy * dy).sqrt() / problem.speed_mps;
+                arrival[q] = arrived + packets[layer] * (hover_s + flight_s);
+            }
+            for q in 0..k {
+                if arrival[q] < next_cost[q] {
+                    next_cost[q] = arrival[q];
                     layer_parent[q] = p as u8;
                 }
             }

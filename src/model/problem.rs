@@ -225,7 +225,6 @@ impl Problem {
             + self.upload_time_s_at_distance(node_count, horizontal_m)
     }
 
-    /// The packets on board after each visit of `order`: B + W_g, W_g = N_pi(1) + ... + N_pi(g).
     /// The stretch `range` of the tour `order` (clusters in visiting order) as a mission of its
     /// own (`subproblem`): departing from visit `range.start - 1` (or where the UAV departs),
     /// landing at visit `range.end` (or the base), with what is on board plus the packets of
@@ -253,6 +252,7 @@ impl Problem {
         self.subproblem(&order[range], departure, landing, packets)
     }
 
+    /// The packets on board after each visit of `order`: B + W_g, W_g = N_pi(1) + ... + N_pi(g).
     pub fn cumulative_packets(&self, order: impl IntoIterator<Item = usize>) -> Vec<f64> {
         order
             .into_iter()

@@ -221,8 +221,62 @@ impl Stretch {
     }
 }
 
+/// The hover-and-fly times between the hover points of one tour, computed once per pass of
+/// order moves (the points stay fixed while the moves permute them): a move is priced by a few
+/// of these, and computing each on demand (a square root) took a third of a descent's time.
+/// The values are `Problem::leg_time_s`'s own, so the descent's arithmetic is unchanged.
+#[derive(Default)]
+struct LegTimes {
+    /// slot[p]: the index of global candidate p among the tour's points (only those are set).
+    slot: Vec<u32>,
+    points: usize,
+    /// legs[i * points + j]: hover at point i, fly to point j.
+    legs: Vec<f64>,
+    /// Hover at point i, fly back to the base.
+    returns: Vec<f64>,
+    /// The first flight's weighted cost to point i.
+    departure_costs: Vec<f64>,
+}
+
+impl LegTimes {
+    fn fill(&mut self, problem: &Problem, tour: &[usize]) {
+        self.slot
+            .resize(problem.cluster_count() * problem.candidates_per_cluster, 0);
+        self.points = tour.len();
+        for (i, &p) in tour.iter().enumerate() {
+            self.slot[p] = i as u32;
+        }
+        self.legs.clear();
+        for &from in tour {
+            self.legs
+                .extend(tour.iter().map(|&to| problem.leg_time_s(from, Some(to))));
+        }
+        self.returns.clear();
+        self.returns
+            .extend(tour.iter().map(|&from| problem.leg_time_s(from, None)));
+        self.departure_costs.clear();
+        self.departure_costs
+            .extend(tour.iter().map(|&to| problem.departure_cost_s(to)));
+    }
+
+    /// `Problem::leg_time_s` between two of the tour's points.
+    fn leg_time_s(&self, from: usize, to: Option<usize>) -> f64 {
+        let from = self.slot[from] as usize;
+        match to {
+            Some(to) => self.legs[from * self.points + self.slot[to] as usize],
+            None => self.returns[from],
+        }
+    }
+
+    /// `Problem::departure_cost_s` of one of the tour's points.
+    fn departure_cost_s(&self, to: usize) -> f64 {
+        self.departure_costs[self.slot[to] as usize]
+    }
+}
+
 /// Scratch state of one descent, reused across descents.
 struct Descent {
+    legs: LegTimes,
     /// packets[g]: W_g, the packets on board when leaving visit g.
     packets: Vec<f64>,
     /// weighted[g]: the first flight's cost plus the sum of W_i c_i over the legs i < g (c_i:
@@ -241,6 +295,7 @@ struct Descent {
 impl Descent {
     fn new(clusters: usize) -> Self {
         Self {
+            legs: LegTimes::default(),
             packets: Vec::with_capacity(clusters),
             weighted: Vec::with_capacity(clusters + 1),
             unweighted: Vec::with_capacity(clusters + 1),
@@ -280,7 +335,7 @@ impl Descent {
     fn improve_order(&mut self, problem: &Problem, tour: &mut [usize]) -> bool {
         let n = tour.len();
         let mut improved_any = false;
-        self.rebuild(problem, tour);
+        self.prepare(problem, tour);
         let mut improved = true;
         while improved {
             improved = false;
@@ -363,17 +418,24 @@ impl Descent {
         true
     }
 
+    /// Tables for a pass of order moves over `tour` (whose points the moves only permute).
+    fn prepare(&mut self, problem: &Problem, tour: &[usize]) {
+        self.legs.fill(problem, tour);
+        self.rebuild(problem, tour);
+    }
+
+    /// The prefix sums of `tour`, a permutation of the points `prepare` saw.
     fn rebuild(&mut self, problem: &Problem, tour: &[usize]) {
         self.packets.clear();
         self.packets
             .extend(problem.cumulative_packets(tour.iter().map(|&p| problem.cluster_of(p))));
         self.weighted.clear();
         self.weighted
-            .push(tour.first().map_or(0.0, |&p| problem.departure_cost_s(p)));
+            .push(tour.first().map_or(0.0, |&p| self.legs.departure_cost_s(p)));
         self.unweighted.clear();
         self.unweighted.push(0.0);
         for (g, &p) in tour.iter().enumerate() {
-            let leg = problem.leg_time_s(p, tour.get(g + 1).copied());
+            let leg = self.legs.leg_time_s(p, tour.get(g + 1).copied());
             self.weighted.push(self.weighted[g] + self.packets[g] * leg);
             self.unweighted.push(self.unweighted[g] + leg);
         }
@@ -382,7 +444,7 @@ impl Descent {
         self.weighted_backward.clear();
         self.weighted_backward.push(0.0);
         for g in 1..tour.len() {
-            let leg = problem.leg_time_s(tour[g], Some(tour[g - 1]));
+            let leg = self.legs.leg_time_s(tour[g], Some(tour[g - 1]));
             self.backward.push(self.backward[g - 1] + leg);
             self.weighted_backward
                 .push(self.weighted_backward[g - 1] + self.packets[g - 1] * leg);
@@ -417,8 +479,8 @@ impl Descent {
         for s in stretches {
             let entry = tour[if s.reversed { s.last } else { s.first }];
             total += match previous {
-                Some(previous) => packets * problem.leg_time_s(previous, Some(entry)),
-                None => problem.departure_cost_s(entry),
+                Some(previous) => packets * self.legs.leg_time_s(previous, Some(entry)),
+                None => self.legs.departure_cost_s(entry),
             };
             if s.reversed {
                 let (first, last) = (s.first, s.last);
@@ -436,7 +498,7 @@ impl Descent {
             }
         }
         let last = previous.expect("a window holds at least one visit");
-        total += packets * problem.leg_time_s(last, tour.get(hi + 1).copied());
+        total += packets * self.legs.leg_time_s(last, tour.get(hi + 1).copied());
         total + (self.weighted[tour.len()] - self.weighted[hi + 1])
     }
 }
@@ -466,7 +528,7 @@ mod tests {
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
         let tour = random_tour(problem, &mut rng);
         let mut descent = Descent::new(12);
-        descent.rebuild(problem, &tour);
+        descent.prepare(problem, &tour);
         let cases = [
             (0, 11, vec![Stretch::new(0, 11, true)]),
             (0, 3, vec![Stretch::forward(2, 3), Stretch::new(0, 1, true)]),
