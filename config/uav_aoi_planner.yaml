@@ -59,6 +59,7 @@ uav_aoi_planner:
     rc_max_stall: 30                # `reconstruct`: a search ends after this many rounds without a new best (1 .. 1e6)
     rc_segment_clusters: 20         # `reconstruct`: visits per re-planned stretch (2 .. 1000)
     rc_samples: 8                   # `reconstruct`: orders sampled per stretch and round (1 .. 4096)
+    rc_kicks: 12                    # `reconstruct`: kicks of the best tour each time the search is stuck (1 .. 4096)
     rc_proposals: "network"         # `reconstruct`: network | random (the ablation: no network)
     rc_exact_max_clusters: 10       # `reconstruct`: plans of at most this many clusters are exact (0 .. 20; 0 = always the network)
     model_path: ""                  # trained transformer folder; "" = the model shipped in the binary

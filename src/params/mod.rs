@@ -128,6 +128,8 @@ pub struct Params {
     pub rc_segment_clusters: u32,
     /// Orders `reconstruct` samples per stretch and round.
     pub rc_samples: u32,
+    /// Kicks of the best tour each time a `reconstruct` search is stuck.
+    pub rc_kicks: u32,
     /// What proposes `reconstruct`'s stretches: `network`, or `random` (the ablation).
     pub rc_proposals: ReconstructionProposals,
     /// `reconstruct` plans instances of at most this many clusters with the exact programme,
@@ -222,6 +224,7 @@ impl Default for Params {
             rc_max_stall: 30,
             rc_segment_clusters: 20,
             rc_samples: 8,
+            rc_kicks: 12,
             rc_proposals: ReconstructionProposals::Network,
             rc_exact_max_clusters: 10,
             model_path: String::new(),

@@ -30,8 +30,8 @@ use crate::params::{ReconstructionProposals, Strategy};
 use crate::progress::Progress;
 use crate::solvers::tour_moves::double_bridge;
 use crate::solvers::{
-    descend, descend_polished, nearest_neighbour_order, ExactSolver, SolveContext, SolveError,
-    Solver,
+    descend, descend_near, descend_polished, nearest_neighbour_order, ExactSolver, SolveContext,
+    SolveError, Solver,
 };
 
 pub struct ReconstructionSolver<I: Inference> {
@@ -45,6 +45,8 @@ pub struct ReconstructionSolver<I: Inference> {
     pub segment_clusters: usize,
     /// Orders proposed per stretch and round.
     pub samples: usize,
+    /// Kicks of the best tour each time the search is stuck (each descended on its own).
+    pub kicks: usize,
     pub proposals: ReconstructionProposals,
     /// Plans instances up to its `max_clusters` (optimal, and faster than the search there).
     pub exact: ExactSolver,
@@ -166,10 +168,26 @@ impl<I: Inference> ReconstructionSolver<I> {
                 fruitless += 1;
             }
             if stuck >= KICK_AFTER_ROUNDS {
-                // Stuck: kick the best tour into another basin, as the local search does.
-                points = best.clone();
-                double_bridge(&mut points, rng);
-                points = descend(problem, points);
+                // Stuck: kick the best tour into other basins, as the local search does, several
+                // times side by side (each kick with a generator of its own, seeded in order),
+                // each descended with candidate lists; the best of them goes on.
+                let seeds: Vec<u64> = (0..self.kicks.max(1)).map(|_| rng.gen()).collect();
+                let kicked = map_in_parallel(&seeds, |seed| {
+                    let mut kicked = best.clone();
+                    double_bridge(&mut kicked, &mut ChaCha8Rng::seed_from_u64(*seed));
+                    let found = descend_near(problem, kicked);
+                    let found_s = total_aoi_of_points_s(problem, &found);
+                    (found, found_s)
+                });
+                let (found, found_s) = kicked
+                    .into_iter()
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .expect("at least one kick");
+                if found_s < best_s {
+                    (best_s, best) = (found_s, found.clone());
+                    fruitless = 0;
+                }
+                points = found;
                 stuck = 0;
             }
             // A tour too short to cut still counts its one stretch, so the loop ends.
@@ -398,6 +416,7 @@ mod tests {
             max_stall: 3,
             segment_clusters: 6,
             samples: 4,
+            kicks: 2,
             proposals,
             // The network's search, at every size.
             exact: ExactSolver { max_clusters: 0 },

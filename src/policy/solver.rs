@@ -173,6 +173,7 @@ fn reconstruction_solver<I: Inference + 'static>(model: I, params: &Params) -> B
         max_stall: params.rc_max_stall as usize,
         segment_clusters: params.rc_segment_clusters as usize,
         samples: params.rc_samples as usize,
+        kicks: params.rc_kicks as usize,
         proposals: params.rc_proposals,
         exact: crate::solvers::ExactSolver {
             max_clusters: params.rc_exact_max_clusters,

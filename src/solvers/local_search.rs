@@ -40,6 +40,15 @@ const RELATIVE_GAIN: f64 = 1e-10;
 /// The longest stretch that one relocation moves (or-opt).
 const MAX_STRETCH: usize = 3;
 
+/// With `Windows::NearHeads`, on tours of more visits than this, a pass prices only the windows
+/// that create an edge to one of a visit's `NEAREST_HEADS` (candidate lists, as in 2-opt with
+/// neighbour lists): a full pass is O(M^2) windows, and on long tours the improving ones mostly
+/// join near heads.
+const CANDIDATE_LISTS_MIN_VISITS: usize = 40;
+
+/// Nearest heads per visit in the candidate lists.
+const NEAREST_HEADS: usize = 10;
+
 /// Descents that end within this share of the best cost are polished with re-optimised moves.
 const POLISH_WITHIN: f64 = 0.01;
 
@@ -66,7 +75,7 @@ impl LocalSearchSolver {
     pub fn improve(&self, problem: &Problem, start: Tour, context: &mut SolveContext) -> Tour {
         let deadline = Instant::now() + self.time_limit;
         let mut search = Descent::new(problem.cluster_count());
-        let mut best = search.run(problem, start.points, true);
+        let mut best = search.run(problem, start.points, Windows::All, true);
         let mut current = best.clone();
         let mut stall = 0;
         let mut polished = HashSet::new();
@@ -83,10 +92,10 @@ impl LocalSearchSolver {
                 double_bridge(&mut kicked, &mut context.rng);
                 kicked
             };
-            let mut found = search.run(problem, start, false);
+            let mut found = search.run(problem, start, Windows::All, false);
             // Kicks often fall back into an optimum polished before; polish each one once.
             if found.1 < best.1 * (1.0 + POLISH_WITHIN) && polished.insert(found.0.clone()) {
-                found = search.run(problem, found.0, true);
+                found = search.run(problem, found.0, Windows::All, true);
             }
             if restart || found.1 < current.1 {
                 current = found;
@@ -106,13 +115,26 @@ impl LocalSearchSolver {
 /// One descent from `points`, a tour over any subset of the problem's clusters: a local optimum
 /// of the order moves, hover points re-chosen by the DP (the fleet search orders routes so).
 pub fn descend(problem: &Problem, points: Vec<usize>) -> Vec<usize> {
-    Descent::new(points.len()).run(problem, points, false).0
+    Descent::new(points.len())
+        .run(problem, points, Windows::All, false)
+        .0
+}
+
+/// `descend` with candidate lists on tours of more than `CANDIDATE_LISTS_MIN_VISITS` visits:
+/// each pass tries only the windows that join near heads, O(M) instead of O(M^2), so the optimum
+/// is a little weaker and found several times faster (what `reconstruct`'s kicks use).
+pub fn descend_near(problem: &Problem, points: Vec<usize>) -> Vec<usize> {
+    Descent::new(points.len())
+        .run(problem, points, Windows::NearHeads, false)
+        .0
 }
 
 /// `descend`, and up to M = 16 the optimum also resists every relocation and 2-opt move with all
 /// hover points re-chosen by the DP (what `ls` polishes its best descents with).
 pub fn descend_polished(problem: &Problem, points: Vec<usize>) -> Vec<usize> {
-    Descent::new(points.len()).run(problem, points, true).0
+    Descent::new(points.len())
+        .run(problem, points, Windows::All, true)
+        .0
 }
 
 /// The clusters nearest head first from where the UAV is.
@@ -274,9 +296,65 @@ impl LegTimes {
     }
 }
 
+/// Which windows a descent's passes try.
+#[derive(Debug, Clone, Copy)]
+enum Windows {
+    /// Every window `lo < hi`: O(M^2) per pass.
+    All,
+    /// On long tours, only those that join near heads (`Descent::window_ends`).
+    NearHeads,
+}
+
+/// The heads nearest to each visited cluster's head and to where the UAV departs, among the
+/// clusters of one tour (ties by index, so deterministic).
+#[derive(Default)]
+struct NearestHeads {
+    /// nearest[c * NEAREST_HEADS..][..NEAREST_HEADS]: those of cluster c (only the tour's set).
+    nearest: Vec<usize>,
+    of_departure: Vec<usize>,
+}
+
+impl NearestHeads {
+    fn fill(&mut self, problem: &Problem, tour: &[usize]) {
+        let clusters: Vec<usize> = tour.iter().map(|&p| problem.cluster_of(p)).collect();
+        let nearest_to = |at: nalgebra::Point2<f64>, exclude: Option<usize>| {
+            let mut others: Vec<(f64, usize)> = clusters
+                .iter()
+                .filter(|&&c| Some(c) != exclude)
+                .map(|&c| ((problem.clusters[c].head_in_map - at).norm(), c))
+                .collect();
+            others.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            others.truncate(NEAREST_HEADS);
+            others.into_iter().map(|(_, c)| c)
+        };
+        self.nearest
+            .resize(problem.cluster_count() * NEAREST_HEADS, 0);
+        for &c in &clusters {
+            let row = &mut self.nearest[c * NEAREST_HEADS..(c + 1) * NEAREST_HEADS];
+            for (slot, near) in row
+                .iter_mut()
+                .zip(nearest_to(problem.clusters[c].head_in_map, Some(c)))
+            {
+                *slot = near;
+            }
+        }
+        self.of_departure = nearest_to(problem.departure_in_map, None).collect();
+    }
+
+    fn of_cluster(&self, cluster: usize) -> &[usize] {
+        &self.nearest[cluster * NEAREST_HEADS..(cluster + 1) * NEAREST_HEADS]
+    }
+}
+
 /// Scratch state of one descent, reused across descents.
 struct Descent {
     legs: LegTimes,
+    /// Set for tours of more than `CANDIDATE_LISTS_MIN_VISITS` visits.
+    nearest_heads: Option<NearestHeads>,
+    /// position[c]: where cluster c is in the current tour (only the tour's set).
+    position: Vec<usize>,
+    /// The window ends a pass tries for one window start.
+    ends: Vec<usize>,
     /// packets[g]: W_g, the packets on board when leaving visit g.
     packets: Vec<f64>,
     /// weighted[g]: the first flight's cost plus the sum of W_i c_i over the legs i < g (c_i:
@@ -296,6 +374,9 @@ impl Descent {
     fn new(clusters: usize) -> Self {
         Self {
             legs: LegTimes::default(),
+            nearest_heads: None,
+            position: Vec::new(),
+            ends: Vec::new(),
             packets: Vec::with_capacity(clusters),
             weighted: Vec::with_capacity(clusters + 1),
             unweighted: Vec::with_capacity(clusters + 1),
@@ -305,10 +386,29 @@ impl Descent {
         }
     }
 
-    /// Descends from `tour` to a local optimum; returns it with its total AoI. With
-    /// `reoptimised_moves` (and M small enough), the optimum also resists the moves of
-    /// `improve_with_reoptimised_points`.
+    /// Descends from `tour` to a local optimum of the `windows` it tries; returns it with its
+    /// total AoI. With `reoptimised_moves` (and M small enough), the optimum also resists the
+    /// moves of `improve_with_reoptimised_points`.
     fn run(
+        &mut self,
+        problem: &Problem,
+        tour: Vec<usize>,
+        windows: Windows,
+        reoptimised_moves: bool,
+    ) -> (Vec<usize>, f64) {
+        self.nearest_heads = match windows {
+            Windows::NearHeads if tour.len() > CANDIDATE_LISTS_MIN_VISITS => {
+                let mut nearest = NearestHeads::default();
+                nearest.fill(problem, &tour);
+                Some(nearest)
+            }
+            _ => None,
+        };
+        self.descend_from(problem, tour, reoptimised_moves)
+    }
+
+    /// `run`'s descent, with the windows `nearest_heads` allows.
+    fn descend_from(
         &mut self,
         problem: &Problem,
         mut tour: Vec<usize>,
@@ -340,8 +440,9 @@ impl Descent {
         while improved {
             improved = false;
             for lo in 0..n {
-                for hi in lo + 1..n {
-                    if self.try_window_moves(problem, tour, lo, hi) {
+                self.window_ends(problem, tour, lo);
+                for e in 0..self.ends.len() {
+                    if self.try_window_moves(problem, tour, lo, self.ends[e]) {
                         improved = true;
                         improved_any = true;
                     }
@@ -349,6 +450,34 @@ impl Descent {
             }
         }
         improved_any
+    }
+
+    /// The ends `hi > lo` of the windows a pass tries from `lo`, ascending: all of them, or on
+    /// long tours those whose moves join a near head: `tour[hi]` or a neighbour of it next to
+    /// `tour[lo]`'s cluster, `tour[hi]` next to the visit before `lo` (or the departure), the
+    /// short windows and the one reaching the tour's end (a move to the landing).
+    fn window_ends(&mut self, problem: &Problem, tour: &[usize], lo: usize) {
+        let n = tour.len();
+        self.ends.clear();
+        let Some(nearest) = &self.nearest_heads else {
+            self.ends.extend(lo + 1..n);
+            return;
+        };
+        self.ends.extend(lo + 1..n.min(lo + MAX_STRETCH + 2));
+        self.ends.push(n - 1);
+        for &near in nearest.of_cluster(problem.cluster_of(tour[lo])) {
+            let at = self.position[near];
+            self.ends.extend([at.saturating_sub(1), at, at + 1]);
+        }
+        let before = match lo {
+            0 => nearest.of_departure.as_slice(),
+            _ => nearest.of_cluster(problem.cluster_of(tour[lo - 1])),
+        };
+        self.ends
+            .extend(before.iter().map(|&near| self.position[near]));
+        self.ends.retain(|&hi| hi > lo && hi < n);
+        self.ends.sort_unstable();
+        self.ends.dedup();
     }
 
     /// Tries the moves that rearrange positions `lo..=hi` and applies the first that improves.
@@ -424,8 +553,12 @@ impl Descent {
         self.rebuild(problem, tour);
     }
 
-    /// The prefix sums of `tour`, a permutation of the points `prepare` saw.
+    /// The prefix sums and positions of `tour`, a permutation of the points `prepare` saw.
     fn rebuild(&mut self, problem: &Problem, tour: &[usize]) {
+        self.position.resize(problem.cluster_count(), 0);
+        for (g, &p) in tour.iter().enumerate() {
+            self.position[problem.cluster_of(p)] = g;
+        }
         self.packets.clear();
         self.packets
             .extend(problem.cumulative_packets(tour.iter().map(|&p| problem.cluster_of(p))));
@@ -570,6 +703,60 @@ mod tests {
                 "{lo}..={hi}: {full} vs {windowed}"
             );
         }
+    }
+
+    #[test]
+    fn candidate_lists_pick_sorted_windows_of_near_heads_on_long_tours_only() {
+        let params = Params::default();
+        let short = Problem::new(
+            &InstanceDistribution::default().generate(CANDIDATE_LISTS_MIN_VISITS, 3),
+            &params,
+        )
+        .unwrap();
+        let start = nearest_neighbour_tour(&short);
+        assert_eq!(
+            descend_near(&short, start.clone()),
+            descend(&short, start),
+            "a short tour tries every window"
+        );
+
+        let long =
+            Problem::new(&InstanceDistribution::default().generate(100, 3), &params).unwrap();
+        let tour = nearest_neighbour_tour(&long);
+        let mut descent = Descent::new(100);
+        descent.run(&long, tour.clone(), Windows::NearHeads, false);
+        descent.prepare(&long, &tour);
+        let mut tried = 0;
+        for lo in 0..100 {
+            descent.window_ends(&long, &tour, lo);
+            let ends = &descent.ends;
+            assert!(ends.windows(2).all(|w| w[0] < w[1]), "{lo}: {ends:?}");
+            assert!(ends.iter().all(|&hi| hi > lo && hi < 100), "{lo}: {ends:?}");
+            if lo < 99 {
+                assert!(
+                    ends.contains(&(lo + 1)) && ends.contains(&99),
+                    "{lo}: {ends:?}"
+                );
+            }
+            // Every near head of the start, as the window's end, is tried.
+            for &near in descent
+                .nearest_heads
+                .as_ref()
+                .unwrap()
+                .of_cluster(long.cluster_of(tour[lo]))
+            {
+                let at = descent.position[near];
+                assert!(at <= lo || ends.contains(&at), "{lo}: {near} at {at}");
+            }
+            tried += ends.len();
+        }
+        assert!(tried < 100 * 99 / 4, "{tried} windows: not a restriction");
+
+        let descended = descend_near(&long, tour.clone());
+        let mut clusters: Vec<usize> = descended.iter().map(|&p| long.cluster_of(p)).collect();
+        clusters.sort_unstable();
+        assert_eq!(clusters, (0..100).collect::<Vec<_>>());
+        assert!(total_aoi_of_points_s(&long, &descended) < total_aoi_of_points_s(&long, &tour));
     }
 
     #[test]

@@ -12,8 +12,8 @@ pub mod tour_moves;
 pub use exact::ExactSolver;
 pub use genetic::GeneticSolver;
 pub use local_search::{
-    descend, descend_polished, nearest_neighbour_order, nearest_neighbour_order_among,
-    LocalSearchSolver,
+    descend, descend_near, descend_polished, nearest_neighbour_order,
+    nearest_neighbour_order_among, LocalSearchSolver,
 };
 pub use simulated_annealing::SimulatedAnnealingSolver;
 
