@@ -634,6 +634,7 @@ fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
         serde_json::from_str(&std::fs::read_to_string(out.join("training.json")).unwrap()).unwrap();
     assert_eq!(recorded["learning_rate"], 0.0001);
     assert_eq!(recorded["epochs"], 3);
+    assert_eq!(recorded["clusters"], serde_json::json!([5]), "kept when not given");
     // --resume without --epochs keeps the run's count (it used to reset it to 100).
     let finished = run(&["train", "--out", out.to_str().unwrap(), "--resume"]);
     assert!(finished.status.success(), "{}", stderr_of(&finished));
@@ -642,6 +643,26 @@ fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
     assert_eq!(recorded["epochs"], 3);
     let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4, "no epoch beyond the third: {csv}");
+    // A curriculum stage: larger instances and another validation set.
+    let stage = run(&[
+        "train",
+        "--out",
+        out.to_str().unwrap(),
+        "--resume",
+        "--epochs",
+        "4",
+        "--clusters",
+        "6,7",
+        "--validation-clusters",
+        "6",
+    ]);
+    assert!(stage.status.success(), "{}", stderr_of(&stage));
+    let recorded: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("training.json")).unwrap()).unwrap();
+    assert_eq!(recorded["clusters"], serde_json::json!([6, 7]));
+    assert_eq!(recorded["validation_clusters"], 6);
+    let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5, "{csv}");
     for minutes in [
         "--max-minutes=-1",
         "--max-minutes=1e300",

@@ -21,9 +21,10 @@ pub struct TrainArgs {
     #[arg(long)]
     out: PathBuf,
     /// Continue the run in OUT from its last checkpoint, with its training.json (only
-    /// --epochs, --learning-rate, --segment-fraction, --segment-source-max-clusters,
-    /// --max-minutes and --device may change: a curriculum widens the data as it goes;
-    /// training.json is rewritten with the new values).
+    /// --epochs, --learning-rate, --clusters, --validation-instances, --validation-clusters,
+    /// --segment-fraction, --segment-source-max-clusters, --max-minutes and --device may
+    /// change: a curriculum widens the data as it goes, and a new validation set restarts the
+    /// best model so far; training.json is rewritten with the new values).
     #[arg(long)]
     resume: bool,
     #[command(flatten)]
@@ -53,9 +54,10 @@ enum ArchitectureArg {
 struct TrainingArgs {
     #[arg(long, value_enum, default_value = "transformer")]
     architecture: ArchitectureArg,
-    /// Comma-separated cluster counts of the training instances, cycled step by step.
-    #[arg(long, value_delimiter = ',', default_value = "10")]
-    clusters: Vec<usize>,
+    /// Comma-separated cluster counts of the training instances, cycled step by step (default
+    /// 10).
+    #[arg(long, value_delimiter = ',')]
+    clusters: Option<Vec<usize>>,
     /// Epochs in all (default 100); with --resume, the resumed run's count unless given.
     #[arg(long)]
     epochs: Option<usize>,
@@ -175,7 +177,8 @@ impl TrainingArgs {
                 }
             }
         };
-        let mut config = TrainingConfig::new(policy, self.clusters.clone());
+        let clusters = self.clusters.clone().unwrap_or_else(|| vec![10]);
+        let mut config = TrainingConfig::new(policy, clusters);
         override_given!(config,
             epochs <- self.epochs,
             steps_per_epoch <- self.steps_per_epoch,
@@ -203,6 +206,9 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
         override_given!(config,
             epochs <- args.training.epochs,
             learning_rate <- args.training.learning_rate,
+            clusters <- args.training.clusters.clone(),
+            validation_instances <- args.training.validation_instances,
+            validation_clusters <- args.training.validation_clusters,
             segment_fraction <- args.training.segment_fraction,
             segment_source_max_clusters <- args.training.segment_source_max_clusters,
         );
