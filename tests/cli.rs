@@ -634,7 +634,11 @@ fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
         serde_json::from_str(&std::fs::read_to_string(out.join("training.json")).unwrap()).unwrap();
     assert_eq!(recorded["learning_rate"], 0.0001);
     assert_eq!(recorded["epochs"], 3);
-    assert_eq!(recorded["clusters"], serde_json::json!([5]), "kept when not given");
+    assert_eq!(
+        recorded["clusters"],
+        serde_json::json!([5]),
+        "kept when not given"
+    );
     // --resume without --epochs keeps the run's count (it used to reset it to 100).
     let finished = run(&["train", "--out", out.to_str().unwrap(), "--resume"]);
     assert!(finished.status.success(), "{}", stderr_of(&finished));

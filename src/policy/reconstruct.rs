@@ -37,7 +37,8 @@ use crate::solvers::{
 pub struct ReconstructionSolver<I: Inference> {
     /// The transformer (a state-conditioned one: stretches start in flight).
     pub model: Arc<I>,
-    /// Stretch re-plans per search (its iteration budget; a round re-plans every stretch once).
+    /// Stretch re-plans per plan (its iteration budget, shared by the searches side by side; a
+    /// round re-plans every stretch once).
     pub replans: usize,
     /// A search ends after this many rounds in a row without a better tour.
     pub max_stall: usize,
@@ -89,6 +90,8 @@ impl<I: Inference> Solver for ReconstructionSolver<I> {
             .into_iter()
             .map(|points| (points, context.rng.gen()))
             .collect();
+        // The budget is the plan's: searches side by side share it.
+        let replans = self.replans.div_ceil(seeds.len());
         context.progress.reset("reconstruct", self.replans as u64);
         let progress = context.progress;
         let searched = map_in_parallel(&seeds, |(points, seed)| {
@@ -96,6 +99,7 @@ impl<I: Inference> Solver for ReconstructionSolver<I> {
             self.search(
                 problem,
                 descend(problem, points.clone()),
+                replans,
                 &mut rng,
                 progress,
             )
@@ -136,12 +140,13 @@ impl<I: Inference> ReconstructionSolver<I> {
 
     /// Re-construction rounds from `points` (a local optimum) until `replans` stretches were
     /// re-planned or `max_stall` rounds in a row found no new best; after `KICK_AFTER_ROUNDS`
-    /// rounds without a better tour, a double-bridge kick of the best one. The best tour
+    /// rounds without a better tour, `kicks` double-bridge kicks of the best one. The best tour
     /// (polished) and its total AoI.
     fn search(
         &self,
         problem: &Problem,
         mut points: Vec<usize>,
+        replans: usize,
         rng: &mut ChaCha8Rng,
         progress: &Progress,
     ) -> (Vec<usize>, f64) {
@@ -150,7 +155,7 @@ impl<I: Inference> ReconstructionSolver<I> {
         let mut best = points.clone();
         // Rounds in a row without a better current tour, and without a new best.
         let (mut replanned, mut stuck, mut fruitless) = (0, 0, 0);
-        while replanned < self.replans && fruitless < self.max_stall {
+        while replanned < replans && fruitless < self.max_stall {
             let (count, improved) = self.reconstruct_round(problem, &mut points, rng);
             if improved {
                 if small {
