@@ -10,6 +10,9 @@
 //! all gain the same packets, so prefix sums of `W_g c_g` and `c_g` price a move in O(1) (a
 //! reversed stretch costs its length).
 //!
+//! `descend_near` is the same descent with candidate lists (only windows that join near heads),
+//! for callers that want many cheap descents rather than thorough ones.
+//!
 //! Up to M = 16, a descent that ends within 1 % of the best is polished once: every relocation
 //! and 2-opt is tried with all hover points re-chosen by the DP.
 //!
@@ -122,7 +125,8 @@ pub fn descend(problem: &Problem, points: Vec<usize>) -> Vec<usize> {
 
 /// `descend` with candidate lists on tours of more than `CANDIDATE_LISTS_MIN_VISITS` visits:
 /// each pass tries only the windows that join near heads, O(M) instead of O(M^2), so the optimum
-/// is a little weaker and found several times faster (what `reconstruct`'s kicks use).
+/// is a little weaker and found faster (from a kicked local optimum, 1.6x / 3x / 6x at M = 45 /
+/// 100 / 200 here): what `reconstruct`'s kicks use.
 pub fn descend_near(problem: &Problem, points: Vec<usize>) -> Vec<usize> {
     Descent::new(points.len())
         .run(problem, points, Windows::NearHeads, false)
