@@ -477,13 +477,15 @@ mod tests {
     fn plans_are_valid_seeded_and_no_worse_than_the_first_tours() {
         let params = Params::default();
         let hidden = Progress::hidden();
-        for (clusters, packets) in [(1, 0), (2, 0), (7, 0), (25, 0), (25, 200)] {
+        // 60 clusters: kicks descend with candidate lists (more than 40 visits).
+        for (clusters, packets) in [(1, 0), (2, 0), (7, 0), (25, 0), (25, 200), (60, 0)] {
             let problem = problem(clusters, 3, packets);
             for proposals in [
                 ReconstructionProposals::Network,
                 ReconstructionProposals::Random,
             ] {
-                let solver = solver(proposals, 20);
+                // Enough rounds for the search to get stuck and kick.
+                let solver = solver(proposals, 20 * clusters.div_ceil(25));
                 let solve = || {
                     let mut context = SolveContext::new(&params, &hidden);
                     solver.solve(&problem, &mut context).unwrap()
