@@ -4,9 +4,9 @@
 //! Layers, each using only those before it (checked by `tests/check_layers.py`; one sentence
 //! per module in `docs/ARCHITECTURE.md`):
 //!
-//! `limits, atomic_file, progress, statistics -> params, instance -> model -> evaluation ->
-//! hover_selection -> solvers (classical) -> policy (learned) -> plan -> fleet -> interfaces,
-//! benchmark -> logging -> ros -> bin`.
+//! `limits, atomic_file, progress, statistics, parallel -> params, instance -> model ->
+//! evaluation -> hover_selection -> solvers (classical) -> policy (learned) -> plan -> fleet ->
+//! interfaces, benchmark -> logging -> ros -> bin`.
 //!
 //! `policy` needs the `learned` feature (burn), `ros` the `ros` feature (DDS), and
 //! `benchmark::{plots, suite}` the `plots` feature; the rest is the planning core.
@@ -27,6 +27,7 @@ pub mod interfaces;
 pub mod limits;
 pub mod logging;
 pub mod model;
+pub mod parallel;
 pub mod params;
 pub mod plan;
 #[cfg(feature = "learned")]

@@ -17,7 +17,7 @@ import sys
 
 # Bottom to top; a module may use the modules of the layers before its own.
 LAYERS = [
-    ["limits", "atomic_file", "progress", "statistics"],
+    ["limits", "atomic_file", "progress", "statistics", "parallel"],
     ["params", "instance"],
     ["model"],
     ["evaluation"],

@@ -9,6 +9,7 @@
 use nalgebra::Point2;
 
 use super::routes::{Route, UavProblem, RELATIVE_GAIN};
+use crate::parallel::map_in_parallel;
 use crate::solvers::nearest_neighbour_order_among;
 
 /// Clusters of each UAV, unordered, from the equal-count sweep around `center` whose sectors
@@ -115,20 +116,23 @@ pub fn search(uavs: &[UavProblem], center: Point2<f64>) -> Vec<Route> {
     starts.sort_by(|a, b| a.0.total_cmp(&b.0));
     starts.dedup_by(|a, b| a.1 == b.1);
     let baseline_shares = sweep_shares(&heads, center, 0, &baseline);
-    std::iter::once(baseline_shares)
+    let chosen: Vec<Vec<Vec<usize>>> = std::iter::once(baseline_shares)
         .chain(starts.into_iter().map(|(_, shares)| shares))
         .take(SEARCH_STARTS)
-        .map(|shares| {
-            let mut routes: Vec<Route> = uavs
-                .iter()
-                .zip(&shares)
-                .map(|(uav, share)| route_of(uav, share))
-                .collect();
-            improve(uavs, &heads, &mut routes);
-            routes
-        })
-        .min_by(|a, b| total_cost(a).total_cmp(&total_cost(b)))
-        .expect("at least one start")
+        .collect();
+    // The starts are independent: improved side by side, the first cheapest one wins.
+    map_in_parallel(&chosen, |shares| {
+        let mut routes: Vec<Route> = uavs
+            .iter()
+            .zip(shares)
+            .map(|(uav, share)| route_of(uav, share))
+            .collect();
+        improve(uavs, &heads, &mut routes);
+        routes
+    })
+    .into_iter()
+    .min_by(|a, b| total_cost(a).total_cmp(&total_cost(b)))
+    .expect("at least one start")
 }
 
 /// Two UAVs the allocation cannot tell apart: same position, packets, ages and base.

@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::network::index_tensor;
 use super::network::{Decoder, EncodedRows, HostLogProbs, TourNetwork};
-use super::parallel::map_in_parallel;
+use crate::parallel::map_in_parallel;
 
 pub enum Choice<'a> {
     Greedy,

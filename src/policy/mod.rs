@@ -15,7 +15,6 @@ pub mod decoding;
 pub mod features;
 pub mod model;
 pub mod network;
-pub mod parallel;
 pub mod pointer;
 pub mod reconstruct;
 pub mod solver;

@@ -22,10 +22,10 @@ use rand_chacha::ChaCha8Rng;
 
 use super::decoding::{decode_orders, draw_uniforms, Choice};
 use super::network::{Decoder, EncodedRows, Inference};
-use super::parallel::map_in_parallel;
 use crate::evaluation::{total_aoi_of_points_s, Tour};
 use crate::hover_selection::{select_layered_dp, SelectedTour};
 use crate::model::Problem;
+use crate::parallel::map_in_parallel;
 use crate::params::{ReconstructionProposals, Strategy};
 use crate::progress::Progress;
 use crate::solvers::tour_moves::double_bridge;

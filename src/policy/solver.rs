@@ -17,12 +17,12 @@ use super::cpu::CpuPolicy;
 use super::decoding::{beam_search, decode_orders, sample_tours, Choice};
 use super::model::RECONSTRUCTION_MODEL;
 use super::network::{EmbeddedModel, Inference};
-use super::parallel::map_in_parallel;
 use super::reconstruct::ReconstructionSolver;
 use super::{device, NetworkConfig, PointerConfig, PolicyConfig, PolicyError, Trained};
 use crate::evaluation::Tour;
 use crate::hover_selection::{HoverSelection, SelectedTour};
 use crate::model::Problem;
+use crate::parallel::map_in_parallel;
 use crate::params::{Params, PolicyDevice, Strategy};
 use crate::solvers::{local_search, LocalSearchSolver, SolveContext, SolveError, Solver};
 

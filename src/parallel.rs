@@ -1,5 +1,6 @@
-//! Work spread over all cores: burn's CPU backend runs one batch on one core, so the learned
-//! strategies decode independent batches side by side.
+//! Work spread over all cores, with results that do not depend on the core count: the learned
+//! strategies decode independent batches side by side (burn's CPU backend runs one batch on one
+//! core), the fleet's search improves its starts side by side.
 
 /// `f` of every item, computed on up to all cores; results in the order of `items`, whatever
 /// the core count (each item's work must not depend on which thread runs it).
