@@ -55,7 +55,7 @@ uav_aoi_planner:
     ls_max_stall: 300               # local search stops after this many fruitless kicks
     sampling_width: 1280            # W: tours drawn by `sampling` and `sampling-ls` (1 .. 65536)
     beam_width: 100                 # W: beams kept by `beam` (1 .. 8192)
-    rc_replans: 300                 # `reconstruct`: stretches re-planned per plan (shared by its searches), its budget (0 .. 1e7)
+    rc_replans: 300                 # `reconstruct`: stretches re-planned per plan (shared by its searches; a fleet's UAVs by share), its budget (0 .. 1e7)
     rc_max_stall: 30                # `reconstruct`: a search ends after this many rounds without a new best (1 .. 1e6)
     rc_segment_clusters: 20         # `reconstruct`: visits per re-planned stretch (2 .. 1000)
     rc_samples: 8                   # `reconstruct`: orders sampled per stretch and round (1 .. 4096)

@@ -117,6 +117,17 @@ impl Planner {
     /// Plans a flight over every cluster of `instance` (from its UAV state, if it has one),
     /// seeded by `params.seed`.
     pub fn plan(&self, instance: &Instance, progress: &Progress) -> Result<Plan, PlanError> {
+        self.plan_with_budget_share(instance, progress, 1.0)
+    }
+
+    /// `plan`, spending `budget_share` (in (0, 1]) of the iteration budget (`rc_replans`): a
+    /// fleet plan divides one plan's budget among its UAVs.
+    pub fn plan_with_budget_share(
+        &self,
+        instance: &Instance,
+        progress: &Progress,
+        budget_share: f64,
+    ) -> Result<Plan, PlanError> {
         let started = Instant::now();
         let empty = |status, reason: Option<String>| Plan {
             planning_time: started.elapsed().as_secs_f64(),
@@ -152,7 +163,10 @@ impl Planner {
             landing.check_finite()?;
             return Ok(landing);
         }
-        let mut context = SolveContext::new(&self.params, progress);
+        let mut context = SolveContext {
+            budget_share,
+            ..SolveContext::new(&self.params, progress)
+        };
         let tour = self.solver.solve(&problem, &mut context)?;
         progress.finish();
         let visits: Vec<Visit> = tour

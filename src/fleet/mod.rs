@@ -168,7 +168,8 @@ impl FleetPlanner {
         .unwrap_or_else(|reason| FleetPlan::failed(self.params(), instance, reason))
     }
 
-    /// Every UAV's plan of its share, the shares planned on every core.
+    /// Every UAV's plan of its share, the shares planned on every core, each with its share of
+    /// one plan's iteration budget.
     fn plan_shares(
         &self,
         instance: &Instance,
@@ -181,7 +182,12 @@ impl FleetPlanner {
                 .enumerate()
                 .map(|(k, share)| {
                     let own = share_instance(instance, k, share);
-                    scope.spawn(move || self.planner.plan(&own, &Progress::hidden()))
+                    // The split is one plan: each UAV spends its share of one plan's budget.
+                    let budget_share = share.len() as f64 / instance.clusters.len().max(1) as f64;
+                    scope.spawn(move || {
+                        self.planner
+                            .plan_with_budget_share(&own, &Progress::hidden(), budget_share)
+                    })
                 })
                 .collect();
             handles

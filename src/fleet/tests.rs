@@ -222,3 +222,49 @@ fn bad_fleets_are_refused_by_name() {
         Err(PlanError::FleetInstance)
     ));
 }
+
+#[test]
+fn a_fleet_plan_divides_one_plans_budget_among_its_uavs() {
+    // A budget that binds (no stall ends the searches first) and shares above the exact size.
+    let params = Params {
+        strategy: Strategy::Reconstruct,
+        rc_replans: 16,
+        rc_max_stall: 1000,
+        ..Params::default()
+    };
+    let instance = fleet_of(InstanceDistribution::default().generate(80, 3), &["a", "b"]);
+    let fleet = FleetPlanner::new(params.clone())
+        .unwrap()
+        .plan(&instance, Allocation::Sweep, &Progress::hidden())
+        .unwrap();
+    assert_valid(&fleet, &instance);
+    let shares = allocation::sweep_shares(
+        &instance
+            .clusters
+            .iter()
+            .map(|c| Point2::new(c.x, c.y))
+            .collect::<Vec<_>>(),
+        Point2::new(instance.start.x, instance.start.y),
+        0,
+        &[0, 1],
+    );
+    let mut full_budget_differs = false;
+    for (k, share) in shares.iter().enumerate() {
+        assert!(share.len() > params.rc_exact_max_clusters as usize);
+        let own = share_instance(&instance, k, share);
+        let alone = |rc_replans| {
+            Planner::new(Params {
+                rc_replans,
+                ..params.clone()
+            })
+            .unwrap()
+            .plan(&own, &Progress::hidden())
+            .unwrap()
+            .waypoints
+        };
+        // 16 replans times 40 of 80 clusters.
+        assert_eq!(fleet.plans[k].plan.waypoints, alone(8), "uav {k}");
+        full_budget_differs |= alone(16) != alone(8);
+    }
+    assert!(full_budget_differs, "the test must see the budget matter");
+}

@@ -120,7 +120,8 @@ pub struct Params {
     pub sampling_width: u32,
     /// Beams that `beam` keeps (W).
     pub beam_width: u32,
-    /// Stretches `reconstruct` re-plans per plan (its iteration budget, shared by its searches).
+    /// Stretches `reconstruct` re-plans per plan (its iteration budget, shared by its searches;
+    /// a fleet plan divides it among its UAVs by their share of the clusters).
     pub rc_replans: u32,
     /// A `reconstruct` search ends after this many rounds in a row without a new best tour.
     pub rc_max_stall: u32,

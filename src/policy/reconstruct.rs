@@ -90,9 +90,11 @@ impl<I: Inference> Solver for ReconstructionSolver<I> {
             .into_iter()
             .map(|points| (points, context.rng.gen()))
             .collect();
-        // The budget is the plan's: searches side by side share it.
-        let replans = self.replans.div_ceil(seeds.len());
-        context.progress.reset("reconstruct", self.replans as u64);
+        // The budget is the plan's (a fleet plan's UAV gets its share of it): searches side by
+        // side share it.
+        let budget = context.share_of(self.replans);
+        let replans = budget.div_ceil(seeds.len());
+        context.progress.reset("reconstruct", budget as u64);
         let progress = context.progress;
         let searched = map_in_parallel(&seeds, |(points, seed)| {
             let mut rng = ChaCha8Rng::seed_from_u64(*seed);

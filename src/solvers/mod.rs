@@ -48,6 +48,9 @@ pub struct SolveContext<'a> {
     pub rng: ChaCha8Rng,
     pub hover_selection: HoverSelection,
     pub progress: &'a Progress,
+    /// The share of the plan's iteration budget (`rc_replans`) this solve may spend, in
+    /// (0, 1]: 1 for a plan, a UAV's share of the clusters when a fleet plan is divided.
+    pub budget_share: f64,
 }
 
 impl<'a> SolveContext<'a> {
@@ -56,7 +59,14 @@ impl<'a> SolveContext<'a> {
             rng: ChaCha8Rng::seed_from_u64(params.seed),
             hover_selection: HoverSelection::from_params(params),
             progress,
+            budget_share: 1.0,
         }
+    }
+
+    /// `budget` iterations scaled by `budget_share`, rounded up (so at least one of a budget
+    /// that has any).
+    pub fn share_of(&self, budget: usize) -> usize {
+        ((budget as f64 * self.budget_share).ceil() as usize).min(budget)
     }
 }
 
@@ -105,6 +115,20 @@ pub fn build_classical(strategy: Strategy, params: &Params) -> Option<Box<dyn So
 pub(crate) mod tests {
     use super::*;
     use crate::instance::InstanceDistribution;
+
+    #[test]
+    fn a_share_of_the_budget_rounds_up_and_keeps_an_empty_budget_empty() {
+        let progress = Progress::hidden();
+        let share = |budget_share| SolveContext {
+            budget_share,
+            ..SolveContext::new(&Params::default(), &progress)
+        };
+        assert_eq!(share(1.0).share_of(300), 300);
+        assert_eq!(share(0.25).share_of(300), 75);
+        assert_eq!(share(0.3).share_of(10), 3);
+        assert_eq!(share(1e-6).share_of(300), 1);
+        assert_eq!(share(0.5).share_of(0), 0);
+    }
 
     /// Every cluster exactly once, each point a candidate of its own cluster.
     pub(crate) fn assert_valid_tour(problem: &Problem, tour: &Tour) {
