@@ -223,6 +223,7 @@ fn bad_fleets_are_refused_by_name() {
     ));
 }
 
+#[cfg(feature = "learned")]
 #[test]
 fn a_fleet_plan_divides_one_plans_budget_among_its_uavs() {
     // A budget that binds (no stall ends the searches first) and shares above the exact size.
