@@ -682,7 +682,12 @@ fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
         assert!(!stderr_of(&refused).contains("panicked"));
     }
 
-    let instance = generate(dir.path(), 7, 2);
+    plans_validly(dir.path(), strategy, model_flag, &out.join("model"));
+}
+
+/// `plan` with the model in `model` (passed as `model_flag`) gives a valid plan by `strategy`.
+fn plans_validly(dir: &Path, strategy: &str, model_flag: &str, model: &Path) {
+    let instance = generate(dir, 7, 2);
     let output = run(&[
         "plan",
         "--instance",
@@ -692,7 +697,7 @@ fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
         "--width",
         "32",
         model_flag,
-        out.join("model").to_str().unwrap(),
+        model.to_str().unwrap(),
     ]);
     assert!(output.status.success(), "{}", stderr_of(&output));
     let plan: Plan = serde_json::from_slice(&output.stdout).unwrap();
@@ -704,19 +709,84 @@ fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
     .unwrap();
 }
 
+/// A transformer small enough to train in a test.
+const TINY_TRANSFORMER: [&str; 8] = [
+    "--d-model",
+    "16",
+    "--heads",
+    "2",
+    "--encoder-layers",
+    "1",
+    "--feed-forward",
+    "32",
+];
+
+/// A transformer's run resumed with local decoding: the same weights, a stage whose best
+/// model is chosen afresh and saved with the new decoding, which `plan` then uses.
+#[test]
+fn a_transformer_run_resumes_with_local_decoding() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let out_arg = out.to_str().unwrap();
+    let mut tiny = vec![
+        "train",
+        "--out",
+        out_arg,
+        "--clusters",
+        "6",
+        "--epochs",
+        "1",
+        "--steps-per-epoch",
+        "2",
+        "--batch",
+        "4",
+        "--rollouts",
+        "2",
+        "--validation-instances",
+        "8",
+    ];
+    tiny.extend(TINY_TRANSFORMER);
+    let output = run(&tiny);
+    assert!(output.status.success(), "{}", stderr_of(&output));
+    let refused = run(&[
+        "train",
+        "--out",
+        out_arg,
+        "--resume",
+        "--neighbourhood",
+        "0",
+    ]);
+    assert_eq!(refused.status.code(), Some(1), "{}", stderr_of(&refused));
+    assert!(stderr_of(&refused).contains("`policy.neighbourhood`"));
+    let local = [
+        "train",
+        "--out",
+        out_arg,
+        "--resume",
+        "--epochs",
+        "2",
+        "--neighbourhood",
+        "3",
+        "--decoder-window",
+        "2",
+    ];
+    let output = run(&local);
+    assert!(output.status.success(), "{}", stderr_of(&output));
+    let read_json = |path: std::path::PathBuf| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    };
+    let recorded = read_json(out.join("training.json"));
+    assert_eq!(recorded["policy"]["Transformer"]["neighbourhood"], 3);
+    assert_eq!(recorded["policy"]["Transformer"]["decoder_window"], 2);
+    // The stage's first epoch is the best of the stage, whatever it scored before.
+    let saved = read_json(out.join("model/policy.json"));
+    assert_eq!(saved["neighbourhood"], 3, "{saved}");
+    plans_validly(dir.path(), "greedy", "--model", &out.join("model"));
+}
+
 #[test]
 fn train_writes_a_transformer_that_plan_loads() {
-    let transformer = [
-        "--d-model",
-        "16",
-        "--heads",
-        "2",
-        "--encoder-layers",
-        "1",
-        "--feed-forward",
-        "32",
-    ];
-    train_then_plan(&transformer, "sampling", "--model");
+    train_then_plan(&TINY_TRANSFORMER, "sampling", "--model");
 }
 
 #[test]

@@ -19,6 +19,7 @@ use burn::tensor::Tensor;
 
 use super::features::{FeatureScales, HostFeatures};
 use super::model::{step_encoding_values, Attention, FeedForward, Policy, LAYER_NORM_EPSILON};
+use super::neighbourhood::NearestClusters;
 use super::network::{Decoder, EncodedRows, Inference, NetworkConfig, MASKED_SCORE};
 use super::{PolicyError, TrainedPolicy};
 use crate::model::Problem;
@@ -35,6 +36,8 @@ pub struct CpuPolicy {
     decoder: Vec<CpuDecoderLayer>,
     pointer_query: Dense,
     pointer_key: Dense,
+    neighbourhood: Option<usize>,
+    decoder_window: Option<usize>,
 }
 
 struct CpuEncoderLayer {
@@ -91,6 +94,8 @@ impl CpuPolicy {
                 .collect(),
             pointer_query: Dense::new(&policy.pointer_query),
             pointer_key: Dense::new(&policy.pointer_key),
+            neighbourhood: policy.neighbourhood,
+            decoder_window: policy.decoder_window,
         }
     }
 
@@ -126,10 +131,14 @@ impl CpuPolicy {
                     })
                     .collect();
                 let pointer_keys = transposed(&self.pointer_key.forward(&tokens[d..]), d);
+                let nearest = self
+                    .neighbourhood
+                    .map(|_| NearestClusters::of(&features.token_positions(instance)));
                 EncodedInstance {
                     tokens,
                     cross,
                     pointer_keys,
+                    nearest,
                 }
             })
             .collect();
@@ -175,6 +184,8 @@ struct EncodedInstance {
     cross: Vec<KeysValues>,
     /// `[d, clusters]`: the pointer's keys, transposed.
     pointer_keys: Vec<f32>,
+    /// For local decoding (`neighbourhood`).
+    nearest: Option<NearestClusters>,
 }
 
 impl EncodedRows for CpuEncoded {
@@ -219,8 +230,12 @@ impl Decoder for CpuPolicy {
     type LogProbs = Vec<f32>;
 
     fn start_decoding(&self, encoded: &CpuEncoded) -> CpuState {
-        // A tour consumes one token per cluster but the last.
-        let history = KeysValues::with_capacity(self.d_model, encoded.clusters);
+        // A tour consumes one token per cluster but the last; a window keeps fewer.
+        let kept = self
+            .decoder_window
+            .unwrap_or(usize::MAX)
+            .min(encoded.clusters);
+        let history = KeysValues::with_capacity(self.d_model, kept);
         let row = RowState {
             history: vec![history; self.decoder.len()],
             next_token: 0,
@@ -242,6 +257,19 @@ impl Decoder for CpuPolicy {
             x.extend(embedded.iter().zip(&position).map(|(e, p)| e + p));
         }
         let mut context = vec![0.0; x.len()];
+        // Local decoding: each row's neighbourhood, the open clusters it may see and choose.
+        let neighbourhoods: Option<Vec<Vec<usize>>> = self.neighbourhood.map(|k| {
+            let rows = state.rows.iter().enumerate();
+            rows.map(|(row, row_state)| {
+                let nearest = instance_of(row).nearest.as_ref();
+                let nearest = nearest.expect("a local model's instances have neighbours");
+                let row_visited = &visited[row * clusters..(row + 1) * clusters];
+                let mut open = Vec::with_capacity(k);
+                nearest.nearest_open(row_state.next_token, row_visited, k, &mut open);
+                open
+            })
+            .collect()
+        });
         for (layer_index, layer) in self.decoder.iter().enumerate() {
             let attention = &layer.self_attention;
             let (queries, keys, values) = (
@@ -263,8 +291,21 @@ impl Decoder for CpuPolicy {
 
             let attention = &layer.cross_attention;
             let queries = attention.query.forward(&x);
-            // The rows of one instance share its keys, so they attend together.
-            for rows in row_groups(state.rows.len(), encoded.rows_per_instance) {
+            if let Some(neighbourhoods) = &neighbourhoods {
+                // Each row attends to the start and its own neighbourhood.
+                for (row, open) in neighbourhoods.iter().enumerate() {
+                    let tokens: Vec<usize> = std::iter::once(0)
+                        .chain(open.iter().map(|&c| c + 1))
+                        .collect();
+                    let cross = &instance_of(row).cross[layer_index];
+                    let (query, out) = (&queries[row * d..][..d], &mut context[row * d..][..d]);
+                    cross.attend_tokens(query, heads, &tokens, out);
+                }
+            }
+            // Otherwise the rows of one instance share its keys, so they attend together.
+            for rows in row_groups(state.rows.len(), encoded.rows_per_instance)
+                .filter(|_| neighbourhoods.is_none())
+            {
                 // Token 0, the start, is never masked: the return leg is part of every tour.
                 let masked = |row: usize, token: usize| {
                     token > 0 && visited[(rows.start + row) * clusters + token - 1]
@@ -281,6 +322,24 @@ impl Decoder for CpuPolicy {
         }
         let queries = self.pointer_query.forward(&x);
         let scale = (d as f32).sqrt();
+        let pointer = |score: f32| tanh(score / scale) * self.tanh_clip;
+        if let Some(neighbourhoods) = &neighbourhoods {
+            let mut log_probs = vec![MASKED_SCORE as f32; state.rows.len() * clusters];
+            let rows = log_probs.chunks_exact_mut(clusters).zip(neighbourhoods);
+            for (row, (log_probs, open)) in rows.enumerate() {
+                let keys = &instance_of(row).pointer_keys;
+                let query = &queries[row * d..][..d];
+                for &cluster in open {
+                    let score = (0..d).fold(0.0, |s, dim| {
+                        s + query[dim] * keys[dim * clusters + cluster]
+                    });
+                    log_probs[cluster] = pointer(score);
+                }
+                log_softmax_over(log_probs, open);
+            }
+            state.step += 1;
+            return log_probs;
+        }
         let mut log_probs = vec![0.0; state.rows.len() * clusters];
         for rows in row_groups(state.rows.len(), encoded.rows_per_instance) {
             accumulate_scores(
@@ -297,7 +356,7 @@ impl Decoder for CpuPolicy {
             for (score, &visited) in scores.iter_mut().zip(row_visited) {
                 *score = match visited {
                     true => MASKED_SCORE as f32,
-                    false => tanh(*score / scale) * self.tanh_clip,
+                    false => pointer(*score),
                 };
             }
         }
@@ -524,11 +583,15 @@ impl KeysValues {
         }
     }
 
+    /// Appends a token; when full (the decoder's window), the oldest token goes first.
     fn push(&mut self, key: &[f32], value: &[f32]) {
-        assert!(
-            self.tokens < self.capacity,
-            "a tour consumes at most its capacity"
-        );
+        if self.tokens == self.capacity {
+            for keys in self.keys.chunks_exact_mut(self.capacity) {
+                keys.copy_within(1.., 0);
+            }
+            self.values.drain(..key.len());
+            self.tokens -= 1;
+        }
         for (dim, &k) in key.iter().enumerate() {
             self.keys[dim * self.capacity + self.tokens] = k;
         }
@@ -574,6 +637,38 @@ impl KeysValues {
             softmax_rows(weights, tokens);
             let out = &mut out[first * d..(first + group) * d];
             weighted_values(weights, (heads, group, tokens), &self.values, out);
+        }
+    }
+}
+
+impl KeysValues {
+    /// Multi-head attention of one query (`[d]`) over the tokens `tokens` (in that order) of
+    /// these: writes its context (before the output projection) to `out` (`[d]`).
+    fn attend_tokens(&self, query: &[f32], heads: usize, tokens: &[usize], out: &mut [f32]) {
+        let d = query.len();
+        let head_dim = d / heads;
+        let scale = (head_dim as f32).sqrt();
+        let n = tokens.len();
+        let mut weights = vec![0.0; heads * n];
+        for (head, head_weights) in weights.chunks_exact_mut(n).enumerate() {
+            let columns = head * head_dim..(head + 1) * head_dim;
+            for (weight, &token) in head_weights.iter_mut().zip(tokens) {
+                let score = columns.clone().fold(0.0, |s, dim| {
+                    s + query[dim] * self.keys[dim * self.capacity + token]
+                });
+                *weight = score / scale;
+            }
+        }
+        softmax_rows(&mut weights, n);
+        out.fill(0.0);
+        for (head, head_weights) in weights.chunks_exact(n).enumerate() {
+            let columns = head * head_dim..(head + 1) * head_dim;
+            for (&weight, &token) in head_weights.iter().zip(tokens) {
+                let value = &self.values[token * d..][columns.clone()];
+                for (o, &v) in out[columns.clone()].iter_mut().zip(value) {
+                    *o += weight * v;
+                }
+            }
         }
     }
 }
@@ -763,6 +858,23 @@ fn softmax_in_place(x: &mut [f32]) {
     }
 }
 
+/// The log-softmax of `x` where only the entries `open` can be non-zero (the others hold
+/// `MASKED_SCORE`): the same values as `log_softmax_in_place`, at the cost of `open` alone.
+fn log_softmax_over(x: &mut [f32], open: &[usize]) {
+    let max = open.iter().map(|&i| x[i]).fold(f32::NEG_INFINITY, f32::max);
+    let total: f32 = open.iter().map(|&i| exp(x[i] - max)).sum();
+    let log_total = f64::from(total).ln() as f32;
+    let masked = MASKED_SCORE as f32 - max - log_total;
+    let mut open = open.iter().peekable();
+    for (i, v) in x.iter_mut().enumerate() {
+        if open.next_if_eq(&&i).is_some() {
+            *v = *v - max - log_total;
+        } else {
+            *v = masked;
+        }
+    }
+}
+
 #[inline(always)]
 fn log_softmax_in_place(x: &mut [f32]) {
     let max = x.iter().copied().fold(f32::NEG_INFINITY, f32::max);
@@ -844,7 +956,15 @@ mod tests {
                 .unwrap();
             let found = cpu.step(&cpu_encoded, &mut cpu_state, &visited);
             for (i, (e, f)) in expected.iter().zip(&found).enumerate() {
-                if !visited[i] {
+                // Clusters a step may not choose (visited, or outside a local model's
+                // neighbourhood) are near `MASKED_SCORE` in both, where an f32 ulp is 1e-3.
+                let blocked = |p: f32| p < MASKED_SCORE as f32 / 2.0;
+                assert_eq!(
+                    blocked(*e),
+                    blocked(*f),
+                    "step {step}, entry {i}: {e} vs {f}"
+                );
+                if !blocked(*e) {
                     assert!((e - f).abs() < 1e-4, "step {step}, entry {i}: {e} vs {f}");
                 }
             }
@@ -889,6 +1009,10 @@ mod tests {
         for config in [
             tiny_config(),
             tiny_config().with_packets_on_board_scale(Some(300.0)),
+            // Local decoding, with a window shorter than the tour.
+            tiny_config()
+                .with_neighbourhood(Some(3))
+                .with_decoder_window(Some(4)),
         ] {
             same_function(&TrainedPolicy::initialised(config, &device, 7), 9);
         }

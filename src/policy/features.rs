@@ -94,6 +94,25 @@ impl HostFeatures {
     }
 }
 
+impl HostFeatures {
+    /// The scaled (x, y) of instance `instance`'s tokens: where the UAV is (token 0), then
+    /// each cluster's head.
+    pub fn token_positions(&self, instance: usize) -> Vec<(f32, f32)> {
+        let start = &self.start_values[instance * self.start_features..][..2];
+        let clusters = &self.cluster_values[instance * self.clusters * self.cluster_features..]
+            [..self.clusters * self.cluster_features];
+        // The head's (x, y) follow the candidates' 3 numbers each (`push_cluster_features`).
+        let head = self.cluster_features - 4;
+        std::iter::once((start[0], start[1]))
+            .chain(
+                clusters
+                    .chunks_exact(self.cluster_features)
+                    .map(|values| (values[head], values[head + 1])),
+            )
+            .collect()
+    }
+}
+
 /// The model's input for a batch of problems with the same number of clusters, as tensors.
 #[derive(Debug, Clone)]
 pub struct FeatureBatch {
@@ -101,6 +120,8 @@ pub struct FeatureBatch {
     pub clusters: Tensor<3>,
     /// `[batch, 1, start_features]`.
     pub start: Tensor<3>,
+    /// Per instance, `HostFeatures::token_positions` (for local decoding's neighbourhoods).
+    pub token_positions: Vec<Vec<(f32, f32)>>,
 }
 
 impl FeatureBatch {
@@ -111,7 +132,9 @@ impl FeatureBatch {
     ) -> Result<Self, PolicyError> {
         let host = HostFeatures::new(config, problems)?;
         let batch = host.instances;
+        let token_positions = (0..batch).map(|i| host.token_positions(i)).collect();
         Ok(Self {
+            token_positions,
             clusters: Tensor::from_data(
                 TensorData::new(
                     host.cluster_values,

@@ -14,6 +14,7 @@ pub mod critic;
 pub mod decoding;
 pub mod features;
 pub mod model;
+pub mod neighbourhood;
 pub mod network;
 pub mod pointer;
 pub mod reconstruct;

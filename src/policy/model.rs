@@ -9,6 +9,8 @@
 //! the one computed at its own step (with the visited mask of that step); training and inference
 //! both decode this way, so they see the same function.
 
+use std::sync::Arc;
+
 use burn::config::Config;
 use burn::module::Module;
 use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
@@ -16,6 +18,7 @@ use burn::tensor::activation::{log_softmax, relu, softmax};
 use burn::tensor::{Bool, Device, Int, Tensor, TensorData};
 
 use super::features::{FeatureBatch, FeatureScales};
+use super::neighbourhood::{blocked_outside_neighbourhoods, NearestClusters};
 use super::network::{
     index_tensor, row_tokens, visited_mask, Decoder, EmbeddedModel, EncodedRows, NetworkConfig,
     TourNetwork, MASKED_SCORE,
@@ -53,6 +56,15 @@ pub struct PolicyConfig {
     /// is, like every model trained before missions in progress).
     #[config(default = "None")]
     pub packets_on_board_scale: Option<f64>,
+    /// Local decoding (`neighbourhood`): each step's cross-attention and pointer see only the
+    /// start and this many open clusters nearest to where the UAV is (`None`: every open
+    /// cluster).
+    #[config(default = "None")]
+    pub neighbourhood: Option<usize>,
+    /// The decoder's self-attention reads only the last this many tokens of the tour (`None`:
+    /// all of them). With `neighbourhood`, a step costs the same at any M.
+    #[config(default = "None")]
+    pub decoder_window: Option<usize>,
 }
 
 /// The transformer `reconstruct` uses: `models/twa` trained further on stretches of long tours
@@ -72,6 +84,27 @@ impl NetworkConfig for PolicyConfig {
         config_json: include_str!("../../models/twa/policy.json"),
         weights: include_bytes!("../../models/twa/policy.bpk"),
     };
+
+    /// Local decoding changes no weight: a curriculum stage may restrict decoding to
+    /// neighbourhoods.
+    fn same_weights_as(&self, other: &PolicyConfig) -> bool {
+        let decoding_aside = |config: &PolicyConfig| PolicyConfig {
+            neighbourhood: None,
+            decoder_window: None,
+            ..config.clone()
+        };
+        decoding_aside(self) == decoding_aside(other)
+    }
+
+    fn problem(&self) -> Option<&'static str> {
+        if self.d_model % self.heads != 0 {
+            return Some("`policy.d_model` must be a multiple of `policy.heads`");
+        }
+        let local = [self.neighbourhood, self.decoder_window];
+        local
+            .contains(&Some(0))
+            .then_some("`policy.neighbourhood` and `policy.decoder_window` must be >= 1")
+    }
 
     fn feature_scales(&self) -> FeatureScales {
         FeatureScales {
@@ -121,6 +154,8 @@ impl NetworkConfig for PolicyConfig {
             pointer_key: LinearConfig::new(d, d).with_bias(false).init(device),
             d_model: d,
             tanh_clip: self.tanh_clip,
+            neighbourhood: self.neighbourhood,
+            decoder_window: self.decoder_window,
         }
     }
 }
@@ -167,6 +202,19 @@ impl KeysValues {
         KeysValues {
             keys: Tensor::cat(vec![self.keys, new.keys], 2),
             values: Tensor::cat(vec![self.values, new.values], 2),
+        }
+    }
+
+    /// The last `window` tokens (all when there are fewer).
+    fn last(self, window: usize) -> KeysValues {
+        let [batch, heads, tokens, head_dim] = self.keys.dims();
+        if tokens <= window {
+            return self;
+        }
+        let kept = [0..batch, 0..heads, tokens - window..tokens, 0..head_dim];
+        KeysValues {
+            keys: self.keys.slice(kept.clone()),
+            values: self.values.slice(kept),
         }
     }
 
@@ -265,6 +313,8 @@ pub struct Policy {
     pub(super) pointer_key: Linear,
     pub(super) d_model: usize,
     pub(super) tanh_clip: f64,
+    pub(super) neighbourhood: Option<usize>,
+    pub(super) decoder_window: Option<usize>,
 }
 
 /// The encoder's output for a batch of instances with the same number of clusters, and what the
@@ -280,6 +330,8 @@ pub struct Encoded {
     cross: Vec<KeysValues>,
     /// `[instances, d, clusters]`: the pointer's keys of the cluster tokens, transposed.
     pointer_keys: Tensor<3>,
+    /// Per instance, for local decoding (`neighbourhood`).
+    nearest: Option<Arc<Vec<NearestClusters>>>,
     rows_per_instance: usize,
 }
 
@@ -317,11 +369,17 @@ pub struct DecoderState {
     history: Vec<Option<KeysValues>>,
     /// `[batch, 1, d]`: the encoder output of the token to consume next.
     next_token: Tensor<3>,
+    /// That token's index per row (0 the start, `m + 1` cluster `m`): where the UAV is.
+    next_token_index: Vec<usize>,
     step: usize,
 }
 
 impl TourNetwork for Policy {
     fn encode(&self, features: FeatureBatch) -> Encoded {
+        let nearest = self.neighbourhood.map(|_| {
+            let of_instances = features.token_positions.iter();
+            Arc::new(of_instances.map(|p| NearestClusters::of(p)).collect())
+        });
         let mut tokens = Tensor::cat(
             vec![
                 self.start_embedding.forward(features.start),
@@ -346,6 +404,7 @@ impl TourNetwork for Policy {
             tokens,
             cross,
             pointer_keys,
+            nearest,
             rows_per_instance: 1,
         }
     }
@@ -360,6 +419,7 @@ impl Decoder for Policy {
         DecoderState {
             history: vec![None; self.decoder.len()],
             next_token: row_tokens(&encoded.tokens, encoded.rows_per_instance, |_| 0),
+            next_token_index: vec![0; encoded.batch()],
             step: 0,
         }
     }
@@ -370,10 +430,18 @@ impl Decoder for Policy {
         let (batch, group) = (encoded.batch(), encoded.rows_per_instance);
         let clusters = token_count - 1;
         let device = encoded.device();
-        let visited = visited_mask(visited, batch, clusters, &device);
+        // The clusters this step may neither attend to nor choose.
+        let blocked = match (self.neighbourhood, &encoded.nearest) {
+            (Some(k), Some(nearest)) => {
+                let tokens = &state.next_token_index;
+                blocked_outside_neighbourhoods(nearest, group, tokens, visited, k)
+            }
+            _ => visited.to_vec(),
+        };
+        let blocked = visited_mask(&blocked, batch, clusters, &device);
         let start_never_masked =
             Tensor::<2, Bool>::from_data(TensorData::new(vec![false; batch], [batch, 1]), &device);
-        let cross_mask = Tensor::cat(vec![start_never_masked, visited.clone()], 1).reshape([
+        let cross_mask = Tensor::cat(vec![start_never_masked, blocked.clone()], 1).reshape([
             instances,
             1,
             group,
@@ -384,10 +452,13 @@ impl Decoder for Policy {
         let layers = self.decoder.iter().zip(&encoded.cross);
         for ((layer, cross), history) in layers.zip(state.history.iter_mut()) {
             let new = layer.self_attention.keys_values(x.clone());
-            let kv = match history.take() {
+            let mut kv = match history.take() {
                 Some(seen) => seen.append(new),
                 None => new,
             };
+            if let Some(window) = self.decoder_window {
+                kv = kv.last(window);
+            }
             let attended = layer.self_attention.attend(x.clone(), &kv, None);
             *history = Some(kv);
             x = layer.self_norm.forward(x + attended);
@@ -408,7 +479,7 @@ impl Decoder for Policy {
             .div_scalar((self.d_model as f64).sqrt())
             .tanh()
             .mul_scalar(self.tanh_clip)
-            .mask_fill(visited, MASKED_SCORE);
+            .mask_fill(blocked, MASKED_SCORE);
         state.step += 1;
         log_softmax(scores, 1)
     }
@@ -418,9 +489,14 @@ impl Decoder for Policy {
         state.next_token = row_tokens(&encoded.tokens, encoded.rows_per_instance, |row| {
             chosen[row] + 1
         });
+        state.next_token_index = chosen.iter().map(|&cluster| cluster + 1).collect();
     }
 
     fn reorder(state: DecoderState, rows: &[usize]) -> DecoderState {
+        let next_token_index = rows
+            .iter()
+            .map(|&row| state.next_token_index[row])
+            .collect();
         let rows = index_tensor(rows, &state.next_token.device());
         DecoderState {
             history: state
@@ -428,7 +504,8 @@ impl Decoder for Policy {
                 .into_iter()
                 .map(|kv| kv.map(|kv| kv.select(&rows)))
                 .collect(),
-            next_token: state.next_token.select(0, rows),
+            next_token: state.next_token.select(0, rows.clone()),
+            next_token_index,
             step: state.step,
         }
     }
@@ -540,6 +617,43 @@ mod tests {
         // An unconditioned model reads only where the UAV is.
         let unconditioned = FeatureBatch::new(&tiny_config().feature_scales(), &[&light], &device);
         assert_eq!(unconditioned.unwrap().start.dims(), [1, 1, 3]);
+    }
+
+    #[test]
+    fn a_local_step_chooses_only_among_the_nearest_open_clusters() {
+        let device = Device::flex();
+        let config = tiny_config().with_neighbourhood(Some(2));
+        let policy = config.init_seeded(&device, 0);
+        let problems = problems(6, 1, 3);
+        let problem = &problems[0];
+        let features = FeatureBatch::new(&config.feature_scales(), &[problem], &device).unwrap();
+        let encoded = policy.encode(features);
+        let mut state = policy.start_decoding(&encoded);
+        let distance_from = |point: nalgebra::Point2<f64>, cluster: usize| {
+            (problem.clusters[cluster].head_in_map - point).norm()
+        };
+        let expected_open = |from: nalgebra::Point2<f64>, visited: &[bool]| {
+            let mut open: Vec<usize> = (0..6).filter(|&c| !visited[c]).collect();
+            open.sort_by(|&a, &b| distance_from(from, a).total_cmp(&distance_from(from, b)));
+            open.truncate(2);
+            open.sort_unstable();
+            open
+        };
+        let choosable = |log_probs: Tensor<2>| -> Vec<usize> {
+            let probs: Vec<f32> = log_probs.exp().into_data().try_to_vec().unwrap();
+            (0..6).filter(|&c| probs[c] > 1e-30).collect()
+        };
+        let mut visited = [false; 6];
+        let first = policy.step(&encoded, &mut state, &visited);
+        assert_eq!(
+            choosable(first),
+            expected_open(problem.departure_in_map, &visited)
+        );
+        visited[4] = true;
+        policy.advance(&encoded, &mut state, &[4]);
+        let second = policy.step(&encoded, &mut state, &visited);
+        let at_four = problem.clusters[4].head_in_map;
+        assert_eq!(choosable(second), expected_open(at_four, &visited));
     }
 
     #[test]

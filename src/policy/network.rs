@@ -18,7 +18,9 @@ use super::PolicyError;
 use crate::model::Problem;
 
 /// The configuration of a network kind: it builds the network and names its shipped model.
-pub trait NetworkConfig: Config + PartialEq + std::fmt::Debug + Send + Sync + 'static {
+pub trait NetworkConfig:
+    Config + Clone + PartialEq + std::fmt::Debug + Send + Sync + 'static
+{
     type Network: TourNetwork;
     /// How error messages name the kind ("transformer", "pointer network").
     const KIND: &'static str;
@@ -26,6 +28,18 @@ pub trait NetworkConfig: Config + PartialEq + std::fmt::Debug + Send + Sync + 's
     const EMBEDDED: EmbeddedModel;
 
     fn feature_scales(&self) -> FeatureScales;
+
+    /// Whether `other`'s weights fit this configuration (`Trained::load_as`): the two differ at
+    /// most in how they decode.
+    fn same_weights_as(&self, other: &Self) -> bool {
+        self == other
+    }
+
+    /// What is wrong with this configuration, if anything (checked for model files and
+    /// training runs).
+    fn problem(&self) -> Option<&'static str> {
+        None
+    }
 
     /// A network with burn's default initialisation (overwritten when weights are loaded).
     fn init(&self, device: &Device) -> Self::Network;

@@ -80,6 +80,24 @@ impl<C: NetworkConfig> Trained<C> {
         Self::from_record(config, record, &weights_path, device)
     }
 
+    /// The model in `folder` as a network configured by `config`, whose weights must fit
+    /// (`NetworkConfig::same_weights_as`): a run resumed with another decoding.
+    pub fn load_as(folder: &Path, config: &C, device: &Device) -> Result<Self, PolicyError> {
+        let saved = Self::load(folder, device)?;
+        if !config.same_weights_as(&saved.config) {
+            return Err(PolicyError::ModelFile {
+                path: folder.join(CONFIG_FILE),
+                reason: "its weights do not fit the run's policy configuration".into(),
+            });
+        }
+        let network = config.init(device).load_record(saved.network.into_record());
+        Ok(Self {
+            config: config.clone(),
+            network,
+            device: device.clone(),
+        })
+    }
+
     /// An untrained model with seeded weights.
     pub fn initialised(config: C, device: &Device, seed: u64) -> Self {
         Self {
@@ -138,10 +156,18 @@ pub fn save_network<C: NetworkConfig>(
 
 fn parse_config<C: NetworkConfig>(text: &str, origin: &Path) -> Result<C, PolicyError> {
     let deserializer = &mut serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(deserializer).map_err(|e| PolicyError::ModelFile {
-        path: origin.to_owned(),
-        reason: format!("not a {} model configuration: {e}", C::KIND),
-    })
+    let config: C =
+        serde_path_to_error::deserialize(deserializer).map_err(|e| PolicyError::ModelFile {
+            path: origin.to_owned(),
+            reason: format!("not a {} model configuration: {e}", C::KIND),
+        })?;
+    match config.problem() {
+        Some(problem) => Err(PolicyError::ModelFile {
+            path: origin.to_owned(),
+            reason: problem.to_owned(),
+        }),
+        None => Ok(config),
+    }
 }
 
 fn model_file_error(path: &Path, error: burn::store::RecordError) -> PolicyError {
@@ -237,6 +263,30 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("do not fit the configuration"), "{err}");
+        let err = TrainedPolicy::load_as(folder.path(), &tiny_config(), &device).unwrap_err();
+        assert!(
+            err.to_string().contains("do not fit the configuration"),
+            "{err}"
+        );
+
+        // Another decoding fits the same weights; a neighbourhood of none does not decode.
+        let local = tiny_config().with_neighbourhood(Some(3));
+        std::fs::write(
+            folder.path().join(CONFIG_FILE),
+            serde_json::to_string(&tiny_config()).unwrap(),
+        )
+        .unwrap();
+        let loaded = TrainedPolicy::load_as(folder.path(), &local, &device).unwrap();
+        assert_eq!(loaded.config, local);
+        std::fs::write(
+            folder.path().join(CONFIG_FILE),
+            serde_json::to_string(&tiny_config().with_neighbourhood(Some(0))).unwrap(),
+        )
+        .unwrap();
+        let err = TrainedPolicy::load(folder.path(), &device)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("`policy.neighbourhood`"), "{err}");
 
         std::fs::write(folder.path().join(CONFIG_FILE), "{\"d_model\": \"wide\"}").unwrap();
         let err = TrainedPolicy::load(folder.path(), &device)

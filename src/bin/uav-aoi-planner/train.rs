@@ -22,9 +22,10 @@ pub struct TrainArgs {
     out: PathBuf,
     /// Continue the run in OUT from its last checkpoint, with its training.json (only
     /// --epochs, --learning-rate, --clusters, --validation-instances, --validation-clusters,
-    /// --segment-fraction, --segment-source-max-clusters, --max-minutes and --device may
-    /// change: a curriculum widens the data as it goes, and a new validation set restarts the
-    /// best model so far; training.json is rewritten with the new values).
+    /// --segment-fraction, --segment-source-max-clusters, --neighbourhood, --decoder-window,
+    /// --max-minutes and --device may change: a curriculum widens the data or restricts the
+    /// decoding as it goes, and a new validation set or decoding restarts the best model so
+    /// far; training.json is rewritten with the new values).
     #[arg(long)]
     resume: bool,
     #[command(flatten)]
@@ -129,6 +130,13 @@ struct TrainingArgs {
     /// point and the packets on board, divided by this (e.g. 300).
     #[arg(long)]
     packets_on_board_scale: Option<f64>,
+    /// Local decoding: each step of the transformer attends to and chooses among only this
+    /// many open clusters nearest to where the UAV is.
+    #[arg(long)]
+    neighbourhood: Option<usize>,
+    /// The transformer's decoder reads only the last this many tokens of the tour.
+    #[arg(long)]
+    decoder_window: Option<usize>,
 }
 
 fn parse_reading_order(name: &str) -> Result<ReadingOrder, String> {
@@ -152,6 +160,16 @@ macro_rules! override_given {
 }
 
 impl TrainingArgs {
+    /// The transformer's local decoding, where given.
+    fn set_decoding(&self, policy: &mut PolicyConfig) {
+        if self.neighbourhood.is_some() {
+            policy.neighbourhood = self.neighbourhood;
+        }
+        if self.decoder_window.is_some() {
+            policy.decoder_window = self.decoder_window;
+        }
+    }
+
     fn config(&self, params: &Params) -> TrainingConfig {
         let candidates = (params.grid_cells_per_side * params.grid_cells_per_side) as usize;
         let policy = match self.architecture {
@@ -164,6 +182,7 @@ impl TrainingArgs {
                     feed_forward <- self.feed_forward,
                 );
                 policy.packets_on_board_scale = self.packets_on_board_scale;
+                self.set_decoding(&mut policy);
                 Architecture::Transformer(policy)
             }
             ArchitectureArg::Pointer | ArchitectureArg::PointerRollout => {
@@ -212,6 +231,9 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
             segment_fraction <- args.training.segment_fraction,
             segment_source_max_clusters <- args.training.segment_source_max_clusters,
         );
+        if let Architecture::Transformer(policy) = &mut config.policy {
+            args.training.set_decoding(policy);
+        }
         config
     } else {
         args.training.config(&params)

@@ -72,7 +72,8 @@ impl<C: NetworkConfig> Baseline<C> for RolloutBaseline<C> {
     }
 
     fn load(setup: &Setup<C>, checkpoint: &Path) -> Result<Self, TrainingError> {
-        let policy = Trained::<C>::load(&checkpoint.join("baseline"), setup.run.device)?.network;
+        let folder = checkpoint.join("baseline");
+        let policy = Trained::<C>::load_as(&folder, setup.network, setup.run.device)?.network;
         Self::fresh(setup, &policy)
     }
 

@@ -275,9 +275,10 @@ fn train_with<C: NetworkConfig, B: Baseline<C>>(
         // A save interrupted between its two renames leaves the previous checkpoint.
         let saved = crate::atomic_file::existing_folder(&checkpoint).unwrap_or(checkpoint.clone());
         let (model, baseline, optimizer, mut state) = load_checkpoint::<C, B>(&setup, &saved)?;
-        if !same_validation_set(&load_training_config(folder)?, config) {
-            // A curriculum stage with a new validation set: the best so far was measured on
-            // another one, so the first epoch of the stage sets it afresh.
+        let saved = load_training_config(folder)?;
+        if !same_validation_set(&saved, config) || saved.policy != config.policy {
+            // A curriculum stage with a new validation set or decoding: the best so far was
+            // measured on another one, so the first epoch of the stage sets it afresh.
             state.best_validation_s = f64::INFINITY;
         }
         save_training_config(config, folder)?;
@@ -383,8 +384,8 @@ fn check_config(config: &TrainingConfig) -> Result<(), TrainingError> {
         return invalid("`segment_source_max_clusters` must be at most 10000");
     }
     match &config.policy {
-        Architecture::Transformer(policy) if policy.d_model % policy.heads != 0 => {
-            invalid("`policy.d_model` must be a multiple of `policy.heads`")
+        Architecture::Transformer(policy) if policy.problem().is_some() => {
+            invalid(policy.problem().unwrap_or_default())
         }
         Architecture::Pointer(pointer) | Architecture::PointerRollout(pointer)
             if pointer.hidden == 0 =>

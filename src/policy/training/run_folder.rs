@@ -99,13 +99,7 @@ pub(super) fn load_checkpoint<C: NetworkConfig, B: Baseline<C>>(
     setup: &Setup<C>,
     checkpoint: &Path,
 ) -> Result<Restored<C, B>, TrainingError> {
-    let trained = Trained::<C>::load(checkpoint, &setup.training_device)?;
-    if &trained.config != setup.network {
-        return Err(folder_error(
-            checkpoint,
-            "its policy configuration differs from the run's training.json",
-        ));
-    }
+    let trained = Trained::<C>::load_as(checkpoint, setup.network, &setup.training_device)?;
     let baseline = B::load(setup, checkpoint)?;
     let optimizer = load_optimizer(&checkpoint.join(OPTIMIZER_FILE))?;
     let state_path = checkpoint.join("state.json");
