@@ -130,15 +130,19 @@ impl CpuPolicy {
                         )
                     })
                     .collect();
-                let pointer_keys = transposed(&self.pointer_key.forward(&tokens[d..]), d);
-                let nearest = self
-                    .neighbourhood
-                    .map(|_| NearestClusters::of(&features.token_positions(instance)));
+                let pointer_keys = self.pointer_key.forward(&tokens[d..]);
+                let local = self.neighbourhood.map(|_| LocalKeys {
+                    nearest: NearestClusters::of(&features.token_positions(instance)),
+                    cross_keys: (self.decoder.iter())
+                        .map(|layer| layer.cross_attention.key.forward(&tokens))
+                        .collect(),
+                    pointer_keys: pointer_keys.clone(),
+                });
                 EncodedInstance {
                     tokens,
                     cross,
-                    pointer_keys,
-                    nearest,
+                    pointer_keys: transposed(&pointer_keys, d),
+                    local,
                 }
             })
             .collect();
@@ -185,7 +189,17 @@ struct EncodedInstance {
     /// `[d, clusters]`: the pointer's keys, transposed.
     pointer_keys: Vec<f32>,
     /// For local decoding (`neighbourhood`).
-    nearest: Option<NearestClusters>,
+    local: Option<LocalKeys>,
+}
+
+/// What a local step reads of an instance besides its values: the neighbourhoods, and the keys
+/// by token (row-major), so that the few keys of a row's step are contiguous.
+struct LocalKeys {
+    nearest: NearestClusters,
+    /// Per decoder layer, the cross-attention keys, `[clusters + 1, d]`.
+    cross_keys: Vec<Vec<f32>>,
+    /// The pointer's keys, `[clusters, d]`.
+    pointer_keys: Vec<f32>,
 }
 
 impl EncodedRows for CpuEncoded {
@@ -231,11 +245,10 @@ impl Decoder for CpuPolicy {
 
     fn start_decoding(&self, encoded: &CpuEncoded) -> CpuState {
         // A tour consumes one token per cluster but the last; a window keeps fewer.
-        let kept = self
-            .decoder_window
-            .unwrap_or(usize::MAX)
-            .min(encoded.clusters);
-        let history = KeysValues::with_capacity(self.d_model, kept);
+        let clusters = encoded.clusters;
+        let window = self.decoder_window.filter(|&window| window < clusters);
+        let kept = window.unwrap_or(clusters);
+        let history = KeysValues::with_window(self.d_model, kept, window.is_some());
         let row = RowState {
             history: vec![history; self.decoder.len()],
             next_token: 0,
@@ -261,8 +274,8 @@ impl Decoder for CpuPolicy {
         let neighbourhoods: Option<Vec<Vec<usize>>> = self.neighbourhood.map(|k| {
             let rows = state.rows.iter().enumerate();
             rows.map(|(row, row_state)| {
-                let nearest = instance_of(row).nearest.as_ref();
-                let nearest = nearest.expect("a local model's instances have neighbours");
+                let local = instance_of(row).local.as_ref();
+                let nearest = &local.expect("a local model encodes neighbourhoods").nearest;
                 let row_visited = &visited[row * clusters..(row + 1) * clusters];
                 let mut open = Vec::with_capacity(k);
                 nearest.nearest_open(row_state.next_token, row_visited, k, &mut open);
@@ -293,13 +306,15 @@ impl Decoder for CpuPolicy {
             let queries = attention.query.forward(&x);
             if let Some(neighbourhoods) = &neighbourhoods {
                 // Each row attends to the start and its own neighbourhood.
+                let mut tokens = Vec::new();
                 for (row, open) in neighbourhoods.iter().enumerate() {
-                    let tokens: Vec<usize> = std::iter::once(0)
-                        .chain(open.iter().map(|&c| c + 1))
-                        .collect();
-                    let cross = &instance_of(row).cross[layer_index];
+                    tokens.clear();
+                    tokens.extend(std::iter::once(0).chain(open.iter().map(|&c| c + 1)));
+                    let instance = instance_of(row);
+                    let keys = &local_keys(instance).cross_keys[layer_index];
+                    let values = &instance.cross[layer_index].values;
                     let (query, out) = (&queries[row * d..][..d], &mut context[row * d..][..d]);
-                    cross.attend_tokens(query, heads, &tokens, out);
+                    attend_tokens(query, heads, (keys, values), &tokens, out);
                 }
             }
             // Otherwise the rows of one instance share its keys, so they attend together.
@@ -327,13 +342,10 @@ impl Decoder for CpuPolicy {
             let mut log_probs = vec![MASKED_SCORE as f32; state.rows.len() * clusters];
             let rows = log_probs.chunks_exact_mut(clusters).zip(neighbourhoods);
             for (row, (log_probs, open)) in rows.enumerate() {
-                let keys = &instance_of(row).pointer_keys;
+                let keys = &local_keys(instance_of(row)).pointer_keys;
                 let query = &queries[row * d..][..d];
                 for &cluster in open {
-                    let score = (0..d).fold(0.0, |s, dim| {
-                        s + query[dim] * keys[dim * clusters + cluster]
-                    });
-                    log_probs[cluster] = pointer(score);
+                    log_probs[cluster] = pointer(dot(query, &keys[cluster * d..][..d]));
                 }
                 log_softmax_over(log_probs, open);
             }
@@ -551,24 +563,34 @@ impl Heads {
     }
 }
 
-/// Keys and values of a sequence of tokens: the keys transposed, `[d, capacity]` (so a query's
-/// scores are computed across tokens at once), the values `[tokens, d]`.
+/// Keys and values of a sequence of tokens, in columns `first..first + tokens` of their
+/// storage: the keys transposed, `[d, capacity]` (so a query's scores are computed across tokens
+/// at once), the values `[capacity, d]`.
 #[derive(Clone)]
 struct KeysValues {
     keys: Vec<f32>,
     values: Vec<f32>,
+    first: usize,
     tokens: usize,
     capacity: usize,
+    /// At most this many tokens are kept (the decoder's window): a push beyond drops the
+    /// oldest.
+    window: usize,
 }
 
 impl KeysValues {
-    /// Room for `capacity` tokens of `d` values, none there yet.
-    fn with_capacity(d: usize, capacity: usize) -> Self {
+    /// Room for the last `window` of any number of tokens of `d` values, none there yet. With a
+    /// window, the storage holds twice that, so the kept tokens move to its front once every
+    /// `window` pushes rather than at every push.
+    fn with_window(d: usize, window: usize, windowed: bool) -> Self {
+        let capacity = if windowed { 2 * window } else { window };
         Self {
             keys: vec![0.0; d * capacity],
-            values: Vec::with_capacity(d * capacity),
+            values: vec![0.0; d * capacity],
+            first: 0,
             tokens: 0,
             capacity,
+            window,
         }
     }
 
@@ -578,24 +600,32 @@ impl KeysValues {
         Self {
             keys: transposed(keys, d),
             values: values.to_vec(),
+            first: 0,
             tokens,
             capacity: tokens,
+            window: tokens,
         }
     }
 
-    /// Appends a token; when full (the decoder's window), the oldest token goes first.
     fn push(&mut self, key: &[f32], value: &[f32]) {
-        if self.tokens == self.capacity {
-            for keys in self.keys.chunks_exact_mut(self.capacity) {
-                keys.copy_within(1.., 0);
-            }
-            self.values.drain(..key.len());
+        let d = key.len();
+        if self.tokens == self.window {
+            self.first += 1;
             self.tokens -= 1;
         }
-        for (dim, &k) in key.iter().enumerate() {
-            self.keys[dim * self.capacity + self.tokens] = k;
+        if self.first + self.tokens == self.capacity {
+            let kept = self.first..self.first + self.tokens;
+            for keys in self.keys.chunks_exact_mut(self.capacity) {
+                keys.copy_within(kept.clone(), 0);
+            }
+            self.values.copy_within(kept.start * d..kept.end * d, 0);
+            self.first = 0;
         }
-        self.values.extend_from_slice(value);
+        let column = self.first + self.tokens;
+        for (dim, &k) in key.iter().enumerate() {
+            self.keys[dim * self.capacity + column] = k;
+        }
+        self.values[column * d..(column + 1) * d].copy_from_slice(value);
         self.tokens += 1;
     }
 
@@ -623,7 +653,7 @@ impl KeysValues {
             weights.fill(0.0);
             for (head, head_weights) in weights.chunks_exact_mut(group * tokens).enumerate() {
                 let columns = head * head_dim..(head + 1) * head_dim;
-                let keys = (&self.keys[..], self.capacity, tokens);
+                let keys = (&self.keys[self.first..], self.capacity, tokens);
                 accumulate_scores(group_queries, columns, keys, head_weights);
                 for (row, row_weights) in head_weights.chunks_exact_mut(tokens).enumerate() {
                     for (token, weight) in row_weights.iter_mut().enumerate() {
@@ -636,41 +666,74 @@ impl KeysValues {
             }
             softmax_rows(weights, tokens);
             let out = &mut out[first * d..(first + group) * d];
-            weighted_values(weights, (heads, group, tokens), &self.values, out);
+            let values = &self.values[self.first * d..];
+            weighted_values(weights, (heads, group, tokens), values, out);
         }
     }
 }
 
-impl KeysValues {
-    /// Multi-head attention of one query (`[d]`) over the tokens `tokens` (in that order) of
-    /// these: writes its context (before the output projection) to `out` (`[d]`).
-    fn attend_tokens(&self, query: &[f32], heads: usize, tokens: &[usize], out: &mut [f32]) {
-        let d = query.len();
-        let head_dim = d / heads;
-        let scale = (head_dim as f32).sqrt();
-        let n = tokens.len();
-        let mut weights = vec![0.0; heads * n];
-        for (head, head_weights) in weights.chunks_exact_mut(n).enumerate() {
+/// The keys of a local model's step (`LocalKeys`); only local models encode them.
+fn local_keys(instance: &EncodedInstance) -> &LocalKeys {
+    instance
+        .local
+        .as_ref()
+        .expect("a local model encodes its local keys")
+}
+
+/// Multi-head attention of one query (`[d]`) over the tokens `tokens` (in that order) of
+/// `keys` and `values` (both `[tokens, d]`): writes its context (before the output
+/// projection) to `out` (`[d]`).
+fn attend_tokens(
+    query: &[f32],
+    heads: usize,
+    (keys, values): (&[f32], &[f32]),
+    tokens: &[usize],
+    out: &mut [f32],
+) {
+    let d = query.len();
+    let head_dim = d / heads;
+    let scale = (head_dim as f32).sqrt();
+    let n = tokens.len();
+    let mut weights = vec![0.0; heads * n];
+    for (j, &token) in tokens.iter().enumerate() {
+        let key = &keys[token * d..][..d];
+        for head in 0..heads {
             let columns = head * head_dim..(head + 1) * head_dim;
-            for (weight, &token) in head_weights.iter_mut().zip(tokens) {
-                let score = columns.clone().fold(0.0, |s, dim| {
-                    s + query[dim] * self.keys[dim * self.capacity + token]
-                });
-                *weight = score / scale;
-            }
+            weights[head * n + j] = dot(&query[columns.clone()], &key[columns]) / scale;
         }
-        softmax_rows(&mut weights, n);
-        out.fill(0.0);
-        for (head, head_weights) in weights.chunks_exact(n).enumerate() {
-            let columns = head * head_dim..(head + 1) * head_dim;
-            for (&weight, &token) in head_weights.iter().zip(tokens) {
-                let value = &self.values[token * d..][columns.clone()];
-                for (o, &v) in out[columns.clone()].iter_mut().zip(value) {
-                    *o += weight * v;
-                }
+    }
+    softmax_rows(&mut weights, n);
+    out.fill(0.0);
+    for (j, &token) in tokens.iter().enumerate() {
+        let value = &values[token * d..][..d];
+        for (head, (out, value)) in out
+            .chunks_exact_mut(head_dim)
+            .zip(value.chunks_exact(head_dim))
+            .enumerate()
+        {
+            let weight = weights[head * n + j];
+            for (o, &v) in out.iter_mut().zip(value) {
+                *o += weight * v;
             }
         }
     }
+}
+
+/// `sum a[i] b[i]` as 8 interleaved partial sums, added in lane order at the end: a fixed order
+/// (the same bits on every machine) that vectorises.
+#[inline(always)]
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    const LANES: usize = 8;
+    let mut lanes = [0.0f32; LANES];
+    let (a_chunks, b_chunks) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let tail = a_chunks.remainder().iter().zip(b_chunks.remainder());
+    let tail = tail.fold(0.0, |sum, (x, y)| sum + x * y);
+    for (a, b) in a_chunks.zip(b_chunks) {
+        for lane in 0..LANES {
+            lanes[lane] += a[lane] * b[lane];
+        }
+    }
+    lanes.iter().fold(0.0, |sum, lane| sum + lane) + tail
 }
 
 /// Queries attended together over the same keys (`KeysValues::attend`).
@@ -1009,10 +1072,10 @@ mod tests {
         for config in [
             tiny_config(),
             tiny_config().with_packets_on_board_scale(Some(300.0)),
-            // Local decoding, with a window shorter than the tour.
+            // Local decoding, with a window short enough to move its tokens to the front once.
             tiny_config()
                 .with_neighbourhood(Some(3))
-                .with_decoder_window(Some(4)),
+                .with_decoder_window(Some(3)),
         ] {
             same_function(&TrainedPolicy::initialised(config, &device, 7), 9);
         }

@@ -228,7 +228,10 @@ fn most_likely(log_probs: &[f32], visited: &[bool]) -> usize {
 
 /// The open cluster at `uniform` (in [0, 1)) of the cumulative distribution (inverse CDF).
 fn sample(log_probs: &[f32], visited: &[bool], uniform: f64) -> usize {
-    let open = || (0..log_probs.len()).filter(|&c| !visited[c]);
+    // Below this, e^x is exactly 0 in f64, so skipping such clusters (those outside a local
+    // model's neighbourhood) changes no sum and no choice, and saves their `exp`.
+    const ZERO_IN_F64: f32 = -746.0;
+    let open = || (0..log_probs.len()).filter(|&c| !visited[c] && log_probs[c] > ZERO_IN_F64);
     let total: f64 = open().map(|c| f64::from(log_probs[c]).exp()).sum();
     let mut remaining = uniform * total;
     for cluster in open() {
