@@ -643,12 +643,10 @@ mod tests {
             let probs: Vec<f32> = log_probs.exp().into_data().try_to_vec().unwrap();
             (0..6).filter(|&c| probs[c] > 1e-30).collect()
         };
+        // The first choice is free.
         let mut visited = [false; 6];
         let first = policy.step(&encoded, &mut state, &visited);
-        assert_eq!(
-            choosable(first),
-            expected_open(problem.departure_in_map, &visited)
-        );
+        assert_eq!(choosable(first), [0, 1, 2, 3, 4, 5]);
         visited[4] = true;
         policy.advance(&encoded, &mut state, &[4]);
         let second = policy.step(&encoded, &mut state, &visited);

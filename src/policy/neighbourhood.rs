@@ -1,17 +1,18 @@
 //! Local decoding (after ELG and INViT, 2024): a transformer configured with a `neighbourhood`
-//! of k attends (cross-attention) and points only at the k unvisited clusters nearest to where
-//! the UAV is at that step (the head of the cluster just visited; the start point at the first
-//! step), so each step sees a neighbourhood of the size it was trained on at any M and costs
-//! the same at any M (`docs/POLICY.md`, *Local decoding*). The burn network and its CPU form both
-//! take the neighbourhood from here, so they compute the same function.
+//! of k attends (cross-attention) and points only at the k unvisited clusters nearest to the
+//! head of the cluster the UAV has just visited, so each step sees a neighbourhood of the size
+//! it was trained on and costs the same at any M (`docs/POLICY.md`, *Local decoding*). The first
+//! choice, from where the UAV is, is free: an AoI tour often begins with a far cluster (flying
+//! out empty costs no age), which no neighbourhood of the start holds. The burn network and its
+//! CPU form both take the neighbourhood from here, so they compute the same function.
 
-/// For one instance, every token's clusters sorted nearest first (by the distance between the
-/// scaled positions the model reads, ties by index): token 0 is the start, token `m + 1` the
-/// head of cluster `m`. Computed once per instance and shared by every row that decodes it.
+/// For one instance, every cluster's clusters sorted nearest first (by the distance between the
+/// scaled head positions the model reads, ties by index). Computed once per instance and shared
+/// by every row that decodes it.
 #[derive(Debug, Clone)]
 pub struct NearestClusters {
     clusters: usize,
-    /// `[clusters + 1, clusters]`.
+    /// `[clusters, clusters]`.
     order: Vec<u32>,
 }
 
@@ -20,9 +21,9 @@ impl NearestClusters {
     /// (`HostFeatures::token_positions`).
     pub fn of(positions: &[(f32, f32)]) -> Self {
         let clusters = positions.len() - 1;
-        let mut order = Vec::with_capacity((clusters + 1) * clusters);
+        let mut order = Vec::with_capacity(clusters * clusters);
         let mut distances: Vec<(f32, u32)> = Vec::with_capacity(clusters);
-        for &(x, y) in positions {
+        for &(x, y) in &positions[1..] {
             distances.clear();
             distances.extend(
                 positions[1..]
@@ -39,11 +40,17 @@ impl NearestClusters {
         Self { clusters, order }
     }
 
-    /// Writes to `out` (cleared first) the `k` clusters nearest to token `token` that
-    /// `visited` (one flag per cluster) leaves open, or all open ones if fewer, sorted by index.
+    /// Writes to `out` (cleared first), sorted by index, the clusters a step from token `token`
+    /// (0 the start, `m + 1` cluster `m`) may choose: every open cluster (by `visited`, one flag
+    /// per cluster) from the start, else the `k` open ones nearest to the token's head, or all
+    /// open ones if fewer.
     pub fn nearest_open(&self, token: usize, visited: &[bool], k: usize, out: &mut Vec<usize>) {
         out.clear();
-        let sorted = &self.order[token * self.clusters..(token + 1) * self.clusters];
+        if token == 0 {
+            out.extend((0..self.clusters).filter(|&cluster| !visited[cluster]));
+            return;
+        }
+        let sorted = &self.order[(token - 1) * self.clusters..token * self.clusters];
         for &cluster in sorted {
             if out.len() == k {
                 break;
@@ -56,9 +63,9 @@ impl NearestClusters {
     }
 }
 
-/// The clusters a local step may not use, `[rows, clusters]` row-major: every cluster but the
-/// `k` open ones nearest to row `r`'s token `tokens[r]` (`rows_per_instance` rows per instance
-/// of `nearest`).
+/// The clusters a local step may not use, `[rows, clusters]` row-major: every cluster but those
+/// `NearestClusters::nearest_open` gives for row `r`'s token `tokens[r]` (`rows_per_instance`
+/// rows per instance of `nearest`).
 pub fn blocked_outside_neighbourhoods(
     nearest: &[NearestClusters],
     rows_per_instance: usize,
@@ -110,7 +117,10 @@ mod tests {
     fn the_neighbourhood_is_the_k_nearest_open_clusters_in_index_order() {
         let nearest = NearestClusters::of(&on_a_line().token_positions(0));
         let mut open = Vec::new();
-        nearest.nearest_open(0, &[false; 5], 2, &mut open);
+        // From the start, every open cluster.
+        nearest.nearest_open(0, &[false, true, false, false, false], 2, &mut open);
+        assert_eq!(open, [0, 2, 3, 4]);
+        nearest.nearest_open(1, &[false; 5], 2, &mut open);
         assert_eq!(open, [0, 1]);
         // From cluster 2 (x = 3), clusters 1 and 3 tie at distance 1; the lower index wins.
         nearest.nearest_open(3, &[false, false, true, false, false], 1, &mut open);
@@ -127,10 +137,19 @@ mod tests {
         let nearest = [NearestClusters::of(&on_a_line().token_positions(0))];
         let mut visited = vec![false; 10];
         visited[5] = true;
-        let blocked = blocked_outside_neighbourhoods(&nearest, 2, &[0, 1], &visited, 2);
+        let blocked = blocked_outside_neighbourhoods(&nearest, 2, &[2, 1], &visited, 2);
         assert_eq!(
             blocked,
             [false, false, true, true, true, true, false, false, true, true]
+        );
+        let blocked = blocked_outside_neighbourhoods(&nearest, 2, &[0, 0], &visited, 2);
+        assert_eq!(
+            blocked,
+            [false; 5]
+                .iter()
+                .chain(&visited[5..])
+                .copied()
+                .collect::<Vec<_>>()
         );
     }
 }
