@@ -76,6 +76,20 @@ pub const RECONSTRUCTION_MODEL: EmbeddedModel = EmbeddedModel {
     weights: include_bytes!("../../models/twa-rc/policy.bpk"),
 };
 
+/// The transformer `greedy`, `sampling`, `beam` and `sampling-ls` plan instances of more than
+/// `SMALL_INSTANCE_MAX_CLUSTERS` clusters with: `models/twa` trained further on 20-80 clusters
+/// (`models/twa-large/MODEL_CARD.md`).
+pub const LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
+    folder: "models/twa-large",
+    config_json: include_str!("../../models/twa-large/policy.json"),
+    weights: include_bytes!("../../models/twa-large/policy.bpk"),
+};
+
+/// The largest instances the shipped `models/twa` plans: it was trained on up to 20 clusters,
+/// `LARGE_INSTANCE_MODEL` on 20-80, and the two are about even at 25-30 (`docs/BENCHMARKS.md`,
+/// *Large instances: local decoding and a second model*).
+pub const SMALL_INSTANCE_MAX_CLUSTERS: usize = 30;
+
 impl NetworkConfig for PolicyConfig {
     type Network = Policy;
     const KIND: &'static str = "transformer";

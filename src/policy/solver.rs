@@ -8,6 +8,10 @@
 //! - `beam`: beam search keeping `beam_width` partial tours; all final beams are scored.
 //! - `sampling-ls`: `sampling`, then the `ls` local search (with its time limit) started from
 //!   the best sampled tour: the best plan when a second or so is affordable.
+//!
+//! The shipped transformers: `models/twa` plans instances of up to
+//! `SMALL_INSTANCE_MAX_CLUSTERS` clusters, `models/twa-large` (trained further on 20-80
+//! clusters) larger ones; a model given by `model_path` plans every size.
 
 use std::collections::HashSet;
 use std::path::Path;
@@ -15,9 +19,10 @@ use std::sync::Arc;
 
 use super::cpu::CpuPolicy;
 use super::decoding::{beam_search, decode_orders, sample_tours, Choice};
-use super::model::RECONSTRUCTION_MODEL;
+use super::model::{LARGE_INSTANCE_MODEL, RECONSTRUCTION_MODEL, SMALL_INSTANCE_MAX_CLUSTERS};
 use super::network::{EmbeddedModel, Inference};
 use super::reconstruct::ReconstructionSolver;
+use super::TrainedPolicy;
 use super::{device, NetworkConfig, PointerConfig, PolicyConfig, PolicyError, Trained};
 use crate::evaluation::Tour;
 use crate::hover_selection::{HoverSelection, SelectedTour};
@@ -41,7 +46,7 @@ pub enum Decoding {
 
 pub struct LearnedSolver<I: Inference> {
     pub strategy: Strategy,
-    pub model: Arc<I>,
+    pub models: ModelsBySize<I>,
     pub decoding: Decoding,
     /// Set for `sampling-ls`: the search that polishes the best sampled tour.
     pub polish: Option<LocalSearchSolver>,
@@ -62,14 +67,41 @@ impl<I: Inference> Solver for LearnedSolver<I> {
     }
 }
 
+/// The networks of a learned strategy: one for instances of up to `small_max_clusters` clusters
+/// and, where there is one, another for larger instances.
+pub struct ModelsBySize<I> {
+    pub small: Arc<I>,
+    pub small_max_clusters: usize,
+    pub large: Option<Arc<I>>,
+}
+
+impl<I> ModelsBySize<I> {
+    /// One model for every size.
+    pub fn one(model: I) -> Self {
+        Self {
+            small: Arc::new(model),
+            small_max_clusters: usize::MAX,
+            large: None,
+        }
+    }
+
+    /// The model that plans instances of `clusters` clusters.
+    pub fn for_clusters(&self, clusters: usize) -> &I {
+        match &self.large {
+            Some(large) if clusters > self.small_max_clusters => large,
+            _ => &self.small,
+        }
+    }
+}
+
 impl<I: Inference> LearnedSolver<I> {
     /// The visiting orders the policy proposes for `problem`.
     pub fn propose_orders(&self, problem: &Problem, context: &mut SolveContext) -> Vec<Vec<usize>> {
-        let encoded = self
-            .model
+        let model = self.models.for_clusters(problem.cluster_count());
+        let encoded = model
             .encode(&[problem])
             .expect("build_learned checked that the model reads this grid of candidates");
-        let network = self.model.decoder();
+        let network = model.decoder();
         match self.decoding {
             Decoding::Greedy => decode_orders(network, &encoded, Choice::Greedy),
             Decoding::Sampling { width } => {
@@ -113,17 +145,27 @@ pub fn build_learned(
     params: &Params,
 ) -> Option<Result<Box<dyn Solver>, PolicyError>> {
     let transformer = |decoding, polish| {
-        let model = load_model::<PolicyConfig>(params, &params.model_path)?;
+        let models = transformers_by_size(params)?;
         Ok(match params.policy_device {
             PolicyDevice::Cpu => {
-                learned_solver(strategy, CpuPolicy::from_trained(&model), decoding, polish)
+                let models = ModelsBySize {
+                    small: Arc::new(CpuPolicy::from_trained(&models.small)),
+                    small_max_clusters: models.small_max_clusters,
+                    large: (models.large.as_deref()).map(|m| Arc::new(CpuPolicy::from_trained(m))),
+                };
+                learned_solver(strategy, models, decoding, polish)
             }
-            PolicyDevice::Gpu => learned_solver(strategy, model, decoding, polish),
+            PolicyDevice::Gpu => learned_solver(strategy, models, decoding, polish),
         })
     };
     let pointer = |decoding| {
         let model = load_model::<PointerConfig>(params, &params.pointer_model_path)?;
-        Ok(learned_solver(strategy, model, decoding, None))
+        Ok(learned_solver(
+            strategy,
+            ModelsBySize::one(model),
+            decoding,
+            None,
+        ))
     };
     let sampling = Decoding::Sampling {
         width: params.sampling_width as usize,
@@ -154,15 +196,29 @@ pub fn build_learned(
 
 fn learned_solver<I: Inference + 'static>(
     strategy: Strategy,
-    model: I,
+    models: ModelsBySize<I>,
     decoding: Decoding,
     polish: Option<LocalSearchSolver>,
 ) -> Box<dyn Solver> {
     Box::new(LearnedSolver {
         strategy,
-        model: Arc::new(model),
+        models,
         decoding,
         polish,
+    })
+}
+
+/// The transformers of `greedy`, `sampling`, `beam` and `sampling-ls`: the model in
+/// `model_path` for every size, or the shipped two, split at `SMALL_INSTANCE_MAX_CLUSTERS`.
+fn transformers_by_size(params: &Params) -> Result<ModelsBySize<TrainedPolicy>, PolicyError> {
+    let small = load_model::<PolicyConfig>(params, &params.model_path)?;
+    if !params.model_path.is_empty() {
+        return Ok(ModelsBySize::one(small));
+    }
+    Ok(ModelsBySize {
+        small: Arc::new(small),
+        small_max_clusters: SMALL_INSTANCE_MAX_CLUSTERS,
+        large: Some(Arc::new(load_model_or(params, "", &LARGE_INSTANCE_MODEL)?)),
     })
 }
 
@@ -233,5 +289,35 @@ mod tests {
             assert_eq!(first, solve().unwrap(), "{strategy}");
         }
         assert!(build_learned(Strategy::Exact, &params).is_none());
+    }
+
+    /// The shipped transformers split the sizes at `SMALL_INSTANCE_MAX_CLUSTERS`; a model in
+    /// `model_path` plans every size.
+    #[test]
+    fn large_instances_go_to_the_large_instance_model() {
+        let progress = Progress::hidden();
+        let greedy_plan = |model_path: &str, clusters: usize| {
+            let params = Params {
+                model_path: model_path.to_owned(),
+                ..Params::default()
+            };
+            let instance = InstanceDistribution::default().generate(clusters, 5);
+            let problem = Problem::new(&instance, &params).unwrap();
+            let solver = build_learned(Strategy::Greedy, &params).unwrap().unwrap();
+            solver
+                .solve(&problem, &mut SolveContext::new(&params, &progress))
+                .unwrap()
+        };
+        let folder =
+            |model: &EmbeddedModel| format!("{}/{}", env!("CARGO_MANIFEST_DIR"), model.folder);
+        let (small, large) = (
+            folder(&PolicyConfig::EMBEDDED),
+            folder(&LARGE_INSTANCE_MODEL),
+        );
+        let (at_max, above) = (SMALL_INSTANCE_MAX_CLUSTERS, SMALL_INSTANCE_MAX_CLUSTERS + 1);
+        assert_eq!(greedy_plan("", at_max), greedy_plan(&small, at_max));
+        assert_ne!(greedy_plan("", at_max), greedy_plan(&large, at_max));
+        assert_eq!(greedy_plan("", above), greedy_plan(&large, above));
+        assert_ne!(greedy_plan("", above), greedy_plan(&small, above));
     }
 }
