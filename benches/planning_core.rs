@@ -43,17 +43,22 @@ fn bench_strategy(c: &mut Criterion, strategy: Strategy, sizes: &[usize], sample
 }
 
 fn hover_selection(c: &mut Criterion) {
-    let problem = problem(45);
-    let mut order: Vec<usize> = (0..45).collect();
-    order.shuffle(&mut ChaCha8Rng::seed_from_u64(SEED));
-    let mut group = c.benchmark_group("hover_selection/M=45");
-    group.bench_function("layered_dp", |b| {
-        b.iter(|| black_box(select_layered_dp(&problem, &order)))
-    });
-    for weight in [1.0, 1.5, 3.0] {
-        group.bench_function(format!("astar_w={weight}"), |b| {
-            b.iter(|| black_box(select_weighted_astar(&problem, &order, weight)))
-        });
+    let mut group = c.benchmark_group("hover_selection");
+    for clusters in [45, 100, 200] {
+        let problem = problem(clusters);
+        let mut order: Vec<usize> = (0..clusters).collect();
+        order.shuffle(&mut ChaCha8Rng::seed_from_u64(SEED));
+        group.bench_with_input(
+            BenchmarkId::new("layered_dp", clusters),
+            &order,
+            |b, order| b.iter(|| black_box(select_layered_dp(&problem, order))),
+        );
+        for weight in [1.0, 1.5, 3.0] {
+            let name = format!("astar_w={weight}");
+            group.bench_with_input(BenchmarkId::new(name, clusters), &order, |b, order| {
+                b.iter(|| black_box(select_weighted_astar(&problem, order, weight)))
+            });
+        }
     }
     group.finish();
 }

@@ -118,32 +118,32 @@ impl CpuPolicy {
                 for layer in &self.encoder {
                     tokens = layer.forward(tokens, self.heads, d);
                 }
-                let cross = self
-                    .decoder
-                    .iter()
-                    .map(|layer| {
-                        let attention = &layer.cross_attention;
-                        KeysValues::of(
-                            &attention.key.forward(&tokens),
-                            &attention.value.forward(&tokens),
-                            d,
-                        )
-                    })
-                    .collect();
-                let pointer_keys = self.pointer_key.forward(&tokens[d..]);
-                let local = self.neighbourhood.map(|_| LocalKeys {
-                    nearest: NearestClusters::of(&features.token_positions(instance)),
-                    cross_keys: (self.decoder.iter())
-                        .map(|layer| layer.cross_attention.key.forward(&tokens))
-                        .collect(),
-                    pointer_keys: pointer_keys.clone(),
+                let cross = self.decoder.iter().map(|layer| {
+                    let attention = &layer.cross_attention;
+                    (
+                        attention.key.forward(&tokens),
+                        attention.value.forward(&tokens),
+                    )
                 });
-                EncodedInstance {
-                    tokens,
-                    cross,
-                    pointer_keys: transposed(&pointer_keys, d),
-                    local,
-                }
+                let pointer_keys = self.pointer_key.forward(&tokens[d..]);
+                let keys = match self.neighbourhood {
+                    Some(_) => {
+                        let (cross_keys, cross_values) = cross.unzip();
+                        DecoderKeys::Local(LocalKeys {
+                            nearest: NearestClusters::of(&features.token_positions(instance)),
+                            cross_keys,
+                            cross_values,
+                            pointer_keys,
+                        })
+                    }
+                    None => DecoderKeys::Shared(SharedKeys {
+                        cross: cross
+                            .map(|(keys, values)| KeysValues::of(&keys, &values, d))
+                            .collect(),
+                        pointer_keys: transposed(&pointer_keys, d),
+                    }),
+                };
+                EncodedInstance { tokens, keys }
             })
             .collect();
         CpuEncoded {
@@ -185,21 +185,53 @@ pub struct CpuEncoded {
 struct EncodedInstance {
     /// `[clusters + 1, d]`.
     tokens: Vec<f32>,
+    keys: DecoderKeys,
+}
+
+/// What the decoder's steps read of an instance besides its tokens, laid out for how they read
+/// it: a model that sees every token at every step, or a local one (`neighbourhood`).
+enum DecoderKeys {
+    Shared(SharedKeys),
+    Local(LocalKeys),
+}
+
+/// For steps that see every token: the rows of an instance attend together, so the keys are
+/// transposed (each query's scores come across the tokens at once).
+struct SharedKeys {
+    /// Per decoder layer, the cross-attention keys and values.
     cross: Vec<KeysValues>,
     /// `[d, clusters]`: the pointer's keys, transposed.
     pointer_keys: Vec<f32>,
-    /// For local decoding (`neighbourhood`).
-    local: Option<LocalKeys>,
 }
 
-/// What a local step reads of an instance besides its values: the neighbourhoods, and the keys
-/// by token (row-major), so that the few keys of a row's step are contiguous.
+/// For local steps, each of which gathers a few tokens: the neighbourhoods, and keys and values
+/// by token (row-major), so that a token's key is contiguous.
 struct LocalKeys {
     nearest: NearestClusters,
-    /// Per decoder layer, the cross-attention keys, `[clusters + 1, d]`.
+    /// Per decoder layer, the cross-attention keys and values, `[clusters + 1, d]`.
     cross_keys: Vec<Vec<f32>>,
+    cross_values: Vec<Vec<f32>>,
     /// The pointer's keys, `[clusters, d]`.
     pointer_keys: Vec<f32>,
+}
+
+impl EncodedInstance {
+    /// The encoding of a model without a neighbourhood (`CpuPolicy::encode_features` lays the
+    /// keys out by the model's decoding).
+    fn shared(&self) -> &SharedKeys {
+        match &self.keys {
+            DecoderKeys::Shared(keys) => keys,
+            DecoderKeys::Local(_) => unreachable!("a model without a neighbourhood encoded this"),
+        }
+    }
+
+    /// The encoding of a local model.
+    fn local(&self) -> &LocalKeys {
+        match &self.keys {
+            DecoderKeys::Local(keys) => keys,
+            DecoderKeys::Shared(_) => unreachable!("a local model encoded this"),
+        }
+    }
 }
 
 impl EncodedRows for CpuEncoded {
@@ -274,8 +306,7 @@ impl Decoder for CpuPolicy {
         let neighbourhoods: Option<Vec<Vec<usize>>> = self.neighbourhood.map(|k| {
             let rows = state.rows.iter().enumerate();
             rows.map(|(row, row_state)| {
-                let local = instance_of(row).local.as_ref();
-                let nearest = &local.expect("a local model encodes neighbourhoods").nearest;
+                let nearest = &instance_of(row).local().nearest;
                 let row_visited = &visited[row * clusters..(row + 1) * clusters];
                 let mut open = Vec::with_capacity(k);
                 nearest.nearest_open(row_state.next_token, row_visited, k, &mut open);
@@ -304,30 +335,35 @@ impl Decoder for CpuPolicy {
 
             let attention = &layer.cross_attention;
             let queries = attention.query.forward(&x);
-            if let Some(neighbourhoods) = &neighbourhoods {
+            match &neighbourhoods {
                 // Each row attends to the start and its own neighbourhood.
-                let mut tokens = Vec::new();
-                for (row, open) in neighbourhoods.iter().enumerate() {
-                    tokens.clear();
-                    tokens.extend(std::iter::once(0).chain(open.iter().map(|&c| c + 1)));
-                    let instance = instance_of(row);
-                    let keys = &local_keys(instance).cross_keys[layer_index];
-                    let values = &instance.cross[layer_index].values;
-                    let (query, out) = (&queries[row * d..][..d], &mut context[row * d..][..d]);
-                    attend_tokens(query, heads, (keys, values), &tokens, out);
+                Some(neighbourhoods) => {
+                    let mut tokens = Vec::new();
+                    for (row, open) in neighbourhoods.iter().enumerate() {
+                        tokens.clear();
+                        tokens.extend(std::iter::once(0).chain(open.iter().map(|&c| c + 1)));
+                        let local = instance_of(row).local();
+                        let keys_values = (
+                            &local.cross_keys[layer_index][..],
+                            &local.cross_values[layer_index][..],
+                        );
+                        let (query, out) = (&queries[row * d..][..d], &mut context[row * d..][..d]);
+                        attend_tokens(query, heads, keys_values, &tokens, out);
+                    }
                 }
-            }
-            // Otherwise the rows of one instance share its keys, so they attend together.
-            for rows in row_groups(state.rows.len(), encoded.rows_per_instance)
-                .filter(|_| neighbourhoods.is_none())
-            {
-                // Token 0, the start, is never masked: the return leg is part of every tour.
-                let masked = |row: usize, token: usize| {
-                    token > 0 && visited[(rows.start + row) * clusters + token - 1]
-                };
-                let out = &mut context[rows.start * d..rows.end * d];
-                let cross = &instance_of(rows.start).cross[layer_index];
-                cross.attend(&queries[rows.start * d..rows.end * d], heads, masked, out);
+                // The rows of one instance share its keys, so they attend together.
+                None => {
+                    for rows in row_groups(state.rows.len(), encoded.rows_per_instance) {
+                        // Token 0, the start, is never masked: the return leg is part of every
+                        // tour.
+                        let masked = |row: usize, token: usize| {
+                            token > 0 && visited[(rows.start + row) * clusters + token - 1]
+                        };
+                        let out = &mut context[rows.start * d..rows.end * d];
+                        let cross = &instance_of(rows.start).shared().cross[layer_index];
+                        cross.attend(&queries[rows.start * d..rows.end * d], heads, masked, out);
+                    }
+                }
             }
             x = add(&x, &attention.output.forward(&context));
             layer.cross_norm.apply(&mut x);
@@ -342,7 +378,7 @@ impl Decoder for CpuPolicy {
             let mut log_probs = vec![MASKED_SCORE as f32; state.rows.len() * clusters];
             let rows = log_probs.chunks_exact_mut(clusters).zip(neighbourhoods);
             for (row, (log_probs, open)) in rows.enumerate() {
-                let keys = &local_keys(instance_of(row)).pointer_keys;
+                let keys = &instance_of(row).local().pointer_keys;
                 let query = &queries[row * d..][..d];
                 for &cluster in open {
                     log_probs[cluster] = pointer(dot(query, &keys[cluster * d..][..d]));
@@ -357,7 +393,11 @@ impl Decoder for CpuPolicy {
             accumulate_scores(
                 &queries[rows.start * d..rows.end * d],
                 0..d,
-                (&instance_of(rows.start).pointer_keys, clusters, clusters),
+                (
+                    &instance_of(rows.start).shared().pointer_keys,
+                    clusters,
+                    clusters,
+                ),
                 &mut log_probs[rows.start * clusters..rows.end * clusters],
             );
         }
@@ -670,14 +710,6 @@ impl KeysValues {
             weighted_values(weights, (heads, group, tokens), values, out);
         }
     }
-}
-
-/// The keys of a local model's step (`LocalKeys`); only local models encode them.
-fn local_keys(instance: &EncodedInstance) -> &LocalKeys {
-    instance
-        .local
-        .as_ref()
-        .expect("a local model encodes its local keys")
 }
 
 /// Multi-head attention of one query (`[d]`) over the tokens `tokens` (in that order) of
