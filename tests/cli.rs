@@ -584,25 +584,7 @@ fn a_missing_or_broken_model_is_named() {
 fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let mut args = vec![
-        "train",
-        "--out",
-        out.to_str().unwrap(),
-        "--clusters",
-        "5",
-        "--epochs",
-        "2",
-        "--steps-per-epoch",
-        "3",
-        "--batch",
-        "8",
-        "--rollouts",
-        "2",
-        "--validation-instances",
-        "16",
-        "--validation-clusters",
-        "5",
-    ];
+    let mut args = tiny_training(out.to_str().unwrap(), "2");
     args.extend(architecture);
     let output = run(&args);
     assert!(output.status.success(), "{}", stderr_of(&output));
@@ -630,8 +612,7 @@ fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
     assert!(resumed.status.success(), "{}", stderr_of(&resumed));
     let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4, "{csv}");
-    let recorded: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("training.json")).unwrap()).unwrap();
+    let recorded = read_json(&out.join("training.json"));
     assert_eq!(recorded["learning_rate"], 0.0001);
     assert_eq!(recorded["epochs"], 3);
     assert_eq!(
@@ -642,8 +623,7 @@ fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
     // --resume without --epochs keeps the run's count (it used to reset it to 100).
     let finished = run(&["train", "--out", out.to_str().unwrap(), "--resume"]);
     assert!(finished.status.success(), "{}", stderr_of(&finished));
-    let recorded: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("training.json")).unwrap()).unwrap();
+    let recorded = read_json(&out.join("training.json"));
     assert_eq!(recorded["epochs"], 3);
     let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4, "no epoch beyond the third: {csv}");
@@ -661,8 +641,7 @@ fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
         "6",
     ]);
     assert!(stage.status.success(), "{}", stderr_of(&stage));
-    let recorded: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("training.json")).unwrap()).unwrap();
+    let recorded = read_json(&out.join("training.json"));
     assert_eq!(recorded["clusters"], serde_json::json!([6, 7]));
     assert_eq!(recorded["validation_clusters"], 6);
     let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
@@ -683,6 +662,33 @@ fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
     }
 
     plans_validly(dir.path(), strategy, model_flag, &out.join("model"));
+}
+
+/// `train` into `out` for `epochs` epochs of a few steps on 5 clusters (no architecture given).
+fn tiny_training<'a>(out: &'a str, epochs: &'a str) -> Vec<&'a str> {
+    vec![
+        "train",
+        "--out",
+        out,
+        "--clusters",
+        "5",
+        "--epochs",
+        epochs,
+        "--steps-per-epoch",
+        "3",
+        "--batch",
+        "8",
+        "--rollouts",
+        "2",
+        "--validation-instances",
+        "16",
+        "--validation-clusters",
+        "5",
+    ]
+}
+
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 /// `plan` with the model in `model` (passed as `model_flag`) gives a valid plan by `strategy`.
@@ -728,23 +734,7 @@ fn a_transformer_run_resumes_with_local_decoding() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let out_arg = out.to_str().unwrap();
-    let mut tiny = vec![
-        "train",
-        "--out",
-        out_arg,
-        "--clusters",
-        "6",
-        "--epochs",
-        "1",
-        "--steps-per-epoch",
-        "2",
-        "--batch",
-        "4",
-        "--rollouts",
-        "2",
-        "--validation-instances",
-        "8",
-    ];
+    let mut tiny = tiny_training(out_arg, "1");
     tiny.extend(TINY_TRANSFORMER);
     let output = run(&tiny);
     assert!(output.status.success(), "{}", stderr_of(&output));
@@ -772,14 +762,11 @@ fn a_transformer_run_resumes_with_local_decoding() {
     ];
     let output = run(&local);
     assert!(output.status.success(), "{}", stderr_of(&output));
-    let read_json = |path: std::path::PathBuf| -> serde_json::Value {
-        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-    };
-    let recorded = read_json(out.join("training.json"));
+    let recorded = read_json(&out.join("training.json"));
     assert_eq!(recorded["policy"]["Transformer"]["neighbourhood"], 3);
     assert_eq!(recorded["policy"]["Transformer"]["decoder_window"], 2);
     // The stage's first epoch is the best of the stage, whatever it scored before.
-    let saved = read_json(out.join("model/policy.json"));
+    let saved = read_json(&out.join("model/policy.json"));
     assert_eq!(saved["neighbourhood"], 3, "{saved}");
     plans_validly(dir.path(), "greedy", "--model", &out.join("model"));
 }
