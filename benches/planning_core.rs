@@ -10,7 +10,7 @@ use uav_aoi_planner::instance::InstanceDistribution;
 use uav_aoi_planner::model::Problem;
 use uav_aoi_planner::plan::build_solver;
 use uav_aoi_planner::progress::Progress;
-use uav_aoi_planner::solvers::SolveContext;
+use uav_aoi_planner::solvers::{nearest_neighbour_order, SolveContext};
 use uav_aoi_planner::{Params, Strategy};
 
 const SEED: u64 = 2024;
@@ -42,22 +42,29 @@ fn bench_strategy(c: &mut Criterion, strategy: Strategy, sizes: &[usize], sample
     group.finish();
 }
 
+/// Hover points for a random order, and for the nearest-neighbour order (short legs, like the
+/// tours a trained network samples, on which A*'s bound is loosest).
 fn hover_selection(c: &mut Criterion) {
     let mut group = c.benchmark_group("hover_selection");
     for clusters in [45, 100, 200] {
         let problem = problem(clusters);
-        let mut order: Vec<usize> = (0..clusters).collect();
-        order.shuffle(&mut ChaCha8Rng::seed_from_u64(SEED));
-        group.bench_with_input(
-            BenchmarkId::new("layered_dp", clusters),
-            &order,
-            |b, order| b.iter(|| black_box(select_layered_dp(&problem, order))),
-        );
-        for weight in [1.0, 1.5, 3.0] {
-            let name = format!("astar_w={weight}");
-            group.bench_with_input(BenchmarkId::new(name, clusters), &order, |b, order| {
-                b.iter(|| black_box(select_weighted_astar(&problem, order, weight)))
+        let mut random: Vec<usize> = (0..clusters).collect();
+        random.shuffle(&mut ChaCha8Rng::seed_from_u64(SEED));
+        let orders = [
+            ("random", random),
+            ("nearest", nearest_neighbour_order(&problem)),
+        ];
+        for (kind, order) in &orders {
+            let id = |selection: &str| BenchmarkId::new(format!("{kind}/{selection}"), clusters);
+            group.bench_with_input(id("layered_dp"), order, |b, order| {
+                b.iter(|| black_box(select_layered_dp(&problem, order)))
             });
+            for weight in [1.0, 1.5, 3.0] {
+                let selection = format!("astar_w={weight}");
+                group.bench_with_input(id(&selection), order, |b, order| {
+                    b.iter(|| black_box(select_weighted_astar(&problem, order, weight)))
+                });
+            }
         }
     }
     group.finish();
