@@ -76,19 +76,32 @@ pub const RECONSTRUCTION_MODEL: EmbeddedModel = EmbeddedModel {
     weights: include_bytes!("../../models/twa-rc/policy.bpk"),
 };
 
-/// The transformer `greedy`, `sampling`, `beam` and `sampling-ls` plan instances of more than
-/// `SMALL_INSTANCE_MAX_CLUSTERS` clusters with: `models/twa` trained further on 20-80 clusters
-/// (`models/twa-large/MODEL_CARD.md`).
+/// `models/twa` trained further on 20-80 clusters (`models/twa-large/MODEL_CARD.md`).
 pub const LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
     folder: "models/twa-large",
     config_json: include_str!("../../models/twa-large/policy.json"),
     weights: include_bytes!("../../models/twa-large/policy.bpk"),
 };
 
-/// The largest instances the shipped `models/twa` plans: it was trained on up to 20 clusters,
-/// `LARGE_INSTANCE_MODEL` on 20-80, and the two are about even at 25-30 (`docs/BENCHMARKS.md`,
-/// *Large instances: local decoding and a second model*).
-pub const SMALL_INSTANCE_MAX_CLUSTERS: usize = 30;
+/// `LARGE_INSTANCE_MODEL`'s run trained further on 60-100 clusters
+/// (`models/twa-xl/MODEL_CARD.md`).
+pub const EXTRA_LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
+    folder: "models/twa-xl",
+    config_json: include_str!("../../models/twa-xl/policy.json"),
+    weights: include_bytes!("../../models/twa-xl/policy.bpk"),
+};
+
+/// The shipped transformers of `greedy`, `sampling`, `beam` and `sampling-ls`, each with the
+/// most clusters of the instances it plans (the last plans every larger one too). Each is the
+/// better of two neighbours on its side of the split (`docs/BENCHMARKS.md`, *Large instances*):
+/// `models/twa` (trained on up to 20 clusters) against `LARGE_INSTANCE_MODEL` (20-80) is 2.4 %
+/// better at 20 and about even at 25-30; `LARGE_INSTANCE_MODEL` against
+/// `EXTRA_LARGE_INSTANCE_MODEL` (60-100) 0.5 % better at 60 and 1.1 % worse at 80.
+pub const TRANSFORMERS_BY_SIZE: [(usize, EmbeddedModel); 3] = [
+    (30, <PolicyConfig as NetworkConfig>::EMBEDDED),
+    (60, LARGE_INSTANCE_MODEL),
+    (usize::MAX, EXTRA_LARGE_INSTANCE_MODEL),
+];
 
 impl NetworkConfig for PolicyConfig {
     type Network = Policy;

@@ -9,9 +9,9 @@
 //! - `sampling-ls`: `sampling`, then the `ls` local search (with its time limit) started from
 //!   the best sampled tour: the best plan when a second or so is affordable.
 //!
-//! The shipped transformers: `models/twa` plans instances of up to
-//! `SMALL_INSTANCE_MAX_CLUSTERS` clusters, `models/twa-large` (trained further on 20-80
-//! clusters) larger ones; a model given by `model_path` plans every size.
+//! The shipped transformers split the sizes between them (`TRANSFORMERS_BY_SIZE`: `models/twa`
+//! for small instances, models trained further on larger ones above); a model given by
+//! `model_path` plans every size.
 
 use std::collections::HashSet;
 use std::path::Path;
@@ -19,11 +19,11 @@ use std::sync::Arc;
 
 use super::cpu::CpuPolicy;
 use super::decoding::{beam_search, decode_orders, sample_tours, Choice};
-use super::model::{LARGE_INSTANCE_MODEL, RECONSTRUCTION_MODEL, SMALL_INSTANCE_MAX_CLUSTERS};
+use super::model::{RECONSTRUCTION_MODEL, TRANSFORMERS_BY_SIZE};
 use super::network::{EmbeddedModel, Inference};
 use super::reconstruct::ReconstructionSolver;
 use super::TrainedPolicy;
-use super::{device, NetworkConfig, PointerConfig, PolicyConfig, PolicyError, Trained};
+use super::{device, NetworkConfig, PointerConfig, PolicyError, Trained};
 use crate::evaluation::Tour;
 use crate::hover_selection::{HoverSelection, SelectedTour};
 use crate::model::Problem;
@@ -67,29 +67,34 @@ impl<I: Inference> Solver for LearnedSolver<I> {
     }
 }
 
-/// The networks of a learned strategy: one for instances of up to `small_max_clusters` clusters
-/// and, where there is one, another for larger instances.
+/// The networks of a learned strategy, each for instances of up to a number of clusters.
 pub struct ModelsBySize<I> {
-    pub small: Arc<I>,
-    pub small_max_clusters: usize,
-    pub large: Option<Arc<I>>,
+    /// By increasing size, each model with the most clusters it plans; the last plans every
+    /// larger instance too.
+    by_max_clusters: Vec<(usize, Arc<I>)>,
 }
 
 impl<I> ModelsBySize<I> {
     /// One model for every size.
     pub fn one(model: I) -> Self {
         Self {
-            small: Arc::new(model),
-            small_max_clusters: usize::MAX,
-            large: None,
+            by_max_clusters: vec![(usize::MAX, Arc::new(model))],
         }
     }
 
     /// The model that plans instances of `clusters` clusters.
     pub fn for_clusters(&self, clusters: usize) -> &I {
-        match &self.large {
-            Some(large) if clusters > self.small_max_clusters => large,
-            _ => &self.small,
+        let models = &self.by_max_clusters;
+        let position = models.iter().position(|&(max, _)| clusters <= max);
+        &models[position.unwrap_or(models.len() - 1)].1
+    }
+
+    /// The same split with each model turned into another form.
+    fn map<J>(&self, form: impl Fn(&I) -> J) -> ModelsBySize<J> {
+        ModelsBySize {
+            by_max_clusters: (self.by_max_clusters.iter())
+                .map(|(max, model)| (*max, Arc::new(form(model))))
+                .collect(),
         }
     }
 }
@@ -148,11 +153,7 @@ pub fn build_learned(
         let models = transformers_by_size(params)?;
         Ok(match params.policy_device {
             PolicyDevice::Cpu => {
-                let models = ModelsBySize {
-                    small: Arc::new(CpuPolicy::from_trained(&models.small)),
-                    small_max_clusters: models.small_max_clusters,
-                    large: (models.large.as_deref()).map(|m| Arc::new(CpuPolicy::from_trained(m))),
-                };
+                let models = models.map(CpuPolicy::from_trained);
                 learned_solver(strategy, models, decoding, polish)
             }
             PolicyDevice::Gpu => learned_solver(strategy, models, decoding, polish),
@@ -209,17 +210,16 @@ fn learned_solver<I: Inference + 'static>(
 }
 
 /// The transformers of `greedy`, `sampling`, `beam` and `sampling-ls`: the model in
-/// `model_path` for every size, or the shipped two, split at `SMALL_INSTANCE_MAX_CLUSTERS`.
+/// `model_path` for every size, or the shipped ones (`TRANSFORMERS_BY_SIZE`).
 fn transformers_by_size(params: &Params) -> Result<ModelsBySize<TrainedPolicy>, PolicyError> {
-    let small = load_model::<PolicyConfig>(params, &params.model_path)?;
     if !params.model_path.is_empty() {
-        return Ok(ModelsBySize::one(small));
+        return Ok(ModelsBySize::one(load_model(params, &params.model_path)?));
     }
-    Ok(ModelsBySize {
-        small: Arc::new(small),
-        small_max_clusters: SMALL_INSTANCE_MAX_CLUSTERS,
-        large: Some(Arc::new(load_model_or(params, "", &LARGE_INSTANCE_MODEL)?)),
-    })
+    let by_max_clusters = TRANSFORMERS_BY_SIZE
+        .iter()
+        .map(|(max, model)| Ok((*max, Arc::new(load_model_or(params, "", model)?))))
+        .collect::<Result<_, PolicyError>>()?;
+    Ok(ModelsBySize { by_max_clusters })
 }
 
 fn reconstruction_solver<I: Inference + 'static>(model: I, params: &Params) -> Box<dyn Solver> {
@@ -291,10 +291,11 @@ mod tests {
         assert!(build_learned(Strategy::Exact, &params).is_none());
     }
 
-    /// The shipped transformers split the sizes at `SMALL_INSTANCE_MAX_CLUSTERS`; a model in
-    /// `model_path` plans every size.
+    /// The shipped transformers split the sizes as `TRANSFORMERS_BY_SIZE` says: each plans the
+    /// largest instances of its share and not the smallest of the next; a model in `model_path`
+    /// plans every size.
     #[test]
-    fn large_instances_go_to_the_large_instance_model() {
+    fn each_size_goes_to_its_model() {
         let progress = Progress::hidden();
         let greedy_plan = |model_path: &str, clusters: usize| {
             let params = Params {
@@ -310,14 +311,15 @@ mod tests {
         };
         let folder =
             |model: &EmbeddedModel| format!("{}/{}", env!("CARGO_MANIFEST_DIR"), model.folder);
-        let (small, large) = (
-            folder(&PolicyConfig::EMBEDDED),
-            folder(&LARGE_INSTANCE_MODEL),
-        );
-        let (at_max, above) = (SMALL_INSTANCE_MAX_CLUSTERS, SMALL_INSTANCE_MAX_CLUSTERS + 1);
-        assert_eq!(greedy_plan("", at_max), greedy_plan(&small, at_max));
-        assert_ne!(greedy_plan("", at_max), greedy_plan(&large, at_max));
-        assert_eq!(greedy_plan("", above), greedy_plan(&large, above));
-        assert_ne!(greedy_plan("", above), greedy_plan(&small, above));
+        for pair in TRANSFORMERS_BY_SIZE.windows(2) {
+            let [(at_max, smaller), (_, larger)] = pair else {
+                unreachable!("windows of two")
+            };
+            let (smaller, larger, above) = (folder(smaller), folder(larger), at_max + 1);
+            assert_eq!(greedy_plan("", *at_max), greedy_plan(&smaller, *at_max));
+            assert_ne!(greedy_plan("", *at_max), greedy_plan(&larger, *at_max));
+            assert_eq!(greedy_plan("", above), greedy_plan(&larger, above));
+            assert_ne!(greedy_plan("", above), greedy_plan(&smaller, above));
+        }
     }
 }
