@@ -93,7 +93,7 @@ fn every_strategy_plans_a_valid_flight() {
             "{strategy}: {}",
             stderr_of(&output)
         );
-        let plan: Plan = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        let plan: Plan = read_json(&out);
         assert_eq!(plan.status, PlanStatus::Ok);
         assert_eq!(plan.strategy, strategy);
         let params = Params {
@@ -304,8 +304,7 @@ fn plans_and_fleet_plans_are_drawn_as_maps() {
         &text[..200]
     );
     // One route line per UAV, in its own colour.
-    let mut fleet: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&instance).unwrap()).unwrap();
+    let mut fleet: serde_json::Value = read_json(&instance);
     fleet["uavs"] = serde_json::json!([{"id": "north"}, {"id": "east", "x": 2000.0, "y": 100.0}]);
     let fleet_file = write(dir.path(), "fleet.json", &fleet.to_string());
     let fleet_svg = dir.path().join("fleet.svg");
@@ -612,7 +611,7 @@ fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
     assert!(resumed.status.success(), "{}", stderr_of(&resumed));
     let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4, "{csv}");
-    let recorded = read_json(&out.join("training.json"));
+    let recorded: serde_json::Value = read_json(&out.join("training.json"));
     assert_eq!(recorded["learning_rate"], 0.0001);
     assert_eq!(recorded["epochs"], 3);
     assert_eq!(
@@ -623,7 +622,7 @@ fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
     // --resume without --epochs keeps the run's count (it used to reset it to 100).
     let finished = run(&["train", "--out", out.to_str().unwrap(), "--resume"]);
     assert!(finished.status.success(), "{}", stderr_of(&finished));
-    let recorded = read_json(&out.join("training.json"));
+    let recorded: serde_json::Value = read_json(&out.join("training.json"));
     assert_eq!(recorded["epochs"], 3);
     let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4, "no epoch beyond the third: {csv}");
@@ -641,7 +640,7 @@ fn train_then_plan(architecture: &[&str], strategy: &str, model_flag: &str) {
         "6",
     ]);
     assert!(stage.status.success(), "{}", stderr_of(&stage));
-    let recorded = read_json(&out.join("training.json"));
+    let recorded: serde_json::Value = read_json(&out.join("training.json"));
     assert_eq!(recorded["clusters"], serde_json::json!([6, 7]));
     assert_eq!(recorded["validation_clusters"], 6);
     let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap();
@@ -687,7 +686,7 @@ fn tiny_training<'a>(out: &'a str, epochs: &'a str) -> Vec<&'a str> {
     ]
 }
 
-fn read_json(path: &Path) -> serde_json::Value {
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> T {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
@@ -762,11 +761,11 @@ fn a_transformer_run_resumes_with_local_decoding() {
     ];
     let output = run(&local);
     assert!(output.status.success(), "{}", stderr_of(&output));
-    let recorded = read_json(&out.join("training.json"));
+    let recorded: serde_json::Value = read_json(&out.join("training.json"));
     assert_eq!(recorded["policy"]["Transformer"]["neighbourhood"], 3);
     assert_eq!(recorded["policy"]["Transformer"]["decoder_window"], 2);
     // The stage's first epoch is the best of the stage, whatever it scored before.
-    let saved = read_json(&out.join("model/policy.json"));
+    let saved: serde_json::Value = read_json(&out.join("model/policy.json"));
     assert_eq!(saved["neighbourhood"], 3, "{saved}");
     plans_validly(dir.path(), "greedy", "--model", &out.join("model"));
 }

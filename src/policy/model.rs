@@ -93,7 +93,8 @@ pub const EXTRA_LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
 
 /// The shipped transformers of `greedy`, `sampling`, `beam` and `sampling-ls`, each with the
 /// most clusters of the instances it plans (the last plans every larger one too). Each is the
-/// better of two neighbours on its side of the split (`docs/BENCHMARKS.md`, *Large instances*):
+/// better of two neighbours on its side of the split (`docs/BENCHMARKS.md`, *Large instances: local decoding and a second
+/// model* and *More than 60 clusters: a third model*):
 /// `models/twa` (trained on up to 20 clusters) against `LARGE_INSTANCE_MODEL` (20-80) is 2.4 %
 /// better at 20 and about even at 25-30; `LARGE_INSTANCE_MODEL` against
 /// `EXTRA_LARGE_INSTANCE_MODEL` (60-100) 0.5 % better at 60 and 1.1 % worse at 80.

@@ -316,10 +316,12 @@ mod tests {
                 unreachable!("windows of two")
             };
             let (smaller, larger, above) = (folder(smaller), folder(larger), at_max + 1);
-            assert_eq!(greedy_plan("", *at_max), greedy_plan(&smaller, *at_max));
-            assert_ne!(greedy_plan("", *at_max), greedy_plan(&larger, *at_max));
-            assert_eq!(greedy_plan("", above), greedy_plan(&larger, above));
-            assert_ne!(greedy_plan("", above), greedy_plan(&smaller, above));
+            let (shipped_at_max, shipped_above) =
+                (greedy_plan("", *at_max), greedy_plan("", above));
+            assert_eq!(shipped_at_max, greedy_plan(&smaller, *at_max));
+            assert_ne!(shipped_at_max, greedy_plan(&larger, *at_max));
+            assert_eq!(shipped_above, greedy_plan(&larger, above));
+            assert_ne!(shipped_above, greedy_plan(&smaller, above));
         }
     }
 }
