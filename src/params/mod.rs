@@ -137,8 +137,8 @@ pub struct Params {
     /// which is optimal and faster than the search there; 0: always the network.
     pub rc_exact_max_clusters: u32,
     /// Folder of a trained transformer (`policy.json` + `policy.bpk`) for every size; empty: the
-    /// shipped models (`greedy`, `sampling`, `beam`, `sampling-ls`: one for up to 30 clusters,
-    /// one for 31-60, one for larger instances; `reconstruct`: its own).
+    /// shipped models (`greedy`, `sampling`, `beam`, `sampling-ls`: one for up to 23 clusters,
+    /// one for 24-60, one for larger instances; `reconstruct`: its own).
     pub model_path: String,
     /// Folder of a trained pointer network for `ptr-greedy` / `ptr-sampling`; empty: the shipped
     /// model.

@@ -76,14 +76,15 @@ pub const RECONSTRUCTION_MODEL: EmbeddedModel = EmbeddedModel {
     weights: include_bytes!("../../models/twa-rc/policy.bpk"),
 };
 
-/// `models/twa` trained further on 20-80 clusters (`models/twa-large/MODEL_CARD.md`).
+/// `models/twa` trained further on 20-80 clusters, then on 30-60 at a lower learning rate
+/// (`models/twa-large/MODEL_CARD.md`).
 pub const LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
     folder: "models/twa-large",
     config_json: include_str!("../../models/twa-large/policy.json"),
     weights: include_bytes!("../../models/twa-large/policy.bpk"),
 };
 
-/// `LARGE_INSTANCE_MODEL`'s run trained further on 60-100 clusters
+/// `LARGE_INSTANCE_MODEL`'s run, from before its last stage, trained further on 60-100 clusters
 /// (`models/twa-xl/MODEL_CARD.md`).
 pub const EXTRA_LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
     folder: "models/twa-xl",
@@ -93,13 +94,13 @@ pub const EXTRA_LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
 
 /// The shipped transformers of `greedy`, `sampling`, `beam` and `sampling-ls`, each with the
 /// most clusters of the instances it plans (the last plans every larger one too). Each is the
-/// better of two neighbours on its side of the split (`docs/BENCHMARKS.md`, *Large instances: local decoding and a second
-/// model* and *More than 60 clusters: a third model*):
-/// `models/twa` (trained on up to 20 clusters) against `LARGE_INSTANCE_MODEL` (20-80) is 2.4 %
-/// better at 20 and about even at 25-30; `LARGE_INSTANCE_MODEL` against
+/// better of two neighbours on its side of the split (`docs/BENCHMARKS.md`, *More than 60
+/// clusters: a third model* and *A lower learning rate*): `models/twa` (trained on up to 20
+/// clusters) against `LARGE_INSTANCE_MODEL` is 1.2 / 0.4 % better at 22 / 23 and 0.3 / 0.7 %
+/// worse at 24 / 25; `LARGE_INSTANCE_MODEL` against
 /// `EXTRA_LARGE_INSTANCE_MODEL` (60-100) 0.5 % better at 60 and 1.1 % worse at 80.
 pub const TRANSFORMERS_BY_SIZE: [(usize, EmbeddedModel); 3] = [
-    (30, <PolicyConfig as NetworkConfig>::EMBEDDED),
+    (23, <PolicyConfig as NetworkConfig>::EMBEDDED),
     (60, LARGE_INSTANCE_MODEL),
     (usize::MAX, EXTRA_LARGE_INSTANCE_MODEL),
 ];

@@ -9,7 +9,7 @@ use uav_aoi_planner::Params;
 #[derive(clap::Args)]
 pub struct ModelArgs {
     /// A trained transformer folder (policy.json + policy.bpk) for every size; default: the shipped
-    /// models (one up to 30 clusters, one for 31-60, one for larger instances; reconstruct has
+    /// models (one up to 23 clusters, one for 24-60, one for larger instances; reconstruct has
     /// its own).
     #[arg(long)]
     model: Option<PathBuf>,
