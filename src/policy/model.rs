@@ -84,8 +84,8 @@ pub const LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
     weights: include_bytes!("../../models/twa-large/policy.bpk"),
 };
 
-/// `LARGE_INSTANCE_MODEL`'s run, from before its last stage, trained further on 60-100 clusters
-/// (`models/twa-xl/MODEL_CARD.md`).
+/// `LARGE_INSTANCE_MODEL`'s run, from before its last stage, trained further on 60-100 clusters,
+/// then on 80-120 at a lower learning rate (`models/twa-xl/MODEL_CARD.md`).
 pub const EXTRA_LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
     folder: "models/twa-xl",
     config_json: include_str!("../../models/twa-xl/policy.json"),
@@ -94,11 +94,11 @@ pub const EXTRA_LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
 
 /// The shipped transformers of `greedy`, `sampling`, `beam` and `sampling-ls`, each with the
 /// most clusters of the instances it plans (the last plans every larger one too). Each is the
-/// better of two neighbours on its side of the split (`docs/BENCHMARKS.md`, *More than 60
-/// clusters: a third model* and *A lower learning rate*): `models/twa` (trained on up to 20
-/// clusters) against `LARGE_INSTANCE_MODEL` is 1.2 / 0.4 % better at 22 / 23 and 0.3 / 0.7 %
-/// worse at 24 / 25; `LARGE_INSTANCE_MODEL` against
-/// `EXTRA_LARGE_INSTANCE_MODEL` (60-100) 0.5 % better at 60 and 1.1 % worse at 80.
+/// better of two neighbours on its side of the split (`docs/BENCHMARKS.md`, *A lower learning
+/// rate: greedy's targets*): `models/twa` (trained on up to 20 clusters) against
+/// `LARGE_INSTANCE_MODEL` is 1.2 / 0.4 % better at 22 / 23 and 0.3 / 0.7 % worse at 24 / 25;
+/// `LARGE_INSTANCE_MODEL` against `EXTRA_LARGE_INSTANCE_MODEL` 0.4 / 0.2 % better at 45 / 60
+/// and 0.2 / 0.4 % worse at 65 / 70.
 pub const TRANSFORMERS_BY_SIZE: [(usize, EmbeddedModel); 3] = [
     (23, <PolicyConfig as NetworkConfig>::EMBEDDED),
     (60, LARGE_INSTANCE_MODEL),
