@@ -138,7 +138,8 @@ pub struct Params {
     pub rc_exact_max_clusters: u32,
     /// Folder of a trained transformer (`policy.json` + `policy.bpk`) for every size; empty: the
     /// shipped models (`greedy`, `sampling`, `beam`, `sampling-ls`: one for up to 23 clusters,
-    /// one for 24-60, one for larger instances; `reconstruct`: its own).
+    /// one for 24-60, one for larger instances, with local decoding for `sampling` and
+    /// `sampling-ls`; `reconstruct`: its own).
     pub model_path: String,
     /// Folder of a trained pointer network for `ptr-greedy` / `ptr-sampling`; empty: the shipped
     /// model.

@@ -92,17 +92,38 @@ pub const EXTRA_LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
     weights: include_bytes!("../../models/twa-xl/policy.bpk"),
 };
 
-/// The shipped transformers of `greedy`, `sampling`, `beam` and `sampling-ls`, each with the
-/// most clusters of the instances it plans (the last plans every larger one too). Each is the
-/// better of two neighbours on its side of the split (`docs/BENCHMARKS.md`, *A lower learning
-/// rate: greedy's targets*): `models/twa` (trained on up to 20 clusters) against
-/// `LARGE_INSTANCE_MODEL` is 1.2 / 0.4 % better at 22 / 23 and 0.3 / 0.7 % worse at 24 / 25;
-/// `LARGE_INSTANCE_MODEL` against `EXTRA_LARGE_INSTANCE_MODEL` 0.4 / 0.2 % better at 45 / 60
-/// and 0.2 / 0.4 % worse at 65 / 70.
-pub const TRANSFORMERS_BY_SIZE: [(usize, EmbeddedModel); 3] = [
+/// `LARGE_INSTANCE_MODEL`'s run, from before its last stages, trained further with local
+/// decoding (`neighbourhood` and `decoder_window` 24) on 30-120 clusters, so that a step of its
+/// decoder costs the same at any M (`models/twa-local/MODEL_CARD.md`).
+pub const LOCAL_DECODING_MODEL: EmbeddedModel = EmbeddedModel {
+    folder: "models/twa-local",
+    config_json: include_str!("../../models/twa-local/policy.json"),
+    weights: include_bytes!("../../models/twa-local/policy.bpk"),
+};
+
+/// The shipped transformers of `greedy` and `beam`, each with the most clusters of the
+/// instances it plans (the last plans every larger one too). Each is the better of two
+/// neighbours on its side of the split (`docs/BENCHMARKS.md`, *A lower learning rate: greedy's
+/// targets*): `models/twa` (trained on up to 20 clusters) against `LARGE_INSTANCE_MODEL` is
+/// 1.2 / 0.4 % better at 22 / 23 and 0.3 / 0.7 % worse at 24 / 25; `LARGE_INSTANCE_MODEL`
+/// against `EXTRA_LARGE_INSTANCE_MODEL` 0.4 / 0.2 % better at 45 / 60 and 0.2 / 0.4 % worse at
+/// 65 / 70.
+pub const DECODING_TRANSFORMERS_BY_SIZE: [(usize, EmbeddedModel); 3] = [
     (23, <PolicyConfig as NetworkConfig>::EMBEDDED),
     (60, LARGE_INSTANCE_MODEL),
     (usize::MAX, EXTRA_LARGE_INSTANCE_MODEL),
+];
+
+/// The shipped transformers of `sampling` and `sampling-ls`: those of
+/// `DECODING_TRANSFORMERS_BY_SIZE` up to 60 clusters, `LOCAL_DECODING_MODEL` beyond. Sampling
+/// decodes `sampling_width` tours, so the global decoder's attention over every cluster at
+/// every step (O(M^2) per tour) is most of its time at large M; the local one keeps the time
+/// linear in M, within 0.2-0.7 % of the global one's total AoI beyond 60 clusters
+/// (`docs/BENCHMARKS.md`, *Sampling with local decoding*).
+pub const SAMPLING_TRANSFORMERS_BY_SIZE: [(usize, EmbeddedModel); 3] = [
+    DECODING_TRANSFORMERS_BY_SIZE[0],
+    DECODING_TRANSFORMERS_BY_SIZE[1],
+    (usize::MAX, LOCAL_DECODING_MODEL),
 ];
 
 impl NetworkConfig for PolicyConfig {

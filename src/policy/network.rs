@@ -61,6 +61,7 @@ pub(crate) fn reseeded<M: Module>(module: M, seed: u64) -> M {
 }
 
 /// A model folder's two files, compiled in with `include_str!` / `include_bytes!`.
+#[derive(Clone, Copy)]
 pub struct EmbeddedModel {
     /// The repository folder they come from, for messages.
     pub folder: &'static str,

@@ -9,9 +9,10 @@
 //! - `sampling-ls`: `sampling`, then the `ls` local search (with its time limit) started from
 //!   the best sampled tour: the best plan when a second or so is affordable.
 //!
-//! The shipped transformers split the sizes between them (`TRANSFORMERS_BY_SIZE`: `models/twa`
-//! for small instances, models trained further on larger ones above); a model given by
-//! `model_path` plans every size.
+//! The shipped transformers split the sizes between them (`DECODING_TRANSFORMERS_BY_SIZE` for
+//! `greedy` and `beam`, `SAMPLING_TRANSFORMERS_BY_SIZE` for `sampling` and `sampling-ls`:
+//! `models/twa` for small instances, models trained further on larger ones above); a model given
+//! by `model_path` plans every size.
 
 use std::collections::HashSet;
 use std::path::Path;
@@ -19,7 +20,9 @@ use std::sync::Arc;
 
 use super::cpu::CpuPolicy;
 use super::decoding::{beam_search, decode_orders, sample_tours, Choice};
-use super::model::{RECONSTRUCTION_MODEL, TRANSFORMERS_BY_SIZE};
+use super::model::{
+    DECODING_TRANSFORMERS_BY_SIZE, RECONSTRUCTION_MODEL, SAMPLING_TRANSFORMERS_BY_SIZE,
+};
 use super::network::{EmbeddedModel, Inference};
 use super::reconstruct::ReconstructionSolver;
 use super::TrainedPolicy;
@@ -150,7 +153,11 @@ pub fn build_learned(
     params: &Params,
 ) -> Option<Result<Box<dyn Solver>, PolicyError>> {
     let transformer = |decoding, polish| {
-        let models = transformers_by_size(params)?;
+        let shipped = match decoding {
+            Decoding::Sampling { .. } => &SAMPLING_TRANSFORMERS_BY_SIZE,
+            Decoding::Greedy | Decoding::Beam { .. } => &DECODING_TRANSFORMERS_BY_SIZE,
+        };
+        let models = transformers_by_size(params, shipped)?;
         Ok(match params.policy_device {
             PolicyDevice::Cpu => {
                 let models = models.map(CpuPolicy::from_trained);
@@ -210,12 +217,15 @@ fn learned_solver<I: Inference + 'static>(
 }
 
 /// The transformers of `greedy`, `sampling`, `beam` and `sampling-ls`: the model in
-/// `model_path` for every size, or the shipped ones (`TRANSFORMERS_BY_SIZE`).
-fn transformers_by_size(params: &Params) -> Result<ModelsBySize<TrainedPolicy>, PolicyError> {
+/// `model_path` for every size, or the `shipped` ones, each with the most clusters it plans.
+fn transformers_by_size(
+    params: &Params,
+    shipped: &[(usize, EmbeddedModel)],
+) -> Result<ModelsBySize<TrainedPolicy>, PolicyError> {
     if !params.model_path.is_empty() {
         return Ok(ModelsBySize::one(load_model(params, &params.model_path)?));
     }
-    let by_max_clusters = TRANSFORMERS_BY_SIZE
+    let by_max_clusters = shipped
         .iter()
         .map(|(max, model)| Ok((*max, Arc::new(load_model_or(params, "", model)?))))
         .collect::<Result<_, PolicyError>>()?;
@@ -291,37 +301,43 @@ mod tests {
         assert!(build_learned(Strategy::Exact, &params).is_none());
     }
 
-    /// The shipped transformers split the sizes as `TRANSFORMERS_BY_SIZE` says: each plans the
-    /// largest instances of its share and not the smallest of the next; a model in `model_path`
-    /// plans every size.
+    /// The shipped transformers split the sizes as their tables say, for a strategy of each:
+    /// each plans the largest instances of its share and not the smallest of the next; a model
+    /// in `model_path` plans every size.
     #[test]
     fn each_size_goes_to_its_model() {
         let progress = Progress::hidden();
-        let greedy_plan = |model_path: &str, clusters: usize| {
-            let params = Params {
-                model_path: model_path.to_owned(),
-                ..Params::default()
+        let tables = [
+            (Strategy::Greedy, &DECODING_TRANSFORMERS_BY_SIZE),
+            (Strategy::Sampling, &SAMPLING_TRANSFORMERS_BY_SIZE),
+        ];
+        for (strategy, table) in tables {
+            let plan = |model_path: &str, clusters: usize| {
+                let params = Params {
+                    model_path: model_path.to_owned(),
+                    sampling_width: 16,
+                    ..Params::default()
+                };
+                let instance = InstanceDistribution::default().generate(clusters, 5);
+                let problem = Problem::new(&instance, &params).unwrap();
+                let solver = build_learned(strategy, &params).unwrap().unwrap();
+                solver
+                    .solve(&problem, &mut SolveContext::new(&params, &progress))
+                    .unwrap()
             };
-            let instance = InstanceDistribution::default().generate(clusters, 5);
-            let problem = Problem::new(&instance, &params).unwrap();
-            let solver = build_learned(Strategy::Greedy, &params).unwrap().unwrap();
-            solver
-                .solve(&problem, &mut SolveContext::new(&params, &progress))
-                .unwrap()
-        };
-        let folder =
-            |model: &EmbeddedModel| format!("{}/{}", env!("CARGO_MANIFEST_DIR"), model.folder);
-        for pair in TRANSFORMERS_BY_SIZE.windows(2) {
-            let [(at_max, smaller), (_, larger)] = pair else {
-                unreachable!("windows of two")
-            };
-            let (smaller, larger, above) = (folder(smaller), folder(larger), at_max + 1);
-            let (shipped_at_max, shipped_above) =
-                (greedy_plan("", *at_max), greedy_plan("", above));
-            assert_eq!(shipped_at_max, greedy_plan(&smaller, *at_max));
-            assert_ne!(shipped_at_max, greedy_plan(&larger, *at_max));
-            assert_eq!(shipped_above, greedy_plan(&larger, above));
-            assert_ne!(shipped_above, greedy_plan(&smaller, above));
+            let folder =
+                |model: &EmbeddedModel| format!("{}/{}", env!("CARGO_MANIFEST_DIR"), model.folder);
+            for pair in table.windows(2) {
+                let [(at_max, smaller), (_, larger)] = pair else {
+                    unreachable!("windows of two")
+                };
+                let (smaller, larger, above) = (folder(smaller), folder(larger), at_max + 1);
+                let (shipped_at_max, shipped_above) = (plan("", *at_max), plan("", above));
+                assert_eq!(shipped_at_max, plan(&smaller, *at_max), "{strategy}");
+                assert_ne!(shipped_at_max, plan(&larger, *at_max), "{strategy}");
+                assert_eq!(shipped_above, plan(&larger, above), "{strategy}");
+                assert_ne!(shipped_above, plan(&smaller, above), "{strategy}");
+            }
         }
     }
 }

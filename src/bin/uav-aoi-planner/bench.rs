@@ -34,7 +34,8 @@ pub struct BenchArgs {
     /// this many packets on board (`gen --mid-mission-packets`); use a CSV of its own.
     #[arg(long)]
     mid_mission_packets: Option<u32>,
-    /// The CSV to append to.
+    /// The CSV to append to; a (size, instance, strategy) already in it is not planned again,
+    /// whatever model or parameters planned it, so give each model its own CSV.
     #[arg(long, default_value = "results/bench.csv")]
     csv: PathBuf,
     /// Comma-separated other `bench` CSVs (e.g. `ls` with a long time limit) whose rows count
@@ -118,6 +119,16 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
             anyhow::bail!("--reference {}: no such file", path.display());
         }
         reference.extend(benchmark::read_rows(path)?);
+    }
+    // The CSV keys rows by (size, instance, strategy) only: a row planned earlier with another
+    // model or parameter file is kept, so say so before it silently stands in for a new plan.
+    let earlier_rows = benchmark::read_rows(&args.csv)?.len();
+    if earlier_rows > 0 {
+        eprintln!(
+            "bench: resuming {}: its {earlier_rows} rows are not planned again, whatever model or \
+             parameters planned them (another --csv plans them afresh)",
+            args.csv.display()
+        );
     }
     let rows = benchmark::run(&config, &args.csv)?;
     emit(&benchmark::summary_table(&benchmark::summarize(

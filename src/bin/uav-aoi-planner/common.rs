@@ -9,8 +9,8 @@ use uav_aoi_planner::Params;
 #[derive(clap::Args)]
 pub struct ModelArgs {
     /// A trained transformer folder (policy.json + policy.bpk) for every size; default: the shipped
-    /// models (one up to 23 clusters, one for 24-60, one for larger instances; reconstruct has
-    /// its own).
+    /// models (one up to 23 clusters, one for 24-60, one for larger instances, decoding locally
+    /// for sampling and sampling-ls; reconstruct has its own).
     #[arg(long)]
     model: Option<PathBuf>,
     /// A trained pointer network folder for ptr-greedy / ptr-sampling; default: the shipped one.
