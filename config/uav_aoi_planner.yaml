@@ -75,7 +75,11 @@ uav_aoi_planner:
     log_dir: "uav_aoi_logs"         # one recording folder per run is created in here
     log_max_file_mib: 256           # start a new MCAP file of the recording at this size
     ros_distro: "jazzy"             # plan_markers layout: jazzy (also iron, kilted) | humble
+    state_dir: ""                   # folder of the durable world state (<ns>.<node>.state); "" = log_dir
+    state_restore: true             # a starting node restores what its previous run had accepted
+    state_max_age_s: 3600.0         # a world state older than this is not restored
 
     # --- Fleet (node only) ---
     fleet: []                       # UAV names, e.g. ["uav1", "uav2"]: plan /<name>/plan for each from /<name>/uav_state; [] = one UAV
+    fleet_bases_m: []               # landing point of each fleet UAV: [x0, y0, x1, y1, ...]; [] = all at start_x_m, start_y_m
     fleet_state_timeout_s: 10.0     # a fleet UAV silent this long loses its clusters to the others until it reports again; 0 = never

@@ -41,9 +41,11 @@ fn node_params() -> Params {
 
 /// The one `.mcap` file of the one recording under `log_dir`.
 fn recorded_file(log_dir: &std::path::Path) -> std::path::PathBuf {
+    // The recording folders; the node's world state file lies beside them.
     let folders: Vec<_> = std::fs::read_dir(log_dir)
         .unwrap()
         .map(|e| e.unwrap().path())
+        .filter(|p| p.is_dir())
         .collect();
     assert_eq!(folders.len(), 1, "{folders:?}");
     assert!(folders[0].join("metadata.yaml").exists());
@@ -657,10 +659,9 @@ fn a_full_disk_stops_the_recording_not_the_planning() {
     // What was recorded up to the fault is readable and replays.
     let folder = std::fs::read_dir(&disk)
         .unwrap()
-        .next()
-        .unwrap()
-        .unwrap()
-        .path();
+        .map(|e| e.unwrap().path())
+        .find(|p| p.is_dir())
+        .unwrap();
     let first_file = std::fs::read_dir(&folder)
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -923,6 +924,29 @@ fn node_process_services_parameters_burst_and_kill() {
         report.plans_checked >= 3 && report.differences.is_empty(),
         "{report:?}"
     );
+
+    // Started again with the same arguments: the parameters set at run time come back (over
+    // the command line's `strategy:=ls`), plan_seq goes on, and the cleared mission stays
+    // cleared.
+    let _restarted = node_process(log_dir.path(), "ls");
+    let got = call(
+        &get_parameters,
+        GetParametersRequest {
+            names: vec!["strategy".into(), "snr_threshold_db".into()],
+        },
+    );
+    let got: Vec<ParameterValue> = got.values.into_iter().map(ParameterValue::from).collect();
+    assert_eq!(
+        got,
+        [
+            ParameterValue::String("sampling".into()),
+            ParameterValue::Double(20.0)
+        ]
+    );
+    let first = peer.plan_where(&peer.plans, |p| p.plan_seq > empty_again.plan_seq);
+    assert_eq!(first.status, Plan::STATUS_NO_CLUSTERS);
+    assert_eq!(first.plan_seq, empty_again.plan_seq + 1);
+    assert_eq!(first.strategy, "sampling");
 }
 
 #[test]

@@ -69,39 +69,59 @@ impl ClusterSet {
         }
         match report.action {
             ClusterReport::ACTION_REMOVE => Ok(self.clusters.remove(&id).is_some()),
-            ClusterReport::ACTION_UPSERT => {
-                let (x, y) = (report.position.x, report.position.y);
-                if !x.is_finite() || !y.is_finite() {
-                    return Err(ReportError::NonFinitePosition { id, x, y });
-                }
-                if x.abs() > self.map_extent_m || y.abs() > self.map_extent_m {
-                    return Err(ReportError::OutsideMap {
-                        id,
-                        x,
-                        y,
-                        extent_m: self.map_extent_m,
-                    });
-                }
-                let count = report.node_count;
-                if count == 0 || count > MAX_NODE_COUNT {
-                    return Err(ReportError::NodeCount { id, count });
-                }
-                if self.clusters.len() >= self.max_clusters && !self.clusters.contains_key(&id) {
-                    return Err(ReportError::Full {
-                        id,
-                        limit: self.max_clusters,
-                    });
-                }
-                let cluster = Cluster {
-                    id,
-                    x,
-                    y,
-                    node_count: count,
-                };
-                Ok(self.clusters.insert(id, cluster) != Some(cluster))
-            }
+            ClusterReport::ACTION_UPSERT => self.upsert(Cluster {
+                id,
+                x: report.position.x,
+                y: report.position.y,
+                node_count: report.node_count,
+            }),
             action => Err(ReportError::Action { id, action }),
         }
+    }
+
+    /// Validates and adds or replaces `cluster`; whether the set changed.
+    fn upsert(&mut self, cluster: Cluster) -> Result<bool, ReportError> {
+        let Cluster {
+            id,
+            x,
+            y,
+            node_count: count,
+        } = cluster;
+        if !x.is_finite() || !y.is_finite() {
+            return Err(ReportError::NonFinitePosition { id, x, y });
+        }
+        if x.abs() > self.map_extent_m || y.abs() > self.map_extent_m {
+            return Err(ReportError::OutsideMap {
+                id,
+                x,
+                y,
+                extent_m: self.map_extent_m,
+            });
+        }
+        if count == 0 || count > MAX_NODE_COUNT {
+            return Err(ReportError::NodeCount { id, count });
+        }
+        if self.clusters.len() >= self.max_clusters && !self.clusters.contains_key(&id) {
+            return Err(ReportError::Full {
+                id,
+                limit: self.max_clusters,
+            });
+        }
+        Ok(self.clusters.insert(id, cluster) != Some(cluster))
+    }
+
+    /// Takes back clusters of the node's durable state, each validated as a report would be;
+    /// the ones that fail (a smaller map or `max_clusters` since) are returned with why.
+    pub fn restore(&mut self, clusters: &[Cluster]) -> Vec<ReportError> {
+        clusters
+            .iter()
+            .filter_map(|&cluster| self.upsert(cluster).err())
+            .collect()
+    }
+
+    /// The clusters in id order.
+    pub fn clusters(&self) -> impl Iterator<Item = &Cluster> {
+        self.clusters.values()
     }
 
     /// Forgets every cluster; whether there were any.

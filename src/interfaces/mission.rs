@@ -4,6 +4,8 @@
 
 use std::collections::BTreeSet;
 
+use serde::{Deserialize, Serialize};
+
 use super::cluster_set::ClusterSet;
 use super::messages::{StateRef, Time, UavState as UavStateMessage};
 use crate::instance::{check_in_map, FleetUav, Instance, InstanceError, PlanarPoint, UavState};
@@ -31,11 +33,20 @@ pub enum StateChange {
 }
 
 /// The newest accepted state.
-#[derive(Debug, Clone, PartialEq)]
-struct Accepted {
-    reference: StateRef,
-    state: UavState,
-    collected: BTreeSet<u32>,
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Accepted {
+    pub reference: StateRef,
+    pub state: UavState,
+    pub collected: BTreeSet<u32>,
+}
+
+/// What a `Mission` has accepted, for the node's durable state (`logging::world_state`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionSnapshot {
+    pub latest: Option<Accepted>,
+    pub accepted: u32,
 }
 
 /// The UAV's mission as the node knows it: nothing before the first `uav_state` (plans take
@@ -157,6 +168,25 @@ impl Mission {
     /// How many states were accepted.
     pub fn accepted(&self) -> u32 {
         self.accepted
+    }
+
+    pub fn snapshot(&self) -> MissionSnapshot {
+        MissionSnapshot {
+            latest: self.latest.clone(),
+            accepted: self.accepted,
+        }
+    }
+
+    /// Takes `snapshot` back, validated as a fresh state would be (frame aside: a snapshot
+    /// keeps no frame); a state that fails leaves the mission as it was.
+    pub fn restore(&mut self, snapshot: MissionSnapshot) -> Result<(), StateError> {
+        if let Some(latest) = &snapshot.latest {
+            latest.state.validate("uav_state")?;
+            check_in_map("uav", latest.state.x, latest.state.y, self.map_extent_m)?;
+        }
+        self.latest = snapshot.latest;
+        self.accepted = snapshot.accepted;
+        Ok(())
     }
 }
 

@@ -168,11 +168,22 @@ pub struct Params {
     pub log_max_file_mib: u64,
     /// The ROS 2 distribution whose `visualization_msgs/Marker` layout `plan_markers` uses.
     pub ros_distro: RosDistro,
+    /// Folder of the node's durable world state (`<namespace>.<node>.state`, rewritten as it
+    /// accepts reports and states); empty: `log_dir`.
+    pub state_dir: String,
+    /// Whether a starting node restores the world state a previous run of it left.
+    pub state_restore: bool,
+    /// A world state older than this is not restored (s): an old mission is not resumed by
+    /// surprise.
+    pub state_max_age_s: f64,
 
     // --- Fleet (node only; the CLI reads a fleet from the instance's `uavs`) ---
     /// The UAVs one node plans for, by name: each reports on `/<name>/uav_state` and gets its
     /// share on `/<name>/plan`. Empty: one UAV, the node's own namespace. Fixed at start-up.
     pub fleet: Vec<String>,
+    /// Where each fleet UAV lands, in `fleet`'s order: x0, y0, x1, y1, ... in the map frame
+    /// (m). Empty: every UAV lands at `start_x_m`, `start_y_m`.
+    pub fleet_bases_m: Vec<f64>,
     /// A fleet UAV whose `uav_state` has not arrived for this long is left out of the next plan
     /// and its clusters go to the others, until its state arrives again (s); 0: never.
     pub fleet_state_timeout_s: f64,
@@ -242,7 +253,11 @@ impl Default for Params {
             log_dir: "uav_aoi_logs".to_owned(),
             log_max_file_mib: 256,
             ros_distro: RosDistro::Jazzy,
+            state_dir: String::new(),
+            state_restore: true,
+            state_max_age_s: 3600.0,
             fleet: Vec::new(),
+            fleet_bases_m: Vec::new(),
             fleet_state_timeout_s: 10.0,
         }
     }
@@ -476,8 +491,35 @@ impl Params {
                 "must not be empty",
             )?;
         }
-        check_fleet(&self.fleet)
+        check_fleet(&self.fleet)?;
+        check_fleet_bases(&self.fleet_bases_m, self.fleet.len(), self.map_extent_m)
     }
+
+    /// Where fleet UAV `k` lands (`None`: at the start).
+    pub fn fleet_base(&self, k: usize) -> Option<(f64, f64)> {
+        let xy = self.fleet_bases_m.get(2 * k..2 * k + 2)?;
+        Some((xy[0], xy[1]))
+    }
+}
+
+/// `fleet_bases_m`: none, or an x and a y per UAV, each finite and in the map.
+fn check_fleet_bases(bases: &[f64], uavs: usize, map_extent_m: f64) -> Result<(), ParamsError> {
+    let shown = || format!("{bases:?}");
+    check(
+        "fleet_bases_m",
+        shown(),
+        bases.is_empty() || bases.len() == 2 * uavs,
+        "must be empty (every UAV lands at start_x_m, start_y_m) or give x, y for each UAV \
+         of `fleet`, in order",
+    )?;
+    check(
+        "fleet_bases_m",
+        shown(),
+        bases
+            .iter()
+            .all(|v| v.is_finite() && v.abs() <= map_extent_m),
+        "every coordinate must be finite and within map_extent_m",
+    )
 }
 
 /// Fleet names become namespaces (`/<name>/plan`): each a ROS name token, none twice.
@@ -611,6 +653,36 @@ mod tests {
             .with_value("fleet", serde_json::json!(many))
             .unwrap_err();
         assert!(err.to_string().contains("at most 64"), "{err}");
+    }
+
+    #[test]
+    fn fleet_bases_give_x_and_y_per_uav_in_the_map() {
+        let fleet = Params::default()
+            .with_value("fleet", serde_json::json!(["a", "b"]))
+            .unwrap();
+        let based = fleet
+            .with_value("fleet_bases_m", serde_json::json!([1.0, 2.0, -3.0, 4.5]))
+            .unwrap();
+        assert_eq!(based.fleet_base(0), Some((1.0, 2.0)));
+        assert_eq!(based.fleet_base(1), Some((-3.0, 4.5)));
+        assert_eq!(based.fleet_base(2), None);
+        assert_eq!(fleet.fleet_base(0), None, "empty: the start");
+        let far = 2.0 * fleet.map_extent_m;
+        for (bases, reason) in [
+            (serde_json::json!([1.0, 2.0]), "for each UAV"),
+            (
+                serde_json::json!([1.0, 2.0, 3.0, far]),
+                "within map_extent_m",
+            ),
+            (serde_json::json!([1.0, 2.0, 3.0, "x"]), "fleet_bases_m"),
+        ] {
+            let err = fleet.with_value("fleet_bases_m", bases).unwrap_err();
+            let err = err.to_string();
+            assert!(
+                err.contains("fleet_bases_m") && err.contains(reason),
+                "{err}"
+            );
+        }
     }
 
     #[test]

@@ -11,7 +11,7 @@ pub struct ExactSolver {
 }
 
 /// Bytes per state: the cost (f64) and the parent (u16).
-const BYTES_PER_STATE: u64 = 10;
+const BYTES_PER_STATE: f64 = 10.0;
 
 impl Solver for ExactSolver {
     fn strategy(&self) -> Strategy {
@@ -22,13 +22,14 @@ impl Solver for ExactSolver {
         let m = problem.cluster_count();
         let k = problem.candidates_per_cluster;
         if m > self.max_clusters as usize {
-            let states = (1u64 << m.min(63)) * (m * k) as u64;
+            let points = (m * k) as f64;
+            let states = 2f64.powi(m as i32) * points;
             return Err(SolveError::TooLargeForExact {
                 clusters: m,
                 limit: self.max_clusters,
                 states,
-                memory_mib: (states * BYTES_PER_STATE) >> 20,
-                transitions: states / 2 * (m * k) as u64,
+                memory_mib: states * BYTES_PER_STATE / f64::from(1 << 20),
+                transitions: states / 2.0 * points,
             });
         }
         Ok(held_karp(problem, context))
@@ -152,6 +153,30 @@ mod tests {
             assert!(
                 (found - brute).abs() <= 1e-9 * brute,
                 "M={clusters}: exact {found} brute force {brute}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_refusal_counts_without_overflow_at_every_size() {
+        let params = Params::default();
+        let distribution = InstanceDistribution::default();
+        let mut last_states = 0.0;
+        for m in [14, 63, 64, 65, 200] {
+            let problem = Problem::new(&distribution.generate(m, 1), &params).unwrap();
+            let err = solve_with(Strategy::Exact, &params, &problem).unwrap_err();
+            let SolveError::TooLargeForExact { states, .. } = err;
+            let k = problem.candidates_per_cluster as f64;
+            assert_eq!(states, 2f64.powi(m as i32) * m as f64 * k, "M = {m}");
+            assert!(
+                states > last_states,
+                "M = {m}: {states} after {last_states}"
+            );
+            last_states = states;
+            let message = err.to_string();
+            assert!(
+                message.contains(&format!("{states:.2e} states")),
+                "{message}"
             );
         }
     }

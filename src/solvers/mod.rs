@@ -30,17 +30,28 @@ use crate::progress::Progress;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolveError {
     #[error(
-        "strategy `exact` refuses M = {clusters}: it would need {states} states \
-         (~{memory_mib} MiB) and ~{transitions} transitions; the limit is \
-         exact_max_clusters = {limit}. Use `ls` for large instances"
+        "strategy `exact` refuses M = {clusters}: it would need {} states \
+         (~{} MiB) and ~{} transitions; the limit is \
+         exact_max_clusters = {limit}. Use `ls` for large instances",
+        approximately(*states), approximately(*memory_mib), approximately(*transitions)
     )]
     TooLargeForExact {
         clusters: usize,
         limit: u32,
-        states: u64,
-        memory_mib: u64,
-        transitions: u64,
+        /// In floating point: 2^M M K overflows every integer type from M = 64 on.
+        states: f64,
+        memory_mib: f64,
+        transitions: f64,
     },
+}
+
+/// `count` in words a reader can take in: exact below a million, else three digits and an
+/// exponent (`1.84e22`).
+fn approximately(count: f64) -> String {
+    match count < 1e6 {
+        true => format!("{count:.0}"),
+        false => format!("{count:.2e}"),
+    }
 }
 
 /// What every solve call gets besides the problem.

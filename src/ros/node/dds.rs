@@ -1,6 +1,7 @@
 //! Setting the node up on DDS: the participant, the node with every parameter declared and
 //! validated by `Params`, its subscription, publishers and services.
 
+use std::collections::BTreeMap;
 use std::net::{IpAddr, Ipv4Addr};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -21,19 +22,21 @@ use crate::plan::check_model_folders;
 use crate::ros::error::dds_error;
 use crate::ros::topics::{self, DdsTopic};
 
-/// The node's parameters as the parameter services change them, and whether they changed since
-/// the loop last looked.
+/// The node's parameters as the parameter services change them, whether they changed since
+/// the loop last looked, and which were set at run time (for the durable world state).
 #[derive(Clone)]
 pub struct SharedParams {
     pub current: Arc<Mutex<Params>>,
     pub changed: Arc<AtomicBool>,
+    pub set_at_run_time: Arc<Mutex<BTreeMap<String, serde_json::Value>>>,
 }
 
 impl SharedParams {
-    fn new(params: &Params) -> Self {
+    fn new(params: &Params, set_at_run_time: BTreeMap<String, serde_json::Value>) -> Self {
         Self {
             current: Arc::new(Mutex::new(params.clone())),
             changed: Arc::new(AtomicBool::new(false)),
+            set_at_run_time: Arc::new(Mutex::new(set_at_run_time)),
         }
     }
 
@@ -86,10 +89,14 @@ impl UavTopics {
 }
 
 impl Dds {
-    /// The node `setup` names on a new participant, with its topics and services.
-    pub fn open(setup: &NodeSetup) -> Result<Self, NodeError> {
+    /// The node `setup` names on a new participant, with its topics and services;
+    /// `set_at_run_time` are the parameters a restored world state set.
+    pub fn open(
+        setup: &NodeSetup,
+        set_at_run_time: BTreeMap<String, serde_json::Value>,
+    ) -> Result<Self, NodeError> {
         let context = Context::from_domain_participant(participant()?).map_err(dds_error)?;
-        let params = SharedParams::new(&setup.params);
+        let params = SharedParams::new(&setup.params, set_at_run_time);
         let node_name = NodeName::new(&setup.namespace, &setup.node_name).map_err(|e| {
             NodeError::Name(format!("{}/{}: {e:?}", setup.namespace, setup.node_name))
         })?;
@@ -147,7 +154,7 @@ fn publisher<M: serde::Serialize>(
 fn parameter_options(initial: &Params, shared: &SharedParams) -> NodeOptions {
     let mut options = NodeOptions::new().enable_rosout(true);
     for (name, value) in initial.to_json_map() {
-        options = options.declare_parameter(&name, parameter_value(&value));
+        options = options.declare_parameter(&name, parameter_value(&name, &value));
     }
     let validated = Arc::clone(&shared.current);
     options = options.parameter_validator(Box::new(move |name, value| {
@@ -164,11 +171,18 @@ fn parameter_options(initial: &Params, shared: &SharedParams) -> NodeOptions {
     }));
     let applied = Arc::clone(&shared.current);
     let changed = Arc::clone(&shared.changed);
+    let set_at_run_time = Arc::clone(&shared.set_at_run_time);
     options.parameter_set_action(Box::new(move |name, value| {
         let value =
             json_value(value).ok_or_else(|| format!("{name}: unsupported parameter type"))?;
         let mut current = applied.lock().expect("params lock");
-        *current = current.with_value(name, value).map_err(|e| e.to_string())?;
+        *current = current
+            .with_value(name, value.clone())
+            .map_err(|e| e.to_string())?;
+        set_at_run_time
+            .lock()
+            .expect("params lock")
+            .insert(name.to_owned(), value);
         changed.store(true, Ordering::SeqCst);
         Ok(())
     }))
@@ -196,7 +210,8 @@ pub(crate) fn participant() -> Result<rustdds::DomainParticipant, NodeError> {
     builder.build().map_err(dds_error)
 }
 
-pub fn parameter_value(value: &serde_json::Value) -> ParameterValue {
+/// `value` of the parameter `name` as ROS 2 types it.
+pub fn parameter_value(name: &str, value: &serde_json::Value) -> ParameterValue {
     match value {
         serde_json::Value::Bool(b) => ParameterValue::Boolean(*b),
         serde_json::Value::Number(n) if n.is_f64() => {
@@ -204,7 +219,13 @@ pub fn parameter_value(value: &serde_json::Value) -> ParameterValue {
         }
         serde_json::Value::Number(n) => ParameterValue::Integer(n.as_i64().unwrap_or(i64::MAX)),
         serde_json::Value::String(s) => ParameterValue::String(s.clone()),
-        // The only list parameter, `fleet`, is a list of names.
+        // The list parameters: `fleet_bases_m`, coordinates; `fleet`, names.
+        serde_json::Value::Array(items) if name == "fleet_bases_m" => ParameterValue::DoubleArray(
+            items
+                .iter()
+                .map(|item| item.as_f64().unwrap_or(f64::NAN))
+                .collect(),
+        ),
         serde_json::Value::Array(items) => ParameterValue::StringArray(
             items
                 .iter()
@@ -225,6 +246,7 @@ fn json_value(value: &ParameterValue) -> Option<serde_json::Value> {
         ParameterValue::Double(d) => serde_json::json!(d),
         ParameterValue::String(s) => serde_json::json!(s),
         ParameterValue::StringArray(items) => serde_json::json!(items),
+        ParameterValue::DoubleArray(items) => serde_json::json!(items),
         _ => return None,
     })
 }

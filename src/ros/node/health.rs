@@ -2,6 +2,7 @@
 
 use std::time::{Duration, Instant};
 
+use super::durable::Durable;
 use super::outputs::Recording;
 use crate::interfaces::messages::{DiagnosticArray, DiagnosticStatus, Header, KeyValue, Time};
 use crate::plan::PlanStatus;
@@ -20,10 +21,12 @@ pub struct Health {
     plans_published: u64,
     plans_failed: u64,
     last_plan: Option<(Instant, PlanStatus, String)>,
+    /// What start-up restored of the world state, and from when.
+    restored: String,
 }
 
 impl Health {
-    pub fn new(qualified_name: String) -> Self {
+    pub fn new(qualified_name: String, restored: String) -> Self {
         Self {
             name: format!("uav_aoi_planner: {qualified_name}"),
             hardware_id: qualified_name,
@@ -34,6 +37,7 @@ impl Health {
             plans_published: 0,
             plans_failed: 0,
             last_plan: None,
+            restored,
         }
     }
 
@@ -46,8 +50,14 @@ impl Health {
         self.last_plan = Some((Instant::now(), status, reason));
     }
 
-    /// ERROR while the latest plan failed; WARN while the recorder is failing; OK otherwise.
-    pub fn status(&self, clusters: usize, recording: Option<&Recording>) -> DiagnosticStatus {
+    /// ERROR while the latest plan failed; WARN while the recorder or the world state's writes
+    /// are failing; OK otherwise.
+    pub fn status(
+        &self,
+        clusters: usize,
+        recording: Option<&Recording>,
+        durable: &Durable,
+    ) -> DiagnosticStatus {
         let recorder_state = match recording {
             None => "disabled".to_owned(),
             Some(r) if r.failing || !r.recorder.is_recording() => format!(
@@ -64,6 +74,10 @@ impl Health {
             _ if recording.is_some_and(|r| r.failing) => (
                 DiagnosticStatus::WARN,
                 "planning; the recorder is failing".to_owned(),
+            ),
+            _ if durable.failing => (
+                DiagnosticStatus::WARN,
+                "planning; the world state cannot be written: a restart would lose it".to_owned(),
             ),
             _ => (DiagnosticStatus::OK, "planning".to_owned()),
         };
@@ -84,6 +98,15 @@ impl Health {
             ("uav_states_accepted", self.states_accepted.to_string()),
             ("uav_states_dropped", self.states_dropped.to_string()),
             ("recorder", recorder_state),
+            ("world_state_file", durable.path.display().to_string()),
+            (
+                "world_state",
+                match durable.failing {
+                    true => "failing".to_owned(),
+                    false => format!("{} writes", durable.writes),
+                },
+            ),
+            ("world_state_restored", self.restored.clone()),
         ];
         DiagnosticStatus {
             level,
@@ -103,13 +126,18 @@ impl Health {
 
 impl Health {
     /// The message for `/diagnostics` now.
-    pub fn diagnostics(&self, clusters: usize, recording: Option<&Recording>) -> DiagnosticArray {
+    pub fn diagnostics(
+        &self,
+        clusters: usize,
+        recording: Option<&Recording>,
+        durable: &Durable,
+    ) -> DiagnosticArray {
         DiagnosticArray {
             header: Header {
                 stamp: Time::now(),
                 frame_id: String::new(),
             },
-            status: vec![self.status(clusters, recording)],
+            status: vec![self.status(clusters, recording, durable)],
         }
     }
 }

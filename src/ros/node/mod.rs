@@ -3,7 +3,8 @@
 //! `dds` sets the node up (participant, parameters, topics, services); `planner` is the planner
 //! thread behind a one-slot mailbox, so a burst of reports queues at most one plan and the
 //! newest cluster set wins; `outputs` publishes and records each plan; `health` reports on
-//! `/diagnostics`. This file holds the loop, which sleeps until something happens: a report, a
+//! `/diagnostics`; `durable` keeps the world state on disk, so a restarted node goes on where it
+//! stopped. This file holds the loop, which sleeps until something happens: a report, a
 //! UAV state, a service request, a finished plan, the debounce deadline, a fleet UAV's state
 //! timeout or the diagnostics tick (and checks the shutdown flag at least every
 //! `SHUTDOWN_CHECK`).
@@ -13,6 +14,7 @@
 //! `/<uav>/plan`, the assignment to `fleet_plan`.
 
 mod dds;
+mod durable;
 mod health;
 mod outputs;
 mod planner;
@@ -26,6 +28,7 @@ use ros2_client::rosout;
 use ros2_client::service::RmwRequestId;
 
 use self::dds::{distro_mismatch, Dds};
+use self::durable::{Durable, Restored};
 use self::health::{Health, DIAGNOSTICS_PERIOD};
 use self::outputs::{
     now_ns, open_recorder, uav_topic, Outputs, Recording, UavTopic, REPORTS_TOPIC,
@@ -41,6 +44,7 @@ use crate::interfaces::messages::{ClusterReport, TriggerResponse, UavState};
 use crate::interfaces::mission::{Mission, StateChange};
 use crate::interfaces::plan_input::{LostUav, PlanInput};
 use crate::logging::recorder::RecorderError;
+use crate::logging::world_state::{UavSnapshot, WorldState};
 use crate::params::{Params, NODE_NAME};
 use crate::plan::PlanStatus;
 pub(crate) use dds::participant;
@@ -188,6 +192,17 @@ struct UavMission {
     lost: bool,
 }
 
+impl UavMission {
+    /// Before its first state.
+    fn new(params: &Params) -> Self {
+        Self {
+            mission: Mission::new(&params.frame_id, params.map_extent_m),
+            last_state: None,
+            lost: false,
+        }
+    }
+}
+
 /// The node's state between events.
 struct Serving {
     dds: Dds,
@@ -203,6 +218,7 @@ struct Serving {
     last_post: Instant,
     next_diagnostics: Instant,
     plan_seq: u32,
+    durable: Durable,
 }
 
 impl Serving {
@@ -216,6 +232,7 @@ impl Serving {
         match self.clusters.apply(&report) {
             Ok(changed) => {
                 self.health.reports_accepted += 1;
+                self.durable.dirty |= changed;
                 changed
             }
             Err(e) => {
@@ -241,6 +258,7 @@ impl Serving {
         match uav.mission.apply(&state) {
             Ok(change) => {
                 self.health.states_accepted += 1;
+                self.durable.dirty = true;
                 uav.last_state = Some(Instant::now());
                 let back = std::mem::take(&mut uav.lost);
                 if back {
@@ -311,6 +329,7 @@ impl Serving {
             changed |= lost != uav.lost;
             uav.lost = lost;
         }
+        self.durable.dirty |= changed;
         changed
     }
 
@@ -322,9 +341,17 @@ impl Serving {
         let _ = self.dds.replan.send_response(id, response);
     }
 
-    fn clear_request(&mut self, id: RmwRequestId) -> bool {
+    /// Forgets the mission: every cluster and every UAV's state (a new mission starts; a UAV's
+    /// next state is taken as its first), in the durable state too. The parameters and
+    /// `plan_seq` stay.
+    fn clear_request(&mut self, id: RmwRequestId, params: &Params) -> bool {
         let had = self.clusters.len();
-        let changed = self.clusters.clear();
+        let mut changed = self.clusters.clear();
+        for uav in &mut self.uavs {
+            changed |= uav.mission.accepted() > 0 || uav.lost;
+            *uav = UavMission::new(params);
+        }
+        self.durable.dirty = true;
         let response = TriggerResponse {
             success: true,
             message: format!("cleared {had} clusters"),
@@ -336,6 +363,8 @@ impl Serving {
     fn planned(&mut self, (job, outcome): Planned) {
         self.plan_seq = self.plan_seq.wrapping_add(1);
         let plan_seq = self.plan_seq;
+        // Durable before it is published: a restarted node never numbers a plan twice.
+        self.write_world_state();
         if outcome.status() == PlanStatus::Failed {
             let reason = outcome.reason().unwrap_or_default();
             rosout!(
@@ -369,6 +398,7 @@ impl Serving {
     ) -> Result<(), NodeError> {
         let (params, params_changed) = self.dds.params.take();
         let mut changed = params_changed;
+        self.durable.dirty |= params_changed;
         let mut replan_now = false;
         match first {
             Event::Report(report) => changed |= self.report(report),
@@ -377,7 +407,7 @@ impl Serving {
                 replan_now = true;
                 self.replan_request(id);
             }
-            Event::Clear(id) => changed |= self.clear_request(id),
+            Event::Clear(id) => changed |= self.clear_request(id, &params),
             Event::Planned(planned) => self.planned(*planned),
             Event::PlannerGone => return Err(planner_gone()),
             Event::Tick => {}
@@ -399,7 +429,7 @@ impl Serving {
             self.replan_request(id);
         }
         while let Ok(Some((id, _))) = self.dds.clear.receive_request() {
-            changed |= self.clear_request(id);
+            changed |= self.clear_request(id, &params);
         }
         if changed && self.replan_due.is_none() {
             self.replan_due =
@@ -409,11 +439,16 @@ impl Serving {
             self.replan_due = None;
             self.post(params);
         }
+        if self.durable.dirty {
+            self.write_world_state();
+        }
         if Instant::now() >= self.next_diagnostics {
             self.next_diagnostics = Instant::now() + DIAGNOSTICS_PERIOD;
-            let array = self
-                .health
-                .diagnostics(self.clusters.len(), self.recording.as_ref());
+            let array = self.health.diagnostics(
+                self.clusters.len(),
+                self.recording.as_ref(),
+                &self.durable,
+            );
             if let Err(e) = self.dds.diagnostics.publish(array) {
                 rosout!(
                     self.dds.node,
@@ -423,6 +458,78 @@ impl Serving {
             }
         }
         Ok(())
+    }
+
+    /// Everything accepted so far, as the durable state keeps it.
+    fn world_state(&self) -> WorldState {
+        let now = Instant::now();
+        let uavs = self
+            .uavs
+            .iter()
+            .zip(&self.dds.uavs)
+            .map(|(uav, topics)| UavSnapshot {
+                name: topics.name.clone(),
+                mission: uav.mission.snapshot(),
+                silent_for_s: uav.last_state.map(|at| (now - at).as_secs_f64()),
+                lost: uav.lost,
+            })
+            .collect();
+        WorldState {
+            node: self.dds.private_namespace.clone(),
+            written_unix_ns: now_ns(),
+            plan_seq: self.plan_seq,
+            clusters: self.clusters.clusters().copied().collect(),
+            uavs,
+            runtime_params: self
+                .dds
+                .params
+                .set_at_run_time
+                .lock()
+                .expect("params lock")
+                .clone(),
+        }
+    }
+
+    fn write_world_state(&mut self) {
+        let state = self.world_state();
+        self.durable.write(&self.dds.node, &state);
+    }
+
+    /// Takes back a restored world state; what no longer fits (a cluster outside a smaller
+    /// map, a UAV no longer in the fleet) is left out and said.
+    fn restore(&mut self, state: WorldState) -> Vec<String> {
+        let mut warnings: Vec<String> = self
+            .clusters
+            .restore(&state.clusters)
+            .into_iter()
+            .map(|e| format!("restored cluster left out: {e}"))
+            .collect();
+        let now = Instant::now();
+        for snapshot in state.uavs {
+            let Some(k) = self.dds.uavs.iter().position(|u| u.name == snapshot.name) else {
+                warnings.push(format!(
+                    "restored state of UAV {:?} left out: not in fleet",
+                    snapshot.name
+                ));
+                continue;
+            };
+            let uav = &mut self.uavs[k];
+            if let Err(e) = uav.mission.restore(snapshot.mission) {
+                warnings.push(format!("restored {e} left out"));
+                continue;
+            }
+            uav.last_state = match snapshot.silent_for_s {
+                // The node's downtime is not counted: it heard nothing, which says nothing.
+                Some(silent_s) => Duration::try_from_secs_f64(silent_s)
+                    .ok()
+                    .and_then(|silent| now.checked_sub(silent))
+                    .or(Some(now)),
+                None => None,
+            };
+            uav.lost = snapshot.lost;
+        }
+        self.plan_seq = state.plan_seq;
+        warnings
     }
 
     /// Posts the clusters still to visit and the newest UAV states, planned with `params`, to
@@ -460,8 +567,9 @@ impl Serving {
         let mut planned = Vec::new();
         let mut uav_states = Vec::new();
         let mut lost = Vec::new();
-        for (uav, topics) in self.uavs.iter().zip(&self.dds.uavs) {
-            let (fleet_uav, state) = uav.mission.fleet_uav(&topics.name);
+        for (k, (uav, topics)) in self.uavs.iter().zip(&self.dds.uavs).enumerate() {
+            let (mut fleet_uav, state) = uav.mission.fleet_uav(&topics.name);
+            fleet_uav.base = params.fleet_base(k).map(|(x, y)| PlanarPoint { x, y });
             match uav.lost {
                 true => lost.push(LostUav {
                     uav: fleet_uav,
@@ -503,8 +611,20 @@ impl Serving {
 }
 
 /// Runs the node until `shutdown` is set (by SIGINT or SIGTERM in the binary).
-pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError> {
-    let mut dds = Dds::open(&setup)?;
+pub fn run(mut setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError> {
+    let qualified_name = format!(
+        "{}/{}",
+        setup.namespace.trim_end_matches('/'),
+        setup.node_name
+    );
+    let state_path = durable::state_path(&setup);
+    let restored = durable::restore(&mut setup, &qualified_name, &state_path, now_ns());
+    let set_at_run_time = restored
+        .state
+        .as_ref()
+        .map(|state| state.runtime_params.clone())
+        .unwrap_or_default();
+    let mut dds = Dds::open(&setup, set_at_run_time)?;
     let spinner = dds.node.spinner().map_err(super::error::dds_error)?;
     let spinner_thread = std::thread::Builder::new()
         .name("dds-spinner".into())
@@ -534,22 +654,26 @@ pub fn run(setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError>
             setup.params.map_extent_m,
         ),
         uavs: (0..dds.uavs.len())
-            .map(|_| UavMission {
-                mission: Mission::new(&setup.params.frame_id, setup.params.map_extent_m),
-                last_state: None,
-                lost: false,
-            })
+            .map(|_| UavMission::new(&setup.params))
             .collect(),
         recording,
-        health: Health::new(format!("{namespace}/{}", setup.node_name)),
+        health: Health::new(qualified_name, restored.summary.clone()),
         mailbox: Arc::clone(&mailbox),
         // Plan once at start-up, so that late joiners learn the (empty) state at once.
         replan_due: Some(Instant::now()),
         last_post: Instant::now(),
         next_diagnostics: Instant::now(),
         plan_seq: 0,
+        durable: Durable::new(state_path),
         dds,
     };
+    restored.log(&serving.dds.node);
+    let Restored { state, .. } = restored;
+    if let Some(state) = state {
+        for warning in serving.restore(state) {
+            rosout!(serving.dds.node, LogLevel::Warn, "{warning}");
+        }
+    }
     let outcome = loop {
         if shutdown.load(Ordering::SeqCst) {
             break Ok(());

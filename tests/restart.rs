@@ -1,0 +1,409 @@
+//! A node process killed at seeded moments of a simulated flight (SIGKILL, or SIGTERM) and
+//! started again with the same arguments goes on where it stopped: its durable world state
+//! (`docs/NODE.md`, *Restarts*) brings back the clusters, the UAV's state and `plan_seq`. In a
+//! loopback-only network namespace.
+
+mod support;
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use uav_aoi_planner::instance::{Instance, InstanceDistribution};
+use uav_aoi_planner::interfaces::messages::{DiagnosticArray, Plan};
+use uav_aoi_planner::logging::world_state::WorldState;
+use uav_aoi_planner::logging::{recover, replay};
+use uav_aoi_planner::ros::simulated_fleet::{self, FleetFlightConfig};
+use uav_aoi_planner::ros::simulated_flight::{self, FlightConfig, FlownVisit};
+use uav_aoi_planner::ros::topics::{self, DdsTopic};
+
+/// How a node is stopped before it is started again.
+#[derive(Debug, Clone, Copy)]
+enum Stop {
+    Kill,
+    Terminate,
+}
+
+/// The node binary in `namespace`, recording to `log_dir` (where its state lives too).
+fn start_node(log_dir: &Path, namespace: &str, extra: &[&str]) -> Child {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_uav-aoi-planner"));
+    command
+        .args(["node", "--ros-args", "-r"])
+        .arg(format!("__ns:={namespace}"))
+        .arg("-p")
+        .arg(format!("log_dir:={}", log_dir.display()))
+        .args(["-p", "strategy:=ls", "-p", "replan_debounce_ms:=20"]);
+    for arg in extra {
+        command.args(["-p", arg]);
+    }
+    command
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("the node binary starts")
+}
+
+fn stop(node: &mut Child, how: Stop) {
+    match how {
+        Stop::Kill => node.kill().unwrap(),
+        Stop::Terminate => {
+            let status = Command::new("kill")
+                .args(["-TERM", &node.id().to_string()])
+                .status()
+                .unwrap();
+            assert!(status.success());
+        }
+    }
+    let status = node.wait().unwrap();
+    if let Stop::Terminate = how {
+        assert!(
+            status.success(),
+            "SIGTERM: the node exits cleanly, not {status}"
+        );
+    }
+}
+
+/// Runs `flight` against a node started with `extra` parameters, stopping it `how` after
+/// seeded gaps of 0.4-1.6 s and starting it again, until the flight is over or `restarts`
+/// have been made; the pids of the node's runs in order.
+fn fly_across_restarts<R: Send + 'static>(
+    flight: impl FnOnce() -> R + Send + 'static,
+    log_dir: &Path,
+    namespace: &str,
+    extra: &[&str],
+    how: Stop,
+    restarts: usize,
+    seed: u64,
+) -> (R, Vec<u32>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut node = start_node(log_dir, namespace, extra);
+    let mut pids = vec![node.id()];
+    let done = Arc::new(AtomicBool::new(false));
+    let flying = {
+        let done = Arc::clone(&done);
+        std::thread::spawn(move || {
+            let result = flight();
+            done.store(true, Ordering::SeqCst);
+            result
+        })
+    };
+    while pids.len() <= restarts && !done.load(Ordering::SeqCst) {
+        let gap = Duration::from_secs_f64(rng.gen_range(0.4..1.6));
+        let until = Instant::now() + gap;
+        while Instant::now() < until && !done.load(Ordering::SeqCst) {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        if done.load(Ordering::SeqCst) {
+            break;
+        }
+        stop(&mut node, how);
+        node = start_node(log_dir, namespace, extra);
+        pids.push(node.id());
+    }
+    let result = flying.join().unwrap();
+    stop(&mut node, Stop::Terminate);
+    (result, pids)
+}
+
+/// The plans of each run, in run order: each run's recording (recovered first, for a run
+/// killed with SIGKILL) replays to the same plans.
+fn plans_of_runs(log_dir: &Path, pids: &[u32], topic: &str) -> Vec<Vec<Plan>> {
+    let folders: Vec<PathBuf> = std::fs::read_dir(log_dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_dir())
+        .collect();
+    let rescued = tempfile::tempdir().unwrap();
+    pids.iter()
+        .map(|pid| {
+            let suffix = format!("_{pid}");
+            let folder = folders
+                .iter()
+                .find(|f| f.to_string_lossy().ends_with(&suffix))
+                .unwrap_or_else(|| panic!("no recording of run {pid} in {folders:?}"));
+            let file = std::fs::read_dir(folder)
+                .unwrap()
+                .map(|e| e.unwrap().path())
+                .find(|p| p.extension().is_some_and(|e| e == "mcap"))
+                .unwrap();
+            let finished = rescued.path().join(format!("{pid}.mcap"));
+            recover::recover(&file, &finished).unwrap();
+            let report = replay::replay(&finished).unwrap();
+            assert!(report.differences.is_empty(), "{:?}", report.differences);
+            let bytes = std::fs::read(&finished).unwrap();
+            let plans: Vec<Plan> = mcap::MessageStream::new(&bytes)
+                .unwrap()
+                .map(|message| message.unwrap())
+                .filter(|message| message.channel.topic == topic)
+                .map(|message| uav_aoi_planner::interfaces::cdr::decode(&message.data).unwrap())
+                .collect();
+            // A fleet's replay checks every UAV's plan of each plan_seq.
+            assert!(report.plans_checked >= plans.len(), "run {pid}");
+            plans
+        })
+        .collect()
+}
+
+/// Every run numbers its plans above every earlier run's.
+fn assert_plan_seq_rises(runs: &[Vec<Plan>]) {
+    let mut last = 0;
+    for (run, plans) in runs.iter().enumerate() {
+        for plan in plans {
+            assert!(
+                plan.plan_seq > last,
+                "run {run}: plan_seq {} after {last}",
+                plan.plan_seq
+            );
+            last = plan.plan_seq;
+        }
+    }
+}
+
+/// The clusters collected when the UAV was at (`x`, `y`): at a hover point, up to and with it;
+/// halfway along a leg, before it; `None` when it never was there.
+fn collected_at(visits: &[FlownVisit], base: (f64, f64), x: f64, y: f64) -> Option<BTreeSet<u32>> {
+    let near = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-6 && (a.1 - b.1).abs() < 1e-6;
+    let mut from = base;
+    for (k, visit) in visits.iter().enumerate() {
+        let halfway = ((from.0 + visit.x) / 2.0, (from.1 + visit.y) / 2.0);
+        if near(halfway, (x, y)) {
+            return Some(visits[..k].iter().map(|v| v.cluster_id).collect());
+        }
+        if near((visit.x, visit.y), (x, y)) {
+            return Some(visits[..=k].iter().map(|v| v.cluster_id).collect());
+        }
+        from = (visit.x, visit.y);
+    }
+    None
+}
+
+fn assert_each_cluster_once(visits: &[FlownVisit], instance: &Instance) {
+    let mut flown: Vec<u32> = visits.iter().map(|v| v.cluster_id).collect();
+    flown.sort_unstable();
+    let all: Vec<u32> = instance.clusters.iter().map(|c| c.id).collect();
+    assert_eq!(flown, all);
+}
+
+/// One UAV, 12 clusters: restarted 10 times by SIGKILL (seeded moments), then 4 times by
+/// SIGTERM.
+#[test]
+fn a_restarted_node_finishes_the_flight() {
+    if !support::in_loopback_namespace("a_restarted_node_finishes_the_flight") {
+        return;
+    }
+    for (how, restarts, seed) in [(Stop::Kill, 10, 7), (Stop::Terminate, 4, 8)] {
+        let log_dir = tempfile::tempdir().unwrap();
+        let instance = InstanceDistribution::default().generate(12, 29);
+        let config = FlightConfig {
+            namespace: "/uav".into(),
+            frame_id: "map".into(),
+            speed_mps: 15.0,
+            node_collection_time_s: 0.1,
+            time_scale: 60.0,
+            new_heads: Vec::new(),
+            new_heads_after: 0,
+            plan_timeout: Duration::from_secs(40),
+        };
+        let flown = instance.clone();
+        let (flight, pids) = fly_across_restarts(
+            move || simulated_flight::fly(&flown, &config).unwrap(),
+            log_dir.path(),
+            "/uav",
+            &[],
+            how,
+            restarts,
+            seed,
+        );
+        assert_eq!(
+            pids.len(),
+            restarts + 1,
+            "{how:?}: the flight ended too soon"
+        );
+        assert_each_cluster_once(&flight.visits, &instance);
+        // The plans the UAV followed were numbered upwards across every restart.
+        assert!(flight.plans_followed.windows(2).all(|w| w[0] < w[1]));
+
+        let runs = plans_of_runs(log_dir.path(), &pids, "/uav/plan");
+        assert_plan_seq_rises(&runs);
+        let all: BTreeSet<u32> = instance.clusters.iter().map(|c| c.id).collect();
+        let base = (instance.start.x, instance.start.y);
+        for (run, plans) in runs.iter().enumerate().skip(1) {
+            // The first plan after a restart: from the restored state, every cluster that
+            // state has not collected.
+            let Some(first) = plans.first() else { continue };
+            let planned: BTreeSet<u32> = first.waypoints.iter().map(|w| w.cluster_id).collect();
+            let collected = match first.uav_state_seq {
+                0 => BTreeSet::new(),
+                _ => collected_at(&flight.visits, base, first.departure.x, first.departure.y)
+                    .unwrap_or_else(|| panic!("run {run}: {first:?} departs off the flight")),
+            };
+            assert!(
+                !planned.is_empty() || collected == all,
+                "run {run}: {first:?}"
+            );
+            assert_eq!(
+                planned,
+                &all - &collected,
+                "{how:?}, run {run}: the first plan after the restart"
+            );
+        }
+    }
+}
+
+/// A fleet of 3 over 10 clusters, its node restarted 4 times by SIGKILL.
+#[test]
+fn a_restarted_fleet_node_finishes_every_uavs_flight() {
+    if !support::in_loopback_namespace("a_restarted_fleet_node_finishes_every_uavs_flight") {
+        return;
+    }
+    let log_dir = tempfile::tempdir().unwrap();
+    let fleet = ["uav1", "uav2", "uav3"].map(String::from).to_vec();
+    let instance = InstanceDistribution::default().generate(10, 41);
+    let config = FleetFlightConfig {
+        namespace: "/fleet".into(),
+        uavs: fleet,
+        frame_id: "map".into(),
+        speed_mps: 15.0,
+        node_collection_time_s: 0.1,
+        time_scale: 60.0,
+        silent_after: None,
+        timeout: Duration::from_secs(40),
+    };
+    let flown = instance.clone();
+    let (flight, pids) = fly_across_restarts(
+        move || simulated_fleet::fly_fleet(&flown, &config).unwrap(),
+        log_dir.path(),
+        "/fleet",
+        &["fleet:=[uav1, uav2, uav3]", "fleet_state_timeout_s:=30.0"],
+        Stop::Kill,
+        4,
+        9,
+    );
+    assert_eq!(pids.len(), 5, "the flight ended too soon");
+    let visits: Vec<FlownVisit> = flight.uavs.iter().flat_map(|u| u.visits.clone()).collect();
+    assert_each_cluster_once(&visits, &instance);
+    assert!(flight.uavs.iter().all(|uav| uav.landed), "{flight:?}");
+    for uav in ["uav1", "uav2", "uav3"] {
+        assert_plan_seq_rises(&plans_of_runs(
+            log_dir.path(),
+            &pids,
+            &format!("/{uav}/plan"),
+        ));
+    }
+}
+
+/// The state file the node in `/uav` keeps under `log_dir`.
+fn state_file(log_dir: &Path) -> PathBuf {
+    log_dir.join("uav.uav_aoi_planner.state")
+}
+
+/// Starts the node, lets `peer` report three clusters until a plan covers them, stops it.
+fn plan_three_and_stop(log_dir: &Path, extra: &[&str]) -> WorldState {
+    let mut node = start_node(log_dir, "/uav", extra);
+    let instance = InstanceDistribution::default().generate(3, 5);
+    let config = FlightConfig {
+        namespace: "/uav".into(),
+        frame_id: "map".into(),
+        speed_mps: 15.0,
+        node_collection_time_s: 0.1,
+        time_scale: 1e6,
+        new_heads: Vec::new(),
+        new_heads_after: 0,
+        plan_timeout: Duration::from_secs(30),
+    };
+    simulated_flight::fly(&instance, &config).unwrap();
+    stop(&mut node, Stop::Terminate);
+    WorldState::read(&state_file(log_dir)).unwrap().unwrap()
+}
+
+/// What a node started on `log_dir` with `extra` parameters says on `/diagnostics` of what it
+/// restored (`world_state_restored`).
+fn restore_line(log_dir: &Path, extra: &[&str]) -> String {
+    let mut node = start_node(log_dir, "/uav", extra);
+    let context = ros2_client::Context::new().unwrap();
+    let mut peer = context
+        .new_node(
+            ros2_client::NodeName::new("/test", "restore_peer").unwrap(),
+            ros2_client::NodeOptions::new(),
+        )
+        .unwrap();
+    let topic = topics::DIAGNOSTICS.create(&peer, "/").unwrap();
+    let diagnostics = peer
+        .create_subscription::<DiagnosticArray>(&topic, None)
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let restored = loop {
+        assert!(Instant::now() < deadline, "no diagnostics from the node");
+        let statuses = std::iter::from_fn(|| diagnostics.take().ok().flatten())
+            .flat_map(|(array, _)| array.status);
+        let found = statuses
+            .flat_map(|status| status.values)
+            .find(|kv| kv.key == "world_state_restored");
+        if let Some(kv) = found {
+            break kv.value;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    stop(&mut node, Stop::Terminate);
+    restored
+}
+
+#[test]
+fn bad_and_old_states_are_not_restored() {
+    if !support::in_loopback_namespace("bad_and_old_states_are_not_restored") {
+        return;
+    }
+    let log_dir = tempfile::tempdir().unwrap();
+    let dir = log_dir.path();
+    let written = plan_three_and_stop(dir, &[]);
+    assert_eq!(written.clusters.len(), 3);
+    assert!(written.plan_seq >= 1);
+    let restored = restore_line(dir, &[]);
+    assert!(
+        restored.contains("restored the world state") && restored.contains("3 clusters"),
+        "{restored}"
+    );
+
+    // Too old: not restored.
+    let old = restore_line(dir, &["state_max_age_s:=0.0"]);
+    assert!(
+        old.contains("not restored") && old.contains("state_max_age_s"),
+        "{old}"
+    );
+
+    // Truncated, then garbage: named, moved aside, the node starts empty and plans.
+    let bytes = std::fs::read(state_file(dir)).unwrap();
+    for (what, damaged) in [
+        ("truncated", &bytes[..bytes.len() / 2]),
+        ("garbage", b"\x01\x02 junk"),
+    ] {
+        std::fs::write(state_file(dir), damaged).unwrap();
+        let line = restore_line(dir, &[]);
+        assert!(line.contains("not restored"), "{what}: {line}");
+        assert!(
+            line.contains(&state_file(dir).display().to_string()),
+            "{what}: {line}"
+        );
+        let aside: Vec<PathBuf> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.to_string_lossy().contains(".state.corrupt-"))
+            .collect();
+        assert!(!aside.is_empty(), "{what}: nothing moved aside");
+        for file in aside {
+            assert_eq!(std::fs::read(&file).unwrap(), damaged, "{what}");
+            std::fs::remove_file(file).unwrap();
+        }
+        let replanned = plan_three_and_stop(dir, &[]);
+        assert_eq!(
+            replanned.clusters.len(),
+            3,
+            "{what}: plans from fresh reports"
+        );
+    }
+}
