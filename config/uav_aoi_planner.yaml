@@ -75,6 +75,7 @@ uav_aoi_planner:
     log_dir: "uav_aoi_logs"         # one recording folder per run is created in here
     log_max_file_mib: 256           # start a new MCAP file of the recording at this size
     ros_distro: "jazzy"             # plan_markers layout: jazzy (also iron, kilted) | humble
+    state_enabled: true             # keep a durable world state (clusters, UAV states, plan_seq, parameters set at run time)
     state_dir: ""                   # folder of the durable world state (<ns>.<node>.state); "" = log_dir
     state_restore: true             # a starting node restores what its previous run had accepted
     state_max_age_s: 3600.0         # a world state older than this is not restored

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use uav_aoi_planner::instance::{Instance, InstanceDistribution};
-use uav_aoi_planner::interfaces::messages::{DiagnosticArray, Plan};
+use uav_aoi_planner::interfaces::messages::{ClusterReport, DiagnosticArray, Header, Plan, Point};
 use uav_aoi_planner::logging::world_state::WorldState;
 use uav_aoi_planner::logging::{recover, replay};
 use uav_aoi_planner::ros::simulated_fleet::{self, FleetFlightConfig};
@@ -406,4 +406,158 @@ fn bad_and_old_states_are_not_restored() {
             "{what}: plans from fresh reports"
         );
     }
+}
+
+/// A ros2-client participant that reports clusters to `/uav` and reads its plans.
+struct Peer {
+    reports: ros2_client::Publisher<ClusterReport>,
+    plans: ros2_client::Subscription<Plan>,
+    _node: ros2_client::Node,
+}
+
+impl Peer {
+    fn new(context: &ros2_client::Context) -> Self {
+        let mut node = context
+            .new_node(
+                ros2_client::NodeName::new("/test", "bench_peer").unwrap(),
+                ros2_client::NodeOptions::new(),
+            )
+            .unwrap();
+        let reports_topic = topics::CLUSTER_REPORTS.create(&node, "/uav").unwrap();
+        let plans_topic = topics::PLAN.create(&node, "/uav").unwrap();
+        Self {
+            reports: node.create_publisher(&reports_topic, None).unwrap(),
+            plans: node.create_subscription(&plans_topic, None).unwrap(),
+            _node: node,
+        }
+    }
+
+    /// Reports `count` reports over `clusters` clusters, the last round with node counts
+    /// `5 + id`.
+    fn burst(&self, count: u32, clusters: u32) {
+        for i in 0..count {
+            let id = i % clusters;
+            let node_count = match i >= count - clusters {
+                true => 5 + id,
+                false => 1 + i % 29,
+            };
+            let report = ClusterReport {
+                header: Header {
+                    frame_id: "map".into(),
+                    ..Header::default()
+                },
+                cluster_id: id,
+                position: Point {
+                    x: 30.0 * f64::from(id % 40),
+                    y: 30.0 * f64::from(id / 40),
+                    z: 0.0,
+                },
+                node_count,
+                action: ClusterReport::ACTION_UPSERT,
+            };
+            self.reports.publish(report).unwrap();
+        }
+    }
+
+    /// The first plan that covers `clusters` clusters with the burst's final node counts,
+    /// waiting up to 120 s. A burst overflows the reports' history (depth 1000) when the node
+    /// falls behind, so the final round is sent again every half second.
+    fn covering_plan(&self, clusters: u32) -> Plan {
+        let deadline = Instant::now() + Duration::from_secs(120);
+        let mut resend = Instant::now() + Duration::from_millis(500);
+        while Instant::now() < deadline {
+            if Instant::now() >= resend {
+                self.burst(clusters, clusters);
+                resend = Instant::now() + Duration::from_millis(500);
+            }
+            while let Ok(Some((plan, _))) = self.plans.take() {
+                let covers = plan.waypoints.len() == clusters as usize
+                    && plan
+                        .waypoints
+                        .iter()
+                        .all(|w| w.node_count == 5 + w.cluster_id);
+                if covers {
+                    return plan;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        panic!("no covering plan of {clusters} clusters within 120 s");
+    }
+}
+
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values[values.len() / 2]
+}
+
+/// The benchmark of `docs/BENCHMARKS.md`, *Restarts*: a burst of 10 000 reports over 200
+/// clusters with the world state kept and not (time to the covering plan, rounds alternating),
+/// then restarts by SIGKILL (time from the new process to its first covering plan, less that
+/// plan's planning time). `cargo test --release --test restart -- --ignored --nocapture`.
+#[test]
+#[ignore = "a benchmark"]
+fn bench_report_burst_and_restart() {
+    if !support::in_loopback_namespace("bench_report_burst_and_restart") {
+        return;
+    }
+    const ROUNDS: usize = 5;
+    const REPORTS: u32 = 10_000;
+    const CLUSTERS: u32 = 200;
+    let context = ros2_client::Context::new().unwrap();
+    let peer = Peer::new(&context);
+    let extra = ["ls_time_limit_s:=0.2", "ls_max_stall:=20"];
+    let mut burst_s = [Vec::new(), Vec::new()];
+    for round in 0..2 * ROUNDS {
+        let enabled = round % 2 == 0;
+        let log_dir = tempfile::tempdir().unwrap();
+        let flag = format!("state_enabled:={enabled}");
+        let mut node = start_node(log_dir.path(), "/uav", &[&flag, extra[0], extra[1]]);
+        // Discovery first: a small covering plan.
+        let warm = Instant::now() + Duration::from_secs(20);
+        loop {
+            peer.burst(1, 1);
+            let plan = peer.plans.take().ok().flatten();
+            if plan.is_some_and(|(p, _)| p.waypoints.len() == 1) {
+                break;
+            }
+            assert!(Instant::now() < warm, "the node was not discovered");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        std::thread::sleep(Duration::from_millis(300));
+        while let Ok(Some(_)) = peer.plans.take() {}
+        let sent = Instant::now();
+        peer.burst(REPORTS, CLUSTERS);
+        peer.covering_plan(CLUSTERS);
+        burst_s[usize::from(!enabled)].push(sent.elapsed().as_secs_f64());
+        stop(&mut node, Stop::Terminate);
+    }
+    let [on, off] = burst_s.map(median);
+    println!(
+        "burst of {REPORTS} reports over {CLUSTERS} clusters, median of {ROUNDS}: state kept \
+         {on:.3} s, not kept {off:.3} s: {:.2}x",
+        on / off
+    );
+
+    let log_dir = tempfile::tempdir().unwrap();
+    let mut node = start_node(log_dir.path(), "/uav", &extra);
+    peer.burst(REPORTS, CLUSTERS);
+    peer.covering_plan(CLUSTERS);
+    let mut beyond_planning_s = Vec::new();
+    for _ in 0..ROUNDS {
+        stop(&mut node, Stop::Kill);
+        while let Ok(Some(_)) = peer.plans.take() {}
+        let started = Instant::now();
+        node = start_node(log_dir.path(), "/uav", &extra);
+        let plan = peer.covering_plan(CLUSTERS);
+        let total_s = started.elapsed().as_secs_f64();
+        beyond_planning_s.push(total_s - plan.planning_time.as_secs_f64());
+    }
+    stop(&mut node, Stop::Terminate);
+    println!(
+        "restart by SIGKILL to the first covering plan, less its planning time, median of \
+         {ROUNDS}: {:.3} s (max {:.3} s)",
+        median(beyond_planning_s.clone()),
+        beyond_planning_s.iter().copied().fold(0.0, f64::max)
+    );
 }

@@ -168,6 +168,8 @@ pub struct Params {
     pub log_max_file_mib: u64,
     /// The ROS 2 distribution whose `visualization_msgs/Marker` layout `plan_markers` uses.
     pub ros_distro: RosDistro,
+    /// Whether the node keeps a durable world state, so that a restart goes on where it stopped.
+    pub state_enabled: bool,
     /// Folder of the node's durable world state (`<namespace>.<node>.state`, rewritten as it
     /// accepts reports and states); empty: `log_dir`.
     pub state_dir: String,
@@ -253,6 +255,7 @@ impl Default for Params {
             log_dir: "uav_aoi_logs".to_owned(),
             log_max_file_mib: 256,
             ros_distro: RosDistro::Jazzy,
+            state_enabled: true,
             state_dir: String::new(),
             state_restore: true,
             state_max_age_s: 3600.0,

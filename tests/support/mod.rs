@@ -48,7 +48,7 @@ fn rerun_inside(name: &str, flags: &str, setup: &str, env: &[(&str, PathBuf)]) -
     let script = format!(
         "{setup}ip link set lo up && ip link set lo multicast on && \
          ip route add 224.0.0.0/4 dev lo && \
-         exec '{}' --exact '{name}' --nocapture --test-threads 1",
+         exec '{}' --exact '{name}' --include-ignored --nocapture --test-threads 1",
         exe.display()
     );
     let mut command = Command::new("unshare");

@@ -65,6 +65,9 @@ pub fn state_path(setup: &NodeSetup) -> PathBuf {
 /// An unreadable file is moved aside (and named), so that a bad file never stops a start.
 pub fn restore(setup: &mut NodeSetup, qualified_name: &str, path: &Path, now_ns: u64) -> Restored {
     let shown = path.display();
+    if !setup.params.state_enabled {
+        return Restored::nothing("no world state kept (state_enabled is false)".to_owned());
+    }
     if !setup.params.state_restore {
         return Restored::nothing(format!(
             "world state not restored (state_restore is false); {shown} is rewritten from now on"
@@ -134,10 +137,12 @@ pub fn restore(setup: &mut NodeSetup, qualified_name: &str, path: &Path, now_ns:
     }
 }
 
-/// Where the state is written, and whether writing fails (logged once when it starts failing
-/// and once when it works again, as the recorder's faults are).
+/// Where the state is written (nowhere when `state_enabled` is false), and whether writing
+/// fails (logged once when it starts failing and once when it works again, as the recorder's
+/// faults are).
 pub struct Durable {
     pub path: PathBuf,
+    pub enabled: bool,
     /// Something was accepted since the last write.
     pub dirty: bool,
     pub failing: bool,
@@ -145,9 +150,10 @@ pub struct Durable {
 }
 
 impl Durable {
-    pub fn new(path: PathBuf) -> Self {
+    pub fn new(path: PathBuf, enabled: bool) -> Self {
         Self {
             path,
+            enabled,
             dirty: false,
             failing: false,
             writes: 0,

@@ -101,9 +101,10 @@ impl Health {
             ("world_state_file", durable.path.display().to_string()),
             (
                 "world_state",
-                match durable.failing {
-                    true => "failing".to_owned(),
-                    false => format!("{} writes", durable.writes),
+                match (durable.enabled, durable.failing) {
+                    (false, _) => "disabled".to_owned(),
+                    (true, true) => "failing".to_owned(),
+                    (true, false) => format!("{} writes", durable.writes),
                 },
             ),
             ("world_state_restored", self.restored.clone()),

@@ -491,6 +491,10 @@ impl Serving {
     }
 
     fn write_world_state(&mut self) {
+        if !self.durable.enabled {
+            self.durable.dirty = false;
+            return;
+        }
         let state = self.world_state();
         self.durable.write(&self.dds.node, &state);
     }
@@ -664,7 +668,7 @@ pub fn run(mut setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeEr
         last_post: Instant::now(),
         next_diagnostics: Instant::now(),
         plan_seq: 0,
-        durable: Durable::new(state_path),
+        durable: Durable::new(state_path, setup.params.state_enabled),
         dds,
     };
     restored.log(&serving.dds.node);
