@@ -255,7 +255,8 @@ fn a_restarted_node_finishes_the_flight() {
     }
 }
 
-/// A fleet of 3 over 10 clusters, its node restarted 4 times by SIGKILL.
+/// A fleet of 3 over 10 clusters, each UAV with its own base, its node restarted 4 times by
+/// SIGKILL.
 #[test]
 fn a_restarted_fleet_node_finishes_every_uavs_flight() {
     if !support::in_loopback_namespace("a_restarted_fleet_node_finishes_every_uavs_flight") {
@@ -279,7 +280,11 @@ fn a_restarted_fleet_node_finishes_every_uavs_flight() {
         move || simulated_fleet::fly_fleet(&flown, &config).unwrap(),
         log_dir.path(),
         "/fleet",
-        &["fleet:=[uav1, uav2, uav3]", "fleet_state_timeout_s:=30.0"],
+        &[
+            "fleet:=[uav1, uav2, uav3]",
+            "fleet_bases_m:=[0.0, 0.0, 200.0, 0.0, 0.0, -150.0]",
+            "fleet_state_timeout_s:=30.0",
+        ],
         Stop::Kill,
         4,
         9,
@@ -288,12 +293,18 @@ fn a_restarted_fleet_node_finishes_every_uavs_flight() {
     let visits: Vec<FlownVisit> = flight.uavs.iter().flat_map(|u| u.visits.clone()).collect();
     assert_each_cluster_once(&visits, &instance);
     assert!(flight.uavs.iter().all(|uav| uav.landed), "{flight:?}");
-    for uav in ["uav1", "uav2", "uav3"] {
-        assert_plan_seq_rises(&plans_of_runs(
-            log_dir.path(),
-            &pids,
-            &format!("/{uav}/plan"),
-        ));
+    let bases = [
+        ("uav1", (0.0, 0.0)),
+        ("uav2", (200.0, 0.0)),
+        ("uav3", (0.0, -150.0)),
+    ];
+    for (uav, base) in bases {
+        let runs = plans_of_runs(log_dir.path(), &pids, &format!("/{uav}/plan"));
+        assert_plan_seq_rises(&runs);
+        // Each UAV's plans land at its own base (`start` is where a plan ends).
+        for plan in runs.iter().flatten() {
+            assert_eq!((plan.start.x, plan.start.y), base, "{uav}: {plan:?}");
+        }
     }
 }
 
