@@ -33,3 +33,5 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
 "$venv/bin/python" tests/python/interop.py "${CARGO_TARGET_DIR:-target}/release/uav-aoi-planner"
+# Two hosts (network namespaces joined by a veth pair): ROS_STATIC_PEERS and the discovery ranges.
+"$venv/bin/python" tests/python/discovery.py "${CARGO_TARGET_DIR:-target}/release/uav-aoi-planner"

@@ -15,6 +15,12 @@ pub enum NodeError {
     },
     #[error("ROS_DOMAIN_ID={0:?}: expected an integer in 0..=232")]
     DomainId(String),
+    #[error("{variable}={value:?}: {reason}")]
+    Discovery {
+        variable: &'static str,
+        value: String,
+        reason: String,
+    },
     #[error("invalid ROS name: {0}")]
     Name(String),
     #[error("DDS")]

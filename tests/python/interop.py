@@ -23,7 +23,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
 
 INSIDE = "UAV_AOI_PLANNER_LOOPBACK_NETNS"
 
@@ -45,156 +44,21 @@ os.environ["CYCLONEDDS_URI"] = (
 
 from cyclonedds.core import Qos, Policy  # noqa: E402
 from cyclonedds.domain import DomainParticipant  # noqa: E402
-from cyclonedds.idl import IdlStruct  # noqa: E402
-from cyclonedds.idl.types import float64, int32, sequence, uint8, uint32  # noqa: E402
 from cyclonedds.pub import DataWriter  # noqa: E402
 from cyclonedds.sub import DataReader  # noqa: E402
 from cyclonedds.topic import Topic  # noqa: E402
 from cyclonedds.util import duration  # noqa: E402
-
-
-@dataclass
-class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
-    sec: int32
-    nanosec: uint32
-
-
-@dataclass
-class Duration(IdlStruct, typename="builtin_interfaces::msg::dds_::Duration_"):
-    sec: int32
-    nanosec: uint32
-
-
-@dataclass
-class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
-    stamp: Time
-    frame_id: str
-
-
-@dataclass
-class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
-    x: float64
-    y: float64
-    z: float64
-
-
-@dataclass
-class ClusterReport(IdlStruct, typename="uav_aoi_planner::msg::dds_::ClusterReport_"):
-    header: Header
-    cluster_id: uint32
-    position: Point
-    node_count: uint32
-    action: uint8
-
-
-@dataclass
-class Waypoint(IdlStruct, typename="uav_aoi_planner::msg::dds_::Waypoint_"):
-    cluster_id: uint32
-    position: Point
-    hover_duration: Duration
-    time_from_start: Duration
-    node_count: uint32
-
-
-@dataclass
-class Plan(IdlStruct, typename="uav_aoi_planner::msg::dds_::Plan_"):
-    header: Header
-    plan_seq: uint32
-    status: uint8
-    strategy: str
-    start: Point
-    waypoints: sequence[Waypoint]
-    total_aoi: float64
-    oldest_aoi: float64
-    mission_time: float64
-    energy: float64
-    planning_time: Duration
-    reason: str
-    departure: Point
-    uav_state_seq: uint32
-    uav_state_stamp: Time
-
-
-@dataclass
-class UavState(IdlStruct, typename="uav_aoi_planner::msg::dds_::UavState_"):
-    header: Header
-    position: Point
-    collected_cluster_ids: sequence[uint32]
-    packets_on_board: uint32
-    age_on_board_s: float64
-    oldest_age_on_board_s: float64
-
-
-@dataclass
-class UavAssignment(IdlStruct, typename="uav_aoi_planner::msg::dds_::UavAssignment_"):
-    uav: str
-    cluster_ids: sequence[uint32]
-    total_aoi: float64
-    mission_time: float64
-    uav_state_seq: uint32
-
-
-@dataclass
-class FleetPlan(IdlStruct, typename="uav_aoi_planner::msg::dds_::FleetPlan_"):
-    header: Header
-    plan_seq: uint32
-    status: uint8
-    strategy: str
-    assignments: sequence[UavAssignment]
-    lost_uavs: sequence[str]
-    total_aoi: float64
-    oldest_aoi: float64
-    mission_time: float64
-    energy: float64
-    planning_time: Duration
-    reason: str
-
-
-@dataclass
-class KeyValue(IdlStruct, typename="diagnostic_msgs::msg::dds_::KeyValue_"):
-    key: str
-    value: str
-
-
-@dataclass
-class DiagnosticStatus(IdlStruct, typename="diagnostic_msgs::msg::dds_::DiagnosticStatus_"):
-    level: uint8
-    name: str
-    message: str
-    hardware_id: str
-    values: sequence[KeyValue]
-
-
-@dataclass
-class DiagnosticArray(IdlStruct, typename="diagnostic_msgs::msg::dds_::DiagnosticArray_"):
-    header: Header
-    status: sequence[DiagnosticStatus]
-
-
-@dataclass
-class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
-    x: float64
-    y: float64
-    z: float64
-    w: float64
-
-
-@dataclass
-class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
-    position: Point
-    orientation: Quaternion
-
-
-@dataclass
-class PoseStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"):
-    header: Header
-    pose: Pose
-
-
-@dataclass
-class Path(IdlStruct, typename="nav_msgs::msg::dds_::Path_"):
-    header: Header
-    poses: sequence[PoseStamped]
+from ros_types import (  # noqa: E402
+    Time,
+    Header,
+    Point,
+    ClusterReport,
+    Plan,
+    UavState,
+    FleetPlan,
+    DiagnosticArray,
+    Path,
+)
 
 
 HEADS = {3: (1000.0, 0.0, 10), 8: (1000.0, 1000.0, 20), 5: (0.0, 1000.0, 30)}

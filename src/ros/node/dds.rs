@@ -188,8 +188,7 @@ fn parameter_options(initial: &Params, shared: &SharedParams) -> NodeOptions {
     }))
 }
 
-/// A DDS participant on `ROS_DOMAIN_ID`, confined to loopback when `ROS_LOCALHOST_ONLY=1` or
-/// `ROS_AUTOMATIC_DISCOVERY_RANGE` is `LOCALHOST` or `OFF`.
+/// A DDS participant on `ROS_DOMAIN_ID`, discovering others as `Discovery::from_env` says.
 pub(crate) fn participant() -> Result<rustdds::DomainParticipant, NodeError> {
     let domain = match std::env::var("ROS_DOMAIN_ID") {
         Ok(text) if !text.trim().is_empty() => text
@@ -200,14 +199,104 @@ pub(crate) fn participant() -> Result<rustdds::DomainParticipant, NodeError> {
             .ok_or(NodeError::DomainId(text))?,
         _ => 0,
     };
-    let localhost_only = std::env::var("ROS_LOCALHOST_ONLY").is_ok_and(|v| v == "1")
-        || std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE")
-            .is_ok_and(|v| matches!(v.as_str(), "LOCALHOST" | "OFF"));
-    let mut builder = DomainParticipantBuilder::new(domain);
-    if localhost_only {
-        builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+    let var = |name| std::env::var(name).ok();
+    let discovery = Discovery::from_env(
+        var("ROS_AUTOMATIC_DISCOVERY_RANGE").as_deref(),
+        var("ROS_LOCALHOST_ONLY").as_deref(),
+        var("ROS_STATIC_PEERS").as_deref(),
+    )?;
+    let mut builder =
+        DomainParticipantBuilder::new(domain).with_static_peers(discovery.static_peers);
+    match discovery.range {
+        DiscoveryRange::Off => {
+            builder = builder
+                .with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)])
+                .same_host_loopback(false);
+        }
+        DiscoveryRange::Localhost => {
+            builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+        }
+        DiscoveryRange::Subnet => {}
     }
     builder.build().map_err(dds_error)
+}
+
+/// How far automatic discovery reaches (`ROS_AUTOMATIC_DISCOVERY_RANGE`, Jazzy's meanings).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DiscoveryRange {
+    /// `OFF`: no automatic discovery beyond this host's loopback multicast (rustdds cannot
+    /// stop that), not even the unicast announcements to same-host participants; only static
+    /// peers reachable over loopback.
+    Off,
+    /// `LOCALHOST` (or the deprecated `ROS_LOCALHOST_ONLY=1`): participants on this host only.
+    Localhost,
+    /// `SUBNET` (the default) and `SYSTEM_DEFAULT` (rustdds's own default, the same):
+    /// multicast on every interface.
+    Subnet,
+}
+
+/// What the participant is told about discovery by the environment.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Discovery {
+    pub range: DiscoveryRange,
+    /// `ROS_STATIC_PEERS`: hosts that also get the participant announcements by unicast, for
+    /// networks without multicast.
+    pub static_peers: Vec<IpAddr>,
+}
+
+impl Discovery {
+    /// From the values of `ROS_AUTOMATIC_DISCOVERY_RANGE`, `ROS_LOCALHOST_ONLY` and
+    /// `ROS_STATIC_PEERS` (`None`: unset). An unknown range or a peer that is neither an
+    /// address nor a resolvable host name is an error naming the variable.
+    pub fn from_env(
+        range: Option<&str>,
+        localhost_only: Option<&str>,
+        static_peers: Option<&str>,
+    ) -> Result<Self, NodeError> {
+        let range = match range.map(str::trim).unwrap_or_default() {
+            _ if localhost_only.is_some_and(|v| v.trim() == "1") => DiscoveryRange::Localhost,
+            "OFF" => DiscoveryRange::Off,
+            "LOCALHOST" => DiscoveryRange::Localhost,
+            "" | "SUBNET" | "SYSTEM_DEFAULT" => DiscoveryRange::Subnet,
+            other => {
+                return Err(NodeError::Discovery {
+                    variable: "ROS_AUTOMATIC_DISCOVERY_RANGE",
+                    value: other.to_owned(),
+                    reason: "expected OFF, LOCALHOST, SUBNET or SYSTEM_DEFAULT".to_owned(),
+                })
+            }
+        };
+        let static_peers = static_peers
+            .unwrap_or_default()
+            .split(';')
+            .map(str::trim)
+            .filter(|peer| !peer.is_empty())
+            .map(resolve_peer)
+            .collect::<Result<_, _>>()?;
+        Ok(Self {
+            range,
+            static_peers,
+        })
+    }
+}
+
+/// A static peer: an IP address, or a host name resolved to its first address.
+fn resolve_peer(peer: &str) -> Result<IpAddr, NodeError> {
+    use std::net::ToSocketAddrs;
+    if let Ok(address) = peer.parse::<IpAddr>() {
+        return Ok(address);
+    }
+    let error = |reason: String| NodeError::Discovery {
+        variable: "ROS_STATIC_PEERS",
+        value: peer.to_owned(),
+        reason,
+    };
+    (peer, 0)
+        .to_socket_addrs()
+        .map_err(|e| error(format!("neither an IP address nor a known host name: {e}")))?
+        .next()
+        .map(|address| address.ip())
+        .ok_or_else(|| error("the host name has no address".to_owned()))
 }
 
 /// `value` of the parameter `name` as ROS 2 types it.
@@ -296,6 +385,50 @@ pub fn distro_mismatch(wanted: crate::params::RosDistro) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn discovery_follows_the_ros_environment_variables() {
+        let subnet = Discovery {
+            range: DiscoveryRange::Subnet,
+            static_peers: Vec::new(),
+        };
+        assert_eq!(Discovery::from_env(None, None, None).unwrap(), subnet);
+        for value in ["SUBNET", "SYSTEM_DEFAULT", ""] {
+            assert_eq!(
+                Discovery::from_env(Some(value), None, None).unwrap(),
+                subnet
+            );
+        }
+        let range = |range, localhost_only| {
+            Discovery::from_env(range, localhost_only, None)
+                .unwrap()
+                .range
+        };
+        assert_eq!(range(Some("LOCALHOST"), None), DiscoveryRange::Localhost);
+        assert_eq!(range(Some("OFF"), None), DiscoveryRange::Off);
+        assert_eq!(range(Some("SUBNET"), Some("1")), DiscoveryRange::Localhost);
+        assert_eq!(range(None, Some("0")), DiscoveryRange::Subnet);
+        let err = Discovery::from_env(Some("LAN"), None, None).unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("ROS_AUTOMATIC_DISCOVERY_RANGE=\"LAN\": expected OFF"),
+            "{err}"
+        );
+
+        let peers = Discovery::from_env(None, None, Some("192.0.2.2; ;2001:db8::1;localhost;"))
+            .unwrap()
+            .static_peers;
+        assert_eq!(peers.len(), 3);
+        assert_eq!(peers[0], "192.0.2.2".parse::<IpAddr>().unwrap());
+        assert_eq!(peers[1], "2001:db8::1".parse::<IpAddr>().unwrap());
+        assert!(peers[2].is_loopback());
+        let err = Discovery::from_env(None, None, Some("192.0.2.2;no such host!")).unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("ROS_STATIC_PEERS=\"no such host!\": "),
+            "{err}"
+        );
+    }
 
     #[cfg(feature = "jazzy")]
     #[test]
