@@ -35,6 +35,8 @@ fn node_params() -> Params {
         strategy: Strategy::Exact,
         replan_debounce_ms: 50,
         log_enabled: false,
+        // In-process nodes share the default log_dir: none restores another test's mission.
+        state_enabled: false,
         ..Params::default()
     }
 }

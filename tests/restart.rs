@@ -234,18 +234,17 @@ fn a_restarted_node_finishes_the_flight() {
         let base = (instance.start.x, instance.start.y);
         for (run, plans) in runs.iter().enumerate().skip(1) {
             // The first plan after a restart: from the restored state, every cluster that
-            // state has not collected.
+            // state has not collected. Before take-off (no UAV state) the node may have been
+            // killed before every report arrived: then what it had accepted, no more.
             let Some(first) = plans.first() else { continue };
             let planned: BTreeSet<u32> = first.waypoints.iter().map(|w| w.cluster_id).collect();
-            let collected = match first.uav_state_seq {
-                0 => BTreeSet::new(),
-                _ => collected_at(&flight.visits, base, first.departure.x, first.departure.y)
-                    .unwrap_or_else(|| panic!("run {run}: {first:?} departs off the flight")),
-            };
-            assert!(
-                !planned.is_empty() || collected == all,
-                "run {run}: {first:?}"
-            );
+            if first.uav_state_seq == 0 {
+                assert!(planned.is_subset(&all), "run {run}: {first:?}");
+                continue;
+            }
+            let collected =
+                collected_at(&flight.visits, base, first.departure.x, first.departure.y)
+                    .unwrap_or_else(|| panic!("run {run}: {first:?} departs off the flight"));
             assert_eq!(
                 planned,
                 &all - &collected,
@@ -255,7 +254,7 @@ fn a_restarted_node_finishes_the_flight() {
     }
 }
 
-/// A fleet of 3 over 10 clusters, each UAV with its own base, its node restarted 4 times by
+/// A fleet of 3 over 10 clusters, each UAV with its own base, its node restarted 10 times by
 /// SIGKILL.
 #[test]
 fn a_restarted_fleet_node_finishes_every_uavs_flight() {
@@ -271,7 +270,7 @@ fn a_restarted_fleet_node_finishes_every_uavs_flight() {
         frame_id: "map".into(),
         speed_mps: 15.0,
         node_collection_time_s: 0.1,
-        time_scale: 60.0,
+        time_scale: 20.0,
         silent_after: None,
         timeout: Duration::from_secs(40),
     };
@@ -286,10 +285,10 @@ fn a_restarted_fleet_node_finishes_every_uavs_flight() {
             "fleet_state_timeout_s:=30.0",
         ],
         Stop::Kill,
-        4,
+        10,
         9,
     );
-    assert_eq!(pids.len(), 5, "the flight ended too soon");
+    assert_eq!(pids.len(), 11, "the flight ended too soon");
     let visits: Vec<FlownVisit> = flight.uavs.iter().flat_map(|u| u.visits.clone()).collect();
     assert_each_cluster_once(&visits, &instance);
     assert!(flight.uavs.iter().all(|uav| uav.landed), "{flight:?}");

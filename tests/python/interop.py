@@ -269,7 +269,8 @@ def main():
         check_recording(binary, log_dir, received)
         fleet_node = subprocess.Popen(
             [binary, "node", "--ros-args", "-r", "__ns:=/fleet", "-p", "fleet:=[uav1, uav2]",
-             "-p", "strategy:=exact", "-p", "replan_debounce_ms:=50", "-p", "log_enabled:=false"],
+             "-p", "strategy:=exact", "-p", "replan_debounce_ms:=50", "-p", "log_enabled:=false",
+             "-p", "state_enabled:=false"],
             env=dict(os.environ, ROS_LOCALHOST_ONLY="1"),
         )
         try:
