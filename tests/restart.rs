@@ -182,6 +182,20 @@ fn collected_at(visits: &[FlownVisit], base: (f64, f64), x: f64, y: f64) -> Opti
     None
 }
 
+/// The simulated UAV in `/uav` at the default speed and tau, with no heads added mid-flight.
+fn flight(time_scale: f64, plan_timeout: Duration) -> FlightConfig {
+    FlightConfig {
+        namespace: "/uav".into(),
+        frame_id: "map".into(),
+        speed_mps: 15.0,
+        node_collection_time_s: 0.1,
+        time_scale,
+        new_heads: Vec::new(),
+        new_heads_after: 0,
+        plan_timeout,
+    }
+}
+
 fn assert_each_cluster_once(visits: &[FlownVisit], instance: &Instance) {
     let mut flown: Vec<u32> = visits.iter().map(|v| v.cluster_id).collect();
     flown.sort_unstable();
@@ -199,16 +213,7 @@ fn a_restarted_node_finishes_the_flight() {
     for (how, restarts, seed) in [(Stop::Kill, 10, 7), (Stop::Terminate, 4, 8)] {
         let log_dir = tempfile::tempdir().unwrap();
         let instance = InstanceDistribution::default().generate(12, 29);
-        let config = FlightConfig {
-            namespace: "/uav".into(),
-            frame_id: "map".into(),
-            speed_mps: 15.0,
-            node_collection_time_s: 0.1,
-            time_scale: 60.0,
-            new_heads: Vec::new(),
-            new_heads_after: 0,
-            plan_timeout: Duration::from_secs(40),
-        };
+        let config = flight(60.0, Duration::from_secs(40));
         let flown = instance.clone();
         let (flight, pids) = fly_across_restarts(
             move || simulated_flight::fly(&flown, &config).unwrap(),
@@ -316,16 +321,7 @@ fn state_file(log_dir: &Path) -> PathBuf {
 fn plan_three_and_stop(log_dir: &Path, extra: &[&str]) -> WorldState {
     let mut node = start_node(log_dir, "/uav", extra);
     let instance = InstanceDistribution::default().generate(3, 5);
-    let config = FlightConfig {
-        namespace: "/uav".into(),
-        frame_id: "map".into(),
-        speed_mps: 15.0,
-        node_collection_time_s: 0.1,
-        time_scale: 1e6,
-        new_heads: Vec::new(),
-        new_heads_after: 0,
-        plan_timeout: Duration::from_secs(30),
-    };
+    let config = flight(1e6, Duration::from_secs(30));
     simulated_flight::fly(&instance, &config).unwrap();
     stop(&mut node, Stop::Terminate);
     WorldState::read(&state_file(log_dir)).unwrap().unwrap()

@@ -95,8 +95,7 @@ impl Mission {
             age_on_board_s: message.age_on_board_s,
             oldest_age_on_board_s: message.oldest_age_on_board_s,
         };
-        state.validate("uav_state")?;
-        check_in_map("uav", state.x, state.y, self.map_extent_m)?;
+        self.check(&state)?;
         let collected: BTreeSet<u32> = message.collected_cluster_ids.iter().copied().collect();
         let change = match &self.latest {
             Some(latest) if latest.collected == collected => StateChange::Moved,
@@ -170,6 +169,13 @@ impl Mission {
         self.accepted
     }
 
+    /// A state's figures and position, checked as every accepted state's are.
+    fn check(&self, state: &UavState) -> Result<(), StateError> {
+        state.validate("uav_state")?;
+        check_in_map("uav", state.x, state.y, self.map_extent_m)?;
+        Ok(())
+    }
+
     pub fn snapshot(&self) -> MissionSnapshot {
         MissionSnapshot {
             latest: self.latest.clone(),
@@ -181,8 +187,7 @@ impl Mission {
     /// keeps no frame); a state that fails leaves the mission as it was.
     pub fn restore(&mut self, snapshot: MissionSnapshot) -> Result<(), StateError> {
         if let Some(latest) = &snapshot.latest {
-            latest.state.validate("uav_state")?;
-            check_in_map("uav", latest.state.x, latest.state.y, self.map_extent_m)?;
+            self.check(&latest.state)?;
         }
         self.latest = snapshot.latest;
         self.accepted = snapshot.accepted;

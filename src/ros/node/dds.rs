@@ -121,11 +121,7 @@ impl Dds {
             true => None,
             false => Some(publisher(&mut node, topics::FLEET_PLAN, "")?),
         };
-        let private_namespace = format!(
-            "{}/{}",
-            setup.namespace.trim_end_matches('/'),
-            setup.node_name
-        );
+        let private_namespace = setup.qualified_name();
         Ok(Self {
             replan: trigger_server(&mut node, &private_namespace, "replan")?,
             clear: trigger_server(&mut node, &private_namespace, "clear")?,

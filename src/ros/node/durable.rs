@@ -13,6 +13,8 @@ use crate::logging::world_state::{self, WorldState};
 
 /// What start-up found, to say on `/rosout` and `/diagnostics` once the node exists.
 pub struct Restored {
+    /// Info; warn when a state file exists but could not be read.
+    level: LogLevel,
     /// The state to go on from; `None`: start empty.
     pub state: Option<WorldState>,
     /// One line: what was restored and from when, or why nothing was.
@@ -24,20 +26,16 @@ pub struct Restored {
 impl Restored {
     fn nothing(summary: String) -> Self {
         Self {
+            level: LogLevel::Info,
             state: None,
             summary,
             warnings: Vec::new(),
         }
     }
 
-    /// Logs the summary (info, warn when nothing was restored from a file that exists) and
-    /// every warning.
+    /// Logs the summary and every warning.
     pub fn log(&self, node: &Node) {
-        let level = match self.summary.contains("unreadable") {
-            true => LogLevel::Warn,
-            false => LogLevel::Info,
-        };
-        rosout!(*node, level, "{}", self.summary);
+        rosout!(*node, self.level, "{}", self.summary);
         for warning in &self.warnings {
             rosout!(*node, LogLevel::Warn, "{warning}");
         }
@@ -60,10 +58,10 @@ pub fn state_path(setup: &NodeSetup) -> PathBuf {
     Path::new(dir).join(format!("{stem}.state"))
 }
 
-/// Reads the state at `path` for the node `qualified_name` and decides whether to restore it;
+/// Reads the state at `path` for the node `setup` names and decides whether to restore it;
 /// its parameters set at run time are applied to `setup` here, before the node declares them.
 /// An unreadable file is moved aside (and named), so that a bad file never stops a start.
-pub fn restore(setup: &mut NodeSetup, qualified_name: &str, path: &Path, now_ns: u64) -> Restored {
+pub fn restore(setup: &mut NodeSetup, path: &Path, now_ns: u64) -> Restored {
     let shown = path.display();
     if !setup.params.state_enabled {
         return Restored::nothing("no world state kept (state_enabled is false)".to_owned());
@@ -83,9 +81,12 @@ pub fn restore(setup: &mut NodeSetup, qualified_name: &str, path: &Path, now_ns:
                 Ok(aside) => format!("moved aside to {}", aside.display()),
                 Err(move_error) => format!("cannot move it aside: {move_error}"),
             };
-            return Restored::nothing(format!(
-                "world state not restored, starting empty: unreadable ({e}); {aside}"
-            ));
+            return Restored {
+                level: LogLevel::Warn,
+                ..Restored::nothing(format!(
+                    "world state not restored, starting empty: unreadable ({e}); {aside}"
+                ))
+            };
         }
     };
     let age_s = state.age_s(now_ns);
@@ -96,6 +97,7 @@ pub fn restore(setup: &mut NodeSetup, qualified_name: &str, path: &Path, now_ns:
             setup.params.state_max_age_s
         ));
     }
+    let qualified_name = setup.qualified_name();
     if state.node != qualified_name {
         return Restored::nothing(format!(
             "world state at {shown} not restored: it is {}'s, not {qualified_name}'s",
@@ -128,6 +130,7 @@ pub fn restore(setup: &mut NodeSetup, qualified_name: &str, path: &Path, now_ns:
         state.plan_seq
     );
     Restored {
+        level: LogLevel::Info,
         state: Some(WorldState {
             runtime_params,
             ..state

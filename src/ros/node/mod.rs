@@ -74,21 +74,33 @@ impl NodeSetup {
             .node_name
             .clone()
             .unwrap_or_else(|| NODE_NAME.to_owned());
-        let qualified = format!("{}/{node_name}", namespace.trim_end_matches('/'));
-        let mut params = Params::default();
+        let mut setup = Self {
+            namespace,
+            node_name,
+            params: Params::default(),
+        };
+        let qualified = setup.qualified_name();
         for file in &args.params_files {
-            params = params.overlay_yaml_file(file, &[&qualified, &node_name])?;
+            setup.params = setup
+                .params
+                .overlay_yaml_file(file, &[&qualified, &setup.node_name])?;
         }
         for (key, yaml) in &args.overrides {
             let value: serde_json::Value =
                 serde_norway::from_str(yaml).map_err(|e| yaml_error(key, yaml, e))?;
-            params = params.with_value(key, value)?;
+            setup.params = setup.params.with_value(key, value)?;
         }
-        Ok(Self {
-            namespace,
-            node_name,
-            params,
-        })
+        Ok(setup)
+    }
+
+    /// `<namespace>/<node>`: the node's name on the graph, the namespace of its private
+    /// services, and whose world state a state file is.
+    pub fn qualified_name(&self) -> String {
+        format!(
+            "{}/{}",
+            self.namespace.trim_end_matches('/'),
+            self.node_name
+        )
     }
 }
 
@@ -616,13 +628,8 @@ impl Serving {
 
 /// Runs the node until `shutdown` is set (by SIGINT or SIGTERM in the binary).
 pub fn run(mut setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError> {
-    let qualified_name = format!(
-        "{}/{}",
-        setup.namespace.trim_end_matches('/'),
-        setup.node_name
-    );
     let state_path = durable::state_path(&setup);
-    let restored = durable::restore(&mut setup, &qualified_name, &state_path, now_ns());
+    let restored = durable::restore(&mut setup, &state_path, now_ns());
     let set_at_run_time = restored
         .state
         .as_ref()
@@ -661,7 +668,7 @@ pub fn run(mut setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeEr
             .map(|_| UavMission::new(&setup.params))
             .collect(),
         recording,
-        health: Health::new(qualified_name, restored.summary.clone()),
+        health: Health::new(setup.qualified_name(), restored.summary.clone()),
         mailbox: Arc::clone(&mailbox),
         // Plan once at start-up, so that late joiners learn the (empty) state at once.
         replan_due: Some(Instant::now()),
