@@ -4,10 +4,12 @@ uint8 STATUS_OK=0
 uint8 STATUS_NO_CLUSTERS=1
 uint8 STATUS_INFEASIBLE=2
 uint8 STATUS_FAILED=3
+uint8 STATUS_PARTIAL=4
 std_msgs/Header header
 # The plan_seq of every UAV's Plan of this fleet plan.
 uint32 plan_seq
-# The worst of the UAVs' statuses (failed, infeasible, ok, no clusters).
+# The worst of the UAVs' statuses (failed, infeasible, partial, ok, no clusters); partial also
+# when the energy budgets leave clusters to no UAV (skipped_cluster_ids).
 uint8 status
 string strategy
 # The UAVs planned, in the order of the fleet parameter.

@@ -5,6 +5,8 @@ uint8 STATUS_NO_CLUSTERS=1
 uint8 STATUS_INFEASIBLE=2
 # The planner failed (an error or a fault inside a solver); reason says how.
 uint8 STATUS_FAILED=3
+# Within the UAV's energy budget, but with clusters skipped (skipped_cluster_ids).
+uint8 STATUS_PARTIAL=4
 std_msgs/Header header
 # Increases by one with every plan the node publishes.
 uint32 plan_seq

@@ -143,6 +143,24 @@ pub fn evaluate(problem: &Problem, visits: impl IntoIterator<Item = Visit>) -> M
     }
 }
 
+/// `evaluate` for a trajectory that may leave clusters of `problem` out (an energy budget
+/// skipped them): their packets are not part of the mission, so neither is their sampling
+/// offset. Over every cluster it is `evaluate`, to the bit.
+pub fn evaluate_some(problem: &Problem, visits: &[Visit]) -> Metrics {
+    let mut metrics = evaluate(problem, visits.iter().copied());
+    if visits.len() < problem.cluster_count() {
+        let mut visited = vec![false; problem.cluster_count()];
+        for visit in visits {
+            visited[visit.cluster] = true;
+        }
+        let skipped: Vec<usize> = (0..problem.cluster_count())
+            .filter(|&c| !visited[c])
+            .collect();
+        metrics.total_aoi_s += problem.sampling_offset_s(&skipped);
+    }
+    metrics
+}
+
 /// When the UAV reaches each visit, counted from now (take-off, or the UAV's state) (s).
 pub fn arrival_times_s(problem: &Problem, visits: &[Visit]) -> Vec<f64> {
     let mut clock_s = 0.0;
@@ -226,6 +244,7 @@ pub(crate) mod tests {
                 packets_on_board: 15,
                 age_on_board_s: 3000.0,
                 oldest_age_on_board_s: 400.0,
+                energy_budget_j: None,
             }),
             ..worked_example()
         }
@@ -271,6 +290,7 @@ pub(crate) mod tests {
                 packets_on_board: 4,
                 age_on_board_s: 50.0,
                 oldest_age_on_board_s: 20.0,
+                energy_budget_j: None,
             }),
             uavs: None,
         };

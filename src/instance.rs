@@ -9,7 +9,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::limits::{MAX_AGE_ON_BOARD_S, MAX_NODE_COUNT};
+use crate::limits::{MAX_AGE_ON_BOARD_S, MAX_ENERGY_BUDGET_J, MAX_NODE_COUNT};
 
 /// A planar position in the map frame (m).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -30,7 +30,8 @@ pub struct Cluster {
 }
 
 /// A UAV in flight (spec, *Missions in progress*): its position (map frame, m) and the packets
-/// it carries, whose current ages sum to `age_on_board_s` (the oldest: `oldest_age_on_board_s`).
+/// it carries, whose current ages sum to `age_on_board_s` (the oldest: `oldest_age_on_board_s`),
+/// and what it may still spend until it lands (spec, *Energy budgets*; `None`: unlimited).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct UavState {
@@ -42,6 +43,9 @@ pub struct UavState {
     pub age_on_board_s: f64,
     #[serde(default)]
     pub oldest_age_on_board_s: f64,
+    /// E_b, the energy it may spend until it lands, its reserve already taken off (J).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy_budget_j: Option<f64>,
 }
 
 impl UavState {
@@ -73,6 +77,9 @@ pub struct FleetUav {
     pub age_on_board_s: f64,
     #[serde(default)]
     pub oldest_age_on_board_s: f64,
+    /// E_b of this UAV (J); `None`: unlimited.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy_budget_j: Option<f64>,
 }
 
 impl FleetUav {
@@ -91,6 +98,7 @@ impl FleetUav {
             packets_on_board: self.packets_on_board,
             age_on_board_s: self.age_on_board_s,
             oldest_age_on_board_s: self.oldest_age_on_board_s,
+            energy_budget_j: self.energy_budget_j,
         };
         (state != UavState::empty_at(base)).then_some(state)
     }
@@ -382,6 +390,15 @@ impl UavState {
                 "must not exceed age_on_board_s (the sum of the ages on board)",
             ));
         }
+        if let Some(budget_j) = self.energy_budget_j {
+            if !(0.0..=MAX_ENERGY_BUDGET_J).contains(&budget_j) {
+                return Err(invalid(
+                    "energy_budget_j",
+                    budget_j,
+                    "must lie in 0..=1e12 J (limits::MAX_ENERGY_BUDGET_J); leave it out for no limit",
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -465,6 +482,7 @@ impl InstanceDistribution {
             packets_on_board,
             age_on_board_s: ages.iter().sum(),
             oldest_age_on_board_s: ages.iter().copied().fold(0.0, f64::max),
+            energy_budget_j: None,
         }
     }
 }

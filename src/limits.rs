@@ -18,6 +18,10 @@ pub const MAX_NODE_COUNT: u32 = 1_000_000;
 /// small enough that `B * age` stays finite.
 pub const MAX_AGE_ON_BOARD_S: f64 = 1.0e9;
 
+/// The largest energy budget a UAV may report (J): about 280 MWh, beyond any battery, small
+/// enough that every margin stays finite. A NaN budget is refused like any other bad value.
+pub const MAX_ENERGY_BUDGET_J: f64 = 1.0e12;
+
 /// With at most this many cells per side every cell meets the disk, so each cluster has exactly
 /// `cells^2` candidates (the corner cell's inner corner lies at sqrt(2) (1 - 2/L) R < R).
 pub const MAX_GRID_CELLS_PER_SIDE: u32 = 6;

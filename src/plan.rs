@@ -6,7 +6,7 @@ use std::time::Instant;
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
 
-use crate::evaluation::{arrival_times_s, evaluate, Metrics, Visit};
+use crate::evaluation::{arrival_times_s, evaluate_some, Metrics, Visit};
 use crate::instance::{Instance, InstanceError};
 use crate::model::{Problem, ProblemError};
 use crate::params::{Params, ParamsError, Strategy};
@@ -17,7 +17,11 @@ use crate::solvers::{build_classical, SolveContext, SolveError, Solver};
 #[serde(rename_all = "snake_case")]
 pub enum PlanStatus {
     Ok,
+    /// Within the energy budget, but with clusters skipped (`skipped_cluster_ids`).
+    Partial,
     NoClusters,
+    /// No plan can exist: a channel no hover point can use, or an energy budget below even the
+    /// flight home (the plan is then that flight, and `reason` says by how much it is short).
     Infeasible,
     /// The planner failed (an error, a non-finite result or a panic); `reason` says how.
     Failed,
@@ -63,6 +67,15 @@ pub struct Plan {
     pub effective_energy: f64,
     /// Wall-clock time the planner took (s).
     pub planning_time: f64,
+    /// The energy the UAV could spend, E_b (J); absent: unlimited.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy_budget_j: Option<f64>,
+    /// E_b minus `energy` (J): what is left on landing; negative only for an infeasible plan.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy_margin_j: Option<f64>,
+    /// The clusters the energy budget left out, in the instance's order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub skipped_cluster_ids: Vec<u32>,
     /// Why there is no plan, when the status is not `ok`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
@@ -153,13 +166,21 @@ impl Planner {
                 return Ok(empty(PlanStatus::NoClusters, Some(NO_CLUSTERS.to_owned())))
             }
         };
-        if instance.clusters.is_empty() {
+        let budget_j = problem.energy_budget_j;
+        let way_home_j = problem.way_home_energy_j();
+        if budget_j.is_some_and(|budget_j| way_home_j > budget_j) || instance.clusters.is_empty() {
             // In flight, the plan is the way home: its figures are the packets on board's.
-            let landing = with_metrics(
-                empty(PlanStatus::NoClusters, Some(NO_CLUSTERS.to_owned())),
-                evaluate(&problem, []),
-                started,
-            );
+            let (status, reason) = match budget_j {
+                Some(budget_j) if way_home_j > budget_j => (
+                    PlanStatus::Infeasible,
+                    format!(
+                        "energy_budget_j = {budget_j} J is short of even the flight home, which \
+                         needs {way_home_j:.2} J: no plan fits"
+                    ),
+                ),
+                _ => (PlanStatus::NoClusters, NO_CLUSTERS.to_owned()),
+            };
+            let landing = self.finished(&problem, empty(status, Some(reason)), &[], started);
             landing.check_finite()?;
             return Ok(landing);
         }
@@ -167,21 +188,57 @@ impl Planner {
             budget_share,
             ..SolveContext::new(&self.params, progress)
         };
-        let tour = self.solver.solve(&problem, &mut context)?;
+        let tour = match budget_j {
+            None => self.solver.solve(&problem, &mut context)?,
+            Some(_) => self.solver.solve_within_budget(&problem, &mut context)?,
+        };
         progress.finish();
         let visits: Vec<Visit> = tour
             .points
             .iter()
             .map(|&p| Visit::at_point(&problem, problem.cluster_of(p), problem.candidate_in_map(p)))
             .collect();
-        let waypoints = waypoints_of(&problem, &visits);
-        let metrics = evaluate(&problem, visits);
-        let plan = Plan {
-            waypoints,
-            ..with_metrics(empty(PlanStatus::Ok, None), metrics, started)
+        let status = match visits.len() < problem.cluster_count() {
+            true => PlanStatus::Partial,
+            false => PlanStatus::Ok,
         };
+        let plan = self.finished(&problem, empty(status, None), &visits, started);
         plan.check_finite()?;
         Ok(plan)
+    }
+
+    /// `plan` with the waypoints and figures of `visits` and, under a budget, the budget, the
+    /// margin and the clusters left out (a partial plan's reason counts them).
+    fn finished(&self, problem: &Problem, plan: Plan, visits: &[Visit], started: Instant) -> Plan {
+        let metrics = evaluate_some(problem, visits);
+        let mut plan = Plan {
+            waypoints: waypoints_of(problem, visits),
+            ..with_metrics(plan, metrics, started)
+        };
+        if let Some(budget_j) = problem.energy_budget_j {
+            let mut visited = vec![false; problem.cluster_count()];
+            for visit in visits {
+                visited[visit.cluster] = true;
+            }
+            plan.skipped_cluster_ids = (problem.clusters.iter().zip(visited))
+                .filter(|(_, visited)| !visited)
+                .map(|(site, _)| site.id)
+                .collect();
+            plan.energy_budget_j = Some(budget_j);
+            plan.energy_margin_j = Some(budget_j - metrics.energy_j);
+            if plan.status == PlanStatus::Partial {
+                let skipped_packets: u32 = (problem.clusters.iter())
+                    .filter(|site| plan.skipped_cluster_ids.contains(&site.id))
+                    .map(|site| site.node_count)
+                    .sum();
+                plan.reason = Some(format!(
+                    "energy_budget_j = {budget_j} J: {} of the clusters ({skipped_packets} packets) \
+                     skipped, no plan within the budget collects them",
+                    plan.skipped_cluster_ids.len()
+                ));
+            }
+        }
+        plan
     }
 
     /// Like `plan`, but every failure, a panic inside a solver included, becomes a plan with
@@ -324,6 +381,11 @@ fn with_metrics(plan: Plan, metrics: Metrics, started: Instant) -> Plan {
 }
 
 impl Plan {
+    /// The packets its waypoints collect (the spec's first objective under a budget).
+    pub fn packets_collected(&self) -> f64 {
+        self.waypoints.iter().map(|w| f64::from(w.node_count)).sum()
+    }
+
     /// A plan with status `failed`: no waypoints, zero figures, `reason` says why.
     pub fn failed(
         strategy: &str,
@@ -382,6 +444,9 @@ impl Plan {
             energy: 0.0,
             effective_energy: 0.0,
             planning_time: 0.0,
+            energy_budget_j: None,
+            energy_margin_j: None,
+            skipped_cluster_ids: Vec::new(),
             reason,
         }
     }
@@ -395,6 +460,7 @@ impl Plan {
             ("mission_time", self.mission_time),
             ("energy", self.energy),
             ("effective_energy", self.effective_energy),
+            ("energy_margin_j", self.energy_margin_j.unwrap_or(0.0)),
         ];
         let waypoints = self.waypoints.iter().flat_map(|w| {
             [
@@ -414,9 +480,11 @@ impl Plan {
         }
     }
 
-    /// Checks that this `ok` plan visits every cluster of `instance` once, at a point inside its
-    /// hover disk at the flight height, and that every figure it claims is what the model gives
-    /// for the waypoints it lists. Returns the first discrepancy.
+    /// Checks that this `ok`, `partial` or `no_clusters` plan visits every cluster of `instance` once but those
+    /// it lists as skipped, at a point inside its hover disk at the flight height; that every
+    /// figure it claims is what the model gives for the waypoints it lists; and, under an
+    /// energy budget, that its energy fits the instance's budget. Returns the first
+    /// discrepancy.
     pub fn check_against(&self, instance: &Instance, params: &Params) -> Result<(), String> {
         let problem = Problem::new(instance, params).map_err(|e| e.to_string())?;
         let departure = instance.uav.map(|uav| (uav.x, uav.y, params.height_m));
@@ -432,14 +500,23 @@ impl Plan {
             .enumerate()
             .map(|(i, c)| (c.id, i))
             .collect();
-        if self.waypoints.len() != problem.cluster_count() {
+        if self.waypoints.len() + self.skipped_cluster_ids.len() != problem.cluster_count() {
             return Err(format!(
-                "{} waypoints for {} clusters",
+                "{} waypoints and {} skipped for {} clusters",
                 self.waypoints.len(),
+                self.skipped_cluster_ids.len(),
                 problem.cluster_count()
             ));
         }
         let mut seen = vec![false; problem.cluster_count()];
+        for id in &self.skipped_cluster_ids {
+            let &cluster = index_of_id
+                .get(id)
+                .ok_or_else(|| format!("skipped: unknown cluster id {id}"))?;
+            if std::mem::replace(&mut seen[cluster], true) {
+                return Err(format!("skipped: cluster {id} listed twice"));
+            }
+        }
         let mut visits = Vec::with_capacity(self.waypoints.len());
         for (g, waypoint) in self.waypoints.iter().enumerate() {
             let &cluster = index_of_id.get(&waypoint.cluster_id).ok_or_else(|| {
@@ -477,7 +554,40 @@ impl Plan {
                 ));
             }
         }
-        let metrics = evaluate(&problem, visits);
+        let metrics = evaluate_some(&problem, &visits);
+        if self.energy_budget_j != problem.energy_budget_j {
+            return Err(format!(
+                "energy_budget_j {:?}: the instance gives {:?}",
+                self.energy_budget_j, problem.energy_budget_j
+            ));
+        }
+        if let Some(budget_j) = problem.energy_budget_j {
+            if metrics.energy_j > budget_j {
+                return Err(format!(
+                    "energy {} J exceeds the budget of {budget_j} J",
+                    metrics.energy_j
+                ));
+            }
+            if self.energy_margin_j != Some(budget_j - metrics.energy_j) {
+                return Err(format!(
+                    "energy_margin_j {:?}: the waypoints leave {} J",
+                    self.energy_margin_j,
+                    budget_j - metrics.energy_j
+                ));
+            }
+        }
+        let expected_status = match (problem.cluster_count(), self.skipped_cluster_ids.len()) {
+            (0, _) => PlanStatus::NoClusters,
+            (_, 0) => PlanStatus::Ok,
+            _ => PlanStatus::Partial,
+        };
+        if self.status != expected_status {
+            return Err(format!(
+                "status {:?} with {} clusters skipped",
+                self.status,
+                self.skipped_cluster_ids.len()
+            ));
+        }
         let claimed = [
             ("total_aoi", self.total_aoi, metrics.total_aoi_s),
             ("oldest_aoi", self.oldest_aoi, metrics.oldest_aoi_s),

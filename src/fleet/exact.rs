@@ -5,11 +5,14 @@
 /// The largest instance the yardstick takes: 2^M subsets per UAV, each an exact DP.
 pub const MAX_EXACT_FLEET_CLUSTERS: usize = 12;
 
-/// The best split of clusters `0..m` among `uavs` UAVs, given `cost_of(uav, subset)` (a bit
-/// mask); returns each UAV's subset and the total.
+/// The best split among `uavs` UAVs of the subset of clusters `0..m` with the greatest
+/// `value_of(subset)` that some split covers at a finite cost, given `cost_of(uav, subset)` (a
+/// bit mask; infinite: that UAV cannot take it); returns each UAV's subset and the total. With
+/// every cost finite and the value growing with the subset that is a split of all clusters.
 pub fn best_partition(
     uavs: usize,
     m: usize,
+    value_of: impl Fn(usize) -> f64,
     mut cost_of: impl FnMut(usize, usize) -> f64,
 ) -> (Vec<usize>, f64) {
     let full = (1usize << m) - 1;
@@ -36,13 +39,21 @@ pub fn best_partition(
             }
         }
     }
+    let covered = (0..=full)
+        .filter(|&set| best[uavs][set].is_finite())
+        .max_by(|&a, &b| {
+            value_of(a)
+                .total_cmp(&value_of(b))
+                .then(best[uavs][b].total_cmp(&best[uavs][a]))
+        })
+        .unwrap_or(full);
     let mut parts = vec![0; uavs];
-    let mut set = full;
+    let mut set = covered;
     for k in (1..=uavs).rev() {
         parts[k - 1] = choice[k][set];
         set &= !parts[k - 1];
     }
-    (parts, best[uavs][full])
+    (parts, best[uavs][covered])
 }
 
 #[cfg(test)]
@@ -61,7 +72,8 @@ mod tests {
                 .sum();
             (size + k as f64).powi(2) * 0.5 + weight * (k + 1) as f64
         };
-        let (parts, total) = best_partition(3, 5, cost);
+        let size = |set: usize| set.count_ones() as f64;
+        let (parts, total) = best_partition(3, 5, size, cost);
         assert_eq!(parts.iter().fold(0, |acc, p| acc | p), 31);
         assert!(parts
             .iter()
@@ -78,5 +90,26 @@ mod tests {
             brute = brute.min((0..3).map(|k| cost(k, sets[k])).sum());
         }
         assert!((total - brute).abs() < 1e-9, "{total} vs {brute}");
+    }
+
+    #[test]
+    fn subsets_no_uav_can_take_are_left_out_for_the_most_value() {
+        // UAV 0 takes at most 2 clusters, UAV 1 only cluster 3; cluster 4 nobody. Values:
+        // cluster c is worth c + 1, so the best coverable set is {1, 2} + {3} (or {2, 3}...):
+        // the two most valuable of 0..=2 plus cluster 3.
+        let cost = |k: usize, set: usize| match k {
+            0 if set.count_ones() <= 2 && set & 0b11000 == 0 => set as f64,
+            1 if set & !0b01000 == 0 => 1.0,
+            _ => f64::INFINITY,
+        };
+        let value = |set: usize| {
+            (0..5)
+                .filter(|c| set & (1 << c) != 0)
+                .map(|c| c + 1)
+                .sum::<usize>() as f64
+        };
+        let (parts, total) = best_partition(2, 5, value, cost);
+        assert_eq!(parts, vec![0b00110, 0b01000]);
+        assert_eq!(total, 6.0 + 1.0);
     }
 }

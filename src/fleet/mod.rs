@@ -21,6 +21,7 @@ use crate::model::{Problem, ProblemError};
 use crate::params::{Params, Strategy};
 use crate::plan::{caught, kept_or_built, Plan, PlanError, PlanStatus, Planner};
 use crate::progress::Progress;
+use crate::solvers::budget::{least_energy_of_subsets, EXACT_SUBSETS_MAX_CLUSTERS};
 
 /// How the clusters are split among the UAVs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -72,6 +73,9 @@ pub struct FleetPlan {
     pub planning_time: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
+    /// The clusters no UAV collects: their budgets left them out.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub skipped_cluster_ids: Vec<u32>,
 }
 
 /// A configured single-UAV strategy that plans fleets.
@@ -142,21 +146,71 @@ impl FleetPlanner {
                 Allocation::Exact => vec![self.exact_shares(instance)?],
             },
         };
-        let mut best: Option<Vec<UavPlan>> = None;
-        for shares in &candidates {
-            let plans = self.plan_shares(instance, shares)?;
-            let total = |plans: &[UavPlan]| plans.iter().map(|p| p.plan.total_aoi).sum::<f64>();
-            if best.as_ref().is_none_or(|b| total(&plans) < total(b)) {
-                best = Some(plans);
+        // The spec's order: the most packets collected by the fleet, then the least total AoI
+        // (without budgets every split collects every packet).
+        let rank = |plans: &[UavPlan]| {
+            let packets: f64 = plans.iter().map(|p| p.plan.packets_collected()).sum();
+            (packets, plans.iter().map(|p| p.plan.total_aoi).sum::<f64>())
+        };
+        type Best = Option<(Vec<Vec<usize>>, Vec<UavPlan>)>;
+        let consider = |best: &mut Best, shares: Vec<Vec<usize>>| -> Result<(), PlanError> {
+            let plans = self.plan_shares(instance, &shares)?;
+            let better = best.as_ref().is_none_or(|(_, b)| {
+                let ((packets, aoi), (best_packets, best_aoi)) = (rank(&plans), rank(b));
+                packets > best_packets || (packets == best_packets && aoi < best_aoi)
+            });
+            if better {
+                *best = Some((shares, plans));
+            }
+            Ok(())
+        };
+        let mut best: Best = None;
+        for shares in candidates {
+            consider(&mut best, shares)?;
+        }
+        // A split that ignores budgets may leave a UAV more than it can fly while another
+        // has energy left: up to `EXACT_SUBSETS_MAX_CLUSTERS`, the split of the most packets
+        // the budgets can fly is planned too.
+        let collected = best.as_ref().map_or(0.0, |(_, plans)| rank(plans).0);
+        let all: f64 = instance
+            .clusters
+            .iter()
+            .map(|c| f64::from(c.node_count))
+            .sum();
+        if collected < all && allocation != Allocation::Exact {
+            if let Some(shares) = self.shares_within_budgets(instance) {
+                consider(&mut best, shares)?;
             }
         }
+        let (shares, plans) = best.expect("at least one split");
+        let plans = self.move_skipped_clusters(instance, shares, plans)?;
         progress.finish();
-        let plans = best.expect("at least one split");
-        Ok(fleet_plan(
+        let mut fleet = fleet_plan(
             self.planner.strategy(),
             plans,
             started.elapsed().as_secs_f64(),
-        ))
+        );
+        // Budgets may leave clusters to nobody (the exact split gives a UAV only what it can
+        // fly whole): the fleet lists every cluster no UAV collects.
+        if fleet.status != PlanStatus::Failed {
+            let collected: std::collections::HashSet<u32> = (fleet.plans.iter())
+                .flat_map(|p| p.plan.waypoints.iter().map(|w| w.cluster_id))
+                .collect();
+            fleet.skipped_cluster_ids = (instance.clusters.iter())
+                .map(|c| c.id)
+                .filter(|id| !collected.contains(id))
+                .collect();
+            let otherwise_complete =
+                matches!(fleet.status, PlanStatus::Ok | PlanStatus::NoClusters);
+            if !fleet.skipped_cluster_ids.is_empty() && otherwise_complete {
+                fleet.status = PlanStatus::Partial;
+                fleet.reason = Some(format!(
+                    "the energy budgets leave {} of the clusters to no UAV",
+                    fleet.skipped_cluster_ids.len()
+                ));
+            }
+        }
+        Ok(fleet)
     }
 
     /// Like `plan` with the default allocation, but every failure, a panic inside a solver
@@ -209,6 +263,80 @@ impl FleetPlanner {
             .collect()
     }
 
+    /// Each cluster an energy budget made its UAV skip, most packets first, given to the first
+    /// other UAV (most energy left first) whose plan of its share and that cluster collects
+    /// more packets than before; the UAV that skipped it is planned again without it.
+    fn move_skipped_clusters(
+        &self,
+        instance: &Instance,
+        mut shares: Vec<Vec<usize>>,
+        mut plans: Vec<UavPlan>,
+    ) -> Result<Vec<UavPlan>, PlanError> {
+        let index_of_id = |id: &u32| instance.clusters.iter().position(|c| c.id == *id);
+        let mut skipped: Vec<(usize, usize)> = plans
+            .iter()
+            .enumerate()
+            .flat_map(|(owner, p)| {
+                let ids = &p.plan.skipped_cluster_ids;
+                ids.iter().filter_map(index_of_id).map(move |c| (owner, c))
+            })
+            .collect();
+        skipped.sort_by_key(|&(_, c)| (std::cmp::Reverse(instance.clusters[c].node_count), c));
+        for (owner, cluster) in skipped {
+            let mut takers: Vec<usize> = (0..plans.len()).filter(|&k| k != owner).collect();
+            let margin = |k: usize| plans[k].plan.energy_margin_j.unwrap_or(f64::INFINITY);
+            takers.sort_by(|&a, &b| margin(b).total_cmp(&margin(a)).then(a.cmp(&b)));
+            for taker in takers {
+                let mut share = shares[taker].clone();
+                share.push(cluster);
+                let plan = self.planner.plan_with_budget_share(
+                    &share_instance(instance, taker, &share),
+                    &Progress::hidden(),
+                    share.len() as f64 / instance.clusters.len().max(1) as f64,
+                )?;
+                if plan.packets_collected() <= plans[taker].plan.packets_collected() {
+                    continue;
+                }
+                shares[taker] = share;
+                plans[taker].plan = plan;
+                shares[owner].retain(|&c| c != cluster);
+                plans[owner].plan = self.planner.plan_with_budget_share(
+                    &share_instance(instance, owner, &shares[owner]),
+                    &Progress::hidden(),
+                    shares[owner].len() as f64 / instance.clusters.len().max(1) as f64,
+                )?;
+                break;
+            }
+        }
+        Ok(plans)
+    }
+
+    /// The split of the most packets that every UAV can fly whole within its budget, the least
+    /// energy in all on a tie (`solvers::budget::least_energy_of_subsets` per UAV); `None`
+    /// above `EXACT_SUBSETS_MAX_CLUSTERS` clusters or when a UAV's problem cannot be built.
+    fn shares_within_budgets(&self, instance: &Instance) -> Option<Vec<Vec<usize>>> {
+        let m = instance.clusters.len();
+        if m > EXACT_SUBSETS_MAX_CLUSTERS {
+            return None;
+        }
+        let least_j: Vec<Vec<f64>> = (self.uav_problems(instance).ok()?.iter())
+            .map(|uav| {
+                let budget_j = uav.problem.energy_budget_j.unwrap_or(f64::MAX);
+                least_energy_of_subsets(&uav.problem, budget_j)
+            })
+            .collect();
+        let members =
+            |set: usize| -> Vec<usize> { (0..m).filter(|c| set & (1 << c) != 0).collect() };
+        let packets_of = |set: usize| -> f64 {
+            (members(set).iter())
+                .map(|&c| f64::from(instance.clusters[c].node_count))
+                .sum()
+        };
+        let (parts, _) =
+            exact::best_partition(least_j.len(), m, packets_of, |k, set| least_j[k][set]);
+        Some(parts.into_iter().map(members).collect())
+    }
+
     /// One problem per UAV over every cluster, from its state to its base.
     fn uav_problems(&self, instance: &Instance) -> Result<Vec<UavProblem>, ProblemError> {
         let uavs = instance.uavs.as_deref().unwrap_or_default();
@@ -236,10 +364,19 @@ impl FleetPlanner {
         let members =
             |set: usize| -> Vec<usize> { (0..m).filter(|c| set & (1 << c) != 0).collect() };
         let mut failure = None;
-        let (parts, _) = exact::best_partition(uavs.len(), m, |k, set| {
+        let packets_of = |set: usize| -> f64 {
+            members(set)
+                .iter()
+                .map(|&c| f64::from(instance.clusters[c].node_count))
+                .sum()
+        };
+        // A UAV's cost of a subset it cannot fly whole within its budget is infinite: the
+        // partition then covers the subset of the most packets the fleet can collect.
+        let (parts, _) = exact::best_partition(uavs.len(), m, packets_of, |k, set| {
             let share = share_instance(instance, k, &members(set));
             match exact.plan(&share, &Progress::hidden()) {
-                Ok(plan) => plan.total_aoi,
+                Ok(plan) if plan.skipped_cluster_ids.is_empty() => plan.total_aoi,
+                Ok(_) => f64::INFINITY,
                 Err(e) => {
                     failure.get_or_insert(e);
                     f64::INFINITY
@@ -315,6 +452,7 @@ fn fleet_plan(strategy: Strategy, plans: Vec<UavPlan>, planning_time: f64) -> Fl
     let worst = [
         PlanStatus::Failed,
         PlanStatus::Infeasible,
+        PlanStatus::Partial,
         PlanStatus::Ok,
         PlanStatus::NoClusters,
     ];
@@ -337,6 +475,7 @@ fn fleet_plan(strategy: Strategy, plans: Vec<UavPlan>, planning_time: f64) -> Fl
         energy: sum(|p| p.energy),
         planning_time,
         reason,
+        skipped_cluster_ids: Vec::new(),
         plans,
     }
 }

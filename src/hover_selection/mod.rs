@@ -4,13 +4,16 @@
 //! layer `g` to candidate `q` of layer `g + 1` costs `W_g (T_hov(p) + |p - q| / v)`, and the last
 //! layer connects back to the start. The first flight, from where the UAV is, carries the
 //! packets on board `B` and costs `B * T_fly(u, p_1)` (nothing before take-off).
-//! `astar` is the paper's weighted A*; `dp` is the exact layered dynamic programme.
+//! `astar` is the paper's weighted A*; `dp` is the exact layered dynamic programme;
+//! `within_budget` prices energy into the DP when a budget binds.
 
 mod astar;
 mod layered_dp;
+mod within_budget;
 
 pub use astar::select_weighted_astar;
 pub use layered_dp::select_layered_dp;
+pub use within_budget::{energy_j, least_energy_tour, select_within_budget};
 
 use crate::evaluation::{evaluate, Tour};
 use crate::model::Problem;

@@ -135,6 +135,7 @@ impl Plan {
     pub const STATUS_NO_CLUSTERS: u8 = 1;
     pub const STATUS_INFEASIBLE: u8 = 2;
     pub const STATUS_FAILED: u8 = 3;
+    pub const STATUS_PARTIAL: u8 = 4;
 
     /// The message's code for `status` (`FleetPlan` uses the same codes).
     pub fn status_code(status: PlanStatus) -> u8 {
@@ -143,6 +144,7 @@ impl Plan {
             PlanStatus::NoClusters => Self::STATUS_NO_CLUSTERS,
             PlanStatus::Infeasible => Self::STATUS_INFEASIBLE,
             PlanStatus::Failed => Self::STATUS_FAILED,
+            PlanStatus::Partial => Self::STATUS_PARTIAL,
         }
     }
 
@@ -656,6 +658,7 @@ mod tests {
             ("STATUS_NO_CLUSTERS", Plan::STATUS_NO_CLUSTERS),
             ("STATUS_INFEASIBLE", Plan::STATUS_INFEASIBLE),
             ("STATUS_FAILED", Plan::STATUS_FAILED),
+            ("STATUS_PARTIAL", Plan::STATUS_PARTIAL),
         ]
         .into_iter()
         .collect();

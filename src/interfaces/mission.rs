@@ -94,6 +94,7 @@ impl Mission {
             packets_on_board: message.packets_on_board,
             age_on_board_s: message.age_on_board_s,
             oldest_age_on_board_s: message.oldest_age_on_board_s,
+            energy_budget_j: None,
         };
         self.check(&state)?;
         let collected: BTreeSet<u32> = message.collected_cluster_ids.iter().copied().collect();
@@ -144,6 +145,7 @@ impl Mission {
             packets_on_board: 0,
             age_on_board_s: 0.0,
             oldest_age_on_board_s: 0.0,
+            energy_budget_j: None,
         };
         let Some(latest) = &self.latest else {
             return (uav, None);

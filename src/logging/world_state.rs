@@ -216,6 +216,7 @@ mod tests {
                             packets_on_board: 30,
                             age_on_board_s: 12.5,
                             oldest_age_on_board_s: 3.0,
+                            energy_budget_j: Some(4.5e5),
                         },
                         collected: [3, 4].into(),
                     }),

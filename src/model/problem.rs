@@ -55,6 +55,13 @@ pub struct Problem {
     pub candidate_y_m: Vec<f64>,
     /// Hover time T_hov of each global candidate (s).
     pub candidate_hover_s: Vec<f64>,
+    /// Energy of the hover at each global candidate: P_hov T_hov + P_com N L / r (J).
+    pub candidate_energy_j: Vec<f64>,
+    /// P_mov(v) at the flight speed: flight energy is this times the flight time (W).
+    pub flight_power_w: f64,
+    /// E_b, what the UAV may spend until it lands (spec, *Energy budgets*); `None`: unlimited.
+    /// Only the budget layer (`solvers::budget`) reads it: the strategies plan without it.
+    pub energy_budget_j: Option<f64>,
     /// The constant the total AoI subtracts from the weighted leg times:
     /// tau * sum N (N - 1) / 2 - A, with A the sum of the ages on board (s).
     pub aoi_offset_s: f64,
@@ -96,6 +103,9 @@ impl Problem {
             candidate_x_m: Vec::with_capacity(clusters.len() * offsets.len()),
             candidate_y_m: Vec::with_capacity(clusters.len() * offsets.len()),
             candidate_hover_s: Vec::with_capacity(clusters.len() * offsets.len()),
+            candidate_energy_j: Vec::with_capacity(clusters.len() * offsets.len()),
+            flight_power_w: PowerModel::new(params).flight_power_w(params.speed_mps),
+            energy_budget_j: uav.energy_budget_j,
             aoi_offset_s: 0.0,
             channel,
             power: PowerModel::new(params),
@@ -106,9 +116,15 @@ impl Problem {
         for site in &problem.clusters {
             for offset in &offsets {
                 let hover_s = problem.hover_time_s_at_distance(site.node_count, offset.norm());
+                // As `evaluation::evaluate` counts it, so that both add the same numbers.
+                let upload_s =
+                    hover_s - f64::from(site.node_count) * problem.node_collection_time_s;
                 problem.candidate_x_m.push(site.head_in_map.x + offset.x);
                 problem.candidate_y_m.push(site.head_in_map.y + offset.y);
                 problem.candidate_hover_s.push(hover_s);
+                problem.candidate_energy_j.push(
+                    problem.power.hover_power_w() * hover_s + problem.power.comm_power_w * upload_s,
+                );
             }
         }
         let all: Vec<usize> = (0..problem.cluster_count()).collect();
@@ -121,7 +137,8 @@ impl Problem {
     /// packets collected before them, landing at `landing_in_map` (the next visit's hover point,
     /// or the base). With every other visit kept, re-ordering the stretch changes the total AoI
     /// of `self` by exactly what it changes the subproblem's: the legs before and after it keep
-    /// their packets and times. The ages on board are left out (they are a constant here).
+    /// their packets and times. The ages on board are left out (they are a constant here), and
+    /// so is the budget: a stretch has no budget of its own.
     pub fn subproblem(
         &self,
         clusters: &[usize],
@@ -146,6 +163,8 @@ impl Problem {
             candidate_x_m: pick(&self.candidate_x_m),
             candidate_y_m: pick(&self.candidate_y_m),
             candidate_hover_s: pick(&self.candidate_hover_s),
+            candidate_energy_j: pick(&self.candidate_energy_j),
+            energy_budget_j: None,
             aoi_offset_s: 0.0,
             ..*self
         };
@@ -212,6 +231,12 @@ impl Problem {
                 Some(to) => self.flight_time_s(from, to),
                 None => self.return_time_s(from),
             }
+    }
+
+    /// The energy of flying from where the UAV is now straight to the base (J): the least any
+    /// plan needs.
+    pub fn way_home_energy_j(&self) -> f64 {
+        self.flight_power_w * (self.departure_in_map - self.start_in_map).norm() / self.speed_mps
     }
 
     /// Time to move `node_count` packets up from a head at horizontal distance `horizontal_m`.

@@ -34,6 +34,157 @@ impl Solver for ExactSolver {
         }
         Ok(held_karp(problem, context))
     }
+
+    fn solve_within_budget(
+        &self,
+        problem: &Problem,
+        context: &mut SolveContext,
+    ) -> Result<Tour, SolveError> {
+        let m = problem.cluster_count();
+        let limit = (self.max_clusters as usize).min(MAX_CLUSTERS_WITHIN_BUDGET);
+        if m > limit {
+            return Err(SolveError::TooLargeForExactWithinBudget { clusters: m, limit });
+        }
+        let budget_j = problem
+            .energy_budget_j
+            .expect("solve_within_budget is called with a budget");
+        Ok(labels_within_budget(problem, budget_j, context))
+    }
+}
+
+/// The largest M the budgeted programme takes: its states carry fronts of labels, each
+/// extended to every unvisited candidate (M = 10 plans in 0.2 s here, M = 12 in 5 s).
+pub const MAX_CLUSTERS_WITHIN_BUDGET: usize = 12;
+
+/// One way of having visited a set, ending at a hover point: the weighted leg times so far
+/// (the hover there included) and the energy spent, and where it came from.
+#[derive(Debug, Clone, Copy)]
+struct Label {
+    weighted_s: f64,
+    energy_j: f64,
+    parent_point: u16,
+    parent_label: u32,
+}
+
+/// Inserts `label` into a front sorted by energy (ascending) and weighted time (strictly
+/// descending), unless a label of the front is as cheap in both; drops those it beats.
+fn insert_into_front(front: &mut Vec<Label>, label: Label) {
+    let at = front.partition_point(|l| l.energy_j <= label.energy_j);
+    if at > 0 && front[at - 1].weighted_s <= label.weighted_s {
+        return;
+    }
+    let beaten = front[at..]
+        .iter()
+        .take_while(|l| l.weighted_s >= label.weighted_s)
+        .count();
+    front.splice(at..at + beaten, [label]);
+}
+
+/// The exact optimum of the spec's budgeted objective: the most packets any plan within
+/// `budget_j` collects, then the least total AoI. Labels (weighted time, energy) on (visited
+/// set, last hover point), kept Pareto-optimal: the next leg's weight depends only on the set,
+/// so a label beaten in both can never finish better. A label that cannot even fly home from
+/// its point within the budget is dropped (any way home is at least as long). Every set is a
+/// candidate answer, so skipped clusters fall out of the same programme.
+fn labels_within_budget(problem: &Problem, budget_j: f64, context: &SolveContext) -> Tour {
+    let m = problem.cluster_count();
+    let k = problem.candidates_per_cluster;
+    let points = m * k;
+    // The programme adds energies in another order than `evaluate`: keep a hair below the
+    // budget so that what it accepts, `evaluate` accepts too.
+    let budget_j = budget_j - 1e-9 * budget_j.max(1.0);
+    let flight_j = |seconds: f64| problem.flight_power_w * seconds;
+    let home_j = |p: usize| flight_j(problem.return_time_s(p));
+    let packets_of_set: Vec<f64> = (0..1usize << m)
+        .map(|set| {
+            (0..m)
+                .filter(|&c| set & (1 << c) != 0)
+                .map(|c| f64::from(problem.clusters[c].node_count))
+                .sum::<f64>()
+        })
+        .collect();
+    let carried = |set: usize| problem.packets_on_board + packets_of_set[set];
+    let mut fronts: Vec<Vec<Label>> = vec![Vec::new(); (1 << m) * points];
+    for p in 0..points {
+        let set = 1 << problem.cluster_of(p);
+        let label = Label {
+            weighted_s: problem.departure_cost_s(p) + carried(set) * problem.candidate_hover_s[p],
+            energy_j: flight_j(problem.departure_time_s(p)) + problem.candidate_energy_j[p],
+            parent_point: u16::MAX,
+            parent_label: u32::MAX,
+        };
+        if label.energy_j + home_j(p) <= budget_j {
+            insert_into_front(&mut fronts[set * points + p], label);
+        }
+    }
+    context.progress.reset("exact within budget", 1 << m);
+    for set in 1..(1usize << m) {
+        if set % 64 == 0 {
+            context.progress.set_position(set as u64);
+        }
+        for p in (0..points).filter(|&p| set & (1 << problem.cluster_of(p)) != 0) {
+            let front = std::mem::take(&mut fronts[set * points + p]);
+            for (index, label) in front.iter().enumerate() {
+                for q in (0..points).filter(|&q| set & (1 << problem.cluster_of(q)) == 0) {
+                    let target = set | 1 << problem.cluster_of(q);
+                    let flight_s = problem.flight_time_s(p, q);
+                    let extended = Label {
+                        weighted_s: label.weighted_s
+                            + carried(set) * flight_s
+                            + carried(target) * problem.candidate_hover_s[q],
+                        energy_j: label.energy_j
+                            + flight_j(flight_s)
+                            + problem.candidate_energy_j[q],
+                        parent_point: p as u16,
+                        parent_label: index as u32,
+                    };
+                    if extended.energy_j + home_j(q) <= budget_j {
+                        insert_into_front(&mut fronts[target * points + q], extended);
+                    }
+                }
+            }
+            fronts[set * points + p] = front;
+        }
+    }
+    // (packets collected, total AoI) of every finished label; no visit at all is the way home.
+    let total_aoi_s = |set: usize, p: usize, label: &Label| {
+        label.weighted_s + carried(set) * problem.return_time_s(p)
+            - problem.sampling_offset_s(&members(set, m))
+    };
+    let mut best: Option<(f64, f64, usize, usize, usize)> = None;
+    for set in 1..(1usize << m) {
+        for p in (0..points).filter(|&p| set & (1 << problem.cluster_of(p)) != 0) {
+            for (index, label) in fronts[set * points + p].iter().enumerate() {
+                let candidate = (packets_of_set[set], total_aoi_s(set, p, label));
+                let better = best.is_none_or(|(packets, aoi, ..)| {
+                    candidate.0 > packets || (candidate.0 == packets && candidate.1 < aoi)
+                });
+                if better {
+                    best = Some((candidate.0, candidate.1, set, p, index));
+                }
+            }
+        }
+    }
+    let Some((_, _, mut set, mut point, mut index)) = best else {
+        return Tour { points: Vec::new() };
+    };
+    let mut tour = Vec::new();
+    loop {
+        tour.push(point);
+        let label = fronts[set * points + point][index];
+        set &= !(1 << problem.cluster_of(point));
+        if set == 0 {
+            break;
+        }
+        (point, index) = (label.parent_point as usize, label.parent_label as usize);
+    }
+    tour.reverse();
+    Tour { points: tour }
+}
+
+/// The clusters of `set`, in index order.
+fn members(set: usize, m: usize) -> Vec<usize> {
+    (0..m).filter(|&c| set & (1 << c) != 0).collect()
 }
 
 fn held_karp(problem: &Problem, context: &SolveContext) -> Tour {
@@ -165,7 +316,9 @@ mod tests {
         for m in [14, 63, 64, 65, 200] {
             let problem = Problem::new(&distribution.generate(m, 1), &params).unwrap();
             let err = solve_with(Strategy::Exact, &params, &problem).unwrap_err();
-            let SolveError::TooLargeForExact { states, .. } = err;
+            let SolveError::TooLargeForExact { states, .. } = err else {
+                panic!("M = {m}: {err}");
+            };
             let k = problem.candidates_per_cluster as f64;
             assert_eq!(states, 2f64.powi(m as i32) * m as f64 * k, "M = {m}");
             assert!(

@@ -3,13 +3,14 @@
 //! `build_classical` builds one from the parameters; `plan::build_solver` picks the layer that
 //! builds a given strategy, so the CLI, the benchmarks and the ROS node plan the same way.
 
+pub mod budget;
 mod exact;
 mod genetic;
 mod local_search;
 mod simulated_annealing;
 pub mod tour_moves;
 
-pub use exact::ExactSolver;
+pub use exact::{ExactSolver, MAX_CLUSTERS_WITHIN_BUDGET};
 pub use genetic::GeneticSolver;
 pub use local_search::{
     descend, descend_near, descend_polished, nearest_neighbour_order,
@@ -43,6 +44,11 @@ pub enum SolveError {
         memory_mib: f64,
         transitions: f64,
     },
+    #[error(
+        "strategy `exact` with an energy budget refuses M = {clusters}: its labels grow too fast \
+         beyond M = {limit}. Use another strategy, which fits its plan to the budget"
+    )]
+    TooLargeForExactWithinBudget { clusters: usize, limit: usize },
 }
 
 /// `count` in words a reader can take in: exact below a million, else three digits and an
@@ -85,6 +91,17 @@ pub trait Solver: Send + Sync {
     fn strategy(&self) -> Strategy;
     /// A tour that visits every cluster of `problem` exactly once; `problem` has at least one.
     fn solve(&self, problem: &Problem, context: &mut SolveContext) -> Result<Tour, SolveError>;
+
+    /// A tour within `problem.energy_budget_j` (which is set, and at least the way home):
+    /// the spec's objective, the most packets, then the least total AoI; it may leave clusters
+    /// out. By default the strategy's own tour, fitted to the budget by `budget::fit`.
+    fn solve_within_budget(
+        &self,
+        problem: &Problem,
+        context: &mut SolveContext,
+    ) -> Result<Tour, SolveError> {
+        budget::fit(self, problem, context)
+    }
 }
 
 /// The local search that `ls` runs, and that `sampling-ls` polishes its best sample with.
