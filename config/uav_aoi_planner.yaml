@@ -84,3 +84,8 @@ uav_aoi_planner:
     fleet: []                       # UAV names, e.g. ["uav1", "uav2"]: plan /<name>/plan for each from /<name>/uav_state; [] = one UAV
     fleet_bases_m: []               # landing point of each fleet UAV: [x0, y0, x1, y1, ...]; [] = all at start_x_m, start_y_m
     fleet_state_timeout_s: 10.0     # a fleet UAV silent this long loses its clusters to the others until it reports again; 0 = never
+
+    # --- Battery (node only) ---
+    battery_capacity_j: 0.0         # usable energy of a full battery (J), e.g. 324000 for 90 Wh; 0 = unlimited
+    battery_reserve_fraction: 0.2   # share of battery_capacity_j kept back on landing (0 .. 0.99)
+    battery_replan_fraction: 0.02   # replan when a UAV's energy moved by this share of the capacity since the last plan; 0 = every report

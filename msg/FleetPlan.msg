@@ -27,3 +27,5 @@ float64 energy
 builtin_interfaces/Duration planning_time
 # Why, when status is not STATUS_OK (empty otherwise).
 string reason
+# Clusters no UAV collects: the energy budgets leave them out (STATUS_PARTIAL).
+uint32[] skipped_cluster_ids

@@ -33,3 +33,11 @@ geometry_msgs/Point departure
 # (0: none, the flight takes off at start with nothing on board) and its header stamp.
 uint32 uav_state_seq
 builtin_interfaces/Time uav_state_stamp
+# The energy the plan may spend until landing, E_b (J): the UAV's remaining energy less the
+# reserve; NaN: unlimited (battery_capacity_j = 0).
+float64 energy_budget_j
+# E_b minus energy: what the plan leaves on landing (J); NaN without a budget, negative only for
+# STATUS_INFEASIBLE (even the flight home does not fit).
+float64 energy_margin_j
+# Clusters the budget left out (STATUS_PARTIAL): no plan within it collects them.
+uint32[] skipped_cluster_ids

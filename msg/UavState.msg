@@ -10,3 +10,7 @@ uint32 packets_on_board
 float64 age_on_board_s
 # Age of the oldest packet on board (s).
 float64 oldest_age_on_board_s
+# Energy the battery still holds (J), for the budget of the next plan (the node keeps its
+# battery_reserve_fraction of battery_capacity_j back); NaN: unknown, the node uses the newest
+# sensor_msgs/BatteryState on battery_state, else a full battery_capacity_j.
+float64 energy_remaining_j

@@ -26,7 +26,7 @@ use uav_aoi_planner::model::Problem;
 use uav_aoi_planner::params::RosDistro;
 use uav_aoi_planner::ros::node::{self, NodeSetup};
 use uav_aoi_planner::ros::simulated_fleet::{self, FleetFlightConfig};
-use uav_aoi_planner::ros::simulated_flight::{self, FlightConfig, FlightReport};
+use uav_aoi_planner::ros::simulated_flight::{self, FlightConfig, FlightReport, SimulatedBattery};
 use uav_aoi_planner::ros::topics::{self, DdsTopic};
 use uav_aoi_planner::{Params, Strategy};
 
@@ -359,6 +359,7 @@ fn fly_against_node(
         new_heads: new_heads.clone(),
         new_heads_after: 3,
         plan_timeout: Duration::from_secs(30),
+        battery: None,
     };
     let flight = simulated_flight::fly(&instance, &config).unwrap();
     shutdown.store(true, Ordering::SeqCst);
@@ -447,6 +448,86 @@ fn spawn_node(
     std::thread::JoinHandle<Result<(), node::NodeError>>,
 ) {
     spawn_node_in("/uav", params)
+}
+
+/// A UAV that spends 1.5 times what the model predicts (a headwind) reports its battery
+/// falling faster than planned: the node replans from each `battery_state`, skips clusters
+/// before the battery runs dry, and the simulated flight lands with energy left; without the
+/// replans the first plan would need more than the battery holds.
+#[test]
+fn a_battery_running_low_mid_flight_skips_clusters_and_lands() {
+    if !support::in_loopback_namespace("a_battery_running_low_mid_flight_skips_clusters_and_lands")
+    {
+        return;
+    }
+    let instance = uav_aoi_planner::instance::InstanceDistribution::default().generate(8, 1);
+    let unconstrained = Params {
+        strategy: Strategy::LocalSearch,
+        ls_time_limit_s: 0.2,
+        ..node_params()
+    };
+    let free = uav_aoi_planner::plan::Planner::new(unconstrained.clone())
+        .unwrap()
+        .plan(&instance, &uav_aoi_planner::progress::Progress::hidden())
+        .unwrap();
+    // A budget of 1.1 x the plan's energy after the 20 % reserve: it fits in still air.
+    let params = Params {
+        battery_capacity_j: 1.1 * free.energy / (1.0 - 0.2),
+        ..unconstrained
+    };
+    let spend_factor = 1.5;
+    assert!(spend_factor * free.energy > params.battery_capacity_j);
+    let log_dir = tempfile::tempdir().unwrap();
+    let (shutdown, node_thread) = spawn_node(Params {
+        log_enabled: true,
+        log_dir: log_dir.path().to_string_lossy().into_owned(),
+        ..params.clone()
+    });
+    let config = FlightConfig {
+        namespace: "/uav".into(),
+        frame_id: "map".into(),
+        speed_mps: params.speed_mps,
+        node_collection_time_s: params.node_collection_time_s,
+        time_scale: 1e4,
+        new_heads: Vec::new(),
+        new_heads_after: 0,
+        plan_timeout: Duration::from_secs(30),
+        battery: SimulatedBattery::from_params(&params, spend_factor),
+    };
+    let flight = simulated_flight::fly(&instance, &config);
+    shutdown.store(true, Ordering::SeqCst);
+    node_thread.join().unwrap().unwrap();
+    let flight = flight.expect("the UAV lands with energy left");
+    assert!(flight.energy_left_j.unwrap() >= 0.0);
+    assert!(!flight.skipped_cluster_ids.is_empty(), "{flight:?}");
+    assert_eq!(flight.visits.len() + flight.skipped_cluster_ids.len(), 8);
+
+    let recording = recorded_file(log_dir.path());
+    let plans = recorded_plans(&recording);
+    assert!(plans.iter().any(|p| p.status == Plan::STATUS_PARTIAL));
+    for plan in &plans {
+        // Every plan fits the budget it was given, or says it cannot: late in a windy flight
+        // the battery may hold less than the reserve and the way home, which the UAV then flies
+        // on its reserve.
+        assert!(plan.energy_budget_j.is_finite(), "plan {}", plan.plan_seq);
+        if plan.status == Plan::STATUS_INFEASIBLE {
+            assert!(plan.waypoints.is_empty() && plan.energy_margin_j < 0.0);
+            assert!(plan.reason.contains("flight home"), "{}", plan.reason);
+            continue;
+        }
+        assert!(
+            plan.energy <= plan.energy_budget_j && plan.energy_margin_j >= 0.0,
+            "plan {}: {} J for a budget of {} J",
+            plan.plan_seq,
+            plan.energy,
+            plan.energy_budget_j
+        );
+    }
+    // The budgets follow the battery down.
+    assert!(plans.last().unwrap().energy_budget_j < plans[0].energy_budget_j);
+    let report = replay::replay(&recording).unwrap();
+    assert!(report.differences.is_empty(), "{:?}", report.differences);
+    assert_eq!(report.plans_checked, plans.len());
 }
 
 /// `spawn_node` in `namespace`.

@@ -193,6 +193,7 @@ fn flight(time_scale: f64, plan_timeout: Duration) -> FlightConfig {
         new_heads: Vec::new(),
         new_heads_after: 0,
         plan_timeout,
+        battery: None,
     }
 }
 

@@ -90,6 +90,31 @@ pub struct UavState {
     pub packets_on_board: u32,
     pub age_on_board_s: f64,
     pub oldest_age_on_board_s: f64,
+    /// NaN: unknown.
+    pub energy_remaining_j: f64,
+}
+
+/// `sensor_msgs/msg/BatteryState`, as autopilots publish it; NaN marks what is not measured.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct BatteryState {
+    pub header: Header,
+    pub voltage: f32,
+    pub temperature: f32,
+    pub current: f32,
+    /// Ah.
+    pub charge: f32,
+    pub capacity: f32,
+    pub design_capacity: f32,
+    /// Charge on the 0 to 1 range.
+    pub percentage: f32,
+    pub power_supply_status: u8,
+    pub power_supply_health: u8,
+    pub power_supply_technology: u8,
+    pub present: bool,
+    pub cell_voltage: Vec<f32>,
+    pub cell_temperature: Vec<f32>,
+    pub location: String,
+    pub serial_number: String,
 }
 
 /// Which accepted `uav_state` a plan was planned from (recorded with the plan's inputs).
@@ -128,6 +153,9 @@ pub struct Plan {
     pub departure: Point,
     pub uav_state_seq: u32,
     pub uav_state_stamp: Time,
+    pub energy_budget_j: f64,
+    pub energy_margin_j: f64,
+    pub skipped_cluster_ids: Vec<u32>,
 }
 
 impl Plan {
@@ -192,6 +220,9 @@ impl Plan {
             departure: point(plan.departure.as_ref().unwrap_or(&plan.start)),
             uav_state_seq: state.seq,
             uav_state_stamp: state.stamp,
+            energy_budget_j: plan.energy_budget_j.unwrap_or(f64::NAN),
+            energy_margin_j: plan.energy_margin_j.unwrap_or(f64::NAN),
+            skipped_cluster_ids: plan.skipped_cluster_ids.clone(),
         }
     }
 }
@@ -204,6 +235,8 @@ pub struct UavAssignment {
     pub total_aoi: f64,
     pub mission_time: f64,
     pub uav_state_seq: u32,
+    pub energy_budget_j: f64,
+    pub energy_margin_j: f64,
 }
 
 /// `uav_aoi_planner/msg/FleetPlan`.
@@ -221,6 +254,7 @@ pub struct FleetPlan {
     pub energy: f64,
     pub planning_time: Duration,
     pub reason: String,
+    pub skipped_cluster_ids: Vec<u32>,
 }
 
 impl FleetPlan {
@@ -242,6 +276,8 @@ impl FleetPlan {
                 total_aoi: uav.plan.total_aoi,
                 mission_time: uav.plan.mission_time,
                 uav_state_seq: state.map_or(0, |s| s.seq),
+                energy_budget_j: uav.plan.energy_budget_j.unwrap_or(f64::NAN),
+                energy_margin_j: uav.plan.energy_margin_j.unwrap_or(f64::NAN),
             })
             .collect();
         Self {
@@ -257,6 +293,7 @@ impl FleetPlan {
             energy: fleet.energy,
             planning_time: Duration::from_secs_f64(fleet.planning_time),
             reason: fleet.reason.clone().unwrap_or_default(),
+            skipped_cluster_ids: fleet.skipped_cluster_ids.clone(),
         }
     }
 }
@@ -548,7 +585,7 @@ mod tests {
     }
 
     /// Each Rust message type and the ROS definition it must match.
-    const DEFINITIONS: [(&str, (&str, &str)); 26] = [
+    const DEFINITIONS: [(&str, (&str, &str)); 27] = [
         ("Time", schemas::TIME),
         ("Duration", schemas::DURATION),
         ("Header", schemas::HEADER),
@@ -575,6 +612,7 @@ mod tests {
         ("KeyValue", schemas::KEY_VALUE),
         ("DiagnosticStatus", schemas::DIAGNOSTIC_STATUS),
         ("DiagnosticArray", schemas::DIAGNOSTIC_ARRAY),
+        ("BatteryState", schemas::BATTERY_STATE),
     ];
 
     /// The ROS type and definition of a Rust message type.
@@ -597,6 +635,7 @@ mod tests {
         tracer.trace_type::<MarkerArray>(&samples).unwrap();
         tracer.trace_type::<HumbleMarkerArray>(&samples).unwrap();
         tracer.trace_type::<DiagnosticArray>(&samples).unwrap();
+        tracer.trace_type::<BatteryState>(&samples).unwrap();
         tracer.registry().unwrap()
     }
 

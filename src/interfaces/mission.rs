@@ -1,14 +1,18 @@
 //! The node's view of the UAV in flight: the newest accepted `uav_state`, what it means for the
 //! next plan (the clusters still to visit, the state to plan from) and whether it calls for a
-//! replan (`docs/NODE.md`, *Missions in progress*).
+//! replan (`docs/NODE.md`, *Missions in progress*); and the energy its battery still holds,
+//! from the state or from `sensor_msgs/BatteryState`, which gives the plan its budget
+//! (`docs/NODE.md`, *Energy budgets*).
 
 use std::collections::BTreeSet;
 
 use serde::{Deserialize, Serialize};
 
 use super::cluster_set::ClusterSet;
-use super::messages::{StateRef, Time, UavState as UavStateMessage};
+use super::messages::{BatteryState, StateRef, Time, UavState as UavStateMessage};
 use crate::instance::{check_in_map, FleetUav, Instance, InstanceError, PlanarPoint, UavState};
+use crate::limits::MAX_ENERGY_BUDGET_J;
+use crate::params::Params;
 
 #[derive(Debug, thiserror::Error)]
 pub enum StateError {
@@ -21,6 +25,102 @@ pub enum StateError {
     Older { stamp: Time, latest: Time },
     #[error("uav_state: {0}")]
     Invalid(#[from] InstanceError),
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BatteryError {
+    #[error("battery_state: present is false (no battery): ignored")]
+    NotPresent,
+    #[error("battery_state: {field} = {value}: {reason}")]
+    Invalid {
+        field: &'static str,
+        value: f32,
+        reason: &'static str,
+    },
+    #[error(
+        "battery_state: percentage {percentage} needs battery_capacity_j (0: unlimited), and \
+         charge x voltage is not measured (NaN): no energy follows"
+    )]
+    NoCapacity { percentage: f32 },
+    #[error(
+        "battery_state: neither percentage nor charge and voltage are measured (NaN): no \
+         energy follows"
+    )]
+    Unmeasured,
+}
+
+/// The battery every UAV carries, as the parameters configure it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Battery {
+    /// Usable energy when full (J); 0: no limit.
+    pub capacity_j: f64,
+    /// The share of the capacity kept back on landing.
+    pub reserve_fraction: f64,
+}
+
+impl Battery {
+    pub fn from_params(params: &Params) -> Self {
+        Self {
+            capacity_j: params.battery_capacity_j,
+            reserve_fraction: params.battery_reserve_fraction,
+        }
+    }
+
+    /// A plan's budget with `remaining_j` in the battery (`None`: unknown, a full battery):
+    /// what remains less the reserve, never below zero; `None` without a limit.
+    pub fn budget_j(&self, remaining_j: Option<f64>) -> Option<f64> {
+        (self.capacity_j > 0.0).then(|| {
+            let remaining_j = remaining_j.unwrap_or(self.capacity_j);
+            (remaining_j - self.reserve_fraction * self.capacity_j).max(0.0)
+        })
+    }
+
+    /// The energy a `BatteryState` says is left (J): `percentage` x the capacity, else
+    /// `charge` (Ah) x `voltage` (V); NaN is "not measured", as the message defines it.
+    pub fn remaining_j(&self, message: &BatteryState) -> Result<f64, BatteryError> {
+        if !message.present {
+            return Err(BatteryError::NotPresent);
+        }
+        let invalid = |field, value, reason| BatteryError::Invalid {
+            field,
+            value,
+            reason,
+        };
+        let percentage = message.percentage;
+        if !percentage.is_nan() {
+            if !(0.0..=1.0).contains(&percentage) {
+                return Err(invalid(
+                    "percentage",
+                    percentage,
+                    "must lie in 0..=1 (the message's range) or be NaN (not measured)",
+                ));
+            }
+            if self.capacity_j > 0.0 {
+                return Ok(f64::from(percentage) * self.capacity_j);
+            }
+        }
+        let (charge, voltage) = (message.charge, message.voltage);
+        if charge.is_nan() || voltage.is_nan() {
+            return Err(match percentage.is_nan() {
+                true => BatteryError::Unmeasured,
+                false => BatteryError::NoCapacity { percentage },
+            });
+        }
+        for (field, value) in [("charge", charge), ("voltage", voltage)] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(invalid(
+                    field,
+                    value,
+                    "must be finite and not negative, or NaN",
+                ));
+            }
+        }
+        let joules = f64::from(charge) * 3600.0 * f64::from(voltage);
+        match joules <= MAX_ENERGY_BUDGET_J {
+            true => Ok(joules),
+            false => Err(invalid("charge", charge, "charge x voltage exceeds 1e12 J")),
+        }
+    }
 }
 
 /// What an accepted state changes.
@@ -47,6 +147,9 @@ pub struct Accepted {
 pub struct MissionSnapshot {
     pub latest: Option<Accepted>,
     pub accepted: u32,
+    /// The newest energy the UAV reported (J).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy_remaining_j: Option<f64>,
 }
 
 /// The UAV's mission as the node knows it: nothing before the first `uav_state` (plans take
@@ -55,6 +158,8 @@ pub struct MissionSnapshot {
 pub struct Mission {
     latest: Option<Accepted>,
     accepted: u32,
+    /// The newest energy the UAV reported, in a state or a `BatteryState` (J).
+    energy_remaining_j: Option<f64>,
     frame_id: String,
     map_extent_m: f64,
 }
@@ -66,6 +171,7 @@ impl Mission {
         Self {
             latest: None,
             accepted: 0,
+            energy_remaining_j: None,
             frame_id: frame_id.to_owned(),
             map_extent_m,
         }
@@ -97,12 +203,23 @@ impl Mission {
             energy_budget_j: None,
         };
         self.check(&state)?;
+        let energy_j = message.energy_remaining_j;
+        if !energy_j.is_nan() && !(0.0..=MAX_ENERGY_BUDGET_J).contains(&energy_j) {
+            return Err(StateError::Invalid(InstanceError::Invalid {
+                field: "uav_state.energy_remaining_j".to_owned(),
+                value: energy_j.to_string(),
+                reason: "must lie in 0..=1e12 J (limits::MAX_ENERGY_BUDGET_J), or be NaN (unknown)",
+            }));
+        }
         let collected: BTreeSet<u32> = message.collected_cluster_ids.iter().copied().collect();
         let change = match &self.latest {
             Some(latest) if latest.collected == collected => StateChange::Moved,
             _ => StateChange::Collected,
         };
         self.accepted = self.accepted.wrapping_add(1).max(1);
+        if !energy_j.is_nan() {
+            self.energy_remaining_j = Some(energy_j);
+        }
         self.latest = Some(Accepted {
             reference: StateRef {
                 seq: self.accepted,
@@ -114,29 +231,60 @@ impl Mission {
         Ok(change)
     }
 
+    /// Keeps the energy `message` says is left (the newest report wins, from a state or a
+    /// `BatteryState`), and returns it (J).
+    pub fn apply_battery(
+        &mut self,
+        message: &BatteryState,
+        battery: &Battery,
+    ) -> Result<f64, BatteryError> {
+        let remaining_j = battery.remaining_j(message)?;
+        self.energy_remaining_j = Some(remaining_j);
+        Ok(remaining_j)
+    }
+
+    /// The newest energy the UAV reported (J), from a state or a `BatteryState`.
+    pub fn energy_remaining_j(&self) -> Option<f64> {
+        self.energy_remaining_j
+    }
+
+    /// The budget of the next plan with `battery` (`None`: no limit).
+    pub fn budget_j(&self, battery: &Battery) -> Option<f64> {
+        battery.budget_j(self.energy_remaining_j)
+    }
+
     /// The instance to plan next: the known clusters not yet collected, from the newest state
-    /// (before any state: every cluster, from the base), and which state that is.
+    /// (before any state: every cluster, from the base) within the budget `battery` leaves,
+    /// and which state that is.
     pub fn instance(
         &self,
         clusters: &ClusterSet,
         start: PlanarPoint,
+        battery: &Battery,
     ) -> (Instance, Option<StateRef>) {
         let mut instance = clusters.instance(start);
-        match &self.latest {
-            None => (instance, None),
-            Some(latest) => {
-                instance
-                    .clusters
-                    .retain(|cluster| !latest.collected.contains(&cluster.id));
-                instance.uav = Some(latest.state);
-                (instance, Some(latest.reference))
-            }
+        let budget_j = self.budget_j(battery);
+        let reference = self.latest.as_ref().map(|latest| latest.reference);
+        if let Some(latest) = &self.latest {
+            instance
+                .clusters
+                .retain(|cluster| !latest.collected.contains(&cluster.id));
+            instance.uav = Some(latest.state);
         }
+        if budget_j.is_some() {
+            let state = instance.uav.unwrap_or(UavState::empty_at(start));
+            instance.uav = Some(UavState {
+                energy_budget_j: budget_j,
+                ..state
+            });
+        }
+        (instance, reference)
     }
 
     /// This UAV as a member of a fleet named `id`: at its newest state (before any state: at
-    /// the base with nothing on board), and which state that is.
-    pub fn fleet_uav(&self, id: &str) -> (FleetUav, Option<StateRef>) {
+    /// the base with nothing on board) within the budget `battery` leaves, and which state that
+    /// is.
+    pub fn fleet_uav(&self, id: &str, battery: &Battery) -> (FleetUav, Option<StateRef>) {
         let mut uav = FleetUav {
             id: id.to_owned(),
             x: None,
@@ -145,7 +293,7 @@ impl Mission {
             packets_on_board: 0,
             age_on_board_s: 0.0,
             oldest_age_on_board_s: 0.0,
-            energy_budget_j: None,
+            energy_budget_j: self.budget_j(battery),
         };
         let Some(latest) = &self.latest else {
             return (uav, None);
@@ -182,6 +330,7 @@ impl Mission {
         MissionSnapshot {
             latest: self.latest.clone(),
             accepted: self.accepted,
+            energy_remaining_j: self.energy_remaining_j,
         }
     }
 
@@ -191,8 +340,18 @@ impl Mission {
         if let Some(latest) = &snapshot.latest {
             self.check(&latest.state)?;
         }
+        if let Some(energy_j) = snapshot.energy_remaining_j {
+            if !(0.0..=MAX_ENERGY_BUDGET_J).contains(&energy_j) {
+                return Err(StateError::Invalid(InstanceError::Invalid {
+                    field: "energy_remaining_j".to_owned(),
+                    value: energy_j.to_string(),
+                    reason: "must lie in 0..=1e12 J",
+                }));
+            }
+        }
         self.latest = snapshot.latest;
         self.accepted = snapshot.accepted;
+        self.energy_remaining_j = snapshot.energy_remaining_j;
         Ok(())
     }
 }
@@ -213,8 +372,14 @@ mod tests {
             packets_on_board: 10,
             age_on_board_s: 100.0,
             oldest_age_on_board_s: 20.0,
+            energy_remaining_j: f64::NAN,
         }
     }
+
+    const UNLIMITED: Battery = Battery {
+        capacity_j: 0.0,
+        reserve_fraction: 0.2,
+    };
 
     fn clusters(ids: &[u32]) -> ClusterSet {
         let mut set = ClusterSet::new("map", 100, 1e6);
@@ -239,7 +404,7 @@ mod tests {
         let origin = PlanarPoint { x: 0.0, y: 0.0 };
         let known = clusters(&[1, 2, 3]);
         let mut mission = Mission::new("map", 1e6);
-        let (before, reference) = mission.instance(&known, origin);
+        let (before, reference) = mission.instance(&known, origin, &UNLIMITED);
         assert_eq!(
             (before.clusters.len(), before.uav, reference),
             (3, None, None)
@@ -249,7 +414,7 @@ mod tests {
             mission.apply(&state(5, 50.0, &[2, 99])).unwrap(),
             StateChange::Collected
         );
-        let (during, reference) = mission.instance(&known, origin);
+        let (during, reference) = mission.instance(&known, origin, &UNLIMITED);
         let ids: Vec<u32> = during.clusters.iter().map(|c| c.id).collect();
         assert_eq!(ids, vec![1, 3]);
         assert_eq!(during.uav.unwrap().x, 50.0);
@@ -265,7 +430,10 @@ mod tests {
             StateChange::Collected
         );
         assert_eq!(mission.accepted(), 3);
-        assert_eq!(mission.instance(&known, origin).1.unwrap().seq, 3);
+        assert_eq!(
+            mission.instance(&known, origin, &UNLIMITED).1.unwrap().seq,
+            3
+        );
     }
 
     #[test]
@@ -298,5 +466,119 @@ mod tests {
             Err(StateError::Frame { .. })
         ));
         assert_eq!(mission, kept);
+    }
+
+    fn battery_message(percentage: f32, charge: f32, voltage: f32) -> BatteryState {
+        BatteryState {
+            percentage,
+            charge,
+            voltage,
+            present: true,
+            ..BatteryState::default()
+        }
+    }
+
+    #[test]
+    fn battery_states_give_energy_as_the_message_defines_it() {
+        let battery = Battery {
+            capacity_j: 3.6e5,
+            reserve_fraction: 0.2,
+        };
+        let nan = f32::NAN;
+        let energy = |m: BatteryState| battery.remaining_j(&m);
+        assert_eq!(energy(battery_message(0.5, nan, nan)), Ok(1.8e5));
+        // percentage first; charge (Ah) x voltage (V) when it is not measured.
+        assert_eq!(energy(battery_message(0.5, 2.0, 25.0)), Ok(1.8e5));
+        assert_eq!(energy(battery_message(nan, 2.0, 25.0)), Ok(1.8e5));
+        assert_eq!(
+            energy(battery_message(nan, nan, 25.0)),
+            Err(BatteryError::Unmeasured)
+        );
+        let percent = energy(battery_message(50.0, nan, nan))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            percent.contains("percentage = 50: must lie in 0..=1"),
+            "{percent}"
+        );
+        let negative = energy(battery_message(nan, -1.0, 25.0))
+            .unwrap_err()
+            .to_string();
+        assert!(negative.contains("charge = -1"), "{negative}");
+        let absent = BatteryState {
+            present: false,
+            ..battery_message(0.5, nan, nan)
+        };
+        assert_eq!(energy(absent), Err(BatteryError::NotPresent));
+        // Without a capacity a percentage says nothing in joules.
+        let unlimited = Battery {
+            capacity_j: 0.0,
+            ..battery
+        };
+        assert!(matches!(
+            unlimited.remaining_j(&battery_message(0.5, nan, nan)),
+            Err(BatteryError::NoCapacity { .. })
+        ));
+        assert_eq!(
+            unlimited.remaining_j(&battery_message(0.5, 2.0, 25.0)),
+            Ok(1.8e5)
+        );
+    }
+
+    #[test]
+    fn the_budget_is_the_newest_energy_less_the_reserve() {
+        let battery = Battery {
+            capacity_j: 1000.0,
+            reserve_fraction: 0.2,
+        };
+        let known = clusters(&[1, 2]);
+        let origin = PlanarPoint { x: 0.0, y: 0.0 };
+        let mut mission = Mission::new("map", 1e6);
+        // Before any report: a full battery, from the base.
+        let (instance, _) = mission.instance(&known, origin, &battery);
+        assert_eq!(instance.uav.unwrap().energy_budget_j, Some(800.0));
+        let (unlimited, _) = mission.instance(
+            &known,
+            origin,
+            &Battery {
+                capacity_j: 0.0,
+                ..battery
+            },
+        );
+        assert_eq!(unlimited.uav, None);
+        // A state's energy, then a battery report: the newest wins.
+        let mut reported = state(1, 50.0, &[1]);
+        reported.energy_remaining_j = 700.0;
+        mission.apply(&reported).unwrap();
+        assert_eq!(mission.budget_j(&battery), Some(500.0));
+        let nan = f32::NAN;
+        mission
+            .apply_battery(&battery_message(0.3, nan, nan), &battery)
+            .unwrap();
+        assert!((mission.budget_j(&battery).unwrap() - 100.0).abs() < 1e-3);
+        // NaN in a state keeps what is known; below the reserve the budget is zero.
+        mission.apply(&state(2, 60.0, &[1])).unwrap();
+        assert!((mission.budget_j(&battery).unwrap() - 100.0).abs() < 1e-3);
+        mission
+            .apply_battery(&battery_message(0.1, nan, nan), &battery)
+            .unwrap();
+        assert_eq!(mission.budget_j(&battery), Some(0.0));
+        let (instance, _) = mission.instance(&known, origin, &battery);
+        let uav = instance.uav.unwrap();
+        assert_eq!((uav.x, uav.energy_budget_j), (60.0, Some(0.0)));
+        // A bad energy is refused by name and changes nothing.
+        let kept = mission.clone();
+        let mut bad = state(3, 70.0, &[1]);
+        bad.energy_remaining_j = -5.0;
+        let message = mission.apply(&bad).unwrap_err().to_string();
+        assert!(
+            message.contains("uav_state.energy_remaining_j = -5"),
+            "{message}"
+        );
+        assert_eq!(mission, kept);
+        // The energy survives a snapshot.
+        let mut restored = Mission::new("map", 1e6);
+        restored.restore(mission.snapshot()).unwrap();
+        assert_eq!(restored.budget_j(&battery), mission.budget_j(&battery));
     }
 }

@@ -78,6 +78,14 @@ pub const DIAGNOSTIC_ARRAY: (&str, &str) = (
     "diagnostic_msgs/DiagnosticArray",
     "std_msgs/Header header\nDiagnosticStatus[] status\n",
 );
+pub const BATTERY_STATE: (&str, &str) = (
+    "sensor_msgs/BatteryState",
+    "std_msgs/Header header\nfloat32 voltage\nfloat32 temperature\nfloat32 current\n\
+     float32 charge\nfloat32 capacity\nfloat32 design_capacity\nfloat32 percentage\n\
+     uint8 power_supply_status\nuint8 power_supply_health\nuint8 power_supply_technology\n\
+     bool present\nfloat32[] cell_voltage\nfloat32[] cell_temperature\nstring location\n\
+     string serial_number\n",
+);
 pub const CLUSTER_REPORT: (&str, &str) = (
     "uav_aoi_planner/ClusterReport",
     include_str!("../../msg/ClusterReport.msg"),
@@ -116,6 +124,10 @@ pub fn cluster_report() -> String {
 
 pub fn uav_state() -> String {
     with_dependencies(UAV_STATE, &[HEADER, TIME, POINT])
+}
+
+pub fn battery_state() -> String {
+    with_dependencies(BATTERY_STATE, &[HEADER, TIME])
 }
 
 pub fn plan() -> String {

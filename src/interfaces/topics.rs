@@ -14,6 +14,9 @@ pub struct TopicDef {
     pub latched: bool,
     /// History depth: keep last this many.
     pub depth: usize,
+    /// Best effort (a reader then matches reliable and best-effort writers alike), rather than
+    /// reliable.
+    pub best_effort: bool,
 }
 
 /// In: reliable, volatile, keep last `REPORTS_DEPTH` (accepts `ros2 topic pub`'s defaults).
@@ -23,6 +26,7 @@ pub const CLUSTER_REPORTS: TopicDef = TopicDef {
     type_name: "ClusterReport",
     latched: false,
     depth: REPORTS_DEPTH,
+    best_effort: false,
 };
 /// In: reliable, volatile, keep last 1: only the newest state matters (and `ros2 topic pub`'s
 /// defaults match).
@@ -32,6 +36,17 @@ pub const UAV_STATE: TopicDef = TopicDef {
     type_name: "UavState",
     latched: false,
     depth: 1,
+    best_effort: false,
+};
+/// In, per UAV: an autopilot's battery (PX4 and ArduPilot bridges publish it best effort, so
+/// the reader is best effort, which matches either); keep last 1, the newest level wins.
+pub const BATTERY_STATE: TopicDef = TopicDef {
+    base_name: "battery_state",
+    package: "sensor_msgs",
+    type_name: "BatteryState",
+    latched: false,
+    depth: 1,
+    best_effort: true,
 };
 pub const PLAN: TopicDef = TopicDef {
     base_name: "plan",
@@ -39,6 +54,7 @@ pub const PLAN: TopicDef = TopicDef {
     type_name: "Plan",
     latched: true,
     depth: 1,
+    best_effort: false,
 };
 pub const PLAN_PATH: TopicDef = TopicDef {
     base_name: "plan_path",
@@ -46,6 +62,7 @@ pub const PLAN_PATH: TopicDef = TopicDef {
     type_name: "Path",
     latched: true,
     depth: 1,
+    best_effort: false,
 };
 pub const PLAN_MARKERS: TopicDef = TopicDef {
     base_name: "plan_markers",
@@ -53,6 +70,7 @@ pub const PLAN_MARKERS: TopicDef = TopicDef {
     type_name: "MarkerArray",
     latched: true,
     depth: 1,
+    best_effort: false,
 };
 
 /// Out, in fleet mode: the assignment of every fleet plan, in the node's namespace.
@@ -62,6 +80,7 @@ pub const FLEET_PLAN: TopicDef = TopicDef {
     type_name: "FleetPlan",
     latched: true,
     depth: 1,
+    best_effort: false,
 };
 
 /// Out: the node's health, on the absolute topic `/diagnostics` that fleet monitors read
@@ -72,6 +91,7 @@ pub const DIAGNOSTICS: TopicDef = TopicDef {
     type_name: "DiagnosticArray",
     latched: false,
     depth: REPORTS_DEPTH,
+    best_effort: false,
 };
 
 impl TopicDef {

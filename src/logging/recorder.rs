@@ -70,14 +70,15 @@ pub struct TopicSpec {
     pub offered_qos: String,
 }
 
-/// rosbag2's YAML for one offered QoS profile (history keep-last, reliable, the durability
+/// rosbag2's YAML for one offered QoS profile (history keep-last, reliable or best effort, the durability
 /// given, everything else at ROS defaults).
-pub fn offered_qos_yaml(depth: usize, transient_local: bool) -> String {
+pub fn offered_qos_yaml(depth: usize, transient_local: bool, best_effort: bool) -> String {
     let infinite = "\n    sec: 2147483647\n    nsec: 4294967295";
     format!(
-        "- history: 1\n  depth: {depth}\n  reliability: 1\n  durability: {}\n  deadline:{infinite}\n  \
+        "- history: 1\n  depth: {depth}\n  reliability: {}\n  durability: {}\n  deadline:{infinite}\n  \
          lifespan:{infinite}\n  liveliness: 1\n  liveliness_lease_duration:{infinite}\n  \
          avoid_ros_namespace_conventions: false",
+        if best_effort { 2 } else { 1 },
         if transient_local { 1 } else { 2 }
     )
 }
@@ -415,7 +416,7 @@ mod tests {
             name: "/uav/cluster_reports".into(),
             type_name: "uav_aoi_planner/msg/ClusterReport".into(),
             schema: schemas::cluster_report(),
-            offered_qos: offered_qos_yaml(10, false),
+            offered_qos: offered_qos_yaml(10, false, false),
         }];
         let mut recorder = Recorder::create(dir.path(), "run", topics, 1000).unwrap();
         for i in 0..100u32 {
@@ -463,7 +464,7 @@ mod tests {
             name: "/uav/cluster_reports".into(),
             type_name: "uav_aoi_planner/msg/ClusterReport".into(),
             schema: schemas::cluster_report(),
-            offered_qos: offered_qos_yaml(10, false),
+            offered_qos: offered_qos_yaml(10, false, false),
         }]
     }
 

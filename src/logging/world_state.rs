@@ -221,6 +221,7 @@ mod tests {
                         collected: [3, 4].into(),
                     }),
                     accepted: 5,
+                    energy_remaining_j: Some(2.5e5),
                 },
                 silent_for_s: Some(0.25),
                 lost: false,

@@ -189,6 +189,17 @@ pub struct Params {
     /// A fleet UAV whose `uav_state` has not arrived for this long is left out of the next plan
     /// and its clusters go to the others, until its state arrives again (s); 0: never.
     pub fleet_state_timeout_s: f64,
+
+    // --- Battery (node only; the CLI reads budgets from the instance) ---
+    /// The usable energy of a full battery (J); 0: no limit, plans ignore energy. Every UAV of
+    /// a fleet has this battery.
+    pub battery_capacity_j: f64,
+    /// The share of `battery_capacity_j` kept back on landing: a plan's budget is the energy
+    /// remaining less this reserve.
+    pub battery_reserve_fraction: f64,
+    /// A UAV's newest energy replans once it differs from the energy of the last plan by this
+    /// share of `battery_capacity_j`; 0: every report replans.
+    pub battery_replan_fraction: f64,
 }
 
 impl Default for Params {
@@ -262,6 +273,9 @@ impl Default for Params {
             fleet: Vec::new(),
             fleet_bases_m: Vec::new(),
             fleet_state_timeout_s: 10.0,
+            battery_capacity_j: 0.0,
+            battery_reserve_fraction: 0.2,
+            battery_replan_fraction: 0.02,
         }
     }
 }

@@ -2,7 +2,9 @@
 //! flies the plan at the spec's speed in accelerated time, publishes `uav_state` halfway along
 //! every leg (a position-only update) and after every hover (a collection, which replans), adds
 //! new heads mid-flight, and follows each new plan. Its own bookkeeping of every packet's age
-//! gives the mission's total AoI on landing, to compare with the spec's formula.
+//! gives the mission's total AoI on landing, to compare with the spec's formula. With a
+//! battery it also spends energy as the model says (times a factor: wind), publishes
+//! `battery_state` with every state, and fails loudly if the battery runs dry.
 
 use std::collections::BTreeSet;
 use std::time::{Duration, Instant};
@@ -16,7 +18,11 @@ use super::node::participant;
 use super::simulated_heads::report_of;
 use super::topics::{self, DdsTopic};
 use crate::instance::{Cluster, Instance};
-use crate::interfaces::messages::{ClusterReport, Header, Plan, Point, Time, UavState};
+use crate::interfaces::messages::{
+    BatteryState, ClusterReport, Header, Plan, Point, Time, UavState,
+};
+use crate::model::energy::PowerModel;
+use crate::params::Params;
 
 #[derive(Debug, thiserror::Error)]
 pub enum FlightError {
@@ -28,6 +34,43 @@ pub enum FlightError {
         waiting_for: String,
         timeout: Duration,
     },
+    #[error(
+        "the battery ran dry {at}: {deficit_j:.1} J short (the plans promised a margin; the \
+         UAV spends {spend_factor} x what the model predicts)"
+    )]
+    RanDry {
+        at: String,
+        deficit_j: f64,
+        spend_factor: f64,
+    },
+}
+
+/// The battery of a simulated UAV, spending as the node's model predicts times `spend_factor`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimulatedBattery {
+    /// P_mov(v), P_hov and P_com of the node's model (W).
+    pub flight_power_w: f64,
+    pub hover_power_w: f64,
+    pub comm_power_w: f64,
+    /// A full battery (J), the node's `battery_capacity_j`: the UAV takes off with it and
+    /// reports `percentage` = what is left / this.
+    pub capacity_j: f64,
+    /// Joules spent per joule the model predicts: 1 in still air, above 1 against the wind.
+    pub spend_factor: f64,
+}
+
+impl SimulatedBattery {
+    /// The battery `params` configure (`None` without one, `battery_capacity_j` = 0).
+    pub fn from_params(params: &Params, spend_factor: f64) -> Option<Self> {
+        let power = PowerModel::new(params);
+        (params.battery_capacity_j > 0.0).then_some(Self {
+            flight_power_w: power.flight_power_w(params.speed_mps),
+            hover_power_w: power.hover_power_w(),
+            comm_power_w: power.comm_power_w,
+            capacity_j: params.battery_capacity_j,
+            spend_factor,
+        })
+    }
 }
 
 /// How the simulated UAV flies.
@@ -46,6 +89,8 @@ pub struct FlightConfig {
     pub new_heads_after: usize,
     /// The longest wait for each plan.
     pub plan_timeout: Duration,
+    /// `None`: energy is not simulated.
+    pub battery: Option<SimulatedBattery>,
 }
 
 /// One hover of the flight.
@@ -76,6 +121,10 @@ pub struct FlightReport {
     pub plans_followed: Vec<u32>,
     /// Plans that answered a position-only state (none unless `replan_period_s` is set).
     pub plans_for_position_updates: usize,
+    /// What the battery held on landing (J), with a simulated battery.
+    pub energy_left_j: Option<f64>,
+    /// The clusters the last plan skipped for its energy budget, never flown.
+    pub skipped_cluster_ids: Vec<u32>,
 }
 
 /// The packets on board: how many, and the sum and minimum of the times they were sampled.
@@ -118,6 +167,7 @@ impl OnBoard {
             packets_on_board: self.packets,
             age_on_board_s: self.age_sum_s(clock_s),
             oldest_age_on_board_s: self.oldest_age_s(clock_s),
+            energy_remaining_j: f64::NAN,
         }
     }
 
@@ -131,6 +181,7 @@ struct Link<'a> {
     config: &'a FlightConfig,
     reports: ros2_client::Publisher<ClusterReport>,
     states: ros2_client::Publisher<UavState>,
+    batteries: ros2_client::Publisher<BatteryState>,
     plans: ros2_client::Subscription<Plan>,
     /// Stamps of the position-only states sent, and how many plans answered one.
     position_stamps: Vec<Time>,
@@ -143,6 +194,7 @@ impl<'a> Link<'a> {
         let namespace = config.namespace.as_str();
         let reports_topic = topics::CLUSTER_REPORTS.create(node, namespace)?;
         let states_topic = topics::UAV_STATE.create(node, namespace)?;
+        let batteries_topic = topics::BATTERY_STATE.create(node, namespace)?;
         let plans_topic = topics::PLAN.create(node, namespace)?;
         Ok(Self {
             config,
@@ -151,6 +203,9 @@ impl<'a> Link<'a> {
                 .map_err(dds_error)?,
             states: node
                 .create_publisher(&states_topic, None)
+                .map_err(dds_error)?,
+            batteries: node
+                .create_publisher(&batteries_topic, None)
                 .map_err(dds_error)?,
             plans: node
                 .create_subscription(&plans_topic, None)
@@ -175,20 +230,32 @@ impl<'a> Link<'a> {
         self.last_stamp
     }
 
+    /// The battery's level now, if the UAV has one, and then `state`: the node has the energy
+    /// before the state that replans with it.
+    fn publish_state(&self, state: &UavState, energy: &Energy) -> Result<(), NodeError> {
+        if let Some(battery) = energy.battery_state(state.header.clone()) {
+            self.batteries.publish(battery).map_err(dds_error)?;
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        self.states.publish(state.clone()).map_err(dds_error)
+    }
+
     /// Publishes `clusters` and `state` until a plan answers `state` (`None`: a plan from the
-    /// base) and visits exactly `expected`; what is published before discovery completes is
-    /// lost, so it is published again every half second.
+    /// base) and visits exactly `expected`, but for the clusters it skips for its energy
+    /// budget; what is published before discovery completes is lost, so it is published again
+    /// every half second.
     fn plan_for(
         &mut self,
         clusters: &[Cluster],
         state: Option<&UavState>,
+        energy: &Energy,
         expected: &BTreeSet<u32>,
     ) -> Result<Option<Plan>, NodeError> {
         let deadline = Instant::now() + self.config.plan_timeout;
         while Instant::now() < deadline {
             self.report(clusters)?;
             if let Some(state) = state {
-                self.states.publish(state.clone()).map_err(dds_error)?;
+                self.publish_state(state, energy)?;
             }
             let answered_by = Instant::now() + Duration::from_millis(500);
             while Instant::now() < answered_by {
@@ -201,7 +268,9 @@ impl<'a> Link<'a> {
                         None => !from_state,
                         Some(state) => from_state && plan.uav_state_stamp == state.header.stamp,
                     };
-                    let ids: BTreeSet<u32> = plan.waypoints.iter().map(|w| w.cluster_id).collect();
+                    let ids: BTreeSet<u32> = (plan.waypoints.iter().map(|w| w.cluster_id))
+                        .chain(plan.skipped_cluster_ids.iter().copied())
+                        .collect();
                     if answers && ids == *expected {
                         return Ok(Some(plan));
                     }
@@ -238,8 +307,9 @@ pub fn fly(instance: &Instance, config: &FlightConfig) -> Result<FlightReport, F
     };
 
     let mut to_visit: BTreeSet<u32> = instance.clusters.iter().map(|c| c.id).collect();
+    let mut energy = Energy::new(config.battery);
     let mut plan = link
-        .plan_for(&instance.clusters, None, &to_visit)?
+        .plan_for(&instance.clusters, None, &energy, &to_visit)?
         .ok_or_else(|| no_plan("for the clusters before take-off".to_owned()))?;
     let base = Point2::new(instance.start.x, instance.start.y);
     let mut position = base;
@@ -251,13 +321,16 @@ pub fn fly(instance: &Instance, config: &FlightConfig) -> Result<FlightReport, F
     while let Some(target) = plan.waypoints.first().cloned() {
         let point = Point2::new(target.position.x, target.position.y);
         let leg_s = (point - position).norm() / config.speed_mps;
+        let towards = format!("on the way to cluster {}", target.cluster_id);
         // Halfway: a position-only update, which must not replan.
         pause(leg_s / 2.0, config.time_scale);
+        energy.fly(leg_s / 2.0, &towards)?;
         let halfway = position + (point - position) / 2.0;
         let moved = link.state(halfway, clock_s + leg_s / 2.0, &on_board, &collected);
         link.position_stamps.push(moved.header.stamp);
-        link.states.publish(moved).map_err(dds_error)?;
+        link.publish_state(&moved, &energy)?;
         pause(leg_s / 2.0, config.time_scale);
+        energy.fly(leg_s / 2.0, &towards)?;
         clock_s += leg_s;
         position = point;
 
@@ -273,6 +346,8 @@ pub fn fly(instance: &Instance, config: &FlightConfig) -> Result<FlightReport, F
         });
         on_board.collect(target.node_count, clock_s, config.node_collection_time_s);
         pause(hover_s, config.time_scale);
+        let upload_s = hover_s - f64::from(target.node_count) * config.node_collection_time_s;
+        energy.hover(hover_s, upload_s, target.cluster_id)?;
         clock_s += hover_s;
         collected.push(target.cluster_id);
         to_visit.remove(&target.cluster_id);
@@ -284,12 +359,13 @@ pub fn fly(instance: &Instance, config: &FlightConfig) -> Result<FlightReport, F
         to_visit.extend(new_heads.iter().map(|c| c.id));
         let state = link.state(position, clock_s, &on_board, &collected);
         plan = link
-            .plan_for(new_heads, Some(&state), &to_visit)?
+            .plan_for(new_heads, Some(&state), &energy, &to_visit)?
             .ok_or_else(|| no_plan(format!("after collecting cluster {}", target.cluster_id)))?;
         plans_followed.push(plan.plan_seq);
     }
     let home_s = (base - position).norm() / config.speed_mps;
     pause(home_s, config.time_scale);
+    energy.fly(home_s, "on the way home")?;
     clock_s += home_s;
     Ok(FlightReport {
         visits,
@@ -298,7 +374,74 @@ pub fn fly(instance: &Instance, config: &FlightConfig) -> Result<FlightReport, F
         last_plan_total_aoi_s: plan.total_aoi,
         plans_followed,
         plans_for_position_updates: link.plans_for_position_updates,
+        energy_left_j: energy.left_j,
+        skipped_cluster_ids: plan.skipped_cluster_ids,
     })
+}
+
+/// What the simulated battery holds.
+struct Energy {
+    battery: Option<SimulatedBattery>,
+    /// J; `None` without a battery.
+    left_j: Option<f64>,
+}
+
+impl Energy {
+    fn new(battery: Option<SimulatedBattery>) -> Self {
+        Self {
+            battery,
+            left_j: battery.map(|b| b.capacity_j),
+        }
+    }
+
+    /// Spends `joules` (as the model counts them) `at` a point of the flight.
+    fn spend(
+        &mut self,
+        joules: impl Fn(&SimulatedBattery) -> f64,
+        at: &str,
+    ) -> Result<(), FlightError> {
+        let (Some(battery), Some(left_j)) = (self.battery, self.left_j.as_mut()) else {
+            return Ok(());
+        };
+        *left_j -= battery.spend_factor * joules(&battery);
+        match *left_j < 0.0 {
+            true => Err(FlightError::RanDry {
+                at: at.to_owned(),
+                deficit_j: -*left_j,
+                spend_factor: battery.spend_factor,
+            }),
+            false => Ok(()),
+        }
+    }
+
+    fn fly(&mut self, seconds: f64, at: &str) -> Result<(), FlightError> {
+        self.spend(|b| b.flight_power_w * seconds, at)
+    }
+
+    fn hover(&mut self, hover_s: f64, upload_s: f64, cluster_id: u32) -> Result<(), FlightError> {
+        let at = format!("hovering at cluster {cluster_id}");
+        self.spend(
+            |b| b.hover_power_w * hover_s + b.comm_power_w * upload_s,
+            &at,
+        )
+    }
+
+    /// The battery's level as an autopilot reports it: `percentage` only.
+    fn battery_state(&self, header: Header) -> Option<BatteryState> {
+        let (battery, left_j) = (self.battery?, self.left_j?);
+        Some(BatteryState {
+            header,
+            voltage: f32::NAN,
+            temperature: f32::NAN,
+            current: f32::NAN,
+            charge: f32::NAN,
+            capacity: f32::NAN,
+            design_capacity: f32::NAN,
+            percentage: (left_j / battery.capacity_j) as f32,
+            present: true,
+            ..BatteryState::default()
+        })
+    }
 }
 
 /// A node `/simulated/<name>` on a participant of its own.

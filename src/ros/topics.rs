@@ -6,14 +6,15 @@ use ros2_client::{MessageTypeName, Name, Node, QosProfile};
 
 use super::error::{dds_error, NodeError};
 use crate::interfaces::messages::{
-    ClusterReport, DiagnosticArray, FleetPlan, HumbleMarkerArray, MarkerArray, Path, Plan,
-    TriggerRequest, TriggerResponse, UavState,
+    BatteryState, ClusterReport, DiagnosticArray, FleetPlan, HumbleMarkerArray, MarkerArray, Path,
+    Plan, TriggerRequest, TriggerResponse, UavState,
 };
 pub use crate::interfaces::topics::*;
 
 /// A `TopicDef` as DDS sees it.
 pub trait DdsTopic {
-    /// Reliable; transient local when latched, else volatile; keep last the def's depth.
+    /// Reliable (or best effort); transient local when latched, else volatile; keep last the
+    /// def's depth.
     fn qos(&self) -> QosProfile;
     /// The DDS topic on `node`, in `namespace` (`""`: the node's own namespace).
     fn create(&self, node: &Node, namespace: &str) -> Result<rustdds::Topic, NodeError>;
@@ -26,8 +27,12 @@ impl DdsTopic for TopicDef {
         } else {
             Durability::Volatile
         };
-        QosProfile::subscription_default()
-            .reliability_reliable(WhenFull::DEFAULT)
+        let profile = QosProfile::subscription_default();
+        let profile = match self.best_effort {
+            true => profile.reliability_best_effort(),
+            false => profile.reliability_reliable(WhenFull::DEFAULT),
+        };
+        profile
             .durability(durability)
             .history(History::KeepLast { depth: self.depth })
     }
@@ -46,6 +51,7 @@ impl DdsTopic for TopicDef {
 
 impl ros2_client::Message for ClusterReport {}
 impl ros2_client::Message for UavState {}
+impl ros2_client::Message for BatteryState {}
 impl ros2_client::Message for Plan {}
 impl ros2_client::Message for FleetPlan {}
 impl ros2_client::Message for TriggerRequest {}

@@ -17,6 +17,7 @@ Usage: tests/python/interop.py [PATH_TO_BINARY]   (default target/release/uav-ao
 Needs: pip install cyclonedds mcap mcap-ros2-support rosbags
 """
 import glob
+import math
 import os
 import signal
 import subprocess
@@ -150,18 +151,18 @@ def check_missions_in_progress(participant, reader, deadline):
     )
     writer = DataWriter(participant, Topic(participant, "rt/uav/uav_state", UavState), state_qos)
     # The spec's mission in progress: at (1500, 500) with 15 packets aged 3000 s in all.
-    state = UavState(Header(Time(1, 0), "map"), Point(1500.0, 500.0, 0.0), [], 15, 3000.0, 400.0)
+    state = UavState(Header(Time(1, 0), "map"), Point(1500.0, 500.0, 0.0), [], 15, 3000.0, 400.0, math.nan)
     plan = plan_answering(reader, writer, state, lambda p: len(p.waypoints) == len(HEADS), deadline)
     check(plan is not None, "a UavState from Cyclone DDS replans")
     check([w.cluster_id for w in plan.waypoints] == [3, 8, 5] and abs(plan.total_aoi - 11994.2246) < 1e-3,
           f"mid-mission optimum {plan.total_aoi:.4f} s (spec: 11994.20)")
     check((plan.departure.x, plan.departure.y) == (1500.0, 500.0), "the plan departs from the UAV's position")
-    collected = UavState(Header(Time(2, 0), "map"), Point(1000.0, 0.0, 0.0), [3], 25, 3500.0, 500.0)
+    collected = UavState(Header(Time(2, 0), "map"), Point(1000.0, 0.0, 0.0), [3], 25, 3500.0, 500.0, math.nan)
     plan = plan_answering(reader, writer, collected, lambda p: True, deadline)
     check(plan is not None and sorted(w.cluster_id for w in plan.waypoints) == [5, 8],
           "a collected cluster is not planned again")
     # Landed and emptied: a new mission from the base plans every cluster again.
-    landed = UavState(Header(Time(3, 0), "map"), Point(0.0, 0.0, 0.0), [], 0, 0.0, 0.0)
+    landed = UavState(Header(Time(3, 0), "map"), Point(0.0, 0.0, 0.0), [], 0, 0.0, 0.0, math.nan)
     plan = plan_answering(reader, writer, landed, lambda p: len(p.waypoints) == len(HEADS), deadline)
     check(plan is not None and abs(plan.total_aoi - 6021.5404) < 1e-3, "a new mission from the base")
 

@@ -67,6 +67,9 @@ class Plan(IdlStruct, typename="uav_aoi_planner::msg::dds_::Plan_"):
     departure: Point
     uav_state_seq: uint32
     uav_state_stamp: Time
+    energy_budget_j: float64
+    energy_margin_j: float64
+    skipped_cluster_ids: sequence[uint32]
 
 
 @dataclass
@@ -77,6 +80,7 @@ class UavState(IdlStruct, typename="uav_aoi_planner::msg::dds_::UavState_"):
     packets_on_board: uint32
     age_on_board_s: float64
     oldest_age_on_board_s: float64
+    energy_remaining_j: float64
 
 
 @dataclass
@@ -86,6 +90,8 @@ class UavAssignment(IdlStruct, typename="uav_aoi_planner::msg::dds_::UavAssignme
     total_aoi: float64
     mission_time: float64
     uav_state_seq: uint32
+    energy_budget_j: float64
+    energy_margin_j: float64
 
 
 @dataclass
@@ -102,6 +108,7 @@ class FleetPlan(IdlStruct, typename="uav_aoi_planner::msg::dds_::FleetPlan_"):
     energy: float64
     planning_time: Duration
     reason: str
+    skipped_cluster_ids: sequence[uint32]
 
 
 @dataclass

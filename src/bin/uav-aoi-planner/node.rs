@@ -13,7 +13,7 @@ use uav_aoi_planner::interfaces::messages::Plan as PlanMessage;
 use uav_aoi_planner::ros::args::RosArgs;
 use uav_aoi_planner::ros::node::{self, NodeSetup};
 use uav_aoi_planner::ros::simulated_fleet::{self, FleetFlightConfig};
-use uav_aoi_planner::ros::simulated_flight::{self, FlightConfig};
+use uav_aoi_planner::ros::simulated_flight::{self, FlightConfig, SimulatedBattery};
 use uav_aoi_planner::ros::simulated_heads;
 use uav_aoi_planner::Instance;
 
@@ -64,9 +64,14 @@ pub struct SimulateFlightArgs {
     /// They appear once this many clusters are collected (default: half of them).
     #[arg(long)]
     new_heads_after: Option<usize>,
-    /// The node's parameter file, for the speed and tau the UAV flies with (default: defaults).
+    /// The node's parameter file, for the speed, tau and battery the UAV flies with (default:
+    /// defaults). With `battery_capacity_j` > 0 the UAV spends energy, reports it on
+    /// `battery_state` and fails if the battery runs dry.
     #[arg(long)]
     params_file: Option<PathBuf>,
+    /// Joules the UAV spends per joule the model predicts (above 1: a headwind).
+    #[arg(long, default_value_t = 1.0)]
+    spend_factor: f64,
     /// Simulated seconds per second of wall clock.
     #[arg(long, default_value_t = 100.0)]
     time_scale: f64,
@@ -159,6 +164,11 @@ pub fn simulate_flight(args: SimulateFlightArgs) -> anyhow::Result<ExitCode> {
     );
     let params = load_params(args.params_file.as_deref())?;
     params.validate()?;
+    anyhow::ensure!(
+        args.spend_factor.is_finite() && args.spend_factor > 0.0,
+        "--spend-factor: {} must be finite and > 0",
+        args.spend_factor
+    );
     let first_new_id = instance
         .clusters
         .iter()
@@ -183,6 +193,7 @@ pub fn simulate_flight(args: SimulateFlightArgs) -> anyhow::Result<ExitCode> {
             .new_heads_after
             .unwrap_or(instance.clusters.len().div_ceil(2).max(1)),
         plan_timeout: duration_arg("--timeout-s", args.timeout_s)?,
+        battery: SimulatedBattery::from_params(&params, args.spend_factor),
     };
     let report = simulated_flight::fly(&instance, &config)?;
     eprint!("{}", flight_text(&report));
@@ -260,6 +271,13 @@ fn flight_text(report: &simulated_flight::FlightReport) -> String {
         "landed after {:.1} s: total AoI {:.1} s (the last plan predicted {:.1} s)\n",
         report.mission_time_s, report.total_aoi_s, report.last_plan_total_aoi_s
     ));
+    if let Some(left_j) = report.energy_left_j {
+        text.push_str(&format!(
+            "battery on landing: {:.1} kJ left; clusters skipped for energy: {:?}\n",
+            left_j / 1e3,
+            report.skipped_cluster_ids
+        ));
+    }
     text
 }
 

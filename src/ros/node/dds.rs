@@ -14,7 +14,7 @@ use rustdds::DomainParticipantBuilder;
 
 use super::{NodeError, NodeSetup};
 use crate::interfaces::messages::{
-    ClusterReport, DiagnosticArray, DistroMarkerArray, FleetPlan as FleetPlanMessage,
+    BatteryState, ClusterReport, DiagnosticArray, DistroMarkerArray, FleetPlan as FleetPlanMessage,
     Path as PathMessage, Plan as PlanMessage, TriggerRequest, TriggerResponse, UavState,
 };
 use crate::params::Params;
@@ -67,6 +67,7 @@ pub struct UavTopics {
     /// Its fleet name; empty for the node's own UAV.
     pub name: String,
     pub states: ros2_client::Subscription<UavState>,
+    pub batteries: ros2_client::Subscription<BatteryState>,
     pub plan: ros2_client::Publisher<PlanMessage>,
     pub path: ros2_client::Publisher<PathMessage>,
     pub markers: ros2_client::Publisher<DistroMarkerArray>,
@@ -76,10 +77,14 @@ impl UavTopics {
     /// The topics of the UAV `name` in `namespace` (`""`: the node's own).
     fn open(node: &mut Node, name: &str, namespace: &str) -> Result<Self, NodeError> {
         let state_topic = topics::UAV_STATE.create(node, namespace)?;
+        let battery_topic = topics::BATTERY_STATE.create(node, namespace)?;
         Ok(Self {
             name: name.to_owned(),
             states: node
                 .create_subscription::<UavState>(&state_topic, None)
+                .map_err(dds_error)?,
+            batteries: node
+                .create_subscription::<BatteryState>(&battery_topic, None)
                 .map_err(dds_error)?,
             plan: publisher(node, topics::PLAN, namespace)?,
             path: publisher(node, topics::PLAN_PATH, namespace)?,

@@ -18,6 +18,8 @@ pub struct Health {
     pub reports_dropped: u64,
     pub states_accepted: u64,
     pub states_dropped: u64,
+    pub batteries_accepted: u64,
+    pub batteries_dropped: u64,
     plans_published: u64,
     plans_failed: u64,
     last_plan: Option<(Instant, PlanStatus, String)>,
@@ -34,6 +36,8 @@ impl Health {
             reports_dropped: 0,
             states_accepted: 0,
             states_dropped: 0,
+            batteries_accepted: 0,
+            batteries_dropped: 0,
             plans_published: 0,
             plans_failed: 0,
             last_plan: None,
@@ -50,8 +54,9 @@ impl Health {
         self.last_plan = Some((Instant::now(), status, reason));
     }
 
-    /// ERROR while the latest plan failed; WARN while the recorder or the world state's writes
-    /// are failing; OK otherwise.
+    /// ERROR while the latest plan failed or is infeasible (no plan exists: under a budget, the
+    /// battery cannot even bring the UAV home); WARN while it is partial (the budget skipped
+    /// clusters) or the recorder or the world state's writes are failing; OK otherwise.
     pub fn status(
         &self,
         clusters: usize,
@@ -70,6 +75,14 @@ impl Health {
             Some((_, PlanStatus::Failed, reason)) => (
                 DiagnosticStatus::ERROR,
                 format!("the last plan failed: {reason}"),
+            ),
+            Some((_, PlanStatus::Infeasible, reason)) => (
+                DiagnosticStatus::ERROR,
+                format!("the last plan is infeasible: {reason}"),
+            ),
+            Some((_, PlanStatus::Partial, reason)) => (
+                DiagnosticStatus::WARN,
+                format!("the last plan is partial: {reason}"),
             ),
             _ if recording.is_some_and(|r| r.failing) => (
                 DiagnosticStatus::WARN,
@@ -97,6 +110,11 @@ impl Health {
             ("reports_dropped", self.reports_dropped.to_string()),
             ("uav_states_accepted", self.states_accepted.to_string()),
             ("uav_states_dropped", self.states_dropped.to_string()),
+            (
+                "battery_states_accepted",
+                self.batteries_accepted.to_string(),
+            ),
+            ("battery_states_dropped", self.batteries_dropped.to_string()),
             ("recorder", recorder_state),
             ("world_state_file", durable.path.display().to_string()),
             (

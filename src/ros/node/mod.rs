@@ -5,7 +5,7 @@
 //! newest cluster set wins; `outputs` publishes and records each plan; `health` reports on
 //! `/diagnostics`; `durable` keeps the world state on disk, so a restarted node goes on where it
 //! stopped. This file holds the loop, which sleeps until something happens: a report, a
-//! UAV state, a service request, a finished plan, the debounce deadline, a fleet UAV's state
+//! UAV state, a battery state, a service request, a finished plan, the debounce deadline, a fleet UAV's state
 //! timeout or the diagnostics tick (and checks the shutdown flag at least every
 //! `SHUTDOWN_CHECK`).
 //!
@@ -40,8 +40,8 @@ pub use super::error::NodeError;
 use crate::instance::{Instance, PlanarPoint};
 use crate::interfaces::cdr;
 use crate::interfaces::cluster_set::ClusterSet;
-use crate::interfaces::messages::{ClusterReport, TriggerResponse, UavState};
-use crate::interfaces::mission::{Mission, StateChange};
+use crate::interfaces::messages::{BatteryState, ClusterReport, TriggerResponse, UavState};
+use crate::interfaces::mission::{Battery, Mission, StateChange};
 use crate::interfaces::plan_input::{LostUav, PlanInput};
 use crate::logging::recorder::RecorderError;
 use crate::logging::world_state::{UavSnapshot, WorldState};
@@ -109,6 +109,8 @@ enum Event {
     Report(ClusterReport),
     /// A state of the node's UAV number `.0`.
     State(usize, UavState),
+    /// A battery report of the node's UAV number `.0`.
+    Battery(usize, BatteryState),
     Replan(RmwRequestId),
     Clear(RmwRequestId),
     Planned(Box<Planned>),
@@ -127,8 +129,12 @@ async fn next_event(
     use smol::future::race;
     let report = async { Event::Report(next_sample(&dds.reports).await) };
     let state = async {
-        let (k, state) = next_state(&dds.uavs).await;
+        let (k, state) = next_from_uavs(&dds.uavs, |uav| &uav.states).await;
         Event::State(k, state)
+    };
+    let battery = async {
+        let (k, battery) = next_from_uavs(&dds.uavs, |uav| &uav.batteries).await;
+        Event::Battery(k, battery)
     };
     let replan = async { Event::Replan(next_request(&dds.replan).await) };
     let clear = async { Event::Clear(next_request(&dds.clear).await) };
@@ -144,7 +150,10 @@ async fn next_event(
     };
     race(
         report,
-        race(state, race(replan, race(clear, race(planned, tick)))),
+        race(
+            state,
+            race(battery, race(replan, race(clear, race(planned, tick)))),
+        ),
     )
     .await
 }
@@ -161,17 +170,23 @@ where
     }
 }
 
-/// The next state any of `uavs` sends, and whose it is.
-async fn next_state(uavs: &[dds::UavTopics]) -> (usize, UavState) {
+/// The next message any of `uavs` sends on the subscription `of` picks, and whose it is.
+async fn next_from_uavs<M>(
+    uavs: &[dds::UavTopics],
+    of: fn(&dds::UavTopics) -> &ros2_client::Subscription<M>,
+) -> (usize, M)
+where
+    M: serde::de::DeserializeOwned + 'static,
+{
     use std::future::Future;
     use std::pin::Pin;
     use std::task::Poll;
-    type Pending<'a> = Pin<Box<dyn Future<Output = (usize, UavState)> + 'a>>;
-    let mut pending: Vec<Pending<'_>> = uavs
+    type Pending<'a, M> = Pin<Box<dyn Future<Output = (usize, M)> + 'a>>;
+    let mut pending: Vec<Pending<'_, M>> = uavs
         .iter()
         .enumerate()
-        .map(|(k, uav)| -> Pending<'_> {
-            Box::pin(async move { (k, next_sample(&uav.states).await) })
+        .map(|(k, uav)| -> Pending<'_, M> {
+            Box::pin(async move { (k, next_sample(of(uav)).await) })
         })
         .collect();
     std::future::poll_fn(|cx| {
@@ -202,6 +217,8 @@ struct UavMission {
     last_state: Option<Instant>,
     /// Fleet mode: left out of plans, its state having stopped arriving.
     lost: bool,
+    /// The energy it had left (J) when the last plan was posted, if it had reported any.
+    planned_with_energy_j: Option<f64>,
 }
 
 impl UavMission {
@@ -211,6 +228,25 @@ impl UavMission {
             mission: Mission::new(&params.frame_id, params.map_extent_m),
             last_state: None,
             lost: false,
+            planned_with_energy_j: None,
+        }
+    }
+
+    /// Whether its newest energy calls for a replan: budgets are on (`battery_capacity_j`),
+    /// and the energy is its first, or moved by `battery_replan_fraction` of the capacity since
+    /// the last plan (a UAV that spends faster than planned, in wind, drops clusters early).
+    fn energy_replan_due(&self, params: &Params) -> bool {
+        let capacity_j = params.battery_capacity_j;
+        match (
+            self.planned_with_energy_j,
+            self.mission.energy_remaining_j(),
+        ) {
+            _ if capacity_j <= 0.0 => false,
+            (_, None) => false,
+            (None, Some(_)) => true,
+            (Some(planned_j), Some(now_j)) => {
+                (planned_j - now_j).abs() >= params.battery_replan_fraction * capacity_j
+            }
         }
     }
 }
@@ -283,7 +319,10 @@ impl Serving {
                 }
                 let period_passed = params.replan_period_s > 0.0
                     && self.last_post.elapsed().as_secs_f64() >= params.replan_period_s;
-                change == StateChange::Collected || back || period_passed
+                change == StateChange::Collected
+                    || back
+                    || period_passed
+                    || uav.energy_replan_due(params)
             }
             Err(e) => {
                 self.health.states_dropped += 1;
@@ -297,6 +336,43 @@ impl Serving {
                     self.dds.node,
                     LogLevel::Warn,
                     "ignored UAV state{whose}: {e}"
+                );
+                false
+            }
+        }
+    }
+
+    /// Records and applies a battery report of UAV `k`; whether it calls for a replan
+    /// (`UavMission::energy_replan_due`).
+    fn battery(&mut self, k: usize, message: BatteryState, params: &Params) -> bool {
+        if let Some(recording) = self.recording.as_mut() {
+            let topic = uav_topic(k, UavTopic::Battery);
+            let recorded = cdr::encode(&message)
+                .map_err(RecorderError::from)
+                .and_then(|cdr| recording.recorder.record(topic, now_ns(), &cdr));
+            recording.note(&self.dds.node, "a battery state", recorded);
+        }
+        let uav = &mut self.uavs[k];
+        match uav
+            .mission
+            .apply_battery(&message, &Battery::from_params(params))
+        {
+            Ok(_) => {
+                self.health.batteries_accepted += 1;
+                self.durable.dirty = true;
+                uav.energy_replan_due(params)
+            }
+            Err(e) => {
+                self.health.batteries_dropped += 1;
+                let name = &self.dds.uavs[k].name;
+                let whose = match name.is_empty() {
+                    true => String::new(),
+                    false => format!(" of {name}"),
+                };
+                rosout!(
+                    self.dds.node,
+                    LogLevel::Warn,
+                    "ignored battery state{whose}: {e}"
                 );
                 false
             }
@@ -415,6 +491,7 @@ impl Serving {
         match first {
             Event::Report(report) => changed |= self.report(report),
             Event::State(k, state) => changed |= self.uav_state(k, state, &params),
+            Event::Battery(k, battery) => changed |= self.battery(k, battery, &params),
             Event::Replan(id) => {
                 replan_now = true;
                 self.replan_request(id);
@@ -433,6 +510,9 @@ impl Serving {
         for k in 0..self.uavs.len() {
             while let Ok(Some((state, _))) = self.dds.uavs[k].states.take() {
                 changed |= self.uav_state(k, state, &params);
+            }
+            while let Ok(Some((battery, _))) = self.dds.uavs[k].batteries.take() {
+                changed |= self.battery(k, battery, &params);
             }
         }
         changed |= self.find_lost(&params);
@@ -555,9 +635,16 @@ impl Serving {
             x: params.start_x_m,
             y: params.start_y_m,
         };
+        let battery = Battery::from_params(&params);
+        for uav in &mut self.uavs {
+            uav.planned_with_energy_j = uav.mission.energy_remaining_j();
+        }
         let job = match params.fleet.is_empty() {
             true => {
-                let (instance, uav_state) = self.uavs[0].mission.instance(&self.clusters, start);
+                let (instance, uav_state) =
+                    self.uavs[0]
+                        .mission
+                        .instance(&self.clusters, start, &battery);
                 PlanInput {
                     instance,
                     params,
@@ -565,14 +652,14 @@ impl Serving {
                     lost: Vec::new(),
                 }
             }
-            false => self.fleet_job(params, start),
+            false => self.fleet_job(params, start, &battery),
         };
         self.mailbox.post(job);
         self.last_post = Instant::now();
     }
 
     /// The fleet's job: the clusters no UAV has collected, for every UAV not lost.
-    fn fleet_job(&self, params: Params, start: PlanarPoint) -> PlanInput {
+    fn fleet_job(&self, params: Params, start: PlanarPoint, battery: &Battery) -> PlanInput {
         let mut instance = self.clusters.instance(start);
         let collected: std::collections::BTreeSet<u32> = self
             .uavs
@@ -584,7 +671,7 @@ impl Serving {
         let mut uav_states = Vec::new();
         let mut lost = Vec::new();
         for (k, (uav, topics)) in self.uavs.iter().zip(&self.dds.uavs).enumerate() {
-            let (mut fleet_uav, state) = uav.mission.fleet_uav(&topics.name);
+            let (mut fleet_uav, state) = uav.mission.fleet_uav(&topics.name, battery);
             fleet_uav.base = params.fleet_base(k).map(|(x, y)| PlanarPoint { x, y });
             match uav.lost {
                 true => lost.push(LostUav {

@@ -32,16 +32,20 @@ pub enum UavTopic {
     Path,
     Markers,
     State,
+    Battery,
 }
+
+/// Topics recorded per UAV, one per `UavTopic`.
+const TOPICS_PER_UAV: usize = 5;
 
 /// The recorded topic index of UAV `k`'s `topic`.
 pub fn uav_topic(k: usize, topic: UavTopic) -> usize {
-    1 + 4 * k + topic as usize
+    1 + TOPICS_PER_UAV * k + topic as usize
 }
 
 /// The recorded topic index of the fleet plan of a fleet of `uav_count` UAVs.
 pub fn fleet_plan_topic(uav_count: usize) -> usize {
-    1 + 4 * uav_count
+    1 + TOPICS_PER_UAV * uav_count
 }
 
 /// The messages that announce one plan to one UAV.
@@ -157,9 +161,9 @@ pub fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Recorder, Nod
         name: topic.full_name(namespace),
         type_name: topic.ros_type(),
         schema,
-        offered_qos: offered_qos_yaml(topic.depth, topic.latched),
+        offered_qos: offered_qos_yaml(topic.depth, topic.latched, topic.best_effort),
     };
-    // In `uav_topic`'s order: reports, then each UAV's plan, path, markers and state.
+    // In `uav_topic`'s order: reports, then each UAV's plan, path, markers, state and battery.
     let mut topics = vec![spec(topics::CLUSTER_REPORTS, schemas::cluster_report())];
     let uav_namespaces: Vec<String> = match setup.params.fleet.is_empty() {
         true => vec![namespace.to_owned()],
@@ -183,6 +187,7 @@ pub fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Recorder, Nod
                 schemas::marker_array(setup.params.ros_distro),
             ),
             uav_spec(topics::UAV_STATE, schemas::uav_state()),
+            uav_spec(topics::BATTERY_STATE, schemas::battery_state()),
         ]);
     }
     if !setup.params.fleet.is_empty() {
