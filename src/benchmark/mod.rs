@@ -2,8 +2,10 @@
 //! (size, instance, strategy), and a summary of mean AoI, gap to the best reference and time.
 //!
 //! Runs resume: rows already in the CSV are read back and not planned again. `suite` runs the
-//! paper's section IV evaluation on top of this and `plots` draws it.
+//! paper's section IV evaluation on top of this and `plots` draws it; `fleet` compares fleet
+//! splits, `energy` plans within energy budgets.
 
+pub mod energy;
 pub mod fleet;
 #[cfg(feature = "plots")]
 pub mod plan_map;

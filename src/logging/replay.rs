@@ -220,7 +220,7 @@ pub fn replay_each(
             // Planning time is a measurement, not a result.
             expected.planning_time = logged.planning_time;
             report.plans_checked += 1;
-            if expected != *logged {
+            if !same_bits(&expected, logged) {
                 report
                     .differences
                     .push(describe_difference(*plan_seq, topic, logged, &expected));
@@ -231,7 +231,10 @@ pub fn replay_each(
             if let Some(expected) = expected.as_mut() {
                 expected.planning_time = logged.planning_time;
             }
-            if expected.as_ref() != Some(logged) {
+            if !expected
+                .as_ref()
+                .is_some_and(|expected| same_bits(expected, logged))
+            {
                 report.differences.push(format!(
                     "plan {plan_seq}: the fleet plan's assignment differs from its replay"
                 ));
@@ -249,6 +252,12 @@ pub fn replay_each(
             .push("the recording holds plan inputs but no plan messages".to_owned());
     }
     Ok(report)
+}
+
+/// Whether two messages are the same to the bit, as their CDR says: a replay reproduces a plan
+/// exactly, and a NaN field (an unlimited energy budget) equals itself.
+fn same_bits<M: serde::Serialize>(a: &M, b: &M) -> bool {
+    matches!((cdr::encode(a), cdr::encode(b)), (Ok(a), Ok(b)) if a == b)
 }
 
 /// A readable account of how a logged plan differs from its replay.
@@ -271,11 +280,27 @@ fn describe_difference(
         ("oldest_aoi", logged.oldest_aoi, replayed.oldest_aoi),
         ("mission_time", logged.mission_time, replayed.mission_time),
         ("energy", logged.energy, replayed.energy),
+        (
+            "energy_budget_j",
+            logged.energy_budget_j,
+            replayed.energy_budget_j,
+        ),
+        (
+            "energy_margin_j",
+            logged.energy_margin_j,
+            replayed.energy_margin_j,
+        ),
     ];
     for (name, a, b) in scalars {
-        if a != b {
+        if a.to_bits() != b.to_bits() {
             lines.push(format!("  {name}: logged {a}, replayed {b}"));
         }
+    }
+    if logged.skipped_cluster_ids != replayed.skipped_cluster_ids {
+        lines.push(format!(
+            "  skipped_cluster_ids: logged {:?}, replayed {:?}",
+            logged.skipped_cluster_ids, replayed.skipped_cluster_ids
+        ));
     }
     if logged.strategy != replayed.strategy {
         lines.push(format!(

@@ -26,6 +26,9 @@ use crate::model::Problem;
 /// extended to M K others (M = 12: 370 million steps, about half a second).
 pub const EXACT_SUBSETS_MAX_CLUSTERS: usize = 12;
 
+/// The share of the iteration budget (`rc_replans`) the kept clusters are planned again with.
+const KEPT_REPLAN_SHARE: f64 = 0.5;
+
 /// At most this many subsets of the most packets are planned (they tie on packets; the one of
 /// least total AoI wins), the least-energy first.
 const TIED_SUBSETS_PLANNED: usize = 8;
@@ -146,7 +149,13 @@ fn plan_kept<S: Solver + ?Sized>(
         problem.start_in_map,
         problem.packets_on_board,
     );
-    let planned = solver.solve(&alone, context)?;
+    // Half the iteration budget: the whole set was planned at full budget already, and a
+    // budgeted plan should cost not much more than an unconstrained one.
+    let full_share = context.budget_share;
+    context.budget_share = full_share * KEPT_REPLAN_SHARE;
+    let planned = solver.solve(&alone, context);
+    context.budget_share = full_share;
+    let planned = planned?;
     let points: Vec<usize> = planned
         .points
         .iter()

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
+use uav_aoi_planner::benchmark::energy as energy_bench;
 use uav_aoi_planner::benchmark::fleet::{self as fleet_bench, FleetBenchConfig};
 #[cfg(feature = "plots")]
 use uav_aoi_planner::benchmark::suite::{run_suite, SuiteConfig};
@@ -34,6 +35,15 @@ pub struct BenchArgs {
     /// this many packets on board (`gen --mid-mission-packets`); use a CSV of its own.
     #[arg(long)]
     mid_mission_packets: Option<u32>,
+    /// Comma-separated energy budgets as fractions of each instance's unconstrained plan: runs
+    /// the energy experiment instead (each strategy within the budget, its unconstrained tour
+    /// cut where the battery runs out, `exact` for M <= 12), into a CSV of its own
+    /// (results/energy.csv unless --csv says otherwise).
+    #[arg(long, value_delimiter = ',')]
+    energy_budget_fractions: Vec<f64>,
+    /// The CSV of the energy experiment.
+    #[arg(long, default_value = "results/energy.csv")]
+    energy_csv: PathBuf,
     /// The CSV to append to; a (size, instance, strategy) already in it is not planned again,
     /// whatever model or parameters planned it, so give each model its own CSV.
     #[arg(long, default_value = "results/bench.csv")]
@@ -103,6 +113,11 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
     let mut params = load_params(args.params_file.as_deref())?;
     args.model.apply(&mut params);
     params.validate()?;
+    if !args.energy_budget_fractions.is_empty() {
+        let sizes = (args.clusters.as_slice(), args.instances, args.seed);
+        let fractions = &args.energy_budget_fractions;
+        return bench_energy(sizes, &args.strategies, fractions, &args.energy_csv, params);
+    }
     create_parent(&args.csv)?;
     let config = BenchConfig {
         cluster_counts: args.clusters,
@@ -133,6 +148,40 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
     let rows = benchmark::run(&config, &args.csv)?;
     emit(&benchmark::summary_table(&benchmark::summarize(
         &rows, &reference,
+    )))?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `bench --energy-budget-fractions`: each strategy within budgets against its cut tour, on
+/// `sizes` (cluster counts, instances per size, first seed).
+fn bench_energy(
+    (clusters, instances, seed): (&[usize], usize, u64),
+    strategies: &[Strategy],
+    fractions: &[f64],
+    csv: &std::path::Path,
+    params: uav_aoi_planner::Params,
+) -> anyhow::Result<ExitCode> {
+    for &fraction in fractions {
+        anyhow::ensure!(
+            fraction.is_finite() && fraction >= 0.0,
+            "--energy-budget-fractions: {fraction} must be finite and >= 0"
+        );
+    }
+    create_parent(csv)?;
+    let mut rows = Vec::new();
+    for strategy in strategies.iter().filter(|s| **s != Strategy::Exact) {
+        let config = energy_bench::EnergyBenchConfig {
+            cluster_counts: clusters.to_vec(),
+            instances,
+            seed,
+            budget_fractions: fractions.to_vec(),
+            strategy: *strategy,
+            params: params.clone(),
+        };
+        rows = energy_bench::run(&config, csv)?;
+    }
+    emit(&energy_bench::summary_table(&energy_bench::summarize(
+        &rows,
     )))?;
     Ok(ExitCode::SUCCESS)
 }
