@@ -44,6 +44,7 @@ uav_aoi_planner:
     hover_selection: "astar"        # astar (paper's weighted A*) | dp (exact layered DP)
     astar_weight: 1.0               # w in f = g + w h; 1 is optimal, > 1 trades quality for speed
     exact_max_clusters: 13          # exact refuses larger M (memory ~ 2^M M 25 x 10 bytes)
+    budget_exact_max_clusters: 10   # under an energy budget that binds, instances of at most this many clusters are planned exactly (0 .. 12; 0 = always the strategy, fitted)
     ga_population: 0                # 0: the number of candidate hover points (paper)
     ga_iterations: 10000            # generations (paper)
     ga_crossover_rate: 0.1          # (paper)

@@ -33,7 +33,16 @@ fn strategies() -> Vec<Strategy> {
         .collect()
 }
 
+/// The heuristic path of every strategy: `budget_exact_max_clusters` 0, so that no instance is
+/// handed to the exact programme (`default_params` keeps the default, 10).
 fn params(strategy: Strategy) -> Params {
+    Params {
+        budget_exact_max_clusters: 0,
+        ..default_params(strategy)
+    }
+}
+
+fn default_params(strategy: Strategy) -> Params {
     Params {
         strategy,
         ga_iterations: 100,
@@ -251,6 +260,19 @@ proptest! {
             let (packets, aoi) = checked(&found, &instance, strategy);
             prop_assert_eq!(packets, optimum_packets, "{}", strategy);
             prop_assert!(aoi >= optimum_aoi * (1.0 - 1e-9), "{strategy}: {aoi} < {optimum_aoi}");
+        }
+        // With the default `budget_exact_max_clusters`, a budget that binds on `ls`'s own plan
+        // is planned exactly.
+        let mut unbudgeted = instance.clone();
+        unbudgeted.uav = Some(UavState { energy_budget_j: None, ..state });
+        let budget_j = fraction * free.energy;
+        if plan(Strategy::LocalSearch, &unbudgeted).energy > budget_j {
+            let default = Planner::new(default_params(Strategy::LocalSearch))
+                .unwrap()
+                .plan(&instance, &Progress::hidden())
+                .unwrap();
+            prop_assert_eq!(default.total_aoi, optimum_aoi);
+            prop_assert_eq!(default.packets_collected(), optimum_packets);
         }
     }
 }

@@ -13,7 +13,9 @@ mod within_budget;
 
 pub use astar::select_weighted_astar;
 pub use layered_dp::select_layered_dp;
-pub use within_budget::{energy_j, least_energy_tour, select_within_budget};
+pub use within_budget::{
+    energy_j, least_energy_tour, select_at_price, select_within_budget, BudgetedSelection,
+};
 
 use crate::evaluation::{evaluate, Tour};
 use crate::model::Problem;

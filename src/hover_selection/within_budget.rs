@@ -15,6 +15,14 @@ use crate::model::Problem;
 /// in AoI that matters.
 const PRICE_BISECTIONS: usize = 40;
 
+/// Points chosen within a budget, and the price of a joule (packet-seconds per joule) that
+/// chose them: 0 when the unconstrained points fit; nearby orders fit best at about that price.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BudgetedSelection {
+    pub selected: SelectedTour,
+    pub price: f64,
+}
+
 /// The points for `order` with the least total AoI whose energy is at most `budget_j`, or `None`
 /// when even the least-energy points do not fit. `unconstrained` is the selection without a
 /// budget, returned as it is when it fits.
@@ -23,9 +31,12 @@ pub fn select_within_budget(
     order: &[usize],
     budget_j: f64,
     unconstrained: SelectedTour,
-) -> Option<SelectedTour> {
+) -> Option<BudgetedSelection> {
     if energy_j(problem, &unconstrained.tour) <= budget_j {
-        return Some(unconstrained);
+        return Some(BudgetedSelection {
+            selected: unconstrained,
+            price: 0.0,
+        });
     }
     let least_energy = priced_layered_dp(problem, order, 0.0, 1.0);
     if energy_j(problem, &least_energy) > budget_j {
@@ -54,7 +65,10 @@ pub fn select_within_budget(
         feasible_price *= 2.0;
         doublings += 1;
         if doublings == 60 {
-            return Some(best);
+            return Some(BudgetedSelection {
+                selected: best,
+                price: feasible_price,
+            });
         }
     }
     for _ in 0..PRICE_BISECTIONS {
@@ -64,7 +78,15 @@ pub fn select_within_budget(
             false => infeasible_price = price,
         }
     }
-    Some(best)
+    Some(BudgetedSelection {
+        selected: best,
+        price: feasible_price,
+    })
+}
+
+/// The points for `order` that minimise total AoI plus `price` times the energy.
+pub fn select_at_price(problem: &Problem, order: &[usize], price: f64) -> Tour {
+    priced_layered_dp(problem, order, 1.0, price)
 }
 
 /// The points for `order` with the least energy (J): what a subset of clusters needs at least
@@ -173,7 +195,9 @@ mod tests {
         let unconstrained = select_layered_dp(&problem, &order);
         assert!((unconstrained.total_aoi_s - 6021.54).abs() < 0.01);
         assert!((energy_j(&problem, &unconstrained.tour) - 28117.82).abs() < 0.01);
-        let fitted = select_within_budget(&problem, &order, 27700.0, unconstrained).unwrap();
+        let fitted = select_within_budget(&problem, &order, 27700.0, unconstrained)
+            .unwrap()
+            .selected;
         let energy = energy_j(&problem, &fitted.tour);
         assert!(energy <= 27700.0, "{energy}");
         assert_eq!(fitted.total_aoi_s, fitted.tour.total_aoi_s(&problem));

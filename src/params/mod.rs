@@ -98,6 +98,10 @@ pub struct Params {
     pub astar_weight: f64,
     /// Largest M the `exact` strategy accepts (its memory grows as 2^M M K).
     pub exact_max_clusters: u32,
+    /// Under an energy budget that binds, every strategy plans instances of at most this many
+    /// clusters with the exact budgeted programme (0.2 s at M = 10); 0: always the strategy,
+    /// fitted to the budget (`solvers::budget`).
+    pub budget_exact_max_clusters: u32,
     /// Genetic algorithm population; 0 means the paper's choice, the number of candidate points.
     pub ga_population: u32,
     /// Genetic algorithm generations.
@@ -237,6 +241,7 @@ impl Default for Params {
             hover_selection: HoverSelectionKind::Astar,
             astar_weight: 1.0,
             exact_max_clusters: 13,
+            budget_exact_max_clusters: 10,
             ga_population: 0,
             ga_iterations: 10_000,
             ga_crossover_rate: 0.1,

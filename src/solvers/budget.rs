@@ -1,7 +1,9 @@
 //! Fitting any strategy's tour into an energy budget (spec, *Energy budgets*).
 //!
 //! The strategies plan without a budget; this layer makes their tour fit, so every strategy
-//! honours one the same way (`exact` solves the budgeted problem exactly instead). In order:
+//! honours one the same way (`exact` solves the budgeted problem exactly instead, and so does
+//! every strategy when the budget binds on at most `budget_exact_max_clusters` clusters, as
+//! `reconstruct` plans small instances exactly anyway). In order:
 //! 1. the strategy's tour over every cluster, with its hover points re-chosen within the budget
 //!    (`hover_selection::select_within_budget`) when it needs more than the budget;
 //! 2. if no choice of points fits, which clusters to keep: for M <= `EXACT_SUBSETS_MAX_CLUSTERS`
@@ -13,12 +15,17 @@
 //!    they still fit;
 //! 4. the best of these and of cutting the strategy's tour where the battery runs out
 //!    (`cut_the_tour`, the baseline of `evaluate`'s energy experiment): most packets, then least
-//!    total AoI.
+//!    total AoI;
+//! 5. that tour's order improved by moves that keep it within the budget
+//!    (`descend_within_budget`): a visit moved, a stretch reversed, each with its points chosen
+//!    at the price of a joule that fitted the tour.
 
+use super::exact::labels_within_budget;
 use super::{SolveContext, SolveError, Solver};
 use crate::evaluation::{evaluate_some, Tour, Visit};
 use crate::hover_selection::{
-    energy_j, least_energy_tour, select_layered_dp, select_within_budget, SelectedTour,
+    energy_j, least_energy_tour, select_at_price, select_layered_dp, select_within_budget,
+    SelectedTour,
 };
 use crate::model::Problem;
 
@@ -44,8 +51,14 @@ pub fn fit<S: Solver + ?Sized>(
         .expect("fit is called with a budget");
     let full = solver.solve(problem, context)?;
     let order = full.order(problem);
+    if energy_j(problem, &full) <= budget_j {
+        return Ok(full);
+    }
+    if problem.cluster_count() <= context.budget_exact_max_clusters {
+        return Ok(labels_within_budget(problem, budget_j, context));
+    }
     if let Some(fitted) = fit_points(problem, &order, full.clone(), budget_j) {
-        return Ok(fitted);
+        return Ok(descend_within_budget(problem, fitted, budget_j));
     }
     let mut best = Scored::new(problem, cut_the_tour(problem, &full, budget_j));
     let kept_sets = match problem.cluster_count() <= EXACT_SUBSETS_MAX_CLUSTERS {
@@ -60,7 +73,78 @@ pub fn fit<S: Solver + ?Sized>(
         let completed = add_back_skipped(problem, planned_order, planned, budget_j);
         best = best.better(Scored::new(problem, completed));
     }
-    Ok(best.tour)
+    Ok(descend_within_budget(problem, best.tour, budget_j))
+}
+
+/// Moves tried per size: every pair of positions up to `FULL_NEIGHBOURHOOD_MAX_CLUSTERS`
+/// visits, else pairs at most `MOVE_WINDOW` apart.
+const FULL_NEIGHBOURHOOD_MAX_CLUSTERS: usize = 20;
+const MOVE_WINDOW: usize = 8;
+/// At most this many orders are tried (each one layered DP).
+const MAX_MOVES_TRIED: usize = 6000;
+
+/// `tour` (within `budget_j`) with its order improved while it stays within: a visit moved to
+/// another position or a stretch reversed, each order's points chosen by the layered DP at the
+/// price of a joule that fits `tour`'s order (`hover_selection::select_within_budget`), first
+/// improvement; then its points fitted afresh. Only ever lowers the total AoI.
+fn descend_within_budget(problem: &Problem, tour: Tour, budget_j: f64) -> Tour {
+    let mut order = tour.order(problem);
+    let refit = |order: &[usize]| {
+        let unconstrained = select_layered_dp(problem, order);
+        select_within_budget(problem, order, budget_j, unconstrained)
+    };
+    let Some(fitted) = refit(&order) else {
+        return tour;
+    };
+    let price = fitted.price;
+    let mut best_aoi_s = tour.total_aoi_s(problem);
+    let mut best = tour;
+    if fitted.selected.total_aoi_s < best_aoi_s {
+        (best, best_aoi_s) = (fitted.selected.tour, fitted.selected.total_aoi_s);
+    }
+    let m = order.len();
+    let window = match m <= FULL_NEIGHBOURHOOD_MAX_CLUSTERS {
+        true => m,
+        false => MOVE_WINDOW,
+    };
+    let mut tried = 0;
+    'improving: while tried < MAX_MOVES_TRIED {
+        let relocations = (0..m).flat_map(|i| {
+            (i.saturating_sub(window)..m.min(i + window + 1))
+                .filter(move |&j| j != i)
+                .map(move |j| (i, j, false))
+        });
+        let reversals =
+            (0..m).flat_map(|i| (i + 2..m.min(i + window + 1)).map(move |j| (i, j, true)));
+        for (i, j, reverse) in relocations.chain(reversals) {
+            tried += 1;
+            if tried > MAX_MOVES_TRIED {
+                break 'improving;
+            }
+            let mut candidate = order.clone();
+            match reverse {
+                true => candidate[i..=j].reverse(),
+                false => {
+                    let cluster = candidate.remove(i);
+                    candidate.insert(j, cluster);
+                }
+            }
+            let moved = select_at_price(problem, &candidate, price);
+            if energy_j(problem, &moved) > budget_j {
+                continue;
+            }
+            let aoi_s = moved.total_aoi_s(problem);
+            if aoi_s < best_aoi_s - 1e-9 * best_aoi_s.abs() {
+                (order, best, best_aoi_s) = (candidate, moved, aoi_s);
+                continue 'improving;
+            }
+        }
+        break;
+    }
+    match refit(&order) {
+        Some(fitted) if fitted.selected.total_aoi_s < best_aoi_s => fitted.selected.tour,
+        _ => best,
+    }
 }
 
 /// The strategy's tour flown until the battery would not bring the UAV home from the next
@@ -87,7 +171,7 @@ fn fit_points(problem: &Problem, order: &[usize], tour: Tour, budget_j: f64) -> 
         total_aoi_s: tour.total_aoi_s(problem),
         tour,
     };
-    select_within_budget(problem, order, budget_j, unconstrained).map(|selected| selected.tour)
+    select_within_budget(problem, order, budget_j, unconstrained).map(|fitted| fitted.selected.tour)
 }
 
 /// A tour with what the spec ranks it by: packets collected, then total AoI.

@@ -86,7 +86,11 @@ fn insert_into_front(front: &mut Vec<Label>, label: Label) {
 /// so a label beaten in both can never finish better. A label that cannot even fly home from
 /// its point within the budget is dropped (any way home is at least as long). Every set is a
 /// candidate answer, so skipped clusters fall out of the same programme.
-fn labels_within_budget(problem: &Problem, budget_j: f64, context: &SolveContext) -> Tour {
+pub(super) fn labels_within_budget(
+    problem: &Problem,
+    budget_j: f64,
+    context: &SolveContext,
+) -> Tour {
     let m = problem.cluster_count();
     let k = problem.candidates_per_cluster;
     let points = m * k;

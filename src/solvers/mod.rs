@@ -68,6 +68,9 @@ pub struct SolveContext<'a> {
     /// The share of the plan's iteration budget (`rc_replans`) this solve may spend, in
     /// (0, 1]: 1 for a plan, a UAV's share of the clusters when a fleet plan is divided.
     pub budget_share: f64,
+    /// Under an energy budget that binds, instances of at most this many clusters are planned
+    /// by the exact budgeted programme (`budget_exact_max_clusters`).
+    pub budget_exact_max_clusters: usize,
 }
 
 impl<'a> SolveContext<'a> {
@@ -77,6 +80,8 @@ impl<'a> SolveContext<'a> {
             hover_selection: HoverSelection::from_params(params),
             progress,
             budget_share: 1.0,
+            budget_exact_max_clusters: (params.budget_exact_max_clusters as usize)
+                .min(MAX_CLUSTERS_WITHIN_BUDGET),
         }
     }
 

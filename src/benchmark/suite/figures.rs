@@ -223,3 +223,37 @@ pub(super) fn write_scale_figures(
         },
     )
 }
+
+/// Packets collected against the budget, within it and by cutting the tour, per size: the
+/// energy experiment's figure (not in the paper).
+pub(super) fn write_energy_figure(out: &Path, rows: &[EnergyRow]) -> anyhow::Result<()> {
+    let mut groups: BTreeMap<(usize, &str), BTreeMap<usize, Vec<f64>>> = BTreeMap::new();
+    for row in rows {
+        let method = match row.method {
+            EnergyMethod::Budgeted => "within the budget",
+            EnergyMethod::CutTheTour => "cut the tour",
+            EnergyMethod::Exact => continue,
+        };
+        let budget_percent = (100.0 * row.budget_fraction).round() as usize;
+        groups
+            .entry((row.clusters, method))
+            .or_default()
+            .entry(budget_percent)
+            .or_default()
+            .push(100.0 * row.packets / row.all_packets);
+    }
+    write_chart(
+        &out.join("fig11_energy_packets"),
+        &Chart {
+            title: "Packets collected within an energy budget (mean +- std)",
+            x_label: "budget (% of the unconstrained plan's energy)",
+            y_label: "packets collected (% of all)",
+            series: groups
+                .iter()
+                .map(|((clusters, method), values)| {
+                    series_of(format!("M = {clusters}, {method}"), values)
+                })
+                .collect(),
+        },
+    )
+}

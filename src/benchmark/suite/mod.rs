@@ -20,6 +20,11 @@
 //!   every gap of `scale.csv` is measured against (with the best of the other rows): Fig. 10
 //!   (total AoI relative to the best known tour), Fig. 10b (time), their table.
 //!
+//! - `energy.csv`: M = 10, 20, 45, 100 (10 instances each), budgets of 50, 70 and 90 % of the
+//!   default's unconstrained plan's energy: the default within the budget against its
+//!   unconstrained tour cut where the battery runs out, and `exact` where it runs: Fig. 11 and
+//!   its table (not in the paper).
+//!
 //! `--quick` runs the same pipeline on a few small instances (CI), and every run checks that
 //! `exact` is never beaten where it ran.
 
@@ -31,8 +36,9 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use self::figures::{write_figures, write_scale_figures};
+use self::figures::{write_energy_figure, write_figures, write_scale_figures};
 use self::tables::tables;
+use super::energy::{self as energy_bench, EnergyBenchConfig, EnergyMethod, EnergyRow};
 use super::fleet::{FleetBenchConfig, FleetBenchRow};
 use super::plots::{write_chart, Chart, Series, SeriesPoint};
 use super::{run, BenchConfig, BenchRow};
@@ -94,6 +100,10 @@ struct Sizes {
     fleet_clusters: Vec<usize>,
     /// At most this many instances per (K, M) of the fleet experiment.
     fleet_instances: usize,
+    energy_clusters: Vec<usize>,
+    energy_budget_fractions: Vec<f64>,
+    /// At most this many instances per size of the energy experiment.
+    energy_instances: usize,
 }
 
 impl Sizes {
@@ -109,6 +119,9 @@ impl Sizes {
                 fleet_uavs: vec![1, 2],
                 fleet_clusters: vec![6],
                 fleet_instances: 1,
+                energy_clusters: vec![6],
+                energy_budget_fractions: vec![0.6],
+                energy_instances: 1,
             }
         } else {
             Self {
@@ -121,6 +134,9 @@ impl Sizes {
                 fleet_uavs: vec![1, 2, 3, 4],
                 fleet_clusters: vec![20, 60, 100],
                 fleet_instances: 10,
+                energy_clusters: vec![10, 20, 45, 100],
+                energy_budget_fractions: vec![0.5, 0.7, 0.9],
+                energy_instances: 10,
             }
         }
     }
@@ -245,6 +261,20 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
         true => super::read_csv(&fleet_csv)?,
         false => super::fleet::run(&fleet_config, &fleet_csv)?,
     };
+    let energy_config = EnergyBenchConfig {
+        cluster_counts: sizes.energy_clusters.clone(),
+        instances: suite.instances.min(sizes.energy_instances),
+        seed: suite.seed,
+        budget_fractions: sizes.energy_budget_fractions.clone(),
+        strategy: suite.params.strategy,
+        params: suite.params.clone(),
+    };
+    let energy_csv = suite.out.join("energy.csv");
+    let energy = match suite.plots_only {
+        true => super::read_csv(&energy_csv)?,
+        false => energy_bench::run(&energy_config, &energy_csv)?,
+    };
+    write_energy_figure(&suite.out, &energy)?;
     write_figures(&suite.out, &main, &by_snr, &by_nodes, &fleet)?;
     write_scale_figures(&suite.out, &scale, &scale_reference)?;
     let mut tables = tables(
@@ -270,6 +300,13 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
     tables.push_str(&super::summary_table(&super::summarize(
         &scale,
         &scale_reference,
+    )));
+    tables.push_str(
+        "\n## Energy budgets: the default within a budget against its unconstrained tour cut where \
+         the battery runs out, Fig. 11\n\n",
+    );
+    tables.push_str(&energy_bench::summary_table(&energy_bench::summarize(
+        &energy,
     )));
     let path = suite.out.join("tables.md");
     std::fs::write(&path, tables).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
