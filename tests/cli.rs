@@ -3,7 +3,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use uav_aoi_planner::{Instance, Params, Plan, PlanStatus};
+use uav_aoi_planner::progress::Progress;
+use uav_aoi_planner::{Instance, Params, Plan, PlanStatus, Planner};
 
 fn binary() -> Command {
     Command::new(env!("CARGO_BIN_EXE_uav-aoi-planner"))
@@ -157,6 +158,91 @@ fn impossible_snr_threshold_is_reported_infeasible() {
     let plan: Plan = serde_json::from_slice(&output.stdout).unwrap();
     assert_eq!(plan.status, PlanStatus::Infeasible);
     assert!(stderr_of(&output).contains("snr_threshold_db"));
+}
+
+#[test]
+fn energy_budgets_from_gen_to_plan_and_bench() {
+    let dir = tempfile::tempdir().unwrap();
+    let budgeted = dir.path().join("budgeted.json");
+    let output = run(&[
+        "gen",
+        "--clusters",
+        "9",
+        "--seed",
+        "4",
+        "--energy-budget-fraction",
+        "0.6",
+        "--out",
+        budgeted.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", stderr_of(&output));
+    let instance = Instance::from_json_file(&budgeted).unwrap();
+    let free = Planner::new(Params::default())
+        .unwrap()
+        .plan(
+            &Instance {
+                uav: None,
+                ..instance.clone()
+            },
+            &Progress::hidden(),
+        )
+        .unwrap();
+    let budget_j = instance.uav.unwrap().energy_budget_j.unwrap();
+    assert_eq!(budget_j, 0.6 * free.energy);
+    let output = run(&[
+        "plan",
+        "--instance",
+        budgeted.to_str().unwrap(),
+        "--strategy",
+        "ls",
+    ]);
+    assert!(output.status.success(), "{}", stderr_of(&output));
+    let plan: Plan = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(plan.status, PlanStatus::Partial);
+    assert!(plan.energy <= budget_j && !plan.skipped_cluster_ids.is_empty());
+    plan.check_against(
+        &instance,
+        &Params {
+            strategy: uav_aoi_planner::Strategy::LocalSearch,
+            ..Params::default()
+        },
+    )
+    .unwrap();
+    // A budget below the way home of a UAV in flight: infeasible, exit status 3.
+    let mut stranded = instance.clone();
+    stranded.uav = Some(uav_aoi_planner::instance::UavState {
+        x: 3000.0,
+        y: 3000.0,
+        energy_budget_j: Some(10.0),
+        ..Default::default()
+    });
+    let stranded_path = write(dir.path(), "stranded.json", &stranded.to_json_pretty());
+    let output = run(&["plan", "--instance", stranded_path.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(3));
+    assert!(
+        stderr_of(&output).contains("flight home"),
+        "{}",
+        stderr_of(&output)
+    );
+    let csv = dir.path().join("energy.csv");
+    let output = run(&[
+        "bench",
+        "--energy-budget-fractions",
+        "0.5",
+        "--clusters",
+        "6",
+        "--instances",
+        "2",
+        "--strategies",
+        "ls",
+        "--energy-csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", stderr_of(&output));
+    let table = String::from_utf8_lossy(&output.stdout);
+    assert!(table.contains("| ls | 6 | 50 % | 2 |"), "{table}");
+    let bad = run(&["gen", "--clusters", "3", "--energy-budget-fraction=-1"]);
+    assert!(stderr_of(&bad).contains("--energy-budget-fraction: -1"));
 }
 
 /// Runs `plan` on a file holding `text` and checks for a clean failure whose single stderr line

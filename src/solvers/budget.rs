@@ -34,7 +34,7 @@ use crate::model::Problem;
 pub const EXACT_SUBSETS_MAX_CLUSTERS: usize = 12;
 
 /// The share of the iteration budget (`rc_replans`) the kept clusters are planned again with.
-const KEPT_REPLAN_SHARE: f64 = 0.5;
+const KEPT_REPLAN_SHARE: f64 = 0.25;
 
 /// At most this many subsets of the most packets are planned (they tie on packets; the one of
 /// least total AoI wins), the least-energy first.
@@ -80,8 +80,11 @@ pub fn fit<S: Solver + ?Sized>(
 /// visits, else pairs at most `MOVE_WINDOW` apart.
 const FULL_NEIGHBOURHOOD_MAX_CLUSTERS: usize = 20;
 const MOVE_WINDOW: usize = 8;
-/// At most this many orders are tried (each one layered DP).
+/// At most this many orders are tried (each one layered DP of M K^2 steps)...
 const MAX_MOVES_TRIED: usize = 6000;
+/// ...and at most this many DP steps in all (about 20 ms here): 320 orders at M = 100, so
+/// that the descent costs a small part of a plan's time.
+const MAX_DESCENT_STEPS: usize = 20_000_000;
 
 /// `tour` (within `budget_j`) with its order improved while it stays within: a visit moved to
 /// another position or a stretch reversed, each order's points chosen by the layered DP at the
@@ -107,8 +110,10 @@ fn descend_within_budget(problem: &Problem, tour: Tour, budget_j: f64) -> Tour {
         true => m,
         false => MOVE_WINDOW,
     };
+    let steps_per_move = m * problem.candidates_per_cluster.pow(2);
+    let max_tried = MAX_MOVES_TRIED.min(MAX_DESCENT_STEPS / steps_per_move.max(1));
     let mut tried = 0;
-    'improving: while tried < MAX_MOVES_TRIED {
+    'improving: while tried < max_tried {
         let relocations = (0..m).flat_map(|i| {
             (i.saturating_sub(window)..m.min(i + window + 1))
                 .filter(move |&j| j != i)
@@ -118,7 +123,7 @@ fn descend_within_budget(problem: &Problem, tour: Tour, budget_j: f64) -> Tour {
             (0..m).flat_map(|i| (i + 2..m.min(i + window + 1)).map(move |j| (i, j, true)));
         for (i, j, reverse) in relocations.chain(reversals) {
             tried += 1;
-            if tried > MAX_MOVES_TRIED {
+            if tried > max_tried {
                 break 'improving;
             }
             let mut candidate = order.clone();
@@ -233,7 +238,7 @@ fn plan_kept<S: Solver + ?Sized>(
         problem.start_in_map,
         problem.packets_on_board,
     );
-    // Half the iteration budget: the whole set was planned at full budget already, and a
+    // A quarter of the iteration budget: the whole set was planned at full budget already, and a
     // budgeted plan should cost not much more than an unconstrained one.
     let full_share = context.budget_share;
     context.budget_share = full_share * KEPT_REPLAN_SHARE;

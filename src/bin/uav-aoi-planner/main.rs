@@ -40,9 +40,10 @@ enum Command {
     Gen(gen::GenArgs),
     /// Plan a flight over every cluster of an instance and write the plan as JSON.
     ///
-    /// Exit status: 0 with a plan (also for an empty instance, status "no_clusters"); 3 when the
-    /// SNR threshold cannot be met anywhere (status "infeasible", the plan is still written);
-    /// 1 on bad input; 2 on bad command-line usage.
+    /// Exit status: 0 with a plan (also for an empty instance, status "no_clusters", and for
+    /// one an energy budget cut short, status "partial"); 3 when the SNR threshold cannot be met
+    /// anywhere or the energy budget cannot even bring the UAV home (status "infeasible", the
+    /// plan is still written); 1 on bad input; 2 on bad command-line usage.
     Plan(plan::PlanArgs),
     /// Train the transformer by REINFORCE with a greedy-rollout baseline. Writes into OUT:
     /// training.json, validation.csv (one row per epoch), checkpoint/ (every epoch) and model/
