@@ -204,6 +204,56 @@ proptest! {
         }
     }
 
+    /// Energy budgets of any size, from anywhere: refused naming `uav.energy_budget_j`, or
+    /// planned by every strategy within the budget (or said to be infeasible).
+    #[test]
+    fn arbitrary_energy_budgets(
+        budget_j in prop_oneof![
+            1 => Just(f64::NAN), 1 => Just(f64::INFINITY), 1 => Just(-1.0), 1 => Just(0.0),
+            1 => Just(1e-300), 1 => Just(limits::MAX_ENERGY_BUDGET_J),
+            1 => Just(limits::MAX_ENERGY_BUDGET_J * 2.0), 6 => 0.0f64..2.0e5,
+        ],
+        x in -3000.0f64..6000.0,
+        y in -3000.0f64..6000.0,
+        clusters in proptest::collection::vec((0.0f64..3000.0, 0.0f64..3000.0, 1u32..40), 0..6),
+    ) {
+        let instance = Instance {
+            start: PlanarPoint { x: 0.0, y: 0.0 },
+            clusters: clusters
+                .iter()
+                .enumerate()
+                .map(|(i, &(x, y, node_count))| Cluster { id: i as u32, x, y, node_count })
+                .collect(),
+            uav: Some(uav_aoi_planner::instance::UavState {
+                x,
+                y,
+                energy_budget_j: Some(budget_j),
+                ..Default::default()
+            }),
+            uavs: None,
+        };
+        let valid = (0.0..=limits::MAX_ENERGY_BUDGET_J).contains(&budget_j);
+        for planner in planners() {
+            let plan = planner.plan_or_failure(&instance, &Progress::hidden());
+            if !valid {
+                prop_assert_eq!(plan.status, PlanStatus::Failed);
+                prop_assert!(plan.reason.as_deref().unwrap_or_default().contains("uav.energy_budget_j"));
+                continue;
+            }
+            assert_sane(&plan, &instance);
+            match plan.status {
+                PlanStatus::Ok | PlanStatus::Partial | PlanStatus::NoClusters => {
+                    prop_assert!(plan.energy <= budget_j, "{}: {} J > {budget_j} J", planner.strategy(), plan.energy);
+                    prop_assert_eq!(plan.waypoints.len() + plan.skipped_cluster_ids.len(), instance.clusters.len());
+                }
+                PlanStatus::Infeasible => {
+                    prop_assert!(plan.waypoints.is_empty() && plan.energy > budget_j);
+                }
+                PlanStatus::Failed => prop_assert!(false, "{:?}", plan.reason),
+            }
+        }
+    }
+
     /// A parameter file setting one key to an arbitrary value: accepted and usable, or refused
     /// with an error that names the key.
     #[test]
