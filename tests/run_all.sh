@@ -20,6 +20,11 @@ if cargo build --release 2>&1 | grep -E "^\s*Compiling"; then
   exit 1
 fi
 python3 tests/reference/worked_example.py
+# The SROS2 keystore script (openssl only).
+if ! command -v openssl >/dev/null; then
+  apt-get update -qq && apt-get install -y -qq openssl >/dev/null
+fi
+bash tests/keystore.sh
 
 venv=.venv
 if [ ! -x "$venv/bin/python" ]; then
