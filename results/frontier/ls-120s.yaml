@@ -1,0 +1,6 @@
+# Issue 32's reference: `ls` with 120 s per instance, stopping by its time limit only.
+/**:
+  ros__parameters:
+    strategy: "ls"
+    ls_time_limit_s: 120.0
+    ls_max_stall: 100000
