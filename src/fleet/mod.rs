@@ -22,6 +22,7 @@ use crate::params::{Params, Strategy};
 use crate::plan::{caught, kept_or_built, Plan, PlanError, PlanStatus, Planner};
 use crate::progress::Progress;
 use crate::solvers::budget::{least_energy_of_subsets, EXACT_SUBSETS_MAX_CLUSTERS};
+use crate::solvers::members_of_set;
 
 /// How the clusters are split among the UAVs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -325,16 +326,15 @@ impl FleetPlanner {
                 least_energy_of_subsets(&uav.problem, budget_j)
             })
             .collect();
-        let members =
-            |set: usize| -> Vec<usize> { (0..m).filter(|c| set & (1 << c) != 0).collect() };
-        let packets_of = |set: usize| -> f64 {
-            (members(set).iter())
-                .map(|&c| f64::from(instance.clusters[c].node_count))
-                .sum()
-        };
+        let packets_of = |set| packets_of_set(instance, set);
         let (parts, _) =
             exact::best_partition(least_j.len(), m, packets_of, |k, set| least_j[k][set]);
-        Some(parts.into_iter().map(members).collect())
+        Some(
+            parts
+                .into_iter()
+                .map(|set| members_of_set(set, m))
+                .collect(),
+        )
     }
 
     /// One problem per UAV over every cluster, from its state to its base.
@@ -361,15 +361,9 @@ impl FleetPlanner {
             ..self.params().clone()
         })?;
         let uavs = instance.uavs.as_deref().unwrap_or_default();
-        let members =
-            |set: usize| -> Vec<usize> { (0..m).filter(|c| set & (1 << c) != 0).collect() };
+        let members = |set| members_of_set(set, m);
         let mut failure = None;
-        let packets_of = |set: usize| -> f64 {
-            members(set)
-                .iter()
-                .map(|&c| f64::from(instance.clusters[c].node_count))
-                .sum()
-        };
+        let packets_of = |set| packets_of_set(instance, set);
         // A UAV's cost of a subset it cannot fly whole within its budget is infinite: the
         // partition then covers the subset of the most packets the fleet can collect.
         let (parts, _) = exact::best_partition(uavs.len(), m, packets_of, |k, set| {
@@ -433,6 +427,13 @@ pub fn plan_fleet_reusing(
         }
         Err(reason) => FleetPlan::failed(params, instance, reason),
     }
+}
+
+/// The packets of the clusters of `instance` in the bit mask `set`.
+fn packets_of_set(instance: &Instance, set: usize) -> f64 {
+    (members_of_set(set, instance.clusters.len()).iter())
+        .map(|&c| f64::from(instance.clusters[c].node_count))
+        .sum()
 }
 
 /// The single-UAV instance of UAV `k` with the clusters `share` (indices into the instance):

@@ -20,7 +20,7 @@
 //!    (`descend_within_budget`): a visit moved, a stretch reversed, each with its points chosen
 //!    at the price of a joule that fitted the tour.
 
-use super::exact::labels_within_budget;
+use super::exact::{labels_within_budget, packets_of_every_set};
 use super::{SolveContext, SolveError, Solver};
 use crate::evaluation::{evaluate_some, Tour, Visit};
 use crate::hover_selection::{
@@ -398,10 +398,8 @@ fn most_packets_subsets(problem: &Problem, budget_j: f64) -> Vec<Vec<usize>> {
     let m = problem.cluster_count();
     let points = m * problem.candidates_per_cluster;
     let (least, ends_at, parent) = least_energy_programme(problem, budget_j);
-    let packets_of_set = |set: usize| {
-        let members: Vec<usize> = (0..m).filter(|&c| set & (1 << c) != 0).collect();
-        packets_of(problem, &members)
-    };
+    let packets = packets_of_every_set(problem);
+    let packets_of_set = |set: usize| packets[set];
     let mut fitting: Vec<usize> = (1..(1usize << m))
         .filter(|&set| least[set].is_finite())
         .collect();

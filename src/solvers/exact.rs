@@ -99,14 +99,7 @@ pub(super) fn labels_within_budget(
     let budget_j = budget_j - 1e-9 * budget_j.max(1.0);
     let flight_j = |seconds: f64| problem.flight_power_w * seconds;
     let home_j = |p: usize| flight_j(problem.return_time_s(p));
-    let packets_of_set: Vec<f64> = (0..1usize << m)
-        .map(|set| {
-            (0..m)
-                .filter(|&c| set & (1 << c) != 0)
-                .map(|c| f64::from(problem.clusters[c].node_count))
-                .sum::<f64>()
-        })
-        .collect();
+    let packets_of_set = packets_of_every_set(problem);
     let carried = |set: usize| problem.packets_on_board + packets_of_set[set];
     let mut fronts: Vec<Vec<Label>> = vec![Vec::new(); (1 << m) * points];
     for p in 0..points {
@@ -153,7 +146,7 @@ pub(super) fn labels_within_budget(
     // (packets collected, total AoI) of every finished label; no visit at all is the way home.
     let total_aoi_s = |set: usize, p: usize, label: &Label| {
         label.weighted_s + carried(set) * problem.return_time_s(p)
-            - problem.sampling_offset_s(&members(set, m))
+            - problem.sampling_offset_s(&members_of_set(set, m))
     };
     let mut best: Option<(f64, f64, usize, usize, usize)> = None;
     for set in 1..(1usize << m) {
@@ -186,9 +179,23 @@ pub(super) fn labels_within_budget(
     Tour { points: tour }
 }
 
-/// The clusters of `set`, in index order.
-fn members(set: usize, m: usize) -> Vec<usize> {
+/// The clusters of the bit mask `set` over `m` clusters, in index order.
+pub fn members_of_set(set: usize, m: usize) -> Vec<usize> {
     (0..m).filter(|&c| set & (1 << c) != 0).collect()
+}
+
+/// The packets of every subset of `problem`'s clusters, indexed by bit mask (those on board
+/// left out).
+pub fn packets_of_every_set(problem: &Problem) -> Vec<f64> {
+    let m = problem.cluster_count();
+    (0..1usize << m)
+        .map(|set| {
+            (0..m)
+                .filter(|&c| set & (1 << c) != 0)
+                .map(|c| f64::from(problem.clusters[c].node_count))
+                .sum::<f64>()
+        })
+        .collect()
 }
 
 fn held_karp(problem: &Problem, context: &SolveContext) -> Tour {
@@ -198,14 +205,9 @@ fn held_karp(problem: &Problem, context: &SolveContext) -> Tour {
     let flight_s: Vec<f64> = (0..points * points)
         .map(|i| problem.flight_time_s(i / points, i % points))
         .collect();
-    let packets_of_set: Vec<f64> = (0..1usize << m)
-        .map(|set| {
-            problem.packets_on_board
-                + (0..m)
-                    .filter(|&c| set & (1 << c) != 0)
-                    .map(|c| f64::from(problem.clusters[c].node_count))
-                    .sum::<f64>()
-        })
+    let packets_of_set: Vec<f64> = packets_of_every_set(problem)
+        .into_iter()
+        .map(|packets| problem.packets_on_board + packets)
         .collect();
     // cost[set * points + p]: cheapest arrival at global candidate p (whose cluster is in `set`
     // and visited last) having visited exactly `set`.

@@ -10,7 +10,7 @@ mod local_search;
 mod simulated_annealing;
 pub mod tour_moves;
 
-pub use exact::{ExactSolver, MAX_CLUSTERS_WITHIN_BUDGET};
+pub use exact::{members_of_set, packets_of_every_set, ExactSolver, MAX_CLUSTERS_WITHIN_BUDGET};
 pub use genetic::GeneticSolver;
 pub use local_search::{
     descend, descend_near, descend_polished, nearest_neighbour_order,
