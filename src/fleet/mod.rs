@@ -235,15 +235,7 @@ impl FleetPlanner {
             let handles: Vec<_> = shares
                 .iter()
                 .enumerate()
-                .map(|(k, share)| {
-                    let own = share_instance(instance, k, share);
-                    // The split is one plan: each UAV spends its share of one plan's budget.
-                    let budget_share = share.len() as f64 / instance.clusters.len().max(1) as f64;
-                    scope.spawn(move || {
-                        self.planner
-                            .plan_with_budget_share(&own, &Progress::hidden(), budget_share)
-                    })
-                })
+                .map(|(k, share)| scope.spawn(move || self.plan_share(instance, k, share)))
                 .collect();
             handles
                 .into_iter()
@@ -262,6 +254,22 @@ impl FleetPlanner {
                 })
             })
             .collect()
+    }
+
+    /// UAV `k`'s plan of `share`. The split is one plan: each UAV spends its share of one
+    /// plan's iteration budget.
+    fn plan_share(
+        &self,
+        instance: &Instance,
+        k: usize,
+        share: &[usize],
+    ) -> Result<Plan, PlanError> {
+        let budget_share = share.len() as f64 / instance.clusters.len().max(1) as f64;
+        self.planner.plan_with_budget_share(
+            &share_instance(instance, k, share),
+            &Progress::hidden(),
+            budget_share,
+        )
     }
 
     /// Each cluster an energy budget made its UAV skip, most packets first, given to the first
@@ -290,22 +298,14 @@ impl FleetPlanner {
             for taker in takers {
                 let mut share = shares[taker].clone();
                 share.push(cluster);
-                let plan = self.planner.plan_with_budget_share(
-                    &share_instance(instance, taker, &share),
-                    &Progress::hidden(),
-                    share.len() as f64 / instance.clusters.len().max(1) as f64,
-                )?;
+                let plan = self.plan_share(instance, taker, &share)?;
                 if plan.packets_collected() <= plans[taker].plan.packets_collected() {
                     continue;
                 }
                 shares[taker] = share;
                 plans[taker].plan = plan;
                 shares[owner].retain(|&c| c != cluster);
-                plans[owner].plan = self.planner.plan_with_budget_share(
-                    &share_instance(instance, owner, &shares[owner]),
-                    &Progress::hidden(),
-                    shares[owner].len() as f64 / instance.clusters.len().max(1) as f64,
-                )?;
+                plans[owner].plan = self.plan_share(instance, owner, &shares[owner])?;
                 break;
             }
         }
