@@ -336,6 +336,19 @@ impl Instance {
     }
 }
 
+/// Checks that the energy `field` = `value` (a budget, or what a battery holds) lies in
+/// 0..=`MAX_ENERGY_BUDGET_J` J; `reason` says so, and how to give none.
+pub fn check_energy_j(field: &str, value: f64, reason: &'static str) -> Result<(), InstanceError> {
+    match (0.0..=MAX_ENERGY_BUDGET_J).contains(&value) {
+        true => Ok(()),
+        false => Err(InstanceError::Invalid {
+            field: field.to_owned(),
+            value: value.to_string(),
+            reason,
+        }),
+    }
+}
+
 /// Checks that the position `name` = (x, y) lies in the map, |x|, |y| <= `extent_m`.
 pub fn check_in_map(name: &str, x: f64, y: f64, extent_m: f64) -> Result<(), InstanceError> {
     for (axis, value) in [("x", x), ("y", y)] {
@@ -391,13 +404,11 @@ impl UavState {
             ));
         }
         if let Some(budget_j) = self.energy_budget_j {
-            if !(0.0..=MAX_ENERGY_BUDGET_J).contains(&budget_j) {
-                return Err(invalid(
-                    "energy_budget_j",
-                    budget_j,
-                    "must lie in 0..=1e12 J (limits::MAX_ENERGY_BUDGET_J); leave it out for no limit",
-                ));
-            }
+            check_energy_j(
+                &format!("{field}.energy_budget_j"),
+                budget_j,
+                "must lie in 0..=1e12 J (limits::MAX_ENERGY_BUDGET_J); leave it out for no limit",
+            )?;
         }
         Ok(())
     }

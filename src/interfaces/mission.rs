@@ -10,7 +10,9 @@ use serde::{Deserialize, Serialize};
 
 use super::cluster_set::ClusterSet;
 use super::messages::{BatteryState, StateRef, Time, UavState as UavStateMessage};
-use crate::instance::{check_in_map, FleetUav, Instance, InstanceError, PlanarPoint, UavState};
+use crate::instance::{
+    check_energy_j, check_in_map, FleetUav, Instance, InstanceError, PlanarPoint, UavState,
+};
 use crate::limits::MAX_ENERGY_BUDGET_J;
 use crate::params::Params;
 
@@ -123,6 +125,10 @@ impl Battery {
     }
 }
 
+/// Why a reported energy is refused.
+const ENERGY_REMAINING_RANGE: &str =
+    "must lie in 0..=1e12 J (limits::MAX_ENERGY_BUDGET_J), or be NaN (unknown)";
+
 /// What an accepted state changes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StateChange {
@@ -204,12 +210,12 @@ impl Mission {
         };
         self.check(&state)?;
         let energy_j = message.energy_remaining_j;
-        if !energy_j.is_nan() && !(0.0..=MAX_ENERGY_BUDGET_J).contains(&energy_j) {
-            return Err(StateError::Invalid(InstanceError::Invalid {
-                field: "uav_state.energy_remaining_j".to_owned(),
-                value: energy_j.to_string(),
-                reason: "must lie in 0..=1e12 J (limits::MAX_ENERGY_BUDGET_J), or be NaN (unknown)",
-            }));
+        if !energy_j.is_nan() {
+            check_energy_j(
+                "uav_state.energy_remaining_j",
+                energy_j,
+                ENERGY_REMAINING_RANGE,
+            )?;
         }
         let collected: BTreeSet<u32> = message.collected_cluster_ids.iter().copied().collect();
         let change = match &self.latest {
@@ -341,13 +347,7 @@ impl Mission {
             self.check(&latest.state)?;
         }
         if let Some(energy_j) = snapshot.energy_remaining_j {
-            if !(0.0..=MAX_ENERGY_BUDGET_J).contains(&energy_j) {
-                return Err(StateError::Invalid(InstanceError::Invalid {
-                    field: "energy_remaining_j".to_owned(),
-                    value: energy_j.to_string(),
-                    reason: "must lie in 0..=1e12 J",
-                }));
-            }
+            check_energy_j("energy_remaining_j", energy_j, ENERGY_REMAINING_RANGE)?;
         }
         self.latest = snapshot.latest;
         self.accepted = snapshot.accepted;
