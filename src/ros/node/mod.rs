@@ -270,13 +270,27 @@ struct Serving {
 }
 
 impl Serving {
-    fn report(&mut self, report: ClusterReport) -> bool {
+    /// Records `message`, an input, on the recorded topic `topic` (`what` names it if that
+    /// fails).
+    fn record_input<M: serde::Serialize>(&mut self, topic: usize, what: &str, message: &M) {
         if let Some(recording) = self.recording.as_mut() {
-            let recorded = cdr::encode(&report)
+            let recorded = cdr::encode(message)
                 .map_err(RecorderError::from)
-                .and_then(|cdr| recording.recorder.record(REPORTS_TOPIC, now_ns(), &cdr));
-            recording.note(&self.dds.node, "a report", recorded);
+                .and_then(|cdr| recording.recorder.record(topic, now_ns(), &cdr));
+            recording.note(&self.dds.node, what, recorded);
         }
+    }
+
+    /// `" of <name>"` for a fleet UAV `k` in a log line; nothing for the node's own UAV.
+    fn whose(&self, k: usize) -> String {
+        match self.dds.uavs[k].name.as_str() {
+            "" => String::new(),
+            name => format!(" of {name}"),
+        }
+    }
+
+    fn report(&mut self, report: ClusterReport) -> bool {
+        self.record_input(REPORTS_TOPIC, "a report", &report);
         match self.clusters.apply(&report) {
             Ok(changed) => {
                 self.health.reports_accepted += 1;
@@ -295,13 +309,7 @@ impl Serving {
     /// collected clusters, a lost UAV back, or a state that only moved on once
     /// `replan_period_s` has passed.
     fn uav_state(&mut self, k: usize, state: UavState, params: &Params) -> bool {
-        if let Some(recording) = self.recording.as_mut() {
-            let topic = uav_topic(k, UavTopic::State);
-            let recorded = cdr::encode(&state)
-                .map_err(RecorderError::from)
-                .and_then(|cdr| recording.recorder.record(topic, now_ns(), &cdr));
-            recording.note(&self.dds.node, "a UAV state", recorded);
-        }
+        self.record_input(uav_topic(k, UavTopic::State), "a UAV state", &state);
         let uav = &mut self.uavs[k];
         match uav.mission.apply(&state) {
             Ok(change) => {
@@ -326,12 +334,7 @@ impl Serving {
             }
             Err(e) => {
                 self.health.states_dropped += 1;
-                let name = &self.dds.uavs[k].name;
-                let whose = if name.is_empty() {
-                    String::new()
-                } else {
-                    format!(" of {name}")
-                };
+                let whose = self.whose(k);
                 rosout!(
                     self.dds.node,
                     LogLevel::Warn,
@@ -345,13 +348,7 @@ impl Serving {
     /// Records and applies a battery report of UAV `k`; whether it calls for a replan
     /// (`UavMission::energy_replan_due`).
     fn battery(&mut self, k: usize, message: BatteryState, params: &Params) -> bool {
-        if let Some(recording) = self.recording.as_mut() {
-            let topic = uav_topic(k, UavTopic::Battery);
-            let recorded = cdr::encode(&message)
-                .map_err(RecorderError::from)
-                .and_then(|cdr| recording.recorder.record(topic, now_ns(), &cdr));
-            recording.note(&self.dds.node, "a battery state", recorded);
-        }
+        self.record_input(uav_topic(k, UavTopic::Battery), "a battery state", &message);
         let uav = &mut self.uavs[k];
         match uav
             .mission
@@ -364,11 +361,7 @@ impl Serving {
             }
             Err(e) => {
                 self.health.batteries_dropped += 1;
-                let name = &self.dds.uavs[k].name;
-                let whose = match name.is_empty() {
-                    true => String::new(),
-                    false => format!(" of {name}"),
-                };
+                let whose = self.whose(k);
                 rosout!(
                     self.dds.node,
                     LogLevel::Warn,
