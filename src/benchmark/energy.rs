@@ -1,11 +1,13 @@
 //! The energy experiment (spec, *Energy budgets*): on seeded instances, a budget of a fraction
 //! of the energy the strategy's unconstrained plan needs; the strategy's plan within it (the
 //! budget layer, `solvers::budget`) against cutting the unconstrained tour where the battery
-//! runs out and flying home (`solvers::budget::cut_the_tour`), and against `exact` where it
+//! runs out and flying home (`solvers::budget::visits_before_the_cut`), and against `exact` where it
 //! runs. Resumable CSV, like every benchmark.
 
 use std::collections::HashSet;
 use std::path::Path;
+
+use nalgebra::Point2;
 
 use super::{append_csv, read_csv};
 use crate::evaluation::{evaluate_some, Visit};
@@ -14,7 +16,7 @@ use crate::model::Problem;
 use crate::params::{Params, Strategy};
 use crate::plan::{Plan, PlanStatus, Planner};
 use crate::progress::Progress;
-use crate::solvers::budget::cut_the_tour;
+use crate::solvers::budget::visits_before_the_cut;
 use crate::solvers::MAX_CLUSTERS_WITHIN_BUDGET;
 
 pub struct EnergyBenchConfig {
@@ -178,34 +180,17 @@ fn with_budget(instance: &Instance, budget_j: f64) -> Instance {
 fn cut_plan(budgeted: &Instance, free: &Plan, params: &Params) -> anyhow::Result<Plan> {
     let problem = Problem::new(budgeted, params)?;
     let index_of = |id: u32| budgeted.clusters.iter().position(|c| c.id == id);
-    let k = problem.candidates_per_cluster;
-    // The free plan's waypoints are candidates of the same problem: find each one's index.
-    let points: Vec<usize> = free
-        .waypoints
-        .iter()
+    let visits: Vec<Visit> = (free.waypoints.iter())
         .map(|w| {
             let cluster = index_of(w.cluster_id).expect("a planned cluster");
-            (cluster * k..(cluster + 1) * k)
-                .min_by(|&a, &b| {
-                    let d = |p: usize| {
-                        (problem.candidate_x_m[p] - w.x).hypot(problem.candidate_y_m[p] - w.y)
-                    };
-                    d(a).total_cmp(&d(b))
-                })
-                .expect("a cluster has candidates")
+            Visit::at_point(&problem, cluster, Point2::new(w.x, w.y))
         })
         .collect();
     let budget_j = problem.energy_budget_j.expect("a budgeted instance");
-    let cut = cut_the_tour(&problem, &crate::evaluation::Tour { points }, budget_j);
-    let visits: Vec<Visit> = cut
-        .points
-        .iter()
-        .map(|&p| Visit::at_candidate(&problem, p))
-        .collect();
-    let metrics = evaluate_some(&problem, &visits);
-    let kept: Vec<&crate::plan::Waypoint> = free.waypoints.iter().take(visits.len()).collect();
+    let kept = visits_before_the_cut(&problem, &visits, budget_j);
+    let metrics = evaluate_some(&problem, &visits[..kept]);
     Ok(Plan {
-        waypoints: kept.into_iter().cloned().collect(),
+        waypoints: free.waypoints[..kept].to_vec(),
         total_aoi: metrics.total_aoi_s,
         energy: metrics.energy_j,
         planning_time: 0.0,

@@ -14,7 +14,7 @@
 //!    order), fitted by 1, then the skipped clusters added back, most packets first, wherever
 //!    they still fit;
 //! 4. the best of these and of cutting the strategy's tour where the battery runs out
-//!    (`cut_the_tour`, the baseline of `evaluate`'s energy experiment): most packets, then least
+//!    (`visits_before_the_cut`, the baseline of `evaluate`'s energy experiment): most packets, then least
 //!    total AoI;
 //! 5. that tour's order improved by moves that keep it within the budget
 //!    (`descend_within_budget`): a visit moved, a stretch reversed, each with its points chosen
@@ -22,7 +22,7 @@
 
 use super::exact::{labels_within_budget, packets_of_every_set};
 use super::{SolveContext, SolveError, Solver};
-use crate::evaluation::{evaluate_some, Tour, Visit};
+use crate::evaluation::{evaluate, evaluate_some, Tour, Visit};
 use crate::hover_selection::{
     energy_j, least_energy_tour, select_at_price, select_layered_dp, select_within_budget,
     SelectedTour,
@@ -60,7 +60,13 @@ pub fn fit<S: Solver + ?Sized>(
     if let Some(fitted) = fit_points(problem, &order, full.clone(), budget_j) {
         return Ok(descend_within_budget(problem, fitted, budget_j));
     }
-    let mut best = Scored::new(problem, cut_the_tour(problem, &full, budget_j));
+    let full_visits: Vec<Visit> = (full.points.iter())
+        .map(|&p| Visit::at_candidate(problem, p))
+        .collect();
+    let cut = Tour {
+        points: full.points[..visits_before_the_cut(problem, &full_visits, budget_j)].to_vec(),
+    };
+    let mut best = Scored::new(problem, cut);
     let kept_sets = match problem.cluster_count() <= EXACT_SUBSETS_MAX_CLUSTERS {
         true => most_packets_subsets(problem, budget_j),
         false => vec![dropped_until_it_fits(problem, &order, budget_j)],
@@ -152,22 +158,14 @@ fn descend_within_budget(problem: &Problem, tour: Tour, budget_j: f64) -> Tour {
     }
 }
 
-/// The strategy's tour flown until the battery would not bring the UAV home from the next
-/// visit: every visit is kept while the energy spent, that visit and the flight home from it
-/// fit `budget_j`; then it flies home.
-pub fn cut_the_tour(problem: &Problem, tour: &Tour, budget_j: f64) -> Tour {
-    let mut kept = Vec::new();
-    for &point in &tour.points {
-        kept.push(point);
-        let prefix = Tour {
-            points: kept.clone(),
-        };
-        if energy_j(problem, &prefix) > budget_j {
-            kept.pop();
-            break;
-        }
-    }
-    Tour { points: kept }
+/// How many of `visits`, flown in order, the battery allows before it would not bring the UAV
+/// home from the next: every visit is kept while the energy spent, that visit and the flight
+/// home from it fit `budget_j`; then it flies home.
+pub fn visits_before_the_cut(problem: &Problem, visits: &[Visit], budget_j: f64) -> usize {
+    (1..=visits.len())
+        .take_while(|&n| evaluate(problem, visits[..n].iter().copied()).energy_j <= budget_j)
+        .last()
+        .unwrap_or(0)
 }
 
 /// The points of `order` within the budget, `tour` (its unconstrained points) if they fit.
