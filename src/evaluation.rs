@@ -149,16 +149,20 @@ pub fn evaluate(problem: &Problem, visits: impl IntoIterator<Item = Visit>) -> M
 pub fn evaluate_some(problem: &Problem, visits: &[Visit]) -> Metrics {
     let mut metrics = evaluate(problem, visits.iter().copied());
     if visits.len() < problem.cluster_count() {
-        let mut visited = vec![false; problem.cluster_count()];
-        for visit in visits {
-            visited[visit.cluster] = true;
-        }
-        let skipped: Vec<usize> = (0..problem.cluster_count())
-            .filter(|&c| !visited[c])
-            .collect();
-        metrics.total_aoi_s += problem.sampling_offset_s(&skipped);
+        metrics.total_aoi_s += problem.sampling_offset_s(&skipped_clusters(problem, visits));
     }
     metrics
+}
+
+/// The clusters of `problem` that `visits` leave out, in index order.
+pub fn skipped_clusters(problem: &Problem, visits: &[Visit]) -> Vec<usize> {
+    let mut visited = vec![false; problem.cluster_count()];
+    for visit in visits {
+        visited[visit.cluster] = true;
+    }
+    (0..problem.cluster_count())
+        .filter(|&c| !visited[c])
+        .collect()
 }
 
 /// When the UAV reaches each visit, counted from now (take-off, or the UAV's state) (s).

@@ -6,7 +6,7 @@ use std::time::Instant;
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
 
-use crate::evaluation::{arrival_times_s, evaluate_some, Metrics, Visit};
+use crate::evaluation::{arrival_times_s, evaluate_some, skipped_clusters, Metrics, Visit};
 use crate::instance::{Instance, InstanceError};
 use crate::model::{Problem, ProblemError};
 use crate::params::{Params, ParamsError, Strategy};
@@ -216,20 +216,14 @@ impl Planner {
             ..with_metrics(plan, metrics, started)
         };
         if let Some(budget_j) = problem.energy_budget_j {
-            let mut visited = vec![false; problem.cluster_count()];
-            for visit in visits {
-                visited[visit.cluster] = true;
-            }
-            plan.skipped_cluster_ids = (problem.clusters.iter().zip(visited))
-                .filter(|(_, visited)| !visited)
-                .map(|(site, _)| site.id)
-                .collect();
+            let skipped = skipped_clusters(problem, visits);
+            plan.skipped_cluster_ids = skipped.iter().map(|&c| problem.clusters[c].id).collect();
             plan.energy_budget_j = Some(budget_j);
             plan.energy_margin_j = Some(budget_j - metrics.energy_j);
             if plan.status == PlanStatus::Partial {
-                let skipped_packets: u32 = (problem.clusters.iter())
-                    .filter(|site| plan.skipped_cluster_ids.contains(&site.id))
-                    .map(|site| site.node_count)
+                let skipped_packets: u32 = skipped
+                    .iter()
+                    .map(|&c| problem.clusters[c].node_count)
                     .sum();
                 plan.reason = Some(format!(
                     "energy_budget_j = {budget_j} J: {} of the clusters ({skipped_packets} packets) \
