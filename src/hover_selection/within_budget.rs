@@ -6,6 +6,10 @@
 //! least-energy points. A bisection on the price (a Lagrangian relaxation) finds the cheapest
 //! AoI whose energy fits. It is exact on the lower convex hull of (energy, AoI) and a heuristic
 //! between its corners; the exact strategy solves the budgeted problem exactly instead.
+//!
+//! The priced DP is a programme of its own rather than a price added to `layered_dp`: that one
+//! adds exactly A*'s floating-point terms in A*'s order (and vectorises), which keeps plans
+//! without a budget bit-identical; a price term would change those sums.
 
 use super::SelectedTour;
 use crate::evaluation::{evaluate, Tour, Visit};
