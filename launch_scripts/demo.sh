@@ -9,6 +9,7 @@ cd "$(dirname "$0")/.."
 clusters="${1:-12}"
 strategy="${2:-reconstruct}"
 seed="${3:-1}"
+launch_scripts/install_build_deps.sh
 cargo build --release --quiet
 logs="$(mktemp -d)"
 exec unshare -rn sh -c '

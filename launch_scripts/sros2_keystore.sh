@@ -232,9 +232,10 @@ EOF
     echo "$enclave"
 }
 
-# What every ROS 2 participant publishes and reads.
+# What every ROS 2 participant publishes and reads (ros2-client opens /clock on every node, for
+# use_sim_time).
 common=(publish: ros_discovery_info rt/rosout rt/parameter_events
-    subscribe: ros_discovery_info rt/parameter_events)
+    subscribe: ros_discovery_info rt/parameter_events rt/clock)
 planner=$namespace/$node
 served_requests=() served_replies=()
 for service in "${services[@]}"; do

@@ -25,6 +25,7 @@ use uav_aoi_planner::logging::{recover, replay};
 use uav_aoi_planner::model::Problem;
 use uav_aoi_planner::params::RosDistro;
 use uav_aoi_planner::ros::node::{self, NodeSetup};
+use uav_aoi_planner::ros::security::Security;
 use uav_aoi_planner::ros::simulated_fleet::{self, FleetFlightConfig};
 use uav_aoi_planner::ros::simulated_flight::{self, FlightConfig, FlightReport, SimulatedBattery};
 use uav_aoi_planner::ros::topics::{self, DdsTopic};
@@ -223,6 +224,7 @@ fn reports_in_plans_out() {
             log_dir: log_dir.path().to_string_lossy().into_owned(),
             ..node_params()
         },
+        security: Security::Off,
     };
     let node_shutdown = Arc::clone(&shutdown);
     let node_thread = std::thread::spawn(move || node::run(setup, node_shutdown));
@@ -360,6 +362,7 @@ fn fly_against_node(
         new_heads_after: 3,
         plan_timeout: Duration::from_secs(30),
         battery: None,
+        security: Security::Off,
     };
     let flight = simulated_flight::fly(&instance, &config).unwrap();
     shutdown.store(true, Ordering::SeqCst);
@@ -493,6 +496,7 @@ fn a_battery_running_low_mid_flight_skips_clusters_and_lands() {
         new_heads_after: 0,
         plan_timeout: Duration::from_secs(30),
         battery: SimulatedBattery::from_params(&params, spend_factor),
+        security: Security::Off,
     };
     let flight = simulated_flight::fly(&instance, &config);
     shutdown.store(true, Ordering::SeqCst);
@@ -543,6 +547,7 @@ fn spawn_node_in(
         namespace: namespace.into(),
         node_name: "uav_aoi_planner".into(),
         params,
+        security: Security::Off,
     };
     let node_shutdown = Arc::clone(&shutdown);
     (
@@ -1112,6 +1117,7 @@ fn a_fleet_node_splits_the_clusters_and_reassigns_a_silent_uav() {
         // uav2 falls silent after its first collection.
         silent_after: Some((1, 1)),
         timeout: Duration::from_secs(30),
+        security: Security::Off,
     };
     let flight = simulated_fleet::fly_fleet(&instance, &config).unwrap();
 

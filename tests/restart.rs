@@ -18,6 +18,7 @@ use uav_aoi_planner::instance::{Instance, InstanceDistribution};
 use uav_aoi_planner::interfaces::messages::{ClusterReport, DiagnosticArray, Header, Plan, Point};
 use uav_aoi_planner::logging::world_state::WorldState;
 use uav_aoi_planner::logging::{recover, replay};
+use uav_aoi_planner::ros::security::Security;
 use uav_aoi_planner::ros::simulated_fleet::{self, FleetFlightConfig};
 use uav_aoi_planner::ros::simulated_flight::{self, FlightConfig, FlownVisit};
 use uav_aoi_planner::ros::topics::{self, DdsTopic};
@@ -194,6 +195,7 @@ fn flight(time_scale: f64, plan_timeout: Duration) -> FlightConfig {
         new_heads_after: 0,
         plan_timeout,
         battery: None,
+        security: Security::Off,
     }
 }
 
@@ -279,6 +281,7 @@ fn a_restarted_fleet_node_finishes_every_uavs_flight() {
         time_scale: 20.0,
         silent_after: None,
         timeout: Duration::from_secs(40),
+        security: Security::Off,
     };
     let flown = instance.clone();
     let (flight, pids) = fly_across_restarts(

@@ -5,12 +5,14 @@
 # project (`.venv`, ignored by git), so an externally managed system Python is left alone.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+root_target=$(realpath -m "${CARGO_TARGET_DIR:-target}")
 
 # The DDS tests run in a loopback-only network namespace: they need unshare and ip.
 if ! command -v ip >/dev/null || ! command -v unshare >/dev/null; then
   apt-get update -qq && apt-get install -y -qq iproute2 util-linux >/dev/null
 fi
 
+launch_scripts/install_build_deps.sh
 python3 tests/check_layers.py
 cargo test --release --no-default-features   # the planning core alone: no burn, DDS or plotters
 cargo test --release
@@ -19,6 +21,10 @@ if cargo build --release 2>&1 | grep -E "^\s*Compiling"; then
   echo "cargo build --release recompiled after cargo test: the feature pins in Cargo.toml are stale" >&2
   exit 1
 fi
+# The patched rustdds's own tests of this project's changes (vendor/PATCHES.md); vendor is
+# outside the workspace, so this is a build of its own, kept beside the project's.
+(cd vendor/rustdds && CARGO_TARGET_DIR="$root_target/rustdds" \
+  cargo test --release --features security --lib -- security:: network::util)
 python3 tests/reference/worked_example.py
 # The SROS2 keystore script (openssl only).
 if ! command -v openssl >/dev/null; then
@@ -40,3 +46,9 @@ fi
 "$venv/bin/python" tests/python/interop.py "${CARGO_TARGET_DIR:-target}/release/uav-aoi-planner"
 # Two hosts (network namespaces joined by a veth pair): ROS_STATIC_PEERS and the discovery ranges.
 "$venv/bin/python" tests/python/discovery.py "${CARGO_TARGET_DIR:-target}/release/uav-aoi-planner"
+# SROS2 on two hosts: the secured node, an operator, peers without or with bad credentials, and
+# a Cyclone DDS 0.10 peer (C, built by the script against Debian's packages).
+if ! command -v idlc >/dev/null || ! command -v gcc >/dev/null; then
+  apt-get update -qq && apt-get install -y -qq cyclonedds-dev cyclonedds-tools gcc >/dev/null
+fi
+"$venv/bin/python" tests/python/security.py "${CARGO_TARGET_DIR:-target}/release/uav-aoi-planner"

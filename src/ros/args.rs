@@ -1,6 +1,7 @@
 //! The ROS 2 command-line arguments the node understands (ros2-client does not parse them):
 //! `--ros-args` followed by `-r __ns:=NS`, `-r __node:=NAME`, `--params-file FILE` and
-//! `-p NAME:=VALUE` (long forms `--remap` and `--param` too), up to an optional `--`.
+//! `-p NAME:=VALUE` (long forms `--remap` and `--param` too) and `-e ENCLAVE` (`--enclave`),
+//! up to an optional `--`.
 
 use std::path::PathBuf;
 
@@ -11,6 +12,8 @@ pub struct RosArgs {
     pub params_files: Vec<PathBuf>,
     /// `-p NAME:=VALUE` in the order given; VALUE is YAML (`20.0`, `true`, `"ls"`).
     pub overrides: Vec<(String, String)>,
+    /// `--enclave`: the SROS2 enclave (`ROS_SECURITY_ENCLAVE_OVERRIDE` wins over it).
+    pub enclave: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -21,7 +24,10 @@ pub enum RosArgsError {
     NotAnAssignment { flag: String, value: String },
     #[error("remapping `{0}`: only `__ns:=` and `__node:=` are supported")]
     UnsupportedRemap(String),
-    #[error("unknown ROS argument `{0}` (supported: -r/--remap, -p/--param, --params-file)")]
+    #[error(
+        "unknown ROS argument `{0}` (supported: -r/--remap, -p/--param, --params-file, \
+         -e/--enclave)"
+    )]
     Unknown(String),
     #[error("namespace `{0}` must start with `/`")]
     RelativeNamespace(String),
@@ -70,6 +76,7 @@ impl RosArgs {
                     parsed.overrides.push((name.to_owned(), yaml.to_owned()));
                 }
                 "--params-file" => parsed.params_files.push(PathBuf::from(value_of(arg)?)),
+                "-e" | "--enclave" => parsed.enclave = Some(value_of(arg)?),
                 other => return Err(RosArgsError::Unknown(other.to_owned())),
             }
         }
@@ -105,6 +112,8 @@ mod tests {
             "speed_mps:=20.0",
             "--param",
             "strategy:=exact",
+            "--enclave",
+            "/uav3/planner_3",
         ])
         .unwrap();
         assert_eq!(args.namespace.as_deref(), Some("/uav3"));
@@ -120,13 +129,15 @@ mod tests {
                 ("strategy".to_owned(), "exact".to_owned())
             ]
         );
+        assert_eq!(args.enclave.as_deref(), Some("/uav3/planner_3"));
         assert_eq!(RosArgs::parse::<&str>(&[]).unwrap(), RosArgs::default());
     }
 
     #[test]
     fn rejects_what_it_cannot_honour() {
-        let cases: [&[&str]; 6] = [
+        let cases: [&[&str]; 7] = [
             &["--ros-args", "-r"],
+            &["--ros-args", "--enclave"],
             &["--ros-args", "-p", "speed_mps=20"],
             &["--ros-args", "-r", "plan:=other_plan"],
             &["--ros-args", "--log-level", "debug"],

@@ -2,6 +2,7 @@
 
 use crate::logging::recorder::RecorderError;
 use crate::params::ParamsError;
+use crate::ros::security::SecurityError;
 
 #[derive(Debug, thiserror::Error)]
 pub enum NodeError {
@@ -21,6 +22,8 @@ pub enum NodeError {
         value: String,
         reason: String,
     },
+    #[error("security")]
+    Security(#[from] SecurityError),
     #[error("invalid ROS name: {0}")]
     Name(String),
     #[error("DDS")]

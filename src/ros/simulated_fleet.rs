@@ -14,6 +14,7 @@ use nalgebra::Point2;
 use serde::Serialize;
 
 use super::error::{dds_error, NodeError};
+use super::security::Security;
 use super::simulated_flight::{pause, simulator_node, stamp_after, FlownVisit, OnBoard};
 use super::simulated_heads::report_of;
 use super::topics::{self, DdsTopic};
@@ -52,6 +53,8 @@ pub struct FleetFlightConfig {
     pub silent_after: Option<(usize, usize)>,
     /// The longest the fleet waits without progress (a plan, a flight step).
     pub timeout: Duration,
+    /// SROS2 for the fleet's participant.
+    pub security: Security,
 }
 
 /// What one UAV did.
@@ -134,7 +137,7 @@ pub fn fly_fleet(
     instance: &Instance,
     config: &FleetFlightConfig,
 ) -> Result<FleetFlightReport, FleetFlightError> {
-    let mut node = simulator_node("fleet")?;
+    let mut node = simulator_node("fleet", &config.security)?;
     let reports_topic = topics::CLUSTER_REPORTS.create(&node, &config.namespace)?;
     let reports: ros2_client::Publisher<ClusterReport> = node
         .create_publisher(&reports_topic, None)

@@ -23,6 +23,7 @@ use crate::interfaces::messages::{
 };
 use crate::model::energy::PowerModel;
 use crate::params::Params;
+use crate::ros::security::Security;
 
 #[derive(Debug, thiserror::Error)]
 pub enum FlightError {
@@ -91,6 +92,8 @@ pub struct FlightConfig {
     pub plan_timeout: Duration,
     /// `None`: energy is not simulated.
     pub battery: Option<SimulatedBattery>,
+    /// SROS2 for the UAV's participant.
+    pub security: Security,
 }
 
 /// One hover of the flight.
@@ -298,7 +301,7 @@ impl<'a> Link<'a> {
 
 /// Flies `instance` (whose `start` is the base) against the node in `config.namespace`.
 pub fn fly(instance: &Instance, config: &FlightConfig) -> Result<FlightReport, FlightError> {
-    let mut node = simulator_node("uav")?;
+    let mut node = simulator_node("uav", &config.security)?;
     let mut link = Link::open(&mut node, config)?;
     let no_plan = |waiting_for: String| FlightError::NoPlan {
         namespace: config.namespace.clone(),
@@ -444,9 +447,12 @@ impl Energy {
     }
 }
 
-/// A node `/simulated/<name>` on a participant of its own.
-pub(super) fn simulator_node(name: &str) -> Result<ros2_client::Node, NodeError> {
-    let context = Context::from_domain_participant(participant()?).map_err(dds_error)?;
+/// A node `/simulated/<name>` on a participant of its own, secured as `security` says.
+pub(super) fn simulator_node(
+    name: &str,
+    security: &Security,
+) -> Result<ros2_client::Node, NodeError> {
+    let context = Context::from_domain_participant(participant(security)?).map_err(dds_error)?;
     let node_name =
         NodeName::new("/simulated", name).map_err(|e| NodeError::Name(format!("{e:?}")))?;
     context

@@ -7,19 +7,22 @@ use ros2_client::{Context, NodeName, NodeOptions};
 
 use super::error::{dds_error, NodeError};
 use super::node::participant;
+use super::security::Security;
 use super::topics::{self, DdsTopic};
 use crate::instance::{Cluster, Instance};
 use crate::interfaces::messages::{ClusterReport, Header, Plan, Point};
 
 /// Publishes `instance`'s clusters to `namespace/cluster_reports` until a plan that covers them
 /// arrives on `namespace/plan`, and returns that plan; `None` if none came within `timeout`.
+/// The participant is secured as `security` says.
 pub fn report_and_wait(
     instance: &Instance,
     namespace: &str,
     frame_id: &str,
     timeout: Duration,
+    security: &Security,
 ) -> Result<Option<Plan>, NodeError> {
-    let context = Context::from_domain_participant(participant()?).map_err(dds_error)?;
+    let context = Context::from_domain_participant(participant(security)?).map_err(dds_error)?;
     let node_name = NodeName::new("/simulated", "cluster_heads")
         .map_err(|e| NodeError::Name(format!("{e:?}")))?;
     let mut node = context

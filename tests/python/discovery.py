@@ -21,8 +21,9 @@ import sys
 import tempfile
 import time
 
+from two_hosts import run_as_host_a, summary, HOST_B, enter, start_host_b
+
 INSIDE = "UAV_AOI_PLANNER_DISCOVERY_NETNS"
-HOST_A, HOST_B = "192.0.2.1", "192.0.2.2"
 HEADS = {3: (1000.0, 0.0, 10), 8: (1000.0, 1000.0, 20), 5: (0.0, 1000.0, 30)}
 
 
@@ -83,33 +84,13 @@ def run_case(binary, host_b, name, multicast, env, expect_plan):
     return ok
 
 
-def enter(host_b, command):
-    return ["nsenter", f"--net=/proc/{host_b}/ns/net", *command]
-
 
 def main():
     binary = sys.argv[1] if len(sys.argv) > 1 else "target/release/uav-aoi-planner"
     binary = os.path.abspath(binary)
-    # Host B: a network namespace of its own, held open by a sleeping process.
-    host_b = subprocess.Popen(["unshare", "-n", "sleep", "600"])
-    time.sleep(0.2)
+    host_b = start_host_b(600)
     b = str(host_b.pid)
-    setup = [
-        ["ip", "link", "set", "lo", "up"],
-        ["ip", "link", "add", "veth0", "type", "veth", "peer", "name", "veth1"],
-        ["ip", "link", "set", "veth1", "netns", b],
-        ["ip", "addr", "add", f"{HOST_A}/24", "dev", "veth0"],
-        ["ip", "link", "set", "veth0", "up"],
-        enter(b, ["ip", "link", "set", "lo", "up"]),
-        enter(b, ["ip", "addr", "add", f"{HOST_B}/24", "dev", "veth1"]),
-        enter(b, ["ip", "link", "set", "veth1", "up"]),
-        # Multicast, where it is on, goes over the link.
-        ["ip", "route", "add", "224.0.0.0/4", "dev", "veth0"],
-        enter(b, ["ip", "route", "add", "224.0.0.0/4", "dev", "veth1"]),
-    ]
     try:
-        for command in setup:
-            subprocess.run(command, check=True)
         base = {k: v for k, v in os.environ.items() if not k.startswith("ROS_")}
         os.environ.clear()
         os.environ.update(base)
@@ -126,15 +107,10 @@ def main():
     finally:
         host_b.kill()
         host_b.wait()
-    passed = sum(results)
-    print(f"{passed} passed, {len(results) - passed} failed")
-    return 0 if all(results) else 1
+    return summary(results)
 
 
 if __name__ == "__main__":
     if len(sys.argv) > 1 and sys.argv[1] == "--peer":
         sys.exit(peer(sys.argv[2] == "on", float(sys.argv[3])))
-    if os.environ.get(INSIDE) is None:
-        env = dict(os.environ, **{INSIDE: "1"})
-        sys.exit(subprocess.call(["unshare", "-rn", sys.executable, __file__, *sys.argv[1:]], env=env))
-    sys.exit(main())
+    run_as_host_a(INSIDE, __file__, main)

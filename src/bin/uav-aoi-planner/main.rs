@@ -95,6 +95,8 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // The DDS stack's log on stderr, off unless RUST_LOG asks for it (`RUST_LOG=rustdds=warn`).
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("off")).init();
     let outcome = match Cli::parse().command {
         Command::Gen(args) => gen::run(args),
         Command::Plan(args) => plan::run(args),

@@ -12,6 +12,7 @@ use uav_aoi_planner::instance::InstanceDistribution;
 use uav_aoi_planner::interfaces::messages::Plan as PlanMessage;
 use uav_aoi_planner::ros::args::RosArgs;
 use uav_aoi_planner::ros::node::{self, NodeSetup};
+use uav_aoi_planner::ros::security::Security;
 use uav_aoi_planner::ros::simulated_fleet::{self, FleetFlightConfig};
 use uav_aoi_planner::ros::simulated_flight::{self, FlightConfig, SimulatedBattery};
 use uav_aoi_planner::ros::simulated_heads;
@@ -29,8 +30,33 @@ pub struct NodeArgs {
     ros_args: Vec<String>,
 }
 
+/// SROS2 for a stand-in's participant (with `ROS_SECURITY_ENABLE=true`).
+#[derive(clap::Args)]
+struct EnclaveArg {
+    /// The SROS2 enclave, e.g. /operator (ROS_SECURITY_ENCLAVE_OVERRIDE wins over it).
+    #[arg(long)]
+    enclave: Option<String>,
+}
+
+impl EnclaveArg {
+    fn security(&self) -> anyhow::Result<Security> {
+        let security = Security::from_process(self.enclave.as_deref())?;
+        warn_if_unsecured(&security);
+        Ok(security)
+    }
+}
+
+/// Permissive security without credentials runs unsecured: say so, as rcl does.
+fn warn_if_unsecured(security: &Security) {
+    if let Some(warning) = security.warning() {
+        eprintln!("warning: {warning}");
+    }
+}
+
 #[derive(clap::Args)]
 pub struct SimulateHeadsArgs {
+    #[command(flatten)]
+    enclave: EnclaveArg,
     /// Instance JSON file; without it, an instance is drawn with --clusters and --seed.
     #[arg(long)]
     instance: Option<PathBuf>,
@@ -50,6 +76,8 @@ pub struct SimulateHeadsArgs {
 
 #[derive(clap::Args)]
 pub struct SimulateFlightArgs {
+    #[command(flatten)]
+    enclave: EnclaveArg,
     /// Instance JSON file (its start is the base); without it, one is drawn with --clusters
     /// and --seed.
     #[arg(long)]
@@ -89,6 +117,8 @@ pub struct SimulateFlightArgs {
 
 #[derive(clap::Args)]
 pub struct SimulateFleetArgs {
+    #[command(flatten)]
+    enclave: EnclaveArg,
     /// Instance JSON file (its start is every UAV's base); without it, one is drawn with
     /// --clusters and --seed.
     #[arg(long)]
@@ -124,6 +154,7 @@ pub struct SimulateFleetArgs {
 
 pub fn run(args: NodeArgs) -> anyhow::Result<ExitCode> {
     let setup = NodeSetup::from_args(&RosArgs::parse(&args.ros_args)?)?;
+    warn_if_unsecured(&setup.security);
     let shutdown = Arc::new(AtomicBool::new(false));
     for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(signal, Arc::clone(&shutdown))
@@ -139,14 +170,20 @@ pub fn simulate_heads(args: SimulateHeadsArgs) -> anyhow::Result<ExitCode> {
         None => InstanceDistribution::default().generate(args.clusters, args.seed),
     };
     let timeout = duration_arg("--timeout-s", args.timeout_s)?;
-    let plan =
-        simulated_heads::report_and_wait(&instance, &args.namespace, &args.frame_id, timeout)?
-            .with_context(|| {
-                format!(
-                    "no plan from a node in {} within {} s",
-                    args.namespace, args.timeout_s
-                )
-            })?;
+    let security = args.enclave.security()?;
+    let plan = simulated_heads::report_and_wait(
+        &instance,
+        &args.namespace,
+        &args.frame_id,
+        timeout,
+        &security,
+    )?
+    .with_context(|| {
+        format!(
+            "no plan from a node in {} within {} s",
+            args.namespace, args.timeout_s
+        )
+    })?;
     emit(&plan_text(&plan))?;
     Ok(ExitCode::SUCCESS)
 }
@@ -194,6 +231,7 @@ pub fn simulate_flight(args: SimulateFlightArgs) -> anyhow::Result<ExitCode> {
             .unwrap_or(instance.clusters.len().div_ceil(2).max(1)),
         plan_timeout: duration_arg("--timeout-s", args.timeout_s)?,
         battery: SimulatedBattery::from_params(&params, args.spend_factor),
+        security: args.enclave.security()?,
     };
     let report = simulated_flight::fly(&instance, &config)?;
     eprint!("{}", flight_text(&report));
@@ -236,6 +274,7 @@ pub fn simulate_fleet(args: SimulateFleetArgs) -> anyhow::Result<ExitCode> {
         time_scale: args.time_scale,
         silent_after,
         timeout: duration_arg("--timeout-s", args.timeout_s)?,
+        security: args.enclave.security()?,
     };
     let report = simulated_fleet::fly_fleet(&instance, &config)?;
     for flight in &report.uavs {

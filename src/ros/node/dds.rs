@@ -10,7 +10,8 @@ use ros2_client::{
     Context, Name, Node, NodeName, NodeOptions, ParameterValue, QosProfile, ServiceMapping,
     ServiceTypeName,
 };
-use rustdds::DomainParticipantBuilder;
+use rustdds::dds::CreateError;
+use rustdds::{DomainParticipantBuilder, DomainParticipantSecurityConfigFiles};
 
 use super::{NodeError, NodeSetup};
 use crate::interfaces::messages::{
@@ -20,6 +21,7 @@ use crate::interfaces::messages::{
 use crate::params::Params;
 use crate::plan::check_model_folders;
 use crate::ros::error::dds_error;
+use crate::ros::security::{Security, SecurityError};
 use crate::ros::topics::{self, DdsTopic};
 
 /// The node's parameters as the parameter services change them, whether they changed since
@@ -100,7 +102,8 @@ impl Dds {
         setup: &NodeSetup,
         set_at_run_time: BTreeMap<String, serde_json::Value>,
     ) -> Result<Self, NodeError> {
-        let context = Context::from_domain_participant(participant()?).map_err(dds_error)?;
+        let context =
+            Context::from_domain_participant(participant(&setup.security)?).map_err(dds_error)?;
         let params = SharedParams::new(&setup.params, set_at_run_time);
         let node_name = NodeName::new(&setup.namespace, &setup.node_name).map_err(|e| {
             NodeError::Name(format!("{}/{}: {e:?}", setup.namespace, setup.node_name))
@@ -189,8 +192,9 @@ fn parameter_options(initial: &Params, shared: &SharedParams) -> NodeOptions {
     }))
 }
 
-/// A DDS participant on `ROS_DOMAIN_ID`, discovering others as `Discovery::from_env` says.
-pub(crate) fn participant() -> Result<rustdds::DomainParticipant, NodeError> {
+/// A DDS participant on `ROS_DOMAIN_ID`, discovering others as `Discovery::from_env` says,
+/// secured as `security` says.
+pub(crate) fn participant(security: &Security) -> Result<rustdds::DomainParticipant, NodeError> {
     let domain = match std::env::var("ROS_DOMAIN_ID") {
         Ok(text) if !text.trim().is_empty() => text
             .trim()
@@ -219,7 +223,24 @@ pub(crate) fn participant() -> Result<rustdds::DomainParticipant, NodeError> {
         }
         DiscoveryRange::Subnet => {}
     }
-    builder.build().map_err(dds_error)
+    let Security::Enclave { enclave, dir } = security else {
+        return builder.build().map_err(dds_error);
+    };
+    // SROS2 keys are not encrypted: no password.
+    let files = DomainParticipantSecurityConfigFiles::with_ros_default_names(dir, String::new());
+    builder
+        .builtin_security(files)
+        .build()
+        .map_err(|error| match error {
+            CreateError::NotAllowedBySecurity { reason } => {
+                NodeError::Security(SecurityError::Refused {
+                    enclave: enclave.clone(),
+                    dir: dir.clone(),
+                    reason,
+                })
+            }
+            other => dds_error(other),
+        })
 }
 
 /// How far automatic discovery reaches (`ROS_AUTOMATIC_DISCOVERY_RANGE`, Jazzy's meanings).

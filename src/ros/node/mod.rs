@@ -37,6 +37,7 @@ use self::planner::{finished_plans, planner_gone, Mailbox, Planned};
 use super::args::RosArgs;
 use super::error::yaml_error;
 pub use super::error::NodeError;
+use super::security::Security;
 use crate::instance::{Instance, PlanarPoint};
 use crate::interfaces::cdr;
 use crate::interfaces::cluster_set::ClusterSet;
@@ -61,10 +62,13 @@ pub struct NodeSetup {
     pub namespace: String,
     pub node_name: String,
     pub params: Params,
+    /// SROS2, from `ROS_SECURITY_*` and `--enclave`.
+    pub security: Security,
 }
 
 impl NodeSetup {
-    /// Defaults, then every `--params-file` in order, then every `-p name:=value`.
+    /// Defaults, then every `--params-file` in order, then every `-p name:=value`; security
+    /// from the process's `ROS_SECURITY_*` and `--enclave`.
     pub fn from_args(args: &RosArgs) -> Result<Self, NodeError> {
         let namespace = args
             .namespace
@@ -78,6 +82,7 @@ impl NodeSetup {
             namespace,
             node_name,
             params: Params::default(),
+            security: Security::from_process(args.enclave.as_deref())?,
         };
         let qualified = setup.qualified_name();
         for file in &args.params_files {
