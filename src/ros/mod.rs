@@ -1,7 +1,8 @@
 //! The ROS 2 side, over DDS: the node (`node`), the DDS side of its topics (`topics`), its
-//! errors (`error`), the ROS arguments it parses (`args`), SROS2 (`security`), and stand-ins for the ground network
-//! (`simulated_heads`), for a UAV that flies the plans (`simulated_flight`) and for a fleet that
-//! flies a fleet node's plans (`simulated_fleet`). What it exchanges, without DDS, is in `interfaces`.
+//! errors (`error`), the ROS arguments it parses (`args`), SROS2 (`security`), and stand-ins
+//! for the ground network (`simulated_heads`), for a UAV that flies the plans
+//! (`simulated_flight`) and for a fleet that flies a fleet node's plans (`simulated_fleet`).
+//! What it exchanges, without DDS, is in `interfaces`.
 
 pub mod args;
 pub mod error;

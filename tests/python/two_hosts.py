@@ -4,7 +4,9 @@ namespace is host A (192.0.2.1; the scripts re-run themselves under `unshare -rn
 (veth0 in A, veth1 in B). The addresses are a documentation range assigned inside the
 namespaces only, and multicast is routed over the link: no traffic leaves them.
 """
+import os
 import subprocess
+import sys
 import time
 
 HOST_A, HOST_B = "192.0.2.1", "192.0.2.2"
@@ -47,8 +49,6 @@ def summary(results):
 def run_as_host_a(inside, script, main):
     """Runs `main` in host A: re-runs `script` under `unshare -rn` (a namespace with only `lo`,
     where it may make host B) unless the variable `inside` says this already is it."""
-    import os
-    import sys
     if os.environ.get(inside) is None:
         env = dict(os.environ, **{inside: "1"})
         sys.exit(subprocess.call(["unshare", "-rn", sys.executable, script, *sys.argv[1:]], env=env))
