@@ -24,7 +24,7 @@ fi
 # The patched rustdds's own tests of this project's changes (vendor/PATCHES.md); vendor is
 # outside the workspace, so this is a build of its own, kept beside the project's.
 (cd vendor/rustdds && CARGO_TARGET_DIR="$root_target/rustdds" \
-  cargo test --release --features security --lib -- security:: network::util)
+  cargo test --release --features security --lib -- security:: network::util messages::submessages::data_frag)
 python3 tests/reference/worked_example.py
 # The SROS2 keystore script (openssl only).
 if ! command -v openssl >/dev/null; then
@@ -47,8 +47,11 @@ fi
 # Two hosts (network namespaces joined by a veth pair): ROS_STATIC_PEERS and the discovery ranges.
 "$venv/bin/python" tests/python/discovery.py "${CARGO_TARGET_DIR:-target}/release/uav-aoi-planner"
 # SROS2 on two hosts: the secured node, an operator, peers without or with bad credentials, and
-# a Cyclone DDS 0.10 peer (C, built by the script against Debian's packages).
-if ! command -v idlc >/dev/null || ! command -v gcc >/dev/null; then
-  apt-get update -qq && apt-get install -y -qq cyclonedds-dev cyclonedds-tools gcc >/dev/null
+# Cyclone DDS 0.10 and Fast DDS 2.9 peers (C and C++, built by the script against Debian's
+# packages).
+if ! command -v idlc >/dev/null || ! command -v fastddsgen >/dev/null || ! command -v g++ >/dev/null \
+  || [ ! -e /usr/include/fastdds/dds/domain/DomainParticipant.hpp ]; then
+  apt-get update -qq
+  apt-get install -y -qq cyclonedds-dev cyclonedds-tools libfastrtps-dev fastddsgen gcc g++ >/dev/null
 fi
 "$venv/bin/python" tests/python/security.py "${CARGO_TARGET_DIR:-target}/release/uav-aoi-planner"

@@ -5,14 +5,17 @@ Two network namespaces joined by a veth pair play the two hosts (192.0.2.1 and 1
 assigned inside the namespaces only: no traffic leaves them), as in discovery.py. The node runs
 on host A under ROS_SECURITY_STRATEGY=Enforce with its enclave of a fresh keystore
 (launch_scripts/sros2_keystore.sh); the peers on host B are this project's `simulate-heads`
-(rustdds), which report the clusters of an instance and wait for a plan covering them, and an
-independent peer doing the same on Eclipse Cyclone DDS 0.10 with its DDS Security plugins
-(tests/peers/cyclone_peer.c, built here against Debian's cyclonedds-dev). SROS2's default
-governance throughout (discovery, liveliness, submessages and payloads encrypted).
+(rustdds), which report the clusters of an instance and wait for a plan covering them, and two
+independent peers doing the same with their stacks' DDS Security plugins: Eclipse Cyclone DDS
+0.10 (tests/peers/cyclone_peer.c, built here against Debian's cyclonedds-dev) and eProsima Fast
+DDS 2.9 (tests/peers/fastdds_peer.cpp, against libfastrtps-dev, its types from fastddsgen).
+SROS2's default governance throughout (discovery, liveliness, submessages and payloads
+encrypted).
 
 Cases:
 1. the operator enclave: its reports reach the node and a plan comes back; a raw capture on
    host B's end of the link finds none of the instance's coordinates and not its frame id;
+   with 200 clusters, the plan (fragmented: about 9.8 KB in 256-byte fragments) comes back;
 2. the control: node and peer both unsecured, the same capture finds the frame id and the
    coordinates (so the capture of case 1 could have found them);
 3. a peer without credentials: no plan, and the node recorded none of its reports;
@@ -22,13 +25,13 @@ Cases:
 5. the node under Enforce with a tampered governance.p7s: refuses to start, naming the file;
 6. the node under Enforce with an enclave the keystore lacks: refuses, naming the folder;
    under Permissive: runs unsecured, saying so;
-7. the Cyclone DDS peer without credentials: no plan, no report recorded; with the operator
-   enclave, how many of 3 runs get a plan is measured and printed, not checked: the exchange
-   stalls in about half of the runs (not solved yet, docs/SECURITY.md).
+7. Cyclone DDS and Fast DDS with the operator enclave and 200 clusters: their reports reach the
+   node and a plan covering them comes back, in each of 2 runs; without credentials: no plan,
+   no report recorded.
 
 Usage: tests/python/security.py [PATH_TO_BINARY]   (default target/release/uav-aoi-planner)
-Needs: openssl, gcc, Cyclone DDS 0.10 (cyclonedds-dev, cyclonedds-tools), and mcap (pip) to
-read the node's recording.
+Needs: openssl, gcc, g++, Cyclone DDS 0.10 (cyclonedds-dev, cyclonedds-tools), Fast DDS 2.9
+(libfastrtps-dev, fastddsgen), and mcap (pip) to read the node's recording.
 """
 import glob
 import json
@@ -49,6 +52,8 @@ KEYSTORE_SCRIPT = os.path.join(ROOT, "launch_scripts", "sros2_keystore.sh")
 NODE_ENCLAVE = "/uav/uav_aoi_planner"
 FRAME_ID = "sros2_check_frame_7f3a"
 CLUSTERS, SEED = 12, 7
+# The independent peers' instance: its plan (about 9.8 KB) is fragmented on the link.
+LARGE_CLUSTERS = 200
 
 
 def capture(device, out_path, seconds):
@@ -183,7 +188,9 @@ CN = {enclave}
 
 
 CYCLONE_PLUGINS = "/usr/lib/x86_64-linux-gnu/libddsc0debian"
-CYCLONE_ATTEMPTS = 3
+# Runs of each independent peer's secured exchange, every one of which must get a plan: the
+# exchange with Cyclone DDS used to stall in about half of the runs (rustdds patch 8).
+PEER_RUNS = 2
 
 
 def build_cyclone_peer(work):
@@ -195,6 +202,20 @@ def build_cyclone_peer(work):
     subprocess.run(["gcc", "-O1", "-Wall", "-Werror", "-I", work,
                     os.path.join(peers, "cyclone_peer.c"), os.path.join(work, "ros_types.c"),
                     "-lddsc", "-o", binary], check=True)
+    return binary
+
+
+def build_fastdds_peer(work):
+    """tests/peers/fastdds_peer.cpp with the types fastddsgen generates, in `work`."""
+    peers = os.path.join(ROOT, "tests", "peers")
+    shutil.copy(os.path.join(peers, "ros_types.idl"), work)
+    subprocess.run(["fastddsgen", "-replace", "ros_types.idl"], cwd=work, check=True,
+                   capture_output=True)
+    binary = os.path.join(work, "fastdds_peer")
+    subprocess.run(["g++", "-O1", "-std=c++17", "-Wall", "-Werror", "-I", work,
+                    os.path.join(peers, "fastdds_peer.cpp"), os.path.join(work, "ros_types.cxx"),
+                    os.path.join(work, "ros_typesPubSubTypes.cxx"), "-lfastrtps", "-lfastcdr",
+                    "-o", binary], check=True)
     return binary
 
 
@@ -222,20 +243,24 @@ def cyclone_uri(enclave_dir):
             "</Interfaces></General>" + security + "</Domain></CycloneDDS>")
 
 
-def cyclone_exchange(peer, host_b, instance, node_keystore, enclave_dir, seconds):
-    """Node on A, the Cyclone DDS peer on B: (plan came, reports recorded, peer's output)."""
+def peer_exchange(peer, kind, host_b, instance, node_keystore, enclave_dir, seconds):
+    """Node on A, the independent peer `kind` ("cyclone" or "fastdds") on B, secured with
+    `enclave_dir` (None: not): (plan came, reports recorded, peer's output)."""
     log_dir = tempfile.mkdtemp()
     clusters = os.path.join(log_dir, "clusters.txt")
     with open(clusters, "w") as f:
         for c in instance["clusters"]:
             f.write(f"{c['id']} {c['x']!r} {c['y']!r} {c['node_count']}\n")
+    command = [peer[kind], "/uav", FRAME_ID, str(seconds), clusters]
+    env = env_for(None)
+    if kind == "cyclone":
+        env["CYCLONEDDS_URI"] = cyclone_uri(enclave_dir)
+    elif enclave_dir is not None:
+        command.append(enclave_dir)
     node = start_node(peer["binary"], node_keystore, log_dir)
     try:
         time.sleep(0.5)
-        env = dict(env_for(None), CYCLONEDDS_URI=cyclone_uri(enclave_dir))
-        done = subprocess.run(enter(host_b, [peer["cyclone"], "/uav", FRAME_ID, str(seconds),
-                                             clusters]),
-                              env=env, capture_output=True, text=True)
+        done = subprocess.run(enter(host_b, command), env=env, capture_output=True, text=True)
     finally:
         stop(node)
     return done.returncode == 0, recorded_reports(log_dir), done.stdout[-500:] + done.stderr[-500:]
@@ -279,6 +304,12 @@ def main():
                        stdout=f, check=True)
     with open(instance_path) as f:
         instance = json.load(f)
+    large_path = os.path.join(work, "large_instance.json")
+    with open(large_path, "w") as f:
+        subprocess.run([binary, "gen", "--clusters", str(LARGE_CLUSTERS), "--seed", str(SEED)],
+                       stdout=f, check=True)
+    with open(large_path) as f:
+        large = json.load(f)
 
     host_b = start_host_b(900)
     b = str(host_b.pid)
@@ -292,6 +323,13 @@ def main():
               seen == 0, f"{seen} frames with a coordinate or the frame id")
         check(results, "operator enclave: the node recorded its reports", reports > 0,
               f"{reports} reports")
+
+        got, seen, _, stderr = exchange(binary, b, large_path, large, keystore, keystore,
+                                        "/operator", True, 60)
+        check(results, f"operator enclave, {LARGE_CLUSTERS} clusters: the plan (fragmented) "
+              "comes back, nothing of the instance in clear", got and seen == 0,
+              f"plan {got}, {seen} frames with a coordinate or the frame id"
+              + ("" if got else "; " + stderr[-1000:]))
 
         got, seen, reports, _ = exchange(binary, b, instance_path, instance, None, None, None,
                                          True, 30)
@@ -342,17 +380,20 @@ def main():
         check(results, "Enforce, an enclave the keystore lacks: refuses, naming the folder",
               code not in (None, 0) and "enclaves/uav/absent" in stderr,
               f"exit {code}: {stderr.strip()[-300:]}")
-        peer = {"binary": binary, "cyclone": build_cyclone_peer(work)}
+        peer = {"binary": binary, "cyclone": build_cyclone_peer(work),
+                "fastdds": build_fastdds_peer(work)}
         operator = os.path.join(keystore, "enclaves", "operator")
-        # A measurement, not a pass/fail check: the exchange with Cyclone DDS works in about
-        # half of the runs and stalls in the others (issue 30, docs/SECURITY.md).
-        outcomes = [cyclone_exchange(peer, b, instance, keystore, operator, 30)[0]
-                    for _ in range(CYCLONE_ATTEMPTS)]
-        print(f"measured: Cyclone DDS, operator enclave: a plan came back in {sum(outcomes)} of "
-              f"{len(outcomes)} runs", flush=True)
-        got, reports, output = cyclone_exchange(peer, b, instance, keystore, None, 10)
-        check(results, "Cyclone DDS without credentials: no plan, no report recorded",
-              not got and reports == 0, f"{reports} reports recorded; {output.strip()}")
+        for kind, name in (("cyclone", "Cyclone DDS 0.10"), ("fastdds", "Fast DDS 2.9")):
+            outcomes = [peer_exchange(peer, kind, b, large, keystore, operator, 30)
+                        for _ in range(PEER_RUNS)]
+            check(results, f"{name}, operator enclave, {LARGE_CLUSTERS} clusters: a plan covering "
+                  f"them comes back (fragmented), in each of {PEER_RUNS} runs",
+                  all(got and reports > 0 for got, reports, _ in outcomes),
+                  "; ".join(f"plan {got}, {reports} reports, {output.strip()[-300:]}"
+                            for got, reports, output in outcomes))
+            got, reports, output = peer_exchange(peer, kind, b, instance, keystore, None, 10)
+            check(results, f"{name} without credentials: no plan, no report recorded",
+                  not got and reports == 0, f"{reports} reports recorded; {output.strip()}")
 
         node = start_node(binary, keystore, tempfile.mkdtemp(), enclave="/uav/absent",
                           strategy="Permissive")
