@@ -20,6 +20,9 @@ Cases:
    coordinates (so the capture of case 1 could have found them);
 3. a peer without credentials: no plan, and the node recorded none of its reports;
 4. a peer with an identity (and permissions) of another keystore's CA: no plan, no report;
+   an operator whose (validly signed) permissions lack cluster_reports, or plan: no plan, no
+   report (the peer's own access control refuses the writer or reader: no stack here sends
+   against its own permissions, so the node's check of a remote's permissions is not reached);
    a peer whose identity certificate (from the right CA) expires after the peer started and
    before the node did: the node refuses it, no plan, no report;
 5. the node under Enforce with a tampered governance.p7s: refuses to start, naming the file;
@@ -150,6 +153,32 @@ def recorded_reports(log_dir):
     return count
 
 
+def generate(binary, path, clusters):
+    """An instance of `clusters` clusters written to `path`: (path, the instance)."""
+    with open(path, "w") as f:
+        subprocess.run([binary, "gen", "--clusters", str(clusters), "--seed", str(SEED)],
+                       stdout=f, check=True)
+    with open(path) as f:
+        return path, json.load(f)
+
+
+def withhold_permission(keystore, enclave, topic):
+    """Removes `topic` from `enclave`'s permissions and signs them again with the keystore's
+    permissions CA, as sros2_keystore.sh signs them: a valid document that lacks the topic."""
+    folder = os.path.join(keystore, "enclaves", enclave.strip("/"))
+    document = os.path.join(folder, "permissions.xml")
+    with open(document) as f:
+        text = f.read()
+    line = f"<topic>{topic}</topic>"
+    assert line in text, f"{enclave} may not use {topic} to begin with"
+    with open(document, "w") as f:
+        f.write(text.replace(line, "", 1))
+    subprocess.run(["openssl", "smime", "-sign", "-text", "-md", "sha256", "-in", document,
+                    "-out", os.path.join(folder, "permissions.p7s"), "-signer",
+                    os.path.join(keystore, "public", "permissions_ca.cert.pem"), "-inkey",
+                    os.path.join(keystore, "private", "permissions_ca.key.pem")], check=True)
+
+
 def expire_identity(keystore, enclave, end):
     """Re-signs `enclave`'s certificate, same key and subject, valid from 2020 to `end` (UTC
     seconds since the epoch)."""
@@ -274,7 +303,7 @@ def check(results, name, ok, detail=""):
 def exchange(binary, host_b, instance_path, instance, node_keystore, peer_keystore, peer_enclave,
              expect_plan, seconds):
     """Node on A, heads on B, with a capture on B's veth: (plan came, secrets seen, reports
-    recorded, node's stderr)."""
+    recorded, node's stderr, peer's stderr)."""
     log_dir = tempfile.mkdtemp()
     node = start_node(binary, node_keystore, log_dir)
     capture_path = os.path.join(log_dir, "capture.bin")
@@ -282,13 +311,14 @@ def exchange(binary, host_b, instance_path, instance, node_keystore, peer_keysto
                                                capture_path, str(seconds + 5)]))
     try:
         time.sleep(0.5)
-        got, _ = heads(binary, host_b, instance_path, peer_keystore, peer_enclave, seconds)
+        got, peer_stderr = heads(binary, host_b, instance_path, peer_keystore, peer_enclave,
+                                 seconds)
     finally:
         node_stderr = stop(node)
         capturer.wait(timeout=seconds + 30)
     wanted = secrets(instance)
     seen = sum(any(secret in frame for secret in wanted) for frame in frames(capture_path))
-    return got, seen, recorded_reports(log_dir), node_stderr
+    return got, seen, recorded_reports(log_dir), node_stderr, peer_stderr
 
 
 def main():
@@ -298,25 +328,16 @@ def main():
     other = os.path.join(work, "other_keystore")
     for path in (keystore, other):
         subprocess.run(["bash", KEYSTORE_SCRIPT, path], check=True, stdout=subprocess.DEVNULL)
-    instance_path = os.path.join(work, "instance.json")
-    with open(instance_path, "w") as f:
-        subprocess.run([binary, "gen", "--clusters", str(CLUSTERS), "--seed", str(SEED)],
-                       stdout=f, check=True)
-    with open(instance_path) as f:
-        instance = json.load(f)
-    large_path = os.path.join(work, "large_instance.json")
-    with open(large_path, "w") as f:
-        subprocess.run([binary, "gen", "--clusters", str(LARGE_CLUSTERS), "--seed", str(SEED)],
-                       stdout=f, check=True)
-    with open(large_path) as f:
-        large = json.load(f)
+    instance_path, instance = generate(binary, os.path.join(work, "instance.json"), CLUSTERS)
+    large_path, large = generate(binary, os.path.join(work, "large_instance.json"),
+                                 LARGE_CLUSTERS)
 
     host_b = start_host_b(900)
     b = str(host_b.pid)
     results = []
     try:
 
-        got, seen, reports, stderr = exchange(binary, b, instance_path, instance, keystore,
+        got, seen, reports, stderr, _ = exchange(binary, b, instance_path, instance, keystore,
                                               keystore, "/operator", True, 60)
         check(results, "operator enclave: a plan comes back", got, stderr[-2000:] if not got else "")
         check(results, "operator enclave: nothing of the instance in clear on the link",
@@ -324,27 +345,39 @@ def main():
         check(results, "operator enclave: the node recorded its reports", reports > 0,
               f"{reports} reports")
 
-        got, seen, _, stderr = exchange(binary, b, large_path, large, keystore, keystore,
+        got, seen, _, stderr, _ = exchange(binary, b, large_path, large, keystore, keystore,
                                         "/operator", True, 60)
         check(results, f"operator enclave, {LARGE_CLUSTERS} clusters: the plan (fragmented) "
               "comes back, nothing of the instance in clear", got and seen == 0,
               f"plan {got}, {seen} frames with a coordinate or the frame id"
               + ("" if got else "; " + stderr[-1000:]))
 
-        got, seen, reports, _ = exchange(binary, b, instance_path, instance, None, None, None,
+        got, seen, reports, _, _ = exchange(binary, b, instance_path, instance, None, None, None,
                                          True, 30)
         check(results, "control, unsecured: a plan comes back and the capture sees the instance",
               got and seen > 0, f"plan {got}, {seen} frames with a coordinate or the frame id")
 
-        got, _, reports, _ = exchange(binary, b, instance_path, instance, keystore, None, None,
+        got, _, reports, _, _ = exchange(binary, b, instance_path, instance, keystore, None, None,
                                       False, 10)
         check(results, "a peer without credentials: no plan, no report recorded",
               not got and reports == 0, f"plan {got}, {reports} reports")
 
-        got, _, reports, _ = exchange(binary, b, instance_path, instance, keystore, other,
+        got, _, reports, _, _ = exchange(binary, b, instance_path, instance, keystore, other,
                                       "/operator", False, 10)
         check(results, "an identity of another CA: no plan, no report recorded",
               not got and reports == 0, f"plan {got}, {reports} reports")
+
+        for topic, what in (("rt/uav/cluster_reports", "publish reports"),
+                            ("rt/uav/plan", "read plans")):
+            restricted = os.path.join(work, "without_" + topic.replace("/", "_"))
+            shutil.copytree(keystore, restricted, symlinks=True)
+            withhold_permission(restricted, "/operator", topic)
+            got, _, reports, _, peer_stderr = exchange(binary, b, instance_path, instance,
+                                                       keystore, restricted, "/operator", False, 10)
+            check(results, f"an operator whose permissions may not {what} ({topic}): refused by "
+                  "its own access control, no plan, no report recorded",
+                  not got and reports == 0 and topic in peer_stderr,
+                  f"plan {got}, {reports} reports; peer: {peer_stderr.strip()[-300:]}")
 
         expired = os.path.join(work, "expired")
         shutil.copytree(keystore, expired, symlinks=True)
