@@ -7,7 +7,8 @@
  *
  * Usage: fastdds_peer NAMESPACE FRAME_ID SECONDS CLUSTERS_FILE [ENCLAVE_DIR]
  *   CLUSTERS_FILE: one "id x y node_count" line per cluster.
- * Prints "plan SEQ: N waypoints" for each plan received. */
+ * Prints "plan SEQ: N waypoints" for each plan received and "replan: SUCCESS MESSAGE" for the
+ * reply. */
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -25,6 +26,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/WriteParams.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 
 #include "ros_typesPubSubTypes.h"
@@ -34,6 +36,10 @@ using uav_aoi_planner::msg::dds_::ClusterReport_;
 using uav_aoi_planner::msg::dds_::ClusterReport_PubSubType;
 using uav_aoi_planner::msg::dds_::Plan_;
 using uav_aoi_planner::msg::dds_::Plan_PubSubType;
+using std_srvs::srv::dds_::Trigger_Request_;
+using std_srvs::srv::dds_::Trigger_Request_PubSubType;
+using std_srvs::srv::dds_::Trigger_Response_;
+using std_srvs::srv::dds_::Trigger_Response_PubSubType;
 
 static int fail(const std::string &what)
 {
@@ -146,8 +152,58 @@ int main(int argc, char **argv)
       covered |= planned == wanted;
     }
   }
+  bool answered = false;
+  if (covered) {
+    TypeSupport request_type(new Trigger_Request_PubSubType());
+    TypeSupport response_type(new Trigger_Response_PubSubType());
+    request_type.register_type(participant);
+    response_type.register_type(participant);
+    const std::string service = ns + "/uav_aoi_planner/replan";
+    Topic *request_topic = participant->create_topic("rq" + service + "Request",
+                                                     request_type.get_type_name(), TOPIC_QOS_DEFAULT);
+    Topic *response_topic = participant->create_topic("rr" + service + "Reply",
+                                                      response_type.get_type_name(), TOPIC_QOS_DEFAULT);
+    if (request_topic == nullptr || response_topic == nullptr)
+      return fail("create the replan topics");
+    DataWriterQos request_qos = DATAWRITER_QOS_DEFAULT;
+    request_qos.reliability().kind = RELIABLE_RELIABILITY_QOS;
+    DataReaderQos response_qos = DATAREADER_QOS_DEFAULT;
+    response_qos.reliability().kind = RELIABLE_RELIABILITY_QOS;
+    DataWriter *requests = participant->create_publisher(PUBLISHER_QOS_DEFAULT)
+                               ->create_datawriter(request_topic, request_qos);
+    DataReader *responses = participant->create_subscriber(SUBSCRIBER_QOS_DEFAULT)
+                                ->create_datareader(response_topic, response_qos);
+    if (requests == nullptr || responses == nullptr)
+      return fail("create the replan requester (do the permissions allow it?)");
+    // Requests written before the node's request reader matched are lost: ask until answered.
+    std::vector<eprosima::fastrtps::rtps::SampleIdentity> asked;
+    while (!answered && std::chrono::steady_clock::now() < deadline) {
+      Trigger_Request_ request;
+      eprosima::fastrtps::rtps::WriteParams params;
+      if (requests->write(&request, params))
+        asked.push_back(params.sample_identity());
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      Trigger_Response_ response;
+      SampleInfo info;
+      while (responses->take_next_sample(&response, &info) == ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data)
+          continue;
+        for (const auto &identity : asked)
+          if (info.related_sample_identity == identity) {
+            std::printf("replan: %s %s\n", response.success() ? "true" : "false",
+                        response.message().c_str());
+            answered = true;
+          }
+      }
+    }
+  }
   participant->delete_contained_entities();
   factory->delete_participant(participant);
-  std::printf(covered ? "peer: a plan covers the reports\n" : "peer: no plan\n");
-  return covered ? 0 : 1;
+  if (!covered)
+    std::printf("peer: no plan\n");
+  else if (!answered)
+    std::printf("peer: a plan covers the reports; no reply to replan\n");
+  else
+    std::printf("peer: a plan covers the reports; replan answered\n");
+  return covered ? (answered ? 0 : 3) : 1;
 }

@@ -29,8 +29,8 @@ Cases:
 6. the node under Enforce with an enclave the keystore lacks: refuses, naming the folder;
    under Permissive: runs unsecured, saying so;
 7. Cyclone DDS and Fast DDS with the operator enclave and 200 clusters: their reports reach the
-   node and a plan covering them comes back, in each of 2 runs; without credentials: no plan,
-   no report recorded.
+   node and a plan covering them comes back, in each of 2 runs, and the Fast DDS peer's call of
+   ~/replan is answered; without credentials: no plan, no report recorded.
 
 Usage: tests/python/security.py [PATH_TO_BINARY]   (default target/release/uav-aoi-planner)
 Needs: openssl, gcc, g++, Cyclone DDS 0.10 (cyclonedds-dev, cyclonedds-tools), Fast DDS 2.9
@@ -416,11 +416,14 @@ def main():
         peer = {"binary": binary, "cyclone": build_cyclone_peer(work),
                 "fastdds": build_fastdds_peer(work)}
         operator = os.path.join(keystore, "enclaves", "operator")
-        for kind, name in (("cyclone", "Cyclone DDS 0.10"), ("fastdds", "Fast DDS 2.9")):
+        # The Fast DDS peer also calls ~/replan once a plan covers its reports, and exits 0
+        # only when the reply came.
+        for kind, name, also in (("cyclone", "Cyclone DDS 0.10", ""),
+                                 ("fastdds", "Fast DDS 2.9", ", its ~/replan call is answered")):
             outcomes = [peer_exchange(peer, kind, b, large, keystore, operator, 30)
                         for _ in range(PEER_RUNS)]
             check(results, f"{name}, operator enclave, {LARGE_CLUSTERS} clusters: a plan covering "
-                  f"them comes back (fragmented), in each of {PEER_RUNS} runs",
+                  f"them comes back (fragmented){also}, in each of {PEER_RUNS} runs",
                   all(got and reports > 0 for got, reports, _ in outcomes),
                   "; ".join(f"plan {got}, {reports} reports, {output.strip()[-300:]}"
                             for got, reports, output in outcomes))
