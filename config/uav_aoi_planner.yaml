@@ -66,6 +66,7 @@ uav_aoi_planner:
     model_path: ""                  # trained transformer folder (every size); "" = the models shipped in the binary
     pointer_model_path: ""          # trained pointer network folder (ptr-*); "" = the shipped one
     policy_device: "cpu"            # `cpu` (the transformer in its own CPU kernels), or `gpu` in builds with --features gpu
+    planning_threads: 0             # threads one plan uses at most, its fleet UAVs together (0 .. 1024; 0 = every core the process is given); plans are the same for every count
 
     # --- ROS 2 node (the CLI ignores these) ---
     frame_id: "map"                 # frame of cluster reports and plans; "" in a report means this

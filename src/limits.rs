@@ -32,7 +32,7 @@ pub const MAX_EXACT_CLUSTERS: u32 = 20;
 /// narrow enough that the model's times, energies and AoI stay finite for every instance the
 /// map allows (the property tests in `tests/robustness.rs` plan with values drawn from them).
 /// `start_x_m` / `start_y_m` are bounded by `map_extent_m` instead.
-pub const PARAMETER_RANGES: [(&str, f64, f64); 51] = [
+pub const PARAMETER_RANGES: [(&str, f64, f64); 52] = [
     ("height_m", 1.0, 1.0e5),
     ("map_extent_m", 1.0, MAX_MAP_EXTENT_M),
     ("los_a", 1.0e-3, 1.0e3),
@@ -73,6 +73,7 @@ pub const PARAMETER_RANGES: [(&str, f64, f64); 51] = [
     ("rc_samples", 1.0, 4_096.0),
     ("rc_kicks", 1.0, 4_096.0),
     ("rc_exact_max_clusters", 0.0, MAX_EXACT_CLUSTERS as f64),
+    ("planning_threads", 0.0, 1_024.0),
     ("budget_exact_max_clusters", 0.0, 12.0),
     ("replan_debounce_ms", 0.0, 6.0e4),
     ("replan_period_s", 0.0, 86_400.0),

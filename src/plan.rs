@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::evaluation::{arrival_times_s, evaluate_some, skipped_clusters, Metrics, Visit};
 use crate::instance::{Instance, InstanceError};
 use crate::model::{Problem, ProblemError};
+use crate::parallel::with_threads;
 use crate::params::{Params, ParamsError, Strategy};
 use crate::progress::Progress;
 use crate::solvers::{build_classical, SolveContext, SolveError, Solver};
@@ -136,6 +137,18 @@ impl Planner {
     /// `plan`, spending `budget_share` (in (0, 1]) of the iteration budget (`rc_replans`): a
     /// fleet plan divides one plan's budget among its UAVs.
     pub fn plan_with_budget_share(
+        &self,
+        instance: &Instance,
+        progress: &Progress,
+        budget_share: f64,
+    ) -> Result<Plan, PlanError> {
+        with_threads(self.params.planning_threads as usize, || {
+            self.plan_on_planning_threads(instance, progress, budget_share)
+        })
+    }
+
+    /// `plan_with_budget_share` within this thread's cap on planning threads.
+    fn plan_on_planning_threads(
         &self,
         instance: &Instance,
         progress: &Progress,

@@ -18,6 +18,7 @@ use self::exact::MAX_EXACT_FLEET_CLUSTERS;
 use self::routes::UavProblem;
 use crate::instance::{Instance, InstanceError};
 use crate::model::{Problem, ProblemError};
+use crate::parallel::{map_in_parallel, with_threads};
 use crate::params::{Params, Strategy};
 use crate::plan::{caught, kept_or_built, Plan, PlanError, PlanStatus, Planner};
 use crate::progress::Progress;
@@ -98,6 +99,18 @@ impl FleetPlanner {
     /// Splits the clusters of `instance` (which lists `uavs`) by `allocation` and plans every
     /// UAV's share.
     pub fn plan(
+        &self,
+        instance: &Instance,
+        allocation: Allocation,
+        progress: &Progress,
+    ) -> Result<FleetPlan, FleetError> {
+        with_threads(self.params().planning_threads as usize, || {
+            self.plan_on_planning_threads(instance, allocation, progress)
+        })
+    }
+
+    /// `plan` within this thread's cap on planning threads.
+    fn plan_on_planning_threads(
         &self,
         instance: &Instance,
         allocation: Allocation,
@@ -223,7 +236,7 @@ impl FleetPlanner {
         .unwrap_or_else(|reason| FleetPlan::failed(self.params(), instance, reason))
     }
 
-    /// Every UAV's plan of its share, the shares planned on every core, each with its share of
+    /// Every UAV's plan of its share, the shares planned side by side on the planning threads, each with its share of
     /// one plan's iteration budget.
     fn plan_shares(
         &self,
@@ -231,20 +244,9 @@ impl FleetPlanner {
         shares: &[Vec<usize>],
     ) -> Result<Vec<UavPlan>, PlanError> {
         let uavs = instance.uavs.as_deref().unwrap_or_default();
-        let planned: Vec<Result<Plan, PlanError>> = std::thread::scope(|scope| {
-            let handles: Vec<_> = shares
-                .iter()
-                .enumerate()
-                .map(|(k, share)| scope.spawn(move || self.plan_share(instance, k, share)))
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| {
-                    h.join()
-                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
-                })
-                .collect()
-        });
+        let numbered: Vec<(usize, &Vec<usize>)> = shares.iter().enumerate().collect();
+        let planned: Vec<Result<Plan, PlanError>> =
+            map_in_parallel(&numbered, |&(k, share)| self.plan_share(instance, k, share));
         uavs.iter()
             .zip(planned)
             .map(|(uav, plan)| {

@@ -269,3 +269,40 @@ fn a_fleet_plan_divides_one_plans_budget_among_its_uavs() {
     }
     assert!(full_budget_differs, "the test must see the budget matter");
 }
+
+/// Issue 32's determinism: for a given seed, a plan is the same twice with 1 and with 2
+/// threads, and the same across thread counts (`parallel`); a fleet's shares included.
+#[cfg(feature = "learned")]
+#[test]
+fn plans_are_the_same_with_every_thread_count() {
+    let single = InstanceDistribution::default().generate(90, 4);
+    let fleet = fleet_of(
+        InstanceDistribution::default().generate(70, 5),
+        &["a", "b", "c"],
+    );
+    let with_threads = |planning_threads| Params {
+        strategy: Strategy::Reconstruct,
+        rc_replans: 60,
+        planning_threads,
+        ..Params::default()
+    };
+    let plans = |planning_threads| {
+        let params = with_threads(planning_threads);
+        let alone = Planner::new(params.clone())
+            .unwrap()
+            .plan(&single, &Progress::hidden())
+            .unwrap();
+        let shares = FleetPlanner::new(params)
+            .unwrap()
+            .plan(&fleet, Allocation::Search, &Progress::hidden())
+            .unwrap();
+        assert_valid(&shares, &fleet);
+        let waypoints: Vec<_> = shares.plans.into_iter().map(|p| p.plan.waypoints).collect();
+        (alone.waypoints, waypoints)
+    };
+    let one = plans(1);
+    assert_eq!(one.0.len(), 90);
+    for threads in [1, 2, 2, 3] {
+        assert_eq!(plans(threads), one, "{threads} threads");
+    }
+}

@@ -151,6 +151,9 @@ pub struct Params {
     /// Where the networks run: `cpu` (the transformer in its CPU form, `policy::cpu`; the
     /// pointer network on burn), or `gpu` in builds with the `gpu` feature (burn, wgpu).
     pub policy_device: PolicyDevice,
+    /// Threads one plan uses at most (a fleet plan's UAVs share them); 0: every core the
+    /// process is given. A plan is the same for every count (`parallel`); only its time changes.
+    pub planning_threads: u32,
 
     // --- ROS 2 node ---
     /// Frame of cluster reports and plans (reports with an empty frame_id are taken as in it).
@@ -263,6 +266,7 @@ impl Default for Params {
             model_path: String::new(),
             pointer_model_path: String::new(),
             policy_device: PolicyDevice::Cpu,
+            planning_threads: 0,
             frame_id: "map".to_owned(),
             replan_debounce_ms: 200,
             replan_period_s: 0.0,

@@ -35,6 +35,10 @@ pub struct PlanArgs {
     /// W: tours sampled (sampling, sampling-ls, ptr-sampling) or beams kept (beam).
     #[arg(long)]
     width: Option<u32>,
+    /// Threads the plan uses at most (0: every core); the plan is the same for every count.
+    /// Overrides the parameter file's planning_threads.
+    #[arg(long)]
+    threads: Option<u32>,
     #[command(flatten)]
     model: ModelArgs,
     /// For a fleet (`uavs` in the instance): how the clusters are split among the UAVs.
@@ -136,6 +140,9 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
             Strategy::Beam => params.beam_width = width,
             _ => params.sampling_width = width,
         }
+    }
+    if let Some(threads) = args.threads {
+        params.planning_threads = threads;
     }
     args.model.apply(&mut params);
     params.validate()?;
