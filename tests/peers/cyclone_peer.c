@@ -1,11 +1,20 @@
-/* An operator on Eclipse Cyclone DDS (C API): reports the clusters of an instance on
- * rt/<ns>/cluster_reports until a plan on rt/<ns>/plan covers them, then exits 0; exits 1 when
- * none came within the time given. Security, interfaces and the rest come from CYCLONEDDS_URI,
- * as for any Cyclone DDS program, so the same binary is a secured or an unsecured peer.
+/* An operator on Eclipse Cyclone DDS (C API), with the same contract as fastdds_peer.cpp:
+ * reports the clusters of an instance on rt/<ns>/cluster_reports until a plan on rt/<ns>/plan
+ * covers them, then calls <ns>/uav_aoi_planner/replan (std_srvs/Trigger) until answered, for
+ * at least 5 s even when no plan came. Exits 0 when a plan covered the reports and replan was
+ * answered, 3 when only the plan came, 1 when none came within the time given. Security,
+ * interfaces and the rest come from CYCLONEDDS_URI, as for any Cyclone DDS program, so the same
+ * binary is a secured or an unsecured peer.
+ *
+ * The node serves the Enhanced RPC-over-DDS mapping: a reply names its request's sample
+ * identity in its inline QoS, which Cyclone's C API does not show. This peer is the only
+ * client, so any reply on the reply topic answers it.
  *
  * Usage: cyclone_peer NAMESPACE FRAME_ID SECONDS CLUSTERS_FILE
  *   CLUSTERS_FILE: one "id x y node_count" line per cluster.
- * Prints "plan SEQ: N waypoints" for each plan received. */
+ * Prints "matched after T s" when its report writer and plan reader first matched the node,
+ * "plan SEQ: N waypoints" for each plan received, "covering plan T s after the first report
+ * since the match", and "replan: SUCCESS MESSAGE" for the reply. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,6 +23,11 @@
 #include "ros_types.h"
 
 #define MAX_CLUSTERS 1000
+/* How often the reports (then the replan request) are written, and the plans read. */
+#define ROUND DDS_MSECS(500)
+#define POLL DDS_MSECS(10)
+/* How long ~/replan is called, at least. */
+#define REPLAN_TIME DDS_SECS(5)
 
 static void fail(const char *what, dds_return_t rc)
 {
@@ -80,34 +94,95 @@ int main(int argc, char **argv)
   if (reader < 0)
     fail("create reader (do the permissions allow plan?)", reader);
 
-  dds_time_t deadline = dds_time() + (dds_duration_t)(seconds * 1e9);
-  int covered = 0;
+  snprintf(name, sizeof name, "rq%s/uav_aoi_planner/replanRequest", ns);
+  dds_entity_t request_topic = dds_create_topic(
+      participant, &std_srvs_srv_dds__Trigger_Request__desc, name, NULL, NULL);
+  snprintf(name, sizeof name, "rr%s/uav_aoi_planner/replanReply", ns);
+  dds_entity_t reply_topic = dds_create_topic(
+      participant, &std_srvs_srv_dds__Trigger_Response__desc, name, NULL, NULL);
+  if (request_topic < 0 || reply_topic < 0)
+    fail("create the replan topics", request_topic < 0 ? request_topic : reply_topic);
+  qos = dds_create_qos();
+  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
+  dds_entity_t requests = dds_create_writer(participant, request_topic, qos, NULL);
+  dds_entity_t replies = dds_create_reader(participant, reply_topic, qos, NULL);
+  dds_delete_qos(qos);
+  if (requests < 0 || replies < 0)
+    fail("create the replan requester (do the permissions allow it?)",
+         requests < 0 ? requests : replies);
+
+  dds_time_t started = dds_time();
+  dds_time_t deadline = started + (dds_duration_t)(seconds * 1e9);
+  /* Phase 1: the reports, every ROUND, until a plan covers them. Reports written before the
+   * node's reader matched are lost (volatile), hence the rounds. */
+  int covered = 0, matched = 0;
+  dds_time_t first_report_after_match = 0, next_round = started;
   while (!covered && dds_time() < deadline) {
-    for (int i = 0; i < count; i++)
-      dds_write(writer, &reports[i]);
-    dds_sleepfor(DDS_MSECS(500));
+    dds_publication_matched_status_t publication;
+    dds_subscription_matched_status_t subscription;
+    dds_get_publication_matched_status(writer, &publication);
+    dds_get_subscription_matched_status(reader, &subscription);
+    if (!matched && publication.current_count > 0 && subscription.current_count > 0) {
+      printf("matched after %.3f s\n", (dds_time() - started) / 1e9);
+      matched = 1;
+      first_report_after_match = next_round = dds_time();
+    }
+    if (dds_time() >= next_round) {
+      for (int i = 0; i < count; i++)
+        dds_write(writer, &reports[i]);
+      next_round += ROUND;
+    }
+    dds_sleepfor(POLL);
     void *samples[1] = {NULL};
     dds_sample_info_t info[1];
     dds_return_t n;
     while ((n = dds_take(reader, samples, info, 1, 1)) > 0) {
       const uav_aoi_planner_msg_dds__Plan_ *plan = samples[0];
-      if (!info[0].valid_data)
-        continue;
-      printf("plan %u: %u waypoints\n", plan->plan_seq, plan->waypoints._length);
-      fflush(stdout);
-      int all = (int)plan->waypoints._length == count;
-      for (int i = 0; all && i < count; i++) {
-        int found = 0;
-        for (uint32_t w = 0; w < plan->waypoints._length; w++)
-          found |= plan->waypoints._buffer[w].cluster_id == reports[i].cluster_id;
-        all = found;
+      if (info[0].valid_data) {
+        printf("plan %u: %u waypoints\n", plan->plan_seq, plan->waypoints._length);
+        int all = (int)plan->waypoints._length == count;
+        for (int i = 0; all && i < count; i++) {
+          int found = 0;
+          for (uint32_t w = 0; w < plan->waypoints._length; w++)
+            found |= plan->waypoints._buffer[w].cluster_id == reports[i].cluster_id;
+          all = found;
+        }
+        if (all && !covered && matched)
+          printf("covering plan %.3f s after the first report since the match\n",
+                 (dds_time() - first_report_after_match) / 1e9);
+        covered |= all;
       }
-      covered |= all;
       dds_return_loan(reader, samples, n);
+      samples[0] = NULL;
+    }
+    fflush(stdout);
+  }
+  /* Phase 2: ~/replan, every ROUND until answered, for at least REPLAN_TIME (also when no plan
+   * came: a refused peer's calls must go unanswered too). Requests written before the node's
+   * request reader matched are lost, hence the rounds. */
+  if (deadline < dds_time() + REPLAN_TIME)
+    deadline = dds_time() + REPLAN_TIME;
+  int answered = 0;
+  while (!answered && dds_time() < deadline) {
+    std_srvs_srv_dds__Trigger_Request_ request = {0};
+    dds_write(requests, &request);
+    dds_sleepfor(ROUND);
+    void *samples[1] = {NULL};
+    dds_sample_info_t info[1];
+    dds_return_t n;
+    while ((n = dds_take(replies, samples, info, 1, 1)) > 0) {
+      const std_srvs_srv_dds__Trigger_Response_ *reply = samples[0];
+      if (info[0].valid_data) {
+        printf("replan: %s %s\n", reply->success ? "true" : "false", reply->message);
+        answered = 1;
+      }
+      dds_return_loan(replies, samples, n);
       samples[0] = NULL;
     }
   }
   dds_delete(participant);
-  printf(covered ? "peer: a plan covers the reports\n" : "peer: no plan\n");
-  return covered ? 0 : 1;
+  printf("peer: %s; %s\n", covered ? "a plan covers the reports" : "no plan",
+         answered ? "replan answered" : "no reply to replan");
+  return covered ? (answered ? 0 : 3) : 1;
 }

@@ -29,8 +29,8 @@ Cases:
 6. the node under Enforce with an enclave the keystore lacks: refuses, naming the folder;
    under Permissive: runs unsecured, saying so;
 7. Cyclone DDS and Fast DDS with the operator enclave and 200 clusters: their reports reach the
-   node and a plan covering them comes back, in each of 2 runs, and the Fast DDS peer's call of
-   ~/replan is answered; without credentials: no plan, no report recorded.
+   node, a plan covering them comes back and their ~/replan calls are answered, in each of 2
+   runs; without credentials: no plan, no report recorded, no reply to their ~/replan calls.
 
 Usage: tests/python/security.py [PATH_TO_BINARY]   (default target/release/uav-aoi-planner)
 Needs: openssl, gcc, g++, Cyclone DDS 0.10 (cyclonedds-dev, cyclonedds-tools), Fast DDS 2.9
@@ -274,7 +274,9 @@ def cyclone_uri(enclave_dir):
 
 def peer_exchange(peer, kind, host_b, instance, node_keystore, enclave_dir, seconds):
     """Node on A, the independent peer `kind` ("cyclone" or "fastdds") on B, secured with
-    `enclave_dir` (None: not): (plan came, reports recorded, peer's output)."""
+    `enclave_dir` (None: not): (peer's exit code, reports recorded, peer's output). The peer
+    exits 0 when a plan covered its reports and its ~/replan call was answered, 3 when only the
+    plan came, 1 when no plan came."""
     log_dir = tempfile.mkdtemp()
     clusters = os.path.join(log_dir, "clusters.txt")
     with open(clusters, "w") as f:
@@ -292,7 +294,7 @@ def peer_exchange(peer, kind, host_b, instance, node_keystore, enclave_dir, seco
         done = subprocess.run(enter(host_b, command), env=env, capture_output=True, text=True)
     finally:
         stop(node)
-    return done.returncode == 0, recorded_reports(log_dir), done.stdout[-500:] + done.stderr[-500:]
+    return done.returncode, recorded_reports(log_dir), done.stdout + done.stderr
 
 
 def check(results, name, ok, detail=""):
@@ -416,20 +418,22 @@ def main():
         peer = {"binary": binary, "cyclone": build_cyclone_peer(work),
                 "fastdds": build_fastdds_peer(work)}
         operator = os.path.join(keystore, "enclaves", "operator")
-        # The Fast DDS peer also calls ~/replan once a plan covers its reports, and exits 0
-        # only when the reply came.
-        for kind, name, also in (("cyclone", "Cyclone DDS 0.10", ""),
-                                 ("fastdds", "Fast DDS 2.9", ", its ~/replan call is answered")):
+        # Each peer calls ~/replan once a plan covers its reports (or its time is up), for 5 s
+        # at least.
+        for kind, name in (("cyclone", "Cyclone DDS 0.10"), ("fastdds", "Fast DDS 2.9")):
             outcomes = [peer_exchange(peer, kind, b, large, keystore, operator, 30)
                         for _ in range(PEER_RUNS)]
             check(results, f"{name}, operator enclave, {LARGE_CLUSTERS} clusters: a plan covering "
-                  f"them comes back (fragmented){also}, in each of {PEER_RUNS} runs",
-                  all(got and reports > 0 for got, reports, _ in outcomes),
-                  "; ".join(f"plan {got}, {reports} reports, {output.strip()[-300:]}"
-                            for got, reports, output in outcomes))
-            got, reports, output = peer_exchange(peer, kind, b, instance, keystore, None, 10)
-            check(results, f"{name} without credentials: no plan, no report recorded",
-                  not got and reports == 0, f"{reports} reports recorded; {output.strip()}")
+                  f"them comes back (fragmented) and its ~/replan call is answered, in each of "
+                  f"{PEER_RUNS} runs",
+                  all(code == 0 and reports > 0 for code, reports, _ in outcomes),
+                  "; ".join(f"exit {code}, {reports} reports, {output.strip()[-300:]}"
+                            for code, reports, output in outcomes))
+            code, reports, output = peer_exchange(peer, kind, b, instance, keystore, None, 10)
+            check(results, f"{name} without credentials: no plan, no report recorded, no reply "
+                  "to its ~/replan calls",
+                  code == 1 and reports == 0 and "replan:" not in output,
+                  f"exit {code}, {reports} reports recorded; {output.strip()[-500:]}")
 
         node = start_node(binary, keystore, tempfile.mkdtemp(), enclave="/uav/absent",
                           strategy="Permissive")
