@@ -1,8 +1,9 @@
-/* An operator on eProsima Fast DDS 2.9 (C++ DDS API), with the same contract as cyclone_peer.c:
- * reports the clusters of an instance on rt/<ns>/cluster_reports until a plan on rt/<ns>/plan
- * covers them, then calls <ns>/uav_aoi_planner/replan (std_srvs/Trigger) until answered, for
- * at least 5 s even when no plan came. Exits 0 when a plan covered the reports and replan was
- * answered, 3 when only the plan came, 1 when none came within the time given. With
+/* An operator on eProsima Fast DDS 2.9 (C++ DDS API), with the contract of cyclone_peer.c and
+ * one call more: reports the clusters of an instance on rt/<ns>/cluster_reports until a plan on
+ * rt/<ns>/plan covers them, then calls <ns>/uav_aoi_planner/replan (std_srvs/Trigger) and
+ * <ns>/uav_aoi_planner/set_parameters (replan_debounce_ms := 250), each until answered, for at
+ * least 5 s in all even when no plan came. Exits 0 when a plan covered the reports and both
+ * calls were answered, 3 when only the plan came, 1 when none came within the time given. With
  * ENCLAVE_DIR, the participant is secured with that SROS2 enclave's files (the builtin PKI-DH,
  * Access-Permissions and AES-GCM-GMAC plugins, as rmw_fastrtps configures them); without, it
  * is unsecured. Only the UDPv4 transport: Fast DDS's shared memory would bypass the network
@@ -12,7 +13,8 @@
  *   CLUSTERS_FILE: one "id x y node_count" line per cluster.
  * Prints "matched after T s" when its report writer and plan reader first matched the node,
  * "plan SEQ: N waypoints" for each plan received, "covering plan T s after the first report
- * since the match", and "replan: SUCCESS MESSAGE" for the reply. */
+ * since the match", "replan: SUCCESS MESSAGE" and "set_parameters: successful|refused REASON"
+ * for the replies. */
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -44,18 +46,89 @@ using std_srvs::srv::dds_::Trigger_Request_;
 using std_srvs::srv::dds_::Trigger_Request_PubSubType;
 using std_srvs::srv::dds_::Trigger_Response_;
 using std_srvs::srv::dds_::Trigger_Response_PubSubType;
+using rcl_interfaces::msg::dds_::Parameter_;
+using rcl_interfaces::srv::dds_::SetParameters_Request_;
+using rcl_interfaces::srv::dds_::SetParameters_Request_PubSubType;
+using rcl_interfaces::srv::dds_::SetParameters_Response_;
+using rcl_interfaces::srv::dds_::SetParameters_Response_PubSubType;
+using Clock = std::chrono::steady_clock;
 
 // How often the reports (then the replan request) are written, and the plans read.
 static const auto ROUND = std::chrono::milliseconds(500);
 static const auto POLL = std::chrono::milliseconds(10);
-// How long ~/replan is called, at least.
-static const auto REPLAN_TIME = std::chrono::seconds(5);
+// How long the services are called, at least.
+static const auto SERVICE_TIME = std::chrono::seconds(5);
+// rcl_interfaces/ParameterType's PARAMETER_INTEGER, and the value set.
+static const uint8_t PARAMETER_INTEGER = 2;
+static const int64_t DEBOUNCE_MS_SET = 250;
 
 static int fail(const std::string &what)
 {
   std::fprintf(stderr, "fastdds_peer: %s\n", what.c_str());
   return 2;
 }
+
+// A client of one service in the Enhanced RPC-over-DDS mapping (the one ros2-client serves):
+// plain requests; a reply names its request's sample identity.
+class Requester {
+ public:
+  Requester(DomainParticipant *participant, const std::string &service, TopicDataType *request,
+            TopicDataType *reply)
+      : request_type_(request), reply_type_(reply)
+  {
+    request_type_.register_type(participant);
+    reply_type_.register_type(participant);
+    Topic *requests = participant->create_topic("rq" + service + "Request",
+                                                request_type_.get_type_name(), TOPIC_QOS_DEFAULT);
+    Topic *replies = participant->create_topic("rr" + service + "Reply",
+                                               reply_type_.get_type_name(), TOPIC_QOS_DEFAULT);
+    if (requests == nullptr || replies == nullptr)
+      return;
+    DataWriterQos request_qos = DATAWRITER_QOS_DEFAULT;
+    request_qos.reliability().kind = RELIABLE_RELIABILITY_QOS;
+    DataReaderQos reply_qos = DATAREADER_QOS_DEFAULT;
+    reply_qos.reliability().kind = RELIABLE_RELIABILITY_QOS;
+    writer_ = participant->create_publisher(PUBLISHER_QOS_DEFAULT)
+                  ->create_datawriter(requests, request_qos);
+    reader_ = participant->create_subscriber(SUBSCRIBER_QOS_DEFAULT)
+                  ->create_datareader(replies, reply_qos);
+  }
+
+  bool ready() const { return writer_ != nullptr && reader_ != nullptr; }
+
+  // Writes `request` every ROUND until a reply to one of them came (requests written before
+  // the node's request reader matched are lost) or `deadline`; `show` prints the reply. True
+  // when answered.
+  template <typename Reply, typename Request, typename Show>
+  bool call(Request request, Clock::time_point deadline, Show show)
+  {
+    std::vector<eprosima::fastrtps::rtps::SampleIdentity> asked;
+    while (Clock::now() < deadline) {
+      eprosima::fastrtps::rtps::WriteParams params;
+      if (writer_->write(&request, params))
+        asked.push_back(params.sample_identity());
+      std::this_thread::sleep_for(ROUND);
+      Reply reply;
+      SampleInfo info;
+      while (reader_->take_next_sample(&reply, &info) == ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data)
+          continue;
+        for (const auto &identity : asked)
+          if (info.related_sample_identity == identity) {
+            show(reply);
+            std::fflush(stdout);
+            return true;
+          }
+      }
+    }
+    return false;
+  }
+
+ private:
+  TypeSupport request_type_, reply_type_;
+  DataWriter *writer_ = nullptr;
+  DataReader *reader_ = nullptr;
+};
 
 static void secure(DomainParticipantQos &qos, const std::string &enclave)
 {
@@ -140,33 +213,18 @@ int main(int argc, char **argv)
   if (reader == nullptr)
     return fail("create reader (do the permissions allow plan?)");
 
-  // The replan requester, made with the rest so that it matches during discovery.
-  TypeSupport request_type(new Trigger_Request_PubSubType());
-  TypeSupport response_type(new Trigger_Response_PubSubType());
-  request_type.register_type(participant);
-  response_type.register_type(participant);
-  const std::string service = ns + "/uav_aoi_planner/replan";
-  Topic *request_topic = participant->create_topic("rq" + service + "Request",
-                                                   request_type.get_type_name(), TOPIC_QOS_DEFAULT);
-  Topic *response_topic = participant->create_topic("rr" + service + "Reply",
-                                                    response_type.get_type_name(), TOPIC_QOS_DEFAULT);
-  if (request_topic == nullptr || response_topic == nullptr)
-    return fail("create the replan topics");
-  DataWriterQos request_qos = DATAWRITER_QOS_DEFAULT;
-  request_qos.reliability().kind = RELIABLE_RELIABILITY_QOS;
-  DataReaderQos response_qos = DATAREADER_QOS_DEFAULT;
-  response_qos.reliability().kind = RELIABLE_RELIABILITY_QOS;
-  DataWriter *requests = participant->create_publisher(PUBLISHER_QOS_DEFAULT)
-                             ->create_datawriter(request_topic, request_qos);
-  DataReader *responses = participant->create_subscriber(SUBSCRIBER_QOS_DEFAULT)
-                              ->create_datareader(response_topic, response_qos);
-  if (requests == nullptr || responses == nullptr)
-    return fail("create the replan requester (do the permissions allow it?)");
+  // The service requesters, made with the rest so that they match during discovery.
+  Requester replan(participant, ns + "/uav_aoi_planner/replan", new Trigger_Request_PubSubType(),
+                   new Trigger_Response_PubSubType());
+  Requester set_parameters(participant, ns + "/uav_aoi_planner/set_parameters",
+                           new SetParameters_Request_PubSubType(),
+                           new SetParameters_Response_PubSubType());
+  if (!replan.ready() || !set_parameters.ready())
+    return fail("create the service requesters (do the permissions allow them?)");
 
   std::set<uint32_t> wanted;
   for (const auto &report : reports)
     wanted.insert(report.cluster_id());
-  using Clock = std::chrono::steady_clock;
   const auto started = Clock::now();
   const auto seconds_since = [](Clock::time_point then) {
     return std::chrono::duration<double>(Clock::now() - then).count();
@@ -211,34 +269,27 @@ int main(int argc, char **argv)
     }
     std::fflush(stdout);
   }
-  // Phase 2: ~/replan, every ROUND until answered, for at least REPLAN_TIME (also when no plan
-  // came: a refused peer's calls must go unanswered too). Requests written before the node's
-  // request reader matched are lost, hence the rounds.
-  deadline = std::max(deadline, Clock::now() + REPLAN_TIME);
-  bool answered = false;
-  std::vector<eprosima::fastrtps::rtps::SampleIdentity> asked;
-  while (!answered && Clock::now() < deadline) {
-    Trigger_Request_ request;
-    eprosima::fastrtps::rtps::WriteParams params;
-    if (requests->write(&request, params))
-      asked.push_back(params.sample_identity());
-    std::this_thread::sleep_for(ROUND);
-    Trigger_Response_ response;
-    SampleInfo info;
-    while (responses->take_next_sample(&response, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data)
-        continue;
-      for (const auto &identity : asked)
-        if (info.related_sample_identity == identity) {
-          std::printf("replan: %s %s\n", response.success() ? "true" : "false",
-                      response.message().c_str());
-          answered = true;
-        }
-    }
-  }
+  // Phase 2: ~/replan, then ~/set_parameters (replan_debounce_ms := 250; its default is 200),
+  // each until answered, for at least SERVICE_TIME in all (also when no plan came: a refused
+  // peer's calls must go unanswered too).
+  deadline = std::max(deadline, Clock::now() + SERVICE_TIME);
+  bool answered = replan.call<Trigger_Response_>(Trigger_Request_(), deadline, [](const Trigger_Response_ &reply) {
+    std::printf("replan: %s %s\n", reply.success() ? "true" : "false", reply.message().c_str());
+  });
+  SetParameters_Request_ request;
+  Parameter_ parameter;
+  parameter.name("replan_debounce_ms");
+  parameter.value().type(PARAMETER_INTEGER);
+  parameter.value().integer_value(DEBOUNCE_MS_SET);
+  request.parameters().push_back(parameter);
+  answered &= set_parameters.call<SetParameters_Response_>(request, deadline, [](const SetParameters_Response_ &reply) {
+    for (const auto &result : reply.results())
+      std::printf("set_parameters: %s %s\n", result.successful() ? "successful" : "refused",
+                  result.reason().c_str());
+  });
   participant->delete_contained_entities();
   factory->delete_participant(participant);
   std::printf("peer: %s; %s\n", covered ? "a plan covers the reports" : "no plan",
-              answered ? "replan answered" : "no reply to replan");
+              answered ? "services answered" : "a service call went unanswered");
   return covered ? (answered ? 0 : 3) : 1;
 }

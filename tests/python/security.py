@@ -29,8 +29,9 @@ Cases:
 6. the node under Enforce with an enclave the keystore lacks: refuses, naming the folder;
    under Permissive: runs unsecured, saying so;
 7. Cyclone DDS and Fast DDS with the operator enclave and 200 clusters: their reports reach the
-   node, a plan covering them comes back and their ~/replan calls are answered, in each of 2
-   runs; without credentials: no plan, no report recorded, no reply to their ~/replan calls.
+   node, a plan covering them comes back and their calls of ~/replan (and, from Fast DDS,
+   ~/set_parameters) are answered, in each of 2 runs; without credentials: no plan, no report
+   recorded, no reply to those calls.
 
 Usage: tests/python/security.py [PATH_TO_BINARY]   (default target/release/uav-aoi-planner)
 Needs: openssl, gcc, g++, Cyclone DDS 0.10 (cyclonedds-dev, cyclonedds-tools), Fast DDS 2.9
@@ -275,7 +276,7 @@ def cyclone_uri(enclave_dir):
 def peer_exchange(peer, kind, host_b, instance, node_keystore, enclave_dir, seconds):
     """Node on A, the independent peer `kind` ("cyclone" or "fastdds") on B, secured with
     `enclave_dir` (None: not): (peer's exit code, reports recorded, peer's output). The peer
-    exits 0 when a plan covered its reports and its ~/replan call was answered, 3 when only the
+    exits 0 when a plan covered its reports and its service calls were answered, 3 when only the
     plan came, 1 when no plan came."""
     log_dir = tempfile.mkdtemp()
     clusters = os.path.join(log_dir, "clusters.txt")
@@ -418,21 +419,26 @@ def main():
         peer = {"binary": binary, "cyclone": build_cyclone_peer(work),
                 "fastdds": build_fastdds_peer(work)}
         operator = os.path.join(keystore, "enclaves", "operator")
-        # Each peer calls ~/replan once a plan covers its reports (or its time is up), for 5 s
-        # at least.
-        for kind, name in (("cyclone", "Cyclone DDS 0.10"), ("fastdds", "Fast DDS 2.9")):
+        # Each peer calls its services once a plan covers its reports (or its time is up), for
+        # 5 s at least; the Fast DDS peer also sets replan_debounce_ms (which the node accepts).
+        for kind, name, services, replies in (
+                ("cyclone", "Cyclone DDS 0.10", "~/replan", ["replan: true"]),
+                ("fastdds", "Fast DDS 2.9", "~/replan and ~/set_parameters",
+                 ["replan: true", "set_parameters: successful"])):
             outcomes = [peer_exchange(peer, kind, b, large, keystore, operator, 30)
                         for _ in range(PEER_RUNS)]
             check(results, f"{name}, operator enclave, {LARGE_CLUSTERS} clusters: a plan covering "
-                  f"them comes back (fragmented) and its ~/replan call is answered, in each of "
-                  f"{PEER_RUNS} runs",
-                  all(code == 0 and reports > 0 for code, reports, _ in outcomes),
+                  f"them comes back (fragmented) and its calls of {services} are answered, in "
+                  f"each of {PEER_RUNS} runs",
+                  all(code == 0 and reports > 0 and all(r in output for r in replies)
+                      for code, reports, output in outcomes),
                   "; ".join(f"exit {code}, {reports} reports, {output.strip()[-300:]}"
                             for code, reports, output in outcomes))
             code, reports, output = peer_exchange(peer, kind, b, instance, keystore, None, 10)
             check(results, f"{name} without credentials: no plan, no report recorded, no reply "
-                  "to its ~/replan calls",
-                  code == 1 and reports == 0 and "replan:" not in output,
+                  f"to its calls of {services}",
+                  code == 1 and reports == 0 and not any(r.split(":")[0] + ":" in output
+                                                         for r in replies),
                   f"exit {code}, {reports} reports recorded; {output.strip()[-500:]}")
 
         node = start_node(binary, keystore, tempfile.mkdtemp(), enclave="/uav/absent",
