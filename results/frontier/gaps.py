@@ -3,15 +3,19 @@
 
 The best known total AoI of an instance is the lowest of every row planned for it: the scale
 experiment (results/paper/scale.csv, every strategy at its default budget, and
-scale_reference.csv, `ls` with 30 s) and the long reference runs of results/frontier/
-(`reconstruct` with rc_replans 20000, `ls` with 120 s). Only instances that a long run has
-planned are counted. Prints a Markdown table.
+scale_reference.csv, `ls` with 30 s), its sequel at M = 500 and 1000
+(results/frontier/scale-large.csv, the same strategies' defaults) and the long reference runs
+of results/frontier/ (`reconstruct` with rc_replans 20000, `ls` with 120 s). Only instances
+that a long run has planned are counted. Rows at their default budget are labelled by their
+strategy alone. Prints a Markdown table.
 """
 import csv
 import glob
 import os
 from collections import defaultdict
 
+# The files whose rows are every strategy at its default budget.
+DEFAULT_BUDGET_FILES = {"results/paper/scale.csv", "results/frontier/scale-large.csv"}
 root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
 rows = []
 for path in ["results/paper/scale.csv", "results/paper/scale_reference.csv"] + sorted(
@@ -27,12 +31,13 @@ best = defaultdict(lambda: float("inf"))
 long_run = set()
 for source, m, seed, strategy, aoi in rows:
     best[(m, seed)] = min(best[(m, seed)], aoi)
-    if source.startswith("results/frontier/"):
+    if source.startswith("results/frontier/") and source not in DEFAULT_BUDGET_FILES:
         long_run.add((m, seed))
 gaps = defaultdict(lambda: defaultdict(list))
 for source, m, seed, strategy, aoi in rows:
     if (m, seed) in long_run:
-        label = strategy if source == "results/paper/scale.csv" else f"{strategy} ({os.path.basename(source)})"
+        at_default = source in DEFAULT_BUDGET_FILES
+        label = strategy if at_default else f"{strategy} ({os.path.basename(source)})"
         gaps[m][label].append(100.0 * (aoi / best[(m, seed)] - 1.0))
 print("| M | instances | row | mean gap to the best known (%) | largest (%) |")
 print("|---|---|---|---|---|")

@@ -5,7 +5,7 @@
 set -euo pipefail
 bin=target/release/uav-aoi-planner
 csv=results/frontier/reconstruct-long.csv
-for size in 200:3 100:20 45:20 150:10 60:20; do
+for size in 1000:2 500:3 200:3 100:20 45:20 150:10 60:20; do
     "$bin" bench --clusters "${size%%:*}" --instances "${size##*:}" --strategies reconstruct \
         --params-file results/frontier/reconstruct-long.yaml --csv "$csv"
 done

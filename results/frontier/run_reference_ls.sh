@@ -4,7 +4,7 @@
 set -euo pipefail
 bin=target/release/uav-aoi-planner
 csv=results/frontier/ls-120s.csv
-for size in 200:3 100:20 45:20 150:10 60:20; do
+for size in 1000:2 500:3 200:3 100:20 45:20 150:10 60:20; do
     "$bin" bench --clusters "${size%%:*}" --instances "${size##*:}" --strategies ls \
         --params-file results/frontier/ls-120s.yaml --csv "$csv"
 done
