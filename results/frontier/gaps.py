@@ -5,7 +5,8 @@ The best known total AoI of an instance is the lowest of every row planned for i
 experiment (results/paper/scale.csv, every strategy at its default budget, and
 scale_reference.csv, `ls` with 30 s), its sequel at M = 500 and 1000
 (results/frontier/scale-large.csv, the same strategies' defaults) and the long reference runs
-of results/frontier/ (`reconstruct` with rc_replans 20000, `ls` with 120 s). Only instances
+of results/frontier/ (`reconstruct` with rc_replans 20000, `ls` with 120 s), and the
+quality-against-time runs of results/frontier/budgets/ (as candidates only). Only instances
 that a long run has planned are counted. Rows at their default budget are labelled by their
 strategy alone. Prints a Markdown table.
 """
@@ -28,6 +29,12 @@ for path in ["results/paper/scale.csv", "results/paper/scale_reference.csv"] + s
             rows.append((source, int(row["clusters"]), int(row["instance_seed"]), row["strategy"],
                          float(row["total_aoi_s"])))
 best = defaultdict(lambda: float("inf"))
+# The quality-against-time runs (budgets/, budgets.py's table) count for the best known only.
+for path in glob.glob(os.path.join(root, "results/frontier/budgets/*.csv")):
+    with open(path) as f:
+        for row in csv.DictReader(f):
+            key = (int(row["clusters"]), int(row["instance_seed"]))
+            best[key] = min(best[key], float(row["total_aoi_s"]))
 long_run = set()
 for source, m, seed, strategy, aoi in rows:
     best[(m, seed)] = min(best[(m, seed)], aoi)

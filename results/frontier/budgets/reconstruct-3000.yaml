@@ -1,0 +1,6 @@
+# Written by results/frontier/run_budgets.sh.
+/**:
+  ros__parameters:
+    strategy: "reconstruct"
+    rc_replans: 3000
+    rc_max_stall: 1000000

@@ -1,0 +1,5 @@
+# Written by results/frontier/run_budgets.sh.
+/**:
+  ros__parameters:
+    strategy: "sampling"
+    sampling_width: 1280
