@@ -236,8 +236,8 @@ impl FleetPlanner {
         .unwrap_or_else(|reason| FleetPlan::failed(self.params(), instance, reason))
     }
 
-    /// Every UAV's plan of its share, the shares planned side by side on the planning threads, each with its share of
-    /// one plan's iteration budget.
+    /// Every UAV's plan of its share, the shares planned side by side on the planning threads,
+    /// each with its share of one plan's iteration budget.
     fn plan_shares(
         &self,
         instance: &Instance,

@@ -280,14 +280,14 @@ fn plans_are_the_same_with_every_thread_count() {
         InstanceDistribution::default().generate(70, 5),
         &["a", "b", "c"],
     );
-    let with_threads = |planning_threads| Params {
+    let params_with = |planning_threads| Params {
         strategy: Strategy::Reconstruct,
         rc_replans: 60,
         planning_threads,
         ..Params::default()
     };
     let plans = |planning_threads| {
-        let params = with_threads(planning_threads);
+        let params = params_with(planning_threads);
         let alone = Planner::new(params.clone())
             .unwrap()
             .plan(&single, &Progress::hidden())
