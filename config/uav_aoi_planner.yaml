@@ -72,6 +72,7 @@ uav_aoi_planner:
     frame_id: "map"                 # frame of cluster reports and plans; "" in a report means this
     replan_debounce_ms: 200         # gather a burst of reports this long before planning
     replan_period_s: 0.0            # replan from a uav_state that only moved after this long; 0 = off
+    anytime_checkpoints: 8          # publish a first plan at once, then each better one at up to this many checkpoints of the search (flagged improving); 0 = final plans only (0 .. 64)
     max_clusters: 1000              # reports of further new clusters are dropped (bounded memory)
     log_enabled: true               # record every input and output to MCAP
     log_dir: "uav_aoi_logs"         # one recording folder per run is created in here

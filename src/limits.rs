@@ -32,7 +32,7 @@ pub const MAX_EXACT_CLUSTERS: u32 = 20;
 /// narrow enough that the model's times, energies and AoI stay finite for every instance the
 /// map allows (the property tests in `tests/robustness.rs` plan with values drawn from them).
 /// `start_x_m` / `start_y_m` are bounded by `map_extent_m` instead.
-pub const PARAMETER_RANGES: [(&str, f64, f64); 52] = [
+pub const PARAMETER_RANGES: [(&str, f64, f64); 53] = [
     ("height_m", 1.0, 1.0e5),
     ("map_extent_m", 1.0, MAX_MAP_EXTENT_M),
     ("los_a", 1.0e-3, 1.0e3),
@@ -77,6 +77,7 @@ pub const PARAMETER_RANGES: [(&str, f64, f64); 52] = [
     ("budget_exact_max_clusters", 0.0, 12.0),
     ("replan_debounce_ms", 0.0, 6.0e4),
     ("replan_period_s", 0.0, 86_400.0),
+    ("anytime_checkpoints", 0.0, 64.0),
     ("fleet_state_timeout_s", 0.0, 86_400.0),
     ("battery_capacity_j", 0.0, MAX_ENERGY_BUDGET_J),
     ("battery_reserve_fraction", 0.0, 0.99),

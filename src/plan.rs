@@ -1,18 +1,20 @@
 //! A plan as users receive it (JSON from the CLI, a message from the node), the `Planner` that
 //! makes plans from instances, and the check that a plan is valid for its instance.
 
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
 
+use crate::evaluation::Tour;
 use crate::evaluation::{arrival_times_s, evaluate_some, skipped_clusters, Metrics, Visit};
 use crate::instance::{Instance, InstanceError};
 use crate::model::{Problem, ProblemError};
 use crate::parallel::with_threads;
 use crate::params::{Params, ParamsError, Strategy};
 use crate::progress::Progress;
-use crate::solvers::{build_classical, SolveContext, SolveError, Solver};
+use crate::solvers::{build_classical, Anytime, SolveContext, SolveError, Solver};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -143,16 +145,35 @@ impl Planner {
         budget_share: f64,
     ) -> Result<Plan, PlanError> {
         with_threads(self.params.planning_threads as usize, || {
-            self.plan_on_planning_threads(instance, progress, budget_share)
+            self.plan_on_planning_threads(instance, progress, budget_share, None)
         })
     }
 
-    /// `plan_with_budget_share` within this thread's cap on planning threads.
+    /// `plan`, handing each better plan to `on_improving` while the search goes on: the first
+    /// tour at once, then the best at each of `anytime_checkpoints` checkpoints of the
+    /// iteration budget where it improved (strategies that search in iterations: `reconstruct`;
+    /// the others only return their final plan). Under an energy budget, only tours of every
+    /// cluster that fit it are handed out. `Break` from `on_improving` stops the search; the
+    /// plan returned then is of no use. The final plan is the one `plan` returns.
+    pub fn plan_anytime(
+        &self,
+        instance: &Instance,
+        progress: &Progress,
+        on_improving: OnImproving<'_>,
+    ) -> Result<Plan, PlanError> {
+        with_threads(self.params.planning_threads as usize, || {
+            self.plan_on_planning_threads(instance, progress, 1.0, Some(on_improving))
+        })
+    }
+
+    /// `plan_with_budget_share` (or `plan_anytime`, with `on_improving`) within this thread's
+    /// cap on planning threads.
     fn plan_on_planning_threads(
         &self,
         instance: &Instance,
         progress: &Progress,
         budget_share: f64,
+        mut on_improving: Option<OnImproving<'_>>,
     ) -> Result<Plan, PlanError> {
         let started = Instant::now();
         let empty = |status, reason: Option<String>| Plan {
@@ -197,8 +218,31 @@ impl Planner {
             landing.check_finite()?;
             return Ok(landing);
         }
+        let anytime_wanted = on_improving.is_some();
+        // An improving plan visits every cluster; one that does not fit the budget is no plan.
+        let mut hand_out = |tour: &Tour| {
+            let plan = self.finished(
+                &problem,
+                empty(PlanStatus::Ok, None),
+                &visits_of(&problem, tour),
+                started,
+            );
+            let fits = plan.energy_margin_j.is_none_or(|margin_j| margin_j >= 0.0);
+            match (on_improving.as_mut(), fits && plan.check_finite().is_ok()) {
+                (Some(on_improving), true) => on_improving(plan),
+                _ => ControlFlow::Continue(()),
+            }
+        };
+        let anytime = match anytime_wanted {
+            true => Some(Anytime {
+                checkpoints: self.params.anytime_checkpoints as usize,
+                improved: &mut hand_out,
+            }),
+            false => None,
+        };
         let mut context = SolveContext {
             budget_share,
+            anytime,
             ..SolveContext::new(&self.params, progress)
         };
         let tour = match budget_j {
@@ -206,11 +250,7 @@ impl Planner {
             Some(_) => self.solver.solve_within_budget(&problem, &mut context)?,
         };
         progress.finish();
-        let visits: Vec<Visit> = tour
-            .points
-            .iter()
-            .map(|&p| Visit::at_point(&problem, problem.cluster_of(p), problem.candidate_in_map(p)))
-            .collect();
+        let visits = visits_of(&problem, &tour);
         let status = match visits.len() < problem.cluster_count() {
             true => PlanStatus::Partial,
             false => PlanStatus::Ok,
@@ -251,7 +291,21 @@ impl Planner {
     /// Like `plan`, but every failure, a panic inside a solver included, becomes a plan with
     /// status `failed` and the reason: what a node must publish rather than go silent.
     pub fn plan_or_failure(&self, instance: &Instance, progress: &Progress) -> Plan {
-        caught("the planner panicked", || self.plan(instance, progress)).unwrap_or_else(|reason| {
+        self.plan_or_failure_anytime(instance, progress, None)
+    }
+
+    /// `plan_or_failure`, and with `on_improving`, `plan_anytime`.
+    fn plan_or_failure_anytime(
+        &self,
+        instance: &Instance,
+        progress: &Progress,
+        on_improving: Option<OnImproving<'_>>,
+    ) -> Plan {
+        caught("the planner panicked", || match on_improving {
+            Some(on_improving) => self.plan_anytime(instance, progress, on_improving),
+            None => self.plan(instance, progress),
+        })
+        .unwrap_or_else(|reason| {
             Plan::failed(self.strategy().name(), instance, &self.params, reason)
         })
     }
@@ -316,16 +370,18 @@ pub fn check_model_folders(params: &Params) -> Result<(), ParamsError> {
 /// Plans `instance` with `params`, reusing `cached` while its parameters are the same (a
 /// learned strategy then loads its model once). A failure at any step, a panic included, is a
 /// plan with status `failed`. The node and `replay` both plan this way, so a recorded failure
-/// replays as the same failure.
+/// replays as the same failure. With `on_improving`, its improving plans go there
+/// (`Planner::plan_anytime`).
 pub fn plan_reusing(
     cached: &mut Option<Planner>,
     params: &Params,
     instance: &Instance,
     progress: &Progress,
+    on_improving: Option<OnImproving<'_>>,
 ) -> Plan {
     match kept_or_built(cached.take(), params, Planner::params, Planner::new) {
         Ok(ready) => {
-            let plan = ready.plan_or_failure(instance, progress);
+            let plan = ready.plan_or_failure_anytime(instance, progress, on_improving);
             *cached = Some(ready);
             plan
         }
@@ -354,6 +410,17 @@ pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .map(|s| (*s).to_owned())
         .or_else(|| payload.downcast_ref::<String>().cloned())
         .unwrap_or_else(|| "(no message)".to_owned())
+}
+
+/// What takes each improving plan of `Planner::plan_anytime`; `Break` stops the search.
+pub type OnImproving<'a> = &'a mut dyn FnMut(Plan) -> ControlFlow<()>;
+
+/// The visits of `tour`, each at its candidate point as it lies in the map.
+fn visits_of(problem: &Problem, tour: &Tour) -> Vec<Visit> {
+    tour.points
+        .iter()
+        .map(|&p| Visit::at_point(problem, problem.cluster_of(p), problem.candidate_in_map(p)))
+        .collect()
 }
 
 fn waypoints_of(problem: &Problem, visits: &[Visit]) -> Vec<Waypoint> {
@@ -630,6 +697,118 @@ mod tests {
             .unwrap()
     }
 
+    /// Anytime plans need a strategy that searches in iterations: `reconstruct`.
+    #[cfg(feature = "learned")]
+    mod anytime {
+        use super::*;
+        use crate::instance::{InstanceDistribution, UavState};
+
+        /// `plan_anytime`'s improving plans, stopped after `stop_after` of them, and its plan.
+        fn anytime_plans(
+            params: &Params,
+            instance: &Instance,
+            stop_after: usize,
+        ) -> (Vec<Plan>, Plan) {
+            let mut improving = Vec::new();
+            let mut keep = |plan| {
+                improving.push(plan);
+                match improving.len() >= stop_after {
+                    true => ControlFlow::Break(()),
+                    false => ControlFlow::Continue(()),
+                }
+            };
+            let planner = Planner::new(params.clone()).unwrap();
+            let last = planner
+                .plan_anytime(instance, &Progress::hidden(), &mut keep)
+                .unwrap();
+            (improving, last)
+        }
+
+        /// A plan as its figures and waypoints say, without the time it took.
+        fn untimed(plan: &Plan) -> Plan {
+            Plan {
+                planning_time: 0.0,
+                ..plan.clone()
+            }
+        }
+
+        #[test]
+        fn anytime_plans_improve_and_end_in_the_plan_of_plan() {
+            // M = 60: two searches side by side; M = 150: one.
+            for (clusters, seed) in [(60, 5), (150, 6)] {
+                let instance = InstanceDistribution::default().generate(clusters, seed);
+                let params = Params {
+                    rc_replans: 120,
+                    ..Params::default()
+                };
+                let (improving, last) = anytime_plans(&params, &instance, usize::MAX);
+                let plain = plan_with(params.clone(), &instance);
+                assert_eq!(untimed(&last), untimed(&plain), "M = {clusters}");
+                assert!(improving.len() >= 2, "M = {clusters}: {}", improving.len());
+                assert!(improving.len() <= 1 + params.anytime_checkpoints as usize);
+                let figures: Vec<f64> = improving.iter().map(|p| p.total_aoi).collect();
+                assert!(
+                    figures.windows(2).all(|w| w[1] < w[0]),
+                    "M = {clusters}: {figures:?}"
+                );
+                assert!(last.total_aoi <= figures[figures.len() - 1]);
+                for plan in &improving {
+                    plan.check_against(&instance, &params).unwrap();
+                    assert_eq!(plan.status, PlanStatus::Ok);
+                }
+                // The same sequence again, and with another thread count.
+                for threads in [1, 2] {
+                    let params = Params {
+                        planning_threads: threads,
+                        ..params.clone()
+                    };
+                    let (again, again_last) = anytime_plans(&params, &instance, usize::MAX);
+                    let same = |a: &[Plan], b: &[Plan]| {
+                        a.iter().map(untimed).collect::<Vec<_>>()
+                            == b.iter().map(untimed).collect::<Vec<_>>()
+                    };
+                    assert!(
+                        same(&again, &improving),
+                        "M = {clusters}, {threads} threads"
+                    );
+                    assert_eq!(untimed(&again_last), untimed(&last));
+                }
+                // Stopped after the first plan: nothing more is handed out.
+                let (stopped, _) = anytime_plans(&params, &instance, 1);
+                assert_eq!(stopped.len(), 1);
+                assert_eq!(untimed(&stopped[0]), untimed(&improving[0]));
+            }
+        }
+
+        #[test]
+        fn anytime_plans_under_an_energy_budget_fit_it() {
+            let mut instance = InstanceDistribution::default().generate(60, 8);
+            let (unbudgeted, _) = anytime_plans(&Params::default(), &instance, usize::MAX);
+            // Between the least and the most energy of an improving plan: some do not fit, and
+            // are not handed out.
+            let energies = unbudgeted.iter().map(|p| p.energy);
+            let least_j = energies.clone().fold(f64::INFINITY, f64::min);
+            let most_j = energies.fold(0.0, f64::max);
+            assert!(least_j < most_j, "{least_j} {most_j}");
+            let budget_j = 0.5 * (least_j + most_j);
+            instance.uav = Some(UavState {
+                energy_budget_j: Some(budget_j),
+                ..UavState::empty_at(instance.start)
+            });
+            let (improving, last) = anytime_plans(&Params::default(), &instance, usize::MAX);
+            assert!(improving.len() < unbudgeted.len());
+            for plan in &improving {
+                assert!(plan.energy <= budget_j, "{} > {budget_j}", plan.energy);
+                assert_eq!(plan.status, PlanStatus::Ok);
+            }
+            assert!(last.energy <= budget_j);
+            assert_eq!(
+                untimed(&last),
+                untimed(&plan_with(Params::default(), &instance))
+            );
+        }
+    }
+
     #[test]
     fn plans_survive_json_and_check_out() {
         for strategy in [
@@ -701,7 +880,13 @@ mod tests {
             exact_max_clusters: 2,
             ..Params::default()
         };
-        let plan = plan_reusing(&mut cached, &exact, &worked_example(), &Progress::hidden());
+        let plan = plan_reusing(
+            &mut cached,
+            &exact,
+            &worked_example(),
+            &Progress::hidden(),
+            None,
+        );
         assert_eq!(plan.status, PlanStatus::Failed);
         assert!(plan.reason.unwrap().contains("exact_max_clusters"));
         assert!(cached.is_some(), "the planner is kept for the next job");
@@ -709,7 +894,13 @@ mod tests {
             exact_max_clusters: 13,
             ..exact
         };
-        let plan = plan_reusing(&mut cached, &roomy, &worked_example(), &Progress::hidden());
+        let plan = plan_reusing(
+            &mut cached,
+            &roomy,
+            &worked_example(),
+            &Progress::hidden(),
+            None,
+        );
         assert_eq!(plan.status, PlanStatus::Ok);
         assert_eq!(cached.as_ref().unwrap().params(), &roomy);
     }

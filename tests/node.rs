@@ -317,6 +317,87 @@ fn reports_in_plans_out() {
     assert!(err.to_string().contains("truncated or corrupt"), "{err}");
 }
 
+/// With `reconstruct` (which searches in iterations), the node publishes a job's first plan
+/// before the search, each better one at a checkpoint, then the final one; a job posted while
+/// a search runs stops it; every plan of the sequence replays exactly.
+#[test]
+fn anytime_plans_come_first_improve_and_replay() {
+    if !support::in_loopback_namespace("anytime_plans_come_first_improve_and_replay") {
+        return;
+    }
+    let log_dir = tempfile::tempdir().unwrap();
+    let params = Params {
+        strategy: Strategy::Reconstruct,
+        log_enabled: true,
+        log_dir: log_dir.path().to_string_lossy().into_owned(),
+        ..node_params()
+    };
+    let checkpoints = params.anytime_checkpoints as usize;
+    let (shutdown, node_thread) = spawn_node(params);
+    let context = Context::new().unwrap();
+    let mut peer = Peer::new(&context, "/uav");
+    let spinner = peer.node.spinner().unwrap();
+    std::thread::spawn(move || smol::block_on(spinner.spin()));
+
+    let instance = uav_aoi_planner::instance::InstanceDistribution::default().generate(100, 21);
+    let heads: Vec<(u32, f64, f64, u32)> = (instance.clusters.iter())
+        .map(|c| (c.id, c.x, c.y, c.node_count))
+        .collect();
+    peer.first_plan_for(&heads, &[]);
+    let covering = |count: usize| move |p: &Plan| p.waypoints.len() == count;
+    let last = peer.plan_where(&peer.plans, |p| covering(100)(p) && !p.improving);
+    // A new cluster as soon as its job's first plan is out: its search is stopped by the next.
+    peer.send(1000, 500.0, 500.0, 7, ClusterReport::ACTION_UPSERT);
+    peer.plan_where(&peer.plans, covering(101));
+    peer.send(1001, -500.0, 500.0, 7, ClusterReport::ACTION_UPSERT);
+    peer.plan_where(&peer.plans, |p| covering(102)(p) && !p.improving);
+    shutdown.store(true, Ordering::SeqCst);
+    node_thread.join().unwrap().unwrap();
+
+    let recording = recorded_file(log_dir.path());
+    let plans = recorded_plans(&recording);
+    let seqs: Vec<u32> = plans.iter().map(|p| p.plan_seq).collect();
+    assert!(seqs.windows(2).all(|w| w[1] == w[0] + 1), "{seqs:?}");
+    // The 100 clusters' job: its first plan (before the search) is improving and came before
+    // the search's first checkpoint; each plan after it is better; the final plan ends it.
+    let job: Vec<&Plan> = plans.iter().filter(|p| covering(100)(p)).collect();
+    assert!(
+        job.len() >= 3 && job.len() <= checkpoints + 2,
+        "{}",
+        job.len()
+    );
+    assert!(job[..job.len() - 1].iter().all(|p| p.improving));
+    assert_eq!(job[job.len() - 1].total_aoi, last.total_aoi);
+    assert!(!job[job.len() - 1].improving);
+    let time_s = |p: &Plan| p.planning_time.as_secs_f64();
+    assert!(
+        time_s(job[0]) < time_s(job[1]),
+        "{} {}",
+        time_s(job[0]),
+        time_s(job[1])
+    );
+    for pair in job.windows(2) {
+        assert!(pair[1].total_aoi <= pair[0].total_aoi);
+        assert!(pair[1].total_aoi < pair[0].total_aoi || !pair[1].improving);
+    }
+    // Every plan of the recording replays, the improving ones as their job's sequence.
+    let report = replay::replay(&recording).unwrap();
+    assert_eq!(report.plans_checked, plans.len(), "{report:?}");
+    assert!(report.differences.is_empty(), "{:?}", report.differences);
+    let stopped = plans
+        .iter()
+        .filter(|p| covering(101)(p))
+        .all(|p| p.improving);
+    eprintln!(
+        "{} plans; the 100-cluster job: {} (first after {:.3} s, final after {:.3} s); the \
+         101-cluster job stopped by the next: {stopped}",
+        plans.len(),
+        job.len(),
+        time_s(job[0]),
+        time_s(job[job.len() - 1]),
+    );
+}
+
 /// Every plan message of a recording, in order.
 fn recorded_plans(recording: &std::path::Path) -> Vec<Plan> {
     let bytes = std::fs::read(recording).unwrap();

@@ -156,6 +156,7 @@ pub struct Plan {
     pub energy_budget_j: f64,
     pub energy_margin_j: f64,
     pub skipped_cluster_ids: Vec<u32>,
+    pub improving: bool,
 }
 
 impl Plan {
@@ -177,12 +178,13 @@ impl Plan {
     }
 
     /// The message for a plan of the planning core, planned from the `uav_state` `state` (if
-    /// any).
+    /// any); `improving`: an anytime plan that a better one may follow.
     pub fn from_plan(
         plan: &PlanJson,
         header: Header,
         plan_seq: u32,
         state: Option<StateRef>,
+        improving: bool,
     ) -> Self {
         let point = |p: &crate::plan::Position| Point {
             x: p.x,
@@ -223,6 +225,7 @@ impl Plan {
             energy_budget_j: plan.energy_budget_j.unwrap_or(f64::NAN),
             energy_margin_j: plan.energy_margin_j.unwrap_or(f64::NAN),
             skipped_cluster_ids: plan.skipped_cluster_ids.clone(),
+            improving,
         }
     }
 }

@@ -10,7 +10,7 @@ use super::messages::{FleetPlan as FleetPlanMessage, Header, StateRef};
 use crate::fleet::{plan_fleet_reusing, FleetPlan, FleetPlanner};
 use crate::instance::{FleetUav, Instance};
 use crate::params::Params;
-use crate::plan::{plan_reusing, Plan, PlanStatus, Planner};
+use crate::plan::{plan_reusing, OnImproving, Plan, PlanStatus, Planner};
 use crate::progress::Progress;
 
 /// One plan's inputs.
@@ -80,6 +80,17 @@ pub struct Planners {
 impl Planners {
     /// Plans `input`; every failure, a solver's panic included, is a `failed` plan.
     pub fn plan(&mut self, input: &PlanInput) -> Outcome {
+        self.plan_anytime(input, None)
+    }
+
+    /// `plan`, and with `on_improving`, anytime (`input.params.anytime_checkpoints` > 0): a
+    /// single UAV's improving plans go to it while the search goes on (`Planner::plan_anytime`;
+    /// `Break` stops the search). A fleet's plan is only ever final.
+    pub fn plan_anytime(
+        &mut self,
+        input: &PlanInput,
+        on_improving: Option<OnImproving<'_>>,
+    ) -> Outcome {
         let hidden = Progress::hidden();
         match input.instance.uavs {
             Some(_) => Outcome::Fleet(plan_fleet_reusing(
@@ -93,6 +104,7 @@ impl Planners {
                 &input.params,
                 &input.instance,
                 &hidden,
+                on_improving.filter(|_| input.params.anytime_checkpoints > 0),
             )),
         }
     }

@@ -20,6 +20,9 @@ pub const PLAN_INPUT_UAV_STATE: &str = "uav_state";
 pub const PLAN_INPUT_UAV_STATES: &str = "uav_states";
 /// Fleet mode: its key for the UAVs left out (JSON list of `LostUav`).
 pub const PLAN_INPUT_LOST_UAVS: &str = "lost_uavs";
+/// Anytime planning: its key for which of the job's improving plans this is (0: the first);
+/// absent: the final plan.
+pub const PLAN_INPUT_IMPROVING: &str = "improving";
 
 /// MCAP chunks of at most this many bytes: a chunk is the unit that survives a crash.
 const CHUNK_BYTES: u64 = 256 * 1024;
@@ -267,11 +270,13 @@ impl Recorder {
     }
 
     /// Records the inputs of plan `plan_seq` as a metadata record: the instance (with the UAV's
-    /// state, or the fleet), the parameters and which `uav_state` messages the states came from.
+    /// state, or the fleet), the parameters, which `uav_state` messages the states came from
+    /// and, for an improving plan, its number among its job's (`improving`).
     pub fn record_plan_input(
         &mut self,
         plan_seq: u32,
         input: &PlanInput,
+        improving: Option<u32>,
     ) -> Result<(), RecorderError> {
         let mut metadata = mcap::records::Metadata {
             name: PLAN_INPUT_RECORD.to_owned(),
@@ -289,6 +294,9 @@ impl Recorder {
             ]),
         };
         let mut insert = |key: &str, json: String| metadata.metadata.insert(key.to_owned(), json);
+        if let Some(improving) = improving {
+            insert(PLAN_INPUT_IMPROVING, improving.to_string());
+        }
         match input.instance.uavs {
             Some(_) => {
                 insert(

@@ -1,11 +1,13 @@
 //! Offline replay of a recording: every plan the node published is planned again from the
-//! instance and parameters logged beside it, and compared with the logged message.
+//! instance and parameters logged beside it, and compared with the logged message. An anytime
+//! job's plans (improving ones, then the final one) are planned again once, as one sequence.
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 use super::recorder::{
-    PLAN_INPUT_LOST_UAVS, PLAN_INPUT_RECORD, PLAN_INPUT_UAV_STATE, PLAN_INPUT_UAV_STATES,
+    PLAN_INPUT_IMPROVING, PLAN_INPUT_LOST_UAVS, PLAN_INPUT_RECORD, PLAN_INPUT_UAV_STATE,
+    PLAN_INPUT_UAV_STATES,
 };
 use crate::instance::Instance;
 use crate::interfaces::cdr;
@@ -49,7 +51,8 @@ pub fn replay(path: &Path) -> Result<ReplayReport, ReplayError> {
 struct Recorded {
     plans: BTreeMap<u32, BTreeMap<String, PlanMessage>>,
     fleet_plans: BTreeMap<u32, FleetPlanMessage>,
-    inputs: BTreeMap<u32, Result<PlanInput, String>>,
+    /// Each plan's input, and which improving plan of its job it is (`None`: the final one).
+    inputs: BTreeMap<u32, Result<(PlanInput, Option<u32>), String>>,
     unusable: Vec<String>,
 }
 
@@ -79,8 +82,9 @@ fn parsed<T: serde::de::DeserializeOwned>(
         .map_err(|e| format!("{key}: {e}"))
 }
 
-/// One plan's logged inputs, from the fields of its metadata record.
-fn logged_input(metadata: &BTreeMap<String, String>) -> Result<PlanInput, String> {
+/// One plan's logged inputs, from the fields of its metadata record, and which improving plan
+/// of its job it is.
+fn logged_input(metadata: &BTreeMap<String, String>) -> Result<(PlanInput, Option<u32>), String> {
     let field = |key: &str| {
         metadata
             .get(key)
@@ -100,12 +104,45 @@ fn logged_input(metadata: &BTreeMap<String, String>) -> Result<PlanInput, String
         }
         None => (vec![parsed(metadata, PLAN_INPUT_UAV_STATE)?], Vec::new()),
     };
-    Ok(PlanInput {
+    let input = PlanInput {
         instance,
         params,
         uav_states,
         lost,
-    })
+    };
+    Ok((input, parsed(metadata, PLAN_INPUT_IMPROVING)?))
+}
+
+/// The plans of one job as its replay makes them: the improving ones in order, then the final.
+struct Replanned {
+    input: PlanInput,
+    improving: Vec<Outcome>,
+    last: Outcome,
+}
+
+impl Replanned {
+    /// Plans `input` the way the node's planner thread does, every improving plan kept.
+    fn new(planners: &mut Planners, input: &PlanInput) -> Self {
+        let mut improving = Vec::new();
+        let mut keep = |plan| {
+            improving.push(Outcome::Single(plan));
+            std::ops::ControlFlow::Continue(())
+        };
+        let last = planners.plan_anytime(input, Some(&mut keep));
+        Self {
+            input: input.clone(),
+            improving,
+            last,
+        }
+    }
+
+    /// Its improving plan `i`, or its final plan (`None`).
+    fn plan(&self, improving: Option<u32>) -> Option<&Outcome> {
+        match improving {
+            Some(i) => self.improving.get(i as usize),
+            None => Some(&self.last),
+        }
+    }
 }
 
 fn read_recording(
@@ -183,9 +220,11 @@ pub fn replay_each(
         differences: recorded.unusable,
     };
     let mut planners = Planners::default();
+    // The job last planned again: the plans that follow it in the recording are mostly its own.
+    let mut job: Option<Replanned> = None;
     for (plan_seq, logged) in &recorded.plans {
-        let input = match recorded.inputs.get(plan_seq) {
-            Some(Ok(input)) => input,
+        let (input, improving) = match recorded.inputs.get(plan_seq) {
+            Some(Ok((input, improving))) => (input, *improving),
             Some(Err(e)) => {
                 report
                     .differences
@@ -201,8 +240,21 @@ pub fn replay_each(
         };
         // Planned the way the node plans: a failure is a `failed` plan to compare, not a
         // reason to stop.
-        let outcome = planners.plan(input);
-        for part in input.parts(&outcome) {
+        let replanned = match job.take() {
+            Some(same) if same.input == *input => same,
+            _ => Replanned::new(&mut planners, input),
+        };
+        let replanned = job.insert(replanned);
+        let Some(outcome) = replanned.plan(improving) else {
+            report.differences.push(format!(
+                "plan {plan_seq}: improving plan {} of its job, which its replay did not make \
+                 (it made {})",
+                improving.unwrap_or_default(),
+                replanned.improving.len()
+            ));
+            continue;
+        };
+        for part in input.parts(outcome) {
             let topic_of_uav = format!("/{}/plan", part.uav);
             // A single UAV's plans are on the recording's one plan topic.
             let found = match part.uav.is_empty() {
@@ -215,8 +267,13 @@ pub fn replay_each(
                 ));
                 continue;
             };
-            let mut expected =
-                PlanMessage::from_plan(&part.plan, logged.header.clone(), *plan_seq, part.state);
+            let mut expected = PlanMessage::from_plan(
+                &part.plan,
+                logged.header.clone(),
+                *plan_seq,
+                part.state,
+                improving.is_some(),
+            );
             // Planning time is a measurement, not a result.
             expected.planning_time = logged.planning_time;
             report.plans_checked += 1;
@@ -227,7 +284,7 @@ pub fn replay_each(
             }
         }
         if let Some(logged) = recorded.fleet_plans.get(plan_seq) {
-            let mut expected = input.fleet_summary(&outcome, logged.header.clone(), *plan_seq);
+            let mut expected = input.fleet_summary(outcome, logged.header.clone(), *plan_seq);
             if let Some(expected) = expected.as_mut() {
                 expected.planning_time = logged.planning_time;
             }
@@ -243,7 +300,7 @@ pub fn replay_each(
         on_replayed(ReplayedPlan {
             plan_seq: *plan_seq,
             input,
-            outcome: &outcome,
+            outcome,
         });
     }
     if recorded.plans.is_empty() && !recorded.inputs.is_empty() {
@@ -300,6 +357,12 @@ fn describe_difference(
         lines.push(format!(
             "  skipped_cluster_ids: logged {:?}, replayed {:?}",
             logged.skipped_cluster_ids, replayed.skipped_cluster_ids
+        ));
+    }
+    if logged.improving != replayed.improving {
+        lines.push(format!(
+            "  improving: logged {}, replayed {}",
+            logged.improving, replayed.improving
         ));
     }
     if logged.strategy != replayed.strategy {

@@ -164,6 +164,11 @@ pub struct Params {
     /// collected) once this long has passed since the last plan (s); 0: only when the set of
     /// collected clusters or of clusters changes.
     pub replan_period_s: f64,
+    /// Anytime plans: the node publishes a first plan at once and then each better one the
+    /// search finds, at up to this many checkpoints of its iteration budget (`reconstruct`;
+    /// other strategies publish only their final plan), each flagged `improving` in `Plan`;
+    /// the final plan follows, and a new job stops the search. 0: only final plans.
+    pub anytime_checkpoints: u32,
     /// The most clusters the node keeps; reports of further new clusters are dropped, so that
     /// a flood of ids cannot exhaust memory.
     pub max_clusters: u32,
@@ -270,6 +275,7 @@ impl Default for Params {
             frame_id: "map".to_owned(),
             replan_debounce_ms: 200,
             replan_period_s: 0.0,
+            anytime_checkpoints: 8,
             max_clusters: 1000,
             log_enabled: true,
             log_dir: "uav_aoi_logs".to_owned(),

@@ -85,8 +85,8 @@ impl<I: Inference> Solver for ReconstructionSolver<I> {
         if problem.cluster_count() <= self.exact.max_clusters as usize {
             return self.exact.solve(problem, context);
         }
-        let seeds: Vec<(Vec<usize>, u64)> = self
-            .first_tours(problem, &mut context.rng)
+        let first_tours = self.first_tours(problem, &mut context.rng);
+        let seeds: Vec<(Vec<usize>, u64)> = first_tours
             .into_iter()
             .map(|points| (points, context.rng.gen()))
             .collect();
@@ -96,21 +96,163 @@ impl<I: Inference> Solver for ReconstructionSolver<I> {
         let replans = budget.div_ceil(seeds.len());
         context.progress.reset("reconstruct", budget as u64);
         let progress = context.progress;
-        let searched = map_in_parallel(&seeds, |(points, seed)| {
-            let mut rng = ChaCha8Rng::seed_from_u64(*seed);
-            self.search(
-                problem,
-                descend(problem, points.clone()),
-                replans,
-                &mut rng,
-                progress,
-            )
+        let mut anytime = context.anytime.take();
+        // Anytime: the first tour at once, before any descent.
+        let mut handed_out_s = f64::INFINITY;
+        if let Some(anytime) = anytime.as_mut() {
+            let (first, first_s) = best_of(
+                seeds
+                    .iter()
+                    .map(|(points, _)| (points.clone(), total_aoi_of_points_s(problem, points))),
+            );
+            handed_out_s = first_s;
+            if (anytime.improved)(&Tour {
+                points: first.clone(),
+            })
+            .is_break()
+            {
+                return Ok(Tour { points: first });
+            }
+        }
+        let mut searches = map_in_parallel(&seeds, |(points, seed)| {
+            Search::new(problem, descend(problem, points.clone()), *seed)
         });
-        let best = searched
-            .into_iter()
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .expect("there is a first tour");
-        Ok(Tour { points: best.0 })
+        // The searches run in legs that end at checkpoints of the budget; a search resumes
+        // where its leg ended, so the legs change nothing but when the best is looked at.
+        let legs = anytime.as_ref().map_or(1, |a| a.checkpoints.max(1));
+        for leg in 1..=legs {
+            let until = (replans * leg).div_ceil(legs);
+            searches = map_in_parallel(&searches, |search| {
+                let mut search = search.clone();
+                search.run(self, problem, until, progress);
+                search
+            });
+            let Some(anytime) = anytime.as_mut().filter(|_| leg < legs) else {
+                continue;
+            };
+            let (best, best_s) = best_of(searches.iter().map(|s| (s.best.clone(), s.best_s)));
+            if best_s < handed_out_s {
+                handed_out_s = best_s;
+                if (anytime.improved)(&Tour {
+                    points: best.clone(),
+                })
+                .is_break()
+                {
+                    return Ok(Tour { points: best });
+                }
+            }
+        }
+        let finished = map_in_parallel(&searches, |search| search.finish(problem));
+        let (best, _) = best_of(finished.into_iter());
+        Ok(Tour { points: best })
+    }
+}
+
+/// The tour of least total AoI (the first of equals: a fixed order), with its total AoI.
+fn best_of(tours: impl Iterator<Item = (Vec<usize>, f64)>) -> (Vec<usize>, f64) {
+    tours
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .expect("there is a first tour")
+}
+
+/// One re-construction search, which can stop at any re-plan count and go on from there.
+#[derive(Clone)]
+struct Search {
+    /// The current tour (global candidates).
+    points: Vec<usize>,
+    best: Vec<usize>,
+    best_s: f64,
+    rng: ChaCha8Rng,
+    /// Stretches re-planned so far.
+    replanned: usize,
+    /// Rounds in a row without a better current tour.
+    stuck: usize,
+    /// Rounds in a row without a new best.
+    fruitless: usize,
+}
+
+impl Search {
+    /// A search from `points` (a local optimum), drawing from a generator seeded by `seed`.
+    fn new(problem: &Problem, points: Vec<usize>, seed: u64) -> Self {
+        Self {
+            best_s: total_aoi_of_points_s(problem, &points),
+            best: points.clone(),
+            points,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            replanned: 0,
+            stuck: 0,
+            fruitless: 0,
+        }
+    }
+
+    /// Re-construction rounds until `replans` stretches were re-planned in all or
+    /// `solver.max_stall` rounds in a row found no new best; after `KICK_AFTER_ROUNDS` rounds
+    /// without a better tour, `solver.kicks` double-bridge kicks of the best one.
+    fn run<I: Inference>(
+        &mut self,
+        solver: &ReconstructionSolver<I>,
+        problem: &Problem,
+        replans: usize,
+        progress: &Progress,
+    ) {
+        let small = solver.is_small(problem);
+        while self.replanned < replans && self.fruitless < solver.max_stall {
+            let (count, improved) =
+                solver.reconstruct_round(problem, &mut self.points, &mut self.rng);
+            if improved {
+                if small {
+                    self.points = descend(problem, std::mem::take(&mut self.points));
+                }
+                self.stuck = 0;
+            } else {
+                self.stuck += 1;
+            }
+            let total_s = total_aoi_of_points_s(problem, &self.points);
+            if total_s < self.best_s {
+                (self.best_s, self.best) = (total_s, self.points.clone());
+                self.fruitless = 0;
+            } else {
+                self.fruitless += 1;
+            }
+            if self.stuck >= KICK_AFTER_ROUNDS {
+                self.kick(solver.kicks, problem);
+            }
+            // A tour too short to cut still counts its one stretch, so the loop ends.
+            self.replanned += count.max(1);
+            progress.inc(count as u64);
+        }
+    }
+
+    /// Stuck: kicks the best tour into other basins, as the local search does, `kicks` times
+    /// side by side (each kick with a generator of its own, seeded in order), each descended
+    /// with candidate lists; the best of them goes on.
+    fn kick(&mut self, kicks: usize, problem: &Problem) {
+        let seeds: Vec<u64> = (0..kicks.max(1)).map(|_| self.rng.gen()).collect();
+        let kicked = map_in_parallel(&seeds, |seed| {
+            let mut kicked = self.best.clone();
+            double_bridge(&mut kicked, &mut ChaCha8Rng::seed_from_u64(*seed));
+            let found = descend_near(problem, kicked);
+            let found_s = total_aoi_of_points_s(problem, &found);
+            (found, found_s)
+        });
+        let (found, found_s) = best_of(kicked.into_iter());
+        if found_s < self.best_s {
+            (self.best_s, self.best) = (found_s, found.clone());
+            self.fruitless = 0;
+        }
+        self.points = found;
+        self.stuck = 0;
+    }
+
+    /// The best tour, polished, and its total AoI. Large tours were not descended since the
+    /// last kick; small ones get the polish `ls` gives its best tours.
+    fn finish(&self, problem: &Problem) -> (Vec<usize>, f64) {
+        let finished = descend_polished(problem, self.best.clone());
+        let finished_s = total_aoi_of_points_s(problem, &finished);
+        match finished_s < self.best_s {
+            true => (finished, finished_s),
+            false => (self.best.clone(), self.best_s),
+        }
     }
 }
 
@@ -138,77 +280,6 @@ impl<I: Inference> ReconstructionSolver<I> {
             tours.truncate(1);
         }
         tours.into_iter().map(|t| t.tour.points).collect()
-    }
-
-    /// Re-construction rounds from `points` (a local optimum) until `replans` stretches were
-    /// re-planned or `max_stall` rounds in a row found no new best; after `KICK_AFTER_ROUNDS`
-    /// rounds without a better tour, `kicks` double-bridge kicks of the best one. The best tour
-    /// (polished) and its total AoI.
-    fn search(
-        &self,
-        problem: &Problem,
-        mut points: Vec<usize>,
-        replans: usize,
-        rng: &mut ChaCha8Rng,
-        progress: &Progress,
-    ) -> (Vec<usize>, f64) {
-        let small = self.is_small(problem);
-        let mut best_s = total_aoi_of_points_s(problem, &points);
-        let mut best = points.clone();
-        // Rounds in a row without a better current tour, and without a new best.
-        let (mut replanned, mut stuck, mut fruitless) = (0, 0, 0);
-        while replanned < replans && fruitless < self.max_stall {
-            let (count, improved) = self.reconstruct_round(problem, &mut points, rng);
-            if improved {
-                if small {
-                    points = descend(problem, points);
-                }
-                stuck = 0;
-            } else {
-                stuck += 1;
-            }
-            let total_s = total_aoi_of_points_s(problem, &points);
-            if total_s < best_s {
-                (best_s, best) = (total_s, points.clone());
-                fruitless = 0;
-            } else {
-                fruitless += 1;
-            }
-            if stuck >= KICK_AFTER_ROUNDS {
-                // Stuck: kick the best tour into other basins, as the local search does, several
-                // times side by side (each kick with a generator of its own, seeded in order),
-                // each descended with candidate lists; the best of them goes on.
-                let seeds: Vec<u64> = (0..self.kicks.max(1)).map(|_| rng.gen()).collect();
-                let kicked = map_in_parallel(&seeds, |seed| {
-                    let mut kicked = best.clone();
-                    double_bridge(&mut kicked, &mut ChaCha8Rng::seed_from_u64(*seed));
-                    let found = descend_near(problem, kicked);
-                    let found_s = total_aoi_of_points_s(problem, &found);
-                    (found, found_s)
-                });
-                let (found, found_s) = kicked
-                    .into_iter()
-                    .min_by(|a, b| a.1.total_cmp(&b.1))
-                    .expect("at least one kick");
-                if found_s < best_s {
-                    (best_s, best) = (found_s, found.clone());
-                    fruitless = 0;
-                }
-                points = found;
-                stuck = 0;
-            }
-            // A tour too short to cut still counts its one stretch, so the loop ends.
-            replanned += count.max(1);
-            progress.inc(count as u64);
-        }
-        // Large tours were not descended since the last kick; small ones get the polish `ls`
-        // gives its best tours.
-        let finished = descend_polished(problem, best.clone());
-        let finished_s = total_aoi_of_points_s(problem, &finished);
-        match finished_s < best_s {
-            true => (finished, finished_s),
-            false => (best, best_s),
-        }
     }
 
     /// Whether one round of `problem` is a single batch of stretches: then a descent costs

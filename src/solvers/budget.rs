@@ -50,6 +50,9 @@ pub fn fit<S: Solver + ?Sized>(
         .energy_budget_j
         .expect("fit is called with a budget");
     let full = solver.solve(problem, context)?;
+    // Anytime tours are of every cluster, and the caller keeps those that fit; the solves
+    // below plan parts of the problem, whose tours are no plan of it.
+    context.anytime = None;
     let order = full.order(problem);
     if energy_j(problem, &full) <= budget_j {
         return Ok(full);

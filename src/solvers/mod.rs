@@ -18,6 +18,8 @@ pub use local_search::{
 };
 pub use simulated_annealing::SimulatedAnnealingSolver;
 
+use std::ops::ControlFlow;
+
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -71,6 +73,23 @@ pub struct SolveContext<'a> {
     /// Under an energy budget that binds, instances of at most this many clusters are planned
     /// by the exact budgeted programme (`budget_exact_max_clusters`).
     pub budget_exact_max_clusters: usize,
+    /// Anytime planning, if the caller asked for it. A solver that searches in iterations
+    /// takes it (`Option::take`, so that the solves it nests do not see it); the others ignore
+    /// it, and their plan is only the final one.
+    pub anytime: Option<Anytime<'a>>,
+}
+
+/// Anytime planning: a solver hands out its best tour so far as it improves, at checkpoints of
+/// its iteration budget (never of the clock, so that a replay meets the same ones), for a
+/// caller that publishes each improvement while the search goes on.
+pub struct Anytime<'a> {
+    /// The budget is cut into this many legs; the best tour after each leg but the last is
+    /// handed out if it is better than the last one handed out. The first tour, before the
+    /// search, is handed out too.
+    pub checkpoints: usize,
+    /// Takes each better tour (of every cluster); `Break` stops the search, whose tour is then
+    /// of no use (the caller's inputs changed).
+    pub improved: &'a mut dyn FnMut(&Tour) -> ControlFlow<()>,
 }
 
 impl<'a> SolveContext<'a> {
@@ -82,6 +101,7 @@ impl<'a> SolveContext<'a> {
             budget_share: 1.0,
             budget_exact_max_clusters: (params.budget_exact_max_clusters as usize)
                 .min(MAX_CLUSTERS_WITHIN_BUDGET),
+            anytime: None,
         }
     }
 

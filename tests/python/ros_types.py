@@ -70,6 +70,7 @@ class Plan(IdlStruct, typename="uav_aoi_planner::msg::dds_::Plan_"):
     energy_budget_j: float64
     energy_margin_j: float64
     skipped_cluster_ids: sequence[uint32]
+    improving: bool
 
 
 @dataclass

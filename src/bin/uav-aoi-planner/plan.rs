@@ -39,6 +39,10 @@ pub struct PlanArgs {
     /// Overrides the parameter file's planning_threads.
     #[arg(long)]
     threads: Option<u32>,
+    /// Print each improving plan the search finds (its number, total AoI and time) to stderr,
+    /// as the node publishes them (`anytime_checkpoints`); one UAV's plans only.
+    #[arg(long)]
+    anytime: bool,
     #[command(flatten)]
     model: ModelArgs,
     /// For a fleet (`uavs` in the instance): how the clusters are split among the UAVs.
@@ -127,6 +131,19 @@ pub(crate) fn draw_fleet(
     draw_map(svg, instance, &routes, params, &caption)
 }
 
+/// `--anytime`'s report of each improving plan.
+fn print_improving() -> impl FnMut(uav_aoi_planner::Plan) -> std::ops::ControlFlow<()> {
+    let mut count = 0;
+    move |plan| {
+        eprintln!(
+            "improving plan {count}: total AoI {:.3} s after {:.3} s",
+            plan.total_aoi, plan.planning_time
+        );
+        count += 1;
+        std::ops::ControlFlow::Continue(())
+    }
+}
+
 pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
     let mut params = load_params(args.params_file.as_deref())?;
     if let Some(strategy) = args.strategy {
@@ -150,7 +167,10 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
     instance
         .validate_extent(params.map_extent_m)
         .with_context(|| args.instance.display().to_string())?;
-    let progress = Progress::stderr(params.strategy.name(), 1);
+    let progress = match args.anytime {
+        true => Progress::hidden(),
+        false => Progress::stderr(params.strategy.name(), 1),
+    };
     let (json, status, reason) = if instance.uavs.is_some() {
         let allocation = match args.allocation {
             AllocationArg::Search => Allocation::Search,
@@ -165,7 +185,17 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
         let json = serde_json::to_string_pretty(&plan)?;
         (json, plan.status, plan.reason)
     } else {
-        let plan = Planner::new(params.clone())?.plan(&instance, &progress)?;
+        let planner = Planner::new(params.clone())?;
+        let plan = match args.anytime {
+            true => planner.plan_anytime(&instance, &progress, &mut print_improving())?,
+            false => planner.plan(&instance, &progress)?,
+        };
+        if args.anytime {
+            eprintln!(
+                "final plan: total AoI {:.3} s after {:.3} s",
+                plan.total_aoi, plan.planning_time
+            );
+        }
         #[cfg(feature = "plots")]
         {
             draw_single(args.svg.as_deref(), &instance, &plan, &params, "")?;

@@ -446,7 +446,12 @@ impl Serving {
         changed
     }
 
-    fn planned(&mut self, (job, outcome): Planned) {
+    fn planned(&mut self, planned: Planned) {
+        let Planned {
+            job,
+            outcome,
+            improving,
+        } = planned;
         self.plan_seq = self.plan_seq.wrapping_add(1);
         let plan_seq = self.plan_seq;
         // Durable before it is published: a restarted node never numbers a plan twice.
@@ -462,9 +467,9 @@ impl Serving {
         self.health
             .plan_published(outcome.status(), outcome.reason());
         let names: Vec<&str> = self.dds.uavs.iter().map(|uav| uav.name.as_str()).collect();
-        let outputs = Outputs::of(&job, &outcome, plan_seq, &names);
+        let outputs = Outputs::of(&job, &outcome, plan_seq, improving, &names);
         if let Some(recording) = self.recording.as_mut() {
-            let recorded = outputs.record(&mut recording.recorder, &job, plan_seq);
+            let recorded = outputs.record(&mut recording.recorder, &job, plan_seq, improving);
             recording.note(&self.dds.node, "a plan", recorded);
         }
         if let Err(e) = outputs.publish(&self.dds) {

@@ -64,8 +64,15 @@ pub struct Outputs {
 }
 
 impl Outputs {
-    /// The messages of `outcome` for the UAVs named `names` (the node's UAVs, in order).
-    pub fn of(job: &Job, outcome: &Outcome, plan_seq: u32, names: &[&str]) -> Self {
+    /// The messages of `outcome` for the UAVs named `names` (the node's UAVs, in order);
+    /// `improving`: the job's improving plan of that number (`Planned::improving`).
+    pub fn of(
+        job: &Job,
+        outcome: &Outcome,
+        plan_seq: u32,
+        improving: Option<u32>,
+        names: &[&str],
+    ) -> Self {
         let header = Header {
             stamp: Time::now(),
             frame_id: job.params.frame_id.clone(),
@@ -80,7 +87,13 @@ impl Outputs {
                     visualization::markers(&part.plan, &part.instance, hover_radius_m, &header);
                 Some(UavOutputs {
                     k,
-                    plan: PlanMessage::from_plan(&part.plan, header.clone(), plan_seq, part.state),
+                    plan: PlanMessage::from_plan(
+                        &part.plan,
+                        header.clone(),
+                        plan_seq,
+                        part.state,
+                        improving.is_some(),
+                    ),
                     path: visualization::path(&part.plan, &header),
                     markers: DistroMarkerArray::new(markers, job.params.ros_distro),
                 })
@@ -92,15 +105,17 @@ impl Outputs {
         }
     }
 
-    /// Records the plan's inputs and every message, then makes them durable.
+    /// Records the plan's inputs (and which of the job's plans it is) and every message, then
+    /// makes them durable.
     pub fn record(
         &self,
         recorder: &mut Recorder,
         job: &Job,
         plan_seq: u32,
+        improving: Option<u32>,
     ) -> Result<(), RecorderError> {
         let time_ns = now_ns();
-        recorder.record_plan_input(plan_seq, job)?;
+        recorder.record_plan_input(plan_seq, job, improving)?;
         for uav in &self.uavs {
             let topic = |which| uav_topic(uav.k, which);
             recorder.record(topic(UavTopic::Plan), time_ns, &cdr::encode(&uav.plan)?)?;

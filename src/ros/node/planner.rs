@@ -1,17 +1,28 @@
 //! The planner thread and its one-slot mailbox: a burst of reports queues at most one job (the
-//! newest cluster set wins), and every finished plan, a failed one included, comes back on a
-//! channel that wakes the node's loop.
+//! newest cluster set wins), and every plan, a failed one included, comes back on a channel
+//! that wakes the node's loop. Anytime (`anytime_checkpoints`), a job's improving plans come
+//! back as the search finds them, then its final plan; a job posted meanwhile stops the search,
+//! and the stopped job has no final plan.
 
+use std::ops::ControlFlow;
 use std::sync::{Arc, Condvar, Mutex};
 
 use super::NodeError;
 use crate::interfaces::plan_input::{Outcome, PlanInput, Planners};
+use crate::plan::Plan;
 
 /// A planning job: what to plan (for one UAV or a fleet) and with which parameters.
 pub type Job = PlanInput;
 
-/// A finished job and its plan.
-pub type Planned = (Job, Outcome);
+/// A plan of a job.
+#[derive(Debug)]
+pub struct Planned {
+    pub job: Arc<Job>,
+    pub outcome: Outcome,
+    /// `Some(i)`: the job's improving plan number `i` (0: the first, before the search);
+    /// `None`: its final plan.
+    pub improving: Option<u32>,
+}
 
 /// The one-slot mailbox between the node's loop and the planner thread.
 #[derive(Default)]
@@ -45,6 +56,12 @@ impl Mailbox {
             slot = self.wake.wait(slot).expect("mailbox lock");
         }
     }
+
+    /// Whether a job waits, or the mailbox closed: the job being planned is no longer wanted.
+    fn superseded(&self) -> bool {
+        let slot = self.slot.lock().expect("mailbox lock");
+        slot.0.is_some() || slot.1
+    }
 }
 
 /// Starts the planner thread; it plans every job posted to `mailbox` until the mailbox closes,
@@ -64,9 +81,35 @@ pub fn spawn(
         .spawn(move || {
             let mut planners = Planners::default();
             while let Some(job) = mailbox.take() {
+                let job = Arc::new(job);
+                let mut improving = 0;
+                // The search goes on while its improving plans are wanted: the node's loop is
+                // there to take them, and no newer job waits.
+                let mut stopped = false;
+                let mut on_improving = |plan: Plan| {
+                    let planned = Planned {
+                        job: Arc::clone(&job),
+                        outcome: Outcome::Single(plan),
+                        improving: Some(improving),
+                    };
+                    improving += 1;
+                    stopped = plans_tx.send_blocking(planned).is_err() || mailbox.superseded();
+                    match stopped {
+                        true => ControlFlow::Break(()),
+                        false => ControlFlow::Continue(()),
+                    }
+                };
                 // Every failure, a solver's panic included, comes back as a `failed` plan.
-                let outcome = planners.plan(&job);
-                if plans_tx.send_blocking((job, outcome)).is_err() {
+                let outcome = planners.plan_anytime(&job, Some(&mut on_improving));
+                if stopped {
+                    continue;
+                }
+                let planned = Planned {
+                    job,
+                    outcome,
+                    improving: None,
+                };
+                if plans_tx.send_blocking(planned).is_err() {
                     break;
                 }
             }
@@ -103,7 +146,6 @@ mod tests {
     use super::*;
     use crate::instance::{Instance, PlanarPoint};
     use crate::params::Params;
-    use crate::plan::Plan;
 
     #[test]
     fn a_vanished_planner_thread_is_an_error_after_its_last_plans() {
@@ -117,15 +159,16 @@ mod tests {
         let params = Params::default();
         let plan = Plan::failed("ls", &instance, &params, "test");
         sender
-            .send_blocking((
-                Job {
+            .send_blocking(Planned {
+                job: Arc::new(Job {
                     instance,
                     params,
                     uav_states: vec![None],
                     lost: Vec::new(),
-                },
-                Outcome::Single(plan),
-            ))
+                }),
+                outcome: Outcome::Single(plan),
+                improving: None,
+            })
             .unwrap();
         assert_eq!(finished_plans(&receiver).unwrap().len(), 1);
         assert_eq!(
