@@ -106,12 +106,9 @@ impl<I: Inference> Solver for ReconstructionSolver<I> {
                     .map(|(points, _)| (points.clone(), total_aoi_of_points_s(problem, points))),
             );
             handed_out_s = first_s;
-            if (anytime.improved)(&Tour {
-                points: first.clone(),
-            })
-            .is_break()
-            {
-                return Ok(Tour { points: first });
+            let first = Tour { points: first };
+            if (anytime.improved)(&first).is_break() {
+                return Ok(first);
             }
         }
         let mut searches = map_in_parallel(&seeds, |(points, seed)| {
@@ -133,12 +130,9 @@ impl<I: Inference> Solver for ReconstructionSolver<I> {
             let (best, best_s) = best_of(searches.iter().map(|s| (s.best.clone(), s.best_s)));
             if best_s < handed_out_s {
                 handed_out_s = best_s;
-                if (anytime.improved)(&Tour {
-                    points: best.clone(),
-                })
-                .is_break()
-                {
-                    return Ok(Tour { points: best });
+                let best = Tour { points: best };
+                if (anytime.improved)(&best).is_break() {
+                    return Ok(best);
                 }
             }
         }

@@ -243,10 +243,10 @@ impl<'a> Link<'a> {
         self.states.publish(state.clone()).map_err(dds_error)
     }
 
-    /// Publishes `clusters` and `state` until a plan answers `state` (`None`: a plan from the
-    /// base) and visits exactly `expected`, but for the clusters it skips for its energy
-    /// budget; what is published before discovery completes is lost, so it is published again
-    /// every half second.
+    /// Publishes `clusters` and `state` until a final plan (this UAV skips anytime plans
+    /// flagged `improving`) answers `state` (`None`: a plan from the base) and visits exactly
+    /// `expected`, but for the clusters it skips for its energy budget; what is published
+    /// before discovery completes is lost, so it is published again every half second.
     fn plan_for(
         &mut self,
         clusters: &[Cluster],
@@ -274,7 +274,7 @@ impl<'a> Link<'a> {
                     let ids: BTreeSet<u32> = (plan.waypoints.iter().map(|w| w.cluster_id))
                         .chain(plan.skipped_cluster_ids.iter().copied())
                         .collect();
-                    if answers && ids == *expected {
+                    if answers && ids == *expected && !plan.improving {
                         return Ok(Some(plan));
                     }
                 }

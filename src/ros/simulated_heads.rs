@@ -12,8 +12,9 @@ use super::topics::{self, DdsTopic};
 use crate::instance::{Cluster, Instance};
 use crate::interfaces::messages::{ClusterReport, Header, Plan, Point};
 
-/// Publishes `instance`'s clusters to `namespace/cluster_reports` until a plan that covers them
-/// arrives on `namespace/plan`, and returns that plan; `None` if none came within `timeout`.
+/// Publishes `instance`'s clusters to `namespace/cluster_reports` until a final plan (not an
+/// anytime plan flagged `improving`) that covers them arrives on `namespace/plan`, and returns
+/// that plan; `None` if none came within `timeout`.
 /// The participant is secured as `security` says.
 pub fn report_and_wait(
     instance: &Instance,
@@ -52,7 +53,7 @@ pub fn report_and_wait(
                 ids.sort_unstable();
                 let mut expected = wanted.clone();
                 expected.sort_unstable();
-                if ids == expected {
+                if ids == expected && !plan.improving {
                     return Ok(Some(plan));
                 }
             }

@@ -58,13 +58,15 @@ enum Command {
     #[cfg(feature = "ros")]
     Node(node::NodeArgs),
     /// Stand in for the ground network: publish the clusters of an instance (a file, or drawn
-    /// like `gen`) as ClusterReports to a running node and print the plan it answers with.
+    /// like `gen`) as ClusterReports to a running node and print the final plan it answers with
+    /// (anytime plans flagged `improving` are skipped).
     #[cfg(feature = "ros")]
     SimulateHeads(node::SimulateHeadsArgs),
     /// Stand in for a UAV: report the clusters of an instance to a running node, fly its plan
     /// in accelerated time, publish `uav_state` halfway along each leg and after each hover,
-    /// add new heads mid-flight, follow every replan, land, and print the flight as JSON (each
-    /// hover, the plans followed, the total AoI from the simulator's own packet ages).
+    /// add new heads mid-flight, follow every final replan (anytime plans flagged `improving`
+    /// are skipped), land, and print the flight as JSON (each hover, the plans followed, the
+    /// total AoI from the simulator's own packet ages).
     #[cfg(feature = "ros")]
     SimulateFlight(node::SimulateFlightArgs),
     /// Stand in for a fleet of UAVs against a fleet node (`fleet` parameter): report the
