@@ -17,6 +17,8 @@ from collections import defaultdict
 
 # The files whose rows are every strategy at its default budget.
 DEFAULT_BUDGET_FILES = {"results/paper/scale.csv", "results/frontier/scale-large.csv"}
+# Not `bench` rows: anytime.py's timings of the anytime plans (whose final plans are the default's).
+NOT_BENCH_FILES = {"results/frontier/anytime.csv"}
 root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
 rows = []
 for path in ["results/paper/scale.csv", "results/paper/scale_reference.csv"] + sorted(
@@ -24,6 +26,8 @@ for path in ["results/paper/scale.csv", "results/paper/scale_reference.csv"] + s
 ):
     path = os.path.join(root, path)
     source = os.path.relpath(path, root)
+    if source in NOT_BENCH_FILES:
+        continue
     with open(path) as f:
         for row in csv.DictReader(f):
             rows.append((source, int(row["clusters"]), int(row["instance_seed"]), row["strategy"],
