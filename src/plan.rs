@@ -149,12 +149,13 @@ impl Planner {
         })
     }
 
-    /// `plan`, handing each better plan to `on_improving` while the search goes on: the first
-    /// tour at once, then the best at each of `anytime_checkpoints` checkpoints of the
-    /// iteration budget where it improved (strategies that search in iterations: `reconstruct`;
-    /// the others only return their final plan). Under an energy budget, only tours of every
-    /// cluster that fit it are handed out. `Break` from `on_improving` stops the search; the
-    /// plan returned then is of no use. The final plan is the one `plan` returns.
+    /// `plan`, calling `on_improving` at each checkpoint of the search with the better plan if
+    /// there is one: the first tour at once, then the best at each of `anytime_checkpoints`
+    /// checkpoints of the iteration budget, if it improved (strategies that search in
+    /// iterations: `reconstruct`; the others only return their final plan). Under an energy
+    /// budget, only tours of every cluster that fit it are handed out. `Break` from
+    /// `on_improving` stops the search; the plan returned then is of no use. The final plan is
+    /// the one `plan` returns.
     pub fn plan_anytime(
         &self,
         instance: &Instance,
@@ -220,23 +221,28 @@ impl Planner {
         }
         let anytime_wanted = on_improving.is_some();
         // An improving plan visits every cluster; one that does not fit the budget is no plan.
-        let mut hand_out = |tour: &Tour| {
-            let plan = self.finished(
-                &problem,
-                empty(PlanStatus::Ok, None),
-                &visits_of(&problem, tour),
-                started,
-            );
-            let fits = plan.energy_margin_j.is_none_or(|margin_j| margin_j >= 0.0);
-            match (on_improving.as_mut(), fits && plan.check_finite().is_ok()) {
-                (Some(on_improving), true) => on_improving(plan),
-                _ => ControlFlow::Continue(()),
+        let mut hand_out = |tour: Option<&Tour>| {
+            let plan = tour.map(|tour| {
+                self.finished(
+                    &problem,
+                    empty(PlanStatus::Ok, None),
+                    &visits_of(&problem, tour),
+                    started,
+                )
+            });
+            let fits = |plan: &Plan| {
+                plan.energy_margin_j.is_none_or(|margin_j| margin_j >= 0.0)
+                    && plan.check_finite().is_ok()
+            };
+            match on_improving.as_mut() {
+                Some(on_improving) => on_improving(plan.filter(fits)),
+                None => ControlFlow::Continue(()),
             }
         };
         let anytime = match anytime_wanted {
             true => Some(Anytime {
                 checkpoints: self.params.anytime_checkpoints as usize,
-                improved: &mut hand_out,
+                checkpoint: &mut hand_out,
             }),
             false => None,
         };
@@ -412,8 +418,9 @@ pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "(no message)".to_owned())
 }
 
-/// What takes each improving plan of `Planner::plan_anytime`; `Break` stops the search.
-pub type OnImproving<'a> = &'a mut dyn FnMut(Plan) -> ControlFlow<()>;
+/// What `Planner::plan_anytime` calls at each checkpoint of the search: with the improving
+/// plan, or `None` where the plan did not improve; `Break` stops the search.
+pub type OnImproving<'a> = &'a mut dyn FnMut(Option<Plan>) -> ControlFlow<()>;
 
 /// The visits of `tour`, each at its candidate point as it lies in the map.
 fn visits_of(problem: &Problem, tour: &Tour) -> Vec<Visit> {
@@ -710,8 +717,8 @@ mod tests {
             stop_after: usize,
         ) -> (Vec<Plan>, Plan) {
             let mut improving = Vec::new();
-            let mut keep = |plan| {
-                improving.push(plan);
+            let mut keep = |plan: Option<Plan>| {
+                improving.extend(plan);
                 match improving.len() >= stop_after {
                     true => ControlFlow::Break(()),
                     false => ControlFlow::Continue(()),

@@ -14,6 +14,7 @@ use crate::interfaces::cdr;
 use crate::interfaces::messages::{FleetPlan as FleetPlanMessage, Plan as PlanMessage};
 use crate::interfaces::plan_input::{Outcome, PlanInput, Planners};
 use crate::params::Params;
+use crate::plan::Plan;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
@@ -124,8 +125,8 @@ impl Replanned {
     /// Plans `input` the way the node's planner thread does, every improving plan kept.
     fn new(planners: &mut Planners, input: &PlanInput) -> Self {
         let mut improving = Vec::new();
-        let mut keep = |plan| {
-            improving.push(Outcome::Single(plan));
+        let mut keep = |plan: Option<Plan>| {
+            improving.extend(plan.map(Outcome::Single));
             std::ops::ControlFlow::Continue(())
         };
         let last = planners.plan_anytime(input, Some(&mut keep));

@@ -107,7 +107,7 @@ impl<I: Inference> Solver for ReconstructionSolver<I> {
             );
             handed_out_s = first_s;
             let first = Tour { points: first };
-            if (anytime.improved)(&first).is_break() {
+            if (anytime.checkpoint)(Some(&first)).is_break() {
                 return Ok(first);
             }
         }
@@ -128,12 +128,11 @@ impl<I: Inference> Solver for ReconstructionSolver<I> {
                 continue;
             };
             let (best, best_s) = best_of(searches.iter().map(|s| (s.best.clone(), s.best_s)));
-            if best_s < handed_out_s {
-                handed_out_s = best_s;
-                let best = Tour { points: best };
-                if (anytime.improved)(&best).is_break() {
-                    return Ok(best);
-                }
+            let best = Tour { points: best };
+            let better = best_s < handed_out_s;
+            handed_out_s = handed_out_s.min(best_s);
+            if (anytime.checkpoint)(better.then_some(&best)).is_break() {
+                return Ok(best);
             }
         }
         let finished = map_in_parallel(&searches, |search| search.finish(problem));

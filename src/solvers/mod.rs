@@ -83,13 +83,13 @@ pub struct SolveContext<'a> {
 /// its iteration budget (never of the clock, so that a replay meets the same ones), for a
 /// caller that publishes each improvement while the search goes on.
 pub struct Anytime<'a> {
-    /// The budget is cut into this many legs; the best tour after each leg but the last is
-    /// handed out if it is better than the last one handed out. The first tour, before the
-    /// search, is handed out too.
+    /// The budget is cut into this many legs; the checkpoints are the first tour, before the
+    /// search, and the end of every leg but the last.
     pub checkpoints: usize,
-    /// Takes each better tour (of every cluster); `Break` stops the search, whose tour is then
-    /// of no use (the caller's inputs changed).
-    pub improved: &'a mut dyn FnMut(&Tour) -> ControlFlow<()>,
+    /// Called at every checkpoint with the best tour (of every cluster) if it is better than
+    /// the last one handed out, else `None`; `Break` stops the search, whose tour is then of no
+    /// use (the caller's inputs changed).
+    pub checkpoint: &'a mut dyn FnMut(Option<&Tour>) -> ControlFlow<()>,
 }
 
 impl<'a> SolveContext<'a> {

@@ -132,14 +132,16 @@ pub(crate) fn draw_fleet(
 }
 
 /// `--anytime`'s report of each improving plan.
-fn print_improving() -> impl FnMut(uav_aoi_planner::Plan) -> std::ops::ControlFlow<()> {
+fn print_improving() -> impl FnMut(Option<uav_aoi_planner::Plan>) -> std::ops::ControlFlow<()> {
     let mut count = 0;
     move |plan| {
-        eprintln!(
-            "improving plan {count}: total AoI {:.3} s after {:.3} s",
-            plan.total_aoi, plan.planning_time
-        );
-        count += 1;
+        if let Some(plan) = plan {
+            eprintln!(
+                "improving plan {count}: total AoI {:.3} s after {:.3} s",
+                plan.total_aoi, plan.planning_time
+            );
+            count += 1;
+        }
         std::ops::ControlFlow::Continue(())
     }
 }

@@ -1,8 +1,8 @@
 //! The planner thread and its one-slot mailbox: a burst of reports queues at most one job (the
 //! newest cluster set wins), and every plan, a failed one included, comes back on a channel
 //! that wakes the node's loop. Anytime (`anytime_checkpoints`), a job's improving plans come
-//! back as the search finds them, then its final plan; a job posted meanwhile stops the search,
-//! and the stopped job has no final plan.
+//! back as the search finds them, then its final plan; a job posted meanwhile stops the search
+//! at its next checkpoint, and the stopped job has no final plan.
 
 use std::ops::ControlFlow;
 use std::sync::{Arc, Condvar, Mutex};
@@ -86,14 +86,17 @@ pub fn spawn(
                 // The search goes on while its improving plans are wanted: the node's loop is
                 // there to take them, and no newer job waits.
                 let mut stopped = false;
-                let mut on_improving = |plan: Plan| {
-                    let planned = Planned {
-                        job: Arc::clone(&job),
-                        outcome: Outcome::Single(plan),
-                        improving: Some(improving),
-                    };
-                    improving += 1;
-                    stopped = plans_tx.send_blocking(planned).is_err() || mailbox.superseded();
+                let mut on_improving = |plan: Option<Plan>| {
+                    if let Some(plan) = plan {
+                        let planned = Planned {
+                            job: Arc::clone(&job),
+                            outcome: Outcome::Single(plan),
+                            improving: Some(improving),
+                        };
+                        improving += 1;
+                        stopped = plans_tx.send_blocking(planned).is_err();
+                    }
+                    stopped |= mailbox.superseded();
                     match stopped {
                         true => ControlFlow::Break(()),
                         false => ControlFlow::Continue(()),
@@ -197,8 +200,14 @@ mod tests {
         };
         mailbox.post(job(1.0));
         mailbox.post(job(2.0));
+        assert!(
+            mailbox.superseded(),
+            "a job waits: the one being planned is stale"
+        );
         assert_eq!(mailbox.take().unwrap().instance.start.x, 2.0);
+        assert!(!mailbox.superseded());
         mailbox.close();
+        assert!(mailbox.superseded(), "closed: the node is stopping");
         assert!(mailbox.take().is_none());
     }
 }
