@@ -7,8 +7,7 @@ use std::time::Instant;
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
 
-use crate::evaluation::Tour;
-use crate::evaluation::{arrival_times_s, evaluate_some, skipped_clusters, Metrics, Visit};
+use crate::evaluation::{arrival_times_s, evaluate_some, skipped_clusters, Metrics, Tour, Visit};
 use crate::instance::{Instance, InstanceError};
 use crate::model::{Problem, ProblemError};
 use crate::parallel::with_threads;
@@ -239,13 +238,10 @@ impl Planner {
                 None => ControlFlow::Continue(()),
             }
         };
-        let anytime = match anytime_wanted {
-            true => Some(Anytime {
-                checkpoints: self.params.anytime_checkpoints as usize,
-                checkpoint: &mut hand_out,
-            }),
-            false => None,
-        };
+        let anytime = anytime_wanted.then_some(Anytime {
+            checkpoints: self.params.anytime_checkpoints as usize,
+            checkpoint: &mut hand_out,
+        });
         let mut context = SolveContext {
             budget_share,
             anytime,

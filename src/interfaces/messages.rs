@@ -141,6 +141,10 @@ pub struct Plan {
     pub header: Header,
     pub plan_seq: u32,
     pub status: u8,
+    /// Beside `status`, not last: the message then ends 4-byte aligned (`docs/SECURITY.md`,
+    /// *Not done*: rustdds's fragmented secured samples of other lengths do not reach Fast DDS
+    /// or Cyclone DDS).
+    pub improving: bool,
     pub strategy: String,
     pub start: Point,
     pub waypoints: Vec<Waypoint>,
@@ -156,7 +160,6 @@ pub struct Plan {
     pub energy_budget_j: f64,
     pub energy_margin_j: f64,
     pub skipped_cluster_ids: Vec<u32>,
-    pub improving: bool,
 }
 
 impl Plan {
@@ -196,6 +199,7 @@ impl Plan {
             header,
             plan_seq,
             status: Self::status_code(plan.status),
+            improving,
             strategy: plan.strategy.clone(),
             start: point(&plan.start),
             waypoints: plan
@@ -225,7 +229,6 @@ impl Plan {
             energy_budget_j: plan.energy_budget_j.unwrap_or(f64::NAN),
             energy_margin_j: plan.energy_margin_j.unwrap_or(f64::NAN),
             skipped_cluster_ids: plan.skipped_cluster_ids.clone(),
-            improving,
         }
     }
 }
