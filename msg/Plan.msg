@@ -11,10 +11,6 @@ std_msgs/Header header
 # Increases by one with every plan the node publishes.
 uint32 plan_seq
 uint8 status
-# Anytime planning (parameter anytime_checkpoints): true while the search goes on and a better
-# plan for the same inputs may follow (a valid plan all the same); false for the final plan.
-# An executor that wants only final plans skips the improving ones.
-bool improving
 # Strategy that produced the plan (exact, ls, ga, sa, ...).
 string strategy
 geometry_msgs/Point start
@@ -45,3 +41,7 @@ float64 energy_budget_j
 float64 energy_margin_j
 # Clusters the budget left out (STATUS_PARTIAL): no plan within it collects them.
 uint32[] skipped_cluster_ids
+# Anytime planning (parameter anytime_checkpoints): true while the search goes on and a better
+# plan for the same inputs may follow (a valid plan all the same); false for the final plan.
+# An executor that wants only final plans skips the improving ones.
+bool improving

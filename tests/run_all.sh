@@ -24,7 +24,7 @@ fi
 # The patched rustdds's own tests of this project's changes (vendor/PATCHES.md); vendor is
 # outside the workspace, so this is a build of its own, kept beside the project's.
 (cd vendor/rustdds && CARGO_TARGET_DIR="$root_target/rustdds" \
-  cargo test --release --features security --lib -- security:: network::util messages::submessages::data_frag)
+  cargo test --release --features security --lib -- security:: network::util messages::submessages::data_frag rtps::fragment_assembler)
 python3 tests/reference/worked_example.py
 # The SROS2 keystore script (openssl only).
 if ! command -v openssl >/dev/null; then

@@ -141,10 +141,6 @@ pub struct Plan {
     pub header: Header,
     pub plan_seq: u32,
     pub status: u8,
-    /// Beside `status`, not last: the message then ends 4-byte aligned (`docs/SECURITY.md`,
-    /// *Not done*: rustdds's fragmented secured samples of other lengths do not reach Fast DDS
-    /// or Cyclone DDS).
-    pub improving: bool,
     pub strategy: String,
     pub start: Point,
     pub waypoints: Vec<Waypoint>,
@@ -160,6 +156,11 @@ pub struct Plan {
     pub energy_budget_j: f64,
     pub energy_margin_j: f64,
     pub skipped_cluster_ids: Vec<u32>,
+    /// Last, where a message's new fields go. The message then ends in one byte, so the last
+    /// fragment of a large plan is never 4-byte aligned: `tests/python/security.py`'s
+    /// 200-cluster plans to Fast DDS and Cyclone DDS check that rustdds pads it
+    /// (`vendor/PATCHES.md` 9).
+    pub improving: bool,
 }
 
 impl Plan {
@@ -199,7 +200,6 @@ impl Plan {
             header,
             plan_seq,
             status: Self::status_code(plan.status),
-            improving,
             strategy: plan.strategy.clone(),
             start: point(&plan.start),
             waypoints: plan
@@ -229,6 +229,7 @@ impl Plan {
             energy_budget_j: plan.energy_budget_j.unwrap_or(f64::NAN),
             energy_margin_j: plan.energy_margin_j.unwrap_or(f64::NAN),
             skipped_cluster_ids: plan.skipped_cluster_ids.clone(),
+            improving,
         }
     }
 }

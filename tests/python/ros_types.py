@@ -55,7 +55,6 @@ class Plan(IdlStruct, typename="uav_aoi_planner::msg::dds_::Plan_"):
     header: Header
     plan_seq: uint32
     status: uint8
-    improving: bool
     strategy: str
     start: Point
     waypoints: sequence[Waypoint]
@@ -71,6 +70,7 @@ class Plan(IdlStruct, typename="uav_aoi_planner::msg::dds_::Plan_"):
     energy_budget_j: float64
     energy_margin_j: float64
     skipped_cluster_ids: sequence[uint32]
+    improving: bool
 
 
 @dataclass
