@@ -62,12 +62,15 @@ fn recorded_file(log_dir: &std::path::Path) -> std::path::PathBuf {
 }
 
 /// A copy of `source` in which every logged plan input has its first cluster moved 300 m, so
-/// that replaying it must give other plans.
+/// that replaying it must give other plans (a record that names an earlier one's inputs gets
+/// the moved ones).
 fn tampered_copy(source: &std::path::Path, target: &std::path::Path) {
     recover::copy_recording(source, target, |metadata| {
         if metadata.name == "uav_aoi_planner/plan_input" {
-            let mut instance: Instance =
-                serde_json::from_str(&metadata.metadata["instance"]).unwrap();
+            let Some(logged) = metadata.metadata.get("instance") else {
+                return;
+            };
+            let mut instance: Instance = serde_json::from_str(logged).unwrap();
             if let Some(first) = instance.clusters.first_mut() {
                 first.x += 300.0;
             }
@@ -384,6 +387,38 @@ fn anytime_plans_come_first_improve_and_replay() {
     let report = replay::replay(&recording).unwrap();
     assert_eq!(report.plans_checked, plans.len(), "{report:?}");
     assert!(report.differences.is_empty(), "{:?}", report.differences);
+    // The job's inputs are logged once, with its first plan; its later plans name that one.
+    let inputs = plan_input_records(&recording);
+    let first = job[0].plan_seq.to_string();
+    assert!(
+        inputs[&first].contains_key("instance"),
+        "{:?}",
+        inputs[&first]
+    );
+    for plan in &job[1..] {
+        let record = &inputs[&plan.plan_seq.to_string()];
+        assert_eq!(record.get("inputs_of"), Some(&first), "{record:?}");
+        assert!(!record.contains_key("instance"), "{record:?}");
+    }
+    // With those inputs unusable, so is every plan of the job, and the replay goes on.
+    let broken = log_dir.path().join("broken.mcap");
+    recover::copy_recording(&recording, &broken, |metadata| {
+        if metadata.metadata.get("plan_seq") == Some(&first) {
+            metadata
+                .metadata
+                .insert("params".into(), "{not json".into());
+        }
+    })
+    .unwrap();
+    let report = replay::replay(&broken).unwrap();
+    assert_eq!(report.plans_checked, plans.len() - job.len(), "{report:?}");
+    assert_eq!(
+        report.differences.len(),
+        job.len(),
+        "{:?}",
+        report.differences
+    );
+    assert!(report.differences[1].contains(&format!("the inputs of plan {first}")));
     let stopped = plans
         .iter()
         .filter(|p| covering(101)(p))
@@ -396,6 +431,24 @@ fn anytime_plans_come_first_improve_and_replay() {
         time_s(job[0]),
         time_s(job[job.len() - 1]),
     );
+}
+
+/// The fields of every plan input record of a recording, by plan_seq.
+fn plan_input_records(
+    recording: &std::path::Path,
+) -> std::collections::BTreeMap<String, std::collections::BTreeMap<String, String>> {
+    let bytes = std::fs::read(recording).unwrap();
+    mcap::read::ChunkFlattener::new(&bytes)
+        .unwrap()
+        .filter_map(|record| match record.unwrap() {
+            mcap::records::Record::Metadata(metadata)
+                if metadata.name == "uav_aoi_planner/plan_input" =>
+            {
+                Some((metadata.metadata["plan_seq"].clone(), metadata.metadata))
+            }
+            _ => None,
+        })
+        .collect()
 }
 
 /// Every plan message of a recording, in order.

@@ -23,6 +23,10 @@ pub const PLAN_INPUT_LOST_UAVS: &str = "lost_uavs";
 /// Anytime planning: its key for which of the job's improving plans this is (0: the first);
 /// absent: the final plan.
 pub const PLAN_INPUT_IMPROVING: &str = "improving";
+/// Its key, instead of the instance, parameters and states, when they are those of an earlier
+/// plan of the same file: that plan's `plan_seq`. So a job's anytime plans (and a re-plan of
+/// unchanged inputs) log their inputs once, and each file still replays on its own.
+pub const PLAN_INPUT_SAME_AS: &str = "inputs_of";
 
 /// MCAP chunks of at most this many bytes: a chunk is the unit that survives a crash.
 const CHUNK_BYTES: u64 = 256 * 1024;
@@ -94,6 +98,8 @@ struct OpenFile {
     first_ns: Option<u64>,
     last_ns: u64,
     messages: u64,
+    /// The inputs last logged in full in this file, and the plan they were logged with.
+    last_input: Option<(u32, PlanInput)>,
 }
 
 impl OpenFile {
@@ -214,6 +220,7 @@ impl Recorder {
             first_ns: None,
             last_ns: 0,
             messages: 0,
+            last_input: None,
         })
     }
 
@@ -271,22 +278,25 @@ impl Recorder {
 
     /// Records the inputs of plan `plan_seq` as a metadata record: the instance (with the UAV's
     /// state, or the fleet), the parameters, which `uav_state` messages the states came from
-    /// and, for an improving plan, its number among its job's (`improving`).
+    /// and, for an improving plan, its number among its job's (`improving`). Inputs equal to
+    /// the last ones logged in full in this file are logged as a reference to them
+    /// (`PLAN_INPUT_SAME_AS`).
     pub fn record_plan_input(
         &mut self,
         plan_seq: u32,
         input: &PlanInput,
         improving: Option<u32>,
     ) -> Result<(), RecorderError> {
+        let file = self.open_file()?;
+        let same_as = file
+            .last_input
+            .as_ref()
+            .filter(|(_, last)| last == input)
+            .map(|(seq, _)| *seq);
         let mut metadata = mcap::records::Metadata {
             name: PLAN_INPUT_RECORD.to_owned(),
             metadata: BTreeMap::from([
                 ("plan_seq".to_owned(), plan_seq.to_string()),
-                (
-                    "instance".to_owned(),
-                    serde_json::to_string(&input.instance)?,
-                ),
-                ("params".to_owned(), serde_json::to_string(&input.params)?),
                 (
                     "planner".to_owned(),
                     concat!("uav_aoi_planner ", env!("CARGO_PKG_VERSION")).to_owned(),
@@ -297,25 +307,36 @@ impl Recorder {
         if let Some(improving) = improving {
             insert(PLAN_INPUT_IMPROVING, improving.to_string());
         }
-        match input.instance.uavs {
-            Some(_) => {
-                insert(
-                    PLAN_INPUT_UAV_STATES,
-                    serde_json::to_string(&input.uav_states)?,
-                );
-                insert(PLAN_INPUT_LOST_UAVS, serde_json::to_string(&input.lost)?);
+        match same_as {
+            Some(earlier) => {
+                insert(PLAN_INPUT_SAME_AS, earlier.to_string());
             }
             None => {
-                if let Some(state) = input.uav_states.first().copied().flatten() {
-                    insert(PLAN_INPUT_UAV_STATE, serde_json::to_string(&state)?);
+                insert("instance", serde_json::to_string(&input.instance)?);
+                insert("params", serde_json::to_string(&input.params)?);
+                match input.instance.uavs {
+                    Some(_) => {
+                        insert(
+                            PLAN_INPUT_UAV_STATES,
+                            serde_json::to_string(&input.uav_states)?,
+                        );
+                        insert(PLAN_INPUT_LOST_UAVS, serde_json::to_string(&input.lost)?);
+                    }
+                    None => {
+                        if let Some(state) = input.uav_states.first().copied().flatten() {
+                            insert(PLAN_INPUT_UAV_STATE, serde_json::to_string(&state)?);
+                        }
+                    }
                 }
             }
         }
-        let file = self.open_file()?;
         if let Err(source) = file.writer.write_metadata(&metadata) {
             let path = file.path.clone();
             self.abandon_current();
             return Err(RecorderError::Mcap { path, source });
+        }
+        if same_as.is_none() {
+            file.last_input = Some((plan_seq, input.clone()));
         }
         Ok(())
     }
@@ -465,6 +486,72 @@ mod tests {
             assert!(matches!(header, mcap::records::Record::Header(h) if h.profile == "ros2"));
         }
         assert_eq!(total, 100);
+    }
+
+    /// The plan input records of an MCAP file, in order.
+    fn plan_inputs(path: &Path) -> Vec<BTreeMap<String, String>> {
+        let bytes = std::fs::read(path).unwrap();
+        mcap::read::ChunkFlattener::new(&bytes)
+            .unwrap()
+            .filter_map(|record| match record.unwrap() {
+                mcap::records::Record::Metadata(m) if m.name == PLAN_INPUT_RECORD => {
+                    Some(m.metadata)
+                }
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn inputs_equal_to_the_last_logged_in_the_file_name_their_plan() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut recorder = Recorder::create(dir.path(), "run", report_topic(), 1000).unwrap();
+        let input = |seed| PlanInput {
+            instance: crate::instance::InstanceDistribution::default().generate(5, seed),
+            params: crate::params::Params::default(),
+            uav_states: vec![None],
+            lost: Vec::new(),
+        };
+        let (a, b) = (input(1), input(2));
+        for (plan_seq, logged, improving) in [
+            (1, &a, Some(0)),
+            (2, &a, Some(1)),
+            (3, &a, None),
+            (4, &b, None),
+            (5, &a, None),
+        ] {
+            recorder
+                .record_plan_input(plan_seq, logged, improving)
+                .unwrap();
+        }
+        // A full file: the next one logs its first inputs in full again.
+        for i in 0..40 {
+            recorder
+                .record(0, 1_000 + i, &cdr::encode(&report(i as u32)).unwrap())
+                .unwrap();
+        }
+        recorder.checkpoint().unwrap();
+        recorder.record_plan_input(6, &a, None).unwrap();
+        let folder = recorder.finish().unwrap();
+
+        let first = plan_inputs(&folder.join("run_0.mcap"));
+        let same_as: Vec<Option<&str>> = first
+            .iter()
+            .map(|m| m.get(PLAN_INPUT_SAME_AS).map(String::as_str))
+            .collect();
+        assert_eq!(same_as, [None, Some("1"), Some("1"), None, None]);
+        assert_eq!(
+            first[1].get(PLAN_INPUT_IMPROVING).map(String::as_str),
+            Some("1")
+        );
+        let in_full_or_named = |m: &BTreeMap<String, String>| {
+            m.contains_key("instance") != m.contains_key(PLAN_INPUT_SAME_AS)
+        };
+        assert!(first.iter().all(in_full_or_named));
+        let second = plan_inputs(&folder.join("run_1.mcap"));
+        assert_eq!(second.len(), 1);
+        assert_eq!(second[0]["plan_seq"], "6");
+        assert!(second[0].contains_key("instance"), "{:?}", second[0]);
     }
 
     fn report_topic() -> Vec<TopicSpec> {

@@ -6,8 +6,8 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 use super::recorder::{
-    PLAN_INPUT_IMPROVING, PLAN_INPUT_LOST_UAVS, PLAN_INPUT_RECORD, PLAN_INPUT_UAV_STATE,
-    PLAN_INPUT_UAV_STATES,
+    PLAN_INPUT_IMPROVING, PLAN_INPUT_LOST_UAVS, PLAN_INPUT_RECORD, PLAN_INPUT_SAME_AS,
+    PLAN_INPUT_UAV_STATE, PLAN_INPUT_UAV_STATES,
 };
 use crate::instance::Instance;
 use crate::interfaces::cdr;
@@ -83,9 +83,22 @@ fn parsed<T: serde::de::DeserializeOwned>(
         .map_err(|e| format!("{key}: {e}"))
 }
 
-/// One plan's logged inputs, from the fields of its metadata record, and which improving plan
-/// of its job it is.
-fn logged_input(metadata: &BTreeMap<String, String>) -> Result<(PlanInput, Option<u32>), String> {
+/// One plan's logged inputs, from the fields of its metadata record or the earlier record it
+/// names (`earlier`: the inputs read so far), and which improving plan of its job it is.
+fn logged_input(
+    metadata: &BTreeMap<String, String>,
+    earlier: &BTreeMap<u32, Result<(PlanInput, Option<u32>), String>>,
+) -> Result<(PlanInput, Option<u32>), String> {
+    let improving = parsed(metadata, PLAN_INPUT_IMPROVING)?;
+    if let Some(same_as) = parsed::<u32>(metadata, PLAN_INPUT_SAME_AS)? {
+        return match earlier.get(&same_as) {
+            Some(Ok((input, _))) => Ok((input.clone(), improving)),
+            Some(Err(e)) => Err(format!("the inputs of plan {same_as}: {e}")),
+            None => Err(format!(
+                "{PLAN_INPUT_SAME_AS} {same_as}: no earlier plan input of that plan_seq"
+            )),
+        };
+    }
     let field = |key: &str| {
         metadata
             .get(key)
@@ -111,7 +124,7 @@ fn logged_input(metadata: &BTreeMap<String, String>) -> Result<(PlanInput, Optio
         uav_states,
         lost,
     };
-    Ok((input, parsed(metadata, PLAN_INPUT_IMPROVING)?))
+    Ok((input, improving))
 }
 
 /// The plans of one job as its replay makes them: the improving ones in order, then the final.
@@ -189,9 +202,8 @@ fn read_recording(
                 };
                 match plan_seq {
                     Ok(plan_seq) => {
-                        recorded
-                            .inputs
-                            .insert(plan_seq, logged_input(&metadata.metadata));
+                        let input = logged_input(&metadata.metadata, &recorded.inputs);
+                        recorded.inputs.insert(plan_seq, input);
                     }
                     Err(e) => recorded.unusable.push(e),
                 }
