@@ -6,9 +6,10 @@
 //!
 //! `limits, atomic_file, progress, statistics, parallel, geo -> params, instance -> model ->
 //! evaluation -> hover_selection -> solvers (classical) -> policy (learned) -> plan -> fleet ->
-//! interfaces, benchmark, export -> session -> logging -> ros -> bin`.
+//! interfaces, benchmark, export -> session -> px4 -> logging -> ros -> bin`.
 //!
-//! `policy` needs the `learned` feature (burn), `ros` the `ros` feature (DDS), and
+//! `policy` needs the `learned` feature (burn), `ros` the `ros` feature (DDS), `px4` the `px4`
+//! feature (the PX4 bridge, with `ros` its DDS side), and
 //! `benchmark::{plots, suite}` the `plots` feature; the rest is the planning core.
 //!
 //! Planning from Rust (`examples/plan.rs` is the same as a program):
@@ -54,6 +55,8 @@ pub mod plan;
 #[cfg(feature = "learned")]
 pub mod policy;
 pub mod progress;
+#[cfg(feature = "px4")]
+pub mod px4;
 #[cfg(feature = "ros")]
 pub mod ros;
 pub mod session;

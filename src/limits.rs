@@ -32,7 +32,7 @@ pub const MAX_EXACT_CLUSTERS: u32 = 20;
 /// narrow enough that the model's times, energies and AoI stay finite for every instance the
 /// map allows (the property tests in `tests/robustness.rs` plan with values drawn from them).
 /// `start_x_m` / `start_y_m` are bounded by `map_extent_m` instead.
-pub const PARAMETER_RANGES: [(&str, f64, f64); 54] = [
+pub const PARAMETER_RANGES: [(&str, f64, f64); 55] = [
     ("height_m", 1.0, 1.0e5),
     ("map_extent_m", 1.0, MAX_MAP_EXTENT_M),
     ("los_a", 1.0e-3, 1.0e3),
@@ -84,6 +84,7 @@ pub const PARAMETER_RANGES: [(&str, f64, f64); 54] = [
     ("battery_replan_fraction", 0.0, 1.0),
     ("state_max_age_s", 0.0, 3.2e7),
     ("state_position_period_s", 0.0, 3_600.0),
+    ("px4_acceptance_radius_m", 0.1, 100.0),
     ("max_clusters", 1.0, 1.0e5),
     ("log_max_file_mib", 1.0, 1_048_576.0),
     ("ls_max_stall", 0.0, u32::MAX as f64),

@@ -28,6 +28,7 @@ LAYERS = [
     ["fleet"],
     ["interfaces", "benchmark", "export"],
     ["session"],
+    ["px4"],
     ["logging"],
     ["ros"],
 ]

@@ -10,6 +10,7 @@ pub mod cdr;
 pub mod cluster_set;
 pub mod messages;
 pub mod mission;
+pub mod on_board;
 pub mod plan_input;
 pub mod schemas;
 pub mod topics;

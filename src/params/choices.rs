@@ -217,3 +217,16 @@ impl std::fmt::Display for MissionFormat {
         f.write_str(self.name())
     }
 }
+
+/// What the node's PX4 bridge does (parameter `px4_bridge`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Px4Bridge {
+    /// No bridge: states come on `uav_state` and `battery_state`.
+    #[default]
+    Off,
+    /// PX4's telemetry gives the UAV's state; something else flies the plan.
+    Monitor,
+    /// And the node flies it in offboard mode.
+    Offboard,
+}

@@ -15,8 +15,8 @@ use crate::limits;
 mod choices;
 
 pub use choices::{
-    HoverSelectionKind, MissionFormat, PolicyDevice, ReconstructionProposals, RosDistro, Strategy,
-    UnknownStrategy,
+    HoverSelectionKind, MissionFormat, PolicyDevice, Px4Bridge, ReconstructionProposals, RosDistro,
+    Strategy, UnknownStrategy,
 };
 
 /// The node name under which the parameter file holds its `ros__parameters`.
@@ -234,6 +234,17 @@ pub struct Params {
     /// A UAV's newest energy replans once it differs from the energy of the last plan by this
     /// share of `battery_capacity_j`; 0: every report replans.
     pub battery_replan_fraction: f64,
+
+    // --- PX4 bridge (node only) ---
+    /// `off`: UAV states come on `uav_state` / `battery_state`; `monitor`: from PX4's
+    /// telemetry (`/fmu/out/*`); `offboard`: and the node flies the plan in offboard mode.
+    pub px4_bridge: Px4Bridge,
+    /// The namespace of PX4's topics (`PX4_UXRCE_DDS_NS`); in fleet mode each UAV's PX4 is in
+    /// `<px4_namespace>/<name>`. Empty: `/fmu/...` (fleet: `/<name>/fmu/...`).
+    pub px4_namespace: String,
+    /// Within this distance of a hover point (3-D, m) the vehicle hovers there: its hover
+    /// time counts, and after the planned duration the cluster is collected.
+    pub px4_acceptance_radius_m: f64,
 }
 
 impl Default for Params {
@@ -318,6 +329,9 @@ impl Default for Params {
             fleet_state_timeout_s: 10.0,
             battery_capacity_j: 0.0,
             battery_reserve_fraction: 0.2,
+            px4_bridge: Px4Bridge::Off,
+            px4_namespace: String::new(),
+            px4_acceptance_radius_m: 2.0,
             battery_replan_fraction: 0.02,
         }
     }
@@ -410,6 +424,9 @@ impl Params {
             battery_capacity_j: unread.battery_capacity_j,
             battery_reserve_fraction: unread.battery_reserve_fraction,
             battery_replan_fraction: unread.battery_replan_fraction,
+            px4_bridge: unread.px4_bridge,
+            px4_namespace: unread.px4_namespace,
+            px4_acceptance_radius_m: unread.px4_acceptance_radius_m,
             ..self.clone()
         }
     }

@@ -15,11 +15,12 @@ use serde::Serialize;
 
 use super::error::{dds_error, NodeError};
 use super::security::Security;
-use super::simulated_flight::{pause, simulator_node, stamp_after, FlownVisit, OnBoard};
+use super::simulated_flight::{pause, simulator_node, stamp_after, FlownVisit};
 use super::simulated_heads::report_of;
 use super::topics::{self, DdsTopic};
 use crate::instance::Instance;
 use crate::interfaces::messages::{ClusterReport, Header, Plan, Time, UavState, Waypoint};
+use crate::interfaces::on_board::OnBoard;
 
 /// How often (wall clock) every UAV that is not silent publishes its state.
 const STATE_PERIOD: Duration = Duration::from_secs(1);

@@ -18,9 +18,8 @@ use super::node::participant;
 use super::simulated_heads::report_of;
 use super::topics::{self, DdsTopic};
 use crate::instance::{Cluster, Instance};
-use crate::interfaces::messages::{
-    BatteryState, ClusterReport, Header, Plan, Point, Time, UavState,
-};
+use crate::interfaces::messages::{BatteryState, ClusterReport, Header, Plan, Time, UavState};
+use crate::interfaces::on_board::OnBoard;
 use crate::model::energy::PowerModel;
 use crate::params::Params;
 use crate::ros::security::Security;
@@ -128,55 +127,6 @@ pub struct FlightReport {
     pub energy_left_j: Option<f64>,
     /// The clusters the last plan skipped for its energy budget, never flown.
     pub skipped_cluster_ids: Vec<u32>,
-}
-
-/// The packets on board: how many, and the sum and minimum of the times they were sampled.
-#[derive(Debug, Default)]
-pub(super) struct OnBoard {
-    packets: u32,
-    sampled_at_sum_s: f64,
-    first_sampled_at_s: Option<f64>,
-}
-
-impl OnBoard {
-    /// Hovering from `hover_start_s` collects `node_count` packets, one every tau.
-    pub(super) fn collect(&mut self, node_count: u32, hover_start_s: f64, tau_s: f64) {
-        let n = f64::from(node_count);
-        self.packets += node_count;
-        self.sampled_at_sum_s += n * hover_start_s + tau_s * n * (n - 1.0) / 2.0;
-        self.first_sampled_at_s.get_or_insert(hover_start_s);
-    }
-
-    pub(super) fn age_sum_s(&self, now_s: f64) -> f64 {
-        f64::from(self.packets) * now_s - self.sampled_at_sum_s
-    }
-
-    /// The `uav_state` of a UAV at `point` at `clock_s` carrying these packets.
-    pub(super) fn state(
-        &self,
-        header: Header,
-        point: Point2<f64>,
-        clock_s: f64,
-        collected: &[u32],
-    ) -> UavState {
-        UavState {
-            header,
-            position: Point {
-                x: point.x,
-                y: point.y,
-                z: 0.0,
-            },
-            collected_cluster_ids: collected.to_vec(),
-            packets_on_board: self.packets,
-            age_on_board_s: self.age_sum_s(clock_s),
-            oldest_age_on_board_s: self.oldest_age_s(clock_s),
-            energy_remaining_j: f64::NAN,
-        }
-    }
-
-    pub(super) fn oldest_age_s(&self, now_s: f64) -> f64 {
-        self.first_sampled_at_s.map_or(0.0, |first| now_s - first)
-    }
 }
 
 /// The simulated UAV's DDS side and what it has seen of the node's plans.

@@ -1,0 +1,292 @@
+//! The bridge flying the simulated PX4 in one process, with a made-up clock: every case of a
+//! flight without DDS.
+
+use std::time::{Duration, Instant};
+
+use super::frames::Px4Origin;
+use super::messages::*;
+use super::offboard::{Order, Phase};
+use super::simulated_vehicle::{SimulatedConfig, SimulatedPx4};
+use super::vehicle::VehicleConfig;
+use super::{Bridge, BridgeOutput, Telemetry};
+use crate::geo::{Datum, Geodesy};
+use crate::instance::{Instance, InstanceDistribution};
+use crate::interfaces::messages::{Header, Plan as PlanMessage, UavState};
+use crate::interfaces::on_board::OnBoard;
+use crate::params::{Params, Px4Bridge, Strategy};
+use crate::plan::Planner;
+use crate::progress::Progress;
+use crate::session::Level;
+
+const ORIGIN: Px4Origin = Px4Origin {
+    latitude_deg: 47.397742,
+    longitude_deg: 8.545594,
+    altitude_m: 488.0,
+};
+const STEP: Duration = Duration::from_millis(20);
+
+fn params() -> Params {
+    Params {
+        strategy: Strategy::Exact,
+        height_m: 30.0,
+        ..Params::default()
+    }
+}
+
+fn plan_of(instance: &Instance, params: &Params) -> PlanMessage {
+    let plan = Planner::new(params.clone())
+        .unwrap()
+        .plan(instance, &Progress::hidden())
+        .unwrap();
+    PlanMessage::from_plan(&plan, Header::default(), 1, None, false)
+}
+
+fn config(params: &Params, datum: Option<Datum>) -> VehicleConfig {
+    VehicleConfig {
+        datum,
+        geodesy: Geodesy::Px4Aeqd,
+        frame_id: params.frame_id.clone(),
+        height_m: params.height_m,
+        acceptance_radius_m: params.px4_acceptance_radius_m,
+        node_collection_time_s: params.node_collection_time_s,
+    }
+}
+
+/// The simulated PX4, the bridge, and what passed between them.
+struct Flight {
+    px4: SimulatedPx4,
+    bridge: Bridge,
+    start: Instant,
+    now: Instant,
+    acks: Vec<VehicleCommandAck>,
+    states: Vec<UavState>,
+    logs: Vec<(Level, String)>,
+    commands: Vec<u32>,
+    /// The simulator's own track: (time s, planner x, y, height).
+    track: Vec<(f64, [f64; 3])>,
+    /// Telemetry of the position is withheld while this is set (a dead link).
+    silent: bool,
+}
+
+impl Flight {
+    fn new(params: &Params, sim: SimulatedConfig, datum: Option<Datum>) -> Self {
+        let start = Instant::now();
+        Self {
+            px4: SimulatedPx4::new(sim),
+            bridge: Bridge::new(Px4Bridge::Offboard, config(params, datum), start),
+            start,
+            now: start,
+            acks: Vec::new(),
+            states: Vec::new(),
+            logs: Vec::new(),
+            commands: Vec::new(),
+            track: Vec::new(),
+            silent: false,
+        }
+    }
+
+    fn clock_s(&self) -> f64 {
+        (self.now - self.start).as_secs_f64()
+    }
+
+    /// One step of 20 ms: the vehicle moves, PX4 publishes, the bridge answers.
+    fn step(&mut self) {
+        self.now += STEP;
+        self.px4.step(STEP.as_secs_f64());
+        let mut telemetry = Vec::new();
+        telemetry.extend(self.acks.drain(..).map(Telemetry::Ack));
+        if !self.silent {
+            telemetry.push(Telemetry::Position(self.px4.local_position()));
+        }
+        let step = ((self.now - self.start).as_millis() / 20) as u64;
+        if step % 5 == 0 {
+            telemetry.push(Telemetry::Status(self.px4.status()));
+            telemetry.push(Telemetry::LandDetected(self.px4.land_detected()));
+        }
+        if step % 50 == 0 {
+            telemetry.push(Telemetry::Battery(self.px4.battery_status()));
+        }
+        let mut outputs = Vec::new();
+        for message in telemetry {
+            outputs.extend(self.bridge.telemetry(message, self.now));
+        }
+        outputs.extend(self.bridge.tick(self.now));
+        for output in outputs {
+            match output {
+                BridgeOutput::Order(Order::Mode(mode)) => self.px4.offboard_control_mode(&mode),
+                BridgeOutput::Order(Order::Setpoint(s)) => self.px4.trajectory_setpoint(&s),
+                BridgeOutput::Order(Order::Command(command)) => {
+                    self.commands.push(command.command);
+                    self.acks.extend(self.px4.command(&command));
+                }
+                BridgeOutput::State(state) => self.states.push(state),
+                BridgeOutput::Log(level, text) => self.logs.push((level, text)),
+                BridgeOutput::Battery(_) | BridgeOutput::AdoptDatum(_) => {}
+            }
+        }
+        if let Some(fix) = self.bridge.vehicle().fix {
+            let p = fix.planner;
+            self.track
+                .push((self.clock_s(), [p.x_m, p.y_m, p.height_m]));
+        }
+    }
+
+    fn run_until(&mut self, limit_s: f64, done: impl Fn(&Self) -> bool) {
+        while !done(self) {
+            assert!(
+                self.clock_s() < limit_s,
+                "not done within {limit_s} s: {:?}",
+                self.logs
+            );
+            self.step();
+        }
+    }
+
+    fn phase(&self) -> Phase {
+        self.bridge.phase().unwrap().clone()
+    }
+
+    fn errors(&self) -> Vec<&String> {
+        (self.logs.iter())
+            .filter(|(level, _)| *level == Level::Error)
+            .map(|(_, text)| text)
+            .collect()
+    }
+}
+
+/// The total AoI of the flown track (the spec's sum, each hover from the first moment the
+/// track came within `radius_m` of its point), landing the first time it is back above
+/// the landing point after the last hover.
+fn flown_total_aoi(track: &[(f64, [f64; 3])], plan: &PlanMessage, params: &Params) -> f64 {
+    let radius_m = params.px4_acceptance_radius_m;
+    let near = |p: [f64; 3], x: f64, y: f64| {
+        let (dx, dy, dz) = (p[0] - x, p[1] - y, p[2] - params.height_m);
+        (dx * dx + dy * dy + dz * dz).sqrt() <= radius_m
+    };
+    let mut on_board = OnBoard::default();
+    let mut from = 0;
+    for waypoint in &plan.waypoints {
+        let (x, y) = (waypoint.position.x, waypoint.position.y);
+        let arrival = (from..track.len())
+            .find(|&i| near(track[i].1, x, y))
+            .unwrap_or_else(|| panic!("cluster {} never reached", waypoint.cluster_id));
+        on_board.collect(
+            waypoint.node_count,
+            track[arrival].0,
+            params.node_collection_time_s,
+        );
+        from = arrival;
+    }
+    let landing = (from..track.len())
+        .find(|&i| near(track[i].1, plan.start.x, plan.start.y))
+        .expect("back at the landing point");
+    on_board.age_sum_s(track[landing].0)
+}
+
+/// Flies `plan` from the ground to the landing; the flight and the AoI of its track.
+fn fly_whole_plan(params: &Params, plan: &PlanMessage, sim: SimulatedConfig) -> (Flight, f64) {
+    let mut flight = Flight::new(params, sim, Some(ORIGIN.datum().unwrap()));
+    flight.bridge.plan(plan);
+    flight.run_until(3000.0, |f| f.phase() == Phase::Landed);
+    let flown = flown_total_aoi(&flight.track, plan, params);
+    (flight, flown)
+}
+
+#[test]
+fn the_bridge_flies_a_whole_plan_and_its_aoi_is_the_plan_s_less_what_braking_costs() {
+    let params = params();
+    let instance = InstanceDistribution {
+        side_m: 1000.0,
+        fixed_node_count: None,
+    }
+    .generate(5, 3);
+    let plan = plan_of(&instance, &params);
+    let sim = SimulatedConfig::new(ORIGIN, params.speed_mps);
+    let acceleration = sim.max_acceleration_mps2;
+    let (flight, flown) = fly_whole_plan(&params, &plan, sim.clone());
+
+    assert!(flight.errors().is_empty(), "{:?}", flight.errors());
+    let last = flight.states.last().unwrap();
+    let mut collected = last.collected_cluster_ids.clone();
+    collected.sort_unstable();
+    assert_eq!(
+        collected,
+        (0..5).collect::<Vec<u32>>(),
+        "every cluster collected"
+    );
+    // Offboard asked for after the stream ran, then armed, then landed.
+    assert_eq!(
+        flight.commands,
+        [
+            VEHICLE_CMD_DO_SET_MODE,
+            VEHICLE_CMD_COMPONENT_ARM_DISARM,
+            VEHICLE_CMD_NAV_LAND
+        ]
+    );
+    assert!(!flight.px4.armed && flight.px4.landed);
+    let landed_m = flight.px4.position[0].hypot(flight.px4.position[1]);
+    assert!(
+        landed_m < params.px4_acceptance_radius_m,
+        "landed {landed_m} m from the base"
+    );
+    // Every hover at its point for at least its duration.
+    for waypoint in &plan.waypoints {
+        let hover_s = f64::from(waypoint.hover_duration.sec)
+            + f64::from(waypoint.hover_duration.nanosec) * 1e-9;
+        let within: f64 = (flight.track.windows(2))
+            .filter(|pair| {
+                let p = pair[1].1;
+                let (dx, dy) = (p[0] - waypoint.position.x, p[1] - waypoint.position.y);
+                dx.hypot(dy).hypot(p[2] - params.height_m) <= params.px4_acceptance_radius_m
+            })
+            .map(|pair| pair[1].0 - pair[0].0)
+            .sum();
+        assert!(
+            within >= hover_s,
+            "cluster {}: {within} s < {hover_s} s",
+            waypoint.cluster_id
+        );
+    }
+    // The model flies at v from the first instant; a vehicle that accelerates at a loses up
+    // to v / a on every leg (starting and stopping), so each packet ages by that for every
+    // leg after its hover.
+    let braking_s = params.speed_mps / acceleration;
+    let legs = plan.waypoints.len() + 1;
+    let braking_aoi: f64 = (plan.waypoints.iter().enumerate())
+        .map(|(i, w)| f64::from(w.node_count) * (legs - 1 - i) as f64 * braking_s)
+        .sum();
+    let gap = (flown - plan.total_aoi) / plan.total_aoi;
+    eprintln!(
+        "a = {acceleration} m/s^2: flown total AoI {flown:.1} s, planned {:.1} s ({:+.2} %), \
+         planned with braking {:.1} s",
+        plan.total_aoi,
+        100.0 * gap,
+        plan.total_aoi + braking_aoi
+    );
+    assert!(
+        flown >= 0.99 * plan.total_aoi,
+        "flown {flown} s, planned {}",
+        plan.total_aoi
+    );
+    assert!(
+        flown <= 1.01 * (plan.total_aoi + braking_aoi),
+        "flown {flown} s"
+    );
+
+    // A vehicle that reaches v at once (a = 500 m/s^2) flies the model's AoI within 1 %.
+    let agile = SimulatedConfig {
+        max_acceleration_mps2: 500.0,
+        ..sim
+    };
+    let (_, flown) = fly_whole_plan(&params, &plan, agile);
+    let gap = (flown - plan.total_aoi) / plan.total_aoi;
+    eprintln!(
+        "a = 500 m/s^2: flown total AoI {flown:.1} s ({:+.2} %)",
+        100.0 * gap
+    );
+    assert!(
+        gap.abs() <= 0.01,
+        "flown {flown} s against planned {} s",
+        plan.total_aoi
+    );
+}
