@@ -241,6 +241,19 @@ impl Offboard {
                 let offboard = vehicle
                     .status
                     .is_some_and(|s| s.nav_state == NAVIGATION_STATE_OFFBOARD);
+                // PX4's state shows a command done before (or without) its ack.
+                let done = |command| match command {
+                    VEHICLE_CMD_DO_SET_MODE => offboard,
+                    VEHICLE_CMD_COMPONENT_ARM_DISARM => vehicle.armed(),
+                    _ => false,
+                };
+                if self
+                    .pending
+                    .as_ref()
+                    .is_some_and(|p| done(p.command.command))
+                {
+                    self.pending = None;
+                }
                 if offboard && vehicle.armed() {
                     logs.push((Level::Info, "offboard and armed: flying the plan".into()));
                     self.phase = Phase::Flying;

@@ -35,7 +35,8 @@ pub struct SimulatedConfig {
     pub land_speed_mps: f64,
     /// Arm requests refused before one is accepted.
     pub arm_refusals: u32,
-    /// Whether commands are answered at all.
+    /// Whether commands reach the vehicle at all (false: a dead `/fmu/in` link: none is
+    /// carried out, none answered).
     pub answers_commands: bool,
     /// The share of the battery spent per second while armed.
     pub battery_drain_per_s: f64,
@@ -122,6 +123,9 @@ impl SimulatedPx4 {
 
     /// Carries out `command`; its ack, unless the vehicle is set not to answer.
     pub fn command(&mut self, command: &VehicleCommand) -> Option<VehicleCommandAck> {
+        if !self.config.answers_commands {
+            return None;
+        }
         self.commands_heard.push(command.command);
         let result = match command.command {
             VEHICLE_CMD_DO_SET_MODE if command.param2 == PX4_CUSTOM_MAIN_MODE_OFFBOARD => {
@@ -154,7 +158,7 @@ impl SimulatedPx4 {
             }
             _ => VEHICLE_CMD_RESULT_DENIED,
         };
-        self.config.answers_commands.then(|| VehicleCommandAck {
+        Some(VehicleCommandAck {
             timestamp: self.timestamp_us(),
             command: command.command,
             result,
