@@ -100,3 +100,8 @@ uav_aoi_planner:
     battery_capacity_j: 0.0         # usable energy of a full battery (J), e.g. 324000 for 90 Wh; 0 = unlimited
     battery_reserve_fraction: 0.2   # share of battery_capacity_j kept back on landing (0 .. 0.99)
     battery_replan_fraction: 0.02   # replan when a UAV's energy moved by this share of the capacity since the last plan; 0 = every report
+
+    # --- PX4 bridge (node only) ---
+    px4_bridge: "off"               # off | monitor (UAV state and battery from PX4's /fmu/out) | offboard (and fly the plan in offboard mode)
+    px4_namespace: ""               # PX4's PX4_UXRCE_DDS_NS; fleet: each UAV's PX4 in <px4_namespace>/<name>
+    px4_acceptance_radius_m: 2.0    # within this distance of a hover point (3-D, m) the vehicle hovers there

@@ -629,6 +629,12 @@ impl Params {
             }
         }
         check(
+            "px4_bridge",
+            format!("{:?}", self.px4_bridge),
+            self.px4_bridge == Px4Bridge::Off || cfg!(feature = "px4"),
+            "needs a build with the px4 feature",
+        )?;
+        check(
             "policy_device",
             "\"gpu\"",
             self.policy_device == PolicyDevice::Cpu || cfg!(feature = "gpu"),

@@ -12,6 +12,7 @@ pub mod frames;
 pub mod messages;
 pub mod offboard;
 pub mod simulated_vehicle;
+pub mod topics;
 pub mod vehicle;
 
 #[cfg(test)]

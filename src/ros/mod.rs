@@ -11,4 +11,6 @@ pub mod security;
 pub mod simulated_fleet;
 pub mod simulated_flight;
 pub mod simulated_heads;
+#[cfg(feature = "px4")]
+pub mod simulated_px4;
 pub mod topics;

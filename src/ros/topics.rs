@@ -62,3 +62,16 @@ impl ros2_client::Message for Path {}
 impl ros2_client::Message for MarkerArray {}
 impl ros2_client::Message for HumbleMarkerArray {}
 impl ros2_client::Message for DiagnosticArray {}
+
+#[cfg(feature = "px4")]
+mod px4_messages {
+    use crate::px4::messages::*;
+    impl ros2_client::Message for VehicleLocalPosition {}
+    impl ros2_client::Message for VehicleStatus {}
+    impl ros2_client::Message for BatteryStatus {}
+    impl ros2_client::Message for VehicleLandDetected {}
+    impl ros2_client::Message for VehicleCommandAck {}
+    impl ros2_client::Message for OffboardControlMode {}
+    impl ros2_client::Message for TrajectorySetpoint {}
+    impl ros2_client::Message for VehicleCommand {}
+}

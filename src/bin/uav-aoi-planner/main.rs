@@ -78,6 +78,12 @@ enum Command {
     /// total AoI from the simulator's own packet ages).
     #[cfg(feature = "ros")]
     SimulateFlight(node::SimulateFlightArgs),
+    /// Stand in for PX4 over uXRCE-DDS: a kinematic multicopter on the `/fmu/out` and
+    /// `/fmu/in` topics of PX4 v1.18 (its message versions and QoS) that a node with
+    /// `px4_bridge: offboard` flies; runs in real time until it has flown and landed, and prints
+    /// what it flew as JSON.
+    #[cfg(all(feature = "ros", feature = "px4"))]
+    SimulatePx4(node::SimulatePx4Args),
     /// Stand in for a fleet of UAVs against a fleet node (`fleet` parameter): report the
     /// clusters of an instance to its namespace, fly every UAV's plan from /<uav>/plan in
     /// accelerated time, publish /<uav>/uav_state after each hover and every second, follow
@@ -120,6 +126,8 @@ fn main() -> ExitCode {
         Command::SimulateHeads(args) => node::simulate_heads(args),
         #[cfg(feature = "ros")]
         Command::SimulateFlight(args) => node::simulate_flight(args),
+        #[cfg(all(feature = "ros", feature = "px4"))]
+        Command::SimulatePx4(args) => node::simulate_px4(args),
         #[cfg(feature = "ros")]
         Command::SimulateFleet(args) => node::simulate_fleet(args),
         Command::Replay(args) => recordings::replay(args),

@@ -346,3 +346,68 @@ fn plan_text(plan: &PlanMessage) -> String {
     }
     text
 }
+
+#[cfg(feature = "px4")]
+#[derive(clap::Args)]
+pub struct SimulatePx4Args {
+    #[command(flatten)]
+    enclave: EnclaveArg,
+    /// PX4's namespace (`PX4_UXRCE_DDS_NS`); empty: `/fmu/...`.
+    #[arg(long, default_value = "")]
+    namespace: String,
+    /// The EKF origin: LAT,LON,ALT (degrees, degrees, m above mean sea level).
+    #[arg(long, default_value = "47.397742,8.545594,488")]
+    origin: String,
+    /// Horizontal speed limit (m/s): the node's speed_mps.
+    #[arg(long, default_value_t = 15.0)]
+    speed_mps: f64,
+    /// Arm requests refused before one is accepted.
+    #[arg(long, default_value_t = 0)]
+    arm_refusals: u32,
+    /// Give up after this many seconds.
+    #[arg(long, default_value_t = 120.0)]
+    timeout_s: f64,
+    /// Write the JSON report here instead of stdout.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[cfg(feature = "px4")]
+pub fn simulate_px4(args: SimulatePx4Args) -> anyhow::Result<ExitCode> {
+    use uav_aoi_planner::geo::{Datum, Geodesy};
+    use uav_aoi_planner::px4::frames::Px4Origin;
+    use uav_aoi_planner::px4::simulated_vehicle::SimulatedConfig;
+    let origin = Datum::parse(&args.origin, Geodesy::Px4Aeqd).context("--origin")?;
+    anyhow::ensure!(
+        args.speed_mps.is_finite() && args.speed_mps > 0.0,
+        "--speed-mps: {} must be finite and > 0",
+        args.speed_mps
+    );
+    let timeout = duration_arg("--timeout-s", args.timeout_s)?;
+    let config = SimulatedConfig {
+        arm_refusals: args.arm_refusals,
+        ..SimulatedConfig::new(
+            Px4Origin {
+                latitude_deg: origin.latitude_deg,
+                longitude_deg: origin.longitude_deg,
+                altitude_m: origin.altitude_m,
+            },
+            args.speed_mps,
+        )
+    };
+    let security = args.enclave.security()?;
+    let report =
+        uav_aoi_planner::ros::simulated_px4::fly(config, &args.namespace, timeout, &security)?;
+    let text = serde_json::to_string(&report)?;
+    write_output(args.out.as_deref(), &text)?;
+    Ok(match report.landed_after_flight {
+        true => ExitCode::SUCCESS,
+        false => {
+            eprintln!(
+                "the simulated PX4 did not fly and land within {} s",
+                args.timeout_s
+            );
+            ExitCode::FAILURE
+        }
+    })
+}

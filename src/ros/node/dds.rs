@@ -77,6 +77,44 @@ pub struct UavTopics {
     pub plan: ros2_client::Publisher<PlanMessage>,
     pub path: ros2_client::Publisher<PathMessage>,
     pub markers: ros2_client::Publisher<DistroMarkerArray>,
+    /// Its PX4's topics, with `px4_bridge` on.
+    #[cfg(feature = "px4")]
+    pub px4: Option<Px4Topics>,
+}
+
+/// One PX4's `/fmu/out` telemetry and `/fmu/in` commands.
+#[cfg(feature = "px4")]
+pub struct Px4Topics {
+    /// Its namespace (`px4_namespace`, or the fleet UAV's).
+    pub namespace: String,
+    pub position: Inbox<crate::px4::messages::VehicleLocalPosition>,
+    pub status: Inbox<crate::px4::messages::VehicleStatus>,
+    pub battery: Inbox<crate::px4::messages::BatteryStatus>,
+    pub land_detected: Inbox<crate::px4::messages::VehicleLandDetected>,
+    pub ack: Inbox<crate::px4::messages::VehicleCommandAck>,
+    pub mode: ros2_client::Publisher<crate::px4::messages::OffboardControlMode>,
+    pub setpoint: ros2_client::Publisher<crate::px4::messages::TrajectorySetpoint>,
+    pub command: ros2_client::Publisher<crate::px4::messages::VehicleCommand>,
+}
+
+#[cfg(feature = "px4")]
+impl Px4Topics {
+    fn open(node: &mut Node, namespace: &str) -> Result<Self, NodeError> {
+        use crate::px4::topics as px4;
+        let out = px4::out_namespace(namespace);
+        let into = px4::in_namespace(namespace);
+        Ok(Self {
+            namespace: namespace.to_owned(),
+            position: Inbox::open(node, px4::VEHICLE_LOCAL_POSITION, &out, &out)?,
+            status: Inbox::open(node, px4::VEHICLE_STATUS, &out, &out)?,
+            battery: Inbox::open(node, px4::BATTERY_STATUS, &out, &out)?,
+            land_detected: Inbox::open(node, px4::VEHICLE_LAND_DETECTED, &out, &out)?,
+            ack: Inbox::open(node, px4::VEHICLE_COMMAND_ACK, &out, &out)?,
+            mode: publisher(node, px4::OFFBOARD_CONTROL_MODE, &into)?,
+            setpoint: publisher(node, px4::TRAJECTORY_SETPOINT, &into)?,
+            command: publisher(node, px4::VEHICLE_COMMAND, &into)?,
+        })
+    }
 }
 
 /// A subscription, and the topic and type it is named by when a sample fails to decode.
@@ -134,14 +172,22 @@ impl<M: serde::de::DeserializeOwned + 'static> Inbox<M> {
 }
 
 impl UavTopics {
-    /// The topics of the UAV `name` in `namespace` (`""`: the node's own, `node_namespace`).
+    /// The topics of the UAV `name` in `namespace` (`""`: the node's own, `node_namespace`),
+    /// and of its PX4 in `px4_namespace` (with the bridge on).
     fn open(
         node: &mut Node,
         name: &str,
         namespace: &str,
         node_namespace: &str,
+        px4_namespace: Option<&str>,
     ) -> Result<Self, NodeError> {
+        #[cfg(not(feature = "px4"))]
+        let _no_bridge_in_this_build = px4_namespace;
         Ok(Self {
+            #[cfg(feature = "px4")]
+            px4: px4_namespace
+                .map(|px4_namespace| Px4Topics::open(node, px4_namespace))
+                .transpose()?,
             name: name.to_owned(),
             states: Inbox::open(node, topics::UAV_STATE, namespace, node_namespace)?,
             batteries: Inbox::open(node, topics::BATTERY_STATE, namespace, node_namespace)?,
@@ -173,11 +219,12 @@ impl Dds {
         let own = setup.namespace.as_str();
         let reports = Inbox::open(&mut node, topics::CLUSTER_REPORTS, "", own)?;
         let fleet = &setup.params.fleet;
+        let px4_namespaces = px4_namespaces(&setup.params);
+        let px4 = |k: usize| px4_namespaces.as_ref().map(|names| names[k].as_str());
         let uavs = match fleet.is_empty() {
-            true => vec![UavTopics::open(&mut node, "", "", own)?],
-            false => fleet
-                .iter()
-                .map(|name| UavTopics::open(&mut node, name, &format!("/{name}"), own))
+            true => vec![UavTopics::open(&mut node, "", "", own, px4(0))?],
+            false => (fleet.iter().enumerate())
+                .map(|(k, name)| UavTopics::open(&mut node, name, &format!("/{name}"), own, px4(k)))
                 .collect::<Result<_, _>>()?,
         };
         let fleet_plan = match fleet.is_empty() {
@@ -206,6 +253,19 @@ fn publisher<M: serde::Serialize>(
 ) -> Result<ros2_client::Publisher<M>, NodeError> {
     let topic = topic.create(node, namespace)?;
     node.create_publisher(&topic, None).map_err(dds_error)
+}
+
+/// Each UAV's PX4 namespace, with the bridge on (a build without it has none).
+fn px4_namespaces(params: &Params) -> Option<Vec<String>> {
+    #[cfg(feature = "px4")]
+    if params.px4_bridge != crate::params::Px4Bridge::Off {
+        return Some(crate::px4::topics::vehicle_namespaces(
+            &params.px4_namespace,
+            &params.fleet,
+        ));
+    }
+    let _no_bridge = params;
+    None
 }
 
 /// Every parameter declared with its value; a set request is validated by `Params` (and the

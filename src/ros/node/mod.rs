@@ -18,6 +18,8 @@ mod durable;
 mod health;
 mod outputs;
 mod planner;
+#[cfg(feature = "px4")]
+mod px4;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -115,6 +117,9 @@ enum Event {
     Replan(RmwRequestId),
     Clear(RmwRequestId),
     Planned(Box<Planned>),
+    /// A sample from a UAV's PX4.
+    #[cfg(feature = "px4")]
+    Px4(px4::Heard),
     PlannerGone,
     /// A deadline passed, or nothing happened for `SHUTDOWN_CHECK`.
     Tick,
@@ -175,6 +180,11 @@ async fn next_event(
         smol::Timer::at(deadline).await;
         Event::Tick
     };
+    #[cfg(feature = "px4")]
+    let tick = race(
+        async { Event::Px4(px4::next_telemetry(&dds.uavs).await) },
+        tick,
+    );
     race(
         report,
         race(
@@ -261,6 +271,8 @@ struct Serving {
     mailbox: Arc<Mailbox>,
     next_diagnostics: Instant,
     durable: Durable,
+    #[cfg(feature = "px4")]
+    px4: px4::Px4Link,
 }
 
 impl Serving {
@@ -315,6 +327,9 @@ impl Serving {
             Event::Replan(id) => Input::Replan(Request::Replan(id)),
             Event::Clear(id) => Input::Clear(Request::Clear(id)),
             Event::Planned(planned) => Input::Planned(*planned),
+            // Taken by the bridge in `handle` before the session's turn.
+            #[cfg(feature = "px4")]
+            Event::Px4(_) => return Ok(None),
             Event::PlannerGone => return Err(planner_gone()),
             Event::Tick => return Ok(None),
         }))
@@ -328,11 +343,25 @@ impl Serving {
         plans: &smol::channel::Receiver<Planned>,
         now: Instant,
     ) -> Result<(), NodeError> {
+        #[cfg(feature = "px4")]
+        let mut telemetry = Vec::new();
+        #[cfg(feature = "px4")]
+        let first = match first {
+            Event::Px4(heard) => {
+                telemetry.push(heard);
+                Event::Tick
+            }
+            other => other,
+        };
+        #[cfg(feature = "px4")]
+        let bridged = self.bridge_turn(telemetry, now);
         let (params, params_changed) = self.dds.params.take();
         let mut inputs = Vec::new();
         if params_changed {
             inputs.push(Input::ParamsSet);
         }
+        #[cfg(feature = "px4")]
+        inputs.extend(bridged);
         inputs.extend(self.input(first)?);
         inputs.extend(finished_plans(plans)?.into_iter().map(Input::Planned));
         let mut skipped = Vec::new();
@@ -360,6 +389,12 @@ impl Serving {
         while let Ok(Some((id, _))) = self.dds.clear.receive_request() {
             inputs.push(Input::Clear(Request::Clear(id)));
         }
+        #[cfg(feature = "px4")]
+        if inputs.iter().any(|input| matches!(input, Input::Clear(_))) {
+            for vehicle in self.px4.vehicles.iter_mut().flatten() {
+                vehicle.bridge.clear();
+            }
+        }
         let letters: String = inputs.iter().map(Input::letter).collect();
         let effects = self.session.turn(inputs, &params, now);
         self.record_turn(now, letters, &effects, &params, params_changed);
@@ -372,9 +407,14 @@ impl Serving {
             .store(self.session.holds_mission(), Ordering::SeqCst);
         if now >= self.next_diagnostics {
             self.next_diagnostics = now + DIAGNOSTICS_PERIOD;
-            let array =
+            #[allow(unused_mut)]
+            let mut array =
                 self.health
                     .diagnostics(&self.session, self.recording.as_ref(), &self.durable);
+            #[cfg(feature = "px4")]
+            array
+                .status
+                .extend(self.px4.diagnostics(&self.dds.private_namespace, now));
             if let Err(e) = self.dds.diagnostics.publish(array) {
                 rosout!(
                     self.dds.node,
@@ -467,6 +507,12 @@ impl Serving {
             let recorded = outputs.record(recording, &job, plan_seq, improving);
             recording.note(&self.dds.node, "a plan", recorded);
         }
+        #[cfg(feature = "px4")]
+        for (k, plan) in outputs.uav_plans() {
+            if let Some(Some(vehicle)) = self.px4.vehicles.get_mut(k) {
+                vehicle.bridge.plan(plan);
+            }
+        }
         if let Err(e) = outputs.publish(&self.dds) {
             rosout!(
                 self.dds.node,
@@ -506,11 +552,110 @@ impl Serving {
         }
     }
 
+    /// Hands PX4's telemetry (`first`, then all that waits) to each UAV's bridge and ticks
+    /// them; carries out their orders and logs; the states they derive, as the session's
+    /// inputs (recorded as the UAV's `uav_state` and `battery_state`).
+    #[cfg(feature = "px4")]
+    fn bridge_turn(&mut self, mut telemetry: Vec<px4::Heard>, now: Instant) -> Vec<Input<Request>> {
+        use crate::px4::BridgeOutput;
+        telemetry.extend(px4::drain_telemetry(&self.dds.uavs));
+        let mut outputs = Vec::new();
+        for (k, heard) in telemetry {
+            match heard {
+                Ok(message) => {
+                    if let Some(Some(vehicle)) = self.px4.vehicles.get_mut(k) {
+                        let heard = vehicle.bridge.telemetry(message, now);
+                        outputs.extend(heard.into_iter().map(|output| (k, output)));
+                    }
+                }
+                Err((topic, type_name, reason)) => {
+                    let event = Event::Undecodable(Undecodable {
+                        topic,
+                        type_name,
+                        reason,
+                    });
+                    let _undecodable_is_logged_not_an_input = self.input(event);
+                }
+            }
+        }
+        for (k, vehicle) in self.px4.vehicles.iter_mut().enumerate() {
+            if let Some(vehicle) = vehicle {
+                if now >= vehicle.bridge.next_tick() {
+                    outputs.extend(vehicle.bridge.tick(now).into_iter().map(|o| (k, o)));
+                }
+            }
+        }
+        for warning in self.px4.silent_warnings(now) {
+            rosout!(self.dds.node, LogLevel::Warn, "{warning}");
+        }
+        let mut inputs = Vec::new();
+        for (k, output) in outputs {
+            match output {
+                BridgeOutput::State(state) => {
+                    self.record_input(|t| t.uavs[k].state, "a UAV state", &state);
+                    inputs.push(Input::State { uav: k, state });
+                }
+                BridgeOutput::Battery(battery) => {
+                    self.record_input(|t| t.uavs[k].battery, "a battery state", &battery);
+                    inputs.push(Input::Battery { uav: k, battery });
+                }
+                BridgeOutput::Order(order) => {
+                    if let Err(e) = px4::send(&self.dds.uavs[k], &order) {
+                        rosout!(
+                            self.dds.node,
+                            LogLevel::Error,
+                            "cannot send PX4 {order:?}: {e}"
+                        );
+                    }
+                }
+                BridgeOutput::Log(level, text) => {
+                    self.px4.note(k, level, &text, now);
+                    self.carry_out(Effect::Log(level, text), now);
+                }
+                BridgeOutput::AdoptDatum(datum) => self.adopt_datum(datum),
+            }
+        }
+        inputs
+    }
+
+    /// Sets the datum parameters to PX4's origin (none was set): the shared parameters first,
+    /// all three at once, then the node's parameter store (each set is then valid alone).
+    #[cfg(feature = "px4")]
+    fn adopt_datum(&mut self, datum: crate::geo::Datum) {
+        let values = [
+            ("datum_latitude_deg", datum.latitude_deg),
+            ("datum_longitude_deg", datum.longitude_deg),
+            ("datum_altitude_m", datum.altitude_m),
+        ];
+        {
+            let mut current = self.dds.params.current.lock().expect("params lock");
+            current.datum_latitude_deg = Some(datum.latitude_deg);
+            current.datum_longitude_deg = Some(datum.longitude_deg);
+            current.datum_altitude_m = Some(datum.altitude_m);
+            let mut set = self.dds.params.set_at_run_time.lock().expect("params lock");
+            for (name, value) in values {
+                set.insert(name.to_owned(), serde_json::json!(value));
+            }
+        }
+        self.dds.params.changed.store(true, Ordering::SeqCst);
+        for (name, value) in values {
+            let value = ros2_client::ParameterValue::Double(value);
+            if let Err(e) = self.dds.node.set_parameter(name, value) {
+                rosout!(self.dds.node, LogLevel::Warn, "cannot set {name}: {e}");
+            }
+        }
+    }
+
     /// When the loop must wake up at the latest, as of `now`.
     fn deadline(&self, now: Instant) -> Instant {
         let check = now + SHUTDOWN_CHECK;
         let params = self.dds.params.current.lock().expect("params lock");
+        #[cfg(feature = "px4")]
+        let bridge_tick = self.px4.next_tick(now);
+        #[cfg(not(feature = "px4"))]
+        let bridge_tick = None;
         (self.session.next_turn(&params, now).into_iter())
+            .chain(bridge_tick)
             .chain([self.next_diagnostics, check])
             .min()
             .unwrap_or(check)
@@ -564,6 +709,8 @@ pub fn run(mut setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeEr
         mailbox: Arc::clone(&mailbox),
         next_diagnostics: started,
         durable: Durable::new(state_path, setup.params.state_enabled),
+        #[cfg(feature = "px4")]
+        px4: px4::Px4Link::new(&setup.params, &dds.uavs, started),
         dds,
     };
     restored.log(&serving.dds.node);

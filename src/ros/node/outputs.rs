@@ -102,6 +102,12 @@ impl Outputs {
         }
     }
 
+    /// Each UAV's plan message, by the UAV's number.
+    #[cfg(feature = "px4")]
+    pub fn uav_plans(&self) -> impl Iterator<Item = (usize, &PlanMessage)> {
+        self.uavs.iter().map(|uav| (uav.k, &uav.plan))
+    }
+
     /// Records the plan's inputs (and which of the job's plans it is) and every message, then
     /// makes them durable.
     pub fn record(

@@ -1,0 +1,251 @@
+//! The node's side of the PX4 bridge (`crate::px4`): PX4's telemetry off DDS into each UAV's
+//! bridge, the bridge's orders onto PX4's `/fmu/in` topics, its states to the session (as if
+//! they came on `uav_state` and `battery_state`), its problems onto `/diagnostics`.
+
+use std::future::Future;
+use std::pin::Pin;
+use std::task::Poll;
+use std::time::{Duration, Instant};
+
+use super::dds::{Inbox, UavTopics};
+use crate::interfaces::messages::{DiagnosticStatus, KeyValue};
+use crate::params::Params;
+use crate::px4::offboard::Order;
+use crate::px4::{topics, Bridge, Telemetry};
+use crate::session::Level;
+
+/// With no telemetry for this long after start, a WARN names what the bridge listens to.
+pub const SILENT_WARNING_AFTER: Duration = Duration::from_secs(5);
+/// A problem stays on `/diagnostics` this long after it was last said.
+const PROBLEM_SHOWN_FOR: Duration = Duration::from_secs(10);
+
+/// One UAV's bridge and what `/diagnostics` says of it.
+pub struct Px4Vehicle {
+    pub bridge: Bridge,
+    pub namespace: String,
+    problem: Option<(Level, String, Instant)>,
+    warned_silent: bool,
+}
+
+/// Every UAV's bridge (none with `px4_bridge: off`).
+pub struct Px4Link {
+    pub vehicles: Vec<Option<Px4Vehicle>>,
+    started: Instant,
+}
+
+impl Px4Link {
+    pub fn new(params: &Params, uavs: &[UavTopics], now: Instant) -> Self {
+        let vehicles = (uavs.iter())
+            .map(|uav| {
+                let topics = uav.px4.as_ref()?;
+                Some(Px4Vehicle {
+                    bridge: Bridge::from_params(params, now)?,
+                    namespace: topics.namespace.clone(),
+                    problem: None,
+                    warned_silent: false,
+                })
+            })
+            .collect();
+        Self {
+            vehicles,
+            started: now,
+        }
+    }
+
+    /// When a bridge must tick next.
+    pub fn next_tick(&self, now: Instant) -> Option<Instant> {
+        let silent_check = self.started + SILENT_WARNING_AFTER;
+        (self.vehicles.iter().flatten())
+            .map(
+                |vehicle| match vehicle.warned_silent || vehicle.bridge.telemetry_heard > 0 {
+                    true => vehicle.bridge.next_tick(),
+                    false => vehicle.bridge.next_tick().min(silent_check),
+                },
+            )
+            .map(|at| at.max(now))
+            .min()
+    }
+
+    /// Logs that PX4 has said nothing, once per vehicle, `SILENT_WARNING_AFTER` after start.
+    pub fn silent_warnings(&mut self, now: Instant) -> Vec<String> {
+        let due = now >= self.started + SILENT_WARNING_AFTER;
+        let mut warnings = Vec::new();
+        for vehicle in self.vehicles.iter_mut().flatten() {
+            if due && !vehicle.warned_silent && vehicle.bridge.telemetry_heard == 0 {
+                vehicle.warned_silent = true;
+                let text = format!(
+                    "no PX4 telemetry within {} s on {}; is the MicroXRCEAgent running, \
+                     PX4_UXRCE_DDS_NS = {:?} and the ROS_DOMAIN_ID PX4's?",
+                    SILENT_WARNING_AFTER.as_secs(),
+                    topics::expected_telemetry(&vehicle.namespace),
+                    vehicle.namespace
+                );
+                vehicle.problem = Some((Level::Warn, text.clone(), now));
+                warnings.push(text);
+            }
+        }
+        warnings
+    }
+
+    /// Notes a log line of vehicle `k` as its problem on `/diagnostics` (WARN and ERROR).
+    pub fn note(&mut self, k: usize, level: Level, text: &str, now: Instant) {
+        if let Some(Some(vehicle)) = self.vehicles.get_mut(k) {
+            if level != Level::Info {
+                vehicle.problem = Some((level, text.to_owned(), now));
+            }
+        }
+    }
+
+    /// One status per vehicle, named `<node>/px4 <namespace>`.
+    pub fn diagnostics(&self, node_name: &str, now: Instant) -> Vec<DiagnosticStatus> {
+        (self.vehicles.iter().flatten())
+            .map(|vehicle| {
+                let bridge = &vehicle.bridge;
+                let shown = (vehicle.problem.as_ref())
+                    .filter(|(_, _, at)| now.saturating_duration_since(*at) < PROBLEM_SHOWN_FOR);
+                let (level, message) = match shown {
+                    Some((Level::Error, text, _)) => (DiagnosticStatus::ERROR, text.clone()),
+                    Some((_, text, _)) => (DiagnosticStatus::WARN, text.clone()),
+                    None => (DiagnosticStatus::OK, "PX4 bridge running".to_owned()),
+                };
+                let (sent, failed) = bridge.command_counts();
+                let phase = bridge.phase().map_or("monitor", |phase| phase.name());
+                let values = [
+                    ("mode", format!("{:?}", bridge.mode()).to_lowercase()),
+                    ("phase", phase.to_owned()),
+                    ("telemetry_messages", bridge.telemetry_heard.to_string()),
+                    ("telemetry_refused", bridge.refusals.to_string()),
+                    ("commands_sent", sent.to_string()),
+                    ("commands_failed", failed.to_string()),
+                ];
+                DiagnosticStatus {
+                    level,
+                    name: format!(
+                        "{node_name}/px4 {}",
+                        topics::out_namespace(&vehicle.namespace)
+                    ),
+                    message,
+                    hardware_id: vehicle.namespace.clone(),
+                    values: (values.into_iter())
+                        .map(|(key, value)| KeyValue {
+                            key: key.to_owned(),
+                            value,
+                        })
+                        .collect(),
+                }
+            })
+            .collect()
+    }
+}
+
+/// A telemetry sample of UAV `.0`'s PX4, or why one failed to decode (and on which inbox).
+pub type Heard = (usize, Result<Telemetry, (String, String, String)>);
+
+fn heard<M>(
+    k: usize,
+    inbox: &Inbox<M>,
+    sample: Result<M, String>,
+    wrap: fn(M) -> Telemetry,
+) -> Heard {
+    match sample {
+        Ok(message) => (k, Ok(wrap(message))),
+        Err(reason) => (
+            k,
+            Err((inbox.topic.clone(), inbox.type_name.clone(), reason)),
+        ),
+    }
+}
+
+/// The next telemetry sample from any UAV's PX4.
+pub async fn next_telemetry(uavs: &[UavTopics]) -> Heard {
+    type Pending<'a> = Pin<Box<dyn Future<Output = Heard> + 'a>>;
+    let mut pending: Vec<Pending<'_>> = Vec::new();
+    for (k, uav) in uavs.iter().enumerate() {
+        let Some(px4) = uav.px4.as_ref() else {
+            continue;
+        };
+        pending.push(Box::pin(async move {
+            heard(
+                k,
+                &px4.position,
+                px4.position.next().await,
+                Telemetry::Position,
+            )
+        }));
+        pending.push(Box::pin(async move {
+            heard(k, &px4.status, px4.status.next().await, Telemetry::Status)
+        }));
+        pending.push(Box::pin(async move {
+            heard(
+                k,
+                &px4.battery,
+                px4.battery.next().await,
+                Telemetry::Battery,
+            )
+        }));
+        pending.push(Box::pin(async move {
+            heard(
+                k,
+                &px4.land_detected,
+                px4.land_detected.next().await,
+                Telemetry::LandDetected,
+            )
+        }));
+        pending.push(Box::pin(async move {
+            heard(k, &px4.ack, px4.ack.next().await, Telemetry::Ack)
+        }));
+    }
+    std::future::poll_fn(|cx| {
+        pending
+            .iter_mut()
+            .find_map(|future| match future.as_mut().poll(cx) {
+                Poll::Ready(ready) => Some(ready),
+                Poll::Pending => None,
+            })
+            .map_or(Poll::Pending, Poll::Ready)
+    })
+    .await
+}
+
+/// Every telemetry sample waiting, from every UAV's PX4, oldest topic first.
+pub fn drain_telemetry(uavs: &[UavTopics]) -> Vec<Heard> {
+    fn drain<M>(k: usize, inbox: &Inbox<M>, wrap: fn(M) -> Telemetry, into: &mut Vec<Heard>)
+    where
+        M: serde::de::DeserializeOwned + 'static,
+    {
+        loop {
+            match inbox.take() {
+                Ok(Some(message)) => into.push((k, Ok(wrap(message)))),
+                Ok(None) => return,
+                Err(reason) => into.push(heard(k, inbox, Err(reason), wrap)),
+            }
+        }
+    }
+    let mut samples = Vec::new();
+    for (k, uav) in uavs.iter().enumerate() {
+        if let Some(px4) = uav.px4.as_ref() {
+            drain(k, &px4.ack, Telemetry::Ack, &mut samples);
+            drain(k, &px4.status, Telemetry::Status, &mut samples);
+            drain(k, &px4.land_detected, Telemetry::LandDetected, &mut samples);
+            drain(k, &px4.battery, Telemetry::Battery, &mut samples);
+            drain(k, &px4.position, Telemetry::Position, &mut samples);
+        }
+    }
+    samples
+}
+
+/// Publishes `order` on UAV `uav`'s PX4 topics.
+pub fn send(uav: &UavTopics, order: &Order) -> Result<(), String> {
+    let Some(px4) = uav.px4.as_ref() else {
+        return Ok(());
+    };
+    let sent = match order {
+        Order::Mode(mode) => px4.mode.publish(*mode).map_err(|e| format!("{e:?}")),
+        Order::Setpoint(setpoint) => px4
+            .setpoint
+            .publish(*setpoint)
+            .map_err(|e| format!("{e:?}")),
+        Order::Command(command) => px4.command.publish(*command).map_err(|e| format!("{e:?}")),
+    };
+    sent
+}
