@@ -7,6 +7,8 @@
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
+#[cfg(feature = "px4")]
+use super::bridge_replay;
 use super::decisions::{self, Heard, LoggedInputs, Recorded as RecordedEvent};
 use super::recorder::{
     PLAN_INPUT_IMPROVING, PLAN_INPUT_LOST_UAVS, PLAN_INPUT_RECORD, PLAN_INPUT_SAME_AS,
@@ -38,6 +40,8 @@ pub enum ReplayError {
 pub struct ReplayReport {
     pub plans_checked: usize,
     pub turns_checked: usize,
+    /// Setpoints, mode messages and commands the PX4 bridges sent again.
+    pub px4_orders_checked: usize,
     pub differences: Vec<String>,
 }
 
@@ -63,6 +67,9 @@ struct Recorded {
     inputs: LoggedInputs,
     /// The session's turns and the input messages they took, in recording order.
     events: Vec<RecordedEvent>,
+    /// The PX4 bridges' telemetry, orders, turns and plans, in recording order.
+    #[cfg(feature = "px4")]
+    px4: Vec<bridge_replay::Recorded>,
     unusable: Vec<String>,
 }
 
@@ -74,6 +81,10 @@ enum ChannelKind {
     States(String),
     Batteries(String),
     Turns,
+    /// A PX4 topic: what PX4 said (`/fmu/out`) or what the bridge sent it (`/fmu/in`), by
+    /// its message's name.
+    #[cfg(feature = "px4")]
+    Px4(String, &'static str),
 }
 
 impl ChannelKind {
@@ -87,6 +98,14 @@ impl ChannelKind {
             "uav_state" => ChannelKind::States(owned),
             "battery_state" => ChannelKind::Batteries(owned),
             "session_turns" => ChannelKind::Turns,
+            #[cfg(feature = "px4")]
+            last if topic.contains("/fmu/") => {
+                let known = crate::px4::topics::TELEMETRY
+                    .iter()
+                    .chain(&crate::px4::topics::ORDERS);
+                let def = known.into_iter().find(|def| def.base_name == last)?;
+                ChannelKind::Px4(owned, def.type_name)
+            }
             _ => return None,
         })
     }
@@ -216,6 +235,11 @@ fn read_recording(
                 let event = match kind {
                     ChannelKind::Plan(topic) => decoded::<PlanMessage>(&data, "plan", sequence)
                         .map(|plan| {
+                            #[cfg(feature = "px4")]
+                            recorded.px4.push(bridge_replay::Recorded::Plan {
+                                topic: topic.clone(),
+                                plan: plan.clone(),
+                            });
                             let by_topic = recorded.plans.entry(plan.plan_seq).or_default();
                             by_topic.insert(topic.clone(), plan);
                             None
@@ -240,7 +264,20 @@ fn read_recording(
                         })
                     }
                     ChannelKind::Turns => decoded::<SessionTurn>(&data, "session turn", sequence)
-                        .map(|turn| Some(RecordedEvent::Turn(turn))),
+                        .map(|turn| {
+                            #[cfg(feature = "px4")]
+                            recorded
+                                .px4
+                                .push(bridge_replay::Recorded::Turn(turn.clone()));
+                            Some(RecordedEvent::Turn(turn))
+                        }),
+                    #[cfg(feature = "px4")]
+                    ChannelKind::Px4(topic, name) => bridge_replay::decoded(topic, name, &data)
+                        .map(|event| {
+                            recorded.px4.push(event);
+                            None
+                        })
+                        .map_err(|e| format!("{topic} message {sequence}: {e}")),
                 };
                 match event {
                     Ok(event) => recorded.events.extend(event),
@@ -286,9 +323,16 @@ pub fn replay_each(
     let mut report = ReplayReport {
         plans_checked: 0,
         turns_checked: decisions.turns_checked,
-        differences: recorded.unusable,
+        px4_orders_checked: 0,
+        differences: std::mem::take(&mut recorded.unusable),
     };
     report.differences.extend(decisions.differences);
+    #[cfg(feature = "px4")]
+    {
+        let bridges = bridge_replay::check(std::mem::take(&mut recorded.px4));
+        report.px4_orders_checked = bridges.orders_checked;
+        report.differences.extend(bridges.differences);
+    }
     let mut planners = Planners::default();
     // The job last planned again: the plans that follow it in the recording are mostly its own.
     let mut job: Option<Replanned> = None;

@@ -204,6 +204,22 @@ px4_message! {
     }
 }
 
+/// The `.msg` text of the message named `name` (`Px4Message::NAME`), as an MCAP `ros2msg`
+/// schema; `None` for a message the bridge does not use.
+pub fn msg_text(name: &str) -> Option<&'static str> {
+    Some(match name {
+        "VehicleLocalPosition" => include_str!("../../msg/px4/VehicleLocalPosition.msg"),
+        "VehicleStatus" => include_str!("../../msg/px4/VehicleStatus.msg"),
+        "BatteryStatus" => include_str!("../../msg/px4/BatteryStatus.msg"),
+        "VehicleLandDetected" => include_str!("../../msg/px4/VehicleLandDetected.msg"),
+        "VehicleCommand" => include_str!("../../msg/px4/VehicleCommand.msg"),
+        "VehicleCommandAck" => include_str!("../../msg/px4/VehicleCommandAck.msg"),
+        "TrajectorySetpoint" => include_str!("../../msg/px4/TrajectorySetpoint.msg"),
+        "OffboardControlMode" => include_str!("../../msg/px4/OffboardControlMode.msg"),
+        _ => return None,
+    })
+}
+
 /// `VehicleStatus::arming_state` when armed.
 pub const ARMING_STATE_ARMED: u8 = 2;
 /// `VehicleStatus::nav_state` in offboard mode.

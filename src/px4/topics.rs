@@ -39,6 +39,9 @@ pub const TELEMETRY: [TopicDef; 5] = [
     VEHICLE_COMMAND_ACK,
 ];
 
+/// The topics the bridge writes.
+pub const ORDERS: [TopicDef; 3] = [OFFBOARD_CONTROL_MODE, TRAJECTORY_SETPOINT, VEHICLE_COMMAND];
+
 /// `<px4_namespace>/fmu/out` and `.../fmu/in` of one vehicle.
 pub fn out_namespace(px4_namespace: &str) -> String {
     format!("{}/fmu/out", vehicle_namespace(px4_namespace))

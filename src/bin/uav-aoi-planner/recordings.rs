@@ -45,8 +45,12 @@ pub fn replay(args: ReplayArgs) -> anyhow::Result<ExitCode> {
         .iter()
         .map(|d| format!("{d}\n"))
         .collect();
+    let px4 = match report.px4_orders_checked {
+        0 => String::new(),
+        orders => format!(", {orders} PX4 orders"),
+    };
     text.push_str(&format!(
-        "{}: {} plans and {} session turns replayed, {} differ\n",
+        "{}: {} plans, {} session turns{px4} replayed, {} differ\n",
         args.file.display(),
         report.plans_checked,
         report.turns_checked,

@@ -105,6 +105,13 @@ impl NodeSetup {
     }
 }
 
+/// A PX4 message to record: heard from PX4, or sent to it.
+#[cfg(feature = "px4")]
+enum Px4Recorded<'a> {
+    Telemetry(&'a crate::px4::Telemetry),
+    Order(&'a crate::px4::offboard::Order),
+}
+
 /// What wakes the loop.
 enum Event {
     Report(ClusterReport),
@@ -563,6 +570,7 @@ impl Serving {
         for (k, heard) in telemetry {
             match heard {
                 Ok(message) => {
+                    self.record_px4(k, &Px4Recorded::Telemetry(&message));
                     if let Some(Some(vehicle)) = self.px4.vehicles.get_mut(k) {
                         let heard = vehicle.bridge.telemetry(message, now);
                         outputs.extend(heard.into_iter().map(|output| (k, output)));
@@ -600,6 +608,7 @@ impl Serving {
                     inputs.push(Input::Battery { uav: k, battery });
                 }
                 BridgeOutput::Order(order) => {
+                    self.record_px4(k, &Px4Recorded::Order(&order));
                     if let Err(e) = px4::send(&self.dds.uavs[k], &order) {
                         rosout!(
                             self.dds.node,
@@ -616,6 +625,35 @@ impl Serving {
             }
         }
         inputs
+    }
+
+    /// Records a PX4 message of UAV `k` on its channel.
+    #[cfg(feature = "px4")]
+    fn record_px4(&mut self, k: usize, message: &Px4Recorded<'_>) {
+        use crate::px4::offboard::Order;
+        use crate::px4::Telemetry;
+        let Some(recording) = self.recording.as_mut() else {
+            return;
+        };
+        let Some(Some(channels)) = recording.topics.uavs.get(k).map(|uav| uav.px4) else {
+            return;
+        };
+        let (channel, cdr) = match message {
+            Px4Recorded::Telemetry(Telemetry::Position(m)) => (channels.position, cdr::encode(m)),
+            Px4Recorded::Telemetry(Telemetry::Status(m)) => (channels.status, cdr::encode(m)),
+            Px4Recorded::Telemetry(Telemetry::Battery(m)) => (channels.battery, cdr::encode(m)),
+            Px4Recorded::Telemetry(Telemetry::LandDetected(m)) => {
+                (channels.land_detected, cdr::encode(m))
+            }
+            Px4Recorded::Telemetry(Telemetry::Ack(m)) => (channels.ack, cdr::encode(m)),
+            Px4Recorded::Order(Order::Mode(m)) => (channels.mode, cdr::encode(m)),
+            Px4Recorded::Order(Order::Setpoint(m)) => (channels.setpoint, cdr::encode(m)),
+            Px4Recorded::Order(Order::Command(m)) => (channels.command, cdr::encode(m)),
+        };
+        let recorded = cdr
+            .map_err(RecorderError::from)
+            .and_then(|cdr| recording.recorder.record(channel, now_ns(), &cdr));
+        recording.note(&self.dds.node, "a PX4 message", recorded);
     }
 
     /// Sets the datum parameters to PX4's origin (none was set): the shared parameters first,

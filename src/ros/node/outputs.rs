@@ -43,6 +43,23 @@ pub struct UavChannels {
     pub markers: usize,
     pub state: usize,
     pub battery: usize,
+    /// Its PX4's topics, with the bridge on.
+    #[cfg(feature = "px4")]
+    pub px4: Option<Px4Channels>,
+}
+
+/// The recorded topics of one PX4: what it said, and what the bridge sent it.
+#[cfg(feature = "px4")]
+#[derive(Debug, Clone, Copy)]
+pub struct Px4Channels {
+    pub position: usize,
+    pub status: usize,
+    pub battery: usize,
+    pub land_detected: usize,
+    pub ack: usize,
+    pub mode: usize,
+    pub setpoint: usize,
+    pub command: usize,
 }
 
 /// The messages that announce one plan to one UAV.
@@ -235,7 +252,11 @@ pub fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Recording, No
             .collect(),
     };
     let mut uavs = Vec::new();
-    for uav_namespace in &uav_namespaces {
+    #[cfg(feature = "px4")]
+    let px4_namespaces = (setup.params.px4_bridge != crate::params::Px4Bridge::Off).then(|| {
+        crate::px4::topics::vehicle_namespaces(&setup.params.px4_namespace, &setup.params.fleet)
+    });
+    for (_k, uav_namespace) in uav_namespaces.iter().enumerate() {
         let uav_spec = |topic: TopicDef, schema: String| TopicSpec {
             name: topic.full_name(uav_namespace),
             ..spec(topic, schema)
@@ -247,6 +268,10 @@ pub fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Recording, No
             markers: add(uav_spec(topics::PLAN_MARKERS, markers)),
             state: add(uav_spec(topics::UAV_STATE, schemas::uav_state())),
             battery: add(uav_spec(topics::BATTERY_STATE, schemas::battery_state())),
+            #[cfg(feature = "px4")]
+            px4: px4_namespaces
+                .as_ref()
+                .map(|names| px4_channels(&names[_k], &mut add)),
         });
     }
     let fleet_plan = (!setup.params.fleet.is_empty())
@@ -276,6 +301,31 @@ pub fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Recording, No
         },
         failing: false,
     })
+}
+
+/// The channels of the PX4 in `namespace`, added with `add`.
+#[cfg(feature = "px4")]
+fn px4_channels(namespace: &str, add: &mut impl FnMut(TopicSpec) -> usize) -> Px4Channels {
+    use crate::px4::{messages::msg_text, topics as px4};
+    let mut channel = |topic: TopicDef, folder: String| {
+        add(TopicSpec {
+            name: topic.full_name(&folder),
+            type_name: topic.ros_type(),
+            schema: msg_text(topic.type_name).unwrap_or_default().to_owned(),
+            offered_qos: offered_qos_yaml(topic.depth, topic.latched, topic.best_effort),
+        })
+    };
+    let (out, into) = (px4::out_namespace(namespace), px4::in_namespace(namespace));
+    Px4Channels {
+        position: channel(px4::VEHICLE_LOCAL_POSITION, out.clone()),
+        status: channel(px4::VEHICLE_STATUS, out.clone()),
+        battery: channel(px4::BATTERY_STATUS, out.clone()),
+        land_detected: channel(px4::VEHICLE_LAND_DETECTED, out.clone()),
+        ack: channel(px4::VEHICLE_COMMAND_ACK, out),
+        mode: channel(px4::OFFBOARD_CONTROL_MODE, into.clone()),
+        setpoint: channel(px4::TRAJECTORY_SETPOINT, into.clone()),
+        command: channel(px4::VEHICLE_COMMAND, into),
+    }
 }
 
 /// The recorder and whether it is failing, so that a fault is logged once when it starts and
