@@ -715,30 +715,6 @@ fn subscribe_diagnostics(
     node.create_subscription(&topic, None).unwrap()
 }
 
-/// The first diagnostics status that satisfies `wanted`, waiting up to 20 s.
-fn diagnostics_where(
-    subscription: &ros2_client::Subscription<DiagnosticArray>,
-    wanted: impl Fn(&DiagnosticStatus, &std::collections::HashMap<String, String>) -> bool,
-) -> DiagnosticStatus {
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while Instant::now() < deadline {
-        while let Ok(Some((array, _))) = subscription.take() {
-            for status in array.status {
-                let values = status
-                    .values
-                    .iter()
-                    .map(|kv| (kv.key.clone(), kv.value.clone()))
-                    .collect();
-                if wanted(&status, &values) {
-                    return status;
-                }
-            }
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    panic!("no matching diagnostics within 20 s");
-}
-
 /// The reports that used to stop all planning (a finite position far outside the map reached
 /// the solvers), and other bad values; each must be dropped and counted.
 const POISON: [(u32, f64, f64, u32, u8); 7] = [
@@ -783,7 +759,7 @@ fn poison_reports_and_failed_plans_never_stop_planning() {
     let first = peer.first_plan_for(&heads, &POISON);
     assert_eq!(first.status, Plan::STATUS_OK);
     assert_valid(&first, &heads);
-    diagnostics_where(&diagnostics, |status, values| {
+    support::diagnostics_where(&diagnostics, |status, values| {
         status.level == DiagnosticStatus::OK
             && values["planner"] == "alive"
             && values["reports_dropped"].parse::<usize>().unwrap() >= POISON.len()
@@ -812,7 +788,7 @@ fn poison_reports_and_failed_plans_never_stop_planning() {
         failed.reason
     );
     assert!(failed.waypoints.is_empty());
-    diagnostics_where(&diagnostics, |status, values| {
+    support::diagnostics_where(&diagnostics, |status, values| {
         status.level == DiagnosticStatus::ERROR && values["plans_failed"] == "1"
     });
     peer.send(9, 0.0, 0.0, 0, ClusterReport::ACTION_REMOVE);
@@ -1570,7 +1546,7 @@ fn undecodable_samples_are_counted_and_a_uav_state_of_the_first_layout_is_taken(
         .unwrap();
     let spinner = peer.node.spinner().unwrap();
     std::thread::spawn(move || smol::block_on(spinner.spin()));
-    diagnostics_where(&diagnostics, |_, values| {
+    support::diagnostics_where(&diagnostics, |_, values| {
         values["undecodable_samples"] == "none"
     });
     let header = |sec| Header {
@@ -1599,7 +1575,7 @@ fn undecodable_samples_are_counted_and_a_uav_state_of_the_first_layout_is_taken(
             oldest_age_on_board_s: 0.0,
         })
         .unwrap();
-    let status = diagnostics_where(&diagnostics, |_, values| {
+    let status = support::diagnostics_where(&diagnostics, |_, values| {
         values["uav_states_accepted"] == "1"
             && values["undecodable_samples"]
                 == "/uav/uav_state: 3 (expected uav_aoi_planner/msg/UavState)"

@@ -581,20 +581,15 @@ fn diagnostic_values(
     diagnostics: &ros2_client::Subscription<DiagnosticArray>,
     keys: &[&str],
 ) -> Vec<String> {
-    let deadline = Instant::now() + Duration::from_secs(20);
-    let mut values = vec![None; keys.len()];
-    while values.iter().any(Option::is_none) {
-        assert!(Instant::now() < deadline, "no diagnostics with {keys:?}");
-        let statuses = std::iter::from_fn(|| diagnostics.take().ok().flatten())
-            .flat_map(|(array, _)| array.status);
-        for kv in statuses.flat_map(|status| status.values) {
-            if let Some(i) = keys.iter().position(|&key| key == kv.key) {
-                values[i] = Some(kv.value);
-            }
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    values.into_iter().flatten().collect()
+    let status = support::diagnostics_where(diagnostics, |_, values| {
+        keys.iter().all(|key| values.contains_key(*key))
+    });
+    (keys.iter())
+        .map(|key| {
+            let kv = status.values.iter().find(|kv| kv.key == *key);
+            kv.expect("the status has every key").value.clone()
+        })
+        .collect()
 }
 
 /// Streams `count` UAV states that only move (no cluster collected) at 100 Hz to a node

@@ -13,6 +13,16 @@ pub struct OnBoard {
 }
 
 impl OnBoard {
+    /// What a state says is on board at `clock_s`: `packets` whose ages sum to `age_sum_s`,
+    /// the oldest `oldest_age_s` old (the times each was sampled are not kept, only their sum).
+    pub fn from_state(packets: u32, age_sum_s: f64, oldest_age_s: f64, clock_s: f64) -> Self {
+        Self {
+            packets,
+            sampled_at_sum_s: f64::from(packets) * clock_s - age_sum_s,
+            first_sampled_at_s: (packets > 0).then_some(clock_s - oldest_age_s),
+        }
+    }
+
     /// Hovering from `hover_start_s` collects `node_count` packets, one every tau.
     pub fn collect(&mut self, node_count: u32, hover_start_s: f64, tau_s: f64) {
         let n = f64::from(node_count);

@@ -193,3 +193,137 @@ pub(super) fn decoded(topic: &str, name: &str, data: &[u8]) -> Result<Recorded, 
         },
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geo::Geodesy;
+    use crate::interfaces::messages::{Header, Point, Waypoint};
+    use crate::px4::frames::Px4Origin;
+    use crate::px4::simulated_vehicle::{SimulatedConfig, SimulatedPx4};
+
+    /// The node's part of a flight as it records it: telemetry, orders, a turn each 20 ms.
+    fn recorded_flight() -> Vec<Recorded> {
+        let params = Params {
+            px4_bridge: Px4Bridge::Offboard,
+            height_m: 10.0,
+            geodesy: Geodesy::Px4Aeqd,
+            ..Params::default()
+        };
+        let origin = Px4Origin {
+            latitude_deg: 47.4,
+            longitude_deg: 8.5,
+            altitude_m: 500.0,
+        };
+        let started = Instant::now();
+        let mut bridge = Bridge::from_params(&params, started).unwrap();
+        let mut px4 = SimulatedPx4::new(SimulatedConfig::new(origin, params.speed_mps));
+        let plan = PlanMessage {
+            waypoints: vec![Waypoint {
+                cluster_id: 1,
+                position: Point {
+                    x: 30.0,
+                    y: 20.0,
+                    z: 10.0,
+                },
+                node_count: 5,
+                ..Waypoint::default()
+            }],
+            header: Header::default(),
+            ..PlanMessage::default()
+        };
+        let mut events = Vec::new();
+        let mut acks = Vec::new();
+        for step in 0u64..400 {
+            let time_ns = step * 20_000_000;
+            let now = started + Duration::from_nanos(time_ns);
+            px4.step(0.02);
+            let mut heard: Vec<Telemetry> = acks.drain(..).map(Telemetry::Ack).collect();
+            heard.push(Telemetry::Position(px4.local_position()));
+            heard.push(Telemetry::Status(px4.status()));
+            let mut outputs = Vec::new();
+            for telemetry in heard {
+                events.push(Recorded::Telemetry {
+                    topic: "/fmu/out/x".into(),
+                    telemetry: telemetry.clone(),
+                });
+                outputs.extend(bridge.telemetry(telemetry, now));
+            }
+            if now >= bridge.next_tick() {
+                outputs.extend(bridge.tick(now));
+            }
+            for output in outputs {
+                let BridgeOutput::Order(order) = output else {
+                    continue;
+                };
+                let cdr = match &order {
+                    Order::Mode(m) => {
+                        px4.offboard_control_mode(m);
+                        cdr::encode(m)
+                    }
+                    Order::Setpoint(m) => {
+                        px4.trajectory_setpoint(m);
+                        cdr::encode(m)
+                    }
+                    Order::Command(m) => {
+                        acks.extend(px4.command(m));
+                        cdr::encode(m)
+                    }
+                };
+                let topic = "/fmu/in/x".into();
+                events.push(Recorded::Order {
+                    topic,
+                    cdr: cdr.unwrap(),
+                });
+            }
+            events.push(Recorded::Turn(SessionTurn {
+                time_ns,
+                session_params: match step {
+                    0 => serde_json::to_string(&params).unwrap(),
+                    _ => String::new(),
+                },
+                ..SessionTurn::default()
+            }));
+            if step == 0 {
+                bridge.plan(&plan);
+                events.push(Recorded::Plan {
+                    topic: "/uav/plan".into(),
+                    plan: plan.clone(),
+                });
+            }
+        }
+        assert!(px4.armed, "the recorded flight took off");
+        events
+    }
+
+    #[test]
+    fn a_recorded_flight_sends_the_same_orders_again_and_a_changed_one_is_a_difference() {
+        let decisions = check(recorded_flight());
+        assert!(
+            decisions.differences.is_empty(),
+            "{:?}",
+            decisions.differences
+        );
+        assert!(
+            decisions.orders_checked > 50,
+            "{}",
+            decisions.orders_checked
+        );
+
+        let mut events = recorded_flight();
+        let last_order = (events.iter())
+            .rposition(|e| matches!(e, Recorded::Order { .. }))
+            .unwrap();
+        if let Recorded::Order { cdr, .. } = &mut events[last_order] {
+            cdr[12] ^= 1;
+        }
+        let decisions = check(events);
+        assert_eq!(
+            decisions.differences.len(),
+            1,
+            "{:?}",
+            decisions.differences
+        );
+        assert!(decisions.differences[0].contains("not what the node sent"));
+    }
+}

@@ -126,6 +126,14 @@ impl Bridge {
         self.vehicle.follow(plan);
     }
 
+    /// Goes on with the mission a restarted node restored (its newest accepted state).
+    pub fn resume(&mut self, mission: &crate::interfaces::mission::MissionSnapshot, now: Instant) {
+        if let Some(latest) = &mission.latest {
+            let collected = latest.collected.iter().copied().collect();
+            self.vehicle.resume(collected, &latest.state, now);
+        }
+    }
+
     /// `~/clear`: a new mission (a flight that was released or landed may start again).
     pub fn clear(&mut self) {
         self.vehicle.clear();

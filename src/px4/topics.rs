@@ -85,6 +85,48 @@ pub fn expected_telemetry(px4_namespace: &str) -> String {
     )
 }
 
+/// What is wrong with the PX4 topics seen on DDS (`(DDS topic name, DDS type name)` of every
+/// writer discovered, e.g. `("rt/fmu/out/vehicle_status_v4", "px4_msgs::msg::dds_::VehicleStatus_")`)
+/// for the vehicle in `px4_namespace`: a telemetry message published under another version
+/// (an older or newer PX4: `vehicle_status`, `vehicle_status_v3`), or the expected topic with
+/// another type. One line per fault, naming what was found and what the bridge reads.
+pub fn discovered_mismatches(px4_namespace: &str, discovered: &[(String, String)]) -> Vec<String> {
+    let out = out_namespace(px4_namespace);
+    let mut faults = Vec::new();
+    for def in TELEMETRY {
+        let expected = format!("rt{}", def.full_name(&out));
+        let expected_type = format!("{}::msg::dds_::{}_", def.package, def.type_name);
+        let stem = def.base_name.split("_v").next().unwrap_or(def.base_name);
+        let stem_name = format!("rt{}/{stem}", out);
+        for (name, type_name) in discovered {
+            if *name == expected && *type_name != expected_type {
+                faults.push(format!(
+                    "{} is published with type {type_name}; the bridge reads {expected_type}",
+                    &name[2..]
+                ));
+            }
+            let Some(suffix) = name.strip_prefix(&stem_name) else {
+                continue;
+            };
+            let other_version = suffix.is_empty()
+                || suffix
+                    .strip_prefix("_v")
+                    .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()));
+            if other_version && *name != expected {
+                faults.push(format!(
+                    "PX4 publishes {} but the bridge reads {} (PX4 v1.18's message version): \
+                     PX4 and the bridge disagree on the message version",
+                    &name[2..],
+                    &expected[2..]
+                ));
+            }
+        }
+    }
+    faults.sort();
+    faults.dedup();
+    faults
+}
+
 /// Whether a topic def's name is its message's (a test checks every one).
 pub fn named_as_px4_names<M: Px4Message>(topic: &TopicDef) -> bool {
     topic.base_name == M::topic_name() && topic.type_name == M::NAME
@@ -128,5 +170,53 @@ mod tests {
             ["uav_1", "uav_2"]
         );
         assert_eq!(vehicle_namespaces("/px4/", &[]), ["px4"]);
+    }
+
+    #[test]
+    fn other_message_versions_and_types_on_px4_s_topics_are_named() {
+        let seen = |pairs: &[(&str, &str)]| -> Vec<(String, String)> {
+            (pairs.iter())
+                .map(|(a, b)| (a.to_string(), b.to_string()))
+                .collect()
+        };
+        let right = seen(&[
+            (
+                "rt/uav_1/fmu/out/vehicle_status_v4",
+                "px4_msgs::msg::dds_::VehicleStatus_",
+            ),
+            ("rt/uav_1/fmu/out/vehicle_status_v4_extra", "x"),
+            (
+                "rt/uav_2/fmu/out/vehicle_status",
+                "px4_msgs::msg::dds_::VehicleStatus_",
+            ),
+        ]);
+        assert!(discovered_mismatches("uav_1", &right).is_empty());
+        let old = seen(&[
+            (
+                "rt/fmu/out/vehicle_status",
+                "px4_msgs::msg::dds_::VehicleStatus_",
+            ),
+            (
+                "rt/fmu/out/battery_status_v2",
+                "px4_msgs::msg::dds_::BatteryStatus_",
+            ),
+            (
+                "rt/fmu/out/vehicle_land_detected",
+                "px4_msgs::msg::dds_::Other_",
+            ),
+        ]);
+        let faults = discovered_mismatches("", &old);
+        assert_eq!(faults.len(), 3, "{faults:?}");
+        assert!(
+            faults.iter().any(|f| f.contains(
+                "/fmu/out/vehicle_status but the bridge reads \
+            /fmu/out/vehicle_status_v4"
+            )),
+            "{faults:?}"
+        );
+        assert!(faults.iter().any(|f| f.contains("battery_status_v2")));
+        assert!(faults
+            .iter()
+            .any(|f| f.contains("with type px4_msgs::msg::dds_::Other_")));
     }
 }

@@ -125,6 +125,18 @@ impl Vehicle {
         };
     }
 
+    /// Goes on with a mission a restarted node restored: `collected`, and what was on board
+    /// (`state`, as of `now`).
+    pub fn resume(&mut self, collected: Vec<u32>, state: &crate::instance::UavState, now: Instant) {
+        self.collected = collected;
+        self.on_board = OnBoard::from_state(
+            state.packets_on_board,
+            state.age_on_board_s,
+            state.oldest_age_on_board_s,
+            self.clock_s(now),
+        );
+    }
+
     /// Forgets the mission (`~/clear`): nothing collected, nothing on board, no route.
     pub fn clear(&mut self) {
         self.route = Route::default();

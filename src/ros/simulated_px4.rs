@@ -33,19 +33,26 @@ pub struct Px4FlightReport {
     pub setpoints_received: u64,
 }
 
-/// PX4's writers: best effort, transient local.
-fn px4_writer(def: TopicDef) -> TopicDef {
+/// PX4's writers: best effort, transient local; `unversioned`: named as PX4 before v1.16 named
+/// them (`vehicle_status`, no `_v4`).
+fn px4_writer(def: TopicDef, unversioned: bool) -> TopicDef {
+    let base_name = match unversioned {
+        true => def.base_name.split("_v").next().unwrap_or(def.base_name),
+        false => def.base_name,
+    };
     TopicDef {
         latched: true,
+        base_name,
         ..def
     }
 }
 
 /// Runs the vehicle `config` describes in `namespace` (PX4's `PX4_UXRCE_DDS_NS`) until it has
-/// flown and landed, or `timeout`.
+/// flown and landed, or `timeout`; `unversioned`: on the topic names of a PX4 before v1.16.
 pub fn fly(
     config: SimulatedConfig,
     namespace: &str,
+    unversioned: bool,
     timeout: Duration,
     security: &Security,
 ) -> Result<Px4FlightReport, NodeError> {
@@ -59,7 +66,7 @@ pub fn fly(
     let into = px4::in_namespace(namespace);
     macro_rules! writer {
         ($def:expr) => {{
-            let def = px4_writer($def);
+            let def = px4_writer($def, unversioned);
             let topic = def.create(&node, &out)?;
             node.create_publisher(&topic, Some(def.qos()))
                 .map_err(dds_error)?

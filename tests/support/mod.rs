@@ -3,6 +3,9 @@
 
 use std::path::PathBuf;
 use std::process::Command;
+use std::time::{Duration, Instant};
+
+use uav_aoi_planner::interfaces::messages::{DiagnosticArray, DiagnosticStatus};
 
 /// Set in the environment of a test re-run inside the namespace.
 const INSIDE: &str = "UAV_AOI_PLANNER_LOOPBACK_NETNS";
@@ -65,4 +68,32 @@ fn rerun_inside(name: &str, flags: &str, setup: &str, env: &[(&str, PathBuf)]) -
         "{name} failed inside the loopback namespace"
     );
     false
+}
+
+/// The newest diagnostics status waiting that satisfies `wanted` (given the status and its
+/// values by key), waiting up to 20 s for one.
+#[allow(dead_code)] // used by some of the test binaries that include this module
+pub fn diagnostics_where(
+    subscription: &ros2_client::Subscription<DiagnosticArray>,
+    wanted: impl Fn(&DiagnosticStatus, &std::collections::HashMap<String, String>) -> bool,
+) -> DiagnosticStatus {
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while Instant::now() < deadline {
+        let mut newest = None;
+        while let Ok(Some((array, _))) = subscription.take() {
+            for status in array.status {
+                let values = (status.values.iter())
+                    .map(|kv| (kv.key.clone(), kv.value.clone()))
+                    .collect();
+                if wanted(&status, &values) {
+                    newest = Some(status);
+                }
+            }
+        }
+        if let Some(status) = newest {
+            return status;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    panic!("no matching diagnostics within 20 s");
 }

@@ -364,6 +364,9 @@ pub struct SimulatePx4Args {
     /// Arm requests refused before one is accepted.
     #[arg(long, default_value_t = 0)]
     arm_refusals: u32,
+    /// Publish on the topic names of a PX4 before v1.16 (`vehicle_status`, no `_v4`).
+    #[arg(long)]
+    unversioned: bool,
     /// Give up after this many seconds.
     #[arg(long, default_value_t = 120.0)]
     timeout_s: f64,
@@ -396,8 +399,13 @@ pub fn simulate_px4(args: SimulatePx4Args) -> anyhow::Result<ExitCode> {
         )
     };
     let security = args.enclave.security()?;
-    let report =
-        uav_aoi_planner::ros::simulated_px4::fly(config, &args.namespace, timeout, &security)?;
+    let report = uav_aoi_planner::ros::simulated_px4::fly(
+        config,
+        &args.namespace,
+        args.unversioned,
+        timeout,
+        &security,
+    )?;
     let text = serde_json::to_string(&report)?;
     write_output(args.out.as_deref(), &text)?;
     Ok(match report.landed_after_flight {

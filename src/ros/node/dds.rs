@@ -56,6 +56,8 @@ impl SharedParams {
 /// Everything the node has on DDS.
 pub struct Dds {
     pub node: Node,
+    /// The node's participant: what it has discovered (the PX4 bridge checks PX4's topics).
+    pub participant: rustdds::DomainParticipant,
     pub params: SharedParams,
     pub reports: Inbox<ClusterReport>,
     /// One UAV in the node's namespace, or each UAV of `fleet` in its own.
@@ -205,8 +207,9 @@ impl Dds {
         setup: &NodeSetup,
         set_at_run_time: BTreeMap<String, serde_json::Value>,
     ) -> Result<Self, NodeError> {
+        let domain_participant = participant(&setup.security)?;
         let context =
-            Context::from_domain_participant(participant(&setup.security)?).map_err(dds_error)?;
+            Context::from_domain_participant(domain_participant.clone()).map_err(dds_error)?;
         let params = SharedParams::new(&setup.params, set_at_run_time);
         let node_name = NodeName::new(&setup.namespace, &setup.node_name).map_err(|e| {
             NodeError::Name(format!("{}/{}: {e:?}", setup.namespace, setup.node_name))
@@ -237,6 +240,7 @@ impl Dds {
             clear: trigger_server(&mut node, &private_namespace, "clear")?,
             diagnostics: publisher(&mut node, topics::DIAGNOSTICS, "/")?,
             node,
+            participant: domain_participant,
             params,
             reports,
             uavs,

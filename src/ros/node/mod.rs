@@ -414,6 +414,10 @@ impl Serving {
             .store(self.session.holds_mission(), Ordering::SeqCst);
         if now >= self.next_diagnostics {
             self.next_diagnostics = now + DIAGNOSTICS_PERIOD;
+            #[cfg(feature = "px4")]
+            for fault in self.px4.check_discovered(&self.dds.participant) {
+                rosout!(self.dds.node, LogLevel::Error, "{fault}");
+            }
             #[allow(unused_mut)]
             let mut array =
                 self.health
@@ -756,6 +760,15 @@ pub fn run(mut setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeEr
     if let Some(state) = state {
         for warning in serving.session.restore(state, started) {
             rosout!(serving.dds.node, LogLevel::Warn, "{warning}");
+        }
+        // The bridges go on from what the session restored (the vehicle keeps its position).
+        #[cfg(feature = "px4")]
+        for (vehicle, uav) in
+            (serving.px4.vehicles.iter_mut()).zip(serving.session.world_state(started).uavs)
+        {
+            if let Some(vehicle) = vehicle {
+                vehicle.bridge.resume(&uav.mission, started);
+            }
         }
     }
     let mut now = started;

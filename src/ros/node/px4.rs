@@ -25,6 +25,9 @@ pub struct Px4Vehicle {
     pub namespace: String,
     problem: Option<(Level, String, Instant)>,
     warned_silent: bool,
+    /// What is wrong with the PX4 topics discovered (other versions, other types): an ERROR
+    /// on `/diagnostics` while it lasts.
+    mismatches: Vec<String>,
 }
 
 /// Every UAV's bridge (none with `px4_bridge: off`).
@@ -43,6 +46,7 @@ impl Px4Link {
                     namespace: topics.namespace.clone(),
                     problem: None,
                     warned_silent: false,
+                    mismatches: Vec::new(),
                 })
             })
             .collect();
@@ -87,6 +91,32 @@ impl Px4Link {
         warnings
     }
 
+    /// Checks the writers `participant` discovered against what each bridge reads; the
+    /// faults found that were not there at the last check, to log as ERROR.
+    pub fn check_discovered(&mut self, participant: &rustdds::DomainParticipant) -> Vec<String> {
+        if self.vehicles.iter().all(Option::is_none) {
+            return Vec::new();
+        }
+        let discovered: Vec<(String, String)> = (participant.discovered_writers().into_iter())
+            .map(|writer| {
+                let topic = writer.publication_topic_data;
+                (topic.topic_name.clone(), topic.type_name.clone())
+            })
+            .collect();
+        let mut new = Vec::new();
+        for vehicle in self.vehicles.iter_mut().flatten() {
+            let faults = topics::discovered_mismatches(&vehicle.namespace, &discovered);
+            new.extend(
+                faults
+                    .iter()
+                    .filter(|f| !vehicle.mismatches.contains(f))
+                    .cloned(),
+            );
+            vehicle.mismatches = faults;
+        }
+        new
+    }
+
     /// Notes a log line of vehicle `k` as its problem on `/diagnostics` (WARN and ERROR).
     pub fn note(&mut self, k: usize, level: Level, text: &str, now: Instant) {
         if let Some(Some(vehicle)) = self.vehicles.get_mut(k) {
@@ -104,6 +134,9 @@ impl Px4Link {
                 let shown = (vehicle.problem.as_ref())
                     .filter(|(_, _, at)| now.saturating_duration_since(*at) < PROBLEM_SHOWN_FOR);
                 let (level, message) = match shown {
+                    _ if !vehicle.mismatches.is_empty() => {
+                        (DiagnosticStatus::ERROR, vehicle.mismatches.join("; "))
+                    }
                     Some((Level::Error, text, _)) => (DiagnosticStatus::ERROR, text.clone()),
                     Some((_, text, _)) => (DiagnosticStatus::WARN, text.clone()),
                     None => (DiagnosticStatus::OK, "PX4 bridge running".to_owned()),
