@@ -7,12 +7,22 @@ use std::pin::Pin;
 use std::task::Poll;
 use std::time::{Duration, Instant};
 
+use std::sync::atomic::Ordering;
+
+use ros2_client::log::LogLevel;
+use ros2_client::rosout;
+
 use super::dds::{Inbox, UavTopics};
+use super::outputs::now_ns;
+use super::{Event, Request, Undecodable};
+use crate::interfaces::cdr;
 use crate::interfaces::messages::{DiagnosticStatus, KeyValue};
+use crate::logging::recorder::RecorderError;
 use crate::params::Params;
 use crate::px4::offboard::Order;
 use crate::px4::{topics, Bridge, Telemetry};
 use crate::session::Level;
+use crate::session::{Effect, Input};
 
 /// With no telemetry for this long after start, a WARN names what the bridge listens to.
 pub const SILENT_WARNING_AFTER: Duration = Duration::from_secs(5);
@@ -281,4 +291,138 @@ pub fn send(uav: &UavTopics, order: &Order) -> Result<(), String> {
         Order::Command(command) => px4.command.publish(*command).map_err(|e| format!("{e:?}")),
     };
     sent
+}
+
+/// A PX4 message to record: heard from PX4, or sent to it.
+enum Px4Recorded<'a> {
+    Telemetry(&'a crate::px4::Telemetry),
+    Order(&'a crate::px4::offboard::Order),
+}
+
+impl super::Serving {
+    /// Hands PX4's telemetry (`first`, then all that waits) to each UAV's bridge and ticks
+    /// them; carries out their orders and logs; the states they derive, as the session's
+    /// inputs (recorded as the UAV's `uav_state` and `battery_state`).
+    pub(super) fn bridge_turn(
+        &mut self,
+        mut telemetry: Vec<Heard>,
+        now: Instant,
+    ) -> Vec<Input<Request>> {
+        use crate::px4::BridgeOutput;
+        telemetry.extend(drain_telemetry(&self.dds.uavs));
+        let mut outputs = Vec::new();
+        for (k, heard) in telemetry {
+            match heard {
+                Ok(message) => {
+                    self.record_px4(k, &Px4Recorded::Telemetry(&message));
+                    if let Some(Some(vehicle)) = self.px4.vehicles.get_mut(k) {
+                        let heard = vehicle.bridge.telemetry(message, now);
+                        outputs.extend(heard.into_iter().map(|output| (k, output)));
+                    }
+                }
+                Err((topic, type_name, reason)) => {
+                    let event = Event::Undecodable(Undecodable {
+                        topic,
+                        type_name,
+                        reason,
+                    });
+                    let _undecodable_is_logged_not_an_input = self.input(event);
+                }
+            }
+        }
+        for (k, vehicle) in self.px4.vehicles.iter_mut().enumerate() {
+            if let Some(vehicle) = vehicle {
+                if now >= vehicle.bridge.next_tick() {
+                    outputs.extend(vehicle.bridge.tick(now).into_iter().map(|o| (k, o)));
+                }
+            }
+        }
+        for warning in self.px4.silent_warnings(now) {
+            rosout!(self.dds.node, LogLevel::Warn, "{warning}");
+        }
+        let mut inputs = Vec::new();
+        for (k, output) in outputs {
+            match output {
+                BridgeOutput::State(state) => {
+                    self.record_input(|t| t.uavs[k].state, "a UAV state", &state);
+                    inputs.push(Input::State { uav: k, state });
+                }
+                BridgeOutput::Battery(battery) => {
+                    self.record_input(|t| t.uavs[k].battery, "a battery state", &battery);
+                    inputs.push(Input::Battery { uav: k, battery });
+                }
+                BridgeOutput::Order(order) => {
+                    self.record_px4(k, &Px4Recorded::Order(&order));
+                    if let Err(e) = send(&self.dds.uavs[k], &order) {
+                        rosout!(
+                            self.dds.node,
+                            LogLevel::Error,
+                            "cannot send PX4 {order:?}: {e}"
+                        );
+                    }
+                }
+                BridgeOutput::Log(level, text) => {
+                    self.px4.note(k, level, &text, now);
+                    self.carry_out(Effect::Log(level, text), now);
+                }
+                BridgeOutput::AdoptDatum(datum) => self.adopt_datum(datum),
+            }
+        }
+        inputs
+    }
+
+    /// Records a PX4 message of UAV `k` on its channel.
+    fn record_px4(&mut self, k: usize, message: &Px4Recorded<'_>) {
+        use crate::px4::offboard::Order;
+        use crate::px4::Telemetry;
+        let Some(recording) = self.recording.as_mut() else {
+            return;
+        };
+        let Some(Some(channels)) = recording.topics.uavs.get(k).map(|uav| uav.px4) else {
+            return;
+        };
+        let (channel, cdr) = match message {
+            Px4Recorded::Telemetry(Telemetry::Position(m)) => (channels.position, cdr::encode(m)),
+            Px4Recorded::Telemetry(Telemetry::Status(m)) => (channels.status, cdr::encode(m)),
+            Px4Recorded::Telemetry(Telemetry::Battery(m)) => (channels.battery, cdr::encode(m)),
+            Px4Recorded::Telemetry(Telemetry::LandDetected(m)) => {
+                (channels.land_detected, cdr::encode(m))
+            }
+            Px4Recorded::Telemetry(Telemetry::Ack(m)) => (channels.ack, cdr::encode(m)),
+            Px4Recorded::Order(Order::Mode(m)) => (channels.mode, cdr::encode(m)),
+            Px4Recorded::Order(Order::Setpoint(m)) => (channels.setpoint, cdr::encode(m)),
+            Px4Recorded::Order(Order::Command(m)) => (channels.command, cdr::encode(m)),
+        };
+        let recorded = cdr
+            .map_err(RecorderError::from)
+            .and_then(|cdr| recording.recorder.record(channel, now_ns(), &cdr));
+        recording.note(&self.dds.node, "a PX4 message", recorded);
+    }
+
+    /// Sets the datum parameters to PX4's origin (none was set): the shared parameters first,
+    /// all three at once, then the node's parameter store (each set is then valid alone).
+    fn adopt_datum(&mut self, datum: crate::geo::Datum) {
+        let values = [
+            ("datum_latitude_deg", datum.latitude_deg),
+            ("datum_longitude_deg", datum.longitude_deg),
+            ("datum_altitude_m", datum.altitude_m),
+        ];
+        {
+            let mut current = self.dds.params.current.lock().expect("params lock");
+            current.datum_latitude_deg = Some(datum.latitude_deg);
+            current.datum_longitude_deg = Some(datum.longitude_deg);
+            current.datum_altitude_m = Some(datum.altitude_m);
+            let mut set = self.dds.params.set_at_run_time.lock().expect("params lock");
+            for (name, value) in values {
+                set.insert(name.to_owned(), serde_json::json!(value));
+            }
+        }
+        self.dds.params.changed.store(true, Ordering::SeqCst);
+        for (name, value) in values {
+            let value = ros2_client::ParameterValue::Double(value);
+            if let Err(e) = self.dds.node.set_parameter(name, value) {
+                rosout!(self.dds.node, LogLevel::Warn, "cannot set {name}: {e}");
+            }
+        }
+    }
 }
