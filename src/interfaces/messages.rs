@@ -80,6 +80,24 @@ pub struct ClusterReport {
 impl ClusterReport {
     pub const ACTION_UPSERT: u8 = 0;
     pub const ACTION_REMOVE: u8 = 1;
+
+    /// The report that announces `cluster` (an upsert in `frame_id`, unstamped).
+    pub fn upsert(cluster: &crate::instance::Cluster, frame_id: &str) -> Self {
+        Self {
+            header: Header {
+                frame_id: frame_id.to_owned(),
+                ..Header::default()
+            },
+            cluster_id: cluster.id,
+            position: Point {
+                x: cluster.x,
+                y: cluster.y,
+                z: 0.0,
+            },
+            node_count: cluster.node_count,
+            action: Self::ACTION_UPSERT,
+        }
+    }
 }
 
 /// `uav_aoi_planner/msg/UavState`. Decodes its first layout too (before `energy_remaining_j`

@@ -234,19 +234,16 @@ impl Replay {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::interfaces::messages::{Header, Point, Time};
+    use crate::instance::Cluster;
 
     fn report(id: u32, x: f64) -> ClusterReport {
-        ClusterReport {
-            header: Header {
-                stamp: Time { sec: 0, nanosec: 0 },
-                frame_id: "map".into(),
-            },
-            cluster_id: id,
-            position: Point { x, y: 0.0, z: 0.0 },
+        let cluster = Cluster {
+            id,
+            x,
+            y: 0.0,
             node_count: 10,
-            action: ClusterReport::ACTION_UPSERT,
-        }
+        };
+        ClusterReport::upsert(&cluster, "map")
     }
 
     /// A session driven as the node drives it, recorded as the node records it: reports in

@@ -16,7 +16,6 @@ use serde::Serialize;
 use super::error::{dds_error, NodeError};
 use super::security::Security;
 use super::simulated_flight::{pause, simulator_node, stamp_after, FlownVisit};
-use super::simulated_heads::report_of;
 use super::topics::{self, DdsTopic};
 use crate::instance::Instance;
 use crate::interfaces::messages::{ClusterReport, Header, Plan, Time, UavState, Waypoint};
@@ -192,7 +191,7 @@ pub fn fly_fleet(
         {
             for cluster in &instance.clusters {
                 reports
-                    .publish(report_of(cluster, &config.frame_id))
+                    .publish(ClusterReport::upsert(cluster, &config.frame_id))
                     .map_err(dds_error)?;
             }
             reported_at = Some(Instant::now());

@@ -15,7 +15,6 @@ use serde::Serialize;
 
 use super::error::{dds_error, NodeError};
 use super::node::participant;
-use super::simulated_heads::report_of;
 use super::topics::{self, DdsTopic};
 use crate::instance::{Cluster, Instance};
 use crate::interfaces::messages::{BatteryState, ClusterReport, Header, Plan, Time, UavState};
@@ -171,7 +170,7 @@ impl<'a> Link<'a> {
 
     fn report(&self, clusters: &[Cluster]) -> Result<(), NodeError> {
         for cluster in clusters {
-            let report = report_of(cluster, &self.config.frame_id);
+            let report = ClusterReport::upsert(cluster, &self.config.frame_id);
             self.reports.publish(report).map_err(dds_error)?;
         }
         Ok(())

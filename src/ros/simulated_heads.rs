@@ -9,8 +9,8 @@ use super::error::{dds_error, NodeError};
 use super::node::participant;
 use super::security::Security;
 use super::topics::{self, DdsTopic};
-use crate::instance::{Cluster, Instance};
-use crate::interfaces::messages::{ClusterReport, Header, Plan, Point};
+use crate::instance::Instance;
+use crate::interfaces::messages::{ClusterReport, Plan};
 
 /// Publishes `instance`'s clusters to `namespace/cluster_reports` until a final plan (not an
 /// anytime plan flagged `improving`) that covers them arrives on `namespace/plan`, and returns
@@ -43,7 +43,7 @@ pub fn report_and_wait(
         // Reports sent before discovery completes are lost, so keep reporting until answered.
         for cluster in &instance.clusters {
             reports
-                .publish(report_of(cluster, frame_id))
+                .publish(ClusterReport::upsert(cluster, frame_id))
                 .map_err(dds_error)?;
         }
         let answered_by = Instant::now() + Duration::from_millis(500);
@@ -61,22 +61,4 @@ pub fn report_and_wait(
         }
     }
     Ok(None)
-}
-
-/// The report that announces `cluster` (an upsert in `frame_id`).
-pub(crate) fn report_of(cluster: &Cluster, frame_id: &str) -> ClusterReport {
-    ClusterReport {
-        header: Header {
-            frame_id: frame_id.to_owned(),
-            ..Header::default()
-        },
-        cluster_id: cluster.id,
-        position: Point {
-            x: cluster.x,
-            y: cluster.y,
-            z: 0.0,
-        },
-        node_count: cluster.node_count,
-        action: ClusterReport::ACTION_UPSERT,
-    }
 }

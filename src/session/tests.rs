@@ -6,6 +6,7 @@ use proptest::prelude::*;
 
 use super::*;
 use crate::fleet::FleetPlan;
+use crate::instance::Cluster;
 use crate::interfaces::messages::{Header, Point, Time};
 use crate::plan::Plan;
 
@@ -30,12 +31,15 @@ fn header(stamp_ms: u64) -> Header {
 }
 
 fn report(id: u32, x: f64, y: f64) -> Input<u32> {
+    let cluster = Cluster {
+        id,
+        x,
+        y,
+        node_count: 10,
+    };
     Input::Report(ClusterReport {
         header: header(0),
-        cluster_id: id,
-        position: Point { x, y, z: 0.0 },
-        node_count: 10,
-        action: ClusterReport::ACTION_UPSERT,
+        ..ClusterReport::upsert(&cluster, "map")
     })
 }
 
