@@ -19,15 +19,9 @@ import sys
 import tempfile
 import time
 
-INSIDE = "UAV_AOI_PLANNER_LOOPBACK_NETNS"
+import loopback  # noqa: E402 (the folder of this script is on the path)
 
-if os.environ.get(INSIDE) is None:
-    script = (
-        "ip link set lo up && ip link set lo multicast on && "
-        f"ip route add 224.0.0.0/4 dev lo && exec '{sys.executable}' \"$0\" \"$@\""
-    )
-    env = dict(os.environ, **{INSIDE: "1"})
-    sys.exit(subprocess.call(["unshare", "-rn", "sh", "-c", script, __file__, *sys.argv[1:]], env=env))
+loopback.reenter(__file__)
 
 os.environ["CYCLONEDDS_URI"] = (
     "<CycloneDDS><Domain id='any'><General><Interfaces><NetworkInterface name='lo'/></Interfaces>"
