@@ -22,6 +22,7 @@ pub const PX4_EARTH_RADIUS_M: f64 = 6_371_000.0;
 /// What the planar frame is, given its datum.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
 pub enum Geodesy {
     /// East and north on the plane tangent to the WGS-84 ellipsoid at the datum.
     #[default]
@@ -69,6 +70,7 @@ pub struct GeoPoint {
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum GeoError {
     #[error("{what}: latitude_deg = {value}: must be a finite number in -90..=90")]
     Latitude { what: String, value: f64 },

@@ -33,6 +33,7 @@ pub struct EnergyBenchConfig {
 /// How a row's plan was made.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
 pub enum EnergyMethod {
     /// The strategy within the budget.
     Budgeted,

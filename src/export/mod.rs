@@ -38,6 +38,7 @@ impl MissionFormat {
 }
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum ExportError {
     #[error("not a plan: {0}")]
     Json(String),
@@ -205,6 +206,7 @@ impl Mission {
 
 /// A plan file's content: one UAV's plan, or a fleet's (it lists `plans`).
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum PlanFile {
     Fleet(FleetPlan),
     Single(Plan),

@@ -27,6 +27,7 @@ use crate::solvers::members_of_set;
 
 /// How the clusters are split among the UAVs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Allocation {
     /// Sweeps, then inter-route local search (the default).
     Search,
@@ -38,6 +39,7 @@ pub enum Allocation {
 }
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum FleetError {
     #[error(transparent)]
     Instance(#[from] InstanceError),

@@ -22,6 +22,7 @@ use crate::model::Problem;
 use crate::params::{HoverSelectionKind, Params};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub enum HoverSelection {
     /// Weighted A* with f = g + weight * h; weight 1 is optimal.
     WeightedAStar { weight: f64 },

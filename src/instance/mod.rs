@@ -127,6 +127,7 @@ pub struct Instance {
 }
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum InstanceError {
     #[error("{path}: cannot read: {source}")]
     Io {

@@ -8,6 +8,7 @@ use serde::Serialize;
 const LITTLE_ENDIAN_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum CdrError {
     #[error("cannot encode as CDR")]
     Encode(#[source] cdr_encoding::Error),

@@ -8,6 +8,7 @@ use crate::instance::{Cluster, Instance, PlanarPoint};
 use crate::limits::MAX_NODE_COUNT;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ReportError {
     #[error("cluster {id}: position ({x}, {y}) is not finite")]
     NonFinitePosition { id: u32, x: f64, y: f64 },
@@ -43,6 +44,7 @@ pub enum ReportError {
 pub const GEOGRAPHIC_FRAME_ID: &str = "wgs84";
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum GeographicError {
     #[error(
         "header.frame_id {GEOGRAPHIC_FRAME_ID:?} gives latitude/longitude, but the node has no \

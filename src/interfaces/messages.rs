@@ -627,6 +627,7 @@ pub struct HumbleMarkerArray {
 /// `plan_markers` in the layout of the configured `ros_distro`; serialises as the array itself.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
+#[non_exhaustive]
 pub enum DistroMarkerArray {
     Jazzy(MarkerArray),
     Humble(HumbleMarkerArray),

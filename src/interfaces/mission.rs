@@ -18,6 +18,7 @@ use crate::limits::MAX_ENERGY_BUDGET_J;
 use crate::params::Params;
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum StateError {
     #[error("uav_state: header.frame_id {got:?} is not the planning frame {expected:?}")]
     Frame { got: String, expected: String },
@@ -33,6 +34,7 @@ pub enum StateError {
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum BatteryError {
     #[error("battery_state: present is false (no battery): ignored")]
     NotPresent,
@@ -134,6 +136,7 @@ const ENERGY_REMAINING_RANGE: &str =
 
 /// What an accepted state changes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum StateChange {
     /// The first state, or the set of collected clusters changed: the plan must change.
     Collected,

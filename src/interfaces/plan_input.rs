@@ -35,6 +35,8 @@ pub struct LostUav {
 
 /// A planned input: one UAV's plan, or a fleet's.
 #[derive(Debug, Clone, PartialEq)]
+// Exhaustive on purpose: callers handle every case (single or fleet), and a new one should
+// make their matches fail to compile.
 pub enum Outcome {
     Single(Plan),
     Fleet(FleetPlan),

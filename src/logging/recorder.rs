@@ -32,6 +32,7 @@ pub const PLAN_INPUT_SAME_AS: &str = "inputs_of";
 const CHUNK_BYTES: u64 = 256 * 1024;
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum RecorderError {
     #[error("{path}: {source}")]
     Io {

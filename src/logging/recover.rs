@@ -11,6 +11,7 @@ use mcap::records::Record;
 use super::recorder::mcap_options;
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum RecoverError {
     #[error("{path}: {source}")]
     Io {

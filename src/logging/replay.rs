@@ -25,6 +25,7 @@ use crate::params::Params;
 use crate::plan::Plan;
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum ReplayError {
     #[error("{path}: cannot read: {source}")]
     Io {

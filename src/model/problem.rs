@@ -10,6 +10,7 @@ use crate::instance::Instance;
 use crate::params::Params;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ProblemError {
     #[error(
         "infeasible: the SNR straight above a cluster head is {snr_at_head_db:.2} dB, below \

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 /// A planning strategy. The classical ones are solved by `solvers`, the learned ones by
 /// `policy` (in builds with the `learned` feature).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[non_exhaustive]
 pub enum Strategy {
     #[serde(rename = "exact")]
     Exact,
@@ -123,6 +124,7 @@ impl std::str::FromStr for Strategy {
 /// What proposes the new orders of a stretch that `reconstruct` re-plans.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[non_exhaustive]
 pub enum ReconstructionProposals {
     /// Tours sampled from the transformer, and its greedy tour to start from (the strategy).
     Network,
@@ -134,6 +136,7 @@ pub enum ReconstructionProposals {
 /// How hover points are chosen for a visiting order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[non_exhaustive]
 pub enum HoverSelectionKind {
     /// The paper's weighted A* (`astar_weight`).
     Astar,
@@ -144,6 +147,7 @@ pub enum HoverSelectionKind {
 /// Where the networks run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[non_exhaustive]
 pub enum PolicyDevice {
     /// burn's `flex` CPU backend.
     Cpu,
@@ -154,6 +158,7 @@ pub enum PolicyDevice {
 /// ROS 2 distributions whose wire layouts differ for the node's outputs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[non_exhaustive]
 pub enum RosDistro {
     /// Humble (LTS, 2022): `visualization_msgs/Marker` without texture and mesh-file fields.
     Humble,
@@ -185,6 +190,7 @@ mod tests {
 /// A mission file format (`export --format`, the node's `export_formats`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
 pub enum MissionFormat {
     /// QGroundControl's `.plan`.
     QgcPlan,
@@ -221,6 +227,7 @@ impl std::fmt::Display for MissionFormat {
 /// What the node's PX4 bridge does (parameter `px4_bridge`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
 pub enum Px4Bridge {
     /// No bridge: states come on `uav_state` and `battery_state`.
     #[default]

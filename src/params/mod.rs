@@ -338,6 +338,7 @@ impl Default for Params {
 }
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum ParamsError {
     #[error("{path}: cannot read: {source}")]
     Io {

@@ -21,6 +21,8 @@ pub use registry::{build_solver, caught, check_model_folders, panic_message};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+// Exhaustive on purpose: callers handle every case (the message's statuses), and a new one should
+// make their matches fail to compile.
 pub enum PlanStatus {
     Ok,
     /// Within the energy budget, but with clusters skipped (`skipped_cluster_ids`).
@@ -97,6 +99,7 @@ pub struct Plan {
 }
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum PlanError {
     #[error(transparent)]
     Params(#[from] ParamsError),

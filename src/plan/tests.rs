@@ -1,5 +1,3 @@
-use std::ops::ControlFlow;
-
 use nalgebra::Point2;
 
 use super::*;
@@ -19,6 +17,8 @@ fn plan_with(params: Params, instance: &Instance) -> Plan {
 /// Anytime plans need a strategy that searches in iterations: `reconstruct`.
 #[cfg(feature = "learned")]
 mod anytime {
+    use std::ops::ControlFlow;
+
     use super::*;
     use crate::instance::{InstanceDistribution, UavState};
 

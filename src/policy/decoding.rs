@@ -14,6 +14,7 @@ use super::network::index_tensor;
 use super::network::{Decoder, EncodedRows, HostLogProbs, TourNetwork};
 use crate::parallel::map_in_parallel;
 
+#[non_exhaustive]
 pub enum Choice<'a> {
     Greedy,
     Sample(&'a mut ChaCha8Rng),

@@ -35,6 +35,7 @@ use burn::tensor::Device;
 use crate::params::PolicyDevice;
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum PolicyError {
     #[error("a batch needs at least one instance")]
     EmptyBatch,

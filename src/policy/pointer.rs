@@ -50,6 +50,7 @@ pub struct PointerConfig {
 /// The order the encoder reads the clusters in; the references keep the clusters' own order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
 pub enum ReadingOrder {
     /// As the instance lists them (random for generated instances).
     Given,
@@ -61,6 +62,7 @@ pub enum ReadingOrder {
 /// What the attention of the decoder reads for each cluster.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
 pub enum References {
     /// The encoder LSTM's state after reading the cluster.
     EncoderStates,

@@ -41,6 +41,7 @@ const SAMPLING_CHUNK: usize = 320;
 const SCORING_CHUNK: usize = 32;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Decoding {
     Greedy,
     Sampling { width: usize },

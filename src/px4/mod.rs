@@ -35,6 +35,7 @@ pub const STATE_PERIOD: Duration = Duration::from_secs(1);
 
 /// One message from PX4's `/fmu/out` topics.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum Telemetry {
     Position(VehicleLocalPosition),
     Status(VehicleStatus),
@@ -45,6 +46,7 @@ pub enum Telemetry {
 
 /// What the bridge asks the node to do, in order.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum BridgeOutput {
     /// Hand the session this state of the bridge's UAV (`Input::State`).
     State(UavState),

@@ -33,6 +33,7 @@ const LONGEST_RETRY: Duration = Duration::from_secs(8);
 
 /// Where the flight is.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum Phase {
     /// Nothing to fly yet (no stop, or no position).
     Idle,
@@ -66,6 +67,7 @@ impl Phase {
 
 /// What the bridge sends PX4.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum Order {
     Mode(OffboardControlMode),
     Setpoint(TrajectorySetpoint),

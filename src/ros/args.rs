@@ -17,6 +17,7 @@ pub struct RosArgs {
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum RosArgsError {
     #[error("ROS argument `{0}` needs a value")]
     MissingValue(String),

@@ -5,6 +5,7 @@ use crate::params::ParamsError;
 use crate::ros::security::SecurityError;
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum NodeError {
     #[error(transparent)]
     Params(#[from] ParamsError),

@@ -26,6 +26,7 @@ pub const DEFAULT_ENCLAVE: &str = "/";
 
 /// What to do when the credentials are not there.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Strategy {
     Enforce,
     Permissive,
@@ -55,6 +56,7 @@ impl SecurityEnv {
 
 /// How a participant of this process is secured.
 #[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Security {
     /// `ROS_SECURITY_ENABLE` is not `true`.
     Off,
@@ -65,6 +67,7 @@ pub enum Security {
 }
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum SecurityError {
     #[error(
         "enclave {0:?}: expected an absolute name such as /uav/uav_aoi_planner (from \

@@ -25,6 +25,7 @@ use crate::interfaces::on_board::OnBoard;
 const STATE_PERIOD: Duration = Duration::from_secs(1);
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum FleetFlightError {
     #[error(transparent)]
     Dds(#[from] NodeError),

@@ -24,6 +24,7 @@ use crate::params::Params;
 use crate::ros::security::Security;
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum FlightError {
     #[error(transparent)]
     Dds(#[from] NodeError),

@@ -39,6 +39,7 @@ pub struct Planned {
 
 /// What the session hears. `R` names a service request, for its response.
 #[derive(Debug)]
+#[non_exhaustive]
 pub enum Input<R> {
     Report(ClusterReport),
     /// A state of the session's UAV number `uav`.
@@ -75,6 +76,7 @@ impl<R> Input<R> {
 
 /// How much a log line matters (ROS's levels that the session uses).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Level {
     Info,
     Warn,
@@ -83,6 +85,7 @@ pub enum Level {
 
 /// What the session asks the node to do, in order.
 #[derive(Debug)]
+#[non_exhaustive]
 pub enum Effect<R> {
     Log(Level, String),
     /// Answer the service request `R`.

@@ -53,6 +53,7 @@ pub struct WorldState {
 }
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum WorldStateError {
     #[error("{path}: cannot read: {source}")]
     Read {

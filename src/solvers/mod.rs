@@ -31,6 +31,7 @@ use crate::params::Strategy;
 use crate::progress::Progress;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum SolveError {
     #[error(
         "strategy `exact` refuses M = {clusters}: it would need {} states \

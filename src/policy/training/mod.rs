@@ -75,6 +75,7 @@ const VALIDATION_BATCH: usize = 256;
 
 /// The network to train, and with it the baseline.
 #[derive(Config, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum Architecture {
     /// TWA*: the transformer, with the greedy-rollout baseline.
     Transformer(PolicyConfig),
@@ -134,6 +135,7 @@ pub struct TrainingConfig {
 }
 
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum TrainingError {
     #[error(transparent)]
     Policy(#[from] PolicyError),

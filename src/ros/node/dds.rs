@@ -371,6 +371,7 @@ pub(crate) fn participant(security: &Security) -> Result<rustdds::DomainParticip
 
 /// How far automatic discovery reaches (`ROS_AUTOMATIC_DISCOVERY_RANGE`, Jazzy's meanings).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum DiscoveryRange {
     /// `OFF`: no automatic discovery beyond this host's loopback multicast (rustdds cannot
     /// stop that), not even the unicast announcements to same-host participants; only static
