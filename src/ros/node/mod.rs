@@ -15,6 +15,7 @@
 
 mod dds;
 mod durable;
+mod events;
 mod health;
 mod outputs;
 mod planner;
@@ -29,8 +30,9 @@ use ros2_client::log::LogLevel;
 use ros2_client::rosout;
 use ros2_client::service::RmwRequestId;
 
-use self::dds::{distro_mismatch, Dds, Inbox};
+use self::dds::{distro_mismatch, Dds};
 use self::durable::{Durable, Restored};
+use self::events::{drain, next_event, Event};
 use self::health::{Health, DIAGNOSTICS_PERIOD};
 use self::outputs::{now_ns, open_recorder, Outputs, RecordedTopics, Recording};
 use self::planner::{finished_plans, planner_gone, Mailbox};
@@ -39,7 +41,7 @@ use super::error::yaml_error;
 pub use super::error::NodeError;
 use super::security::Security;
 use crate::interfaces::cdr;
-use crate::interfaces::messages::{BatteryState, ClusterReport, SessionTurn, UavState};
+use crate::interfaces::messages::SessionTurn;
 use crate::logging::recorder::RecorderError;
 use crate::params::{Params, NODE_NAME};
 use crate::session::world_state::WorldState;
@@ -102,151 +104,6 @@ impl NodeSetup {
             self.namespace.trim_end_matches('/'),
             self.node_name
         )
-    }
-}
-
-/// What wakes the loop.
-enum Event {
-    Report(ClusterReport),
-    /// A state of the node's UAV number `.0`.
-    State(usize, UavState),
-    /// A battery report of the node's UAV number `.0`.
-    Battery(usize, BatteryState),
-    /// A sample that failed to decode (the reader has moved past it).
-    Undecodable(Undecodable),
-    Replan(RmwRequestId),
-    Clear(RmwRequestId),
-    Planned(Box<Planned>),
-    /// A sample from a UAV's PX4.
-    #[cfg(feature = "px4")]
-    Px4(px4::Heard),
-    PlannerGone,
-    /// A deadline passed, or nothing happened for `SHUTDOWN_CHECK`.
-    Tick,
-}
-
-/// A sample of `topic` that failed to decode as `type_name`, and why.
-struct Undecodable {
-    topic: String,
-    type_name: String,
-    reason: String,
-}
-
-impl Undecodable {
-    fn on<M>(inbox: &Inbox<M>, reason: String) -> Self {
-        Self {
-            topic: inbox.topic.clone(),
-            type_name: inbox.type_name.clone(),
-            reason,
-        }
-    }
-}
-
-/// The next event, or `Tick` at `deadline`. Each source is awaited without taking anything
-/// from the others, so whatever is not returned stays queued for the next call.
-async fn next_event(
-    dds: &Dds,
-    plans: &smol::channel::Receiver<Planned>,
-    deadline: Instant,
-) -> Event {
-    use smol::future::race;
-    let report = async {
-        match dds.reports.next().await {
-            Ok(report) => Event::Report(report),
-            Err(reason) => Event::Undecodable(Undecodable::on(&dds.reports, reason)),
-        }
-    };
-    let state = async {
-        match next_from_uavs(&dds.uavs, |uav| &uav.states).await {
-            (k, Ok(state)) => Event::State(k, state),
-            (k, Err(reason)) => Event::Undecodable(Undecodable::on(&dds.uavs[k].states, reason)),
-        }
-    };
-    let battery = async {
-        match next_from_uavs(&dds.uavs, |uav| &uav.batteries).await {
-            (k, Ok(battery)) => Event::Battery(k, battery),
-            (k, Err(reason)) => Event::Undecodable(Undecodable::on(&dds.uavs[k].batteries, reason)),
-        }
-    };
-    let replan = async { Event::Replan(next_request(&dds.replan).await) };
-    let clear = async { Event::Clear(next_request(&dds.clear).await) };
-    let planned = async {
-        match plans.recv().await {
-            Ok(planned) => Event::Planned(Box::new(planned)),
-            Err(_) => Event::PlannerGone,
-        }
-    };
-    let tick = async {
-        smol::Timer::at(deadline).await;
-        Event::Tick
-    };
-    #[cfg(feature = "px4")]
-    let tick = race(
-        async { Event::Px4(px4::next_telemetry(&dds.uavs).await) },
-        tick,
-    );
-    race(
-        report,
-        race(
-            state,
-            race(battery, race(replan, race(clear, race(planned, tick)))),
-        ),
-    )
-    .await
-}
-
-/// The next sample any of `uavs` sends on the inbox `of` picks (or the reason it failed to
-/// decode), and whose it is.
-async fn next_from_uavs<M>(
-    uavs: &[dds::UavTopics],
-    of: fn(&dds::UavTopics) -> &Inbox<M>,
-) -> (usize, Result<M, String>)
-where
-    M: serde::de::DeserializeOwned + 'static,
-{
-    use std::future::Future;
-    use std::pin::Pin;
-    use std::task::Poll;
-    type Pending<'a, M> = Pin<Box<dyn Future<Output = (usize, Result<M, String>)> + 'a>>;
-    let mut pending: Vec<Pending<'_, M>> = uavs
-        .iter()
-        .enumerate()
-        .map(|(k, uav)| -> Pending<'_, M> { Box::pin(async move { (k, of(uav).next().await) }) })
-        .collect();
-    std::future::poll_fn(|cx| {
-        pending
-            .iter_mut()
-            .find_map(|state| match state.as_mut().poll(cx) {
-                Poll::Ready(ready) => Some(ready),
-                Poll::Pending => None,
-            })
-            .map_or(Poll::Pending, Poll::Ready)
-    })
-    .await
-}
-
-/// Every sample waiting in `inbox`; one that fails to decode is handed to `skipped` and the
-/// drain goes on past it.
-fn drain<M>(inbox: &Inbox<M>, mut skipped: impl FnMut(Undecodable)) -> Vec<M>
-where
-    M: serde::de::DeserializeOwned + 'static,
-{
-    let mut samples = Vec::new();
-    loop {
-        match inbox.take() {
-            Ok(Some(sample)) => samples.push(sample),
-            Ok(None) => return samples,
-            Err(reason) => skipped(Undecodable::on(inbox, reason)),
-        }
-    }
-}
-
-/// The id of the next request `server` receives.
-async fn next_request(server: &dds::TriggerServer) -> RmwRequestId {
-    loop {
-        if let Ok((id, _)) = server.async_receive_request().await {
-            return id;
-        }
     }
 }
 

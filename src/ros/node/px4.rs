@@ -2,9 +2,6 @@
 //! bridge, the bridge's orders onto PX4's `/fmu/in` topics, its states to the session (as if
 //! they came on `uav_state` and `battery_state`), its problems onto `/diagnostics`.
 
-use std::future::Future;
-use std::pin::Pin;
-use std::task::Poll;
 use std::time::{Duration, Instant};
 
 use std::sync::atomic::Ordering;
@@ -12,15 +9,16 @@ use std::sync::atomic::Ordering;
 use ros2_client::log::LogLevel;
 use ros2_client::rosout;
 
-use super::dds::{Inbox, UavTopics};
+use super::dds::UavTopics;
+use super::events::{drain_telemetry, Event, Heard};
 use super::outputs::now_ns;
-use super::{Event, Request, Undecodable};
+use super::Request;
 use crate::interfaces::cdr;
 use crate::interfaces::messages::{DiagnosticStatus, KeyValue};
 use crate::logging::recorder::RecorderError;
 use crate::params::Params;
 use crate::px4::offboard::Order;
-use crate::px4::{topics, Bridge, Telemetry};
+use crate::px4::{topics, Bridge};
 use crate::session::Level;
 use crate::session::{Effect, Input};
 
@@ -181,102 +179,6 @@ impl Px4Link {
     }
 }
 
-/// A telemetry sample of UAV `.0`'s PX4, or why one failed to decode (and on which inbox).
-pub type Heard = (usize, Result<Telemetry, (String, String, String)>);
-
-fn heard<M>(
-    k: usize,
-    inbox: &Inbox<M>,
-    sample: Result<M, String>,
-    wrap: fn(M) -> Telemetry,
-) -> Heard {
-    match sample {
-        Ok(message) => (k, Ok(wrap(message))),
-        Err(reason) => (
-            k,
-            Err((inbox.topic.clone(), inbox.type_name.clone(), reason)),
-        ),
-    }
-}
-
-/// The next telemetry sample from any UAV's PX4.
-pub async fn next_telemetry(uavs: &[UavTopics]) -> Heard {
-    type Pending<'a> = Pin<Box<dyn Future<Output = Heard> + 'a>>;
-    let mut pending: Vec<Pending<'_>> = Vec::new();
-    for (k, uav) in uavs.iter().enumerate() {
-        let Some(px4) = uav.px4.as_ref() else {
-            continue;
-        };
-        pending.push(Box::pin(async move {
-            heard(
-                k,
-                &px4.position,
-                px4.position.next().await,
-                Telemetry::Position,
-            )
-        }));
-        pending.push(Box::pin(async move {
-            heard(k, &px4.status, px4.status.next().await, Telemetry::Status)
-        }));
-        pending.push(Box::pin(async move {
-            heard(
-                k,
-                &px4.battery,
-                px4.battery.next().await,
-                Telemetry::Battery,
-            )
-        }));
-        pending.push(Box::pin(async move {
-            heard(
-                k,
-                &px4.land_detected,
-                px4.land_detected.next().await,
-                Telemetry::LandDetected,
-            )
-        }));
-        pending.push(Box::pin(async move {
-            heard(k, &px4.ack, px4.ack.next().await, Telemetry::Ack)
-        }));
-    }
-    std::future::poll_fn(|cx| {
-        pending
-            .iter_mut()
-            .find_map(|future| match future.as_mut().poll(cx) {
-                Poll::Ready(ready) => Some(ready),
-                Poll::Pending => None,
-            })
-            .map_or(Poll::Pending, Poll::Ready)
-    })
-    .await
-}
-
-/// Every telemetry sample waiting, from every UAV's PX4, oldest topic first.
-pub fn drain_telemetry(uavs: &[UavTopics]) -> Vec<Heard> {
-    fn drain<M>(k: usize, inbox: &Inbox<M>, wrap: fn(M) -> Telemetry, into: &mut Vec<Heard>)
-    where
-        M: serde::de::DeserializeOwned + 'static,
-    {
-        loop {
-            match inbox.take() {
-                Ok(Some(message)) => into.push((k, Ok(wrap(message)))),
-                Ok(None) => return,
-                Err(reason) => into.push(heard(k, inbox, Err(reason), wrap)),
-            }
-        }
-    }
-    let mut samples = Vec::new();
-    for (k, uav) in uavs.iter().enumerate() {
-        if let Some(px4) = uav.px4.as_ref() {
-            drain(k, &px4.ack, Telemetry::Ack, &mut samples);
-            drain(k, &px4.status, Telemetry::Status, &mut samples);
-            drain(k, &px4.land_detected, Telemetry::LandDetected, &mut samples);
-            drain(k, &px4.battery, Telemetry::Battery, &mut samples);
-            drain(k, &px4.position, Telemetry::Position, &mut samples);
-        }
-    }
-    samples
-}
-
 /// Publishes `order` on UAV `uav`'s PX4 topics.
 pub fn send(uav: &UavTopics, order: &Order) -> Result<(), String> {
     let Some(px4) = uav.px4.as_ref() else {
@@ -320,12 +222,8 @@ impl super::Serving {
                         outputs.extend(heard.into_iter().map(|output| (k, output)));
                     }
                 }
-                Err((topic, type_name, reason)) => {
-                    let event = Event::Undecodable(Undecodable {
-                        topic,
-                        type_name,
-                        reason,
-                    });
+                Err(skipped) => {
+                    let event = Event::Undecodable(skipped);
                     let _undecodable_is_logged_not_an_input = self.input(event);
                 }
             }

@@ -1,0 +1,255 @@
+//! What wakes the node's loop (`Event`), and where it comes from: the next of the node's DDS
+//! inboxes, service servers, the planner's finished plans and the deadline (`next_event`), and
+//! everything already waiting (`drain`).
+
+use std::time::Instant;
+
+use ros2_client::service::RmwRequestId;
+
+use super::dds::{self, Dds, Inbox};
+use crate::interfaces::messages::{BatteryState, ClusterReport, UavState};
+use crate::session::Planned;
+#[cfg(feature = "px4")]
+use {super::dds::UavTopics, crate::px4::Telemetry};
+
+/// What wakes the loop.
+pub(super) enum Event {
+    Report(ClusterReport),
+    /// A state of the node's UAV number `.0`.
+    State(usize, UavState),
+    /// A battery report of the node's UAV number `.0`.
+    Battery(usize, BatteryState),
+    /// A sample that failed to decode (the reader has moved past it).
+    Undecodable(Undecodable),
+    Replan(RmwRequestId),
+    Clear(RmwRequestId),
+    Planned(Box<Planned>),
+    /// A sample from a UAV's PX4.
+    #[cfg(feature = "px4")]
+    Px4(Heard),
+    PlannerGone,
+    /// A deadline passed, or nothing happened for `SHUTDOWN_CHECK`.
+    Tick,
+}
+
+/// A sample of `topic` that failed to decode as `type_name`, and why.
+pub(super) struct Undecodable {
+    pub(super) topic: String,
+    pub(super) type_name: String,
+    pub(super) reason: String,
+}
+
+impl Undecodable {
+    pub(super) fn on<M>(inbox: &Inbox<M>, reason: String) -> Self {
+        Self {
+            topic: inbox.topic.clone(),
+            type_name: inbox.type_name.clone(),
+            reason,
+        }
+    }
+}
+
+/// The next event, or `Tick` at `deadline`. Each source is awaited without taking anything
+/// from the others, so whatever is not returned stays queued for the next call.
+pub(super) async fn next_event(
+    dds: &Dds,
+    plans: &smol::channel::Receiver<Planned>,
+    deadline: Instant,
+) -> Event {
+    use smol::future::race;
+    let report = async {
+        match dds.reports.next().await {
+            Ok(report) => Event::Report(report),
+            Err(reason) => Event::Undecodable(Undecodable::on(&dds.reports, reason)),
+        }
+    };
+    let state = async {
+        match next_from_uavs(&dds.uavs, |uav| &uav.states).await {
+            (k, Ok(state)) => Event::State(k, state),
+            (k, Err(reason)) => Event::Undecodable(Undecodable::on(&dds.uavs[k].states, reason)),
+        }
+    };
+    let battery = async {
+        match next_from_uavs(&dds.uavs, |uav| &uav.batteries).await {
+            (k, Ok(battery)) => Event::Battery(k, battery),
+            (k, Err(reason)) => Event::Undecodable(Undecodable::on(&dds.uavs[k].batteries, reason)),
+        }
+    };
+    let replan = async { Event::Replan(next_request(&dds.replan).await) };
+    let clear = async { Event::Clear(next_request(&dds.clear).await) };
+    let planned = async {
+        match plans.recv().await {
+            Ok(planned) => Event::Planned(Box::new(planned)),
+            Err(_) => Event::PlannerGone,
+        }
+    };
+    let tick = async {
+        smol::Timer::at(deadline).await;
+        Event::Tick
+    };
+    #[cfg(feature = "px4")]
+    let tick = race(async { Event::Px4(next_telemetry(&dds.uavs).await) }, tick);
+    race(
+        report,
+        race(
+            state,
+            race(battery, race(replan, race(clear, race(planned, tick)))),
+        ),
+    )
+    .await
+}
+
+/// The next sample any of `uavs` sends on the inbox `of` picks (or the reason it failed to
+/// decode), and whose it is.
+async fn next_from_uavs<M>(
+    uavs: &[dds::UavTopics],
+    of: fn(&dds::UavTopics) -> &Inbox<M>,
+) -> (usize, Result<M, String>)
+where
+    M: serde::de::DeserializeOwned + 'static,
+{
+    use std::future::Future;
+    use std::pin::Pin;
+    use std::task::Poll;
+    type Pending<'a, M> = Pin<Box<dyn Future<Output = (usize, Result<M, String>)> + 'a>>;
+    let mut pending: Vec<Pending<'_, M>> = uavs
+        .iter()
+        .enumerate()
+        .map(|(k, uav)| -> Pending<'_, M> { Box::pin(async move { (k, of(uav).next().await) }) })
+        .collect();
+    std::future::poll_fn(|cx| {
+        pending
+            .iter_mut()
+            .find_map(|state| match state.as_mut().poll(cx) {
+                Poll::Ready(ready) => Some(ready),
+                Poll::Pending => None,
+            })
+            .map_or(Poll::Pending, Poll::Ready)
+    })
+    .await
+}
+
+/// Every sample waiting in `inbox`; one that fails to decode is handed to `skipped` and the
+/// drain goes on past it.
+pub(super) fn drain<M>(inbox: &Inbox<M>, mut skipped: impl FnMut(Undecodable)) -> Vec<M>
+where
+    M: serde::de::DeserializeOwned + 'static,
+{
+    let mut samples = Vec::new();
+    loop {
+        match inbox.take() {
+            Ok(Some(sample)) => samples.push(sample),
+            Ok(None) => return samples,
+            Err(reason) => skipped(Undecodable::on(inbox, reason)),
+        }
+    }
+}
+
+/// The id of the next request `server` receives.
+async fn next_request(server: &dds::TriggerServer) -> RmwRequestId {
+    loop {
+        if let Ok((id, _)) = server.async_receive_request().await {
+            return id;
+        }
+    }
+}
+
+/// A telemetry sample of UAV `.0`'s PX4, or why one failed to decode (and on which inbox).
+#[cfg(feature = "px4")]
+pub(super) type Heard = (usize, Result<Telemetry, Undecodable>);
+
+#[cfg(feature = "px4")]
+fn heard<M>(
+    k: usize,
+    inbox: &Inbox<M>,
+    sample: Result<M, String>,
+    wrap: fn(M) -> Telemetry,
+) -> Heard {
+    match sample {
+        Ok(message) => (k, Ok(wrap(message))),
+        Err(reason) => (k, Err(Undecodable::on(inbox, reason))),
+    }
+}
+
+/// The next telemetry sample from any UAV's PX4.
+#[cfg(feature = "px4")]
+pub(super) async fn next_telemetry(uavs: &[UavTopics]) -> Heard {
+    use std::future::Future;
+    use std::pin::Pin;
+    use std::task::Poll;
+    type Pending<'a> = Pin<Box<dyn Future<Output = Heard> + 'a>>;
+    let mut pending: Vec<Pending<'_>> = Vec::new();
+    for (k, uav) in uavs.iter().enumerate() {
+        let Some(px4) = uav.px4.as_ref() else {
+            continue;
+        };
+        pending.push(Box::pin(async move {
+            heard(
+                k,
+                &px4.position,
+                px4.position.next().await,
+                Telemetry::Position,
+            )
+        }));
+        pending.push(Box::pin(async move {
+            heard(k, &px4.status, px4.status.next().await, Telemetry::Status)
+        }));
+        pending.push(Box::pin(async move {
+            heard(
+                k,
+                &px4.battery,
+                px4.battery.next().await,
+                Telemetry::Battery,
+            )
+        }));
+        pending.push(Box::pin(async move {
+            heard(
+                k,
+                &px4.land_detected,
+                px4.land_detected.next().await,
+                Telemetry::LandDetected,
+            )
+        }));
+        pending.push(Box::pin(async move {
+            heard(k, &px4.ack, px4.ack.next().await, Telemetry::Ack)
+        }));
+    }
+    std::future::poll_fn(|cx| {
+        pending
+            .iter_mut()
+            .find_map(|future| match future.as_mut().poll(cx) {
+                Poll::Ready(ready) => Some(ready),
+                Poll::Pending => None,
+            })
+            .map_or(Poll::Pending, Poll::Ready)
+    })
+    .await
+}
+
+/// Every telemetry sample waiting, from every UAV's PX4, oldest topic first.
+#[cfg(feature = "px4")]
+pub(super) fn drain_telemetry(uavs: &[UavTopics]) -> Vec<Heard> {
+    fn drain<M>(k: usize, inbox: &Inbox<M>, wrap: fn(M) -> Telemetry, into: &mut Vec<Heard>)
+    where
+        M: serde::de::DeserializeOwned + 'static,
+    {
+        loop {
+            match inbox.take() {
+                Ok(Some(message)) => into.push((k, Ok(wrap(message)))),
+                Ok(None) => return,
+                Err(reason) => into.push(heard(k, inbox, Err(reason), wrap)),
+            }
+        }
+    }
+    let mut samples = Vec::new();
+    for (k, uav) in uavs.iter().enumerate() {
+        if let Some(px4) = uav.px4.as_ref() {
+            drain(k, &px4.ack, Telemetry::Ack, &mut samples);
+            drain(k, &px4.status, Telemetry::Status, &mut samples);
+            drain(k, &px4.land_detected, Telemetry::LandDetected, &mut samples);
+            drain(k, &px4.battery, Telemetry::Battery, &mut samples);
+            drain(k, &px4.position, Telemetry::Position, &mut samples);
+        }
+    }
+    samples
+}
