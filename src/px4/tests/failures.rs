@@ -69,13 +69,7 @@ fn an_unanswered_command_is_said_and_sent_again_no_faster_than_the_back_off() {
 #[test]
 fn when_a_pilot_takes_over_the_bridge_stops_commanding() {
     let params = params();
-    let plan = small_plan(&params);
-    let mut flight = Flight::new(
-        &params,
-        SimulatedConfig::new(ORIGIN, params.speed_mps),
-        None,
-    );
-    flight.bridge.plan(&plan);
+    let mut flight = Flight::following(&params, &small_plan(&params));
     flight.run_until(600.0, |f| {
         f.states.len() >= 10 && f.phase() == Phase::Flying
     });
@@ -116,12 +110,7 @@ fn when_a_pilot_takes_over_the_bridge_stops_commanding() {
 #[test]
 fn an_ekf_origin_reset_mid_flight_leaves_the_mission_where_it_was() {
     let params = params();
-    let instance = InstanceDistribution {
-        side_m: 1000.0,
-        fixed_node_count: None,
-    }
-    .generate(5, 3);
-    let plan = plan_of(&instance, &params);
+    let plan = plan_of(&five_heads_over_a_kilometre(), &params);
     let mut flight = Flight::new(
         &params,
         SimulatedConfig::new(ORIGIN, params.speed_mps),
@@ -160,13 +149,7 @@ fn an_ekf_origin_reset_mid_flight_leaves_the_mission_where_it_was() {
 #[test]
 fn stale_telemetry_holds_the_setpoint_and_raises_an_error() {
     let params = params();
-    let plan = small_plan(&params);
-    let mut flight = Flight::new(
-        &params,
-        SimulatedConfig::new(ORIGIN, params.speed_mps),
-        None,
-    );
-    flight.bridge.plan(&plan);
+    let mut flight = Flight::following(&params, &small_plan(&params));
     flight.run_until(600.0, |f| f.phase() == Phase::Flying && f.clock_s() > 8.0);
     flight.silent = true;
     let mut setpoints = Vec::new();

@@ -46,6 +46,15 @@ pub(super) fn plan_of(instance: &Instance, params: &Params) -> PlanMessage {
     PlanMessage::from_plan(&plan, Header::default(), 1, None, false)
 }
 
+/// The plan-sized instance of most cases: 5 heads on a 1 km square.
+pub(super) fn five_heads_over_a_kilometre() -> Instance {
+    crate::instance::InstanceDistribution {
+        side_m: 1000.0,
+        fixed_node_count: None,
+    }
+    .generate(5, 3)
+}
+
 pub(super) fn config(params: &Params, datum: Option<Datum>) -> VehicleConfig {
     VehicleConfig {
         datum,
@@ -90,6 +99,14 @@ impl Flight {
             track: Vec::new(),
             silent: false,
         }
+    }
+
+    /// On the ground at the origin, the bridge following `plan`, with no datum set.
+    pub(super) fn following(params: &Params, plan: &PlanMessage) -> Self {
+        let sim = SimulatedConfig::new(ORIGIN, params.speed_mps);
+        let mut flight = Self::new(params, sim, None);
+        flight.bridge.plan(plan);
+        flight
     }
 
     pub(super) fn clock_s(&self) -> f64 {

@@ -1,7 +1,6 @@
 //! A whole plan flown: every hover, the commands, the landing, the AoI.
 
 use super::*;
-use crate::instance::InstanceDistribution;
 use crate::px4::offboard::Phase;
 use crate::px4::simulated_vehicle::SimulatedConfig;
 
@@ -17,12 +16,7 @@ fn fly_whole_plan(params: &Params, plan: &PlanMessage, sim: SimulatedConfig) -> 
 #[test]
 fn the_bridge_flies_a_whole_plan_and_its_aoi_is_the_plan_s_less_what_braking_costs() {
     let params = params();
-    let instance = InstanceDistribution {
-        side_m: 1000.0,
-        fixed_node_count: None,
-    }
-    .generate(5, 3);
-    let plan = plan_of(&instance, &params);
+    let plan = plan_of(&five_heads_over_a_kilometre(), &params);
     let sim = SimulatedConfig::new(ORIGIN, params.speed_mps);
     let acceleration = sim.max_acceleration_mps2;
     let (flight, flown) = fly_whole_plan(&params, &plan, sim.clone());
