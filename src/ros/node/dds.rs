@@ -119,6 +119,9 @@ impl Px4Topics {
     }
 }
 
+/// How long a reader or a service that failed to read waits before it tries again.
+pub const READ_RETRY: std::time::Duration = std::time::Duration::from_millis(100);
+
 /// A subscription, and the topic and type it is named by when a sample fails to decode.
 pub struct Inbox<M: 'static> {
     pub subscription: ros2_client::Subscription<M>,
@@ -167,7 +170,10 @@ impl<M: serde::de::DeserializeOwned + 'static> Inbox<M> {
             match self.subscription.async_take().await {
                 Ok((message, _)) => return Ok(message),
                 Err(ros2_client::ReadError::Deserialization { reason }) => return Err(reason),
-                Err(_) => {}
+                // A reader that cannot read now (its DDS threads gone): wait, do not spin.
+                Err(_) => {
+                    smol::Timer::after(READ_RETRY).await;
+                }
             }
         }
     }

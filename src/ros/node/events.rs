@@ -148,9 +148,11 @@ where
 /// The id of the next request `server` receives.
 async fn next_request(server: &dds::TriggerServer) -> RmwRequestId {
     loop {
-        if let Ok((id, _)) = server.async_receive_request().await {
-            return id;
-        }
+        match server.async_receive_request().await {
+            Ok((id, _)) => return id,
+            // A request that cannot be read: not a reason to spin on the next one.
+            Err(_) => smol::Timer::after(dds::READ_RETRY).await,
+        };
     }
 }
 

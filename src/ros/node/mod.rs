@@ -167,18 +167,7 @@ impl Serving {
                 Input::Battery { uav, battery }
             }
             Event::Undecodable(skipped) => {
-                let first = self.health.undecodable(&skipped.topic, &skipped.type_name);
-                if first {
-                    rosout!(
-                        self.dds.node,
-                        LogLevel::Warn,
-                        "a sample on {} could not be decoded as {} and was skipped: {}; further \
-                         ones are counted on /diagnostics (undecodable_samples)",
-                        skipped.topic,
-                        skipped.type_name,
-                        skipped.reason
-                    );
-                }
+                self.skipped(skipped);
                 return Ok(None);
             }
             Event::Replan(id) => Input::Replan(Request::Replan(id)),
@@ -190,6 +179,22 @@ impl Serving {
             Event::PlannerGone => return Err(planner_gone()),
             Event::Tick => return Ok(None),
         }))
+    }
+
+    /// Counts a sample that failed to decode on `/diagnostics`, and says the first of each
+    /// topic.
+    fn skipped(&mut self, skipped: events::Undecodable) {
+        if self.health.undecodable(&skipped.topic, &skipped.type_name) {
+            rosout!(
+                self.dds.node,
+                LogLevel::Warn,
+                "a sample on {} could not be decoded as {} and was skipped: {}; further ones \
+                 are counted on /diagnostics (undecodable_samples)",
+                skipped.topic,
+                skipped.type_name,
+                skipped.reason
+            );
+        }
     }
 
     /// Hands `first` and everything else already waiting to the session as one turn, carries

@@ -10,7 +10,7 @@ use ros2_client::log::LogLevel;
 use ros2_client::rosout;
 
 use super::dds::UavTopics;
-use super::events::{drain_telemetry, Event, Heard};
+use super::events::{drain_telemetry, Heard};
 use super::outputs::now_ns;
 use super::Request;
 use crate::interfaces::cdr;
@@ -222,10 +222,7 @@ impl super::Serving {
                         outputs.extend(heard.into_iter().map(|output| (k, output)));
                     }
                 }
-                Err(skipped) => {
-                    let event = Event::Undecodable(skipped);
-                    let _undecodable_is_logged_not_an_input = self.input(event);
-                }
+                Err(skipped) => self.skipped(skipped),
             }
         }
         for (k, vehicle) in self.px4.vehicles.iter_mut().enumerate() {
