@@ -230,13 +230,7 @@ impl Offboard {
                 self.setpoint = Some((here, fix.message.heading));
                 if now.saturating_duration_since(since) >= WARM_UP {
                     self.phase = Phase::Engaging;
-                    self.send(
-                        vehicle,
-                        VEHICLE_CMD_DO_SET_MODE,
-                        [MODE_FLAG_CUSTOM_MODE_ENABLED, PX4_CUSTOM_MAIN_MODE_OFFBOARD],
-                        now,
-                        orders,
-                    );
+                    self.ask_for_offboard(vehicle, now, orders);
                 }
             }
             Phase::Engaging => {
@@ -270,13 +264,7 @@ impl Offboard {
                         orders,
                     );
                 } else if self.pending.is_none() && !offboard {
-                    self.send(
-                        vehicle,
-                        VEHICLE_CMD_DO_SET_MODE,
-                        [MODE_FLAG_CUSTOM_MODE_ENABLED, PX4_CUSTOM_MAIN_MODE_OFFBOARD],
-                        now,
-                        orders,
-                    );
+                    self.ask_for_offboard(vehicle, now, orders);
                 }
             }
             Phase::Flying => {
@@ -368,6 +356,12 @@ impl Offboard {
                 delay.as_secs_f64()
             ),
         )
+    }
+
+    /// `DO_SET_MODE` to PX4's offboard mode.
+    fn ask_for_offboard(&mut self, vehicle: &Vehicle, now: Instant, orders: &mut Vec<Order>) {
+        let mode = [MODE_FLAG_CUSTOM_MODE_ENABLED, PX4_CUSTOM_MAIN_MODE_OFFBOARD];
+        self.send(vehicle, VEHICLE_CMD_DO_SET_MODE, mode, now, orders);
     }
 
     fn send(

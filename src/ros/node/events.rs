@@ -2,6 +2,9 @@
 //! inboxes, service servers, the planner's finished plans and the deadline (`next_event`), and
 //! everything already waiting (`drain`).
 
+use std::future::Future;
+use std::pin::Pin;
+use std::task::Poll;
 use std::time::Instant;
 
 use ros2_client::service::RmwRequestId;
@@ -108,19 +111,22 @@ async fn next_from_uavs<M>(
 where
     M: serde::de::DeserializeOwned + 'static,
 {
-    use std::future::Future;
-    use std::pin::Pin;
-    use std::task::Poll;
     type Pending<'a, M> = Pin<Box<dyn Future<Output = (usize, Result<M, String>)> + 'a>>;
-    let mut pending: Vec<Pending<'_, M>> = uavs
+    let pending: Vec<Pending<'_, M>> = uavs
         .iter()
         .enumerate()
         .map(|(k, uav)| -> Pending<'_, M> { Box::pin(async move { (k, of(uav).next().await) }) })
         .collect();
+    first_ready(pending).await
+}
+
+/// What the first of `pending` to be ready gives; the others stay unpolled until the next call
+/// (each awaits a source without taking from it before it is ready).
+async fn first_ready<T>(mut pending: Vec<Pin<Box<dyn Future<Output = T> + '_>>>) -> T {
     std::future::poll_fn(|cx| {
         pending
             .iter_mut()
-            .find_map(|state| match state.as_mut().poll(cx) {
+            .find_map(|future| match future.as_mut().poll(cx) {
                 Poll::Ready(ready) => Some(ready),
                 Poll::Pending => None,
             })
@@ -176,9 +182,6 @@ fn heard<M>(
 /// The next telemetry sample from any UAV's PX4.
 #[cfg(feature = "px4")]
 pub(super) async fn next_telemetry(uavs: &[UavTopics]) -> Heard {
-    use std::future::Future;
-    use std::pin::Pin;
-    use std::task::Poll;
     type Pending<'a> = Pin<Box<dyn Future<Output = Heard> + 'a>>;
     let mut pending: Vec<Pending<'_>> = Vec::new();
     for (k, uav) in uavs.iter().enumerate() {
@@ -216,41 +219,29 @@ pub(super) async fn next_telemetry(uavs: &[UavTopics]) -> Heard {
             heard(k, &px4.ack, px4.ack.next().await, Telemetry::Ack)
         }));
     }
-    std::future::poll_fn(|cx| {
-        pending
-            .iter_mut()
-            .find_map(|future| match future.as_mut().poll(cx) {
-                Poll::Ready(ready) => Some(ready),
-                Poll::Pending => None,
-            })
-            .map_or(Poll::Pending, Poll::Ready)
-    })
-    .await
+    first_ready(pending).await
 }
 
 /// Every telemetry sample waiting, from every UAV's PX4, oldest topic first.
 #[cfg(feature = "px4")]
 pub(super) fn drain_telemetry(uavs: &[UavTopics]) -> Vec<Heard> {
-    fn drain<M>(k: usize, inbox: &Inbox<M>, wrap: fn(M) -> Telemetry, into: &mut Vec<Heard>)
+    fn drain_into<M>(k: usize, inbox: &Inbox<M>, wrap: fn(M) -> Telemetry, into: &mut Vec<Heard>)
     where
         M: serde::de::DeserializeOwned + 'static,
     {
-        loop {
-            match inbox.take() {
-                Ok(Some(message)) => into.push((k, Ok(wrap(message)))),
-                Ok(None) => return,
-                Err(reason) => into.push(heard(k, inbox, Err(reason), wrap)),
-            }
-        }
+        let mut skipped = Vec::new();
+        let samples = drain(inbox, |undecodable| skipped.push(undecodable));
+        into.extend(samples.into_iter().map(|message| (k, Ok(wrap(message)))));
+        into.extend(skipped.into_iter().map(|undecodable| (k, Err(undecodable))));
     }
     let mut samples = Vec::new();
     for (k, uav) in uavs.iter().enumerate() {
         if let Some(px4) = uav.px4.as_ref() {
-            drain(k, &px4.ack, Telemetry::Ack, &mut samples);
-            drain(k, &px4.status, Telemetry::Status, &mut samples);
-            drain(k, &px4.land_detected, Telemetry::LandDetected, &mut samples);
-            drain(k, &px4.battery, Telemetry::Battery, &mut samples);
-            drain(k, &px4.position, Telemetry::Position, &mut samples);
+            drain_into(k, &px4.ack, Telemetry::Ack, &mut samples);
+            drain_into(k, &px4.status, Telemetry::Status, &mut samples);
+            drain_into(k, &px4.land_detected, Telemetry::LandDetected, &mut samples);
+            drain_into(k, &px4.battery, Telemetry::Battery, &mut samples);
+            drain_into(k, &px4.position, Telemetry::Position, &mut samples);
         }
     }
     samples
