@@ -54,6 +54,8 @@ uav_aoi_planner:
     sa_iterations: 1000             # (paper)
     ls_time_limit_s: 1.0            # local search wall-clock cap (1e-3 .. 3600)
     ls_max_stall: 300               # local search stops after this many fruitless kicks
+    ils_kicks: 2500                 # `ils`: kicks per plan, shared by its chains (0 .. 1e8)
+    ils_chains: 2                   # `ils`: searches side by side; the plan depends on this, not on the cores (1 .. 256)
     sampling_width: 1280            # W: tours drawn by `sampling` and `sampling-ls` (1 .. 65536)
     beam_width: 100                 # W: beams kept by `beam` (1 .. 8192)
     rc_replans: 300                 # `reconstruct`: stretches re-planned per plan (shared by its searches; a fleet's UAVs by share), its budget (0 .. 1e7)

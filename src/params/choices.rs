@@ -13,6 +13,8 @@ pub enum Strategy {
     Exact,
     #[serde(rename = "ls")]
     LocalSearch,
+    #[serde(rename = "ils")]
+    IteratedLocalSearch,
     #[serde(rename = "ga")]
     Genetic,
     #[serde(rename = "sa")]
@@ -46,9 +48,10 @@ impl Strategy {
         Strategy::LocalSearch
     };
 
-    pub const ALL: [Strategy; 11] = [
+    pub const ALL: [Strategy; 12] = [
         Strategy::Exact,
         Strategy::LocalSearch,
+        Strategy::IteratedLocalSearch,
         Strategy::Genetic,
         Strategy::SimulatedAnnealing,
         Strategy::Greedy,
@@ -65,6 +68,7 @@ impl Strategy {
         match self {
             Strategy::Exact => "exact",
             Strategy::LocalSearch => "ls",
+            Strategy::IteratedLocalSearch => "ils",
             Strategy::Genetic => "ga",
             Strategy::SimulatedAnnealing => "sa",
             Strategy::Greedy => "greedy",
@@ -102,6 +106,7 @@ impl Strategy {
             self,
             Strategy::Exact
                 | Strategy::LocalSearch
+                | Strategy::IteratedLocalSearch
                 | Strategy::Genetic
                 | Strategy::SimulatedAnnealing
         )

@@ -123,6 +123,11 @@ pub struct Params {
     pub ls_time_limit_s: f64,
     /// Local search stops after this many perturbations in a row that found nothing better.
     pub ls_max_stall: u32,
+    /// `ils`: kicks per plan, shared by its chains (its iteration budget).
+    pub ils_kicks: u32,
+    /// `ils`: searches side by side, meeting after each epoch (the plan depends on this, never
+    /// on the cores).
+    pub ils_chains: u32,
     /// Tours that `sampling`, `sampling-ls` and `ptr-sampling` draw from their network (W).
     pub sampling_width: u32,
     /// Beams that `beam` keeps (W).
@@ -293,6 +298,8 @@ impl Default for Params {
             sa_iterations: 1000,
             ls_time_limit_s: 1.0,
             ls_max_stall: 300,
+            ils_kicks: 2500,
+            ils_chains: 2,
             sampling_width: 1280,
             beam_width: 100,
             rc_replans: 300,

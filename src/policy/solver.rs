@@ -198,6 +198,7 @@ pub fn build_learned(
             }),
         Strategy::Exact
         | Strategy::LocalSearch
+        | Strategy::IteratedLocalSearch
         | Strategy::Genetic
         | Strategy::SimulatedAnnealing => return None,
     })

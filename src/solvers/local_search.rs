@@ -250,12 +250,14 @@ impl Stretch {
 /// The hover-and-fly times between the hover points of one tour, computed once per pass of
 /// order moves (the points stay fixed while the moves permute them): a move is priced by a few
 /// of these, and computing each on demand (a square root) took a third of a descent's time.
-/// The values are `Problem::leg_time_s`'s own, so the descent's arithmetic is unchanged.
-#[derive(Default)]
+/// The values are `Problem::leg_time_s`'s own, so the descent's arithmetic is unchanged. A
+/// search that also moves hover points replaces one point's row and column (`replace_point`).
+#[derive(Default, Clone)]
 struct LegTimes {
     /// slot[p]: the index of global candidate p among the tour's points (only those are set).
     slot: Vec<u32>,
-    points: usize,
+    /// The point in each slot.
+    points: Vec<usize>,
     /// legs[i * points + j]: hover at point i, fly to point j.
     legs: Vec<f64>,
     /// Hover at point i, fly back to the base.
@@ -268,7 +270,8 @@ impl LegTimes {
     fn fill(&mut self, problem: &Problem, tour: &[usize]) {
         self.slot
             .resize(problem.cluster_count() * problem.candidates_per_cluster, 0);
-        self.points = tour.len();
+        self.points.clear();
+        self.points.extend_from_slice(tour);
         for (i, &p) in tour.iter().enumerate() {
             self.slot[p] = i as u32;
         }
@@ -285,11 +288,25 @@ impl LegTimes {
             .extend(tour.iter().map(|&to| problem.departure_cost_s(to)));
     }
 
+    /// The tour's point `old` replaced by `new` (another candidate of its cluster): O(points).
+    fn replace_point(&mut self, problem: &Problem, old: usize, new: usize) {
+        let s = self.slot[old] as usize;
+        let n = self.points.len();
+        self.slot[new] = s as u32;
+        self.points[s] = new;
+        for (j, &q) in self.points.iter().enumerate() {
+            self.legs[s * n + j] = problem.leg_time_s(new, Some(q));
+            self.legs[j * n + s] = problem.leg_time_s(q, Some(new));
+        }
+        self.returns[s] = problem.leg_time_s(new, None);
+        self.departure_costs[s] = problem.departure_cost_s(new);
+    }
+
     /// `Problem::leg_time_s` between two of the tour's points.
     fn leg_time_s(&self, from: usize, to: Option<usize>) -> f64 {
         let from = self.slot[from] as usize;
         match to {
-            Some(to) => self.legs[from * self.points + self.slot[to] as usize],
+            Some(to) => self.legs[from * self.points.len() + self.slot[to] as usize],
             None => self.returns[from],
         }
     }
@@ -311,7 +328,7 @@ enum Windows {
 
 /// The heads nearest to each visited cluster's head and to where the UAV departs, among the
 /// clusters of one tour (ties by index, so deterministic).
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct NearestHeads {
     /// nearest[c * NEAREST_HEADS..][..NEAREST_HEADS]: those of cluster c (only the tour's set).
     nearest: Vec<usize>,
@@ -319,6 +336,12 @@ struct NearestHeads {
 }
 
 impl NearestHeads {
+    fn of_tour(problem: &Problem, tour: &[usize]) -> Self {
+        let mut nearest = Self::default();
+        nearest.fill(problem, tour);
+        nearest
+    }
+
     fn fill(&mut self, problem: &Problem, tour: &[usize]) {
         let clusters: Vec<usize> = tour.iter().map(|&p| problem.cluster_of(p)).collect();
         let nearest_to = |at: nalgebra::Point2<f64>, exclude: Option<usize>| {
@@ -351,7 +374,9 @@ impl NearestHeads {
 }
 
 mod descent;
+mod iterated;
 #[cfg(test)]
 mod tests;
 
 use self::descent::Descent;
+pub use self::iterated::IteratedLocalSearchSolver;

@@ -1,4 +1,4 @@
-//! The classical planning strategies (`exact`, `ls`, `ga`, `sa`): each turns a `Problem` into a
+//! The classical planning strategies (`exact`, `ls`, `ils`, `ga`, `sa`): each turns a `Problem` into a
 //! `Tour` through the `Solver` trait, which the learned strategies of `policy` implement too.
 //! `build_classical` builds one from the parameters; `plan::build_solver` picks the layer that
 //! builds a given strategy, so the CLI, the benchmarks and the ROS node plan the same way.
@@ -14,7 +14,7 @@ pub use exact::{members_of_set, packets_of_every_set, ExactSolver, MAX_CLUSTERS_
 pub use genetic::GeneticSolver;
 pub use local_search::{
     descend, descend_near, descend_polished, nearest_neighbour_order,
-    nearest_neighbour_order_among, LocalSearchSolver,
+    nearest_neighbour_order_among, IteratedLocalSearchSolver, LocalSearchSolver,
 };
 pub use simulated_annealing::SimulatedAnnealingSolver;
 
@@ -150,6 +150,10 @@ pub fn build_classical(strategy: Strategy, params: &Params) -> Option<Box<dyn So
             max_clusters: params.exact_max_clusters,
         })),
         Strategy::LocalSearch => Some(Box::new(local_search(params))),
+        Strategy::IteratedLocalSearch => Some(Box::new(IteratedLocalSearchSolver {
+            kicks: params.ils_kicks as usize,
+            chains: params.ils_chains as usize,
+        })),
         Strategy::Genetic => Some(Box::new(GeneticSolver {
             population: params.ga_population,
             generations: params.ga_iterations,
@@ -242,8 +246,11 @@ pub(crate) mod tests {
                 aoi >= optimum * (1.0 - 1e-12),
                 "{strategy}: {aoi} < {optimum}"
             );
-            if strategy == Strategy::LocalSearch {
-                assert!(aoi <= optimum * 1.01, "ls {aoi} vs exact {optimum}");
+            if matches!(
+                strategy,
+                Strategy::LocalSearch | Strategy::IteratedLocalSearch
+            ) {
+                assert!(aoi <= optimum * 1.01, "{strategy} {aoi} vs exact {optimum}");
             }
         }
     }

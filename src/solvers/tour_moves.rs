@@ -87,6 +87,25 @@ pub fn double_bridge(tour: &mut Vec<usize>, rng: &mut impl Rng) {
     *tour = kicked;
 }
 
+/// A local double bridge: two adjacent stretches of at most `max_stretch` visits each, at a
+/// random place, swapped (A B -> B A), in place. Returns where the first begins, where the
+/// second begins now and where both end (exclusive). A tour of one visit stays as it is.
+pub fn swap_adjacent_stretches(
+    tour: &mut [usize],
+    max_stretch: usize,
+    rng: &mut impl Rng,
+) -> (usize, usize, usize) {
+    let n = tour.len();
+    if n < 2 {
+        return (0, 0, n);
+    }
+    let first = rng.gen_range(1..=max_stretch.clamp(1, n - 1));
+    let second = rng.gen_range(1..=max_stretch.clamp(1, n - first));
+    let lo = rng.gen_range(0..=n - first - second);
+    tour[lo..lo + first + second].rotate_left(first);
+    (lo, lo + second, lo + first + second)
+}
+
 #[cfg(test)]
 mod tests {
     use rand::SeedableRng;
@@ -109,6 +128,7 @@ mod tests {
             let b = random_tour(&problem, &mut rng);
             random_neighbour(&problem, &mut a, &mut rng);
             double_bridge(&mut a, &mut rng);
+            swap_adjacent_stretches(&mut a, 5, &mut rng);
             order_crossover(&problem, &a, &b, &mut child, &mut taken, &mut rng);
             for tour in [&a, &child] {
                 assert_valid_tour(

@@ -6,6 +6,7 @@
 use super::*;
 
 /// Scratch state of one descent, reused across descents.
+#[derive(Clone)]
 pub(super) struct Descent {
     legs: LegTimes,
     /// Set for tours of more than `CANDIDATE_LISTS_MIN_VISITS` visits.
@@ -57,9 +58,7 @@ impl Descent {
     ) -> (Vec<usize>, f64) {
         self.nearest_heads = match windows {
             Windows::NearHeads if tour.len() > CANDIDATE_LISTS_MIN_VISITS => {
-                let mut nearest = NearestHeads::default();
-                nearest.fill(problem, &tour);
-                Some(nearest)
+                Some(NearestHeads::of_tour(problem, &tour))
             }
             _ => None,
         };
@@ -202,7 +201,7 @@ impl Descent {
             }
         }
         tour[lo..=hi].copy_from_slice(&self.window);
-        self.rebuild(problem, tour);
+        self.rebuild_from(problem, tour, lo);
         true
     }
 
@@ -214,33 +213,105 @@ impl Descent {
 
     /// The prefix sums and positions of `tour`, a permutation of the points `prepare` saw.
     pub(super) fn rebuild(&mut self, problem: &Problem, tour: &[usize]) {
+        self.rebuild_from(problem, tour, 0);
+    }
+
+    /// `rebuild` after a change to positions `lo..` only: the sums over the legs before
+    /// `lo - 1` stay, the rest is summed again in the same order (so to the same bits).
+    pub(super) fn rebuild_from(&mut self, problem: &Problem, tour: &[usize], lo: usize) {
+        let n = tour.len();
         self.position.resize(problem.cluster_count(), 0);
-        for (g, &p) in tour.iter().enumerate() {
+        for (g, &p) in tour.iter().enumerate().skip(lo) {
             self.position[problem.cluster_of(p)] = g;
         }
-        self.packets.clear();
-        self.packets
-            .extend(problem.cumulative_packets(tour.iter().map(|&p| problem.cluster_of(p))));
-        self.weighted.clear();
-        self.weighted
-            .push(tour.first().map_or(0.0, |&p| self.legs.departure_cost_s(p)));
-        self.unweighted.clear();
-        self.unweighted.push(0.0);
-        for (g, &p) in tour.iter().enumerate() {
-            let leg = self.legs.leg_time_s(p, tour.get(g + 1).copied());
+        self.packets.truncate(lo);
+        let mut packets = self
+            .packets
+            .last()
+            .copied()
+            .unwrap_or(problem.packets_on_board);
+        for &p in &tour[lo..] {
+            packets += f64::from(problem.clusters[problem.cluster_of(p)].node_count);
+            self.packets.push(packets);
+        }
+        // The leg into visit lo (from lo - 1, or the departure) is the first that changed.
+        let first_leg = lo.saturating_sub(1);
+        self.weighted.truncate(first_leg + 1);
+        self.unweighted.truncate(first_leg + 1);
+        if lo == 0 {
+            self.weighted.clear();
+            self.weighted
+                .push(tour.first().map_or(0.0, |&p| self.legs.departure_cost_s(p)));
+            self.unweighted.clear();
+            self.unweighted.push(0.0);
+        }
+        for g in first_leg..n {
+            let leg = self.legs.leg_time_s(tour[g], tour.get(g + 1).copied());
             self.weighted.push(self.weighted[g] + self.packets[g] * leg);
             self.unweighted.push(self.unweighted[g] + leg);
         }
-        self.backward.clear();
-        self.backward.push(0.0);
-        self.weighted_backward.clear();
-        self.weighted_backward.push(0.0);
-        for g in 1..tour.len() {
+        let first_backward = lo.max(1);
+        self.backward.truncate(first_backward);
+        self.weighted_backward.truncate(first_backward);
+        if self.backward.is_empty() {
+            self.backward.push(0.0);
+            self.weighted_backward.push(0.0);
+        }
+        for g in first_backward..n {
             let leg = self.legs.leg_time_s(tour[g], Some(tour[g - 1]));
             self.backward.push(self.backward[g - 1] + leg);
             self.weighted_backward
                 .push(self.weighted_backward[g - 1] + self.packets[g - 1] * leg);
         }
+    }
+
+    /// The sums of `current` (which they were built for) made those of `next`, a tour of the
+    /// same clusters that differs from position `first_change` on (hover points included).
+    pub(super) fn change_tour(
+        &mut self,
+        problem: &Problem,
+        current: &[usize],
+        next: &[usize],
+        first_change: usize,
+    ) {
+        for &p in &next[first_change..] {
+            let old = current[self.position[problem.cluster_of(p)]];
+            if old != p {
+                self.legs.replace_point(problem, old, p);
+            }
+        }
+        self.rebuild_from(problem, next, first_change);
+    }
+
+    /// Visit `g`'s hover point replaced by `point` (of the same cluster), the sums rebuilt.
+    pub(super) fn move_point(
+        &mut self,
+        problem: &Problem,
+        tour: &mut [usize],
+        g: usize,
+        point: usize,
+    ) {
+        self.legs.replace_point(problem, tour[g], point);
+        tour[g] = point;
+        self.rebuild_from(problem, tour, g);
+    }
+
+    /// The packets on board on the way into visit `g`.
+    pub(super) fn packets_before(&self, problem: &Problem, g: usize) -> f64 {
+        match g {
+            0 => problem.packets_on_board,
+            _ => self.packets[g - 1],
+        }
+    }
+
+    /// The packets on board on the way out of visit `g`.
+    pub(super) fn packets_after(&self, g: usize) -> f64 {
+        self.packets[g]
+    }
+
+    /// The weighted cost of the tour the sums were built for (without the AoI offset).
+    pub(super) fn cost(&self) -> f64 {
+        *self.weighted.last().expect("the sums of a tour")
     }
 
     /// The weighted cost (without the AoI offset) of `tour` with positions `lo..=hi` replaced by
@@ -256,10 +327,7 @@ impl Descent {
         hi: usize,
         stretches: &[Stretch],
     ) -> f64 {
-        let packets_before = |g: usize| match g {
-            0 => problem.packets_on_board,
-            _ => self.packets[g - 1],
-        };
+        let packets_before = |g: usize| self.packets_before(problem, g);
         let (mut total, mut packets, mut previous) = match lo {
             0 => (0.0, problem.packets_on_board, None),
             _ => (

@@ -3,6 +3,7 @@ use crate::evaluation::total_aoi_of_points_s;
 use crate::instance::InstanceDistribution;
 use crate::params::Params;
 use crate::solvers::tests::{assert_valid_tour, solve_with};
+use crate::solvers::SolveContext;
 
 #[test]
 fn window_cost_equals_full_evaluation() {
@@ -127,4 +128,120 @@ fn beats_the_nearest_neighbour_start() {
     assert_valid_tour(&problem, &tour);
     let start = total_aoi_of_points_s(&problem, &nearest_neighbour_tour(&problem));
     assert!(tour.total_aoi_s(&problem) < start);
+}
+
+#[test]
+fn sums_kept_up_through_point_moves_and_tour_changes_equal_the_evaluation() {
+    let problem = Problem::new(
+        &InstanceDistribution::default().generate_mid_mission(60, 300, 8),
+        &Params::default(),
+    )
+    .unwrap();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(3);
+    let mut tour = random_tour(&problem, &mut rng);
+    let mut descent = Descent::new(60);
+    descent.prepare(&problem, &tour);
+    let k = problem.candidates_per_cluster;
+    for step in 0..200 {
+        if step % 2 == 0 {
+            let g = rand::Rng::gen_range(&mut rng, 0..60);
+            let point = problem.cluster_of(tour[g]) * k + rand::Rng::gen_range(&mut rng, 0..k);
+            descent.move_point(&problem, &mut tour, g, point);
+        } else {
+            // The tail of the tour shuffled, some of its points moved.
+            let first_change = rand::Rng::gen_range(&mut rng, 0..60);
+            let mut next = tour.clone();
+            rand::seq::SliceRandom::shuffle(&mut next[first_change..], &mut rng);
+            for p in next[first_change..].iter_mut().step_by(3) {
+                *p = problem.cluster_of(*p) * k + rand::Rng::gen_range(&mut rng, 0..k);
+            }
+            descent.change_tour(&problem, &tour, &next, first_change);
+            tour = next;
+        }
+        let full = total_aoi_of_points_s(&problem, &tour) + problem.aoi_offset_s;
+        assert!(
+            (descent.cost() - full).abs() < 1e-9 * full,
+            "step {step}: {} vs {full}",
+            descent.cost()
+        );
+        let mut fresh = Descent::new(60);
+        fresh.prepare(&problem, &tour);
+        assert_eq!(
+            fresh.cost().to_bits(),
+            descent.cost().to_bits(),
+            "step {step}"
+        );
+    }
+}
+
+fn ils(kicks: usize, chains: usize) -> IteratedLocalSearchSolver {
+    IteratedLocalSearchSolver { kicks, chains }
+}
+
+fn improve_with(
+    solver: &IteratedLocalSearchSolver,
+    problem: &Problem,
+    start: &[usize],
+    threads: usize,
+) -> Tour {
+    let progress = crate::progress::Progress::hidden();
+    let mut context = SolveContext::new(&Params::default(), &progress);
+    crate::parallel::with_threads(threads, || {
+        solver.improve(
+            problem,
+            Tour {
+                points: start.to_vec(),
+            },
+            &mut context,
+        )
+    })
+}
+
+#[test]
+fn ils_plans_the_same_tour_on_any_number_of_cores_and_improves_on_its_start() {
+    let distribution = InstanceDistribution::default();
+    for (clusters, seed) in [(12, 4), (70, 5)] {
+        let problem =
+            Problem::new(&distribution.generate(clusters, seed), &Params::default()).unwrap();
+        let start = random_tour(
+            &problem,
+            &mut <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed),
+        );
+        let solver = ils(400, 3);
+        let one_core = improve_with(&solver, &problem, &start, 1);
+        assert_valid_tour(&problem, &one_core);
+        assert_eq!(one_core, improve_with(&solver, &problem, &start, 2));
+        let descended = total_aoi_of_points_s(&problem, &descend_near(&problem, start.clone()));
+        let found = one_core.total_aoi_s(&problem);
+        assert!(found <= descended, "{clusters}: {found} > {descended}");
+        // More kicks find at least as good a tour here, and the kicks did something.
+        let longer = improve_with(&ils(4000, 3), &problem, &start, 2).total_aoi_s(&problem);
+        assert!(longer <= found, "{clusters}: {longer} > {found}");
+        if clusters > CANDIDATE_LISTS_MIN_VISITS {
+            assert!(longer < descended, "{clusters}: kicks found nothing");
+        }
+    }
+}
+
+#[test]
+fn ils_beats_the_local_search_of_the_same_start_on_a_long_tour() {
+    // `ls` descends the whole tour after each kick, `ils` only around it: 3000 local kicks
+    // find a better tour than 30 fruitless whole-tour ones in a row.
+    let problem = Problem::new(
+        &InstanceDistribution::default().generate(120, 9),
+        &Params::default(),
+    )
+    .unwrap();
+    let start = nearest_neighbour_tour(&problem);
+    let ils_found = improve_with(&ils(3000, 2), &problem, &start, 2).total_aoi_s(&problem);
+    let ls = LocalSearchSolver {
+        time_limit: std::time::Duration::from_secs(600),
+        max_stall: 30,
+    };
+    let progress = crate::progress::Progress::hidden();
+    let mut context = SolveContext::new(&Params::default(), &progress);
+    let ls_found = ls
+        .improve(&problem, Tour { points: start }, &mut context)
+        .total_aoi_s(&problem);
+    assert!(ils_found < ls_found, "ils {ils_found} vs ls {ls_found}");
 }
