@@ -65,6 +65,7 @@ uav_aoi_planner:
     rc_kicks: 12                    # `reconstruct`: kicks of the best tour each time the search is stuck (1 .. 4096)
     rc_proposals: "network"         # `reconstruct`: network | random (the ablation: no network)
     rc_exact_max_clusters: 10       # `reconstruct`: plans of at most this many clusters are exact (0 .. 20; 0 = always the network)
+    rc_finish_kicks: 600            # `reconstruct`: kicks of the `ils` search that finishes its best tour; above 200 clusters it plans with `ils` alone (`ils_kicks`) (0 .. 1e8)
     model_path: ""                  # trained transformer folder (every size); "" = the models shipped in the binary
     pointer_model_path: ""          # trained pointer network folder (ptr-*); "" = the shipped one
     policy_device: "cpu"            # `cpu` (the transformer in its own CPU kernels), or `gpu` in builds with --features gpu

@@ -32,7 +32,7 @@ pub const MAX_EXACT_CLUSTERS: u32 = 20;
 /// narrow enough that the model's times, energies and AoI stay finite for every instance the
 /// map allows (the property tests in `tests/robustness.rs` plan with values drawn from them).
 /// `start_x_m` / `start_y_m` are bounded by `map_extent_m` instead.
-pub const PARAMETER_RANGES: [(&str, f64, f64); 57] = [
+pub const PARAMETER_RANGES: [(&str, f64, f64); 58] = [
     ("height_m", 1.0, 1.0e5),
     ("map_extent_m", 1.0, MAX_MAP_EXTENT_M),
     ("los_a", 1.0e-3, 1.0e3),
@@ -66,6 +66,7 @@ pub const PARAMETER_RANGES: [(&str, f64, f64); 57] = [
     ("sa_iterations", 1.0, 1.0e8),
     ("ls_time_limit_s", 1.0e-3, MAX_TIME_LIMIT_S),
     ("ils_kicks", 0.0, 1.0e8),
+    ("rc_finish_kicks", 0.0, 1.0e8),
     ("ils_chains", 1.0, 256.0),
     ("sampling_width", 1.0, 65_536.0),
     ("beam_width", 1.0, 8_192.0),

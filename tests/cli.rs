@@ -516,7 +516,7 @@ fn unknown_strategy_and_missing_file() {
     assert_eq!(output.status.code(), Some(2));
     let stderr = stderr_of(&output);
     assert!(
-        stderr.contains("magic") && stderr.contains("exact, ls, ga, sa"),
+        stderr.contains("magic") && stderr.contains("exact, ls, ils, ga, sa"),
         "{stderr}"
     );
 
@@ -982,5 +982,81 @@ fn evaluate_quick_writes_every_result_file() {
     assert_eq!(
         std::fs::read_to_string(out.join("main.csv")).unwrap(),
         before
+    );
+}
+
+#[test]
+fn an_outside_solver_gets_the_candidates_and_its_tour_is_scored_by_the_planner() {
+    let dir = tempfile::tempdir().unwrap();
+    let instance_path = generate(dir.path(), 7, 3);
+    let output = run(&["candidates", "--instance", instance_path.to_str().unwrap()]);
+    assert!(output.status.success(), "{}", stderr_of(&output));
+    let candidates: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let clusters = candidates["clusters"].as_array().unwrap();
+    assert_eq!(clusters.len(), 7);
+    let instance = Instance::from_json_file(&instance_path).unwrap();
+    let problem = uav_aoi_planner::model::Problem::new(&instance, &Params::default()).unwrap();
+    for (m, cluster) in clusters.iter().enumerate() {
+        let points = cluster["candidates"].as_array().unwrap();
+        assert_eq!(points.len(), problem.candidates_per_cluster);
+        for point in points {
+            let p = point["index"].as_u64().unwrap() as usize;
+            assert_eq!(problem.cluster_of(p), m);
+            assert_eq!(
+                point["hover_s"].as_f64().unwrap(),
+                problem.candidate_hover_s[p]
+            );
+        }
+    }
+    // Every cluster's last candidate, clusters backwards: scored as the library evaluates it.
+    let tour: Vec<usize> = clusters
+        .iter()
+        .rev()
+        .map(|c| {
+            c["candidates"].as_array().unwrap().last().unwrap()["index"]
+                .as_u64()
+                .unwrap() as usize
+        })
+        .collect();
+    let score = |points: &[usize]| {
+        let tour_path = write(
+            dir.path(),
+            "tour.json",
+            &serde_json::json!({ "points": points }).to_string(),
+        );
+        run(&[
+            "score",
+            "--instance",
+            instance_path.to_str().unwrap(),
+            "--tour",
+            tour_path.to_str().unwrap(),
+        ])
+    };
+    let output = score(&tour);
+    assert!(output.status.success(), "{}", stderr_of(&output));
+    let scored: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(
+        scored["total_aoi_s"].as_f64().unwrap(),
+        uav_aoi_planner::evaluation::total_aoi_of_points_s(&problem, &tour)
+    );
+    let twice = [&tour[..], &tour[..1]].concat();
+    let refused = score(&twice);
+    assert!(!refused.status.success());
+    assert!(
+        stderr_of(&refused).contains("is visited twice"),
+        "{}",
+        stderr_of(&refused)
+    );
+    let refused = score(&tour[1..]);
+    assert!(
+        stderr_of(&refused).contains("is not visited"),
+        "{}",
+        stderr_of(&refused)
+    );
+    let refused = score(&[problem.candidate_count()]);
+    assert!(
+        stderr_of(&refused).contains("is not a candidate"),
+        "{}",
+        stderr_of(&refused)
     );
 }

@@ -254,9 +254,10 @@ fn a_fleet_plan_divides_one_plans_budget_among_its_uavs() {
     for (k, share) in shares.iter().enumerate() {
         assert!(share.len() > params.rc_exact_max_clusters as usize);
         let own = share_instance(&instance, k, share);
-        let alone = |rc_replans| {
+        let alone = |rc_replans, rc_finish_kicks| {
             Planner::new(Params {
                 rc_replans,
+                rc_finish_kicks,
                 ..params.clone()
             })
             .unwrap()
@@ -264,9 +265,14 @@ fn a_fleet_plan_divides_one_plans_budget_among_its_uavs() {
             .unwrap()
             .waypoints
         };
-        // 16 replans times 40 of 80 clusters.
-        assert_eq!(fleet.plans[k].plan.waypoints, alone(8), "uav {k}");
-        full_budget_differs |= alone(16) != alone(8);
+        // 16 replans and the finish's kicks, times 40 of 80 clusters.
+        let finish_kicks = params.rc_finish_kicks / 2;
+        assert_eq!(
+            fleet.plans[k].plan.waypoints,
+            alone(8, finish_kicks),
+            "uav {k}"
+        );
+        full_budget_differs |= alone(16, params.rc_finish_kicks) != alone(8, finish_kicks);
     }
     assert!(full_budget_differs, "the test must see the budget matter");
 }

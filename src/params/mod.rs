@@ -148,6 +148,8 @@ pub struct Params {
     /// `reconstruct` plans instances of at most this many clusters with the exact programme,
     /// which is optimal and faster than the search there; 0: always the network.
     pub rc_exact_max_clusters: u32,
+    /// `reconstruct`: kicks of the `ils` search that finishes the rounds' best tour.
+    pub rc_finish_kicks: u32,
     /// Folder of a trained transformer (`policy.json` + `policy.bpk`) for every size; empty: the
     /// shipped models (`greedy`, `sampling`, `beam`, `sampling-ls`: one for up to 23 clusters,
     /// one for 24-60, one for larger instances, with local decoding for `sampling` and
@@ -309,6 +311,7 @@ impl Default for Params {
             rc_kicks: 12,
             rc_proposals: ReconstructionProposals::Network,
             rc_exact_max_clusters: 10,
+            rc_finish_kicks: 600,
             model_path: String::new(),
             pointer_model_path: String::new(),
             policy_device: PolicyDevice::Cpu,

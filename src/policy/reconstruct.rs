@@ -30,8 +30,8 @@ use crate::params::{ReconstructionProposals, Strategy};
 use crate::progress::Progress;
 use crate::solvers::tour_moves::double_bridge;
 use crate::solvers::{
-    descend, descend_near, descend_polished, nearest_neighbour_order, ExactSolver, SolveContext,
-    SolveError, Solver,
+    descend, descend_near, nearest_neighbour_order, ExactSolver, IteratedLocalSearchSolver,
+    SolveContext, SolveError, Solver,
 };
 
 pub struct ReconstructionSolver<I: Inference> {
@@ -51,7 +51,18 @@ pub struct ReconstructionSolver<I: Inference> {
     pub proposals: ReconstructionProposals,
     /// Plans instances up to its `max_clusters` (optimal, and faster than the search there).
     pub exact: ExactSolver,
+    /// Finishes the best tour of the rounds (`rc_finish_kicks` kicks).
+    pub finish: IteratedLocalSearchSolver,
+    /// Plans instances of more than `ROUNDS_MAX_CLUSTERS`: `ils` (`ils_kicks` kicks).
+    pub beyond_rounds: IteratedLocalSearchSolver,
 }
+
+/// Up to this size the rounds pay for their time; beyond it `ils` alone plans better in less
+/// time (M = 500: 3.3 % behind the best known in 1.9 s against 4.1 % in 2.9 s with the rounds;
+/// M = 1000: 1.6 % in 2.3 s against 2.8 % in 8.7 s), and the network's greedy tour is no better
+/// a start than the nearest-neighbour tour (on all 5 instances of those sizes the latter was the
+/// better one; `docs/BENCHMARKS.md`, *Local kicks*).
+pub const ROUNDS_MAX_CLUSTERS: usize = 200;
 
 /// A re-planned stretch must gain at least this share of the tour's cost, so rounding cannot
 /// cycle.
@@ -84,6 +95,9 @@ impl<I: Inference> Solver for ReconstructionSolver<I> {
     fn solve(&self, problem: &Problem, context: &mut SolveContext) -> Result<Tour, SolveError> {
         if problem.cluster_count() <= self.exact.max_clusters as usize {
             return self.exact.solve(problem, context);
+        }
+        if problem.cluster_count() > ROUNDS_MAX_CLUSTERS {
+            return self.beyond_rounds.solve(problem, context);
         }
         let first_tours = self.first_tours(problem, &mut context.rng);
         let seeds: Vec<(Vec<usize>, u64)> = first_tours
@@ -135,9 +149,8 @@ impl<I: Inference> Solver for ReconstructionSolver<I> {
                 return Ok(best);
             }
         }
-        let finished = map_in_parallel(&searches, |search| search.finish(problem));
-        let (best, _) = best_of(finished.into_iter());
-        Ok(Tour { points: best })
+        let (best, _) = best_of(searches.iter().map(|s| (s.best.clone(), s.best_s)));
+        Ok(self.finish.improve(problem, Tour { points: best }, context))
     }
 }
 
@@ -235,17 +248,6 @@ impl Search {
         }
         self.points = found;
         self.stuck = 0;
-    }
-
-    /// The best tour, polished, and its total AoI. Large tours were not descended since the
-    /// last kick; small ones get the polish `ls` gives its best tours.
-    fn finish(&self, problem: &Problem) -> (Vec<usize>, f64) {
-        let finished = descend_polished(problem, self.best.clone());
-        let finished_s = total_aoi_of_points_s(problem, &finished);
-        match finished_s < self.best_s {
-            true => (finished, finished_s),
-            false => (self.best.clone(), self.best_s),
-        }
     }
 }
 

@@ -32,7 +32,9 @@ use crate::hover_selection::{HoverSelection, SelectedTour};
 use crate::model::Problem;
 use crate::parallel::map_in_parallel;
 use crate::params::{Params, PolicyDevice, Strategy};
-use crate::solvers::{local_search, LocalSearchSolver, SolveContext, SolveError, Solver};
+use crate::solvers::{
+    local_search, IteratedLocalSearchSolver, LocalSearchSolver, SolveContext, SolveError, Solver,
+};
 
 /// Sampled tours decoded together (the chunks run on all cores; see `sample_tours`).
 const SAMPLING_CHUNK: usize = 320;
@@ -245,6 +247,14 @@ fn reconstruction_solver<I: Inference + 'static>(model: I, params: &Params) -> B
         proposals: params.rc_proposals,
         exact: crate::solvers::ExactSolver {
             max_clusters: params.rc_exact_max_clusters,
+        },
+        finish: IteratedLocalSearchSolver {
+            kicks: params.rc_finish_kicks as usize,
+            chains: params.ils_chains as usize,
+        },
+        beyond_rounds: IteratedLocalSearchSolver {
+            kicks: params.ils_kicks as usize,
+            chains: params.ils_chains as usize,
         },
     })
 }

@@ -330,19 +330,17 @@ enum Windows {
 /// clusters of one tour (ties by index, so deterministic).
 #[derive(Default, Clone)]
 struct NearestHeads {
-    /// nearest[c * NEAREST_HEADS..][..NEAREST_HEADS]: those of cluster c (only the tour's set).
+    /// How many of them each cluster keeps.
+    per_cluster: usize,
+    /// nearest[c * per_cluster..][..per_cluster]: those of cluster c (only the tour's set).
     nearest: Vec<usize>,
     of_departure: Vec<usize>,
 }
 
 impl NearestHeads {
-    fn of_tour(problem: &Problem, tour: &[usize]) -> Self {
-        let mut nearest = Self::default();
-        nearest.fill(problem, tour);
-        nearest
-    }
-
-    fn fill(&mut self, problem: &Problem, tour: &[usize]) {
+    /// The `per_cluster` heads nearest to each of `tour`'s clusters (a tour of more clusters
+    /// than that).
+    fn of_tour(problem: &Problem, tour: &[usize], per_cluster: usize) -> Self {
         let clusters: Vec<usize> = tour.iter().map(|&p| problem.cluster_of(p)).collect();
         let nearest_to = |at: nalgebra::Point2<f64>, exclude: Option<usize>| {
             let mut others: Vec<(f64, usize)> = clusters
@@ -351,13 +349,12 @@ impl NearestHeads {
                 .map(|&c| ((problem.clusters[c].head_in_map - at).norm(), c))
                 .collect();
             others.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            others.truncate(NEAREST_HEADS);
+            others.truncate(per_cluster);
             others.into_iter().map(|(_, c)| c)
         };
-        self.nearest
-            .resize(problem.cluster_count() * NEAREST_HEADS, 0);
+        let mut nearest = vec![0; problem.cluster_count() * per_cluster];
         for &c in &clusters {
-            let row = &mut self.nearest[c * NEAREST_HEADS..(c + 1) * NEAREST_HEADS];
+            let row = &mut nearest[c * per_cluster..(c + 1) * per_cluster];
             for (slot, near) in row
                 .iter_mut()
                 .zip(nearest_to(problem.clusters[c].head_in_map, Some(c)))
@@ -365,11 +362,15 @@ impl NearestHeads {
                 *slot = near;
             }
         }
-        self.of_departure = nearest_to(problem.departure_in_map, None).collect();
+        Self {
+            per_cluster,
+            nearest,
+            of_departure: nearest_to(problem.departure_in_map, None).collect(),
+        }
     }
 
     fn of_cluster(&self, cluster: usize) -> &[usize] {
-        &self.nearest[cluster * NEAREST_HEADS..(cluster + 1) * NEAREST_HEADS]
+        &self.nearest[cluster * self.per_cluster..(cluster + 1) * self.per_cluster]
     }
 }
 

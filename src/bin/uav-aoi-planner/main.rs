@@ -8,6 +8,7 @@ mod export;
 mod gen;
 #[cfg(feature = "ros")]
 mod node;
+mod peer;
 mod plan;
 mod recordings;
 #[cfg(feature = "learned")]
@@ -97,6 +98,13 @@ enum Command {
     /// Rescue a recording cut short (kill -9, power loss): copy every record up to the last
     /// complete chunk of IN into a new, finished MCAP file OUT.
     Recover(recordings::RecoverArgs),
+    /// Write an instance as the planner models it: every cluster's candidate hover points with
+    /// their hover times, the speed and the constants of the objective, as JSON (for outside
+    /// solvers, whose tours `score` evaluates).
+    Candidates(peer::CandidatesArgs),
+    /// Evaluate a tour over an instance's candidates (`candidates` numbers them) with the
+    /// planner's own objective: prints its total AoI and mission time as JSON.
+    Score(peer::ScoreArgs),
     /// Compare strategies on seeded test sets; appends to a CSV (resuming an earlier run) and
     /// prints a Markdown summary. Instance i of size M is `gen --clusters M --seed (SEED + i)`.
     Bench(bench::BenchArgs),
@@ -132,6 +140,8 @@ fn main() -> ExitCode {
         Command::SimulateFleet(args) => node::simulate_fleet(args),
         Command::Replay(args) => recordings::replay(args),
         Command::Recover(args) => recordings::recover(args),
+        Command::Candidates(args) => peer::candidates(args),
+        Command::Score(args) => peer::score(args),
         Command::Bench(args) => bench::bench(args),
         Command::BenchFleet(args) => bench::bench_fleet(args),
         #[cfg(feature = "plots")]

@@ -17,6 +17,14 @@ fn solver(proposals: ReconstructionProposals, replans: usize) -> ReconstructionS
         proposals,
         // The network's search, at every size.
         exact: ExactSolver { max_clusters: 0 },
+        finish: IteratedLocalSearchSolver {
+            kicks: 100,
+            chains: 2,
+        },
+        beyond_rounds: IteratedLocalSearchSolver {
+            kicks: 100,
+            chains: 2,
+        },
     }
 }
 
@@ -148,4 +156,16 @@ fn the_network_finds_the_optimum_of_small_instances() {
             "seed {seed}: {found} vs {optimum}"
         );
     }
+}
+
+#[test]
+fn above_the_rounds_limit_the_plan_is_the_local_search_s() {
+    let problem = problem(ROUNDS_MAX_CLUSTERS + 5, 3, 0);
+    let solver = solver(ReconstructionProposals::Network, 300);
+    let progress = Progress::hidden();
+    let mut context = SolveContext::new(&Params::default(), &progress);
+    let planned = solver.solve(&problem, &mut context).unwrap();
+    let mut context = SolveContext::new(&Params::default(), &progress);
+    let searched = solver.beyond_rounds.solve(&problem, &mut context).unwrap();
+    assert_eq!(planned, searched);
 }

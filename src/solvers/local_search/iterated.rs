@@ -22,9 +22,10 @@ use rand_chacha::ChaCha8Rng;
 
 use super::descent::Descent;
 use super::{
-    nearest_neighbour_tour, NearestHeads, Windows, CANDIDATE_LISTS_MIN_VISITS, RELATIVE_GAIN,
+    nearest_neighbour_tour, NearestHeads, Windows, CANDIDATE_LISTS_MIN_VISITS, NEAREST_HEADS,
+    RELATIVE_GAIN,
 };
-use crate::evaluation::Tour;
+use crate::evaluation::{total_aoi_of_points_s, Tour};
 use crate::hover_selection::select_layered_dp;
 use crate::model::Problem;
 use crate::parallel::map_in_parallel;
@@ -40,7 +41,7 @@ pub struct IteratedLocalSearchSolver {
 }
 
 /// The kicks of a plan are cut into this many epochs; the chains meet after each.
-const EPOCHS: usize = 8;
+pub(super) const EPOCHS: usize = 8;
 
 /// The longest stretch a kick moves. Long stretches pay: on 4 instances of M = 100, 4000 kicks
 /// ended 2.9 / 1.8 / 1.7 % behind the best known tours with at most 30 / 50 / 100 visits and
@@ -69,6 +70,17 @@ impl IteratedLocalSearchSolver {
     /// The search from `start` (a tour of every cluster); never worse than `start`'s order with
     /// optimal hover points.
     pub fn improve(&self, problem: &Problem, start: Tour, context: &mut SolveContext) -> Tour {
+        // Anytime: the start with optimal hover points at once, before any descent.
+        let mut anytime = context.anytime.take();
+        let mut handed_out_s = f64::INFINITY;
+        if let Some(anytime) = anytime.as_mut() {
+            let order = start.order(problem);
+            let first = select_layered_dp(problem, &order);
+            handed_out_s = first.total_aoi_s;
+            if (anytime.checkpoint)(Some(&first.tour)).is_break() {
+                return first.tour;
+            }
+        }
         let first =
             Descent::new(start.points.len()).run(problem, start.points, Windows::NearHeads, false);
         if first.0.len() < 4 {
@@ -79,16 +91,17 @@ impl IteratedLocalSearchSolver {
         let kicks_per_epoch = budget.div_ceil(chains * EPOCHS);
         // Short tours try every window, as the descent does.
         let nearest = (first.0.len() > CANDIDATE_LISTS_MIN_VISITS)
-            .then(|| NearestHeads::of_tour(problem, &first.0));
+            .then(|| NearestHeads::of_tour(problem, &first.0, NEAREST_HEADS));
         let mut searches: Vec<Chain> = (0..chains)
             .map(|_| Chain::new(problem, &first.0, nearest.as_ref(), context.rng.gen()))
             .collect();
-        let (mut best, mut best_cost) = first;
+        // Costs compared from here on are the descent's (weighted, without the AoI offset).
+        let (mut best, mut best_cost) = (first.0, searches[0].cost);
         context
             .progress
             .reset("ils", (kicks_per_epoch * chains * EPOCHS) as u64);
         let progress = context.progress;
-        for _ in 0..EPOCHS {
+        for epoch in 1..=EPOCHS {
             searches = map_in_parallel(&searches, |search| {
                 let mut search = search.clone();
                 search.run(problem, kicks_per_epoch);
@@ -106,9 +119,32 @@ impl IteratedLocalSearchSolver {
                     search.restart_from(problem, &best);
                 }
             }
+            let Some(anytime) = anytime
+                .as_mut()
+                .filter(|a| ends_a_leg(epoch, a.checkpoints))
+            else {
+                continue;
+            };
+            let best_s = total_aoi_of_points_s(problem, &best);
+            let better = best_s < handed_out_s;
+            handed_out_s = handed_out_s.min(best_s);
+            let tour = Tour {
+                points: best.clone(),
+            };
+            if (anytime.checkpoint)(better.then_some(&tour)).is_break() {
+                return tour;
+            }
         }
         Tour { points: best }
     }
+}
+
+/// Whether epoch `epoch` (1-based) ends one of `legs` legs of the budget, the last excepted:
+/// the anytime checkpoints fall on epoch ends (so they change nothing in the search), at most
+/// `legs - 1` of them.
+fn ends_a_leg(epoch: usize, legs: usize) -> bool {
+    let legs = legs.max(1);
+    epoch < EPOCHS && epoch * legs / EPOCHS > (epoch - 1) * legs / EPOCHS
 }
 
 /// One search: its tour (a local optimum of the moves it tries), the descent's sums over it, and

@@ -245,3 +245,45 @@ fn ils_beats_the_local_search_of_the_same_start_on_a_long_tour() {
         .total_aoi_s(&problem);
     assert!(ils_found < ls_found, "ils {ils_found} vs ls {ls_found}");
 }
+
+#[test]
+fn ils_hands_out_improving_tours_at_epoch_ends_and_ends_in_the_plain_tour() {
+    let problem = Problem::new(
+        &InstanceDistribution::default().generate(80, 12),
+        &Params::default(),
+    )
+    .unwrap();
+    let start = nearest_neighbour_tour(&problem);
+    let solver = ils(800, 2);
+    let plain = improve_with(&solver, &problem, &start, 2);
+    for checkpoints in [8, 3] {
+        let mut handed_out: Vec<f64> = Vec::new();
+        let mut calls = 0;
+        let mut checkpoint = |tour: Option<&Tour>| {
+            calls += 1;
+            if let Some(tour) = tour {
+                assert_valid_tour(&problem, tour);
+                handed_out.push(tour.total_aoi_s(&problem));
+            }
+            std::ops::ControlFlow::Continue(())
+        };
+        let progress = crate::progress::Progress::hidden();
+        let mut context = SolveContext::new(&Params::default(), &progress);
+        context.anytime = Some(crate::solvers::Anytime {
+            checkpoints,
+            checkpoint: &mut checkpoint,
+        });
+        let last = solver.improve(
+            &problem,
+            Tour {
+                points: start.clone(),
+            },
+            &mut context,
+        );
+        assert_eq!(last, plain, "{checkpoints} checkpoints");
+        assert_eq!(calls, checkpoints.min(iterated::EPOCHS), "{checkpoints}");
+        assert!(handed_out.len() >= 2, "{handed_out:?}");
+        assert!(handed_out.windows(2).all(|w| w[1] < w[0]), "{handed_out:?}");
+        assert!(plain.total_aoi_s(&problem) <= handed_out[handed_out.len() - 1]);
+    }
+}

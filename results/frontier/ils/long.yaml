@@ -1,0 +1,3 @@
+uav_aoi_planner:
+  ros__parameters:
+    ils_kicks: 100000
