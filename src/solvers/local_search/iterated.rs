@@ -1,21 +1,22 @@
-//! `ils`: iterated local search that scales: every kick and every move stays local, so an
-//! iteration costs about the same at M = 1000 as at M = 50.
+//! `ils`: iterated local search whose kicks and descents stay local, so that a kick costs about
+//! as much on a long tour as on a short one (the prefix sums' rebuild after a move, O(M), aside).
 //!
 //! `ls` descends the whole tour after every kick (O(M^2) windows a pass), so at M = 500 its time
-//! limit allows a handful of kicks. Here a kick swaps two short adjacent stretches of the tour
-//! (a double bridge of stretches of at most `MAX_KICK_STRETCH` visits), and the descent after it
-//! looks only at the clusters whose neighbours changed (don't-look bits): each such cluster tries
-//! the windows that start at it and join a near head (the descent's candidate lists), priced in O(1) by the descent's prefix sums, which a move rebuilds only from its first
-//! changed position. The hover points are re-chosen inside the search: each cluster whose
-//! neighbours changed takes its best candidate for them (O(K)), and the order moves go on around
-//! it; the exact DP re-chooses every point of each epoch's best tour.
+//! limit allows a handful of kicks. Here a kick swaps two adjacent stretches of the tour of at
+//! most `MAX_KICK_STRETCH` visits each (a double bridge whose new edges are all in one place),
+//! and the descent after it looks only at the clusters whose neighbours changed (don't-look
+//! bits): each tries the windows that start at it and join a near head (the descent's candidate
+//! lists), priced in O(1) by the descent's prefix sums, which a move rebuilds from its first
+//! changed position on. Hover points move inside the search: a cluster with no improving order
+//! move takes its best candidate for its two neighbours (O(K)), and the order moves go on around
+//! it; the exact DP re-chooses every point of each chain's tour after each epoch.
 //!
 //! A kick is kept if the tour it descends to is no worse than the current one or within
-//! `ACCEPT_WITHIN` of the chain's best, else undone. The
-//! `chains` searches run side by side in epochs (a fixed share of the kicks each); after every
-//! epoch, a chain behind the best tour of all goes on from it. The kicks are an iteration budget
-//! and the chains a parameter, so the plan depends only on the instance, the parameters and the
-//! seed, whatever the number of cores.
+//! `ACCEPT_WITHIN` of the chain's best, else undone. The `chains` searches run side by side in
+//! epochs (a fixed share of the kicks each); after every epoch, a chain behind the best tour of
+//! all goes on from it. The kicks are an iteration budget and the chains a parameter, so the
+//! plan depends only on the instance, the parameters and the seed, whatever the number of cores.
+//! Anytime plans fall on epoch ends, so they change nothing in the search.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -156,6 +157,8 @@ struct Chain {
     cost: f64,
     descent: Descent,
     rng: ChaCha8Rng,
+    /// The best tour this chain has seen (threshold accepting may walk away from it), and its
+    /// cost.
     best: Vec<usize>,
     best_cost: f64,
     /// The tour before the kick being tried, to undo it.
