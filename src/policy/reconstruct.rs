@@ -8,7 +8,8 @@
 //! a search that stops improving kicks its best tour, as `ls` does. The network only
 //! ever plans stretches of its training size, so it plans tours of any length; stretches are
 //! independent (the kept visits between them stay where they are), so one round re-plans all
-//! of them in one batch.
+//! of them in one batch. The best tour of the searches is finished by `ils` (the local search
+//! whose kicks stay local); above `ROUNDS_MAX_CLUSTERS` clusters the plan is `ils`'s alone.
 //!
 //! The rounds are an iteration budget, not a time limit, so a plan depends only on the
 //! instance, the parameters and the seed (`replay` reproduces it on any machine).

@@ -133,14 +133,6 @@ pub fn descend_near(problem: &Problem, points: Vec<usize>) -> Vec<usize> {
         .0
 }
 
-/// `descend`, and up to M = 16 the optimum also resists every relocation and 2-opt move with all
-/// hover points re-chosen by the DP (what `ls` polishes its best descents with).
-pub fn descend_polished(problem: &Problem, points: Vec<usize>) -> Vec<usize> {
-    Descent::new(points.len())
-        .run(problem, points, Windows::All, true)
-        .0
-}
-
 /// The clusters nearest head first from where the UAV is.
 pub fn nearest_neighbour_order(problem: &Problem) -> Vec<usize> {
     let all: Vec<usize> = (0..problem.cluster_count()).collect();

@@ -13,8 +13,8 @@ pub mod tour_moves;
 pub use exact::{members_of_set, packets_of_every_set, ExactSolver, MAX_CLUSTERS_WITHIN_BUDGET};
 pub use genetic::GeneticSolver;
 pub use local_search::{
-    descend, descend_near, descend_polished, nearest_neighbour_order,
-    nearest_neighbour_order_among, IteratedLocalSearchSolver, LocalSearchSolver,
+    descend, descend_near, nearest_neighbour_order, nearest_neighbour_order_among,
+    IteratedLocalSearchSolver, LocalSearchSolver,
 };
 pub use simulated_annealing::SimulatedAnnealingSolver;
 
