@@ -12,8 +12,9 @@ node's cumul (the objective identity of the forward tour's soft lower bounds). T
 planner's own objective. Time limits: the default's planning time on that instance in
 results/frontier/ils/table.csv, and 10x it. Appends rows to ortools.csv in `bench`'s format.
 
-Usage: python3 results/frontier/ortools/peer.py PLANNER M:COUNT ... (in a virtual environment
-with `pip install ortools`).
+Usage: .venv-eval/bin/python results/frontier/ortools/peer.py PLANNER M:COUNT ... (the
+evaluation's virtual environment, not the tests': `python3 -m venv .venv-eval &&
+.venv-eval/bin/pip install ortools`).
 """
 import csv
 import json
