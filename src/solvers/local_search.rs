@@ -322,17 +322,15 @@ enum Windows {
 /// clusters of one tour (ties by index, so deterministic).
 #[derive(Default, Clone)]
 struct NearestHeads {
-    /// How many of them each cluster keeps.
-    per_cluster: usize,
-    /// nearest[c * per_cluster..][..per_cluster]: those of cluster c (only the tour's set).
+    /// nearest[c * NEAREST_HEADS..][..NEAREST_HEADS]: those of cluster c (only the tour's set).
     nearest: Vec<usize>,
     of_departure: Vec<usize>,
 }
 
 impl NearestHeads {
-    /// The `per_cluster` heads nearest to each of `tour`'s clusters (a tour of more clusters
+    /// The `NEAREST_HEADS` heads nearest to each of `tour`'s clusters (a tour of more clusters
     /// than that).
-    fn of_tour(problem: &Problem, tour: &[usize], per_cluster: usize) -> Self {
+    fn of_tour(problem: &Problem, tour: &[usize]) -> Self {
         let clusters: Vec<usize> = tour.iter().map(|&p| problem.cluster_of(p)).collect();
         let nearest_to = |at: nalgebra::Point2<f64>, exclude: Option<usize>| {
             let mut others: Vec<(f64, usize)> = clusters
@@ -341,12 +339,12 @@ impl NearestHeads {
                 .map(|&c| ((problem.clusters[c].head_in_map - at).norm(), c))
                 .collect();
             others.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            others.truncate(per_cluster);
+            others.truncate(NEAREST_HEADS);
             others.into_iter().map(|(_, c)| c)
         };
-        let mut nearest = vec![0; problem.cluster_count() * per_cluster];
+        let mut nearest = vec![0; problem.cluster_count() * NEAREST_HEADS];
         for &c in &clusters {
-            let row = &mut nearest[c * per_cluster..(c + 1) * per_cluster];
+            let row = &mut nearest[c * NEAREST_HEADS..(c + 1) * NEAREST_HEADS];
             for (slot, near) in row
                 .iter_mut()
                 .zip(nearest_to(problem.clusters[c].head_in_map, Some(c)))
@@ -355,14 +353,13 @@ impl NearestHeads {
             }
         }
         Self {
-            per_cluster,
             nearest,
             of_departure: nearest_to(problem.departure_in_map, None).collect(),
         }
     }
 
     fn of_cluster(&self, cluster: usize) -> &[usize] {
-        &self.nearest[cluster * self.per_cluster..(cluster + 1) * self.per_cluster]
+        &self.nearest[cluster * NEAREST_HEADS..(cluster + 1) * NEAREST_HEADS]
     }
 }
 

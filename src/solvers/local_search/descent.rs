@@ -58,7 +58,7 @@ impl Descent {
     ) -> (Vec<usize>, f64) {
         self.nearest_heads = match windows {
             Windows::NearHeads if tour.len() > CANDIDATE_LISTS_MIN_VISITS => {
-                Some(NearestHeads::of_tour(problem, &tour, NEAREST_HEADS))
+                Some(NearestHeads::of_tour(problem, &tour))
             }
             _ => None,
         };

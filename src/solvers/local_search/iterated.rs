@@ -23,8 +23,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::descent::Descent;
 use super::{
-    nearest_neighbour_tour, NearestHeads, Windows, CANDIDATE_LISTS_MIN_VISITS, NEAREST_HEADS,
-    RELATIVE_GAIN,
+    nearest_neighbour_tour, NearestHeads, Windows, CANDIDATE_LISTS_MIN_VISITS, RELATIVE_GAIN,
 };
 use crate::evaluation::{total_aoi_of_points_s, Tour};
 use crate::hover_selection::select_layered_dp;
@@ -92,7 +91,7 @@ impl IteratedLocalSearchSolver {
         let kicks_per_epoch = budget.div_ceil(chains * EPOCHS);
         // Short tours try every window, as the descent does.
         let nearest = (first.0.len() > CANDIDATE_LISTS_MIN_VISITS)
-            .then(|| NearestHeads::of_tour(problem, &first.0, NEAREST_HEADS));
+            .then(|| NearestHeads::of_tour(problem, &first.0));
         let mut searches: Vec<Chain> = (0..chains)
             .map(|_| Chain::new(problem, &first.0, nearest.as_ref(), context.rng.gen()))
             .collect();
