@@ -84,6 +84,7 @@ uav_aoi_planner:
     replan_period_s: 0.0            # replan from a uav_state that only moved after this long; 0 = off
     anytime_checkpoints: 8          # publish a first plan at once, then each better one at up to this many checkpoints of the search (flagged improving); 0 = final plans only (0 .. 64)
     max_clusters: 1000              # reports of further new clusters are dropped (bounded memory)
+    autostart: true                 # a managed node that configures and activates itself; false = starts unconfigured, driven by ~/change_state
     log_enabled: true               # record every input and output to MCAP
     log_dir: "uav_aoi_logs"         # one recording folder per run is created in here
     log_max_file_mib: 256           # start a new MCAP file of the recording at this size

@@ -5,10 +5,12 @@
 uint64 time_ns
 # Its inputs in order, one letter each: m = the next recorded report, UAV state or battery
 # state (in recording order); s = parameters set at run time; r = a ~/replan request;
-# c = a ~/clear request; p = a plan the planner finished.
+# c = a ~/clear request; p = a plan the planner finished; a ~/change_state request for
+# C = configure, U = cleanup, A = activate, D = deactivate, S = shutdown, X = no transition.
 string inputs
 # Its effects in order, one letter each (log lines left out): a = a service answered; j = a
-# job posted to the planner; w = the world state written; p = a plan published.
+# job posted to the planner; w = the world state written; p = a plan published; l = a
+# lifecycle transition event published.
 string effects
 # The parameters of the turn, as JSON: in the first turn and in every turn that set some;
 # empty otherwise (the previous ones hold).

@@ -17,6 +17,10 @@ use ros2_client::{
 use uav_aoi_planner::evaluation::{evaluate, Visit};
 use uav_aoi_planner::instance::Cluster;
 use uav_aoi_planner::instance::{Instance, PlanarPoint};
+use uav_aoi_planner::interfaces::messages::lifecycle::{
+    ChangeStateRequest, ChangeStateResponse, EmptyRequest, GetAvailableTransitionsResponse,
+    GetStateResponse, Transition as LifecycleTransition, TransitionEvent,
+};
 use uav_aoi_planner::interfaces::messages::{
     ClusterReport, DiagnosticArray, DiagnosticStatus, FleetPlan, Header, HumbleMarkerArray, Plan,
     Point, TriggerRequest, TriggerResponse, UavStateFirstLayout,
@@ -1590,6 +1594,113 @@ fn undecodable_samples_are_counted_and_a_uav_state_of_the_first_layout_is_taken(
     let plan = peer.plan_where(&peer.plans, |p| p.uav_state_stamp.sec == 10);
     assert_eq!((plan.departure.x, plan.departure.y), (300.0, -200.0));
 
+    shutdown.store(true, Ordering::SeqCst);
+    node_thread.join().unwrap().unwrap();
+}
+
+/// A `lifecycle_msgs/srv/ChangeState` request for the transition `id` / `label`.
+fn change_state(
+    client: &ros2_client::Client<ChangeStateRequest, ChangeStateResponse>,
+    id: u8,
+    label: &str,
+) -> bool {
+    let transition = LifecycleTransition {
+        id,
+        label: label.into(),
+    };
+    call(client, ChangeStateRequest { transition }).success
+}
+
+/// A managed node started with `autostart:=false` waits unconfigured; the lifecycle services
+/// (in the Fast DDS mapping) report and change its state, each change on `~/transition_event`;
+/// reports sent before activation are not taken; once active it plans what it is sent; after
+/// shutdown it stays on the graph, finalized.
+#[test]
+fn a_managed_node_plans_only_once_configured_and_activated() {
+    if !support::in_loopback_namespace("a_managed_node_plans_only_once_configured_and_activated") {
+        return;
+    }
+    let (shutdown, node_thread) = spawn_node(Params {
+        autostart: false,
+        ..node_params()
+    });
+    let context = Context::new().unwrap();
+    let mut peer = Peer::new(&context, "/uav");
+    let private = "/uav/uav_aoi_planner";
+    let events_topic = topics::TRANSITION_EVENT
+        .create(&peer.node, private)
+        .unwrap();
+    let events: ros2_client::Subscription<TransitionEvent> =
+        peer.node.create_subscription(&events_topic, None).unwrap();
+    let lifecycle = "lifecycle_msgs";
+    let change = service_client(&mut peer.node, "change_state", lifecycle, "ChangeState");
+    let get_state: ros2_client::Client<EmptyRequest, GetStateResponse> =
+        service_client(&mut peer.node, "get_state", lifecycle, "GetState");
+    let available: ros2_client::Client<EmptyRequest, GetAvailableTransitionsResponse> =
+        service_client(
+            &mut peer.node,
+            "get_available_transitions",
+            lifecycle,
+            "GetAvailableTransitions",
+        );
+    let state = || call(&get_state, EmptyRequest::default()).current_state;
+    let unconfigured = state();
+    assert_eq!(
+        (unconfigured.id, unconfigured.label.as_str()),
+        (1, "unconfigured")
+    );
+    assert!(
+        !change_state(&change, 3, ""),
+        "activate before configure is refused"
+    );
+    assert!(
+        change_state(&change, 0, "configure"),
+        "configure by its label"
+    );
+    assert_eq!(state().id, 2, "inactive");
+    let ids: Vec<u8> = (call(&available, EmptyRequest::default()).available_transitions)
+        .iter()
+        .map(|t| t.transition.id)
+        .collect();
+    assert_eq!(ids, [2, 3, 6], "cleanup, activate, shutdown");
+
+    let heads = [(1, 500.0, 0.0, 10), (2, 0.0, 500.0, 20)];
+    for &(id, x, y, n) in &heads {
+        peer.send(id, x, y, n, ClusterReport::ACTION_UPSERT);
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(
+        peer.plans.take().unwrap().is_none(),
+        "an inactive node publishes no plan"
+    );
+    assert!(change_state(&change, 3, "activate"));
+    let first = peer.plan_where(&peer.plans, |_| true);
+    assert!(
+        first.waypoints.is_empty(),
+        "the reports sent while inactive were not taken: {first:?}"
+    );
+    let plan = peer.first_plan_for(&heads, &[]);
+    assert_valid(&plan, &heads);
+
+    let mut seen = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while seen.len() < 4 && Instant::now() < deadline {
+        while let Ok(Some((event, _))) = events.take() {
+            seen.push((
+                event.transition.id,
+                event.start_state.id,
+                event.goal_state.id,
+            ));
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert_eq!(
+        seen,
+        [(1, 1, 10), (10, 10, 2), (3, 2, 13), (30, 13, 3)],
+        "configure and activate, each through its transition state"
+    );
+    assert!(change_state(&change, 7, ""), "shutdown from active");
+    assert_eq!(state().label, "finalized");
     shutdown.store(true, Ordering::SeqCst);
     node_thread.join().unwrap().unwrap();
 }

@@ -21,10 +21,11 @@ if cargo build --release 2>&1 | grep -E "^\s*Compiling"; then
   echo "cargo build --release recompiled after cargo test: the feature pins in Cargo.toml are stale" >&2
   exit 1
 fi
-# The patched rustdds's own tests of this project's changes (vendor/PATCHES.md); vendor is
+# The patched rustdds's and ros2-client's own tests of this project's changes (vendor/PATCHES.md); vendor is
 # outside the workspace, so this is a build of its own, kept beside the project's.
 (cd vendor/rustdds && CARGO_TARGET_DIR="$root_target/rustdds" \
   cargo test --release --features security --lib -- security:: network::util messages::submessages::data_frag rtps::fragment_assembler)
+(cd vendor/ros2-client && CARGO_TARGET_DIR="$root_target/ros2-client" cargo test --release --lib node_options)
 python3 tests/reference/worked_example.py
 # The SROS2 keystore script (openssl only).
 if ! command -v openssl >/dev/null; then
@@ -46,6 +47,8 @@ fi
 # Latitude/longitude against pymap3d, pyproj and PX4's formulas; mission files read by pymavlink.
 "$venv/bin/python" tests/python/geographic.py "${CARGO_TARGET_DIR:-target}/release/uav-aoi-planner"
 "$venv/bin/python" tests/python/interop.py "${CARGO_TARGET_DIR:-target}/release/uav-aoi-planner"
+# The services (parameters, ~/clear, lifecycle) called in rmw_cyclonedds_cpp's request/reply layout.
+"$venv/bin/python" tests/python/cyclone_services.py "${CARGO_TARGET_DIR:-target}/release/uav-aoi-planner"
 # Two hosts (network namespaces joined by a veth pair): ROS_STATIC_PEERS and the discovery ranges.
 "$venv/bin/python" tests/python/discovery.py "${CARGO_TARGET_DIR:-target}/release/uav-aoi-planner"
 # SROS2 on two hosts: the secured node, an operator, peers without or with bad credentials, and

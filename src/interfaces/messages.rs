@@ -502,5 +502,6 @@ pub struct TriggerResponse {
 }
 
 mod display;
+pub mod lifecycle;
 #[cfg(test)]
 mod tests;

@@ -94,6 +94,16 @@ pub const DIAGNOSTICS: TopicDef = TopicDef {
     best_effort: false,
 };
 
+/// A managed node's `~/transition_event` (in the node's private namespace).
+pub const TRANSITION_EVENT: TopicDef = TopicDef {
+    base_name: "transition_event",
+    package: "lifecycle_msgs",
+    type_name: "TransitionEvent",
+    latched: false,
+    depth: 10,
+    best_effort: false,
+};
+
 impl TopicDef {
     /// The ROS type as rosbag2 writes it (`uav_aoi_planner/msg/Plan`).
     pub fn ros_type(&self) -> String {

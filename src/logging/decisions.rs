@@ -12,6 +12,7 @@ use crate::interfaces::messages::{BatteryState, ClusterReport, SessionTurn, UavS
 use crate::interfaces::plan_input::{Outcome, PlanInput};
 use crate::params::Params;
 use crate::plan::Plan;
+use crate::session::lifecycle::Transition;
 use crate::session::world_state::WorldState;
 use crate::session::{Effect, Input, Planned, Session};
 
@@ -136,6 +137,9 @@ impl Replay {
                 's' => Input::ParamsSet,
                 'r' => Input::Replan(()),
                 'c' => Input::Clear(()),
+                'C' | 'U' | 'A' | 'D' | 'S' | 'X' => {
+                    Input::ChangeState((), Transition::of_letter(letter).flatten())
+                }
                 'p' => {
                     finished += 1;
                     self.finished(self.session.plan_seq() + finished, inputs)?
@@ -149,7 +153,7 @@ impl Replay {
         if letters != turn.effects {
             return Err(format!(
                 "effects {letters:?} where the node's were {:?} (a = answer, j = job, w = write \
-                 the world state, p = publish)",
+                 the world state, p = publish, l = a lifecycle transition event)",
                 turn.effects
             ));
         }
@@ -247,7 +251,8 @@ mod tests {
     }
 
     /// A session driven as the node drives it, recorded as the node records it: reports in
-    /// some turns, timer turns between, each job's plan finished in the next turn.
+    /// some turns, timer turns between, each job's plan finished in the next turn, and a
+    /// stretch with the node deactivated (a request naming no transition in it).
     fn recorded_session() -> (Vec<Recorded>, LoggedInputs) {
         let params = Params::default();
         let started = Instant::now();
@@ -261,6 +266,13 @@ mod tests {
                 events.push(Recorded::Heard(Heard::Report(heard.clone())));
                 turn_inputs.push(Input::Report(heard));
             }
+            let change_state = match step {
+                20 => Some(Some(Transition::Deactivate)),
+                22 => Some(None),
+                27 => Some(Some(Transition::Activate)),
+                _ => None,
+            };
+            turn_inputs.extend(change_state.map(|requested| Input::ChangeState((), requested)));
             if let Some(job) = posted.take() {
                 let outcome = Outcome::Single(Plan::failed("ls", &job.instance, &job.params, "-"));
                 inputs.insert(session.plan_seq() + 1, Ok((job.clone(), None)));
@@ -306,6 +318,10 @@ mod tests {
             .filter(|e| matches!(e, Recorded::Turn(_)))
             .count();
         assert!(inputs.len() >= 4, "the session planned and published");
+        let transitions = |turn: &SessionTurn| turn.effects.contains('l');
+        assert!(events
+            .iter()
+            .any(|e| matches!(e, Recorded::Turn(turn) if transitions(turn))));
         let decisions = check(events, &inputs);
         assert_eq!(decisions.turns_checked, turns);
         assert!(
@@ -313,6 +329,15 @@ mod tests {
             "{:?}",
             decisions.differences
         );
+
+        // The deactivation replayed as a request naming no transition: the node went on.
+        let (mut events, inputs) = recorded_session();
+        for event in &mut events {
+            if let Recorded::Turn(turn) = event {
+                turn.inputs = turn.inputs.replace('D', "X");
+            }
+        }
+        assert!(!check(events, &inputs).differences.is_empty());
     }
 
     #[test]

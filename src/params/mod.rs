@@ -197,6 +197,10 @@ pub struct Params {
     /// The most clusters the node keeps; reports of further new clusters are dropped, so that
     /// a flood of ids cannot exhaust memory.
     pub max_clusters: u32,
+    /// Whether the node, a managed (lifecycle) node, configures and activates itself at
+    /// start-up; false: it starts unconfigured and waits for `~/change_state` (as Nav2's
+    /// `lifecycle_manager` drives its nodes).
+    pub autostart: bool,
     /// Whether the node records its inputs and outputs to MCAP.
     pub log_enabled: bool,
     /// Folder that receives one MCAP recording folder per run.
@@ -333,6 +337,7 @@ impl Default for Params {
             state_enabled: true,
             state_dir: String::new(),
             state_restore: true,
+            autostart: true,
             state_max_age_s: 3600.0,
             state_position_period_s: 1.0,
             fleet: Vec::new(),
@@ -421,6 +426,7 @@ impl Params {
             replan_debounce_ms: unread.replan_debounce_ms,
             replan_period_s: unread.replan_period_s,
             max_clusters: unread.max_clusters,
+            autostart: unread.autostart,
             log_enabled: unread.log_enabled,
             log_dir: unread.log_dir,
             log_max_file_mib: unread.log_max_file_mib,

@@ -18,7 +18,7 @@ pub enum NodeError {
     #[error("ROS_DOMAIN_ID={0:?}: expected an integer in 0..=232")]
     DomainId(String),
     #[error("{variable}={value:?}: {reason}")]
-    Discovery {
+    Environment {
         variable: &'static str,
         value: String,
         reason: String,

@@ -11,6 +11,9 @@ use crate::interfaces::messages::{
 };
 pub use crate::interfaces::topics::*;
 
+/// How long a reader or a service that failed to read waits before it tries again.
+pub const READ_RETRY: std::time::Duration = std::time::Duration::from_millis(100);
+
 /// A `TopicDef` as DDS sees it.
 pub trait DdsTopic {
     /// Reliable (or best effort); transient local when latched, else volatile; keep last the
@@ -62,6 +65,17 @@ impl ros2_client::Message for Path {}
 impl ros2_client::Message for MarkerArray {}
 impl ros2_client::Message for HumbleMarkerArray {}
 impl ros2_client::Message for DiagnosticArray {}
+
+mod lifecycle_messages {
+    use crate::interfaces::messages::lifecycle::*;
+    impl ros2_client::Message for TransitionEvent {}
+    impl ros2_client::Message for ChangeStateRequest {}
+    impl ros2_client::Message for ChangeStateResponse {}
+    impl ros2_client::Message for EmptyRequest {}
+    impl ros2_client::Message for GetStateResponse {}
+    impl ros2_client::Message for GetAvailableStatesResponse {}
+    impl ros2_client::Message for GetAvailableTransitionsResponse {}
+}
 
 #[cfg(feature = "px4")]
 mod px4_messages {

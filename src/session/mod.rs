@@ -4,9 +4,12 @@
 //! in order. The session owns the cluster set, every UAV's mission, the replan rules (debounce,
 //! `replan_period_s`, lost UAVs, batteries), `plan_seq` and when the world state is written;
 //! so those rules are tested here with a made-up clock, and the same inputs at the same times
-//! make the same decisions.
+//! make the same decisions. It is a managed node's session (`lifecycle`): only an `active`
+//! one takes reports and plans.
 
+pub mod lifecycle;
 mod persist;
+mod transitions;
 mod uav;
 pub mod world_state;
 
@@ -16,6 +19,7 @@ mod tests;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use self::lifecycle::{LifecycleEvent, LifecycleState, Transition};
 use self::persist::PersistSchedule;
 use self::uav::UavMission;
 use self::world_state::{UavSnapshot, WorldState};
@@ -59,6 +63,8 @@ pub enum Input<R> {
     /// Parameters were set at run time: the next plan uses them, the world state keeps them.
     ParamsSet,
     Planned(Planned),
+    /// `~/change_state`, asking for this transition (`None`: one that names none).
+    ChangeState(R, Option<Transition>),
 }
 
 impl<R> Input<R> {
@@ -70,6 +76,7 @@ impl<R> Input<R> {
             Input::Replan(_) => 'r',
             Input::Clear(_) => 'c',
             Input::Planned(_) => 'p',
+            Input::ChangeState(_, requested) => Transition::letter(*requested),
         }
     }
 }
@@ -99,6 +106,8 @@ pub enum Effect<R> {
         planned: Box<Planned>,
         plan_seq: u32,
     },
+    /// Publish a step of a lifecycle transition on `~/transition_event`.
+    Lifecycle(LifecycleEvent),
 }
 
 impl<R> Effect<R> {
@@ -110,6 +119,7 @@ impl<R> Effect<R> {
             Effect::Plan(_) => Some('j'),
             Effect::Persist => Some('w'),
             Effect::Publish { .. } => Some('p'),
+            Effect::Lifecycle(_) => Some('l'),
         }
     }
 }
@@ -123,6 +133,8 @@ pub struct Counts {
     pub states_dropped: u64,
     pub batteries_accepted: u64,
     pub batteries_dropped: u64,
+    /// Reports, UAV states and battery states that arrived while the node was not active.
+    pub ignored_inactive: u64,
 }
 
 /// One mission: the node's clusters and UAVs, and when to plan and persist them.
@@ -139,11 +151,13 @@ pub struct Session {
     plan_seq: u32,
     persist: PersistSchedule,
     counts: Counts,
+    lifecycle: LifecycleState,
 }
 
 impl Session {
-    /// A session for `params` (read once: the frame, the map, the fleet, `state_enabled`) that
-    /// plans at once, so that late joiners learn the (empty) state.
+    /// A session for `params` (read once: the frame, the map, the fleet, `state_enabled`,
+    /// `autostart`): with `autostart`, active and planning at once, so that late joiners learn
+    /// the (empty) state; without, unconfigured until `~/change_state` says otherwise.
     pub fn new(params: &Params, now: Instant) -> Self {
         let names = match params.fleet.is_empty() {
             true => vec![String::new()],
@@ -159,11 +173,15 @@ impl Session {
                 .map(|name| UavMission::new(name, params))
                 .collect(),
             fleet: !params.fleet.is_empty(),
-            replan_due: Some(now),
+            replan_due: params.autostart.then_some(now),
             last_post: now,
             plan_seq: 0,
             persist: PersistSchedule::new(params.state_enabled),
             counts: Counts::default(),
+            lifecycle: match params.autostart {
+                true => LifecycleState::Active,
+                false => LifecycleState::Unconfigured,
+            },
         }
     }
 
@@ -180,7 +198,26 @@ impl Session {
         let mut changed = false;
         let mut replan_now = false;
         for input in inputs {
+            let active = self.lifecycle == LifecycleState::Active;
             match input {
+                Input::Report(_) | Input::State { .. } | Input::Battery { .. } if !active => {
+                    self.ignored_while_not_active(&mut effects);
+                }
+                Input::Replan(request) if !active => {
+                    let message = format!(
+                        "not planning: the node is {} (activate it with ~/change_state)",
+                        self.lifecycle.named().label
+                    );
+                    effects.push(respond_with(request, false, message));
+                }
+                Input::Clear(request) if self.lifecycle == LifecycleState::Finalized => {
+                    effects.push(respond_with(request, false, "the node is finalized".into()));
+                }
+                // A plan of a job posted before the node left `active` is not published.
+                Input::Planned(_) if !active => {}
+                Input::ChangeState(request, requested) => {
+                    changed |= self.change_state(request, requested, params, now, &mut effects);
+                }
                 Input::Report(report) => changed |= self.report(&report, params, &mut effects),
                 Input::State { uav, state } => {
                     changed |= self.uav_state(uav, &state, params, now, &mut effects);
@@ -201,6 +238,9 @@ impl Session {
                 Input::Planned(planned) => self.planned(planned, now, &mut effects),
             }
         }
+        if self.lifecycle != LifecycleState::Active {
+            return self.persisted_if_due(effects, params, now);
+        }
         changed |= self.find_lost(params, now, &mut effects);
         if changed && self.replan_due.is_none() {
             self.replan_due = Some(now + Duration::from_millis(params.replan_debounce_ms));
@@ -209,6 +249,16 @@ impl Session {
             self.replan_due = None;
             effects.push(Effect::Plan(Box::new(self.job(params, now))));
         }
+        self.persisted_if_due(effects, params, now)
+    }
+
+    /// `effects`, then a write of the world state if one is due.
+    fn persisted_if_due<R>(
+        &mut self,
+        mut effects: Vec<Effect<R>>,
+        params: &Params,
+        now: Instant,
+    ) -> Vec<Effect<R>> {
         if self.persist.due(now, params) {
             self.persist.written(now);
             effects.push(Effect::Persist);
@@ -216,9 +266,27 @@ impl Session {
         effects
     }
 
+    /// Counts an input that the node, not active, does not take, and says the first.
+    fn ignored_while_not_active<R>(&mut self, effects: &mut Vec<Effect<R>>) {
+        if self.counts.ignored_inactive == 0 {
+            effects.push(Effect::Log(
+                Level::Warn,
+                format!(
+                    "the node is {}: reports and UAV states are not taken until it is \
+                     activated (further ones are counted on /diagnostics)",
+                    self.lifecycle.named().label
+                ),
+            ));
+        }
+        self.counts.ignored_inactive += 1;
+    }
+
     /// When the node must call `turn` again at the latest, inputs or not: a debounced replan,
     /// a fleet UAV's state timeout, a moved state to write.
     pub fn next_turn(&self, params: &Params, now: Instant) -> Option<Instant> {
+        if self.lifecycle != LifecycleState::Active {
+            return self.persist.moved_due(now, params);
+        }
         let timeout = state_timeout(params);
         // A loss already due was decided by the last turn (every UAV silent: none is lost).
         let losses = (self.uavs.iter())
@@ -245,6 +313,11 @@ impl Session {
     /// change only when none is).
     pub fn holds_mission(&self) -> bool {
         !self.clusters.is_empty() || self.uavs.iter().any(|uav| uav.mission.accepted() > 0)
+    }
+
+    /// The primary state the session is in.
+    pub fn lifecycle_state(&self) -> LifecycleState {
+        self.lifecycle
     }
 
     /// The number of the last plan published.
@@ -454,12 +527,7 @@ impl Session {
     /// `plan_seq` stay.
     fn clear<R>(&mut self, request: R, params: &Params, effects: &mut Vec<Effect<R>>) -> bool {
         let had = self.clusters.len();
-        let mut changed = self.clusters.clear();
-        for uav in &mut self.uavs {
-            changed |= uav.mission.accepted() > 0 || uav.lost;
-            *uav = UavMission::new(std::mem::take(&mut uav.name), params);
-        }
-        self.persist.urgent = true;
+        let changed = self.forget_mission(params);
         effects.push(respond(request, format!("cleared {had} clusters")));
         changed
     }
@@ -558,11 +626,9 @@ fn state_timeout(params: &Params) -> Option<Duration> {
 }
 
 fn respond<R>(request: R, message: String) -> Effect<R> {
-    Effect::Respond(
-        request,
-        TriggerResponse {
-            success: true,
-            message,
-        },
-    )
+    respond_with(request, true, message)
+}
+
+fn respond_with<R>(request: R, success: bool, message: String) -> Effect<R> {
+    Effect::Respond(request, TriggerResponse { success, message })
 }

@@ -13,6 +13,8 @@ use ros2_client::{
 use rustdds::dds::CreateError;
 use rustdds::{DomainParticipantBuilder, DomainParticipantSecurityConfigFiles};
 
+use super::environment::{self, Discovery, DiscoveryRange};
+use super::lifecycle::LifecycleServer;
 use super::{NodeError, NodeSetup};
 use crate::interfaces::messages::{
     BatteryState, ClusterReport, DiagnosticArray, DistroMarkerArray, FleetPlan as FleetPlanMessage,
@@ -22,7 +24,7 @@ use crate::params::Params;
 use crate::plan::check_model_folders;
 use crate::ros::error::dds_error;
 use crate::ros::security::{Security, SecurityError};
-use crate::ros::topics::{self, DdsTopic};
+use crate::ros::topics::{self, DdsTopic, READ_RETRY};
 
 /// The node's parameters as the parameter services change them, whether they changed since
 /// the loop last looked, and which were set at run time (for the durable world state).
@@ -67,6 +69,7 @@ pub struct Dds {
     pub fleet_plan: Option<ros2_client::Publisher<FleetPlanMessage>>,
     pub replan: TriggerServer,
     pub clear: TriggerServer,
+    pub lifecycle: LifecycleServer,
     pub private_namespace: String,
 }
 
@@ -118,9 +121,6 @@ impl Px4Topics {
         })
     }
 }
-
-/// How long a reader or a service that failed to read waits before it tries again.
-pub const READ_RETRY: std::time::Duration = std::time::Duration::from_millis(100);
 
 /// A subscription, and the topic and type it is named by when a sample fails to decode.
 pub struct Inbox<M: 'static> {
@@ -217,11 +217,16 @@ impl Dds {
         let context =
             Context::from_domain_participant(domain_participant.clone()).map_err(dds_error)?;
         let params = SharedParams::new(&setup.params, set_at_run_time);
+        let services =
+            environment::service_mapping(std::env::var("RMW_IMPLEMENTATION").ok().as_deref())?;
         let node_name = NodeName::new(&setup.namespace, &setup.node_name).map_err(|e| {
             NodeError::Name(format!("{}/{}: {e:?}", setup.namespace, setup.node_name))
         })?;
         let mut node = context
-            .new_node(node_name, parameter_options(&setup.params, &params))
+            .new_node(
+                node_name,
+                parameter_options(&setup.params, &params).parameter_service_mapping(services),
+            )
             .map_err(dds_error)?;
         // Topic names are relative: they live in the node's namespace (a fleet UAV's in its
         // own, `/<uav>/...`); /diagnostics is global.
@@ -242,8 +247,9 @@ impl Dds {
         };
         let private_namespace = setup.qualified_name();
         Ok(Self {
-            replan: trigger_server(&mut node, &private_namespace, "replan")?,
-            clear: trigger_server(&mut node, &private_namespace, "clear")?,
+            replan: trigger_server(&mut node, services, &private_namespace, "replan")?,
+            clear: trigger_server(&mut node, services, &private_namespace, "clear")?,
+            lifecycle: LifecycleServer::open(&mut node, services, &private_namespace)?,
             diagnostics: publisher(&mut node, topics::DIAGNOSTICS, "/")?,
             node,
             participant: domain_participant,
@@ -375,85 +381,6 @@ pub(crate) fn participant(security: &Security) -> Result<rustdds::DomainParticip
         })
 }
 
-/// How far automatic discovery reaches (`ROS_AUTOMATIC_DISCOVERY_RANGE`, Jazzy's meanings).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[non_exhaustive]
-pub enum DiscoveryRange {
-    /// `OFF`: no automatic discovery beyond this host's loopback multicast (rustdds cannot
-    /// stop that), not even the unicast announcements to same-host participants; only static
-    /// peers reachable over loopback.
-    Off,
-    /// `LOCALHOST` (or the deprecated `ROS_LOCALHOST_ONLY=1`): participants on this host only.
-    Localhost,
-    /// `SUBNET` (the default) and `SYSTEM_DEFAULT` (rustdds's own default, the same):
-    /// multicast on every interface.
-    Subnet,
-}
-
-/// What the participant is told about discovery by the environment.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Discovery {
-    pub range: DiscoveryRange,
-    /// `ROS_STATIC_PEERS`: hosts that also get the participant announcements by unicast, for
-    /// networks without multicast.
-    pub static_peers: Vec<IpAddr>,
-}
-
-impl Discovery {
-    /// From the values of `ROS_AUTOMATIC_DISCOVERY_RANGE`, `ROS_LOCALHOST_ONLY` and
-    /// `ROS_STATIC_PEERS` (`None`: unset). An unknown range or a peer that is neither an
-    /// address nor a resolvable host name is an error naming the variable.
-    pub fn from_env(
-        range: Option<&str>,
-        localhost_only: Option<&str>,
-        static_peers: Option<&str>,
-    ) -> Result<Self, NodeError> {
-        let range = match range.map(str::trim).unwrap_or_default() {
-            _ if localhost_only.is_some_and(|v| v.trim() == "1") => DiscoveryRange::Localhost,
-            "OFF" => DiscoveryRange::Off,
-            "LOCALHOST" => DiscoveryRange::Localhost,
-            "" | "SUBNET" | "SYSTEM_DEFAULT" => DiscoveryRange::Subnet,
-            other => {
-                return Err(NodeError::Discovery {
-                    variable: "ROS_AUTOMATIC_DISCOVERY_RANGE",
-                    value: other.to_owned(),
-                    reason: "expected OFF, LOCALHOST, SUBNET or SYSTEM_DEFAULT".to_owned(),
-                })
-            }
-        };
-        let static_peers = static_peers
-            .unwrap_or_default()
-            .split(';')
-            .map(str::trim)
-            .filter(|peer| !peer.is_empty())
-            .map(resolve_peer)
-            .collect::<Result<_, _>>()?;
-        Ok(Self {
-            range,
-            static_peers,
-        })
-    }
-}
-
-/// A static peer: an IP address, or a host name resolved to its first address.
-fn resolve_peer(peer: &str) -> Result<IpAddr, NodeError> {
-    use std::net::ToSocketAddrs;
-    if let Ok(address) = peer.parse::<IpAddr>() {
-        return Ok(address);
-    }
-    let error = |reason: String| NodeError::Discovery {
-        variable: "ROS_STATIC_PEERS",
-        value: peer.to_owned(),
-        reason,
-    };
-    (peer, 0)
-        .to_socket_addrs()
-        .map_err(|e| error(format!("neither an IP address nor a known host name: {e}")))?
-        .next()
-        .map(|address| address.ip())
-        .ok_or_else(|| error("the host name has no address".to_owned()))
-}
-
 /// `value` of the parameter `name` as ROS 2 types it.
 pub fn parameter_value(name: &str, value: &serde_json::Value) -> ParameterValue {
     match value {
@@ -499,16 +426,18 @@ fn json_value(value: &ParameterValue) -> Option<serde_json::Value> {
 
 pub type TriggerServer = ros2_client::Server<TriggerRequest, TriggerResponse>;
 
-/// A `std_srvs/Trigger` service named `namespace/base` (a `~/base` private service).
+/// A `std_srvs/Trigger` service named `namespace/base` (a `~/base` private service), served
+/// in the request/reply `mapping` of the peers' RMW.
 fn trigger_server(
     node: &mut Node,
+    mapping: ServiceMapping,
     namespace: &str,
     base: &str,
 ) -> Result<TriggerServer, NodeError> {
     let name =
         Name::new(namespace, base).map_err(|e| NodeError::Name(format!("~/{base}: {e:?}")))?;
     node.create_server(
-        ServiceMapping::Enhanced,
+        mapping,
         &name,
         &ServiceTypeName::new("std_srvs", "Trigger"),
         QosProfile::publisher_default(),
@@ -542,50 +471,6 @@ pub fn distro_mismatch(wanted: crate::params::RosDistro) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn discovery_follows_the_ros_environment_variables() {
-        let subnet = Discovery {
-            range: DiscoveryRange::Subnet,
-            static_peers: Vec::new(),
-        };
-        assert_eq!(Discovery::from_env(None, None, None).unwrap(), subnet);
-        for value in ["SUBNET", "SYSTEM_DEFAULT", ""] {
-            assert_eq!(
-                Discovery::from_env(Some(value), None, None).unwrap(),
-                subnet
-            );
-        }
-        let range = |range, localhost_only| {
-            Discovery::from_env(range, localhost_only, None)
-                .unwrap()
-                .range
-        };
-        assert_eq!(range(Some("LOCALHOST"), None), DiscoveryRange::Localhost);
-        assert_eq!(range(Some("OFF"), None), DiscoveryRange::Off);
-        assert_eq!(range(Some("SUBNET"), Some("1")), DiscoveryRange::Localhost);
-        assert_eq!(range(None, Some("0")), DiscoveryRange::Subnet);
-        let err = Discovery::from_env(Some("LAN"), None, None).unwrap_err();
-        assert!(
-            err.to_string()
-                .starts_with("ROS_AUTOMATIC_DISCOVERY_RANGE=\"LAN\": expected OFF"),
-            "{err}"
-        );
-
-        let peers = Discovery::from_env(None, None, Some("192.0.2.2; ;2001:db8::1;localhost;"))
-            .unwrap()
-            .static_peers;
-        assert_eq!(peers.len(), 3);
-        assert_eq!(peers[0], "192.0.2.2".parse::<IpAddr>().unwrap());
-        assert_eq!(peers[1], "2001:db8::1".parse::<IpAddr>().unwrap());
-        assert!(peers[2].is_loopback());
-        let err = Discovery::from_env(None, None, Some("192.0.2.2;no such host!")).unwrap_err();
-        assert!(
-            err.to_string()
-                .starts_with("ROS_STATIC_PEERS=\"no such host!\": "),
-            "{err}"
-        );
-    }
 
     #[cfg(feature = "jazzy")]
     #[test]

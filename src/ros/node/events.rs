@@ -10,6 +10,7 @@ use std::time::Instant;
 use ros2_client::service::RmwRequestId;
 
 use super::dds::{self, Dds, Inbox};
+use super::lifecycle::LifecycleCall;
 use crate::interfaces::messages::{BatteryState, ClusterReport, UavState};
 use crate::session::Planned;
 #[cfg(feature = "px4")]
@@ -26,6 +27,7 @@ pub(super) enum Event {
     Undecodable(Undecodable),
     Replan(RmwRequestId),
     Clear(RmwRequestId),
+    Lifecycle(LifecycleCall),
     Planned(Box<Planned>),
     /// A sample from a UAV's PX4.
     #[cfg(feature = "px4")]
@@ -80,6 +82,7 @@ pub(super) async fn next_event(
     };
     let replan = async { Event::Replan(next_request(&dds.replan).await) };
     let clear = async { Event::Clear(next_request(&dds.clear).await) };
+    let lifecycle = async { Event::Lifecycle(dds.lifecycle.next_call().await) };
     let planned = async {
         match plans.recv().await {
             Ok(planned) => Event::Planned(Box::new(planned)),
@@ -96,7 +99,10 @@ pub(super) async fn next_event(
         report,
         race(
             state,
-            race(battery, race(replan, race(clear, race(planned, tick)))),
+            race(
+                battery,
+                race(replan, race(clear, race(lifecycle, race(planned, tick)))),
+            ),
         ),
     )
     .await
@@ -157,7 +163,7 @@ async fn next_request(server: &dds::TriggerServer) -> RmwRequestId {
         match server.async_receive_request().await {
             Ok((id, _)) => return id,
             // A request that cannot be read: not a reason to spin on the next one.
-            Err(_) => smol::Timer::after(dds::READ_RETRY).await,
+            Err(_) => smol::Timer::after(crate::ros::topics::READ_RETRY).await,
         };
     }
 }

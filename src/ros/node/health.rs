@@ -127,6 +127,10 @@ impl Health {
             ("last_plan_age_s", last_plan_age_s),
             ("plans_published", self.plans_published.to_string()),
             ("plans_failed", self.plans_failed.to_string()),
+            (
+                "lifecycle_state",
+                session.lifecycle_state().named().label.to_owned(),
+            ),
             ("clusters", session.cluster_count().to_string()),
             ("reports_accepted", counts.reports_accepted.to_string()),
             ("reports_dropped", counts.reports_dropped.to_string()),
@@ -139,6 +143,10 @@ impl Health {
             (
                 "battery_states_dropped",
                 counts.batteries_dropped.to_string(),
+            ),
+            (
+                "ignored_while_not_active",
+                counts.ignored_inactive.to_string(),
             ),
             ("recorder", recorder_state),
             ("world_state_file", durable.path.display().to_string()),

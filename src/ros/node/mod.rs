@@ -15,8 +15,10 @@
 
 mod dds;
 mod durable;
+mod environment;
 mod events;
 mod health;
+mod lifecycle;
 mod outputs;
 mod planner;
 #[cfg(feature = "px4")]
@@ -34,6 +36,7 @@ use self::dds::{distro_mismatch, Dds};
 use self::durable::{Durable, Restored};
 use self::events::{drain, next_event, Event};
 use self::health::{Health, DIAGNOSTICS_PERIOD};
+use self::lifecycle::LifecycleCall;
 use self::outputs::{now_ns, open_recorder, Outputs, RecordedTopics, Recording};
 use self::planner::{finished_plans, planner_gone, Mailbox};
 use super::args::RosArgs;
@@ -112,6 +115,7 @@ impl NodeSetup {
 enum Request {
     Replan(RmwRequestId),
     Clear(RmwRequestId),
+    ChangeState(RmwRequestId),
 }
 
 /// The node between events: the session and what carries out its effects.
@@ -172,6 +176,7 @@ impl Serving {
             }
             Event::Replan(id) => Input::Replan(Request::Replan(id)),
             Event::Clear(id) => Input::Clear(Request::Clear(id)),
+            Event::Lifecycle(call) => return Ok(self.lifecycle_call(call)),
             Event::Planned(planned) => Input::Planned(*planned),
             // Taken by the bridge in `handle` before the session's turn.
             #[cfg(feature = "px4")]
@@ -179,6 +184,26 @@ impl Serving {
             Event::PlannerGone => return Err(planner_gone()),
             Event::Tick => return Ok(None),
         }))
+    }
+
+    /// A `~/change_state` request as the session's input; a query answered at once.
+    fn lifecycle_call(&self, call: LifecycleCall) -> Option<Input<Request>> {
+        match call {
+            LifecycleCall::ChangeState(id, requested) => {
+                Some(Input::ChangeState(Request::ChangeState(id), requested))
+            }
+            LifecycleCall::Query(query, id) => {
+                let state = self.session.lifecycle_state();
+                if let Err(e) = self.dds.lifecycle.answer(query, id, state) {
+                    rosout!(
+                        self.dds.node,
+                        LogLevel::Warn,
+                        "cannot answer a lifecycle {query:?} request: {e}"
+                    );
+                }
+                None
+            }
+        }
     }
 
     /// Counts a sample that failed to decode on `/diagnostics`, and says the first of each
@@ -250,6 +275,9 @@ impl Serving {
         }
         while let Ok(Some((id, _))) = self.dds.clear.receive_request() {
             inputs.push(Input::Clear(Request::Clear(id)));
+        }
+        for call in self.dds.lifecycle.waiting_calls() {
+            inputs.extend(self.lifecycle_call(call));
         }
         #[cfg(feature = "px4")]
         if inputs.iter().any(|input| matches!(input, Input::Clear(_))) {
@@ -342,6 +370,17 @@ impl Serving {
                 let (service, sent) = match request {
                     Request::Replan(id) => ("replan", self.dds.replan.send_response(id, response)),
                     Request::Clear(id) => ("clear", self.dds.clear.send_response(id, response)),
+                    Request::ChangeState(id) => {
+                        let answered = self.dds.lifecycle.answer_change(id, response.success);
+                        if let Err(e) = answered {
+                            rosout!(
+                                self.dds.node,
+                                LogLevel::Warn,
+                                "cannot answer a ~/change_state request: {e}"
+                            );
+                        }
+                        return;
+                    }
                 };
                 if let Err(e) = sent {
                     rosout!(
@@ -354,6 +393,15 @@ impl Serving {
             Effect::Plan(job) => self.mailbox.post(*job),
             Effect::Persist => self.write_world_state(now),
             Effect::Publish { planned, plan_seq } => self.publish(*planned, plan_seq),
+            Effect::Lifecycle(event) => {
+                if let Err(e) = self.dds.lifecycle.publish(&event, now_ns()) {
+                    rosout!(
+                        self.dds.node,
+                        LogLevel::Warn,
+                        "cannot publish a transition event: {e}"
+                    );
+                }
+            }
         }
     }
 
