@@ -313,3 +313,41 @@ fn plans_are_the_same_with_every_thread_count() {
         assert_eq!(plans(threads), one, "{threads} threads");
     }
 }
+
+/// Above the sizes where the split of the most packets is computed exactly, the search prices
+/// energy itself: two UAVs whose budgets are 0.7 and 1.3 times what a UAV of the unbudgeted
+/// split spends get shares they can fly, so the fleet collects every packet (the split searched
+/// for AoI alone, its skipped clusters then moved one at a time, left 5 % of them behind).
+#[test]
+fn the_search_gives_the_uav_with_energy_to_spare_more_at_forty_clusters() {
+    let planner = planner(Strategy::LocalSearch);
+    let mut instance = fleet_of(InstanceDistribution::default().generate(40, 5), &["a", "b"]);
+    let free = planner
+        .plan(&instance, Allocation::Search, &Progress::hidden())
+        .unwrap();
+    let mean_j = free.energy / 2.0;
+    for (uav, fraction) in instance.uavs.iter_mut().flatten().zip([0.7, 1.3]) {
+        uav.energy_budget_j = Some(fraction * mean_j);
+    }
+    let plan = planner
+        .plan(&instance, Allocation::Search, &Progress::hidden())
+        .unwrap();
+    for uav_plan in &plan.plans {
+        let budget_j = uav_plan.plan.energy_budget_j.unwrap();
+        assert!(uav_plan.plan.energy <= budget_j * (1.0 + 1e-9));
+    }
+    let collected: f64 = plan.plans.iter().map(|p| p.plan.packets_collected()).sum();
+    let all: f64 = instance
+        .clusters
+        .iter()
+        .map(|c| f64::from(c.node_count))
+        .sum();
+    assert_eq!(collected, all, "every packet: {:?}", plan.status);
+    let on = |k: usize| plan.plans[k].plan.waypoints.len();
+    assert!(
+        on(1) > on(0),
+        "b, with the larger battery, flies more: {} and {}",
+        on(0),
+        on(1)
+    );
+}

@@ -255,6 +255,7 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
             strategy: Strategy::LocalSearch,
             ..suite.params.clone()
         },
+        budget_fractions: Vec::new(),
     };
     let fleet_csv = suite.out.join("fleet.csv");
     let fleet = match suite.plots_only {

@@ -74,6 +74,11 @@ pub struct BenchFleetArgs {
     params_file: Option<PathBuf>,
     #[command(flatten)]
     model: ModelArgs,
+    /// Comma-separated energy budgets, each UAV's as a fraction of what a UAV of the
+    /// unbudgeted searched split spends on average: every allocation within each (rows of
+    /// their own, with the share of the packets collected); none: no budgets.
+    #[arg(long, value_delimiter = ',')]
+    energy_budget_fractions: Vec<f64>,
     /// The CSV to append to.
     #[arg(long, default_value = "results/fleet.csv")]
     csv: PathBuf,
@@ -152,6 +157,17 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Every `--energy-budget-fractions` value is a budget: finite and not negative.
+fn check_budget_fractions(fractions: &[f64]) -> anyhow::Result<()> {
+    for &fraction in fractions {
+        anyhow::ensure!(
+            fraction.is_finite() && fraction >= 0.0,
+            "--energy-budget-fractions: {fraction} must be finite and >= 0"
+        );
+    }
+    Ok(())
+}
+
 /// `bench --energy-budget-fractions`: each strategy within budgets against its cut tour, on
 /// `sizes` (cluster counts, instances per size, first seed).
 fn bench_energy(
@@ -161,12 +177,7 @@ fn bench_energy(
     csv: &std::path::Path,
     params: uav_aoi_planner::Params,
 ) -> anyhow::Result<ExitCode> {
-    for &fraction in fractions {
-        anyhow::ensure!(
-            fraction.is_finite() && fraction >= 0.0,
-            "--energy-budget-fractions: {fraction} must be finite and >= 0"
-        );
-    }
+    check_budget_fractions(fractions)?;
     create_parent(csv)?;
     let mut rows = Vec::new();
     for strategy in strategies.iter().filter(|s| **s != Strategy::Exact) {
@@ -195,6 +206,7 @@ pub fn bench_fleet(args: BenchFleetArgs) -> anyhow::Result<ExitCode> {
         !args.uavs.contains(&0),
         "--uavs: a fleet has at least one UAV"
     );
+    check_budget_fractions(&args.energy_budget_fractions)?;
     create_parent(&args.csv)?;
     let config = FleetBenchConfig {
         fleet_sizes: args.uavs,
@@ -202,6 +214,7 @@ pub fn bench_fleet(args: BenchFleetArgs) -> anyhow::Result<ExitCode> {
         instances: args.instances,
         seed: args.seed,
         params,
+        budget_fractions: args.energy_budget_fractions,
     };
     let rows = fleet_bench::run(&config, &args.csv)?;
     emit(&fleet_bench::summary_table(&fleet_bench::summarize(&rows)))?;
