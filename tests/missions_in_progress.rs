@@ -99,7 +99,7 @@ proptest! {
             let plan = planner.plan(&instance, &Progress::hidden()).unwrap();
             let name = planner.strategy().name();
             prop_assert_eq!(plan.status, PlanStatus::Ok, "{}", name);
-            plan.check_against(&instance, &params).map_err(TestCaseError::fail)?;
+            plan.check_against(&instance, &params).map_err(|e| TestCaseError::fail(e.to_string()))?;
             let (total, remaining_s, oldest) = spec_figures(&plan, &instance, &params);
             prop_assert!(close(plan.total_aoi, total), "{}: {} vs {}", name, plan.total_aoi, total);
             prop_assert!(close(plan.mission_time, remaining_s), "{}", name);

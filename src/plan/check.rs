@@ -4,7 +4,7 @@ use nalgebra::Point2;
 
 use crate::evaluation::{arrival_times_s, evaluate_some, Visit};
 use crate::instance::Instance;
-use crate::model::Problem;
+use crate::model::{Problem, ProblemError};
 use crate::params::Params;
 
 use super::*;
@@ -44,108 +44,28 @@ impl Plan {
     /// figure it claims is what the model gives for the waypoints it lists; and, under an
     /// energy budget, that its energy fits the instance's budget. Returns the first
     /// discrepancy.
-    pub fn check_against(&self, instance: &Instance, params: &Params) -> Result<(), String> {
-        let problem = Problem::new(instance, params).map_err(|e| e.to_string())?;
+    pub fn check_against(&self, instance: &Instance, params: &Params) -> Result<(), Discrepancy> {
+        let problem = Problem::new(instance, params)?;
         let departure = instance.uav.map(|uav| (uav.x, uav.y, params.height_m));
         if self.departure.map(|d| (d.x, d.y, d.z)) != departure {
-            return Err(format!(
-                "departure {:?}: the instance's UAV state gives {departure:?}",
-                self.departure
-            ));
+            return Err(Discrepancy::Departure {
+                plan: self.departure.map(|d| (d.x, d.y, d.z)),
+                instance: departure,
+            });
         }
-        let index_of_id: std::collections::HashMap<u32, usize> = problem
-            .clusters
-            .iter()
-            .enumerate()
-            .map(|(i, c)| (c.id, i))
-            .collect();
-        if self.waypoints.len() + self.skipped_cluster_ids.len() != problem.cluster_count() {
-            return Err(format!(
-                "{} waypoints and {} skipped for {} clusters",
-                self.waypoints.len(),
-                self.skipped_cluster_ids.len(),
-                problem.cluster_count()
-            ));
-        }
-        let mut seen = vec![false; problem.cluster_count()];
-        for id in &self.skipped_cluster_ids {
-            let &cluster = index_of_id
-                .get(id)
-                .ok_or_else(|| format!("skipped: unknown cluster id {id}"))?;
-            if std::mem::replace(&mut seen[cluster], true) {
-                return Err(format!("skipped: cluster {id} listed twice"));
-            }
-        }
-        let mut visits = Vec::with_capacity(self.waypoints.len());
-        for (g, waypoint) in self.waypoints.iter().enumerate() {
-            let &cluster = index_of_id.get(&waypoint.cluster_id).ok_or_else(|| {
-                format!("waypoint {g}: unknown cluster id {}", waypoint.cluster_id)
-            })?;
-            if std::mem::replace(&mut seen[cluster], true) {
-                return Err(format!(
-                    "waypoint {g}: cluster {} visited twice",
-                    waypoint.cluster_id
-                ));
-            }
-            let point_in_map = Point2::new(waypoint.x, waypoint.y);
-            if !problem.is_in_disk(cluster, point_in_map) {
-                return Err(format!(
-                    "waypoint {g}: outside the hover disk of its cluster"
-                ));
-            }
-            if waypoint.z != params.height_m
-                || waypoint.node_count != problem.clusters[cluster].node_count
-            {
-                return Err(format!("waypoint {g}: wrong height or node count"));
-            }
-            visits.push(Visit::at_point(&problem, cluster, point_in_map));
-        }
-        let arrivals = arrival_times_s(&problem, &visits);
-        for (g, (waypoint, (visit, arrival_s))) in self
-            .waypoints
-            .iter()
-            .zip(visits.iter().zip(arrivals))
-            .enumerate()
-        {
-            if waypoint.hover_duration != visit.hover_s || waypoint.time_from_start != arrival_s {
-                return Err(format!(
-                    "waypoint {g}: hover duration or arrival time differ"
-                ));
-            }
-        }
+        let visits = self.checked_visits(&problem, params)?;
         let metrics = evaluate_some(&problem, &visits);
-        if self.energy_budget_j != problem.energy_budget_j {
-            return Err(format!(
-                "energy_budget_j {:?}: the instance gives {:?}",
-                self.energy_budget_j, problem.energy_budget_j
-            ));
-        }
-        if let Some(budget_j) = problem.energy_budget_j {
-            if metrics.energy_j > budget_j {
-                return Err(format!(
-                    "energy {} J exceeds the budget of {budget_j} J",
-                    metrics.energy_j
-                ));
-            }
-            if self.energy_margin_j != Some(budget_j - metrics.energy_j) {
-                return Err(format!(
-                    "energy_margin_j {:?}: the waypoints leave {} J",
-                    self.energy_margin_j,
-                    budget_j - metrics.energy_j
-                ));
-            }
-        }
+        self.check_energy(&problem, metrics.energy_j)?;
         let expected_status = match (problem.cluster_count(), self.skipped_cluster_ids.len()) {
             (0, _) => PlanStatus::NoClusters,
             (_, 0) => PlanStatus::Ok,
             _ => PlanStatus::Partial,
         };
         if self.status != expected_status {
-            return Err(format!(
-                "status {:?} with {} clusters skipped",
-                self.status,
-                self.skipped_cluster_ids.len()
-            ));
+            return Err(Discrepancy::Status {
+                status: self.status,
+                skipped: self.skipped_cluster_ids.len(),
+            });
         }
         let claimed = [
             ("total_aoi", self.total_aoi, metrics.total_aoi_s),
@@ -158,13 +78,148 @@ impl Plan {
                 metrics.effective_energy_j,
             ),
         ];
-        for (name, claimed, evaluated) in claimed {
-            if claimed != evaluated {
-                return Err(format!(
-                    "{name}: plan claims {claimed}, the waypoints give {evaluated}"
-                ));
+        match claimed
+            .into_iter()
+            .find(|(_, claimed, evaluated)| claimed != evaluated)
+        {
+            Some((figure, claimed, evaluated)) => Err(Discrepancy::Figure {
+                figure,
+                claimed,
+                evaluated,
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// The visits the waypoints make, once each cluster is known to be visited or skipped once,
+    /// every point to lie in its disk at the flight height with its cluster's node count, and
+    /// every hover duration and arrival time to be the model's.
+    fn checked_visits(
+        &self,
+        problem: &Problem,
+        params: &Params,
+    ) -> Result<Vec<Visit>, Discrepancy> {
+        let index_of_id: std::collections::HashMap<u32, usize> = (problem.clusters.iter())
+            .enumerate()
+            .map(|(i, c)| (c.id, i))
+            .collect();
+        if self.waypoints.len() + self.skipped_cluster_ids.len() != problem.cluster_count() {
+            return Err(Discrepancy::ClusterCount {
+                waypoints: self.waypoints.len(),
+                skipped: self.skipped_cluster_ids.len(),
+                clusters: problem.cluster_count(),
+            });
+        }
+        let mut seen = vec![false; problem.cluster_count()];
+        let mut take = |id: u32, at: Option<usize>| {
+            let &cluster = (index_of_id.get(&id)).ok_or(Discrepancy::UnknownCluster { id, at })?;
+            match std::mem::replace(&mut seen[cluster], true) {
+                true => Err(Discrepancy::Twice { id, at }),
+                false => Ok(cluster),
+            }
+        };
+        for &id in &self.skipped_cluster_ids {
+            take(id, None)?;
+        }
+        let mut visits = Vec::with_capacity(self.waypoints.len());
+        for (g, waypoint) in self.waypoints.iter().enumerate() {
+            let cluster = take(waypoint.cluster_id, Some(g))?;
+            let point_in_map = Point2::new(waypoint.x, waypoint.y);
+            if !problem.is_in_disk(cluster, point_in_map) {
+                return Err(Discrepancy::OutsideDisk { waypoint: g });
+            }
+            if waypoint.z != params.height_m
+                || waypoint.node_count != problem.clusters[cluster].node_count
+            {
+                return Err(Discrepancy::HeightOrNodeCount { waypoint: g });
+            }
+            visits.push(Visit::at_point(problem, cluster, point_in_map));
+        }
+        let arrivals = arrival_times_s(problem, &visits);
+        let timed = self.waypoints.iter().zip(visits.iter().zip(arrivals));
+        for (g, (waypoint, (visit, arrival_s))) in timed.enumerate() {
+            if waypoint.hover_duration != visit.hover_s || waypoint.time_from_start != arrival_s {
+                return Err(Discrepancy::Timing { waypoint: g });
             }
         }
+        Ok(visits)
+    }
+
+    /// The plan's budget is the instance's, and its waypoints' `energy_j` fits it with the
+    /// margin the plan claims.
+    fn check_energy(&self, problem: &Problem, energy_j: f64) -> Result<(), Discrepancy> {
+        if self.energy_budget_j != problem.energy_budget_j {
+            return Err(Discrepancy::Budget {
+                plan: self.energy_budget_j,
+                instance: problem.energy_budget_j,
+            });
+        }
+        let Some(budget_j) = problem.energy_budget_j else {
+            return Ok(());
+        };
+        if energy_j > budget_j {
+            return Err(Discrepancy::OverBudget { energy_j, budget_j });
+        }
+        if self.energy_margin_j != Some(budget_j - energy_j) {
+            return Err(Discrepancy::Margin {
+                plan: self.energy_margin_j,
+                left_j: budget_j - energy_j,
+            });
+        }
         Ok(())
+    }
+}
+
+/// How a plan differs from what its instance and the model give (`Plan::check_against`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Discrepancy {
+    #[error("the instance: {0}")]
+    Instance(#[from] ProblemError),
+    #[error("departure {plan:?}: the instance's UAV state gives {instance:?}")]
+    Departure {
+        plan: Option<(f64, f64, f64)>,
+        instance: Option<(f64, f64, f64)>,
+    },
+    #[error("{waypoints} waypoints and {skipped} skipped for {clusters} clusters")]
+    ClusterCount {
+        waypoints: usize,
+        skipped: usize,
+        clusters: usize,
+    },
+    #[error("{}: unknown cluster id {id}", where_(*at))]
+    UnknownCluster { id: u32, at: Option<usize> },
+    #[error("{}: cluster {id} listed twice", where_(*at))]
+    Twice { id: u32, at: Option<usize> },
+    #[error("waypoint {waypoint}: outside the hover disk of its cluster")]
+    OutsideDisk { waypoint: usize },
+    #[error("waypoint {waypoint}: wrong height or node count")]
+    HeightOrNodeCount { waypoint: usize },
+    #[error("waypoint {waypoint}: hover duration or arrival time differ")]
+    Timing { waypoint: usize },
+    #[error("energy_budget_j {plan:?}: the instance gives {instance:?}")]
+    Budget {
+        plan: Option<f64>,
+        instance: Option<f64>,
+    },
+    #[error("energy {energy_j} J exceeds the budget of {budget_j} J")]
+    OverBudget { energy_j: f64, budget_j: f64 },
+    #[error("energy_margin_j {plan:?}: the waypoints leave {left_j} J")]
+    Margin { plan: Option<f64>, left_j: f64 },
+    #[error("status {status:?} with {skipped} clusters skipped")]
+    Status { status: PlanStatus, skipped: usize },
+    #[error("{figure}: plan claims {claimed}, the waypoints give {evaluated}")]
+    Figure {
+        figure: &'static str,
+        claimed: f64,
+        evaluated: f64,
+    },
+}
+
+/// Where a cluster id was named: a waypoint, or the skipped list.
+fn where_(at: Option<usize>) -> String {
+    match at {
+        Some(g) => format!("waypoint {g}"),
+        None => "skipped".to_owned(),
     }
 }

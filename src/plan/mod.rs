@@ -11,6 +11,7 @@ use crate::params::{Params, ParamsError, Strategy};
 use crate::solvers::SolveError;
 
 mod check;
+pub use check::Discrepancy;
 mod planner;
 mod registry;
 #[cfg(test)]
