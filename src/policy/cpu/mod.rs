@@ -239,6 +239,13 @@ impl EncodedInstance {
     }
 }
 
+impl CpuEncoded {
+    /// The encoded instance that row `row` decodes.
+    fn instance_of(&self, row: usize) -> &EncodedInstance {
+        &self.instances[row / self.rows_per_instance]
+    }
+}
+
 impl EncodedRows for CpuEncoded {
     fn instances(&self) -> usize {
         self.instances.len()
@@ -297,28 +304,11 @@ impl Decoder for CpuPolicy {
     }
 
     fn step(&self, encoded: &CpuEncoded, state: &mut CpuState, visited: &[bool]) -> Vec<f32> {
-        let (d, heads, clusters) = (self.d_model, self.heads, encoded.clusters);
-        let instance_of = |row: usize| &encoded.instances[row / encoded.rows_per_instance];
-        let position = step_encoding_values(state.step, d);
-        let mut x: Vec<f32> = Vec::with_capacity(state.rows.len() * d);
-        for (row, row_state) in state.rows.iter().enumerate() {
-            let token = row_state.next_token;
-            let embedded = &instance_of(row).tokens[token * d..(token + 1) * d];
-            x.extend(embedded.iter().zip(&position).map(|(e, p)| e + p));
-        }
-        let mut context = vec![0.0; x.len()];
+        let mut x = self.embedded_step(encoded, state);
         // Local decoding: each row's neighbourhood, the open clusters it may see and choose.
-        let neighbourhoods: Option<Vec<Vec<usize>>> = self.neighbourhood.map(|k| {
-            let rows = state.rows.iter().enumerate();
-            rows.map(|(row, row_state)| {
-                let nearest = &instance_of(row).local().nearest;
-                let row_visited = &visited[row * clusters..(row + 1) * clusters];
-                let mut open = Vec::with_capacity(k);
-                nearest.nearest_open(row_state.next_token, row_visited, k, &mut open);
-                open
-            })
-            .collect()
-        });
+        let neighbourhoods: Option<Vec<Vec<usize>>> =
+            (self.neighbourhood).map(|k| open_neighbourhoods(encoded, state, visited, k));
+        let mut context = vec![0.0; x.len()];
         for (layer_index, layer) in self.decoder.iter().enumerate() {
             let attention = &layer.self_attention;
             let (queries, keys, values) = (
@@ -326,6 +316,7 @@ impl Decoder for CpuPolicy {
                 attention.key.forward(&x),
                 attention.value.forward(&x),
             );
+            let d = self.d_model;
             for (row, row_state) in state.rows.iter_mut().enumerate() {
                 let seen = &mut row_state.history[layer_index];
                 seen.push(
@@ -333,43 +324,21 @@ impl Decoder for CpuPolicy {
                     &values[row * d..(row + 1) * d],
                 );
                 let out = &mut context[row * d..(row + 1) * d];
-                seen.attend(&queries[row * d..(row + 1) * d], heads, |_, _| false, out);
+                seen.attend(
+                    &queries[row * d..(row + 1) * d],
+                    self.heads,
+                    |_, _| false,
+                    out,
+                );
             }
             x = add(&x, &attention.output.forward(&context));
             layer.self_norm.apply(&mut x);
 
             let attention = &layer.cross_attention;
             let queries = attention.query.forward(&x);
-            match &neighbourhoods {
-                // Each row attends to the start and its own neighbourhood.
-                Some(neighbourhoods) => {
-                    let mut tokens = Vec::new();
-                    for (row, open) in neighbourhoods.iter().enumerate() {
-                        tokens.clear();
-                        tokens.extend(std::iter::once(0).chain(open.iter().map(|&c| c + 1)));
-                        let local = instance_of(row).local();
-                        let keys_values = (
-                            &local.cross_keys[layer_index][..],
-                            &local.cross_values[layer_index][..],
-                        );
-                        let (query, out) = (&queries[row * d..][..d], &mut context[row * d..][..d]);
-                        attend_tokens(query, heads, keys_values, &tokens, out);
-                    }
-                }
-                // The rows of one instance share its keys, so they attend together.
-                None => {
-                    for rows in row_groups(state.rows.len(), encoded.rows_per_instance) {
-                        // Token 0, the start, is never masked: the return leg is part of every
-                        // tour.
-                        let masked = |row: usize, token: usize| {
-                            token > 0 && visited[(rows.start + row) * clusters + token - 1]
-                        };
-                        let out = &mut context[rows.start * d..rows.end * d];
-                        let cross = &instance_of(rows.start).shared().cross[layer_index];
-                        cross.attend(&queries[rows.start * d..rows.end * d], heads, masked, out);
-                    }
-                }
-            }
+            let visible =
+                (neighbourhoods.as_deref()).map_or(Visible::Unvisited(visited), Visible::Near);
+            self.cross_attend(encoded, layer_index, &queries, visible, &mut context);
             x = add(&x, &attention.output.forward(&context));
             layer.cross_norm.apply(&mut x);
 
@@ -377,49 +346,11 @@ impl Decoder for CpuPolicy {
             layer.feed_forward_norm.apply(&mut x);
         }
         let queries = self.pointer_query.forward(&x);
-        let scale = (d as f32).sqrt();
-        let pointer = |score: f32| tanh(score / scale) * self.tanh_clip;
-        if let Some(neighbourhoods) = &neighbourhoods {
-            let mut log_probs = vec![MASKED_SCORE as f32; state.rows.len() * clusters];
-            let rows = log_probs.chunks_exact_mut(clusters).zip(neighbourhoods);
-            for (row, (log_probs, open)) in rows.enumerate() {
-                let keys = &instance_of(row).local().pointer_keys;
-                let query = &queries[row * d..][..d];
-                for &cluster in open {
-                    log_probs[cluster] = pointer(dot(query, &keys[cluster * d..][..d]));
-                }
-                log_softmax_over(log_probs, open);
-            }
-            state.step += 1;
-            return log_probs;
-        }
-        let mut log_probs = vec![0.0; state.rows.len() * clusters];
-        for rows in row_groups(state.rows.len(), encoded.rows_per_instance) {
-            accumulate_scores(
-                &queries[rows.start * d..rows.end * d],
-                0..d,
-                (
-                    &instance_of(rows.start).shared().pointer_keys,
-                    clusters,
-                    clusters,
-                ),
-                &mut log_probs[rows.start * clusters..rows.end * clusters],
-            );
-        }
-        for (scores, row_visited) in log_probs
-            .chunks_exact_mut(clusters)
-            .zip(visited.chunks_exact(clusters))
-        {
-            for (score, &visited) in scores.iter_mut().zip(row_visited) {
-                *score = match visited {
-                    true => MASKED_SCORE as f32,
-                    false => pointer(*score),
-                };
-            }
-        }
-        log_softmax_rows(&mut log_probs, clusters);
         state.step += 1;
-        log_probs
+        match &neighbourhoods {
+            Some(neighbourhoods) => self.local_log_probs(encoded, &queries, neighbourhoods),
+            None => self.global_log_probs(encoded, &queries, visited),
+        }
     }
 
     fn advance(&self, _encoded: &CpuEncoded, state: &mut CpuState, chosen: &[usize]) {
@@ -434,6 +365,157 @@ impl Decoder for CpuPolicy {
             step: state.step,
         }
     }
+}
+
+/// What a row's cross-attention and pointer see of the clusters.
+#[derive(Clone, Copy)]
+enum Visible<'a> {
+    /// Every cluster its row has not visited (`visited` row by row), and the start.
+    Unvisited(&'a [bool]),
+    /// Local decoding: the start and each row's open neighbourhood.
+    Near(&'a [Vec<usize>]),
+}
+
+impl CpuPolicy {
+    /// The decoder's input of this step: each row's last chosen token, embedded, plus the
+    /// step's position encoding.
+    fn embedded_step(&self, encoded: &CpuEncoded, state: &CpuState) -> Vec<f32> {
+        let d = self.d_model;
+        let position = step_encoding_values(state.step, d);
+        let mut x: Vec<f32> = Vec::with_capacity(state.rows.len() * d);
+        for (row, row_state) in state.rows.iter().enumerate() {
+            let token = row_state.next_token;
+            let embedded = &encoded.instance_of(row).tokens[token * d..(token + 1) * d];
+            x.extend(embedded.iter().zip(&position).map(|(e, p)| e + p));
+        }
+        x
+    }
+
+    /// Each row's attention over the encoded clusters of layer `layer_index` into `context`.
+    fn cross_attend(
+        &self,
+        encoded: &CpuEncoded,
+        layer_index: usize,
+        queries: &[f32],
+        visible: Visible<'_>,
+        context: &mut [f32],
+    ) {
+        let (d, heads, clusters) = (self.d_model, self.heads, encoded.clusters);
+        match visible {
+            // Each row attends to the start and its own neighbourhood.
+            Visible::Near(neighbourhoods) => {
+                let mut tokens = Vec::new();
+                for (row, open) in neighbourhoods.iter().enumerate() {
+                    tokens.clear();
+                    tokens.extend(std::iter::once(0).chain(open.iter().map(|&c| c + 1)));
+                    let local = encoded.instance_of(row).local();
+                    let keys_values = (
+                        &local.cross_keys[layer_index][..],
+                        &local.cross_values[layer_index][..],
+                    );
+                    let (query, out) = (&queries[row * d..][..d], &mut context[row * d..][..d]);
+                    attend_tokens(query, heads, keys_values, &tokens, out);
+                }
+            }
+            // The rows of one instance share its keys, so they attend together.
+            Visible::Unvisited(visited) => {
+                let rows_in_all = queries.len() / d;
+                for rows in row_groups(rows_in_all, encoded.rows_per_instance) {
+                    // Token 0, the start, is never masked: the return leg is part of every
+                    // tour.
+                    let masked = |row: usize, token: usize| {
+                        token > 0 && visited[(rows.start + row) * clusters + token - 1]
+                    };
+                    let out = &mut context[rows.start * d..rows.end * d];
+                    let cross = &encoded.instance_of(rows.start).shared().cross[layer_index];
+                    cross.attend(&queries[rows.start * d..rows.end * d], heads, masked, out);
+                }
+            }
+        }
+    }
+
+    /// The pointer's clipped score of a query-key dot product.
+    fn pointer(&self, score: f32) -> f32 {
+        tanh(score / (self.d_model as f32).sqrt()) * self.tanh_clip
+    }
+
+    /// Local decoding's log-probabilities: over each row's open neighbourhood only.
+    fn local_log_probs(
+        &self,
+        encoded: &CpuEncoded,
+        queries: &[f32],
+        neighbourhoods: &[Vec<usize>],
+    ) -> Vec<f32> {
+        let (d, clusters) = (self.d_model, encoded.clusters);
+        let mut log_probs = vec![MASKED_SCORE as f32; neighbourhoods.len() * clusters];
+        let rows = log_probs.chunks_exact_mut(clusters).zip(neighbourhoods);
+        for (row, (log_probs, open)) in rows.enumerate() {
+            let keys = &encoded.instance_of(row).local().pointer_keys;
+            let query = &queries[row * d..][..d];
+            for &cluster in open {
+                log_probs[cluster] = self.pointer(dot(query, &keys[cluster * d..][..d]));
+            }
+            log_softmax_over(log_probs, open);
+        }
+        log_probs
+    }
+
+    /// The log-probabilities over every cluster a row has not visited.
+    fn global_log_probs(
+        &self,
+        encoded: &CpuEncoded,
+        queries: &[f32],
+        visited: &[bool],
+    ) -> Vec<f32> {
+        let (d, clusters) = (self.d_model, encoded.clusters);
+        let rows_in_all = queries.len() / d;
+        let mut log_probs = vec![0.0; rows_in_all * clusters];
+        for rows in row_groups(rows_in_all, encoded.rows_per_instance) {
+            accumulate_scores(
+                &queries[rows.start * d..rows.end * d],
+                0..d,
+                (
+                    &encoded.instance_of(rows.start).shared().pointer_keys,
+                    clusters,
+                    clusters,
+                ),
+                &mut log_probs[rows.start * clusters..rows.end * clusters],
+            );
+        }
+        for (scores, row_visited) in log_probs
+            .chunks_exact_mut(clusters)
+            .zip(visited.chunks_exact(clusters))
+        {
+            for (score, &visited) in scores.iter_mut().zip(row_visited) {
+                *score = match visited {
+                    true => MASKED_SCORE as f32,
+                    false => self.pointer(*score),
+                };
+            }
+        }
+        log_softmax_rows(&mut log_probs, clusters);
+        log_probs
+    }
+}
+
+/// Each row's open neighbourhood: the `k` nearest clusters it has not visited, around its last
+/// choice.
+fn open_neighbourhoods(
+    encoded: &CpuEncoded,
+    state: &CpuState,
+    visited: &[bool],
+    k: usize,
+) -> Vec<Vec<usize>> {
+    let clusters = encoded.clusters;
+    (state.rows.iter().enumerate())
+        .map(|(row, row_state)| {
+            let nearest = &encoded.instance_of(row).local().nearest;
+            let row_visited = &visited[row * clusters..(row + 1) * clusters];
+            let mut open = Vec::with_capacity(k);
+            nearest.nearest_open(row_state.next_token, row_visited, k, &mut open);
+            open
+        })
+        .collect()
 }
 
 impl Inference for CpuPolicy {
