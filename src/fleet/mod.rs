@@ -127,46 +127,7 @@ impl FleetPlanner {
         let params = self.planner.params();
         instance.validate()?;
         instance.validate_extent(params.map_extent_m)?;
-        let uavs = instance.uavs.as_ref().ok_or(FleetError::NotAFleet)?;
-        let center = Point2::new(instance.start.x, instance.start.y);
-        let heads: Vec<Point2<f64>> = instance
-            .clusters
-            .iter()
-            .map(|c| Point2::new(c.x, c.y))
-            .collect();
-        let baseline: Vec<usize> = (0..uavs.len()).collect();
-        let sweep = || allocation::sweep_shares(&heads, center, 0, &baseline);
-        // The splits to plan with the strategy; the cheapest fleet plan wins.
-        let candidates: Vec<Vec<Vec<usize>>> = match self.uav_problems(instance) {
-            // Without clusters, or when no point meets the SNR threshold, every UAV gets
-            // nothing and its plan says why.
-            Err(ProblemError::Infeasible { .. }) => vec![vec![Vec::new(); uavs.len()]],
-            Ok(_) if instance.clusters.is_empty() => vec![vec![Vec::new(); uavs.len()]],
-            Ok(problems) => match allocation {
-                // The search's split is costed with its own route orders; the strategy may
-                // order the sweep's shares better still, so both are planned.
-                Allocation::Search => {
-                    let searched: Vec<Vec<usize>> = allocation::search(&problems, center)
-                        .into_iter()
-                        .map(|route| route.order)
-                        .collect();
-                    let swept = sweep();
-                    let same = searched.iter().zip(&swept).all(|(a, b)| {
-                        let mut a = a.clone();
-                        let mut b = b.clone();
-                        a.sort_unstable();
-                        b.sort_unstable();
-                        a == b
-                    });
-                    match same {
-                        true => vec![searched],
-                        false => vec![searched, swept],
-                    }
-                }
-                Allocation::Sweep => vec![sweep()],
-                Allocation::Exact => vec![self.exact_shares(instance)?],
-            },
-        };
+        let candidates = self.candidate_splits(instance, allocation)?;
         // The spec's order: the most packets collected by the fleet, then the least total AoI
         // (without budgets every split collects every packet).
         let rank = |plans: &[UavPlan]| {
@@ -211,27 +172,55 @@ impl FleetPlanner {
             plans,
             started.elapsed().as_secs_f64(),
         );
-        // Budgets may leave clusters to nobody (the exact split gives a UAV only what it can
-        // fly whole): the fleet lists every cluster no UAV collects.
-        if fleet.status != PlanStatus::Failed {
-            let collected: std::collections::HashSet<u32> = (fleet.plans.iter())
-                .flat_map(|p| p.plan.waypoints.iter().map(|w| w.cluster_id))
-                .collect();
-            fleet.skipped_cluster_ids = (instance.clusters.iter())
-                .map(|c| c.id)
-                .filter(|id| !collected.contains(id))
-                .collect();
-            let otherwise_complete =
-                matches!(fleet.status, PlanStatus::Ok | PlanStatus::NoClusters);
-            if !fleet.skipped_cluster_ids.is_empty() && otherwise_complete {
-                fleet.status = PlanStatus::Partial;
-                fleet.reason = Some(format!(
-                    "the energy budgets leave {} of the clusters to no UAV",
-                    fleet.skipped_cluster_ids.len()
-                ));
-            }
-        }
+        list_skipped(&mut fleet, instance);
         Ok(fleet)
+    }
+
+    /// The splits to plan with the strategy (the cheapest fleet plan wins): `allocation`'s.
+    fn candidate_splits(
+        &self,
+        instance: &Instance,
+        allocation: Allocation,
+    ) -> Result<Vec<Vec<Vec<usize>>>, FleetError> {
+        let uavs = instance.uavs.as_ref().ok_or(FleetError::NotAFleet)?;
+        let center = Point2::new(instance.start.x, instance.start.y);
+        let heads: Vec<Point2<f64>> = instance
+            .clusters
+            .iter()
+            .map(|c| Point2::new(c.x, c.y))
+            .collect();
+        let baseline: Vec<usize> = (0..uavs.len()).collect();
+        let sweep = || allocation::sweep_shares(&heads, center, 0, &baseline);
+        Ok(match self.uav_problems(instance) {
+            // Without clusters, or when no point meets the SNR threshold, every UAV gets
+            // nothing and its plan says why.
+            Err(ProblemError::Infeasible { .. }) => vec![vec![Vec::new(); uavs.len()]],
+            Ok(_) if instance.clusters.is_empty() => vec![vec![Vec::new(); uavs.len()]],
+            Ok(problems) => match allocation {
+                // The search's split is costed with its own route orders; the strategy may
+                // order the sweep's shares better still, so both are planned.
+                Allocation::Search => {
+                    let searched: Vec<Vec<usize>> = allocation::search(&problems, center)
+                        .into_iter()
+                        .map(|route| route.order)
+                        .collect();
+                    let swept = sweep();
+                    let same = searched.iter().zip(&swept).all(|(a, b)| {
+                        let mut a = a.clone();
+                        let mut b = b.clone();
+                        a.sort_unstable();
+                        b.sort_unstable();
+                        a == b
+                    });
+                    match same {
+                        true => vec![searched],
+                        false => vec![searched, swept],
+                    }
+                }
+                Allocation::Sweep => vec![sweep()],
+                Allocation::Exact => vec![self.exact_shares(instance)?],
+            },
+        })
     }
 
     /// Like `plan` with the default allocation, but every failure, a panic inside a solver
@@ -435,6 +424,30 @@ pub fn plan_fleet_reusing(
             plan
         }
         Err(reason) => FleetPlan::failed(params, instance, reason),
+    }
+}
+
+/// Budgets may leave clusters to nobody (the exact split gives a UAV only what it can fly
+/// whole): the fleet lists every cluster no UAV collects, and is partial if it would otherwise
+/// be complete.
+fn list_skipped(fleet: &mut FleetPlan, instance: &Instance) {
+    if fleet.status == PlanStatus::Failed {
+        return;
+    }
+    let collected: std::collections::HashSet<u32> = (fleet.plans.iter())
+        .flat_map(|p| p.plan.waypoints.iter().map(|w| w.cluster_id))
+        .collect();
+    fleet.skipped_cluster_ids = (instance.clusters.iter())
+        .map(|c| c.id)
+        .filter(|id| !collected.contains(id))
+        .collect();
+    let otherwise_complete = matches!(fleet.status, PlanStatus::Ok | PlanStatus::NoClusters);
+    if !fleet.skipped_cluster_ids.is_empty() && otherwise_complete {
+        fleet.status = PlanStatus::Partial;
+        fleet.reason = Some(format!(
+            "the energy budgets leave {} of the clusters to no UAV",
+            fleet.skipped_cluster_ids.len()
+        ));
     }
 }
 
