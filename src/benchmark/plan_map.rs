@@ -47,6 +47,9 @@ pub fn write_plan_map(
     drawn.map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))
 }
 
+/// Draws `routes` over `instance` on `root`.
+// Long because a map is drawn in layers, back to front: the view, the disks, the heads, the
+// routes, their hover points, the base and the legend.
 fn draw<B: DrawingBackend>(
     root: DrawingArea<B, plotters::coord::Shift>,
     instance: &Instance,

@@ -79,6 +79,7 @@ impl Score {
 
 /// What a comparison of routes looks at.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Pricing {
     /// The total AoI only (the split's search).
     AoiOnly,

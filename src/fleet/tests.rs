@@ -317,10 +317,11 @@ fn plans_are_the_same_with_every_thread_count() {
 /// Above the sizes where the split of the most packets is computed exactly, the search prices
 /// energy itself: two UAVs whose budgets are 0.7 and 1.3 times what a UAV of the unbudgeted
 /// split spends get shares they can fly, so the fleet collects every packet (the split searched
-/// for AoI alone, its skipped clusters then moved one at a time, left 5 % of them behind).
+/// for AoI alone, its skipped clusters then moved one at a time, left 5.8 % of them behind).
 #[test]
 fn the_search_gives_the_uav_with_energy_to_spare_more_at_forty_clusters() {
-    let planner = planner(Strategy::LocalSearch);
+    // `ils` counts kicks, not seconds: the same plans on a loaded machine.
+    let planner = planner(Strategy::IteratedLocalSearch);
     let mut instance = fleet_of(InstanceDistribution::default().generate(40, 5), &["a", "b"]);
     let free = planner
         .plan(&instance, Allocation::Search, &Progress::hidden())

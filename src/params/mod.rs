@@ -260,6 +260,7 @@ pub struct Params {
 }
 
 impl Default for Params {
+    // One line per parameter: every default in one place, next to the paper's Table I.
     fn default() -> Self {
         Self {
             height_m: 100.0,

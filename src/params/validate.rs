@@ -4,6 +4,8 @@ use super::*;
 
 impl Params {
     /// Checks every value for physical sense; the error names the first offending key.
+    // Long because it lists every parameter's check, in the struct's order, so that a new
+    // parameter's check is found where its neighbours' are.
     pub fn validate(&self) -> Result<(), ParamsError> {
         self.datum()?;
         if !self.export_formats.is_empty() && self.datum()?.is_none() {

@@ -8,6 +8,8 @@ use super::*;
 /// What a figure plots of each row (`None`: the row is left out).
 type RowValue = Box<dyn Fn(&BenchRow) -> Option<f64>>;
 
+/// Writes every figure of the evaluation into `out`.
+// Long because it is the list of the paper's figures, one entry each (name, title, axis, data).
 pub(super) fn write_figures(
     out: &Path,
     main: &[BenchRow],

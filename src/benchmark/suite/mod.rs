@@ -143,6 +143,8 @@ impl Sizes {
 }
 
 /// Runs (or resumes) every experiment, then writes the figures and `tables.md` into `out`.
+// Long because it is the evaluation's script: the experiments of the paper's section IV one
+// after another, each resumable from its CSV.
 pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
     std::fs::create_dir_all(&suite.out)
         .map_err(|e| anyhow::anyhow!("{}: cannot create: {e}", suite.out.display()))?;

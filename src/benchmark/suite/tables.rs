@@ -34,6 +34,8 @@ pub(super) fn mean_cell(values: &[f64]) -> String {
     format!("{mean:.0} +- {std:.0}")
 }
 
+/// The evaluation's `tables.md`.
+// Long because it is the document itself: one section per table of the paper, in its order.
 pub(super) fn tables(
     suite: &SuiteConfig,
     main: &[BenchRow],

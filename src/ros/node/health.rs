@@ -71,6 +71,7 @@ impl Health {
     /// ERROR while the latest plan failed or is infeasible (no plan exists: under a budget, the
     /// battery cannot even bring the UAV home); WARN while it is partial (the budget skipped
     /// clusters) or the recorder or the world state's writes are failing; OK otherwise.
+    // Long because it is the status's list of values, one line per key `docs/NODE.md` names.
     pub fn status(
         &self,
         session: &Session,
