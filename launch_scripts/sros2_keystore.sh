@@ -154,7 +154,8 @@ else
     uav_namespaces=("$namespace")
 fi
 services=(replan clear describe_parameters get_parameter_types get_parameters list_parameters
-    set_parameters set_parameters_atomically)
+    set_parameters set_parameters_atomically change_state get_state get_available_states
+    get_available_transitions get_transition_graph)
 
 # <topic> elements for the ROS names given.
 topics_xml() {
@@ -251,11 +252,13 @@ fleet_plan=()
 [[ -n $fleet ]] && fleet_plan=("rt$namespace/fleet_plan")
 
 make_enclave "$planner" "${common[@]}" \
-    publish: "${plans[@]}" "${fleet_plan[@]}" rt/diagnostics "${served_replies[@]}" \
+    publish: "${plans[@]}" "${fleet_plan[@]}" rt/diagnostics "rt$planner/transition_event" \
+    "${served_replies[@]}" \
     subscribe: "rt$namespace/cluster_reports" "${uav_inputs[@]}" "${served_requests[@]}"
 make_enclave /operator "${common[@]}" \
     publish: "rt$namespace/cluster_reports" "${served_requests[@]}" \
-    subscribe: "${plans[@]}" "${fleet_plan[@]}" rt/diagnostics rt/rosout "${served_replies[@]}"
+    subscribe: "${plans[@]}" "${fleet_plan[@]}" rt/diagnostics rt/rosout \
+    "rt$planner/transition_event" "${served_replies[@]}"
 for uav in "${uav_namespaces[@]}"; do
     make_enclave "$uav/uav" "${common[@]}" \
         publish: "rt$uav/uav_state" "rt$uav/battery_state" \

@@ -98,6 +98,9 @@ may /uav/uav_aoi_planner subscribe rt/uav/cluster_reports
 may /uav/uav_aoi_planner subscribe rt/uav2/battery_state
 may /uav/uav_aoi_planner publish rt/uav/fleet_plan
 may /uav/uav_aoi_planner publish rr/uav/uav_aoi_planner/set_parametersReply
+may /uav/uav_aoi_planner publish rt/uav/uav_aoi_planner/transition_event
+may /operator publish rq/uav/uav_aoi_planner/change_stateRequest
+may /operator subscribe rt/uav/uav_aoi_planner/transition_event
 may /uav1/uav publish rt/uav1/uav_state
 may /uav1/uav subscribe rt/uav1/plan
 may_not /uav1/uav publish rt/uav/cluster_reports
