@@ -98,6 +98,9 @@ pub fn run(config: &FleetBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<Fle
                         })
                         .collect(),
                 );
+                let all: f64 = (instance.clusters.iter())
+                    .map(|c| f64::from(c.node_count))
+                    .sum();
                 // What a UAV spends on average without budgets, planned only if a budget needs it.
                 let mut mean_energy_j = None;
                 for &budget_fraction in &budgets {
@@ -142,9 +145,6 @@ pub fn run(config: &FleetBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<Fle
                         );
                         let packets: f64 =
                             plan.plans.iter().map(|p| p.plan.packets_collected()).sum();
-                        let all: f64 = (instance.clusters.iter())
-                            .map(|c| f64::from(c.node_count))
-                            .sum();
                         let row = FleetBenchRow {
                             uavs,
                             clusters,

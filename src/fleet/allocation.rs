@@ -5,10 +5,10 @@
 //! clusters of two UAVs. A move is screened with the routes' hover points fixed and applied only
 //! if, after re-ordering both routes and re-choosing their hover points (layered DP), the two
 //! routes' exact total AoI went down. Under energy budgets, at any size, the best split is then
-//! repaired: the same moves, each judged first by the energy the two routes need beyond their
-//! budgets and then by their AoI (`routes::Pricing::EnergyFirst`), until no move lowers the
-//! excess; a split that some UAV cannot fly loses packets, so clusters go to the UAVs with
-//! energy to spare, as few as the budgets need, from the split the AoI chose. Everything is
+//! repaired (`repair`): a split that some UAV cannot fly loses packets, so clusters of the
+//! routes that need more than their budgets go to the UAVs with energy to spare, the least AoI
+//! per joule saved first, then the same moves as the search, each judged first by the energy
+//! beyond the budgets and then by the AoI (`routes::Pricing::EnergyFirst`). Everything is
 //! deterministic.
 
 use nalgebra::Point2;
@@ -138,6 +138,9 @@ pub fn search(uavs: &[UavProblem], center: Point2<f64>) -> Vec<Route> {
         score(a).cmp(&score(b), Pricing::AoiOnly)
     })
     .expect("at least one start");
+    if uavs.iter().all(|uav| uav.problem.energy_budget_j.is_none()) {
+        return best;
+    }
     // The repair judges routes by their least-energy excess: price the winner's.
     let mut best: Vec<Route> = (uavs.iter().zip(best))
         .map(|(uav, route)| uav.route(route.order, Pricing::EnergyFirst))
