@@ -2,38 +2,36 @@
 
 mod support;
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use nalgebra::Point2;
-use ros2_client::rcl_interfaces::{
-    GetParametersRequest, GetParametersResponse, SetParametersRequest, SetParametersResponse,
-};
-use ros2_client::{
-    Context, Name, NodeName, NodeOptions, Parameter, ParameterValue, QosProfile, ServiceMapping,
-    ServiceTypeName,
-};
+use ros2_client::rcl_interfaces::{GetParametersRequest, GetParametersResponse};
+use ros2_client::ParameterValue;
+use support::node::{InProcessNode, NodeProcess};
+use support::peer::{call, newest_plan_where, set_parameter, Peer};
+use support::recording::{messages_on, only_file, replayed_alike};
 use uav_aoi_planner::evaluation::{evaluate, Visit};
-use uav_aoi_planner::instance::Cluster;
-use uav_aoi_planner::instance::{Instance, PlanarPoint};
+use uav_aoi_planner::instance::{Cluster, Instance, PlanarPoint};
 use uav_aoi_planner::interfaces::messages::lifecycle::{
     ChangeStateRequest, ChangeStateResponse, EmptyRequest, GetAvailableTransitionsResponse,
     GetStateResponse, Transition as LifecycleTransition, TransitionEvent,
 };
 use uav_aoi_planner::interfaces::messages::{
-    ClusterReport, DiagnosticArray, DiagnosticStatus, FleetPlan, Header, HumbleMarkerArray, Plan,
-    Point, TriggerRequest, TriggerResponse, UavStateFirstLayout,
+    ClusterReport, DiagnosticStatus, FleetPlan, Header, HumbleMarkerArray, Plan, Point,
+    TriggerRequest, TriggerResponse, UavStateFirstLayout,
 };
 use uav_aoi_planner::logging::{recover, replay};
 use uav_aoi_planner::model::Problem;
 use uav_aoi_planner::params::RosDistro;
-use uav_aoi_planner::ros::node::{self, NodeSetup};
+use uav_aoi_planner::ros::node::NodeError;
 use uav_aoi_planner::ros::security::Security;
 use uav_aoi_planner::ros::simulated_fleet::{self, FleetFlightConfig};
 use uav_aoi_planner::ros::simulated_flight::{self, FlightConfig, FlightReport, SimulatedBattery};
 use uav_aoi_planner::ros::topics::{self, DdsTopic};
 use uav_aoi_planner::{Params, Strategy};
+
+/// The parameters of the node processes that plan with `ls`.
+const PROCESS_PARAMS_LS: &[&str] = &["strategy:=ls", "replan_debounce_ms:=20"];
 
 fn node_params() -> Params {
     Params {
@@ -44,25 +42,6 @@ fn node_params() -> Params {
         state_enabled: false,
         ..Params::default()
     }
-}
-
-/// The one `.mcap` file of the one recording under `log_dir`.
-fn recorded_file(log_dir: &std::path::Path) -> std::path::PathBuf {
-    // The recording folders; the node's world state file lies beside them.
-    let folders: Vec<_> = std::fs::read_dir(log_dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.is_dir())
-        .collect();
-    assert_eq!(folders.len(), 1, "{folders:?}");
-    assert!(folders[0].join("metadata.yaml").exists());
-    let files: Vec<_> = std::fs::read_dir(&folders[0])
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
-        .collect();
-    assert_eq!(files.len(), 1, "{files:?}");
-    files[0].clone()
 }
 
 /// A copy of `source` in which every logged plan input has its first cluster moved 300 m, so
@@ -85,162 +64,45 @@ fn tampered_copy(source: &std::path::Path, target: &std::path::Path) {
     .unwrap();
 }
 
-struct Peer {
-    node: ros2_client::Node,
-    reports: ros2_client::Publisher<ClusterReport>,
-    plans: ros2_client::Subscription<Plan>,
-}
-
-impl Peer {
-    fn new(context: &Context, namespace: &str) -> Self {
-        let mut node = context
-            .new_node(NodeName::new("/test", "peer").unwrap(), NodeOptions::new())
-            .unwrap();
-        let reports_topic = topics::CLUSTER_REPORTS.create(&node, namespace).unwrap();
-        let reports = node.create_publisher(&reports_topic, None).unwrap();
-        let plans = Self::subscribe_plans(&mut node, namespace);
-        Self {
-            node,
-            reports,
-            plans,
-        }
-    }
-
-    fn subscribe_plans(
-        node: &mut ros2_client::Node,
-        namespace: &str,
-    ) -> ros2_client::Subscription<Plan> {
-        let topic = topics::PLAN.create(node, namespace).unwrap();
-        node.create_subscription(&topic, None).unwrap()
-    }
-
-    fn send(&self, cluster_id: u32, x: f64, y: f64, node_count: u32, action: u8) {
-        let report = ClusterReport {
-            header: Header {
-                frame_id: "map".into(),
-                ..Header::default()
-            },
-            cluster_id,
-            position: Point { x, y, z: 0.0 },
-            node_count,
-            action,
-        };
-        self.reports.publish(report).unwrap();
-    }
-
-    /// Sends `before` (id, x, y, node count, action), then `heads` as upserts, again and again
-    /// (reports sent before discovery completes may be lost) until a plan covers the heads.
-    fn first_plan_for(
-        &self,
-        heads: &[(u32, f64, f64, u32)],
-        before: &[(u32, f64, f64, u32, u8)],
-    ) -> Plan {
-        let deadline = Instant::now() + Duration::from_secs(20);
-        loop {
-            for &(id, x, y, n, action) in before {
-                self.send(id, x, y, n, action);
-            }
-            for &(id, x, y, n) in heads {
-                self.send(id, x, y, n, ClusterReport::ACTION_UPSERT);
-            }
-            std::thread::sleep(Duration::from_millis(300));
-            let mut newest = None;
-            while let Ok(Some((plan, _))) = self.plans.take() {
-                newest = Some(plan);
-            }
-            if let Some(plan) = newest.filter(|p| p.waypoints.len() == heads.len()) {
-                return plan;
-            }
-            assert!(Instant::now() < deadline, "no plan for the first reports");
-        }
-    }
-
-    /// The newest plan that satisfies `wanted`, waiting up to 20 s.
-    fn plan_where(
-        &self,
-        subscription: &ros2_client::Subscription<Plan>,
-        wanted: impl Fn(&Plan) -> bool,
-    ) -> Plan {
-        let deadline = Instant::now() + Duration::from_secs(20);
-        let mut newest = None;
-        while Instant::now() < deadline {
-            while let Ok(Some((plan, _))) = subscription.take() {
-                newest = Some(plan);
-            }
-            if let Some(plan) = newest.as_ref().filter(|p| wanted(p)) {
-                return plan.clone();
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        panic!("no matching plan within 20 s; newest: {newest:?}");
-    }
-}
-
-/// Each cluster once, every point in its disk, figures equal to a re-evaluation.
+/// The plan passes the planner's own check against the instance of `heads` (each cluster
+/// once, every point in its disk, every figure the model's).
 fn assert_valid(plan: &Plan, heads: &[(u32, f64, f64, u32)]) {
+    let clusters = (heads.iter())
+        .map(|&(id, x, y, node_count)| Cluster {
+            id,
+            x,
+            y,
+            node_count,
+        })
+        .collect();
     let instance = Instance {
         datum: None,
         start: PlanarPoint { x: 0.0, y: 0.0 },
-        clusters: heads
-            .iter()
-            .map(
-                |&(id, x, y, node_count)| uav_aoi_planner::instance::Cluster {
-                    id,
-                    x,
-                    y,
-                    node_count,
-                },
-            )
-            .collect(),
+        clusters,
         uav: None,
         uavs: None,
     };
-    let problem = Problem::new(&instance, &node_params()).unwrap();
-    let mut ids: Vec<u32> = plan.waypoints.iter().map(|w| w.cluster_id).collect();
-    ids.sort_unstable();
-    let mut expected: Vec<u32> = heads.iter().map(|h| h.0).collect();
-    expected.sort_unstable();
-    assert_eq!(ids, expected);
-    let visits: Vec<Visit> = plan
-        .waypoints
-        .iter()
-        .map(|w| {
-            let cluster = heads.iter().position(|h| h.0 == w.cluster_id).unwrap();
-            let point = Point2::new(w.position.x, w.position.y);
-            assert!(problem.is_in_disk(cluster, point));
-            assert_eq!(w.position.z, 100.0);
-            Visit::at_point(&problem, cluster, point)
-        })
-        .collect();
-    let metrics = evaluate(&problem, visits);
-    assert!((metrics.total_aoi_s - plan.total_aoi).abs() <= 1e-9 * plan.total_aoi);
-    assert!((metrics.oldest_aoi_s - plan.oldest_aoi).abs() <= 1e-9 * plan.oldest_aoi);
+    plan.check_against(&instance, &node_params())
+        .unwrap_or_else(|e| panic!("{e}: {plan:?}"));
 }
 
 #[test]
 fn reports_in_plans_out() {
-    if !support::in_loopback_namespace("reports_in_plans_out") {
+    if !support::in_loopback_namespace() {
         return;
     }
-    let shutdown = Arc::new(AtomicBool::new(false));
     let log_dir = tempfile::tempdir().unwrap();
-    let setup = NodeSetup {
-        namespace: "/uav".into(),
-        node_name: "uav_aoi_planner".into(),
-        params: Params {
+    let node = InProcessNode::start(
+        "/uav",
+        Params {
             log_enabled: true,
             log_dir: log_dir.path().to_string_lossy().into_owned(),
             ..node_params()
         },
-        security: Security::Off,
-    };
-    let node_shutdown = Arc::clone(&shutdown);
-    let node_thread = std::thread::spawn(move || node::run(setup, node_shutdown));
+    );
 
-    let context = Context::new().unwrap();
-    let mut peer = Peer::new(&context, "/uav");
-    let executor_node_spinner = peer.node.spinner().unwrap();
-    std::thread::spawn(move || smol::block_on(executor_node_spinner.spin()));
+    let mut peer = Peer::new("peer", "/uav");
+    peer.spin();
 
     let heads = [
         (3, 1000.0, 0.0, 10),
@@ -256,37 +118,31 @@ fn reports_in_plans_out() {
     // A bad report is dropped, the node keeps serving.
     peer.send(7, f64::NAN, 0.0, 5, ClusterReport::ACTION_UPSERT);
     peer.send(9, 0.0, 0.0, 0, ClusterReport::ACTION_REMOVE);
-    let after_remove = peer.plan_where(&peer.plans, |p| p.waypoints.len() == 3);
+    let after_remove = peer.plan_where(|p| p.waypoints.len() == 3);
     assert!(after_remove.plan_seq > first.plan_seq);
     assert_valid(&after_remove, &heads[..3]);
 
     // A late joiner gets the latest plan.
-    let late = Peer::subscribe_plans(&mut peer.node, "/uav");
-    let latched = peer.plan_where(&late, |_| true);
+    let late = peer.subscribe_plans();
+    let latched = newest_plan_where(&late, |_| true);
     assert_eq!(latched.plan_seq, after_remove.plan_seq);
 
     for &(id, ..) in &heads[..3] {
         peer.send(id, 0.0, 0.0, 0, ClusterReport::ACTION_REMOVE);
     }
-    let empty = peer.plan_where(&peer.plans, |p| p.status == Plan::STATUS_NO_CLUSTERS);
+    let empty = peer.plan_where(|p| p.status == Plan::STATUS_NO_CLUSTERS);
     assert!(empty.waypoints.is_empty());
 
-    shutdown.store(true, Ordering::SeqCst);
-    node_thread.join().unwrap().unwrap();
+    node.stop().unwrap();
 
     // The recording replays exactly; a tampered one does not; a truncated one is refused.
-    let recording = recorded_file(log_dir.path());
-    let report = replay::replay(&recording).unwrap();
+    let recording = only_file(log_dir.path());
+    let report = replayed_alike(&recording);
     assert!(report.plans_checked >= 3, "{report:?}");
-    assert!(report.differences.is_empty(), "{:?}", report.differences);
-    assert!(
-        report.turns_checked > 0,
-        "every decision made again: {report:?}"
-    );
     if cfg!(feature = "plots") {
         // `replay --svg DIR` passes the same replay and draws one map per replayed plan.
         let maps = log_dir.path().join("maps");
-        let output = std::process::Command::new(env!("CARGO_BIN_EXE_uav-aoi-planner"))
+        let output = std::process::Command::new(support::node::BIN)
             .arg("replay")
             .arg(&recording)
             .arg("--svg")
@@ -334,7 +190,7 @@ fn reports_in_plans_out() {
 /// a search runs stops it; every plan of the sequence replays exactly.
 #[test]
 fn anytime_plans_come_first_improve_and_replay() {
-    if !support::in_loopback_namespace("anytime_plans_come_first_improve_and_replay") {
+    if !support::in_loopback_namespace() {
         return;
     }
     let log_dir = tempfile::tempdir().unwrap();
@@ -345,11 +201,9 @@ fn anytime_plans_come_first_improve_and_replay() {
         ..node_params()
     };
     let checkpoints = params.anytime_checkpoints as usize;
-    let (shutdown, node_thread) = spawn_node(params);
-    let context = Context::new().unwrap();
-    let mut peer = Peer::new(&context, "/uav");
-    let spinner = peer.node.spinner().unwrap();
-    std::thread::spawn(move || smol::block_on(spinner.spin()));
+    let node = InProcessNode::start("/uav", params);
+    let mut peer = Peer::new("peer", "/uav");
+    peer.spin();
 
     let instance = uav_aoi_planner::instance::InstanceDistribution::default().generate(100, 21);
     let heads: Vec<(u32, f64, f64, u32)> = (instance.clusters.iter())
@@ -357,17 +211,16 @@ fn anytime_plans_come_first_improve_and_replay() {
         .collect();
     peer.first_plan_for(&heads, &[]);
     let covering = |count: usize| move |p: &Plan| p.waypoints.len() == count;
-    let last = peer.plan_where(&peer.plans, |p| covering(100)(p) && !p.improving);
+    let last = peer.plan_where(|p| covering(100)(p) && !p.improving);
     // A new cluster as soon as its job's first plan is out: its search is stopped by the next.
     peer.send(1000, 500.0, 500.0, 7, ClusterReport::ACTION_UPSERT);
-    peer.plan_where(&peer.plans, covering(101));
+    peer.plan_where(covering(101));
     peer.send(1001, -500.0, 500.0, 7, ClusterReport::ACTION_UPSERT);
-    peer.plan_where(&peer.plans, |p| covering(102)(p) && !p.improving);
-    shutdown.store(true, Ordering::SeqCst);
-    node_thread.join().unwrap().unwrap();
+    peer.plan_where(|p| covering(102)(p) && !p.improving);
+    node.stop().unwrap();
 
-    let recording = recorded_file(log_dir.path());
-    let plans = recorded_plans(&recording);
+    let recording = only_file(log_dir.path());
+    let plans = messages_on::<Plan>(&recording, "/uav/plan");
     let seqs: Vec<u32> = plans.iter().map(|p| p.plan_seq).collect();
     assert!(seqs.windows(2).all(|w| w[1] == w[0] + 1), "{seqs:?}");
     // The 100 clusters' job: its first plan (before the search) is improving and came before
@@ -393,13 +246,8 @@ fn anytime_plans_come_first_improve_and_replay() {
         assert!(pair[1].total_aoi < pair[0].total_aoi || !pair[1].improving);
     }
     // Every plan of the recording replays, the improving ones as their job's sequence.
-    let report = replay::replay(&recording).unwrap();
+    let report = replayed_alike(&recording);
     assert_eq!(report.plans_checked, plans.len(), "{report:?}");
-    assert!(report.differences.is_empty(), "{:?}", report.differences);
-    assert!(
-        report.turns_checked > 0,
-        "every decision made again: {report:?}"
-    );
     // The job's inputs are logged once, with its first plan; its later plans name that one.
     let inputs = plan_input_records(&recording);
     let first = job[0].plan_seq.to_string();
@@ -464,17 +312,6 @@ fn plan_input_records(
         .collect()
 }
 
-/// Every plan message of a recording, in order.
-fn recorded_plans(recording: &std::path::Path) -> Vec<Plan> {
-    let bytes = std::fs::read(recording).unwrap();
-    mcap::MessageStream::new(&bytes)
-        .unwrap()
-        .map(|message| message.unwrap())
-        .filter(|message| message.channel.topic == "/uav/plan")
-        .map(|message| uav_aoi_planner::interfaces::cdr::decode(&message.data).unwrap())
-        .collect()
-}
-
 /// Flies `heads` (and two heads added after the third collection) with the simulated UAV
 /// against an in-process node with `params`; returns the flight, every plan the node recorded
 /// and the instance of all heads.
@@ -483,11 +320,14 @@ fn fly_against_node(
     time_scale: f64,
     log_dir: &std::path::Path,
 ) -> (FlightReport, Vec<Plan>, Instance) {
-    let (shutdown, node_thread) = spawn_node(Params {
-        log_enabled: true,
-        log_dir: log_dir.to_string_lossy().into_owned(),
-        ..params.clone()
-    });
+    let node = InProcessNode::start(
+        "/uav",
+        Params {
+            log_enabled: true,
+            log_dir: log_dir.to_string_lossy().into_owned(),
+            ..params.clone()
+        },
+    );
     let distribution = uav_aoi_planner::instance::InstanceDistribution::default();
     let instance = distribution.generate(6, 31);
     let new_heads: Vec<Cluster> = distribution
@@ -512,16 +352,10 @@ fn fly_against_node(
         security: Security::Off,
     };
     let flight = simulated_flight::fly(&instance, &config).unwrap();
-    shutdown.store(true, Ordering::SeqCst);
-    node_thread.join().unwrap().unwrap();
-    let recording = recorded_file(log_dir);
-    let report = replay::replay(&recording).unwrap();
-    assert!(report.differences.is_empty(), "{:?}", report.differences);
-    assert!(
-        report.turns_checked > 0,
-        "every decision made again: {report:?}"
-    );
-    let plans = recorded_plans(&recording);
+    node.stop().unwrap();
+    let recording = only_file(log_dir);
+    let report = replayed_alike(&recording);
+    let plans = messages_on::<Plan>(&recording, "/uav/plan");
     assert_eq!(report.plans_checked, plans.len());
     let mut everything = instance;
     everything.clusters.extend(new_heads);
@@ -530,7 +364,7 @@ fn fly_against_node(
 
 #[test]
 fn a_simulated_flight_replans_from_uav_state() {
-    if !support::in_loopback_namespace("a_simulated_flight_replans_from_uav_state") {
+    if !support::in_loopback_namespace() {
         return;
     }
     let params = Params {
@@ -594,24 +428,13 @@ fn a_simulated_flight_replans_from_uav_state() {
     assert!(from_halfway, "no plan from a position-only state");
 }
 
-/// An in-process node in `/uav` with `params`; set the flag to stop it.
-fn spawn_node(
-    params: Params,
-) -> (
-    Arc<AtomicBool>,
-    std::thread::JoinHandle<Result<(), node::NodeError>>,
-) {
-    spawn_node_in("/uav", params)
-}
-
 /// A UAV that spends 1.5 times what the model predicts (a headwind) reports its battery
 /// falling faster than planned: the node replans from each `battery_state`, skips clusters
 /// before the battery runs dry, and the simulated flight lands with energy left; without the
 /// replans the first plan would need more than the battery holds.
 #[test]
 fn a_battery_running_low_mid_flight_skips_clusters_and_lands() {
-    if !support::in_loopback_namespace("a_battery_running_low_mid_flight_skips_clusters_and_lands")
-    {
+    if !support::in_loopback_namespace() {
         return;
     }
     let instance = uav_aoi_planner::instance::InstanceDistribution::default().generate(8, 1);
@@ -632,11 +455,14 @@ fn a_battery_running_low_mid_flight_skips_clusters_and_lands() {
     let spend_factor = 1.5;
     assert!(spend_factor * free.energy > params.battery_capacity_j);
     let log_dir = tempfile::tempdir().unwrap();
-    let (shutdown, node_thread) = spawn_node(Params {
-        log_enabled: true,
-        log_dir: log_dir.path().to_string_lossy().into_owned(),
-        ..params.clone()
-    });
+    let node = InProcessNode::start(
+        "/uav",
+        Params {
+            log_enabled: true,
+            log_dir: log_dir.path().to_string_lossy().into_owned(),
+            ..params.clone()
+        },
+    );
     let config = FlightConfig {
         namespace: "/uav".into(),
         frame_id: "map".into(),
@@ -650,15 +476,14 @@ fn a_battery_running_low_mid_flight_skips_clusters_and_lands() {
         security: Security::Off,
     };
     let flight = simulated_flight::fly(&instance, &config);
-    shutdown.store(true, Ordering::SeqCst);
-    node_thread.join().unwrap().unwrap();
+    node.stop().unwrap();
     let flight = flight.expect("the UAV lands with energy left");
     assert!(flight.energy_left_j.unwrap() >= 0.0);
     assert!(!flight.skipped_cluster_ids.is_empty(), "{flight:?}");
     assert_eq!(flight.visits.len() + flight.skipped_cluster_ids.len(), 8);
 
-    let recording = recorded_file(log_dir.path());
-    let plans = recorded_plans(&recording);
+    let recording = only_file(log_dir.path());
+    let plans = messages_on::<Plan>(&recording, "/uav/plan");
     assert!(plans.iter().any(|p| p.status == Plan::STATUS_PARTIAL));
     for plan in &plans {
         // Every plan fits the budget it was given, or says it cannot: late in a windy flight
@@ -680,43 +505,8 @@ fn a_battery_running_low_mid_flight_skips_clusters_and_lands() {
     }
     // The budgets follow the battery down.
     assert!(plans.last().unwrap().energy_budget_j < plans[0].energy_budget_j);
-    let report = replay::replay(&recording).unwrap();
-    assert!(report.differences.is_empty(), "{:?}", report.differences);
-    assert!(
-        report.turns_checked > 0,
-        "every decision made again: {report:?}"
-    );
+    let report = replayed_alike(&recording);
     assert_eq!(report.plans_checked, plans.len());
-}
-
-/// `spawn_node` in `namespace`.
-fn spawn_node_in(
-    namespace: &str,
-    params: Params,
-) -> (
-    Arc<AtomicBool>,
-    std::thread::JoinHandle<Result<(), node::NodeError>>,
-) {
-    let shutdown = Arc::new(AtomicBool::new(false));
-    let setup = NodeSetup {
-        namespace: namespace.into(),
-        node_name: "uav_aoi_planner".into(),
-        params,
-        security: Security::Off,
-    };
-    let node_shutdown = Arc::clone(&shutdown);
-    (
-        shutdown,
-        std::thread::spawn(move || node::run(setup, node_shutdown)),
-    )
-}
-
-/// A subscription of `/diagnostics`.
-fn subscribe_diagnostics(
-    node: &mut ros2_client::Node,
-) -> ros2_client::Subscription<DiagnosticArray> {
-    let topic = topics::DIAGNOSTICS.create(node, "/").unwrap();
-    node.create_subscription(&topic, None).unwrap()
 }
 
 /// The reports that used to stop all planning (a finite position far outside the map reached
@@ -733,27 +523,28 @@ const POISON: [(u32, f64, f64, u32, u8); 7] = [
 
 #[test]
 fn poison_reports_and_failed_plans_never_stop_planning() {
-    if !support::in_loopback_namespace("poison_reports_and_failed_plans_never_stop_planning") {
+    if !support::in_loopback_namespace() {
         return;
     }
     let log_dir = tempfile::tempdir().unwrap();
-    let (shutdown, node_thread) = spawn_node(Params {
-        log_enabled: true,
-        log_dir: log_dir.path().to_string_lossy().into_owned(),
-        exact_max_clusters: 3,
-        ros_distro: RosDistro::Humble,
-        ..node_params()
-    });
-    let context = Context::new().unwrap();
-    let mut peer = Peer::new(&context, "/uav");
-    let diagnostics = subscribe_diagnostics(&mut peer.node);
+    let node = InProcessNode::start(
+        "/uav",
+        Params {
+            log_enabled: true,
+            log_dir: log_dir.path().to_string_lossy().into_owned(),
+            exact_max_clusters: 3,
+            ros_distro: RosDistro::Humble,
+            ..node_params()
+        },
+    );
+    let mut peer = Peer::new("peer", "/uav");
+    let diagnostics = peer.subscribe_diagnostics();
     let markers_topic = topics::PLAN_MARKERS.create(&peer.node, "/uav").unwrap();
     let markers = peer
         .node
         .create_subscription::<HumbleMarkerArray>(&markers_topic, None)
         .unwrap();
-    let spinner = peer.node.spinner().unwrap();
-    std::thread::spawn(move || smol::block_on(spinner.spin()));
+    peer.spin();
 
     let heads = [
         (3, 1000.0, 0.0, 10),
@@ -785,7 +576,7 @@ fn poison_reports_and_failed_plans_never_stop_planning() {
     // A plan that fails (here: more clusters than exact_max_clusters) is published as such,
     // logged, shown by diagnostics; the next change plans again.
     peer.send(9, 2500.0, 400.0, 5, ClusterReport::ACTION_UPSERT);
-    let failed = peer.plan_where(&peer.plans, |p| p.status == Plan::STATUS_FAILED);
+    let failed = peer.plan_where(|p| p.status == Plan::STATUS_FAILED);
     assert!(
         failed.reason.contains("exact_max_clusters"),
         "{}",
@@ -796,38 +587,35 @@ fn poison_reports_and_failed_plans_never_stop_planning() {
         status.level == DiagnosticStatus::ERROR && values["plans_failed"] == "1"
     });
     peer.send(9, 0.0, 0.0, 0, ClusterReport::ACTION_REMOVE);
-    let recovered = peer.plan_where(&peer.plans, |p| p.plan_seq > failed.plan_seq);
+    let recovered = peer.plan_where(|p| p.plan_seq > failed.plan_seq);
     assert_eq!(recovered.status, Plan::STATUS_OK);
     assert_valid(&recovered, &heads);
 
-    shutdown.store(true, Ordering::SeqCst);
-    node_thread.join().unwrap().unwrap();
+    node.stop().unwrap();
     // The failed plan replays as the same failure.
-    let report = replay::replay(&recorded_file(log_dir.path())).unwrap();
+    let report = replay::replay(&only_file(log_dir.path())).unwrap();
     assert!(report.plans_checked >= 3, "{report:?}");
     assert!(report.differences.is_empty(), "{:?}", report.differences);
 }
 
 #[test]
 fn a_full_disk_stops_the_recording_not_the_planning() {
-    if !support::in_loopback_namespace_with_tmpfs(
-        "a_full_disk_stops_the_recording_not_the_planning",
-        160,
-    ) {
+    if !support::in_loopback_namespace_with_tmpfs(160) {
         return;
     }
     let disk = support::tmpfs_folder();
-    let (shutdown, node_thread) = spawn_node(Params {
-        log_enabled: true,
-        log_dir: disk.to_string_lossy().into_owned(),
-        replan_debounce_ms: 5,
-        ..node_params()
-    });
-    let context = Context::new().unwrap();
-    let mut peer = Peer::new(&context, "/uav");
-    let diagnostics = subscribe_diagnostics(&mut peer.node);
-    let spinner = peer.node.spinner().unwrap();
-    std::thread::spawn(move || smol::block_on(spinner.spin()));
+    let node = InProcessNode::start(
+        "/uav",
+        Params {
+            log_enabled: true,
+            log_dir: disk.to_string_lossy().into_owned(),
+            replan_debounce_ms: 5,
+            ..node_params()
+        },
+    );
+    let mut peer = Peer::new("peer", "/uav");
+    let diagnostics = peer.subscribe_diagnostics();
+    peer.spin();
 
     // Every report moves a head, so every report leads to a plan, and to its recording,
     // until the 160 KiB disk is full.
@@ -861,7 +649,7 @@ fn a_full_disk_stops_the_recording_not_the_planning() {
     for &(id, x, y, n) in &heads {
         peer.send(id, x, y, n, ClusterReport::ACTION_UPSERT);
     }
-    let after = peer.plan_where(&peer.plans, |p| {
+    let after = peer.plan_where(|p| {
         p.waypoints
             .iter()
             .any(|w| w.cluster_id == 3 && (w.position.x - 1777.0).abs() < 441.0)
@@ -870,10 +658,9 @@ fn a_full_disk_stops_the_recording_not_the_planning() {
     assert_eq!(after.status, Plan::STATUS_OK);
     assert_valid(&after, &heads);
 
-    shutdown.store(true, Ordering::SeqCst);
     // Finishing may fail too on a full disk; that is reported, not hidden.
-    if let Err(e) = node_thread.join().unwrap() {
-        assert!(matches!(e, node::NodeError::Recorder(_)), "{e}");
+    if let Err(e) = node.stop() {
+        assert!(matches!(e, NodeError::Recorder(_)), "{e}");
     }
     // What was recorded up to the fault is readable and replays.
     let folder = std::fs::read_dir(&disk)
@@ -895,144 +682,34 @@ fn a_full_disk_stops_the_recording_not_the_planning() {
     assert!(report.differences.is_empty(), "{:?}", report.differences);
 }
 
-/// A node process, killed if the test ends before it does.
-struct NodeProcess(std::process::Child);
-
-impl Drop for NodeProcess {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn node_process(log_dir: &std::path::Path, strategy: &str) -> NodeProcess {
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_uav-aoi-planner"))
-        .args(["node", "--ros-args", "-p"])
-        .arg(format!("log_dir:={}", log_dir.display()))
-        .args([
-            "-p",
-            &format!("strategy:={strategy}"),
-            "-p",
-            "replan_debounce_ms:=20",
-        ])
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    NodeProcess(child)
-}
-
 fn resident_kib(pid: u32) -> u64 {
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
     let line = status.lines().find(|l| l.starts_with("VmRSS:")).unwrap();
     line.split_whitespace().nth(1).unwrap().parse().unwrap()
 }
 
-/// A client of the service `base` of the node `/uav/uav_aoi_planner` (in its private
-/// namespace) of type `type_name`.
-fn service_client<Req, Resp>(
-    node: &mut ros2_client::Node,
-    base: &str,
-    package: &str,
-    type_name: &str,
-) -> ros2_client::Client<Req, Resp>
-where
-    Req: ros2_client::Message + Clone + 'static,
-    Resp: ros2_client::Message + 'static,
-{
-    service_client_of(node, "/uav/uav_aoi_planner", base, package, type_name)
-}
-
-/// `service_client` of the node `node_path`.
-fn service_client_of<Req, Resp>(
-    node: &mut ros2_client::Node,
-    node_path: &str,
-    base: &str,
-    package: &str,
-    type_name: &str,
-) -> ros2_client::Client<Req, Resp>
-where
-    Req: ros2_client::Message + Clone + 'static,
-    Resp: ros2_client::Message + 'static,
-{
-    let qos = QosProfile::publisher_default();
-    node.create_client(
-        ServiceMapping::Enhanced,
-        &Name::new(node_path, base).unwrap(),
-        &ServiceTypeName::new(package, type_name),
-        qos.clone(),
-        qos,
-    )
-    .unwrap()
-}
-
-/// Calls a service, retrying until the server has been discovered.
-fn call<Req, Resp>(client: &ros2_client::Client<Req, Resp>, request: Req) -> Resp
-where
-    Req: ros2_client::Message + Clone + 'static,
-    Resp: ros2_client::Message + 'static,
-{
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while Instant::now() < deadline {
-        let id = client.send_request(request.clone()).unwrap();
-        let answered_by = Instant::now() + Duration::from_millis(500);
-        while Instant::now() < answered_by {
-            if let Ok(Some((reply_to, response))) = client.receive_response() {
-                if reply_to == id {
-                    return response;
-                }
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        }
-    }
-    panic!("no response from the service");
-}
-
-fn set_parameter(
-    client: &ros2_client::Client<SetParametersRequest, SetParametersResponse>,
-    name: &str,
-    value: ParameterValue,
-) -> (bool, String) {
-    let request = SetParametersRequest {
-        parameter: vec![Parameter {
-            name: name.into(),
-            value,
-        }
-        .into()],
-    };
-    let result = call(client, request).results.remove(0);
-    (result.successful, result.reason)
-}
-
 #[test]
 fn node_process_services_parameters_burst_and_kill() {
-    if !support::in_loopback_namespace("node_process_services_parameters_burst_and_kill") {
+    if !support::in_loopback_namespace() {
         return;
     }
     let log_dir = tempfile::tempdir().unwrap();
-    let mut node = node_process(log_dir.path(), "ls");
-    let context = Context::new().unwrap();
-    let mut peer = Peer::new(&context, "/uav");
-    let clear = service_client(&mut peer.node, "clear", "std_srvs", "Trigger");
-    let replan = service_client(&mut peer.node, "replan", "std_srvs", "Trigger");
-    let set_parameters = service_client(
-        &mut peer.node,
-        "set_parameters",
-        "rcl_interfaces",
-        "SetParameters",
-    );
-    let get_parameters = service_client::<GetParametersRequest, GetParametersResponse>(
-        &mut peer.node,
+    let node = NodeProcess::start("/uav", log_dir.path(), PROCESS_PARAMS_LS);
+    let mut peer = Peer::new("peer", "/uav");
+    let clear = peer.service_client("clear", "std_srvs", "Trigger");
+    let replan = peer.service_client("replan", "std_srvs", "Trigger");
+    let set_parameters = peer.service_client("set_parameters", "rcl_interfaces", "SetParameters");
+    let get_parameters = peer.service_client::<GetParametersRequest, GetParametersResponse>(
         "get_parameters",
         "rcl_interfaces",
         "GetParameters",
     );
-    let spinner = peer.node.spinner().unwrap();
-    std::thread::spawn(move || smol::block_on(spinner.spin()));
+    peer.spin();
 
     // The services answer; an empty set plans to NO_CLUSTERS.
     let replanned: TriggerResponse = call(&replan, TriggerRequest::default());
     assert!(replanned.success);
-    let empty = peer.plan_where(&peer.plans, |p| p.status == Plan::STATUS_NO_CLUSTERS);
+    let empty = peer.plan_where(|p| p.status == Plan::STATUS_NO_CLUSTERS);
 
     // Parameters: a bad value is refused with a reason, a good one is taken and used (the
     // shipped transformer, whose plans the replay below must reproduce exactly).
@@ -1067,13 +744,11 @@ fn node_process_services_parameters_burst_and_kill() {
         ParameterValue::from(got.values[0].clone()),
         ParameterValue::String("sampling".into())
     );
-    let empty = peer.plan_where(&peer.plans, |p| {
-        p.strategy == "sampling" && p.plan_seq > empty.plan_seq
-    });
+    let empty = peer.plan_where(|p| p.strategy == "sampling" && p.plan_seq > empty.plan_seq);
 
     // A burst of 10 000 reports over 10 clusters: the newest report of each cluster wins, the
     // node plans a handful of times, not 10 000, and its memory stays flat.
-    let before_kib = resident_kib(node.0.id());
+    let before_kib = resident_kib(node.id());
     let final_count = |id: u32| 5 + id;
     for i in 0..10_000u32 {
         let id = i % 10;
@@ -1085,7 +760,7 @@ fn node_process_services_parameters_burst_and_kill() {
         let x = 300.0 * f64::from(id) + f64::from(i % 7);
         peer.send(id, x, 1500.0, count, ClusterReport::ACTION_UPSERT);
     }
-    let settled = peer.plan_where(&peer.plans, |p| {
+    let settled = peer.plan_where(|p| {
         p.waypoints.len() == 10
             && p.waypoints
                 .iter()
@@ -1096,7 +771,7 @@ fn node_process_services_parameters_burst_and_kill() {
         "{} plans",
         settled.plan_seq - empty.plan_seq
     );
-    let growth_kib = resident_kib(node.0.id()).saturating_sub(before_kib);
+    let growth_kib = resident_kib(node.id()).saturating_sub(before_kib);
     assert!(
         growth_kib < 64 * 1024,
         "resident memory grew by {growth_kib} KiB"
@@ -1109,7 +784,7 @@ fn node_process_services_parameters_burst_and_kill() {
         ParameterValue::Double(70.0),
     );
     assert!(accepted, "{reason}");
-    peer.plan_where(&peer.plans, |p| p.status == Plan::STATUS_INFEASIBLE);
+    peer.plan_where(|p| p.status == Plan::STATUS_INFEASIBLE);
     let (accepted, reason) = set_parameter(
         &set_parameters,
         "snr_threshold_db",
@@ -1123,15 +798,13 @@ fn node_process_services_parameters_burst_and_kill() {
         cleared.success && cleared.message.contains("10"),
         "{cleared:?}"
     );
-    let empty_again = peer.plan_where(&peer.plans, |p| {
-        p.status == Plan::STATUS_NO_CLUSTERS && p.plan_seq > settled.plan_seq
-    });
+    let empty_again =
+        peer.plan_where(|p| p.status == Plan::STATUS_NO_CLUSTERS && p.plan_seq > settled.plan_seq);
     assert!(empty_again.waypoints.is_empty());
 
     // kill -9: the recording up to the last plan survives, via `recover`.
-    node.0.kill().unwrap();
-    node.0.wait().unwrap();
-    let recording = recorded_file(log_dir.path());
+    node.kill();
+    let recording = only_file(log_dir.path());
     let rescued = log_dir.path().join("rescued.mcap");
     let recovered = recover::recover(&recording, &rescued).unwrap();
     assert!(
@@ -1147,7 +820,7 @@ fn node_process_services_parameters_burst_and_kill() {
     // Started again with the same arguments: the parameters set at run time come back (over
     // the command line's `strategy:=ls`), plan_seq goes on, and the cleared mission stays
     // cleared.
-    let _restarted = node_process(log_dir.path(), "ls");
+    let _restarted = NodeProcess::start("/uav", log_dir.path(), PROCESS_PARAMS_LS);
     let got = call(
         &get_parameters,
         GetParametersRequest {
@@ -1162,7 +835,7 @@ fn node_process_services_parameters_burst_and_kill() {
             ParameterValue::Double(20.0)
         ]
     );
-    let first = peer.plan_where(&peer.plans, |p| p.plan_seq > empty_again.plan_seq);
+    let first = peer.plan_where(|p| p.plan_seq > empty_again.plan_seq);
     assert_eq!(first.status, Plan::STATUS_NO_CLUSTERS);
     assert_eq!(first.plan_seq, empty_again.plan_seq + 1);
     assert_eq!(first.strategy, "sampling");
@@ -1170,13 +843,16 @@ fn node_process_services_parameters_burst_and_kill() {
 
 #[test]
 fn node_process_stops_cleanly_on_sigterm() {
-    if !support::in_loopback_namespace("node_process_stops_cleanly_on_sigterm") {
+    if !support::in_loopback_namespace() {
         return;
     }
     let log_dir = tempfile::tempdir().unwrap();
-    let mut node = node_process(log_dir.path(), "exact");
-    let context = Context::new().unwrap();
-    let peer = Peer::new(&context, "/uav");
+    let node = NodeProcess::start(
+        "/uav",
+        log_dir.path(),
+        &["strategy:=exact", "replan_debounce_ms:=20"],
+    );
+    let peer = Peer::new("peer", "/uav");
     let deadline = Instant::now() + Duration::from_secs(20);
     loop {
         peer.send(1, 800.0, 200.0, 10, ClusterReport::ACTION_UPSERT);
@@ -1188,46 +864,20 @@ fn node_process_stops_cleanly_on_sigterm() {
         }
         assert!(Instant::now() < deadline, "no plan");
     }
-    let status = std::process::Command::new("kill")
-        .args(["-TERM", &node.0.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let exit = node.0.wait().unwrap();
-    assert!(exit.success(), "exit status {exit:?}");
-    let recording = recorded_file(log_dir.path());
+    node.terminate();
+    let recording = only_file(log_dir.path());
     let bytes = std::fs::read(&recording).unwrap();
     let summary = mcap::Summary::read(&bytes)
         .unwrap()
         .expect("a finished file has a summary");
     assert!(summary.stats.is_some_and(|s| s.message_count >= 2));
-    let report = replay::replay(&recording).unwrap();
-    assert!(
-        report.plans_checked >= 1 && report.differences.is_empty(),
-        "{report:?}"
-    );
-    assert!(
-        report.turns_checked > 0,
-        "every decision made again: {report:?}"
-    );
-}
-
-/// Every message on `topic` of `recording`, decoded.
-fn recorded_on<M: serde::de::DeserializeOwned>(recording: &std::path::Path, topic: &str) -> Vec<M> {
-    let bytes = std::fs::read(recording).unwrap();
-    mcap::MessageStream::new(&bytes)
-        .unwrap()
-        .map(|message| message.unwrap())
-        .filter(|message| message.channel.topic == topic)
-        .map(|message| uav_aoi_planner::interfaces::cdr::decode(&message.data).unwrap())
-        .collect()
+    let report = replayed_alike(&recording);
+    assert!(report.plans_checked >= 1, "{report:?}");
 }
 
 #[test]
 fn a_fleet_node_splits_the_clusters_and_reassigns_a_silent_uav() {
-    if !support::in_loopback_namespace(
-        "a_fleet_node_splits_the_clusters_and_reassigns_a_silent_uav",
-    ) {
+    if !support::in_loopback_namespace() {
         return;
     }
     let fleet: Vec<String> = ["uav1", "uav2", "uav3"].map(String::from).to_vec();
@@ -1240,7 +890,7 @@ fn a_fleet_node_splits_the_clusters_and_reassigns_a_silent_uav() {
         log_dir: log_dir.path().to_string_lossy().into_owned(),
         ..node_params()
     };
-    let (shutdown, node_thread) = spawn_node_in("/fleet", params.clone());
+    let node = InProcessNode::start("/fleet", params.clone());
     let instance = uav_aoi_planner::instance::InstanceDistribution::default().generate(10, 41);
     let config = FleetFlightConfig {
         namespace: "/fleet".into(),
@@ -1257,30 +907,16 @@ fn a_fleet_node_splits_the_clusters_and_reassigns_a_silent_uav() {
     let flight = simulated_fleet::fly_fleet(&instance, &config).unwrap();
 
     // `fleet` is fixed at start-up: a set request is refused by name, the node goes on.
-    let context = Context::new().unwrap();
-    let mut peer = context
-        .new_node(
-            NodeName::new("/test", "fleet_peer").unwrap(),
-            NodeOptions::new(),
-        )
-        .unwrap();
-    let set_parameters = service_client_of(
-        &mut peer,
-        "/fleet/uav_aoi_planner",
-        "set_parameters",
-        "rcl_interfaces",
-        "SetParameters",
-    );
-    let spinner = peer.spinner().unwrap();
-    std::thread::spawn(move || smol::block_on(spinner.spin()));
+    let mut peer = Peer::new("fleet_peer", "/fleet");
+    let set_parameters = peer.service_client("set_parameters", "rcl_interfaces", "SetParameters");
+    peer.spin();
     let (ok, reason) = set_parameter(
         &set_parameters,
         "fleet",
         ParameterValue::StringArray(vec!["uav1".into()]),
     );
     assert!(!ok && reason.contains("fleet is fixed"), "{reason}");
-    shutdown.store(true, Ordering::SeqCst);
-    node_thread.join().unwrap().unwrap();
+    node.stop().unwrap();
 
     // Every cluster collected exactly once: the silent UAV's one, the rest by the others.
     let mut flown: Vec<u32> = flight
@@ -1324,8 +960,8 @@ fn a_fleet_node_splits_the_clusters_and_reassigns_a_silent_uav() {
 
     // Every fleet plan assigns each cluster at most once; after the timeout uav2 is left out
     // and gets a plan without waypoints that says why.
-    let recording = recorded_file(log_dir.path());
-    let summaries: Vec<FleetPlan> = recorded_on(&recording, "/fleet/fleet_plan");
+    let recording = only_file(log_dir.path());
+    let summaries: Vec<FleetPlan> = messages_on(&recording, "/fleet/fleet_plan");
     assert!(summaries.iter().any(|s| s.assignments.len() == 3));
     for summary in &summaries {
         let mut ids: Vec<u32> = summary
@@ -1341,7 +977,7 @@ fn a_fleet_node_splits_the_clusters_and_reassigns_a_silent_uav() {
     let last = summaries.last().unwrap();
     assert_eq!(last.lost_uavs, vec!["uav2".to_owned()]);
     assert!(last.assignments.iter().all(|a| a.uav != "uav2"));
-    let uav2_plans: Vec<Plan> = recorded_on(&recording, "/uav2/plan");
+    let uav2_plans: Vec<Plan> = messages_on(&recording, "/uav2/plan");
     let withdrawn = uav2_plans.last().unwrap();
     assert_eq!(withdrawn.plan_seq, last.plan_seq);
     assert_eq!(withdrawn.status, Plan::STATUS_NO_CLUSTERS);
@@ -1352,12 +988,7 @@ fn a_fleet_node_splits_the_clusters_and_reassigns_a_silent_uav() {
     );
 
     // The recording replays exactly: every UAV's plan and every assignment.
-    let report = replay::replay(&recording).unwrap();
-    assert!(report.differences.is_empty(), "{:?}", report.differences);
-    assert!(
-        report.turns_checked > 0,
-        "every decision made again: {report:?}"
-    );
+    let report = replayed_alike(&recording);
     assert_eq!(report.plans_checked, 3 * summaries.len());
 }
 
@@ -1366,18 +997,16 @@ fn a_fleet_node_splits_the_clusters_and_reassigns_a_silent_uav() {
 /// for every final plan, and the datum may change only after `~/clear`.
 #[test]
 fn a_node_with_a_datum_takes_and_gives_latitude_longitude_and_writes_mission_files() {
-    if !support::in_loopback_namespace("a_node_with_a_datum") {
+    if !support::in_loopback_namespace() {
         return;
     }
     use uav_aoi_planner::geo::{Datum, Geodesy};
     use uav_aoi_planner::params::MissionFormat;
     let datum = Datum::new(47.397742, 8.545594, 488.0, Geodesy::Px4Aeqd).unwrap();
-    let shutdown = Arc::new(AtomicBool::new(false));
     let log_dir = tempfile::tempdir().unwrap();
-    let setup = NodeSetup {
-        namespace: "/uav".into(),
-        node_name: "uav_aoi_planner".into(),
-        params: Params {
+    let node = InProcessNode::start(
+        "/uav",
+        Params {
             log_enabled: true,
             log_dir: log_dir.path().to_string_lossy().into_owned(),
             datum_latitude_deg: Some(datum.latitude_deg),
@@ -1387,21 +1016,11 @@ fn a_node_with_a_datum_takes_and_gives_latitude_longitude_and_writes_mission_fil
             export_formats: vec![MissionFormat::QgcPlan, MissionFormat::MavlinkWpl],
             ..node_params()
         },
-        security: Security::Off,
-    };
-    let node_shutdown = Arc::clone(&shutdown);
-    let node_thread = std::thread::spawn(move || node::run(setup, node_shutdown));
-    let context = Context::new().unwrap();
-    let mut peer = Peer::new(&context, "/uav");
-    let set_parameters = service_client(
-        &mut peer.node,
-        "set_parameters",
-        "rcl_interfaces",
-        "SetParameters",
     );
-    let clear = service_client(&mut peer.node, "clear", "std_srvs", "Trigger");
-    let spinner = peer.node.spinner().unwrap();
-    std::thread::spawn(move || smol::block_on(spinner.spin()));
+    let mut peer = Peer::new("peer", "/uav");
+    let set_parameters = peer.service_client("set_parameters", "rcl_interfaces", "SetParameters");
+    let clear = peer.service_client("clear", "std_srvs", "Trigger");
+    peer.spin();
 
     // Two heads by latitude/longitude, one in the map frame.
     let geographic = [(1, 47.41, 8.56), (2, 47.39, 8.53)];
@@ -1480,7 +1099,7 @@ fn a_node_with_a_datum_takes_and_gives_latitude_longitude_and_writes_mission_fil
     );
     let cleared: TriggerResponse = call(&clear, TriggerRequest::default());
     assert!(cleared.success, "{cleared:?}");
-    peer.plan_where(&peer.plans, |p| p.status == Plan::STATUS_NO_CLUSTERS);
+    peer.plan_where(|p| p.status == Plan::STATUS_NO_CLUSTERS);
     let deadline = Instant::now() + Duration::from_secs(10);
     loop {
         let (accepted, reason) = set_parameter(
@@ -1498,13 +1117,12 @@ fn a_node_with_a_datum_takes_and_gives_latitude_longitude_and_writes_mission_fil
         std::thread::sleep(Duration::from_millis(100));
     }
     // The new datum replans: the plan and its mission files follow it.
-    peer.plan_where(&peer.plans, |p| p.datum_altitude_m == 400.0);
-    shutdown.store(true, Ordering::SeqCst);
-    node_thread.join().unwrap().unwrap();
+    peer.plan_where(|p| p.datum_altitude_m == 400.0);
+    node.stop().unwrap();
 
     // The mission files of the final plan lie beside the recording, in both formats; the
     // last plan (after ~/clear) has no clusters: take-off, speed and return only.
-    let recording = recorded_file(log_dir.path());
+    let recording = only_file(log_dir.path());
     let missions = recording.parent().unwrap().join("missions");
     let wpl = std::fs::read_to_string(missions.join("mission.waypoints")).unwrap();
     assert!(wpl.starts_with("QGC WPL 110\n"), "{wpl}");
@@ -1514,13 +1132,8 @@ fn a_node_with_a_datum_takes_and_gives_latitude_longitude_and_writes_mission_fil
             .unwrap();
     assert_eq!(qgc["mission"]["plannedHomePosition"][2], 400.0);
     // The recording replays: the datum travels with the logged instance.
-    let report = replay::replay(&recording).unwrap();
+    let report = replayed_alike(&recording);
     assert!(report.plans_checked >= 2, "{report:?}");
-    assert!(report.differences.is_empty(), "{:?}", report.differences);
-    assert!(
-        report.turns_checked > 0,
-        "every decision made again: {report:?}"
-    );
 }
 
 /// Not a `UavState` at all: a header and nothing after it.
@@ -1532,13 +1145,12 @@ impl ros2_client::Message for HeaderOnly {}
 
 #[test]
 fn undecodable_samples_are_counted_and_a_uav_state_of_the_first_layout_is_taken() {
-    if !support::in_loopback_namespace("undecodable_samples_are_counted") {
+    if !support::in_loopback_namespace() {
         return;
     }
-    let (shutdown, node_thread) = spawn_node(node_params());
-    let context = Context::new().unwrap();
-    let mut peer = Peer::new(&context, "/uav");
-    let diagnostics = subscribe_diagnostics(&mut peer.node);
+    let node = InProcessNode::start("/uav", node_params());
+    let mut peer = Peer::new("peer", "/uav");
+    let diagnostics = peer.subscribe_diagnostics();
     let states_topic = topics::UAV_STATE.create(&peer.node, "/uav").unwrap();
     let junk = peer
         .node
@@ -1548,8 +1160,7 @@ fn undecodable_samples_are_counted_and_a_uav_state_of_the_first_layout_is_taken(
         .node
         .create_publisher::<UavStateFirstLayout>(&states_topic, None)
         .unwrap();
-    let spinner = peer.node.spinner().unwrap();
-    std::thread::spawn(move || smol::block_on(spinner.spin()));
+    peer.spin();
     support::diagnostics_where(&diagnostics, |_, values| {
         values["undecodable_samples"] == "none"
     });
@@ -1591,11 +1202,10 @@ fn undecodable_samples_are_counted_and_a_uav_state_of_the_first_layout_is_taken(
         status.message
     );
     // The state of the first layout is planned from: the plan departs where it was.
-    let plan = peer.plan_where(&peer.plans, |p| p.uav_state_stamp.sec == 10);
+    let plan = peer.plan_where(|p| p.uav_state_stamp.sec == 10);
     assert_eq!((plan.departure.x, plan.departure.y), (300.0, -200.0));
 
-    shutdown.store(true, Ordering::SeqCst);
-    node_thread.join().unwrap().unwrap();
+    node.stop().unwrap();
 }
 
 /// A `lifecycle_msgs/srv/ChangeState` request for the transition `id` / `label`.
@@ -1617,15 +1227,17 @@ fn change_state(
 /// shutdown it stays on the graph, finalized.
 #[test]
 fn a_managed_node_plans_only_once_configured_and_activated() {
-    if !support::in_loopback_namespace("a_managed_node_plans_only_once_configured_and_activated") {
+    if !support::in_loopback_namespace() {
         return;
     }
-    let (shutdown, node_thread) = spawn_node(Params {
-        autostart: false,
-        ..node_params()
-    });
-    let context = Context::new().unwrap();
-    let mut peer = Peer::new(&context, "/uav");
+    let node = InProcessNode::start(
+        "/uav",
+        Params {
+            autostart: false,
+            ..node_params()
+        },
+    );
+    let mut peer = Peer::new("peer", "/uav");
     let private = "/uav/uav_aoi_planner";
     let events_topic = topics::TRANSITION_EVENT
         .create(&peer.node, private)
@@ -1633,12 +1245,11 @@ fn a_managed_node_plans_only_once_configured_and_activated() {
     let events: ros2_client::Subscription<TransitionEvent> =
         peer.node.create_subscription(&events_topic, None).unwrap();
     let lifecycle = "lifecycle_msgs";
-    let change = service_client(&mut peer.node, "change_state", lifecycle, "ChangeState");
+    let change = peer.service_client("change_state", lifecycle, "ChangeState");
     let get_state: ros2_client::Client<EmptyRequest, GetStateResponse> =
-        service_client(&mut peer.node, "get_state", lifecycle, "GetState");
-    let available: ros2_client::Client<EmptyRequest, GetAvailableTransitionsResponse> =
-        service_client(
-            &mut peer.node,
+        peer.service_client("get_state", lifecycle, "GetState");
+    let available: ros2_client::Client<EmptyRequest, GetAvailableTransitionsResponse> = peer
+        .service_client(
             "get_available_transitions",
             lifecycle,
             "GetAvailableTransitions",
@@ -1674,7 +1285,7 @@ fn a_managed_node_plans_only_once_configured_and_activated() {
         "an inactive node publishes no plan"
     );
     assert!(change_state(&change, 3, "activate"));
-    let first = peer.plan_where(&peer.plans, |_| true);
+    let first = peer.plan_where(|_| true);
     assert!(
         first.waypoints.is_empty(),
         "the reports sent while inactive were not taken: {first:?}"
@@ -1701,6 +1312,5 @@ fn a_managed_node_plans_only_once_configured_and_activated() {
     );
     assert!(change_state(&change, 7, ""), "shutdown from active");
     assert_eq!(state().label, "finalized");
-    shutdown.store(true, Ordering::SeqCst);
-    node_thread.join().unwrap().unwrap();
+    node.stop().unwrap();
 }

@@ -4,13 +4,13 @@
 mod support;
 
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command};
 use std::time::Duration;
 
-use uav_aoi_planner::interfaces::messages::{DiagnosticArray, DiagnosticStatus};
-use uav_aoi_planner::ros::topics::{self, DdsTopic};
-
-const BIN: &str = env!("CARGO_BIN_EXE_uav-aoi-planner");
+use support::node::{NodeProcess, BIN};
+use support::peer::Peer;
+use support::recording;
+use uav_aoi_planner::interfaces::messages::DiagnosticStatus;
 const RADIUS_M: f64 = 2.0;
 const HEIGHT_M: f64 = 10.0;
 
@@ -37,18 +37,12 @@ impl Case {
         self.folder.path().join(name)
     }
 
-    /// The node, flying PX4s in offboard mode, with `extra` ROS arguments.
-    fn node(&self, extra: &[&str]) -> Child {
-        let mut command = Command::new(BIN);
-        command
-            .args(["node", "--ros-args", "-p", "px4_bridge:=offboard", "-p"])
-            .arg(format!("height_m:={HEIGHT_M}"))
-            .args(["-p", "strategy:=exact", "-p"])
-            .arg(format!("log_dir:={}", self.path("logs").display()));
-        for arg in extra {
-            command.args(["-p", arg]);
-        }
-        command.stderr(Stdio::null()).spawn().unwrap()
+    /// The node, flying PX4s in offboard mode, with `extra` parameters.
+    fn node(&self, extra: &[&str]) -> NodeProcess {
+        let height = format!("height_m:={HEIGHT_M}");
+        let params = ["px4_bridge:=offboard", &height, "strategy:=exact"];
+        let params: Vec<&str> = params.iter().chain(extra).copied().collect();
+        NodeProcess::start("/uav", &self.path("logs"), &params)
     }
 
     /// A simulated PX4 with `extra` arguments, writing its report to `<name>.json`.
@@ -98,18 +92,7 @@ impl Case {
 
     /// The recording's MCAP file, replayed: `(plans, session turns, PX4 orders)` checked.
     fn replay(&self) -> [u64; 3] {
-        let logs = self.path("logs");
-        let recording = std::fs::read_dir(logs)
-            .unwrap()
-            .next()
-            .unwrap()
-            .unwrap()
-            .path();
-        let mcap = std::fs::read_dir(&recording)
-            .unwrap()
-            .map(|entry| entry.unwrap().path())
-            .find(|path| path.extension().is_some_and(|e| e == "mcap"))
-            .unwrap();
+        let mcap = recording::only_file(&self.path("logs"));
         let replay = Command::new(BIN).arg("replay").arg(&mcap).output().unwrap();
         let said = String::from_utf8_lossy(&replay.stdout);
         assert!(
@@ -121,15 +104,6 @@ impl Case {
             .collect();
         [counts[0], counts[1], counts[2]]
     }
-}
-
-/// SIGTERM (the node finishes its recording), and a clean exit.
-fn stop(mut node: Child) {
-    let term = Command::new("kill")
-        .args(["-TERM", &node.id().to_string()])
-        .status();
-    assert!(term.unwrap().success());
-    assert!(node.wait().unwrap().success(), "the node stopped cleanly");
 }
 
 /// What a simulated PX4 flew.
@@ -164,9 +138,7 @@ const LAND: u32 = 21;
 
 #[test]
 fn the_node_flies_a_simulated_px4_through_the_whole_mission_after_a_refused_arm_and_replays_it() {
-    if !support::in_loopback_namespace(
-        "the_node_flies_a_simulated_px4_through_the_whole_mission_after_a_refused_arm_and_replays_it",
-    ) {
+    if !support::in_loopback_namespace() {
         return;
     }
     let case = Case::new();
@@ -176,7 +148,7 @@ fn the_node_flies_a_simulated_px4_through_the_whole_mission_after_a_refused_arm_
     let heads = case.report_heads("30");
     assert!(heads.status.success(), "{heads:?}");
     let flown = px4.wait_with_output().unwrap();
-    stop(node);
+    node.terminate();
     assert!(
         flown.status.success(),
         "the simulated PX4 flew and landed: {flown:?}"
@@ -203,25 +175,22 @@ fn the_node_flies_a_simulated_px4_through_the_whole_mission_after_a_refused_arm_
 
 #[test]
 fn a_node_restarted_mid_flight_resumes_the_mission_from_its_state_and_the_vehicle_s_position() {
-    if !support::in_loopback_namespace(
-        "a_node_restarted_mid_flight_resumes_the_mission_from_its_state_and_the_vehicle_s_position",
-    ) {
+    if !support::in_loopback_namespace() {
         return;
     }
     let case = Case::new();
-    let mut first = case.node(&[]);
+    let first = case.node(&[]);
     let px4 = case.px4("px4", &[]);
     std::thread::sleep(Duration::from_secs(1));
     assert!(case.report_heads("30").status.success());
     // In the air, on its way; then the node dies.
     std::thread::sleep(Duration::from_secs(7));
-    first.kill().unwrap();
-    first.wait().unwrap();
+    first.kill();
     // PX4 holds (its offboard loss failsafe) until the node is back.
     std::thread::sleep(Duration::from_secs(3));
     let second = case.node(&[]);
     let flown = px4.wait_with_output().unwrap();
-    stop(second);
+    second.terminate();
     assert!(flown.status.success(), "{flown:?}");
 
     let flight = case.flight("px4");
@@ -239,7 +208,7 @@ fn a_node_restarted_mid_flight_resumes_the_mission_from_its_state_and_the_vehicl
 
 #[test]
 fn two_vehicles_of_a_fleet_each_fly_their_own_share() {
-    if !support::in_loopback_namespace("two_vehicles_of_a_fleet_each_fly_their_own_share") {
+    if !support::in_loopback_namespace() {
         return;
     }
     let case = Case::new();
@@ -253,7 +222,7 @@ fn two_vehicles_of_a_fleet_each_fly_their_own_share() {
         one.wait_with_output().unwrap(),
         two.wait_with_output().unwrap(),
     );
-    stop(node);
+    node.terminate();
     assert!(
         one.status.success() && two.status.success(),
         "{one:?} {two:?}"
@@ -273,29 +242,20 @@ fn two_vehicles_of_a_fleet_each_fly_their_own_share() {
 
 #[test]
 fn a_px4_on_older_message_versions_is_named_on_diagnostics() {
-    if !support::in_loopback_namespace("a_px4_on_older_message_versions_is_named_on_diagnostics") {
+    if !support::in_loopback_namespace() {
         return;
     }
     let case = Case::new();
     let node = case.node(&["state_enabled:=false"]);
     let mut px4 = case.px4("px4", &["--unversioned"]);
-    let context = ros2_client::Context::new().unwrap();
-    let mut peer = context
-        .new_node(
-            ros2_client::NodeName::new("/test", "diagnostics").unwrap(),
-            ros2_client::NodeOptions::new(),
-        )
-        .unwrap();
-    let topic = topics::DIAGNOSTICS.create(&peer, "/").unwrap();
-    let diagnostics = peer
-        .create_subscription::<DiagnosticArray>(&topic, None)
-        .unwrap();
+    let mut peer = Peer::new("diagnostics", "/uav");
+    let diagnostics = peer.subscribe_diagnostics();
     let status = support::diagnostics_where(&diagnostics, |status, _| {
         status.name.contains("px4") && status.level == DiagnosticStatus::ERROR
     });
     px4.kill().unwrap();
     px4.wait().unwrap();
-    stop(node);
+    node.terminate();
     assert!(
         status.message.contains(
             "PX4 publishes /fmu/out/vehicle_status but the bridge reads /fmu/out/vehicle_status_v4"

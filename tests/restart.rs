@@ -7,18 +7,20 @@ mod support;
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use support::node::NodeProcess;
+use support::peer::Peer;
+use support::recording;
 use uav_aoi_planner::instance::{Instance, InstanceDistribution};
 use uav_aoi_planner::interfaces::messages::{
     ClusterReport, DiagnosticArray, Header, Plan, Point, Time, UavState,
 };
-use uav_aoi_planner::logging::{recover, replay};
+use uav_aoi_planner::logging::recover;
 use uav_aoi_planner::ros::security::Security;
 use uav_aoi_planner::ros::simulated_fleet::{self, FleetFlightConfig};
 use uav_aoi_planner::ros::simulated_flight::{self, FlightConfig, FlownVisit};
@@ -32,42 +34,18 @@ enum Stop {
     Terminate,
 }
 
-/// The node binary in `namespace`, recording to `log_dir` (where its state lives too).
-fn start_node(log_dir: &Path, namespace: &str, extra: &[&str]) -> Child {
-    let mut command = Command::new(env!("CARGO_BIN_EXE_uav-aoi-planner"));
-    command
-        .args(["node", "--ros-args", "-r"])
-        .arg(format!("__ns:={namespace}"))
-        .arg("-p")
-        .arg(format!("log_dir:={}", log_dir.display()))
-        .args(["-p", "strategy:=ls", "-p", "replan_debounce_ms:=20"]);
-    for arg in extra {
-        command.args(["-p", arg]);
-    }
-    command
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("the node binary starts")
+/// The node binary in `namespace`, recording to `log_dir` (where its state lives too),
+/// planning with `ls` after a short debounce, with `extra` parameters.
+fn start_node(log_dir: &Path, namespace: &str, extra: &[&str]) -> NodeProcess {
+    let params = ["strategy:=ls", "replan_debounce_ms:=20"];
+    let params: Vec<&str> = params.iter().chain(extra).copied().collect();
+    NodeProcess::start(namespace, log_dir, &params)
 }
 
-fn stop(node: &mut Child, how: Stop) {
+fn stop(node: NodeProcess, how: Stop) {
     match how {
-        Stop::Kill => node.kill().unwrap(),
-        Stop::Terminate => {
-            let status = Command::new("kill")
-                .args(["-TERM", &node.id().to_string()])
-                .status()
-                .unwrap();
-            assert!(status.success());
-        }
-    }
-    let status = node.wait().unwrap();
-    if let Stop::Terminate = how {
-        assert!(
-            status.success(),
-            "SIGTERM: the node exits cleanly, not {status}"
-        );
+        Stop::Kill => node.kill(),
+        Stop::Terminate => node.terminate(),
     }
 }
 
@@ -104,23 +82,19 @@ fn fly_across_restarts<R: Send + 'static>(
         if done.load(Ordering::SeqCst) {
             break;
         }
-        stop(&mut node, how);
+        stop(node, how);
         node = start_node(log_dir, namespace, extra);
         pids.push(node.id());
     }
     let result = flying.join().unwrap();
-    stop(&mut node, Stop::Terminate);
+    stop(node, Stop::Terminate);
     (result, pids)
 }
 
 /// The plans of each run, in run order: each run's recording (recovered first, for a run
 /// killed with SIGKILL) replays to the same plans.
 fn plans_of_runs(log_dir: &Path, pids: &[u32], topic: &str) -> Vec<Vec<Plan>> {
-    let folders: Vec<PathBuf> = std::fs::read_dir(log_dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.is_dir())
-        .collect();
+    let folders = recording::folders(log_dir);
     let rescued = tempfile::tempdir().unwrap();
     pids.iter()
         .map(|pid| {
@@ -129,27 +103,12 @@ fn plans_of_runs(log_dir: &Path, pids: &[u32], topic: &str) -> Vec<Vec<Plan>> {
                 .iter()
                 .find(|f| f.to_string_lossy().ends_with(&suffix))
                 .unwrap_or_else(|| panic!("no recording of run {pid} in {folders:?}"));
-            let file = std::fs::read_dir(folder)
-                .unwrap()
-                .map(|e| e.unwrap().path())
-                .find(|p| p.extension().is_some_and(|e| e == "mcap"))
-                .unwrap();
             let finished = rescued.path().join(format!("{pid}.mcap"));
-            recover::recover(&file, &finished).unwrap();
-            let report = replay::replay(&finished).unwrap();
-            assert!(report.differences.is_empty(), "{:?}", report.differences);
-            // The restarted runs' sessions begin with what they restored.
-            assert!(
-                report.turns_checked > 0,
-                "run {pid}: every decision made again"
-            );
-            let bytes = std::fs::read(&finished).unwrap();
-            let plans: Vec<Plan> = mcap::MessageStream::new(&bytes)
-                .unwrap()
-                .map(|message| message.unwrap())
-                .filter(|message| message.channel.topic == topic)
-                .map(|message| uav_aoi_planner::interfaces::cdr::decode(&message.data).unwrap())
-                .collect();
+            recover::recover(&recording::mcap_in(folder), &finished).unwrap();
+            // The restarted runs' sessions begin with what they restored: their decisions too
+            // are made again.
+            let report = recording::replayed_alike(&finished);
+            let plans: Vec<Plan> = recording::messages_on(&finished, topic);
             // A fleet's replay checks every UAV's plan of each plan_seq.
             assert!(report.plans_checked >= plans.len(), "run {pid}");
             plans
@@ -217,7 +176,7 @@ fn assert_each_cluster_once(visits: &[FlownVisit], instance: &Instance) {
 /// SIGTERM.
 #[test]
 fn a_restarted_node_finishes_the_flight() {
-    if !support::in_loopback_namespace("a_restarted_node_finishes_the_flight") {
+    if !support::in_loopback_namespace() {
         return;
     }
     for (how, restarts, seed) in [(Stop::Kill, 10, 7), (Stop::Terminate, 4, 8)] {
@@ -273,7 +232,7 @@ fn a_restarted_node_finishes_the_flight() {
 /// SIGKILL.
 #[test]
 fn a_restarted_fleet_node_finishes_every_uavs_flight() {
-    if !support::in_loopback_namespace("a_restarted_fleet_node_finishes_every_uavs_flight") {
+    if !support::in_loopback_namespace() {
         return;
     }
     let log_dir = tempfile::tempdir().unwrap();
@@ -330,27 +289,27 @@ fn state_file(log_dir: &Path) -> PathBuf {
 
 /// Starts the node, lets `peer` report three clusters until a plan covers them, stops it.
 fn plan_three_and_stop(log_dir: &Path, extra: &[&str]) -> WorldState {
-    let mut node = start_node(log_dir, "/uav", extra);
+    let node = start_node(log_dir, "/uav", extra);
     let instance = InstanceDistribution::default().generate(3, 5);
     let config = flight(1e6, Duration::from_secs(30));
     simulated_flight::fly(&instance, &config).unwrap();
-    stop(&mut node, Stop::Terminate);
+    stop(node, Stop::Terminate);
     WorldState::read(&state_file(log_dir)).unwrap().unwrap()
 }
 
 /// What a node started on `log_dir` with `extra` parameters says on `/diagnostics` of what it
 /// restored (`world_state_restored`).
 fn restore_line(log_dir: &Path, extra: &[&str]) -> String {
-    let mut node = start_node(log_dir, "/uav", extra);
+    let node = start_node(log_dir, "/uav", extra);
     let (_peer, diagnostics) = diagnostics_peer("restore_peer");
     let restored = diagnostic_values(&diagnostics, &["world_state_restored"]).remove(0);
-    stop(&mut node, Stop::Terminate);
+    stop(node, Stop::Terminate);
     restored
 }
 
 #[test]
 fn bad_and_old_states_are_not_restored() {
-    if !support::in_loopback_namespace("bad_and_old_states_are_not_restored") {
+    if !support::in_loopback_namespace() {
         return;
     }
     let log_dir = tempfile::tempdir().unwrap();
@@ -403,82 +362,44 @@ fn bad_and_old_states_are_not_restored() {
     }
 }
 
-/// A ros2-client participant that reports clusters to `/uav` and reads its plans.
-struct Peer {
-    reports: ros2_client::Publisher<ClusterReport>,
-    plans: ros2_client::Subscription<Plan>,
-    _node: ros2_client::Node,
+/// Reports `count` reports over `clusters` clusters, the last round with node counts
+/// `5 + id`.
+fn burst(peer: &Peer, count: u32, clusters: u32) {
+    for i in 0..count {
+        let id = i % clusters;
+        let node_count = match i >= count - clusters {
+            true => 5 + id,
+            false => 1 + i % 29,
+        };
+        let (x, y) = (30.0 * f64::from(id % 40), 30.0 * f64::from(id / 40));
+        peer.send(id, x, y, node_count, ClusterReport::ACTION_UPSERT);
+    }
 }
 
-impl Peer {
-    fn new(context: &ros2_client::Context) -> Self {
-        let mut node = context
-            .new_node(
-                ros2_client::NodeName::new("/test", "bench_peer").unwrap(),
-                ros2_client::NodeOptions::new(),
-            )
-            .unwrap();
-        let reports_topic = topics::CLUSTER_REPORTS.create(&node, "/uav").unwrap();
-        let plans_topic = topics::PLAN.create(&node, "/uav").unwrap();
-        Self {
-            reports: node.create_publisher(&reports_topic, None).unwrap(),
-            plans: node.create_subscription(&plans_topic, None).unwrap(),
-            _node: node,
+/// The first plan that covers `clusters` clusters with the burst's final node counts,
+/// waiting up to 120 s. A burst overflows the reports' history (depth 1000) when the node
+/// falls behind, so the final round is sent again every half second.
+fn covering_plan(peer: &Peer, clusters: u32) -> Plan {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let mut resend = Instant::now() + Duration::from_millis(500);
+    while Instant::now() < deadline {
+        if Instant::now() >= resend {
+            burst(peer, clusters, clusters);
+            resend = Instant::now() + Duration::from_millis(500);
         }
-    }
-
-    /// Reports `count` reports over `clusters` clusters, the last round with node counts
-    /// `5 + id`.
-    fn burst(&self, count: u32, clusters: u32) {
-        for i in 0..count {
-            let id = i % clusters;
-            let node_count = match i >= count - clusters {
-                true => 5 + id,
-                false => 1 + i % 29,
-            };
-            let report = ClusterReport {
-                header: Header {
-                    frame_id: "map".into(),
-                    ..Header::default()
-                },
-                cluster_id: id,
-                position: Point {
-                    x: 30.0 * f64::from(id % 40),
-                    y: 30.0 * f64::from(id / 40),
-                    z: 0.0,
-                },
-                node_count,
-                action: ClusterReport::ACTION_UPSERT,
-            };
-            self.reports.publish(report).unwrap();
-        }
-    }
-
-    /// The first plan that covers `clusters` clusters with the burst's final node counts,
-    /// waiting up to 120 s. A burst overflows the reports' history (depth 1000) when the node
-    /// falls behind, so the final round is sent again every half second.
-    fn covering_plan(&self, clusters: u32) -> Plan {
-        let deadline = Instant::now() + Duration::from_secs(120);
-        let mut resend = Instant::now() + Duration::from_millis(500);
-        while Instant::now() < deadline {
-            if Instant::now() >= resend {
-                self.burst(clusters, clusters);
-                resend = Instant::now() + Duration::from_millis(500);
+        while let Ok(Some((plan, _))) = peer.plans.take() {
+            let covers = plan.waypoints.len() == clusters as usize
+                && plan
+                    .waypoints
+                    .iter()
+                    .all(|w| w.node_count == 5 + w.cluster_id);
+            if covers {
+                return plan;
             }
-            while let Ok(Some((plan, _))) = self.plans.take() {
-                let covers = plan.waypoints.len() == clusters as usize
-                    && plan
-                        .waypoints
-                        .iter()
-                        .all(|w| w.node_count == 5 + w.cluster_id);
-                if covers {
-                    return plan;
-                }
-            }
-            std::thread::sleep(Duration::from_millis(2));
         }
-        panic!("no covering plan of {clusters} clusters within 120 s");
+        std::thread::sleep(Duration::from_millis(2));
     }
+    panic!("no covering plan of {clusters} clusters within 120 s");
 }
 
 fn median(mut values: Vec<f64>) -> f64 {
@@ -493,25 +414,24 @@ fn median(mut values: Vec<f64>) -> f64 {
 #[test]
 #[ignore = "a benchmark"]
 fn bench_report_burst_and_restart() {
-    if !support::in_loopback_namespace("bench_report_burst_and_restart") {
+    if !support::in_loopback_namespace() {
         return;
     }
     const ROUNDS: usize = 5;
     const REPORTS: u32 = 10_000;
     const CLUSTERS: u32 = 200;
-    let context = ros2_client::Context::new().unwrap();
-    let peer = Peer::new(&context);
+    let peer = Peer::new("bench_peer", "/uav");
     let extra = ["ls_time_limit_s:=0.2", "ls_max_stall:=20"];
     let mut burst_s = [Vec::new(), Vec::new()];
     for round in 0..2 * ROUNDS {
         let enabled = round % 2 == 0;
         let log_dir = tempfile::tempdir().unwrap();
         let flag = format!("state_enabled:={enabled}");
-        let mut node = start_node(log_dir.path(), "/uav", &[&flag, extra[0], extra[1]]);
+        let node = start_node(log_dir.path(), "/uav", &[&flag, extra[0], extra[1]]);
         // Discovery first: a small covering plan.
         let warm = Instant::now() + Duration::from_secs(20);
         loop {
-            peer.burst(1, 1);
+            burst(&peer, 1, 1);
             let plan = peer.plans.take().ok().flatten();
             if plan.is_some_and(|(p, _)| p.waypoints.len() == 1) {
                 break;
@@ -522,10 +442,10 @@ fn bench_report_burst_and_restart() {
         std::thread::sleep(Duration::from_millis(300));
         while let Ok(Some(_)) = peer.plans.take() {}
         let sent = Instant::now();
-        peer.burst(REPORTS, CLUSTERS);
-        peer.covering_plan(CLUSTERS);
+        burst(&peer, REPORTS, CLUSTERS);
+        covering_plan(&peer, CLUSTERS);
         burst_s[usize::from(!enabled)].push(sent.elapsed().as_secs_f64());
-        stop(&mut node, Stop::Terminate);
+        stop(node, Stop::Terminate);
     }
     let [on, off] = burst_s.map(median);
     println!(
@@ -536,19 +456,19 @@ fn bench_report_burst_and_restart() {
 
     let log_dir = tempfile::tempdir().unwrap();
     let mut node = start_node(log_dir.path(), "/uav", &extra);
-    peer.burst(REPORTS, CLUSTERS);
-    peer.covering_plan(CLUSTERS);
+    burst(&peer, REPORTS, CLUSTERS);
+    covering_plan(&peer, CLUSTERS);
     let mut beyond_planning_s = Vec::new();
     for _ in 0..ROUNDS {
-        stop(&mut node, Stop::Kill);
+        stop(node, Stop::Kill);
         while let Ok(Some(_)) = peer.plans.take() {}
         let started = Instant::now();
         node = start_node(log_dir.path(), "/uav", &extra);
-        let plan = peer.covering_plan(CLUSTERS);
+        let plan = covering_plan(&peer, CLUSTERS);
         let total_s = started.elapsed().as_secs_f64();
         beyond_planning_s.push(total_s - plan.planning_time.as_secs_f64());
     }
-    stop(&mut node, Stop::Terminate);
+    stop(node, Stop::Terminate);
     println!(
         "restart by SIGKILL to the first covering plan, less its planning time, median of \
          {ROUNDS}: {:.3} s (max {:.3} s)",
@@ -558,21 +478,9 @@ fn bench_report_burst_and_restart() {
 }
 
 /// A peer node `/test/<name>` that reads `/diagnostics`.
-fn diagnostics_peer(
-    name: &str,
-) -> (
-    ros2_client::Node,
-    ros2_client::Subscription<DiagnosticArray>,
-) {
-    let context = ros2_client::Context::new().unwrap();
-    let mut peer = context
-        .new_node(
-            ros2_client::NodeName::new("/test", name).unwrap(),
-            ros2_client::NodeOptions::new(),
-        )
-        .unwrap();
-    let topic = topics::DIAGNOSTICS.create(&peer, "/").unwrap();
-    let diagnostics = peer.create_subscription(&topic, None).unwrap();
+fn diagnostics_peer(name: &str) -> (Peer, ros2_client::Subscription<DiagnosticArray>) {
+    let mut peer = Peer::new(name, "/uav");
+    let diagnostics = peer.subscribe_diagnostics();
     (peer, diagnostics)
 }
 
@@ -596,10 +504,10 @@ fn diagnostic_values(
 /// started with `extra`, then stops it cleanly; the states it accepted, the world state writes
 /// it made meanwhile, and the state file it left.
 fn stream_states_and_stop(log_dir: &Path, count: u32, extra: &[&str]) -> (u64, u64, WorldState) {
-    let mut node = start_node(log_dir, "/uav", extra);
+    let node = start_node(log_dir, "/uav", extra);
     let (mut peer, diagnostics) = diagnostics_peer("state_stream");
-    let states_topic = topics::UAV_STATE.create(&peer, "/uav").unwrap();
-    let states = peer
+    let states_topic = topics::UAV_STATE.create(&peer.node, "/uav").unwrap();
+    let states = (peer.node)
         .create_publisher::<UavState>(&states_topic, None)
         .unwrap();
     // The node is up once it says something on /diagnostics; then it hears the stream.
@@ -630,7 +538,7 @@ fn stream_states_and_stop(log_dir: &Path, count: u32, extra: &[&str]) -> (u64, u
     std::iter::from_fn(|| diagnostics.take().ok().flatten()).for_each(drop);
     std::thread::sleep(Duration::from_millis(1100));
     let values = diagnostic_values(&diagnostics, &["uav_states_accepted", "world_state"]);
-    stop(&mut node, Stop::Terminate);
+    stop(node, Stop::Terminate);
     let accepted = values[0].parse().unwrap();
     let writes = values[1].trim_end_matches(" writes").parse().unwrap();
     (
@@ -642,7 +550,7 @@ fn stream_states_and_stop(log_dir: &Path, count: u32, extra: &[&str]) -> (u64, u
 
 #[test]
 fn a_state_stream_is_written_once_a_period_and_its_newest_state_at_a_clean_stop() {
-    if !support::in_loopback_namespace("a_state_stream_is_written_once_a_period") {
+    if !support::in_loopback_namespace() {
         return;
     }
     let count = 200;

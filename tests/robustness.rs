@@ -59,11 +59,13 @@ fn planners() -> &'static Vec<Planner> {
     })
 }
 
-/// A plan is either refused with a status and a reason, or every number in it is finite.
-fn assert_sane(plan: &Plan, instance: &Instance) {
+/// A plan is either refused with a status and a reason, or passes the planner's own check
+/// against its instance with every number in it finite.
+fn assert_sane(plan: &Plan, instance: &Instance, params: &Params) {
     match plan.status {
-        PlanStatus::Ok => {
-            assert_eq!(plan.waypoints.len(), instance.clusters.len());
+        PlanStatus::Ok | PlanStatus::Partial | PlanStatus::NoClusters => {
+            plan.check_against(instance, params)
+                .unwrap_or_else(|e| panic!("{e}: {plan:?}"));
             let figures = [
                 plan.total_aoi,
                 plan.oldest_aoi,
@@ -89,7 +91,7 @@ fn plan_with_every_strategy(instance: &Instance) {
             planner.strategy().name(),
             plan.reason
         );
-        assert_sane(&plan, instance);
+        assert_sane(&plan, instance, planner.params());
     }
 }
 
@@ -196,7 +198,7 @@ proptest! {
                             plan.reason.as_deref().unwrap_or_default().contains("outside the map"),
                             "{:?}", plan.reason
                         ),
-                        _ => assert_sane(&plan, &instance),
+                        _ => assert_sane(&plan, &instance, planner.params()),
                     }
                 }
             }
@@ -241,7 +243,7 @@ proptest! {
                 prop_assert!(plan.reason.as_deref().unwrap_or_default().contains("uav.energy_budget_j"));
                 continue;
             }
-            assert_sane(&plan, &instance);
+            assert_sane(&plan, &instance, planner.params());
             match plan.status {
                 PlanStatus::Ok | PlanStatus::Partial | PlanStatus::NoClusters => {
                     prop_assert!(plan.energy <= budget_j, "{}: {} J > {budget_j} J", planner.strategy(), plan.energy);
@@ -269,7 +271,7 @@ proptest! {
                     let instance = small_instance();
                     let plan = planner.plan_or_failure(&instance, &Progress::hidden());
                     prop_assert_ne!(plan.status, PlanStatus::Failed, "{}: {:?}", key, plan.reason);
-                    assert_sane(&plan, &instance);
+                    assert_sane(&plan, &instance, planner.params());
                 }
             }
             Err(e) => prop_assert!(e.to_string().contains(key.as_str()), "{key}: {value} -> {e}"),
@@ -301,12 +303,13 @@ proptest! {
         let params = base.with_value(key, json.clone());
         prop_assert!(params.is_ok(), "{} = {}: {:?}", key, json, params.err());
         let instance = small_instance();
-        let plan = Planner::new(params.unwrap()).unwrap().plan_or_failure(&instance, &Progress::hidden());
+        let planner = Planner::new(params.unwrap()).unwrap();
+        let plan = planner.plan_or_failure(&instance, &Progress::hidden());
         // A map smaller than the instance refuses it by name.
         let refused_by_the_map = key == "map_extent_m"
             && plan.reason.as_deref().is_some_and(|r| r.contains("outside the map"));
         prop_assert!(plan.status != PlanStatus::Failed || refused_by_the_map, "{} = {}: {:?}", key, json, plan.reason);
-        assert_sane(&plan, &instance);
+        assert_sane(&plan, &instance, planner.params());
     }
 
     /// Every parameter at once anywhere in its range, extremes together: still finite.
@@ -328,9 +331,10 @@ proptest! {
         }
         let params = Params { strategy: PlanningStrategy::LocalSearch, ls_time_limit_s: 0.05, map_extent_m: 1e6, ..params };
         let instance = small_instance();
-        let plan = Planner::new(params).unwrap().plan_or_failure(&instance, &Progress::hidden());
+        let planner = Planner::new(params).unwrap();
+        let plan = planner.plan_or_failure(&instance, &Progress::hidden());
         prop_assert_ne!(plan.status, PlanStatus::Failed, "{:?}", plan.reason);
-        assert_sane(&plan, &instance);
+        assert_sane(&plan, &instance, planner.params());
     }
 
     /// Arbitrary text as a parameter file: a clear error, never a panic.
@@ -460,11 +464,9 @@ fn the_extremes_the_bounds_allow_plan_with_every_strategy() {
         uav: None,
         uavs: None,
     };
-    let plan = Planner::new(params)
-        .unwrap()
-        .plan(&far, &Progress::hidden())
-        .unwrap();
-    assert_sane(&plan, &far);
+    let planner = Planner::new(params).unwrap();
+    let plan = planner.plan(&far, &Progress::hidden()).unwrap();
+    assert_sane(&plan, &far, planner.params());
 }
 
 /// `ls_time_limit_s: 1.0e20` used to panic in `Duration::from_secs_f64`.

@@ -82,7 +82,7 @@ impl ClusterReport {
     pub const ACTION_REMOVE: u8 = 1;
 
     /// The report that announces `cluster` (an upsert in `frame_id`, unstamped).
-    pub fn upsert(cluster: &crate::instance::Cluster, frame_id: &str) -> Self {
+    pub(crate) fn upsert(cluster: &crate::instance::Cluster, frame_id: &str) -> Self {
         Self {
             header: Header {
                 frame_id: frame_id.to_owned(),
@@ -288,7 +288,7 @@ impl Plan {
     pub const STATUS_PARTIAL: u8 = 4;
 
     /// The message's code for `status` (`FleetPlan` uses the same codes).
-    pub fn status_code(status: PlanStatus) -> u8 {
+    pub(crate) fn status_code(status: PlanStatus) -> u8 {
         match status {
             PlanStatus::Ok => Self::STATUS_OK,
             PlanStatus::NoClusters => Self::STATUS_NO_CLUSTERS,
@@ -300,7 +300,7 @@ impl Plan {
 
     /// The message for a plan of the planning core, planned from the `uav_state` `state` (if
     /// any); `improving`: an anytime plan that a better one may follow.
-    pub fn from_plan(
+    pub(crate) fn from_plan(
         plan: &PlanJson,
         header: Header,
         plan_seq: u32,
@@ -410,7 +410,7 @@ pub struct FleetPlan {
 
 impl FleetPlan {
     /// The summary of `fleet`, whose UAV `k` was planned from `states[k]`; `lost` were left out.
-    pub fn from_fleet_plan(
+    pub(crate) fn from_fleet_plan(
         fleet: &FleetPlanJson,
         header: Header,
         plan_seq: u32,
@@ -501,6 +501,7 @@ pub struct TriggerResponse {
     pub message: String,
 }
 
+mod check;
 mod display;
 pub mod lifecycle;
 #[cfg(test)]

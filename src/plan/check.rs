@@ -45,6 +45,16 @@ impl Plan {
     /// energy budget, that its energy fits the instance's budget. Returns the first
     /// discrepancy.
     pub fn check_against(&self, instance: &Instance, params: &Params) -> Result<(), Discrepancy> {
+        self.check_to(Precision::Exact, instance, params)
+    }
+
+    /// `check_against` with the numbers compared to `precision`.
+    pub(crate) fn check_to(
+        &self,
+        precision: Precision,
+        instance: &Instance,
+        params: &Params,
+    ) -> Result<(), Discrepancy> {
         let problem = Problem::new(instance, params)?;
         let departure = instance.uav.map(|uav| (uav.x, uav.y, params.height_m));
         if self.departure.map(|d| (d.x, d.y, d.z)) != departure {
@@ -53,7 +63,7 @@ impl Plan {
                 instance: departure,
             });
         }
-        let visits = self.checked_visits(&problem, params)?;
+        let visits = self.checked_visits(&problem, params, precision)?;
         let metrics = evaluate_some(&problem, &visits);
         self.check_energy(&problem, metrics.energy_j)?;
         let expected_status = match (problem.cluster_count(), self.skipped_cluster_ids.len()) {
@@ -67,19 +77,21 @@ impl Plan {
                 skipped: self.skipped_cluster_ids.len(),
             });
         }
+        let effective_energy = match precision {
+            Precision::Exact => Some((
+                "effective_energy",
+                self.effective_energy,
+                metrics.effective_energy_j,
+            )),
+            Precision::Message => None,
+        };
         let claimed = [
             ("total_aoi", self.total_aoi, metrics.total_aoi_s),
             ("oldest_aoi", self.oldest_aoi, metrics.oldest_aoi_s),
             ("mission_time", self.mission_time, metrics.mission_time_s),
             ("energy", self.energy, metrics.energy_j),
-            (
-                "effective_energy",
-                self.effective_energy,
-                metrics.effective_energy_j,
-            ),
         ];
-        match claimed
-            .into_iter()
+        match (claimed.into_iter().chain(effective_energy))
             .find(|(_, claimed, evaluated)| claimed != evaluated)
         {
             Some((figure, claimed, evaluated)) => Err(Discrepancy::Figure {
@@ -98,6 +110,7 @@ impl Plan {
         &self,
         problem: &Problem,
         params: &Params,
+        precision: Precision,
     ) -> Result<Vec<Visit>, Discrepancy> {
         let index_of_id: std::collections::HashMap<u32, usize> = (problem.clusters.iter())
             .enumerate()
@@ -138,7 +151,9 @@ impl Plan {
         let arrivals = arrival_times_s(problem, &visits);
         let timed = self.waypoints.iter().zip(visits.iter().zip(arrivals));
         for (g, (waypoint, (visit, arrival_s))) in timed.enumerate() {
-            if waypoint.hover_duration != visit.hover_s || waypoint.time_from_start != arrival_s {
+            if !precision.same_duration(waypoint.hover_duration, visit.hover_s)
+                || !precision.same_duration(waypoint.time_from_start, arrival_s)
+            {
                 return Err(Discrepancy::Timing { waypoint: g });
             }
         }
@@ -167,6 +182,26 @@ impl Plan {
             });
         }
         Ok(())
+    }
+}
+
+/// How exactly a plan's numbers must be the model's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Precision {
+    /// Bit for bit: a plan as the planner made it (or its JSON, which round-trips every f64).
+    Exact,
+    /// A plan read back from its ROS message: durations to the nanosecond (the message's
+    /// resolution), the figures bit for bit, and no effective energy (the message has none).
+    Message,
+}
+
+impl Precision {
+    fn same_duration(self, claimed_s: f64, model_s: f64) -> bool {
+        match self {
+            Self::Exact => claimed_s == model_s,
+            // Rounded to the nearest nanosecond, then read back as seconds.
+            Self::Message => (claimed_s - model_s).abs() <= 1e-9,
+        }
     }
 }
 
@@ -206,6 +241,8 @@ pub enum Discrepancy {
     OverBudget { energy_j: f64, budget_j: f64 },
     #[error("energy_margin_j {plan:?}: the waypoints leave {left_j} J")]
     Margin { plan: Option<f64>, left_j: f64 },
+    #[error("status code {code}: no plan status has it")]
+    UnknownStatus { code: u8 },
     #[error("status {status:?} with {skipped} clusters skipped")]
     Status { status: PlanStatus, skipped: usize },
     #[error("{figure}: plan claims {claimed}, the waypoints give {evaluated}")]

@@ -248,3 +248,61 @@ fn durations_round_to_the_nanosecond() {
     assert_eq!(Duration::from_secs_f64(-3.0), Duration::default());
     assert!((Duration::from_secs_f64(7.25).as_secs_f64() - 7.25).abs() < 1e-12);
 }
+
+/// A plan message passes the planner's own check, before take-off and in flight, under a
+/// budget too; a message whose hover is a microsecond off, whose departure is not the UAV's,
+/// or whose status code is unknown does not.
+#[test]
+fn a_plan_message_is_checked_as_its_plan() {
+    use crate::instance::{InstanceDistribution, UavState};
+    use crate::plan::Planner;
+    use crate::progress::Progress;
+    let params = crate::Params {
+        strategy: crate::Strategy::LocalSearch,
+        ..crate::Params::default()
+    };
+    let planner = Planner::new(params.clone()).unwrap();
+    let distribution = InstanceDistribution::default();
+    // A budget that leaves clusters out: a partial plan, with skipped clusters and a margin.
+    let mut budgeted = distribution.generate_mid_mission(12, 200, 4);
+    let free = planner.plan(&budgeted, &Progress::hidden()).unwrap();
+    let uav = budgeted.uav.unwrap_or(UavState::empty_at(budgeted.start));
+    budgeted.uav = Some(UavState {
+        energy_budget_j: Some(0.6 * free.energy),
+        ..uav
+    });
+    let state = StateRef {
+        seq: 7,
+        stamp: Time::default(),
+    };
+    let cases = [
+        (distribution.generate(9, 3), None),
+        (distribution.generate_mid_mission(9, 200, 3), Some(state)),
+        (budgeted, Some(state)),
+    ];
+    for (instance, state) in cases {
+        let plan = planner.plan(&instance, &Progress::hidden()).unwrap();
+        let budgeted = instance.uav.is_some_and(|u| u.energy_budget_j.is_some());
+        assert!(!plan.waypoints.is_empty(), "{plan:?}");
+        assert_eq!(budgeted, !plan.skipped_cluster_ids.is_empty(), "{plan:?}");
+        let message = Plan::from_plan(&plan, Header::default(), 1, state, false);
+        message.check_against(&instance, &params).unwrap();
+
+        let mut late = message.clone();
+        let hover_s = late.waypoints[0].hover_duration.as_secs_f64();
+        late.waypoints[0].hover_duration = Duration::from_secs_f64(hover_s + 1e-6);
+        let err = late.check_against(&instance, &params).unwrap_err();
+        assert!(err.to_string().contains("waypoint 0"), "{err}");
+
+        let mut elsewhere = message.clone();
+        elsewhere.uav_state_seq = if state.is_some() { 0 } else { 1 };
+        assert!(elsewhere.check_against(&instance, &params).is_err());
+
+        let unknown = Plan {
+            status: 9,
+            ..message
+        };
+        let err = unknown.check_against(&instance, &params).unwrap_err();
+        assert_eq!(err, crate::plan::Discrepancy::UnknownStatus { code: 9 });
+    }
+}
