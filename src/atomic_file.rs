@@ -29,7 +29,7 @@ pub fn write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 /// `<target>.previous` first and removed last, so at every instant `target` or
 /// `previous_of(target)` is a complete folder (`existing_folder` picks it).
 /// The files inside `staging` must be synced by whoever wrote them.
-pub fn replace_folder(staging: &Path, target: &Path) -> std::io::Result<()> {
+pub(crate) fn replace_folder(staging: &Path, target: &Path) -> std::io::Result<()> {
     let previous = previous_of(target);
     // What an earlier, interrupted swap left; `target` is complete or absent.
     let _ = std::fs::remove_dir_all(&previous);
@@ -46,7 +46,7 @@ pub fn replace_folder(staging: &Path, target: &Path) -> std::io::Result<()> {
 
 /// Syncs the folder that holds `path`, making a rename or creation in it durable. Only Unix
 /// can open a folder to sync it; elsewhere the file system's own ordering is all there is.
-pub fn sync_folder_of(path: &Path) -> std::io::Result<()> {
+pub(crate) fn sync_folder_of(path: &Path) -> std::io::Result<()> {
     let folder = match path.parent() {
         Some(parent) if !parent.as_os_str().is_empty() => parent,
         _ => Path::new("."),
@@ -58,13 +58,13 @@ pub fn sync_folder_of(path: &Path) -> std::io::Result<()> {
 }
 
 /// Where `replace_folder` keeps the old version of `target` while it swaps.
-pub fn previous_of(target: &Path) -> PathBuf {
+fn previous_of(target: &Path) -> PathBuf {
     sibling(target, "previous")
 }
 
 /// `target` if it exists, else the old version a `replace_folder` interrupted between its two
 /// renames left, if any.
-pub fn existing_folder(target: &Path) -> Option<PathBuf> {
+pub(crate) fn existing_folder(target: &Path) -> Option<PathBuf> {
     [target.to_owned(), previous_of(target)]
         .into_iter()
         .find(|folder| folder.is_dir())

@@ -146,7 +146,7 @@ pub fn evaluate(problem: &Problem, visits: impl IntoIterator<Item = Visit>) -> M
 /// `evaluate` for a trajectory that may leave clusters of `problem` out (an energy budget
 /// skipped them): their packets are not part of the mission, so neither is their sampling
 /// offset. Over every cluster it is `evaluate`, to the bit.
-pub fn evaluate_some(problem: &Problem, visits: &[Visit]) -> Metrics {
+pub(crate) fn evaluate_some(problem: &Problem, visits: &[Visit]) -> Metrics {
     let mut metrics = evaluate(problem, visits.iter().copied());
     if visits.len() < problem.cluster_count() {
         metrics.total_aoi_s += problem.sampling_offset_s(&skipped_clusters(problem, visits));
@@ -155,7 +155,7 @@ pub fn evaluate_some(problem: &Problem, visits: &[Visit]) -> Metrics {
 }
 
 /// The clusters of `problem` that `visits` leave out, in index order.
-pub fn skipped_clusters(problem: &Problem, visits: &[Visit]) -> Vec<usize> {
+pub(crate) fn skipped_clusters(problem: &Problem, visits: &[Visit]) -> Vec<usize> {
     let mut visited = vec![false; problem.cluster_count()];
     for visit in visits {
         visited[visit.cluster] = true;
@@ -166,7 +166,7 @@ pub fn skipped_clusters(problem: &Problem, visits: &[Visit]) -> Vec<usize> {
 }
 
 /// When the UAV reaches each visit, counted from now (take-off, or the UAV's state) (s).
-pub fn arrival_times_s(problem: &Problem, visits: &[Visit]) -> Vec<f64> {
+pub(crate) fn arrival_times_s(problem: &Problem, visits: &[Visit]) -> Vec<f64> {
     let mut clock_s = 0.0;
     let mut position = problem.departure_in_map;
     visits

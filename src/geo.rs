@@ -10,14 +10,14 @@ use serde::{Deserialize, Serialize};
 
 /// Positions farther than this from the datum are refused: the projections are meant for a
 /// site, not a continent.
-pub const MAX_DISTANCE_FROM_DATUM_M: f64 = 100_000.0;
+const MAX_DISTANCE_FROM_DATUM_M: f64 = 100_000.0;
 
 /// The datum's altitude above mean sea level must lie in this range (m): from below the Dead
 /// Sea to above every airfield.
-pub const DATUM_ALTITUDE_RANGE_M: (f64, f64) = (-1_000.0, 9_000.0);
+const DATUM_ALTITUDE_RANGE_M: (f64, f64) = (-1_000.0, 9_000.0);
 
 /// The sphere of PX4's `map_projection` (`CONSTANTS_RADIUS_OF_EARTH`, m).
-pub const PX4_EARTH_RADIUS_M: f64 = 6_371_000.0;
+const PX4_EARTH_RADIUS_M: f64 = 6_371_000.0;
 
 /// What the planar frame is, given its datum.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -33,7 +33,7 @@ pub enum Geodesy {
 }
 
 impl Geodesy {
-    pub const NAMES: [&'static str; 2] = ["wgs84-enu", "px4-aeqd"];
+    const NAMES: [&'static str; 2] = ["wgs84-enu", "px4-aeqd"];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -176,8 +176,8 @@ impl Datum {
 
     /// The geographic position of the planar point `(x, y)` at `height_m` above the datum
     /// (its altitude: the datum's plus `height_m`); `what` names it in errors.
-    pub fn to_geographic(
-        &self,
+    pub(crate) fn to_geographic(
+        self,
         what: &str,
         x: f64,
         y: f64,

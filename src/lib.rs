@@ -31,13 +31,25 @@
 //! # Ok::<(), uav_aoi_planner::plan::PlanError>(())
 //! ```
 
+// Crate-internal items used only by the modules behind features (the node, the PX4 bridge,
+// the learned planners) look unused in a build without them; the full build checks dead code.
+#![cfg_attr(
+    not(all(
+        feature = "ros",
+        feature = "px4",
+        feature = "learned",
+        feature = "plots"
+    )),
+    allow(dead_code)
+)]
+
 #[cfg(all(feature = "jazzy", feature = "humble"))]
 compile_error!(
     "features `jazzy` and `humble` exclude each other: build for Humble with \
      --no-default-features --features learned,plots,humble"
 );
 
-pub mod atomic_file;
+pub(crate) mod atomic_file;
 pub mod benchmark;
 pub mod evaluation;
 pub mod export;
@@ -49,7 +61,7 @@ pub mod interfaces;
 pub mod limits;
 pub mod logging;
 pub mod model;
-pub mod parallel;
+pub(crate) mod parallel;
 pub mod params;
 pub mod plan;
 #[cfg(feature = "learned")]
@@ -61,7 +73,7 @@ pub mod px4;
 pub mod ros;
 pub mod session;
 pub mod solvers;
-pub mod statistics;
+pub(crate) mod statistics;
 
 pub use instance::Instance;
 pub use params::Params;

@@ -16,7 +16,7 @@ pub const MAX_NODE_COUNT: u32 = 1_000_000;
 
 /// The largest age a packet on board may report (s): about 32 years, far beyond any flight,
 /// small enough that `B * age` stays finite.
-pub const MAX_AGE_ON_BOARD_S: f64 = 1.0e9;
+pub(crate) const MAX_AGE_ON_BOARD_S: f64 = 1.0e9;
 
 /// The largest energy budget a UAV may report (J): about 280 MWh, beyond any battery, small
 /// enough that every margin stays finite. A NaN budget is refused like any other bad value.
@@ -24,9 +24,9 @@ pub const MAX_ENERGY_BUDGET_J: f64 = 1.0e12;
 
 /// With at most this many cells per side every cell meets the disk, so each cluster has exactly
 /// `cells^2` candidates (the corner cell's inner corner lies at sqrt(2) (1 - 2/L) R < R).
-pub const MAX_GRID_CELLS_PER_SIDE: u32 = 6;
+pub(crate) const MAX_GRID_CELLS_PER_SIDE: u32 = 6;
 /// The largest `exact_max_clusters`: the exact DP needs 2^M M K states.
-pub const MAX_EXACT_CLUSTERS: u32 = 20;
+pub(crate) const MAX_EXACT_CLUSTERS: u32 = 20;
 
 /// The inclusive range of every numeric parameter: wide enough for any real UAV and network,
 /// narrow enough that the model's times, energies and AoI stay finite for every instance the
@@ -94,10 +94,10 @@ pub const PARAMETER_RANGES: [(&str, f64, f64); 58] = [
 ];
 
 /// The most UAVs one fleet node plans for (each adds four topics).
-pub const MAX_FLEET_UAVS: usize = 64;
+pub(crate) const MAX_FLEET_UAVS: usize = 64;
 
 /// The longest wall-clock limit of the local search (s); `Duration` holds it without overflow.
-pub const MAX_TIME_LIMIT_S: f64 = 3_600.0;
+pub(crate) const MAX_TIME_LIMIT_S: f64 = 3_600.0;
 
 /// The range of parameter `key` in `PARAMETER_RANGES`.
 pub fn parameter_range(key: &str) -> Option<(f64, f64)> {

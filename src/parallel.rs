@@ -25,7 +25,7 @@ pub fn planning_threads() -> usize {
 
 /// `f` run with at most `threads` planning threads (0: every core; more than the cores is
 /// allowed), and never more than a cap this thread already has.
-pub fn with_threads<R>(threads: usize, f: impl FnOnce() -> R) -> R {
+pub(crate) fn with_threads<R>(threads: usize, f: impl FnOnce() -> R) -> R {
     let cap = match (threads, THREAD_CAP.get()) {
         (0, _) => planning_threads(),
         (threads, 0) => threads,
@@ -49,7 +49,7 @@ fn capped<R>(cap: usize, f: impl FnOnce() -> R) -> R {
 /// `f` of every item, computed on up to `planning_threads()` threads (this one among them);
 /// results in the order of `items`, whatever the thread count (each item's work must not
 /// depend on which thread runs it). A panic in `f` goes on in the caller.
-pub fn map_in_parallel<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+pub(crate) fn map_in_parallel<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
     let cap = planning_threads();
     let threads = cap.min(items.len());
     if threads <= 1 {

@@ -51,17 +51,17 @@ impl Progress {
         self.bar.set_position(0);
     }
 
-    pub fn set_position(&self, position: u64) {
+    pub(crate) fn set_position(&self, position: u64) {
         self.show_if_slow();
         self.bar.set_position(position);
     }
 
-    pub fn inc(&self, steps: u64) {
+    pub(crate) fn inc(&self, steps: u64) {
         self.show_if_slow();
         self.bar.inc(steps);
     }
 
-    pub fn set_message(&self, message: String) {
+    pub(crate) fn set_message(&self, message: String) {
         self.bar.set_message(message);
     }
 

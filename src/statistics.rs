@@ -1,7 +1,7 @@
 //! The one-sided paired t-test that decides when training replaces its baseline policy.
 
 /// P(T <= t) for Student's t distribution with `degrees_of_freedom`.
-pub fn student_t_cdf(t: f64, degrees_of_freedom: f64) -> f64 {
+fn student_t_cdf(t: f64, degrees_of_freedom: f64) -> f64 {
     let x = degrees_of_freedom / (degrees_of_freedom + t * t);
     let tail = 0.5 * regularized_incomplete_beta(0.5 * degrees_of_freedom, 0.5, x);
     if t < 0.0 {
@@ -13,7 +13,7 @@ pub fn student_t_cdf(t: f64, degrees_of_freedom: f64) -> f64 {
 
 /// The p-value of "the mean of `candidate - reference` is below 0" (one-sided paired t-test);
 /// 1 when there are fewer than two pairs or no spread to test against.
-pub fn paired_t_test_less(candidate: &[f64], reference: &[f64]) -> f64 {
+pub(crate) fn paired_t_test_less(candidate: &[f64], reference: &[f64]) -> f64 {
     assert_eq!(
         candidate.len(),
         reference.len(),

@@ -63,7 +63,32 @@ pub struct EnergyRow {
     pub unconstrained_planning_time_s: f64,
 }
 
+impl EnergyRow {
+    /// The row of `plan` for `instance` under the budget `budget_fraction` of the energy of
+    /// `free`, the plan without a budget; its seed, method and strategy left for the caller.
+    fn of(instance: &Instance, plan: &Plan, free: &Plan, budget_fraction: f64) -> Self {
+        Self {
+            clusters: instance.clusters.len(),
+            instance_seed: 0,
+            budget_fraction,
+            method: EnergyMethod::Budgeted,
+            strategy: Strategy::Exact,
+            packets: plan.packets_collected(),
+            all_packets: (instance.clusters.iter())
+                .map(|c| f64::from(c.node_count))
+                .sum(),
+            total_aoi_s: plan.total_aoi,
+            energy_j: plan.energy,
+            budget_j: budget_fraction * free.energy,
+            planning_time_s: plan.planning_time,
+            unconstrained_planning_time_s: free.planning_time,
+        }
+    }
+}
+
 /// Plans every missing row and appends it to `csv_path`; returns all rows.
+// Long: one loop over (M, seed, budget fraction, method) that plans a row only when the CSV
+// lacks it, so that an interrupted benchmark resumes; the nesting is the table's.
 pub fn run(config: &EnergyBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<EnergyRow>> {
     let mut rows: Vec<EnergyRow> = read_csv(csv_path)?;
     // Exact's rows are the strategy's yardstick whichever strategy was tested beside them.
@@ -71,8 +96,7 @@ pub fn run(config: &EnergyBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<En
         let strategy = (method != EnergyMethod::Exact).then_some(strategy);
         (clusters, seed, fraction.to_bits(), method, strategy)
     };
-    let done: HashSet<_> = rows
-        .iter()
+    let done: HashSet<_> = (rows.iter())
         .map(|r| {
             key(
                 r.clusters,
@@ -123,22 +147,10 @@ pub fn run(config: &EnergyBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<En
                 let budget_j = fraction * free.energy;
                 let budgeted = with_budget(&instance, budget_j);
                 let row = |method, plan: &Plan| EnergyRow {
-                    clusters,
                     instance_seed,
-                    budget_fraction: fraction,
                     method,
                     strategy: config.strategy,
-                    packets: plan.packets_collected(),
-                    all_packets: instance
-                        .clusters
-                        .iter()
-                        .map(|c| f64::from(c.node_count))
-                        .sum(),
-                    total_aoi_s: plan.total_aoi,
-                    energy_j: plan.energy,
-                    budget_j,
-                    planning_time_s: plan.planning_time,
-                    unconstrained_planning_time_s: free.planning_time,
+                    ..EnergyRow::of(&instance, plan, &free, fraction)
                 };
                 let mut new_rows = Vec::new();
                 if pending(fraction, EnergyMethod::Budgeted) {
@@ -224,6 +236,8 @@ pub struct EnergySummary {
     pub time_ratio: f64,
 }
 
+// Long: one row of the summary table per (M, budget fraction, method), each column a mean
+// over the instances, written out in the table's order.
 pub fn summarize(rows: &[EnergyRow]) -> Vec<EnergySummary> {
     use std::collections::BTreeMap;
     let exact: BTreeMap<(usize, u64, u64), &EnergyRow> = rows

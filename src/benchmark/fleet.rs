@@ -11,7 +11,7 @@ use std::path::Path;
 
 use crate::fleet::exact::MAX_EXACT_FLEET_CLUSTERS;
 use crate::fleet::{Allocation, FleetPlanner};
-use crate::instance::{FleetUav, InstanceDistribution};
+use crate::instance::{FleetUav, Instance, InstanceDistribution};
 use crate::params::{Params, Strategy};
 use crate::plan::PlanStatus;
 use crate::progress::Progress;
@@ -68,6 +68,41 @@ fn allocation_name(allocation: Allocation) -> &'static str {
     }
 }
 
+/// Instance `seed` of `clusters` clusters (the default distribution) for a fleet of `uavs`
+/// UAVs named `uav1`, `uav2`, ..., every one at the base with no budget.
+fn fleet_instance(uavs: usize, clusters: usize, seed: u64) -> Instance {
+    let mut instance = InstanceDistribution::default().generate(clusters, seed);
+    let fleet = (1..=uavs).map(|k| FleetUav {
+        id: format!("uav{k}"),
+        ..FleetUav::default()
+    });
+    instance.uavs = Some(fleet.collect());
+    instance
+}
+
+/// `instance` with every UAV's budget `fraction` of what a UAV spends on average without
+/// budgets (`mean_energy_j`, planned at the first call for the instance).
+fn with_budgets(
+    planner: &FleetPlanner,
+    instance: &Instance,
+    fraction: f64,
+    mean_energy_j: &mut Option<f64>,
+) -> anyhow::Result<Instance> {
+    let mean_j = match *mean_energy_j {
+        Some(mean_j) => mean_j,
+        None => {
+            let free = planner.plan(instance, Allocation::Search, &Progress::hidden())?;
+            let uavs = instance.uavs.as_ref().map_or(1, Vec::len);
+            *mean_energy_j.insert(free.energy / uavs as f64)
+        }
+    };
+    let mut budgeted = instance.clone();
+    for uav in budgeted.uavs.iter_mut().flatten() {
+        uav.energy_budget_j = Some(fraction * mean_j);
+    }
+    Ok(budgeted)
+}
+
 /// Plans every missing row and appends it to `csv_path`; returns all rows.
 pub fn run(config: &FleetBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<FleetBenchRow>> {
     let mut rows: Vec<FleetBenchRow> = super::read_csv(csv_path)?;
@@ -88,16 +123,7 @@ pub fn run(config: &FleetBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<Fle
         for &clusters in &config.cluster_counts {
             for i in 0..config.instances as u64 {
                 let instance_seed = config.seed + i;
-                let mut instance =
-                    InstanceDistribution::default().generate(clusters, instance_seed);
-                instance.uavs = Some(
-                    (1..=uavs)
-                        .map(|k| FleetUav {
-                            id: format!("uav{k}"),
-                            ..FleetUav::default()
-                        })
-                        .collect(),
-                );
+                let instance = fleet_instance(uavs, clusters, instance_seed);
                 let all: f64 = (instance.clusters.iter())
                     .map(|c| f64::from(c.node_count))
                     .sum();
@@ -119,23 +145,12 @@ pub fn run(config: &FleetBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<Fle
                         if too_large || done.contains(&key) {
                             continue;
                         }
-                        let mut planned = instance.clone();
-                        if let Some(fraction) = budget_fraction {
-                            let mean_j = match mean_energy_j {
-                                Some(mean_j) => mean_j,
-                                None => {
-                                    let free = planner.plan(
-                                        &instance,
-                                        Allocation::Search,
-                                        &Progress::hidden(),
-                                    )?;
-                                    *mean_energy_j.insert(free.energy / uavs as f64)
-                                }
-                            };
-                            for uav in planned.uavs.iter_mut().flatten() {
-                                uav.energy_budget_j = Some(fraction * mean_j);
+                        let planned = match budget_fraction {
+                            Some(fraction) => {
+                                with_budgets(&planner, &instance, fraction, &mut mean_energy_j)?
                             }
-                        }
+                            None => instance.clone(),
+                        };
                         progress.set_message(format!("K={uavs} M={clusters} {name}"));
                         let plan = planner.plan(&planned, allocation, &Progress::hidden())?;
                         anyhow::ensure!(
@@ -146,15 +161,15 @@ pub fn run(config: &FleetBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<Fle
                         let packets: f64 =
                             plan.plans.iter().map(|p| p.plan.packets_collected()).sum();
                         let row = FleetBenchRow {
-                            uavs,
-                            clusters,
-                            instance_seed,
                             allocation: name.to_owned(),
                             strategy: config.params.strategy,
                             total_aoi_s: plan.total_aoi,
                             planning_time_s: plan.planning_time,
                             budget_fraction,
                             packets_collected_percent: Some(100.0 * packets / all),
+                            uavs,
+                            clusters,
+                            instance_seed,
                         };
                         csv.serialize(&row)?;
                         csv.flush()?;

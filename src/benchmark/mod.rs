@@ -201,7 +201,7 @@ pub fn summarize(rows: &[BenchRow], reference: &[BenchRow]) -> Vec<Summary> {
 }
 
 /// The lowest `value` (e.g. the total AoI) of each (size, instance seed) among `rows`.
-pub fn best_per_instance<'a>(
+pub(crate) fn best_per_instance<'a>(
     rows: impl Iterator<Item = &'a BenchRow>,
     value: impl Fn(&BenchRow) -> f64,
 ) -> BTreeMap<(usize, u64), f64> {

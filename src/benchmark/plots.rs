@@ -32,7 +32,7 @@ const SIZE: (u32, u32) = (900, 560);
 
 /// Writes `<stem>.svg` and `<stem>.png`; a chart without data (an experiment not run yet) is
 /// skipped, and any older files of it are left as they are.
-pub fn write_chart(stem: &Path, chart: &Chart) -> anyhow::Result<()> {
+pub(crate) fn write_chart(stem: &Path, chart: &Chart) -> anyhow::Result<()> {
     if chart.series.iter().all(|s| s.points.is_empty()) {
         return Ok(());
     }

@@ -107,7 +107,7 @@ pub struct Mission {
 impl Mission {
     /// The mission of `plan` (named `what` in errors) at `speed_mps`, through the plan's datum
     /// or, when it has none, `datum`.
-    pub fn of_plan(
+    pub(crate) fn of_plan(
         what: &str,
         uav: Option<&str>,
         plan: &Plan,
@@ -254,7 +254,7 @@ impl PlanFile {
 
 /// The file of each mission: `out` for a single UAV's, `out` with the UAV's id before the
 /// extension (`site.plan` -> `site.uav1.plan`) for a fleet's.
-pub fn mission_paths(out: &Path, missions: &[Mission]) -> Result<Vec<PathBuf>, ExportError> {
+fn mission_paths(out: &Path, missions: &[Mission]) -> Result<Vec<PathBuf>, ExportError> {
     missions
         .iter()
         .map(|mission| match &mission.uav {
@@ -295,15 +295,15 @@ pub fn write_missions(
 
 /// MAVLink's `MAV_CMD` and `MAV_FRAME` values the mission files use.
 mod mavlink {
-    pub const NAV_WAYPOINT: u16 = 16;
-    pub const NAV_RETURN_TO_LAUNCH: u16 = 20;
-    pub const NAV_TAKEOFF: u16 = 22;
-    pub const DO_CHANGE_SPEED: u16 = 178;
-    pub const FRAME_GLOBAL: u8 = 0;
-    pub const FRAME_MISSION: u8 = 2;
-    pub const FRAME_GLOBAL_RELATIVE_ALT: u8 = 3;
+    pub(crate) const NAV_WAYPOINT: u16 = 16;
+    pub(crate) const NAV_RETURN_TO_LAUNCH: u16 = 20;
+    pub(crate) const NAV_TAKEOFF: u16 = 22;
+    pub(crate) const DO_CHANGE_SPEED: u16 = 178;
+    pub(crate) const FRAME_GLOBAL: u8 = 0;
+    pub(crate) const FRAME_MISSION: u8 = 2;
+    pub(crate) const FRAME_GLOBAL_RELATIVE_ALT: u8 = 3;
     /// `DO_CHANGE_SPEED`'s speed type: ground speed, the model's v_UAV in still air.
-    pub const SPEED_TYPE_GROUND: f64 = 1.0;
+    pub(crate) const SPEED_TYPE_GROUND: f64 = 1.0;
 }
 
 /// One MAVLink mission item: what `.plan` and WPL files list after home.

@@ -19,7 +19,7 @@ use crate::solvers::nearest_neighbour_order_among;
 
 /// Clusters of each UAV, unordered, from the equal-count sweep around `center` whose sectors
 /// start `rotation` clusters past the first one east of it, sector k to UAV `sector_owner[k]`.
-pub fn sweep_shares(
+pub(crate) fn sweep_shares(
     heads: &[Point2<f64>],
     center: Point2<f64>,
     rotation: usize,
@@ -47,7 +47,7 @@ pub fn sweep_shares(
 }
 
 /// The route of `share` for a UAV: nearest-neighbour order from where it is, improved.
-pub fn route_of(uav: &UavProblem, share: &[usize]) -> Route {
+fn route_of(uav: &UavProblem, share: &[usize]) -> Route {
     let order = nearest_neighbour_order_among(&uav.problem, share);
     uav.improve_order(uav.route(order, Pricing::AoiOnly), Pricing::AoiOnly)
 }

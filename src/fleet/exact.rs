@@ -3,13 +3,13 @@
 //! a dynamic programme over subsets, UAV by UAV (K 3^M steps).
 
 /// The largest instance the yardstick takes: 2^M subsets per UAV, each an exact DP.
-pub const MAX_EXACT_FLEET_CLUSTERS: usize = 12;
+pub(crate) const MAX_EXACT_FLEET_CLUSTERS: usize = 12;
 
 /// The best split among `uavs` UAVs of the subset of clusters `0..m` with the greatest
 /// `value_of(subset)` that some split covers at a finite cost, given `cost_of(uav, subset)` (a
 /// bit mask; infinite: that UAV cannot take it); returns each UAV's subset and the total. With
 /// every cost finite and the value growing with the subset that is a split of all clusters.
-pub fn best_partition(
+pub(crate) fn best_partition(
     uavs: usize,
     m: usize,
     value_of: impl Fn(usize) -> f64,

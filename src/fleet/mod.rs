@@ -406,7 +406,7 @@ impl FleetPlan {
 
 /// Plans the fleet `instance` with `params` the way the node and `replay` do, reusing `cached`
 /// while its parameters are the same; every failure is a `failed` fleet plan.
-pub fn plan_fleet_reusing(
+pub(crate) fn plan_fleet_reusing(
     cached: &mut Option<FleetPlanner>,
     params: &Params,
     instance: &Instance,

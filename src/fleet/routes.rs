@@ -55,7 +55,7 @@ impl Score {
     }
 
     /// Lower AoI; with `EnergyFirst`, lower excess first.
-    pub fn cmp(&self, other: &Score, pricing: Pricing) -> std::cmp::Ordering {
+    pub(crate) fn cmp(&self, other: &Score, pricing: Pricing) -> std::cmp::Ordering {
         let by_aoi = self.cost_s.total_cmp(&other.cost_s);
         match pricing {
             Pricing::AoiOnly => by_aoi,
@@ -66,7 +66,7 @@ impl Score {
     /// Whether `self` is worth a move from `before`: a gain of `RELATIVE_GAIN` of the AoI; with
     /// `EnergyFirst`, less excess by more than `EXCESS_TOLERANCE_J`, or the same excess and
     /// that gain.
-    pub fn improves_on(&self, before: &Score, pricing: Pricing) -> bool {
+    pub(crate) fn improves_on(&self, before: &Score, pricing: Pricing) -> bool {
         let gains = self.cost_s < before.cost_s * (1.0 - RELATIVE_GAIN);
         match (pricing, self.excess_j - before.excess_j) {
             (Pricing::AoiOnly, _) => gains,
@@ -118,7 +118,7 @@ impl UavProblem {
     /// The total AoI of visiting the candidates `points` in this order (s), and the energy
     /// that needs beyond the budget: with the points fixed, more than `route` finds, so moves
     /// are screened with it against `screening_score`s, never against a route's own.
-    pub fn fixed_points_score(&self, points: &[usize]) -> Score {
+    pub(crate) fn fixed_points_score(&self, points: &[usize]) -> Score {
         let visits = points
             .iter()
             .map(|&p| Visit::at_candidate(&self.problem, p));
@@ -150,7 +150,7 @@ impl UavProblem {
 
     /// `route`'s score as moves are screened (`fixed_points_score`): its own AoI, and priced,
     /// the excess of its points as they are.
-    pub fn screening_score(&self, route: &Route, pricing: Pricing) -> Score {
+    pub(crate) fn screening_score(&self, route: &Route, pricing: Pricing) -> Score {
         match (pricing, self.problem.energy_budget_j) {
             (Pricing::EnergyFirst, Some(_)) => Score {
                 excess_j: self.fixed_points_score(&route.points).excess_j,
@@ -162,7 +162,7 @@ impl UavProblem {
 
     /// `points` with `cluster` inserted where it costs least (`Score::cmp` with `pricing`): at
     /// each position, the candidate of the shortest detour; returns the score and the points.
-    pub fn cheapest_insertion(
+    pub(crate) fn cheapest_insertion(
         &self,
         points: &[usize],
         cluster: usize,
@@ -205,7 +205,7 @@ impl UavProblem {
 
     /// `route` re-ordered by one descent of the local search (`solvers::descend`), if that
     /// lowers its score.
-    pub fn improve_order(&self, route: Route, pricing: Pricing) -> Route {
+    pub(crate) fn improve_order(&self, route: Route, pricing: Pricing) -> Route {
         let points = descend(&self.problem, route.points.clone());
         let order = points.iter().map(|&p| self.problem.cluster_of(p)).collect();
         let improved = self.route(order, pricing);
@@ -220,4 +220,4 @@ impl UavProblem {
 }
 
 /// A move must gain at least this share of the cost it changes, so searches end.
-pub const RELATIVE_GAIN: f64 = 1e-9;
+pub(crate) const RELATIVE_GAIN: f64 = 1e-9;

@@ -15,6 +15,8 @@ use super::{leg_cost, no_visits, SelectedTour};
 use crate::evaluation::Tour;
 use crate::model::Problem;
 
+// Long: one A* search; its bound, heuristic, open list and path read-back share the layer
+// arrays, which split functions would pass around together.
 pub fn select_weighted_astar(problem: &Problem, order: &[usize], weight: f64) -> SelectedTour {
     let k = problem.candidates_per_cluster;
     let layers = order.len();

@@ -13,8 +13,9 @@ mod within_budget;
 
 pub use astar::select_weighted_astar;
 pub use layered_dp::select_layered_dp;
-pub use within_budget::{
-    energy_j, least_energy_tour, select_at_price, select_within_budget, BudgetedSelection,
+pub use within_budget::BudgetedSelection;
+pub(crate) use within_budget::{
+    energy_j, least_energy_tour, select_at_price, select_within_budget,
 };
 
 use crate::evaluation::{evaluate, Tour};
@@ -49,7 +50,7 @@ impl HoverSelection {
     }
 
     /// Chooses the hover points for the visiting order `order` (cluster indices).
-    pub fn select(&self, problem: &Problem, order: &[usize]) -> SelectedTour {
+    pub(crate) fn select(&self, problem: &Problem, order: &[usize]) -> SelectedTour {
         match *self {
             HoverSelection::WeightedAStar { weight } => {
                 select_weighted_astar(problem, order, weight)

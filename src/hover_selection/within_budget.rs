@@ -30,7 +30,7 @@ pub struct BudgetedSelection {
 /// The points for `order` with the least total AoI whose energy is at most `budget_j`, or `None`
 /// when even the least-energy points do not fit. `unconstrained` is the selection without a
 /// budget, returned as it is when it fits.
-pub fn select_within_budget(
+pub(crate) fn select_within_budget(
     problem: &Problem,
     order: &[usize],
     budget_j: f64,
@@ -89,20 +89,20 @@ pub fn select_within_budget(
 }
 
 /// The points for `order` that minimise total AoI plus `price` times the energy.
-pub fn select_at_price(problem: &Problem, order: &[usize], price: f64) -> Tour {
+pub(crate) fn select_at_price(problem: &Problem, order: &[usize], price: f64) -> Tour {
     priced_layered_dp(problem, order, 1.0, price)
 }
 
 /// The points for `order` with the least energy (J): what a subset of clusters needs at least
 /// when flown in this order.
-pub fn least_energy_tour(problem: &Problem, order: &[usize]) -> (Tour, f64) {
+pub(crate) fn least_energy_tour(problem: &Problem, order: &[usize]) -> (Tour, f64) {
     let tour = priced_layered_dp(problem, order, 0.0, 1.0);
     let energy = energy_j(problem, &tour);
     (tour, energy)
 }
 
 /// Energy from where the UAV is to landing (J), as the plan reports it.
-pub fn energy_j(problem: &Problem, tour: &Tour) -> f64 {
+pub(crate) fn energy_j(problem: &Problem, tour: &Tour) -> f64 {
     evaluate(problem, visits(problem, tour)).energy_j
 }
 

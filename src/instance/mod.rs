@@ -90,7 +90,7 @@ pub struct FleetUav {
 
 impl FleetUav {
     /// Where it lands: its own base, or the instance's `start`.
-    pub fn base_or(&self, start: PlanarPoint) -> PlanarPoint {
+    pub(crate) fn base_or(&self, start: PlanarPoint) -> PlanarPoint {
         self.base.unwrap_or(start)
     }
 
@@ -377,7 +377,11 @@ impl Instance {
 
 /// Checks that the energy `field` = `value` (a budget, or what a battery holds) lies in
 /// 0..=`MAX_ENERGY_BUDGET_J` J; `reason` says so, and how to give none.
-pub fn check_energy_j(field: &str, value: f64, reason: &'static str) -> Result<(), InstanceError> {
+pub(crate) fn check_energy_j(
+    field: &str,
+    value: f64,
+    reason: &'static str,
+) -> Result<(), InstanceError> {
     match (0.0..=MAX_ENERGY_BUDGET_J).contains(&value) {
         true => Ok(()),
         false => Err(InstanceError::Invalid {
@@ -389,7 +393,7 @@ pub fn check_energy_j(field: &str, value: f64, reason: &'static str) -> Result<(
 }
 
 /// Checks that the position `name` = (x, y) lies in the map, |x|, |y| <= `extent_m`.
-pub fn check_in_map(name: &str, x: f64, y: f64, extent_m: f64) -> Result<(), InstanceError> {
+pub(crate) fn check_in_map(name: &str, x: f64, y: f64, extent_m: f64) -> Result<(), InstanceError> {
     for (axis, value) in [("x", x), ("y", y)] {
         if value.abs() > extent_m {
             return Err(InstanceError::OutsideMap {
@@ -462,7 +466,7 @@ pub struct InstanceDistribution {
     pub fixed_node_count: Option<u32>,
 }
 
-pub const PAPER_NODE_COUNTS: [u32; 6] = [5, 10, 15, 20, 25, 30];
+const PAPER_NODE_COUNTS: [u32; 6] = [5, 10, 15, 20, 25, 30];
 
 impl Default for InstanceDistribution {
     fn default() -> Self {
@@ -483,7 +487,7 @@ impl InstanceDistribution {
         self.generate_with(clusters, &mut rng)
     }
 
-    pub fn generate_with(&self, clusters: usize, rng: &mut impl Rng) -> Instance {
+    pub(crate) fn generate_with(&self, clusters: usize, rng: &mut impl Rng) -> Instance {
         let clusters = (0..clusters)
             .map(|id| Cluster {
                 id: id as u32,
@@ -522,7 +526,7 @@ impl InstanceDistribution {
 
     /// A UAV anywhere in the square with 0..=`max_packets_on_board` packets, each aged uniform
     /// on [0, 3600] s.
-    pub fn draw_uav_state(&self, max_packets_on_board: u32, rng: &mut impl Rng) -> UavState {
+    pub(crate) fn draw_uav_state(&self, max_packets_on_board: u32, rng: &mut impl Rng) -> UavState {
         let packets_on_board = rng.gen_range(0..=max_packets_on_board);
         let ages: Vec<f64> = (0..packets_on_board)
             .map(|_| rng.gen_range(0.0..=3600.0))

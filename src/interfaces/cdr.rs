@@ -19,7 +19,7 @@ pub enum CdrError {
 }
 
 /// The wire bytes of `message`.
-pub fn encode<T: Serialize>(message: &T) -> Result<Vec<u8>, CdrError> {
+pub(crate) fn encode<T: Serialize>(message: &T) -> Result<Vec<u8>, CdrError> {
     let body =
         cdr_encoding::to_vec::<T, byteorder::LittleEndian>(message).map_err(CdrError::Encode)?;
     let mut bytes = Vec::with_capacity(body.len() + LITTLE_ENDIAN_HEADER.len());

@@ -41,7 +41,7 @@ pub enum ReportError {
 /// The `header.frame_id` of a report or state whose position is geographic: `position.x` the
 /// latitude, `position.y` the longitude (degrees, WGS-84), placed in the map through the
 /// node's datum. Senders of map positions are unchanged.
-pub const GEOGRAPHIC_FRAME_ID: &str = "wgs84";
+pub(crate) const GEOGRAPHIC_FRAME_ID: &str = "wgs84";
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -57,13 +57,13 @@ pub enum GeographicError {
 
 /// Whether `frame_id` is acceptable beside the planning frame `expected`: it, empty, or
 /// geographic.
-pub fn accepted_frame(frame_id: &str, expected: &str) -> bool {
+pub(crate) fn accepted_frame(frame_id: &str, expected: &str) -> bool {
     frame_id.is_empty() || frame_id == expected || frame_id == GEOGRAPHIC_FRAME_ID
 }
 
 /// The map position of `position` given in `frame_id` (already accepted): as it is, or, for
 /// the geographic frame, latitude/longitude placed through `datum`.
-pub fn map_position(
+pub(crate) fn map_position(
     frame_id: &str,
     position: &Point,
     datum: Option<&Datum>,

@@ -84,7 +84,7 @@ impl Battery {
 
     /// The energy a `BatteryState` says is left (J): `percentage` x the capacity, else
     /// `charge` (Ah) x `voltage` (V); NaN is "not measured", as the message defines it.
-    pub fn remaining_j(&self, message: &BatteryState) -> Result<f64, BatteryError> {
+    pub(crate) fn remaining_j(&self, message: &BatteryState) -> Result<f64, BatteryError> {
         if !message.present {
             return Err(BatteryError::NotPresent);
         }
@@ -255,7 +255,7 @@ impl Mission {
 
     /// Keeps the energy `message` says is left (the newest report wins, from a state or a
     /// `BatteryState`), and returns it (J).
-    pub fn apply_battery(
+    pub(crate) fn apply_battery(
         &mut self,
         message: &BatteryState,
         battery: &Battery,
@@ -306,7 +306,7 @@ impl Mission {
     /// This UAV as a member of a fleet named `id`: at its newest state (before any state: at
     /// the base with nothing on board) within the budget `battery` leaves, and which state that
     /// is.
-    pub fn fleet_uav(&self, id: &str, battery: &Battery) -> (FleetUav, Option<StateRef>) {
+    pub(crate) fn fleet_uav(&self, id: &str, battery: &Battery) -> (FleetUav, Option<StateRef>) {
         let mut uav = FleetUav {
             id: id.to_owned(),
             x: None,
@@ -348,7 +348,7 @@ impl Mission {
         Ok(())
     }
 
-    pub fn snapshot(&self) -> MissionSnapshot {
+    pub(crate) fn snapshot(&self) -> MissionSnapshot {
         MissionSnapshot {
             latest: self.latest.clone(),
             accepted: self.accepted,

@@ -15,7 +15,12 @@ pub struct OnBoard {
 impl OnBoard {
     /// What a state says is on board at `clock_s`: `packets` whose ages sum to `age_sum_s`,
     /// the oldest `oldest_age_s` old (the times each was sampled are not kept, only their sum).
-    pub fn from_state(packets: u32, age_sum_s: f64, oldest_age_s: f64, clock_s: f64) -> Self {
+    pub(crate) fn from_state(
+        packets: u32,
+        age_sum_s: f64,
+        oldest_age_s: f64,
+        clock_s: f64,
+    ) -> Self {
         Self {
             packets,
             sampled_at_sum_s: f64::from(packets) * clock_s - age_sum_s,
@@ -31,7 +36,7 @@ impl OnBoard {
         self.first_sampled_at_s.get_or_insert(hover_start_s);
     }
 
-    pub fn age_sum_s(&self, now_s: f64) -> f64 {
+    pub(crate) fn age_sum_s(&self, now_s: f64) -> f64 {
         f64::from(self.packets) * now_s - self.sampled_at_sum_s
     }
 
@@ -58,7 +63,7 @@ impl OnBoard {
         }
     }
 
-    pub fn oldest_age_s(&self, now_s: f64) -> f64 {
+    fn oldest_age_s(&self, now_s: f64) -> f64 {
         self.first_sampled_at_s.map_or(0.0, |first| now_s - first)
     }
 }

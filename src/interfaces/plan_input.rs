@@ -113,7 +113,7 @@ impl Planners {
 }
 
 /// Why a lost UAV's plan has no waypoints.
-pub fn lost_reason(timeout_s: f64) -> String {
+fn lost_reason(timeout_s: f64) -> String {
     format!(
         "no uav_state for {timeout_s} s (fleet_state_timeout_s): its clusters went to the other \
          UAVs until its state arrives again"
@@ -123,7 +123,7 @@ pub fn lost_reason(timeout_s: f64) -> String {
 impl PlanInput {
     /// Every UAV's part of `outcome`: the planned ones in order, then the lost ones, each with
     /// a plan without waypoints that says why.
-    pub fn parts(&self, outcome: &Outcome) -> Vec<UavPart> {
+    pub(crate) fn parts(&self, outcome: &Outcome) -> Vec<UavPart> {
         let fleet = match outcome {
             Outcome::Single(plan) => {
                 return vec![UavPart {
@@ -167,7 +167,7 @@ impl PlanInput {
     }
 
     /// The `FleetPlan` summary of a fleet outcome.
-    pub fn fleet_summary(
+    pub(crate) fn fleet_summary(
         &self,
         outcome: &Outcome,
         header: Header,

@@ -8,46 +8,48 @@ use crate::params::RosDistro;
 const SEPARATOR: &str =
     "================================================================================\n";
 
-pub const TIME: (&str, &str) = ("builtin_interfaces/Time", "int32 sec\nuint32 nanosec\n");
-pub const DURATION: (&str, &str) = ("builtin_interfaces/Duration", "int32 sec\nuint32 nanosec\n");
-pub const HEADER: (&str, &str) = (
+pub(crate) const TIME: (&str, &str) = ("builtin_interfaces/Time", "int32 sec\nuint32 nanosec\n");
+pub(crate) const DURATION: (&str, &str) =
+    ("builtin_interfaces/Duration", "int32 sec\nuint32 nanosec\n");
+pub(crate) const HEADER: (&str, &str) = (
     "std_msgs/Header",
     "builtin_interfaces/Time stamp\nstring frame_id\n",
 );
-pub const POINT: (&str, &str) = ("geometry_msgs/Point", "float64 x\nfloat64 y\nfloat64 z\n");
-pub const QUATERNION: (&str, &str) = (
+pub(crate) const POINT: (&str, &str) = ("geometry_msgs/Point", "float64 x\nfloat64 y\nfloat64 z\n");
+pub(crate) const QUATERNION: (&str, &str) = (
     "geometry_msgs/Quaternion",
     "float64 x\nfloat64 y\nfloat64 z\nfloat64 w\n",
 );
-pub const POSE: (&str, &str) = (
+pub(crate) const POSE: (&str, &str) = (
     "geometry_msgs/Pose",
     "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n",
 );
-pub const POSE_STAMPED: (&str, &str) = (
+pub(crate) const POSE_STAMPED: (&str, &str) = (
     "geometry_msgs/PoseStamped",
     "std_msgs/Header header\ngeometry_msgs/Pose pose\n",
 );
-pub const PATH: (&str, &str) = (
+pub(crate) const PATH: (&str, &str) = (
     "nav_msgs/Path",
     "std_msgs/Header header\ngeometry_msgs/PoseStamped[] poses\n",
 );
-pub const VECTOR3: (&str, &str) = ("geometry_msgs/Vector3", "float64 x\nfloat64 y\nfloat64 z\n");
-pub const COLOR_RGBA: (&str, &str) = (
+pub(crate) const VECTOR3: (&str, &str) =
+    ("geometry_msgs/Vector3", "float64 x\nfloat64 y\nfloat64 z\n");
+pub(crate) const COLOR_RGBA: (&str, &str) = (
     "std_msgs/ColorRGBA",
     "float32 r\nfloat32 g\nfloat32 b\nfloat32 a\n",
 );
-pub const COMPRESSED_IMAGE: (&str, &str) = (
+pub(crate) const COMPRESSED_IMAGE: (&str, &str) = (
     "sensor_msgs/CompressedImage",
     "std_msgs/Header header\nstring format\nuint8[] data\n",
 );
-pub const UV_COORDINATE: (&str, &str) =
+pub(crate) const UV_COORDINATE: (&str, &str) =
     ("visualization_msgs/UVCoordinate", "float32 u\nfloat32 v\n");
-pub const MESH_FILE: (&str, &str) = (
+pub(crate) const MESH_FILE: (&str, &str) = (
     "visualization_msgs/MeshFile",
     "string filename\nuint8[] data\n",
 );
 /// As of ROS 2 Iron and Jazzy.
-pub const MARKER: (&str, &str) = (
+pub(crate) const MARKER: (&str, &str) = (
     "visualization_msgs/Marker",
     "std_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\n\
      geometry_msgs/Pose pose\ngeometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\n\
@@ -56,9 +58,10 @@ pub const MARKER: (&str, &str) = (
      UVCoordinate[] uv_coordinates\nstring text\nstring mesh_resource\nMeshFile mesh_file\n\
      bool mesh_use_embedded_materials\n",
 );
-pub const MARKER_ARRAY: (&str, &str) = ("visualization_msgs/MarkerArray", "Marker[] markers\n");
+pub(crate) const MARKER_ARRAY: (&str, &str) =
+    ("visualization_msgs/MarkerArray", "Marker[] markers\n");
 /// As of ROS 2 Humble: no texture, UV coordinates or mesh file.
-pub const HUMBLE_MARKER: (&str, &str) = (
+pub(crate) const HUMBLE_MARKER: (&str, &str) = (
     "visualization_msgs/Marker",
     "std_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\n\
      geometry_msgs/Pose pose\ngeometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\n\
@@ -67,14 +70,18 @@ pub const HUMBLE_MARKER: (&str, &str) = (
      bool mesh_use_embedded_materials\n",
 );
 /// The Humble array: the same definition text, of the Humble marker.
-pub const HUMBLE_MARKER_ARRAY: (&str, &str) = MARKER_ARRAY;
-pub const KEY_VALUE: (&str, &str) = ("diagnostic_msgs/KeyValue", "string key\nstring value\n");
+pub(crate) const HUMBLE_MARKER_ARRAY: (&str, &str) = MARKER_ARRAY;
+#[cfg(test)]
+pub(crate) const KEY_VALUE: (&str, &str) =
+    ("diagnostic_msgs/KeyValue", "string key\nstring value\n");
 /// `level` is a `byte` in the definition, which CDR carries as one unsigned octet.
-pub const DIAGNOSTIC_STATUS: (&str, &str) = (
+#[cfg(test)]
+pub(crate) const DIAGNOSTIC_STATUS: (&str, &str) = (
     "diagnostic_msgs/DiagnosticStatus",
     "uint8 level\nstring name\nstring message\nstring hardware_id\nKeyValue[] values\n",
 );
-pub const DIAGNOSTIC_ARRAY: (&str, &str) = (
+#[cfg(test)]
+pub(crate) const DIAGNOSTIC_ARRAY: (&str, &str) = (
     "diagnostic_msgs/DiagnosticArray",
     "std_msgs/Header header\nDiagnosticStatus[] status\n",
 );
@@ -86,7 +93,7 @@ pub const BATTERY_STATE: (&str, &str) = (
      bool present\nfloat32[] cell_voltage\nfloat32[] cell_temperature\nstring location\n\
      string serial_number\n",
 );
-pub const CLUSTER_REPORT: (&str, &str) = (
+pub(crate) const CLUSTER_REPORT: (&str, &str) = (
     "uav_aoi_planner/ClusterReport",
     include_str!("../../msg/ClusterReport.msg"),
 );
@@ -94,16 +101,16 @@ pub const UAV_STATE: (&str, &str) = (
     "uav_aoi_planner/UavState",
     include_str!("../../msg/UavState.msg"),
 );
-pub const WAYPOINT: (&str, &str) = (
+pub(crate) const WAYPOINT: (&str, &str) = (
     "uav_aoi_planner/Waypoint",
     include_str!("../../msg/Waypoint.msg"),
 );
 pub const PLAN: (&str, &str) = ("uav_aoi_planner/Plan", include_str!("../../msg/Plan.msg"));
-pub const SESSION_TURN: (&str, &str) = (
+pub(crate) const SESSION_TURN: (&str, &str) = (
     "uav_aoi_planner/SessionTurn",
     include_str!("../../msg/SessionTurn.msg"),
 );
-pub const UAV_ASSIGNMENT: (&str, &str) = (
+pub(crate) const UAV_ASSIGNMENT: (&str, &str) = (
     "uav_aoi_planner/UavAssignment",
     include_str!("../../msg/UavAssignment.msg"),
 );
@@ -122,7 +129,7 @@ fn with_dependencies(main: (&str, &str), dependencies: &[(&str, &str)]) -> Strin
     text
 }
 
-pub fn cluster_report() -> String {
+pub(crate) fn cluster_report() -> String {
     with_dependencies(CLUSTER_REPORT, &[HEADER, TIME, POINT])
 }
 
@@ -130,7 +137,7 @@ pub fn uav_state() -> String {
     with_dependencies(UAV_STATE, &[HEADER, TIME, POINT])
 }
 
-pub fn session_turn() -> String {
+pub(crate) fn session_turn() -> String {
     with_dependencies(SESSION_TURN, &[])
 }
 
@@ -151,7 +158,7 @@ pub fn path() -> String {
 }
 
 /// The `plan_markers` schema in the layout of `distro`.
-pub fn marker_array(distro: RosDistro) -> String {
+pub(crate) fn marker_array(distro: RosDistro) -> String {
     let common = [
         HEADER, TIME, POSE, POINT, QUATERNION, VECTOR3, COLOR_RGBA, DURATION,
     ];

@@ -3,7 +3,7 @@
 //! `TopicDef` into a DDS topic.
 
 /// Reports the node's reader buffers between two turns of its loop.
-pub const REPORTS_DEPTH: usize = 100;
+const REPORTS_DEPTH: usize = 100;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TopicDef {
@@ -56,7 +56,7 @@ pub const PLAN: TopicDef = TopicDef {
     depth: 1,
     best_effort: false,
 };
-pub const PLAN_PATH: TopicDef = TopicDef {
+pub(crate) const PLAN_PATH: TopicDef = TopicDef {
     base_name: "plan_path",
     package: "nav_msgs",
     type_name: "Path",
@@ -106,12 +106,12 @@ pub const TRANSITION_EVENT: TopicDef = TopicDef {
 
 impl TopicDef {
     /// The ROS type as rosbag2 writes it (`uav_aoi_planner/msg/Plan`).
-    pub fn ros_type(&self) -> String {
+    pub(crate) fn ros_type(&self) -> String {
         format!("{}/msg/{}", self.package, self.type_name)
     }
 
     /// The fully qualified topic name in `namespace` (`/uav/plan`).
-    pub fn full_name(&self, namespace: &str) -> String {
+    pub(crate) fn full_name(&self, namespace: &str) -> String {
         format!("{}/{}", namespace.trim_end_matches('/'), self.base_name)
     }
 }

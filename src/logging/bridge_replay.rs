@@ -51,6 +51,8 @@ struct Replayed {
 
 /// Replays `events`; a recording without the session's first turn, or of a node without the
 /// bridge, has nothing to check.
+// Long: one replay loop over the recorded events, feeding each to the bridge it belongs to
+// and comparing what it sends with what was recorded, one arm per event kind.
 pub(super) fn check(events: Vec<Recorded>) -> BridgeDecisions {
     let mut decisions = BridgeDecisions::default();
     let mut events = events.into_iter().skip_while(
@@ -203,6 +205,8 @@ mod tests {
     use crate::px4::simulated_vehicle::{SimulatedConfig, SimulatedPx4};
 
     /// The node's part of a flight as it records it: telemetry, orders, a turn each 20 ms.
+    // Long: a test fixture written out step by step (parameters, a simulated vehicle, a plan,
+    // 20 ms turns): the recording it builds is what the replay tests read.
     fn recorded_flight() -> Vec<Recorded> {
         let params = Params {
             px4_bridge: Px4Bridge::Offboard,

@@ -12,21 +12,21 @@ use super::rosbag2::{metadata_yaml, FileSummary, TopicSummary};
 use crate::interfaces::plan_input::PlanInput;
 
 /// Name of the metadata record that carries one plan's inputs.
-pub const PLAN_INPUT_RECORD: &str = "uav_aoi_planner/plan_input";
+pub(crate) const PLAN_INPUT_RECORD: &str = "uav_aoi_planner/plan_input";
 /// Its key for the `uav_state` the plan came from (JSON `StateRef`; absent: none).
-pub const PLAN_INPUT_UAV_STATE: &str = "uav_state";
+pub(crate) const PLAN_INPUT_UAV_STATE: &str = "uav_state";
 /// Fleet mode: its key for the states of the UAVs planned (JSON list of `StateRef` or null, in
 /// the order of the instance's `uavs`), instead of `uav_state`.
-pub const PLAN_INPUT_UAV_STATES: &str = "uav_states";
+pub(crate) const PLAN_INPUT_UAV_STATES: &str = "uav_states";
 /// Fleet mode: its key for the UAVs left out (JSON list of `LostUav`).
-pub const PLAN_INPUT_LOST_UAVS: &str = "lost_uavs";
+pub(crate) const PLAN_INPUT_LOST_UAVS: &str = "lost_uavs";
 /// Anytime planning: its key for which of the job's improving plans this is (0: the first);
 /// absent: the final plan.
-pub const PLAN_INPUT_IMPROVING: &str = "improving";
+pub(crate) const PLAN_INPUT_IMPROVING: &str = "improving";
 /// Its key, instead of the instance, parameters and states, when they are those of an earlier
 /// plan of the same file: that plan's `plan_seq`. So a job's anytime plans (and a re-plan of
 /// unchanged inputs) log their inputs once, and each file still replays on its own.
-pub const PLAN_INPUT_SAME_AS: &str = "inputs_of";
+pub(crate) const PLAN_INPUT_SAME_AS: &str = "inputs_of";
 
 /// MCAP chunks of at most this many bytes: a chunk is the unit that survives a crash.
 const CHUNK_BYTES: u64 = 256 * 1024;
@@ -57,7 +57,7 @@ pub enum RecorderError {
 }
 
 /// How every MCAP file of the project is written: ROS 2 profile, zstd chunks, full summary.
-pub fn mcap_options() -> mcap::WriteOptions {
+pub(crate) fn mcap_options() -> mcap::WriteOptions {
     mcap::WriteOptions::new()
         .profile("ros2")
         .library(concat!("uav_aoi_planner ", env!("CARGO_PKG_VERSION")))
@@ -80,7 +80,7 @@ pub struct TopicSpec {
 
 /// rosbag2's YAML for one offered QoS profile (history keep-last, reliable or best effort, the durability
 /// given, everything else at ROS defaults).
-pub fn offered_qos_yaml(depth: usize, transient_local: bool, best_effort: bool) -> String {
+pub(crate) fn offered_qos_yaml(depth: usize, transient_local: bool, best_effort: bool) -> String {
     let infinite = "\n    sec: 2147483647\n    nsec: 4294967295";
     format!(
         "- history: 1\n  depth: {depth}\n  reliability: {}\n  durability: {}\n  deadline:{infinite}\n  \
@@ -179,12 +179,12 @@ impl Recorder {
     }
 
     /// Messages dropped because no file was open (after a write error).
-    pub fn dropped_messages(&self) -> u64 {
+    pub(crate) fn dropped_messages(&self) -> u64 {
         self.dropped_messages
     }
 
     /// Whether a file is open, i.e. messages are being recorded.
-    pub fn is_recording(&self) -> bool {
+    pub(crate) fn is_recording(&self) -> bool {
         self.current.is_some()
     }
 
@@ -290,7 +290,7 @@ impl Recorder {
     /// and, for an improving plan, its number among its job's (`improving`). Inputs equal to
     /// the last ones logged in full in this file are logged as a reference to them
     /// (`PLAN_INPUT_SAME_AS`).
-    pub fn record_plan_input(
+    pub(crate) fn record_plan_input(
         &mut self,
         plan_seq: u32,
         input: &PlanInput,

@@ -38,6 +38,8 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered, RecoverError> {
 
 /// Copies every readable record of `input` into the new file `output`, passing each metadata
 /// record through `edit_metadata` on the way.
+// Long: one match over MCAP's record kinds, copying each readable one through the writer's
+// matching call; a damaged tail ends the loop, not the copy.
 pub fn copy_recording(
     input: &Path,
     output: &Path,

@@ -214,6 +214,8 @@ impl Replanned {
     }
 }
 
+// Long: one match over the recording's record kinds and channel kinds, one arm each; a
+// channel kind added is an arm added here.
 fn read_recording(
     bytes: &[u8],
     corrupt: impl Fn(mcap::McapError) -> ReplayError,
@@ -307,6 +309,8 @@ fn read_recording(
 }
 
 /// `replay`, handing every replanned plan to `on_replayed` (e.g. to draw it), in plan order.
+// Long: the replay in its order (read, check decisions, check the PX4 bridges, then every
+// plan against its replanned job); the comparisons are functions.
 pub fn replay_each(
     path: &Path,
     mut on_replayed: impl FnMut(ReplayedPlan<'_>),
@@ -369,49 +373,14 @@ pub fn replay_each(
             ));
             continue;
         };
-        for part in input.parts(outcome) {
-            let topic_of_uav = format!("/{}/plan", part.uav);
-            // A single UAV's plans are on the recording's one plan topic.
-            let found = match part.uav.is_empty() {
-                true => logged.iter().next(),
-                false => logged.get_key_value(&topic_of_uav),
-            };
-            let Some((topic, logged)) = found else {
-                report.differences.push(format!(
-                    "plan {plan_seq}: no message on {topic_of_uav} in the recording"
-                ));
-                continue;
-            };
-            let mut expected = PlanMessage::from_plan(
-                &part.plan,
-                logged.header.clone(),
-                *plan_seq,
-                part.state,
-                improving.is_some(),
-            );
-            // Planning time is a measurement, not a result.
-            expected.planning_time = logged.planning_time;
-            report.plans_checked += 1;
-            if !same_bits(&expected, logged) {
-                report
-                    .differences
-                    .push(describe_difference(*plan_seq, topic, logged, &expected));
-            }
-        }
-        if let Some(logged) = recorded.fleet_plans.get(plan_seq) {
-            let mut expected = input.fleet_summary(outcome, logged.header.clone(), *plan_seq);
-            if let Some(expected) = expected.as_mut() {
-                expected.planning_time = logged.planning_time;
-            }
-            if !expected
-                .as_ref()
-                .is_some_and(|expected| same_bits(expected, logged))
-            {
-                report.differences.push(format!(
-                    "plan {plan_seq}: the fleet plan's assignment differs from its replay"
-                ));
-            }
-        }
+        report.plans_checked += compare_messages(
+            *plan_seq,
+            input,
+            outcome,
+            improving,
+            (logged, recorded.fleet_plans.get(plan_seq)),
+            &mut report.differences,
+        );
         on_replayed(ReplayedPlan {
             plan_seq: *plan_seq,
             input,
@@ -426,6 +395,62 @@ pub fn replay_each(
     Ok(report)
 }
 
+/// Compares the messages that the replay of plan `plan_seq` gives with those the recording
+/// holds (`logged`: each UAV's plan by topic, and a fleet's summary); returns how many plan
+/// messages it compared.
+fn compare_messages(
+    plan_seq: u32,
+    input: &PlanInput,
+    outcome: &Outcome,
+    improving: Option<u32>,
+    (logged_plans, logged_fleet): (&BTreeMap<String, PlanMessage>, Option<&FleetPlanMessage>),
+    differences: &mut Vec<String>,
+) -> usize {
+    let mut compared = 0;
+    for part in input.parts(outcome) {
+        let topic_of_uav = format!("/{}/plan", part.uav);
+        // A single UAV's plans are on the recording's one plan topic.
+        let found = match part.uav.is_empty() {
+            true => logged_plans.iter().next(),
+            false => logged_plans.get_key_value(&topic_of_uav),
+        };
+        let Some((topic, logged)) = found else {
+            differences.push(format!(
+                "plan {plan_seq}: no message on {topic_of_uav} in the recording"
+            ));
+            continue;
+        };
+        let mut expected = PlanMessage::from_plan(
+            &part.plan,
+            logged.header.clone(),
+            plan_seq,
+            part.state,
+            improving.is_some(),
+        );
+        // Planning time is a measurement, not a result.
+        expected.planning_time = logged.planning_time;
+        compared += 1;
+        if !same_bits(&expected, logged) {
+            differences.push(describe_difference(plan_seq, topic, logged, &expected));
+        }
+    }
+    if let Some(logged) = logged_fleet {
+        let mut expected = input.fleet_summary(outcome, logged.header.clone(), plan_seq);
+        if let Some(expected) = expected.as_mut() {
+            expected.planning_time = logged.planning_time;
+        }
+        if !expected
+            .as_ref()
+            .is_some_and(|expected| same_bits(expected, logged))
+        {
+            differences.push(format!(
+                "plan {plan_seq}: the fleet plan's assignment differs from its replay"
+            ));
+        }
+    }
+    compared
+}
+
 /// Whether two messages are the same to the bit, as their CDR says: a replay reproduces a plan
 /// exactly, and a NaN field (an unlimited energy budget) equals itself.
 fn same_bits<M: serde::Serialize>(a: &M, b: &M) -> bool {
@@ -433,6 +458,7 @@ fn same_bits<M: serde::Serialize>(a: &M, b: &M) -> bool {
 }
 
 /// A readable account of how a logged plan differs from its replay.
+// Long: one line per message field that a plan can differ in, in the message's order.
 fn describe_difference(
     plan_seq: u32,
     topic: &str,

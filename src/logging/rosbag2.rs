@@ -74,7 +74,7 @@ struct FileInformation<'a> {
 }
 
 /// The text of `metadata.yaml` for `topics` recorded into `files`.
-pub fn metadata_yaml(
+pub(crate) fn metadata_yaml(
     topics: &[TopicSummary],
     files: &[FileSummary],
 ) -> Result<String, serde_norway::Error> {

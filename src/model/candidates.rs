@@ -9,7 +9,7 @@ use nalgebra::Vector2;
 
 /// Candidate offsets from the head (head frame: origin at the head, axes of the map), row-major
 /// with rows along +y and columns along +x, starting at the south-west cell.
-pub fn candidate_offsets(radius_m: f64, cells_per_side: u32) -> Vec<Vector2<f64>> {
+pub(crate) fn candidate_offsets(radius_m: f64, cells_per_side: u32) -> Vec<Vector2<f64>> {
     let cells = cells_per_side as usize;
     let side_m = 2.0 * radius_m / cells as f64;
     let edge = |i: usize| -radius_m + i as f64 * side_m;

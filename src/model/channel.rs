@@ -21,7 +21,7 @@ pub struct Channel {
 /// Bisection for R* stops when the bracket is narrower than this.
 /// A hover disk this wide covers every map the bounds allow (`limits::MAX_MAP_EXTENT_M`), so
 /// the radius search stops there, whatever power and threshold say.
-pub const MAX_HOVER_RADIUS_M: f64 = 4.0 * crate::limits::MAX_MAP_EXTENT_M;
+const MAX_HOVER_RADIUS_M: f64 = 4.0 * crate::limits::MAX_MAP_EXTENT_M;
 
 const RADIUS_TOLERANCE_M: f64 = 1e-9;
 
@@ -43,7 +43,7 @@ impl Channel {
     }
 
     /// Mean path loss (dB) at horizontal distance `horizontal_m` from the head.
-    pub fn mean_path_loss_db(&self, horizontal_m: f64) -> f64 {
+    fn mean_path_loss_db(&self, horizontal_m: f64) -> f64 {
         let slant_m = self.height_m.hypot(horizontal_m);
         let elevation_deg = self.height_m.atan2(horizontal_m).to_degrees();
         let p_los = 1.0 / (1.0 + self.los_a * (-self.los_b * (elevation_deg - self.los_a)).exp());
@@ -52,12 +52,12 @@ impl Channel {
             + (1.0 - p_los) * self.excess_loss_nlos_db
     }
 
-    pub fn snr_db(&self, horizontal_m: f64) -> f64 {
+    pub(crate) fn snr_db(&self, horizontal_m: f64) -> f64 {
         self.tx_power_dbm - self.noise_power_dbm - self.mean_path_loss_db(horizontal_m)
     }
 
     /// Shannon rate (bit/s) at horizontal distance `horizontal_m`.
-    pub fn rate_bps(&self, horizontal_m: f64) -> f64 {
+    pub(crate) fn rate_bps(&self, horizontal_m: f64) -> f64 {
         let snr = 10f64.powf(self.snr_db(horizontal_m) / 10.0);
         self.bandwidth_hz * (1.0 + snr).log2()
     }

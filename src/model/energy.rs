@@ -32,7 +32,7 @@ impl PowerModel {
     }
 
     /// Propulsion power P_mov(v) in level flight at speed `speed_mps` (W).
-    pub fn flight_power_w(&self, speed_mps: f64) -> f64 {
+    pub(crate) fn flight_power_w(&self, speed_mps: f64) -> f64 {
         let v2 = speed_mps * speed_mps;
         let v0_2 = self.mean_induced_velocity_mps * self.mean_induced_velocity_mps;
         let blade = self.blade_profile_power_w
@@ -52,7 +52,7 @@ impl PowerModel {
     }
 
     /// Propulsion power in hover, P_hov = P0 + P1 (W).
-    pub fn hover_power_w(&self) -> f64 {
+    pub(crate) fn hover_power_w(&self) -> f64 {
         self.blade_profile_power_w + self.induced_power_w
     }
 }

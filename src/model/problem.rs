@@ -140,7 +140,7 @@ impl Problem {
     /// of `self` by exactly what it changes the subproblem's: the legs before and after it keep
     /// their packets and times. The ages on board are left out (they are a constant here), and
     /// so is the budget: a stretch has no budget of its own.
-    pub fn subproblem(
+    pub(crate) fn subproblem(
         &self,
         clusters: &[usize],
         departure_in_map: Point2<f64>,
@@ -175,7 +175,7 @@ impl Problem {
 
     /// tau * sum N (N - 1) / 2 over `clusters`: within a hover the n-th packet is sampled
     /// (n - 1) tau after the first, so it is that much younger on landing (s).
-    pub fn sampling_offset_s(&self, clusters: &[usize]) -> f64 {
+    pub(crate) fn sampling_offset_s(&self, clusters: &[usize]) -> f64 {
         let pairs: f64 = clusters
             .iter()
             .map(|&c| {
@@ -199,34 +199,34 @@ impl Problem {
         candidate / self.candidates_per_cluster
     }
 
-    pub fn candidate_in_map(&self, candidate: usize) -> Point2<f64> {
+    pub(crate) fn candidate_in_map(&self, candidate: usize) -> Point2<f64> {
         Point2::new(self.candidate_x_m[candidate], self.candidate_y_m[candidate])
     }
 
     /// Flight time between two global candidates (s).
-    pub fn flight_time_s(&self, from: usize, to: usize) -> f64 {
+    pub(crate) fn flight_time_s(&self, from: usize, to: usize) -> f64 {
         let dx = self.candidate_x_m[from] - self.candidate_x_m[to];
         let dy = self.candidate_y_m[from] - self.candidate_y_m[to];
         (dx * dx + dy * dy).sqrt() / self.speed_mps
     }
 
     /// Flight time from a global candidate back to the start point (s).
-    pub fn return_time_s(&self, from: usize) -> f64 {
+    pub(crate) fn return_time_s(&self, from: usize) -> f64 {
         (self.candidate_in_map(from) - self.start_in_map).norm() / self.speed_mps
     }
 
     /// Flight time from where the UAV is now to a global candidate (s).
-    pub fn departure_time_s(&self, to: usize) -> f64 {
+    pub(crate) fn departure_time_s(&self, to: usize) -> f64 {
         (self.candidate_in_map(to) - self.departure_in_map).norm() / self.speed_mps
     }
 
     /// The weighted cost of the first flight, B * T_fly(u, p_1): zero before take-off.
-    pub fn departure_cost_s(&self, to: usize) -> f64 {
+    pub(crate) fn departure_cost_s(&self, to: usize) -> f64 {
         self.packets_on_board * self.departure_time_s(to)
     }
 
     /// Hover at candidate `from`, then fly to candidate `to` (`None`: back to the start) (s).
-    pub fn leg_time_s(&self, from: usize, to: Option<usize>) -> f64 {
+    pub(crate) fn leg_time_s(&self, from: usize, to: Option<usize>) -> f64 {
         self.candidate_hover_s[from]
             + match to {
                 Some(to) => self.flight_time_s(from, to),
@@ -236,17 +236,17 @@ impl Problem {
 
     /// The energy of flying from where the UAV is now straight to the base (J): the least any
     /// plan needs.
-    pub fn way_home_energy_j(&self) -> f64 {
+    pub(crate) fn way_home_energy_j(&self) -> f64 {
         self.flight_power_w * (self.departure_in_map - self.start_in_map).norm() / self.speed_mps
     }
 
     /// Time to move `node_count` packets up from a head at horizontal distance `horizontal_m`.
-    pub fn upload_time_s_at_distance(&self, node_count: u32, horizontal_m: f64) -> f64 {
+    fn upload_time_s_at_distance(&self, node_count: u32, horizontal_m: f64) -> f64 {
         f64::from(node_count) * self.packet_size_bit / self.channel.rate_bps(horizontal_m)
     }
 
     /// Hover time T_hov = N tau + N L / r(R) (eq. 6).
-    pub fn hover_time_s_at_distance(&self, node_count: u32, horizontal_m: f64) -> f64 {
+    pub(crate) fn hover_time_s_at_distance(&self, node_count: u32, horizontal_m: f64) -> f64 {
         f64::from(node_count) * self.node_collection_time_s
             + self.upload_time_s_at_distance(node_count, horizontal_m)
     }
@@ -256,7 +256,7 @@ impl Problem {
     /// landing at visit `range.end` (or the base), with what is on board plus the packets of
     /// the visits before it. `position_of_visit(i)` is where visit `i` is (its head, or its
     /// hover point).
-    pub fn stretch_of_tour(
+    pub(crate) fn stretch_of_tour(
         &self,
         order: &[usize],
         range: std::ops::Range<usize>,
@@ -279,7 +279,7 @@ impl Problem {
     }
 
     /// The packets on board after each visit of `order`: B + W_g, W_g = N_pi(1) + ... + N_pi(g).
-    pub fn cumulative_packets(&self, order: impl IntoIterator<Item = usize>) -> Vec<f64> {
+    pub(crate) fn cumulative_packets(&self, order: impl IntoIterator<Item = usize>) -> Vec<f64> {
         order
             .into_iter()
             .scan(self.packets_on_board, |packets, cluster| {
@@ -290,7 +290,7 @@ impl Problem {
     }
 
     /// Whether `point_in_map` lies in the hover disk of `cluster` (with a micrometre of slack).
-    pub fn is_in_disk(&self, cluster: usize, point_in_map: Point2<f64>) -> bool {
+    pub(crate) fn is_in_disk(&self, cluster: usize, point_in_map: Point2<f64>) -> bool {
         (point_in_map - self.clusters[cluster].head_in_map).norm() <= self.hover_radius_m + 1e-6
     }
 }

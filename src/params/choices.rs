@@ -42,7 +42,7 @@ pub struct UnknownStrategy(pub String);
 impl Strategy {
     /// The default: `reconstruct`, the best plans at every size in about `ls`'s time
     /// (`docs/BENCHMARKS.md`, *Every size*); `ls` in builds without the `learned` feature.
-    pub const DEFAULT: Strategy = if cfg!(feature = "learned") {
+    pub(crate) const DEFAULT: Strategy = if cfg!(feature = "learned") {
         Strategy::Reconstruct
     } else {
         Strategy::LocalSearch
@@ -85,7 +85,7 @@ impl Strategy {
         Self::ALL.iter().map(|s| s.name()).collect()
     }
 
-    pub fn from_name(name: &str) -> Result<Self, UnknownStrategy> {
+    fn from_name(name: &str) -> Result<Self, UnknownStrategy> {
         Self::ALL
             .into_iter()
             .find(|s| s.name() == name)
@@ -101,7 +101,7 @@ impl Strategy {
     }
 
     /// Whether a trained network chooses the order (the transformer or the pointer network).
-    pub fn is_learned(self) -> bool {
+    pub(crate) fn is_learned(self) -> bool {
         !matches!(
             self,
             Strategy::Exact

@@ -21,7 +21,7 @@ pub use choices::{
 };
 
 /// The node name under which the parameter file holds its `ros__parameters`.
-pub const NODE_NAME: &str = "uav_aoi_planner";
+pub(crate) const NODE_NAME: &str = "uav_aoi_planner";
 
 /// All parameters. Field names carry their unit; the defaults are the paper's Table I.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -413,7 +413,7 @@ impl Params {
     /// with the same planning part plan every instance alike, so a planner built for one
     /// serves the other: `ros2 param set replan_debounce_ms` rebuilds no solver and loads no
     /// model.
-    pub fn planning_part(&self) -> Params {
+    pub(crate) fn planning_part(&self) -> Params {
         let unread = Params::default();
         Params {
             start_x_m: unread.start_x_m,
@@ -466,7 +466,11 @@ impl Params {
 
     /// These parameters with the keys that the file sets for any of `node_names` (the first
     /// present wins) or for `/**` replaced; keys it does not set keep their value here.
-    pub fn overlay_yaml_file(&self, path: &Path, node_names: &[&str]) -> Result<Self, ParamsError> {
+    pub(crate) fn overlay_yaml_file(
+        &self,
+        path: &Path,
+        node_names: &[&str],
+    ) -> Result<Self, ParamsError> {
         let text = std::fs::read_to_string(path).map_err(|source| ParamsError::Io {
             path: path.to_owned(),
             source,
@@ -565,7 +569,7 @@ impl Params {
     }
 
     /// Where fleet UAV `k` lands (`None`: at the start).
-    pub fn fleet_base(&self, k: usize) -> Option<(f64, f64)> {
+    pub(crate) fn fleet_base(&self, k: usize) -> Option<(f64, f64)> {
         let xy = self.fleet_bases_m.get(2 * k..2 * k + 2)?;
         Some((xy[0], xy[1]))
     }

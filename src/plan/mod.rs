@@ -12,13 +12,18 @@ use crate::solvers::SolveError;
 
 mod check;
 pub use check::Discrepancy;
+pub(crate) use check::Precision;
 mod planner;
 mod registry;
 #[cfg(test)]
 mod tests;
 
-pub use planner::{kept_or_built, plan_reusing, OnImproving, Planner};
-pub use registry::{build_solver, caught, check_model_folders, panic_message};
+pub(crate) use planner::{kept_or_built, plan_reusing};
+pub use planner::{OnImproving, Planner};
+pub use registry::build_solver;
+pub(crate) use registry::caught;
+#[cfg(feature = "ros")]
+pub(crate) use registry::{check_model_folders, panic_message};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -199,7 +204,7 @@ impl Plan {
     /// This plan with the geographic position of its start, departure and waypoints, when it
     /// has a datum. A point the projection refuses (beyond its range) is left without one;
     /// the instance's positions were checked, so only a hover point at the range's edge can be.
-    pub fn located(mut self) -> Self {
+    pub(crate) fn located(mut self) -> Self {
         let Some(datum) = self.datum else {
             return self;
         };

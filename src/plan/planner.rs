@@ -59,7 +59,7 @@ impl Planner {
 
     /// `plan`, spending `budget_share` (in (0, 1]) of the iteration budget (`rc_replans`): a
     /// fleet plan divides one plan's budget among its UAVs.
-    pub fn plan_with_budget_share(
+    pub(crate) fn plan_with_budget_share(
         &self,
         instance: &Instance,
         progress: &Progress,
@@ -90,6 +90,9 @@ impl Planner {
 
     /// `plan_with_budget_share` (or `plan_anytime`, with `on_improving`) within this thread's
     /// cap on planning threads.
+    // Long: a plan's status decided in order (the instance valid, the problem feasible, an
+    // empty set flown home, the anytime checkpoints, the solver within or without the budget,
+    // partial or ok); each step is a few lines or a call.
     fn plan_on_planning_threads(
         &self,
         instance: &Instance,
@@ -241,7 +244,7 @@ impl Planner {
 /// plan with status `failed`. The node and `replay` both plan this way, so a recorded failure
 /// replays as the same failure. With `on_improving`, its improving plans go there
 /// (`Planner::plan_anytime`).
-pub fn plan_reusing(
+pub(crate) fn plan_reusing(
     cached: &mut Option<Planner>,
     params: &Params,
     instance: &Instance,
@@ -261,7 +264,7 @@ pub fn plan_reusing(
 /// `cached` while it plans `params` as a new one would (`adopt`), else a new one from `build`;
 /// a failure to build, a panic included, is its reason. Shared by the single-UAV and the fleet
 /// planner.
-pub fn kept_or_built<P>(
+pub(crate) fn kept_or_built<P>(
     cached: Option<P>,
     params: &Params,
     adopt: fn(&mut P, &Params) -> bool,

@@ -8,7 +8,7 @@ use super::*;
 
 /// What `run` returns, or why not: its error, or `panicked` and the panic's message. How every
 /// planning step the node and `replay` take turns a failure into a reason.
-pub fn caught<T, E: std::fmt::Display>(
+pub(crate) fn caught<T, E: std::fmt::Display>(
     panicked: &str,
     run: impl FnOnce() -> Result<T, E>,
 ) -> Result<T, String> {
@@ -38,7 +38,7 @@ pub fn build_solver(strategy: Strategy, params: &Params) -> Result<Box<dyn Solve
 /// hold a model, so that a wrong path is named by its key. File-system I/O: done when a planner
 /// is built and when the node takes a parameter, not by `Params::validate`.
 #[cfg_attr(not(feature = "learned"), allow(unused_variables))]
-pub fn check_model_folders(params: &Params) -> Result<(), ParamsError> {
+pub(crate) fn check_model_folders(params: &Params) -> Result<(), ParamsError> {
     // Without the learned strategies there is no model to find.
     #[cfg(feature = "learned")]
     for (key, path) in [
@@ -61,7 +61,7 @@ pub fn check_model_folders(params: &Params) -> Result<(), ParamsError> {
 }
 
 /// The text of a panic payload (`panic!` with a literal or a formatted message).
-pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     payload
         .downcast_ref::<&str>()
         .map(|s| (*s).to_owned())

@@ -62,6 +62,6 @@ impl Critic {
 }
 
 /// The total AoI (s) the critic's predictions are relative to.
-pub fn reference_aoi_s(problem: &Problem) -> f64 {
+pub(crate) fn reference_aoi_s(problem: &Problem) -> f64 {
     select_layered_dp(problem, &nearest_neighbour_order(problem)).total_aoi_s
 }

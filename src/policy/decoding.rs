@@ -31,7 +31,7 @@ pub enum Choice<'a> {
 /// The uniform numbers `Choice::Sample` draws from `rng` when it decodes `rows` rows of
 /// `clusters` clusters, in its order: one per row and step, step-major (the last step is
 /// forced and draws none).
-pub fn draw_uniforms(rng: &mut ChaCha8Rng, clusters: usize, rows: usize) -> Vec<f64> {
+pub(crate) fn draw_uniforms(rng: &mut ChaCha8Rng, clusters: usize, rows: usize) -> Vec<f64> {
     (0..clusters.saturating_sub(1) * rows)
         .map(|_| rng.gen::<f64>())
         .collect()
@@ -69,7 +69,7 @@ pub fn rollout<N: TourNetwork>(
 }
 
 /// One complete tour per row of `encoded` (inference).
-pub fn decode_orders<D: Decoder>(
+pub(crate) fn decode_orders<D: Decoder>(
     policy: &D,
     encoded: &D::Encoded,
     choice: Choice,
@@ -133,7 +133,7 @@ fn decode<D: Decoder>(
 /// `count` tours sampled from the single instance in `encoded`, `chunk` rows decoded together.
 /// Each chunk draws with its own generator, seeded in chunk order from `rng`, and the chunks
 /// run on all cores; the tours depend on the seed and `chunk` only, not on the core count.
-pub fn sample_tours<D: Decoder>(
+pub(crate) fn sample_tours<D: Decoder>(
     policy: &D,
     encoded: &D::Encoded,
     count: usize,
@@ -154,7 +154,11 @@ pub fn sample_tours<D: Decoder>(
 
 /// Beam search of width `width` on the single instance in `encoded`; returns the final beams,
 /// most probable first.
-pub fn beam_search<D: Decoder>(policy: &D, encoded: &D::Encoded, width: usize) -> Vec<Vec<usize>> {
+pub(crate) fn beam_search<D: Decoder>(
+    policy: &D,
+    encoded: &D::Encoded,
+    width: usize,
+) -> Vec<Vec<usize>> {
     struct Beam {
         order: Vec<usize>,
         visited: Vec<bool>,

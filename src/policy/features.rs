@@ -32,7 +32,7 @@ pub struct FeatureScales {
 
 impl FeatureScales {
     /// Numbers per start token.
-    pub fn start_features(&self) -> usize {
+    pub(crate) fn start_features(&self) -> usize {
         match self.packets_on_board_scale {
             Some(_) => CONDITIONED_START_FEATURES,
             None => UNCONDITIONED_START_FEATURES,
@@ -40,7 +40,7 @@ impl FeatureScales {
     }
 
     /// Numbers per cluster token: the candidates' (x, y, z), the head (x, y, 0) and N_m.
-    pub fn cluster_features(&self) -> usize {
+    pub(crate) fn cluster_features(&self) -> usize {
         3 * self.candidates_per_cluster + 4
     }
 }
@@ -97,7 +97,7 @@ impl HostFeatures {
 impl HostFeatures {
     /// The scaled (x, y) of instance `instance`'s tokens: where the UAV is (token 0), then
     /// each cluster's head.
-    pub fn token_positions(&self, instance: usize) -> Vec<(f32, f32)> {
+    pub(crate) fn token_positions(&self, instance: usize) -> Vec<(f32, f32)> {
         let start = &self.start_values[instance * self.start_features..][..2];
         let clusters = &self.cluster_values[instance * self.clusters * self.cluster_features..]
             [..self.clusters * self.cluster_features];

@@ -25,7 +25,8 @@ pub mod weights;
 pub use model::{Policy, PolicyConfig};
 pub use network::{NetworkConfig, TourNetwork};
 pub use pointer::{PointerConfig, PointerNetwork, ReadingOrder, References};
-pub use solver::{build_learned, Decoding, LearnedSolver};
+pub(crate) use solver::build_learned;
+pub use solver::{Decoding, LearnedSolver};
 pub use weights::{Trained, TrainedPointer, TrainedPolicy};
 
 use std::path::PathBuf;

@@ -70,7 +70,7 @@ pub struct PolicyConfig {
 /// The transformer `reconstruct` uses: `models/twa` trained further on stretches of long tours
 /// (`train --segment-fraction`), better at re-planning stretches and worse at whole tours than
 /// the model it started from (`models/twa-rc/MODEL_CARD.md`).
-pub const RECONSTRUCTION_MODEL: EmbeddedModel = EmbeddedModel {
+pub(crate) const RECONSTRUCTION_MODEL: EmbeddedModel = EmbeddedModel {
     folder: "models/twa-rc",
     config_json: include_str!("../../models/twa-rc/policy.json"),
     weights: include_bytes!("../../models/twa-rc/policy.bpk"),
@@ -78,7 +78,7 @@ pub const RECONSTRUCTION_MODEL: EmbeddedModel = EmbeddedModel {
 
 /// `models/twa` trained further on 20-80 clusters, then on 30-60 at a lower learning rate
 /// (`models/twa-large/MODEL_CARD.md`).
-pub const LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
+const LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
     folder: "models/twa-large",
     config_json: include_str!("../../models/twa-large/policy.json"),
     weights: include_bytes!("../../models/twa-large/policy.bpk"),
@@ -86,7 +86,7 @@ pub const LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
 
 /// `LARGE_INSTANCE_MODEL`'s run, from before its last stage, trained further on 60-100 clusters,
 /// then on 80-120 at a lower learning rate (`models/twa-xl/MODEL_CARD.md`).
-pub const EXTRA_LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
+const EXTRA_LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
     folder: "models/twa-xl",
     config_json: include_str!("../../models/twa-xl/policy.json"),
     weights: include_bytes!("../../models/twa-xl/policy.bpk"),
@@ -95,7 +95,7 @@ pub const EXTRA_LARGE_INSTANCE_MODEL: EmbeddedModel = EmbeddedModel {
 /// `LARGE_INSTANCE_MODEL`'s run, from before its last stages, trained further with local
 /// decoding (`neighbourhood` and `decoder_window` 24) on 30-120 clusters, so that a step of its
 /// decoder costs the same at any M (`models/twa-local/MODEL_CARD.md`).
-pub const LOCAL_DECODING_MODEL: EmbeddedModel = EmbeddedModel {
+const LOCAL_DECODING_MODEL: EmbeddedModel = EmbeddedModel {
     folder: "models/twa-local",
     config_json: include_str!("../../models/twa-local/policy.json"),
     weights: include_bytes!("../../models/twa-local/policy.bpk"),
@@ -108,7 +108,7 @@ pub const LOCAL_DECODING_MODEL: EmbeddedModel = EmbeddedModel {
 /// 1.2 / 0.4 % better at 22 / 23 and 0.3 / 0.7 % worse at 24 / 25; `LARGE_INSTANCE_MODEL`
 /// against `EXTRA_LARGE_INSTANCE_MODEL` 0.4 / 0.2 % better at 45 / 60 and 0.2 / 0.4 % worse at
 /// 65 / 70.
-pub const DECODING_TRANSFORMERS_BY_SIZE: [(usize, EmbeddedModel); 3] = [
+pub(crate) const DECODING_TRANSFORMERS_BY_SIZE: [(usize, EmbeddedModel); 3] = [
     (23, <PolicyConfig as NetworkConfig>::EMBEDDED),
     (60, LARGE_INSTANCE_MODEL),
     (usize::MAX, EXTRA_LARGE_INSTANCE_MODEL),
@@ -120,7 +120,7 @@ pub const DECODING_TRANSFORMERS_BY_SIZE: [(usize, EmbeddedModel); 3] = [
 /// every step (O(M^2) per tour) is most of its time at large M; the local one keeps the time
 /// linear in M, within 0.2-0.7 % of the global one's total AoI beyond 60 clusters
 /// (`docs/BENCHMARKS.md`, *Sampling with local decoding*).
-pub const SAMPLING_TRANSFORMERS_BY_SIZE: [(usize, EmbeddedModel); 3] = [
+pub(crate) const SAMPLING_TRANSFORMERS_BY_SIZE: [(usize, EmbeddedModel); 3] = [
     DECODING_TRANSFORMERS_BY_SIZE[0],
     DECODING_TRANSFORMERS_BY_SIZE[1],
     (usize::MAX, LOCAL_DECODING_MODEL),

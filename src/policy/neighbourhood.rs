@@ -44,7 +44,13 @@ impl NearestClusters {
     /// (0 the start, `m + 1` cluster `m`) may choose: every open cluster (by `visited`, one flag
     /// per cluster) from the start, else the `k` open ones nearest to the token's head, or all
     /// open ones if fewer.
-    pub fn nearest_open(&self, token: usize, visited: &[bool], k: usize, out: &mut Vec<usize>) {
+    pub(crate) fn nearest_open(
+        &self,
+        token: usize,
+        visited: &[bool],
+        k: usize,
+        out: &mut Vec<usize>,
+    ) {
         out.clear();
         if token == 0 {
             out.extend((0..self.clusters).filter(|&cluster| !visited[cluster]));
@@ -66,7 +72,7 @@ impl NearestClusters {
 /// The clusters a local step may not use, `[rows, clusters]` row-major: every cluster but those
 /// `NearestClusters::nearest_open` gives for row `r`'s token `tokens[r]` (`rows_per_instance`
 /// rows per instance of `nearest`).
-pub fn blocked_outside_neighbourhoods(
+pub(crate) fn blocked_outside_neighbourhoods(
     nearest: &[NearestClusters],
     rows_per_instance: usize,
     tokens: &[usize],

@@ -63,7 +63,7 @@ pub struct ReconstructionSolver<I: Inference> {
 /// M = 1000: 1.6 % in 2.3 s against 2.8 % in 8.7 s), and the network's greedy tour is no better
 /// a start than the nearest-neighbour tour (on all 5 instances of those sizes the latter was the
 /// better one; `docs/BENCHMARKS.md`, *Local kicks*).
-pub const ROUNDS_MAX_CLUSTERS: usize = 200;
+pub(crate) const ROUNDS_MAX_CLUSTERS: usize = 200;
 
 /// A re-planned stretch must gain at least this share of the tour's cost, so rounding cannot
 /// cycle.

@@ -89,7 +89,7 @@ impl<I> ModelsBySize<I> {
     }
 
     /// The model that plans instances of `clusters` clusters.
-    pub fn for_clusters(&self, clusters: usize) -> &I {
+    fn for_clusters(&self, clusters: usize) -> &I {
         let models = &self.by_max_clusters;
         let position = models.iter().position(|&(max, _)| clusters <= max);
         &models[position.unwrap_or(models.len() - 1)].1
@@ -107,7 +107,7 @@ impl<I> ModelsBySize<I> {
 
 impl<I: Inference> LearnedSolver<I> {
     /// The visiting orders the policy proposes for `problem`.
-    pub fn propose_orders(&self, problem: &Problem, context: &mut SolveContext) -> Vec<Vec<usize>> {
+    fn propose_orders(&self, problem: &Problem, context: &mut SolveContext) -> Vec<Vec<usize>> {
         let model = self.models.for_clusters(problem.cluster_count());
         let encoded = model
             .encode(&[problem])
@@ -151,7 +151,7 @@ fn best_tour(
 /// The solver of a learned strategy with its knobs from `params`; it loads its model here
 /// (`model_path` / `pointer_model_path`, or the shipped one) onto `policy_device`. `None` for a
 /// classical strategy.
-pub fn build_learned(
+pub(crate) fn build_learned(
     strategy: Strategy,
     params: &Params,
 ) -> Option<Result<Box<dyn Solver>, PolicyError>> {

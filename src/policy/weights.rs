@@ -15,8 +15,8 @@ use super::pointer::PointerConfig;
 use super::PolicyError;
 use crate::model::Problem;
 
-pub const CONFIG_FILE: &str = "policy.json";
-pub const WEIGHTS_FILE: &str = "policy.bpk";
+pub(crate) const CONFIG_FILE: &str = "policy.json";
+const WEIGHTS_FILE: &str = "policy.bpk";
 
 /// A network with the configuration it was built from, on the device it runs on.
 #[derive(Debug, Clone)]
@@ -47,12 +47,16 @@ pub type TrainedPointer = Trained<PointerConfig>;
 
 impl<C: NetworkConfig> Trained<C> {
     /// The model compiled into the binary.
-    pub fn embedded(device: &Device) -> Result<Self, PolicyError> {
+    #[cfg(test)]
+    pub(crate) fn embedded(device: &Device) -> Result<Self, PolicyError> {
         Self::from_embedded(&C::EMBEDDED, device)
     }
 
     /// `shipped`, one of the models compiled into the binary.
-    pub fn from_embedded(shipped: &EmbeddedModel, device: &Device) -> Result<Self, PolicyError> {
+    pub(crate) fn from_embedded(
+        shipped: &EmbeddedModel,
+        device: &Device,
+    ) -> Result<Self, PolicyError> {
         let origin = std::path::PathBuf::from(format!("<embedded {}>", shipped.folder));
         let config = parse_config::<C>(shipped.config_json, &origin.join(CONFIG_FILE))?;
         let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(shipped.weights.to_vec()))
@@ -82,7 +86,7 @@ impl<C: NetworkConfig> Trained<C> {
 
     /// The model in `folder` as a network configured by `config`, whose weights must fit
     /// (`NetworkConfig::same_weights_as`): a run resumed with another decoding.
-    pub fn load_as(folder: &Path, config: &C, device: &Device) -> Result<Self, PolicyError> {
+    pub(crate) fn load_as(folder: &Path, config: &C, device: &Device) -> Result<Self, PolicyError> {
         let saved = Self::load(folder, device)?;
         if !config.same_weights_as(&saved.config) {
             return Err(PolicyError::ModelFile {
@@ -99,7 +103,8 @@ impl<C: NetworkConfig> Trained<C> {
     }
 
     /// An untrained model with seeded weights.
-    pub fn initialised(config: C, device: &Device, seed: u64) -> Self {
+    #[cfg(test)]
+    pub(crate) fn initialised(config: C, device: &Device, seed: u64) -> Self {
         Self {
             network: config.init_seeded(device, seed),
             config,
@@ -128,13 +133,14 @@ impl<C: NetworkConfig> Trained<C> {
         })
     }
 
-    pub fn save(&self, folder: &Path) -> Result<(), PolicyError> {
+    #[cfg(test)]
+    pub(crate) fn save(&self, folder: &Path) -> Result<(), PolicyError> {
         save_network(&self.config, self.network.clone(), folder)
     }
 }
 
 /// Writes `network` and its `config` as a model folder.
-pub fn save_network<C: NetworkConfig>(
+pub(crate) fn save_network<C: NetworkConfig>(
     config: &C,
     network: C::Network,
     folder: &Path,

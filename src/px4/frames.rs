@@ -45,7 +45,7 @@ pub struct PlannerPosition {
 }
 
 /// The planner's position of PX4's NED `(north, east, down)` about `origin`.
-pub fn to_planner(
+pub(crate) fn to_planner(
     planner: &Datum,
     origin: &Px4Origin,
     ned_m: [f64; 3],
@@ -67,7 +67,7 @@ pub fn to_planner(
 }
 
 /// PX4's NED `(north, east, down)` about `origin` of the planner's `position`.
-pub fn to_ned(
+pub(crate) fn to_ned(
     planner: &Datum,
     origin: &Px4Origin,
     position: PlannerPosition,

@@ -206,7 +206,7 @@ px4_message! {
 
 /// The `.msg` text of the message named `name` (`Px4Message::NAME`), as an MCAP `ros2msg`
 /// schema; `None` for a message the bridge does not use.
-pub fn msg_text(name: &str) -> Option<&'static str> {
+pub(crate) fn msg_text(name: &str) -> Option<&'static str> {
     Some(match name {
         "VehicleLocalPosition" => include_str!("../../msg/px4/VehicleLocalPosition.msg"),
         "VehicleStatus" => include_str!("../../msg/px4/VehicleStatus.msg"),
@@ -221,26 +221,26 @@ pub fn msg_text(name: &str) -> Option<&'static str> {
 }
 
 /// `VehicleStatus::arming_state` when armed.
-pub const ARMING_STATE_ARMED: u8 = 2;
+pub(crate) const ARMING_STATE_ARMED: u8 = 2;
 /// `VehicleStatus::nav_state` in offboard mode.
-pub const NAVIGATION_STATE_OFFBOARD: u8 = 14;
+pub(crate) const NAVIGATION_STATE_OFFBOARD: u8 = 14;
 /// `VehicleStatus::nav_state` while landing on PX4's own.
-pub const NAVIGATION_STATE_AUTO_LAND: u8 = 18;
+pub(crate) const NAVIGATION_STATE_AUTO_LAND: u8 = 18;
 
 /// `VehicleCommand::command`s the bridge sends.
-pub const VEHICLE_CMD_NAV_LAND: u32 = 21;
-pub const VEHICLE_CMD_DO_SET_MODE: u32 = 176;
-pub const VEHICLE_CMD_COMPONENT_ARM_DISARM: u32 = 400;
+pub(crate) const VEHICLE_CMD_NAV_LAND: u32 = 21;
+pub(crate) const VEHICLE_CMD_DO_SET_MODE: u32 = 176;
+pub(crate) const VEHICLE_CMD_COMPONENT_ARM_DISARM: u32 = 400;
 /// `DO_SET_MODE`'s param1 (MAVLink's custom mode enabled) and param2 (PX4's main mode).
-pub const MODE_FLAG_CUSTOM_MODE_ENABLED: f32 = 1.0;
-pub const PX4_CUSTOM_MAIN_MODE_OFFBOARD: f32 = 6.0;
+pub(crate) const MODE_FLAG_CUSTOM_MODE_ENABLED: f32 = 1.0;
+pub(crate) const PX4_CUSTOM_MAIN_MODE_OFFBOARD: f32 = 6.0;
 
 /// `VehicleCommandAck::result`.
-pub const VEHICLE_CMD_RESULT_ACCEPTED: u8 = 0;
-pub const VEHICLE_CMD_RESULT_IN_PROGRESS: u8 = 5;
+pub(crate) const VEHICLE_CMD_RESULT_ACCEPTED: u8 = 0;
+pub(crate) const VEHICLE_CMD_RESULT_IN_PROGRESS: u8 = 5;
 
 /// `VehicleCommandAck::result` in words, for diagnostics.
-pub fn command_result_name(result: u8) -> &'static str {
+pub(crate) fn command_result_name(result: u8) -> &'static str {
     match result {
         0 => "ACCEPTED",
         1 => "TEMPORARILY_REJECTED",
@@ -257,7 +257,7 @@ pub fn command_result_name(result: u8) -> &'static str {
 }
 
 /// A command's name, for diagnostics.
-pub fn command_name(command: u32) -> String {
+pub(crate) fn command_name(command: u32) -> String {
     match command {
         VEHICLE_CMD_NAV_LAND => "VEHICLE_CMD_NAV_LAND".to_owned(),
         VEHICLE_CMD_DO_SET_MODE => "VEHICLE_CMD_DO_SET_MODE (offboard)".to_owned(),

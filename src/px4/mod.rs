@@ -31,7 +31,7 @@ use crate::params::{Params, Px4Bridge};
 use crate::session::Level;
 
 /// How often a position-only `uav_state` and a `battery_state` go to the session.
-pub const STATE_PERIOD: Duration = Duration::from_secs(1);
+pub(crate) const STATE_PERIOD: Duration = Duration::from_secs(1);
 
 /// One message from PX4's `/fmu/out` topics.
 #[derive(Debug, Clone, PartialEq)]
@@ -117,7 +117,7 @@ impl Bridge {
     }
 
     /// Commands sent and failed (refused or unanswered), for `/diagnostics`.
-    pub fn command_counts(&self) -> (u64, u64) {
+    pub(crate) fn command_counts(&self) -> (u64, u64) {
         self.offboard
             .as_ref()
             .map_or((0, 0), |o| (o.commands_sent, o.commands_failed))
@@ -147,7 +147,7 @@ impl Bridge {
     }
 
     /// Takes one telemetry message at `now`.
-    pub fn telemetry(&mut self, message: Telemetry, now: Instant) -> Vec<BridgeOutput> {
+    pub(crate) fn telemetry(&mut self, message: Telemetry, now: Instant) -> Vec<BridgeOutput> {
         self.telemetry_heard += 1;
         let mut outputs = Vec::new();
         let heard = match message {

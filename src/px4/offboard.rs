@@ -19,13 +19,13 @@ use crate::px4::vehicle::Vehicle;
 use crate::session::Level;
 
 /// The setpoint stream's period (10 Hz; PX4 wants at least 2 Hz).
-pub const SETPOINT_PERIOD: Duration = Duration::from_millis(100);
+pub(crate) const SETPOINT_PERIOD: Duration = Duration::from_millis(100);
 /// How long the stream runs before the bridge asks for offboard.
-pub const WARM_UP: Duration = Duration::from_secs(1);
+const WARM_UP: Duration = Duration::from_secs(1);
 /// No position for this long: the setpoint is held and an ERROR raised.
-pub const STALE_AFTER: Duration = Duration::from_millis(500);
+const STALE_AFTER: Duration = Duration::from_millis(500);
 /// A command unanswered this long is taken as lost.
-pub const ACK_TIMEOUT: Duration = Duration::from_secs(1);
+const ACK_TIMEOUT: Duration = Duration::from_secs(1);
 /// The first wait before a refused or unanswered command is sent again; it doubles up to
 /// `LONGEST_RETRY`.
 const FIRST_RETRY: Duration = Duration::from_secs(1);
@@ -157,7 +157,7 @@ impl Offboard {
     }
 
     /// PX4's answer to a command.
-    pub fn ack(&mut self, ack: &VehicleCommandAck, now: Instant) -> Logs {
+    pub(crate) fn ack(&mut self, ack: &VehicleCommandAck, now: Instant) -> Logs {
         let Some(pending) = self.pending.as_mut() else {
             return Vec::new();
         };
@@ -214,7 +214,6 @@ impl Offboard {
         orders: &mut Vec<Order>,
         logs: &mut Logs,
     ) {
-        let config = vehicle.config();
         let Some(fix) = vehicle.fix else {
             return;
         };
@@ -233,79 +232,8 @@ impl Offboard {
                     self.ask_for_offboard(vehicle, now, orders);
                 }
             }
-            Phase::Engaging => {
-                let offboard = vehicle
-                    .status
-                    .is_some_and(|s| s.nav_state == NAVIGATION_STATE_OFFBOARD);
-                // PX4's state shows a command done before (or without) its ack.
-                let done = |command| match command {
-                    VEHICLE_CMD_DO_SET_MODE => offboard,
-                    VEHICLE_CMD_COMPONENT_ARM_DISARM => vehicle.armed(),
-                    _ => false,
-                };
-                if self
-                    .pending
-                    .as_ref()
-                    .is_some_and(|p| done(p.command.command))
-                {
-                    self.pending = None;
-                }
-                if offboard && vehicle.armed() {
-                    logs.push((Level::Info, "offboard and armed: flying the plan".into()));
-                    self.phase = Phase::Flying;
-                    // Straight up first: the take-off (or nothing, for a vehicle at H).
-                    self.climb_at = Some((here.x_m, here.y_m));
-                } else if self.pending.is_none() && !vehicle.armed() && offboard {
-                    self.send(
-                        vehicle,
-                        VEHICLE_CMD_COMPONENT_ARM_DISARM,
-                        [1.0, 0.0],
-                        now,
-                        orders,
-                    );
-                } else if self.pending.is_none() && !offboard {
-                    self.ask_for_offboard(vehicle, now, orders);
-                }
-            }
-            Phase::Flying => {
-                let climbed = here.height_m >= config.height_m - config.acceptance_radius_m;
-                if climbed {
-                    self.climb_at = None;
-                }
-                let target = match (
-                    self.climb_at,
-                    vehicle.next_waypoint(),
-                    vehicle.landing_point(),
-                ) {
-                    (Some((x_m, y_m)), _, _) => PlannerPosition {
-                        x_m,
-                        y_m,
-                        height_m: config.height_m,
-                    },
-                    (None, Some(waypoint), _) => PlannerPosition {
-                        x_m: waypoint.position.x,
-                        y_m: waypoint.position.y,
-                        height_m: config.height_m,
-                    },
-                    (None, None, Some((x_m, y_m))) => PlannerPosition {
-                        x_m,
-                        y_m,
-                        height_m: config.height_m,
-                    },
-                    (None, None, None) => here,
-                };
-                let yaw =
-                    yaw_towards(here, target).unwrap_or(self.setpoint.map_or(0.0, |(_, yaw)| yaw));
-                self.setpoint = Some((target, yaw));
-                let home = vehicle.next_waypoint().is_none()
-                    && distance_m(here, target) <= config.acceptance_radius_m
-                    && vehicle.landing_point().is_some();
-                if home {
-                    logs.push((Level::Info, "at the landing point: landing".into()));
-                    self.phase = Phase::Landing;
-                    self.send(vehicle, VEHICLE_CMD_NAV_LAND, [0.0, 0.0], now, orders);
-                }
-            }
+            Phase::Engaging => self.engage(vehicle, now, orders, logs),
+            Phase::Flying => self.fly(vehicle, here, now, orders, logs),
             Phase::Landing => {
                 if vehicle.landed == Some(true) && !vehicle.armed() {
                     logs.push((Level::Info, "landed: the plan is flown".into()));
@@ -313,6 +241,98 @@ impl Offboard {
                 }
             }
             Phase::Landed | Phase::Released { .. } => {}
+        }
+    }
+
+    /// Engaging: asks for offboard, then arms (each once its command is done or lost); flying
+    /// once PX4 is both.
+    fn engage(
+        &mut self,
+        vehicle: &Vehicle,
+        now: Instant,
+        orders: &mut Vec<Order>,
+        logs: &mut Logs,
+    ) {
+        let offboard = vehicle
+            .status
+            .is_some_and(|s| s.nav_state == NAVIGATION_STATE_OFFBOARD);
+        // PX4's state shows a command done before (or without) its ack.
+        let done = |command| match command {
+            VEHICLE_CMD_DO_SET_MODE => offboard,
+            VEHICLE_CMD_COMPONENT_ARM_DISARM => vehicle.armed(),
+            _ => false,
+        };
+        if self
+            .pending
+            .as_ref()
+            .is_some_and(|p| done(p.command.command))
+        {
+            self.pending = None;
+        }
+        if offboard && vehicle.armed() {
+            logs.push((Level::Info, "offboard and armed: flying the plan".into()));
+            self.phase = Phase::Flying;
+            // Straight up first: the take-off (or nothing, for a vehicle at H).
+            self.climb_at = vehicle.fix.map(|fix| (fix.planner.x_m, fix.planner.y_m));
+        } else if self.pending.is_none() && !vehicle.armed() && offboard {
+            self.send(
+                vehicle,
+                VEHICLE_CMD_COMPONENT_ARM_DISARM,
+                [1.0, 0.0],
+                now,
+                orders,
+            );
+        } else if self.pending.is_none() && !offboard {
+            self.ask_for_offboard(vehicle, now, orders);
+        }
+    }
+
+    /// Flying: straight up first, then each waypoint of the plan, then the landing point, where
+    /// it lands.
+    fn fly(
+        &mut self,
+        vehicle: &Vehicle,
+        here: PlannerPosition,
+        now: Instant,
+        orders: &mut Vec<Order>,
+        logs: &mut Logs,
+    ) {
+        let config = vehicle.config();
+        let climbed = here.height_m >= config.height_m - config.acceptance_radius_m;
+        if climbed {
+            self.climb_at = None;
+        }
+        let target = match (
+            self.climb_at,
+            vehicle.next_waypoint(),
+            vehicle.landing_point(),
+        ) {
+            (Some((x_m, y_m)), _, _) => PlannerPosition {
+                x_m,
+                y_m,
+                height_m: config.height_m,
+            },
+            (None, Some(waypoint), _) => PlannerPosition {
+                x_m: waypoint.position.x,
+                y_m: waypoint.position.y,
+                height_m: config.height_m,
+            },
+            (None, None, Some((x_m, y_m))) => PlannerPosition {
+                x_m,
+                y_m,
+                height_m: config.height_m,
+            },
+            (None, None, None) => here,
+        };
+        let yaw = yaw_towards(here, target).unwrap_or(self.setpoint.map_or(0.0, |(_, yaw)| yaw));
+        self.setpoint = Some((target, yaw));
+        let home = vehicle.next_waypoint().is_none()
+            && distance_m(here, target) <= config.acceptance_radius_m
+            && vehicle.landing_point().is_some();
+        if home {
+            logs.push((Level::Info, "at the landing point: landing".into()));
+            self.phase = Phase::Landing;
+            self.send(vehicle, VEHICLE_CMD_NAV_LAND, [0.0, 0.0], now, orders);
         }
     }
 

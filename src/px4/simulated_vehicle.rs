@@ -15,10 +15,11 @@ use crate::px4::messages::{
 };
 
 /// PX4 leaves offboard when `offboard_control_mode` stops for this long (COM_OF_LOSS_T).
-pub const OFFBOARD_LOSS_S: f64 = 0.5;
+const OFFBOARD_LOSS_S: f64 = 0.5;
 /// And accepts offboard only after the stream has run this long.
-pub const OFFBOARD_STREAM_S: f64 = 0.9;
+const OFFBOARD_STREAM_S: f64 = 0.9;
 const ARMING_STATE_DISARMED: u8 = 1;
+#[cfg(test)]
 const NAVIGATION_STATE_POSCTL: u8 = 2;
 const NAVIGATION_STATE_AUTO_LOITER: u8 = 4;
 const VEHICLE_CMD_RESULT_TEMPORARILY_REJECTED: u8 = 1;
@@ -105,7 +106,7 @@ impl SimulatedPx4 {
         (self.time_s * 1e6) as u64
     }
 
-    pub fn offboard_control_mode(&mut self, _mode: &OffboardControlMode) {
+    pub(crate) fn offboard_control_mode(&mut self, _mode: &OffboardControlMode) {
         let alive = self
             .last_mode_s
             .is_some_and(|at| self.time_s - at <= OFFBOARD_LOSS_S);
@@ -115,7 +116,7 @@ impl SimulatedPx4 {
         self.last_mode_s = Some(self.time_s);
     }
 
-    pub fn trajectory_setpoint(&mut self, setpoint: &TrajectorySetpoint) {
+    pub(crate) fn trajectory_setpoint(&mut self, setpoint: &TrajectorySetpoint) {
         if setpoint.position.iter().all(|v| v.is_finite()) {
             self.setpoint = Some(setpoint.position.map(f64::from));
         }
@@ -174,13 +175,15 @@ impl SimulatedPx4 {
     }
 
     /// A pilot switches to position mode: the vehicle holds where it is.
-    pub fn pilot_takes_over(&mut self) {
+    #[cfg(test)]
+    pub(crate) fn pilot_takes_over(&mut self) {
         self.nav_state = NAVIGATION_STATE_POSCTL;
     }
 
     /// The EKF moves its origin by `(north_m, east_m)`: the vehicle stays where it is, so its
     /// local position moves the other way, and `xy_reset_counter` counts it.
-    pub fn reset_origin(&mut self, north_m: f64, east_m: f64) {
+    #[cfg(test)]
+    pub(crate) fn reset_origin(&mut self, north_m: f64, east_m: f64) {
         let moved = self
             .origin
             .datum()
@@ -269,7 +272,7 @@ impl SimulatedPx4 {
         self.position[2] += vz * dt_s;
     }
 
-    pub fn local_position(&self) -> VehicleLocalPosition {
+    pub(crate) fn local_position(&self) -> VehicleLocalPosition {
         VehicleLocalPosition {
             timestamp: self.timestamp_us(),
             timestamp_sample: self.timestamp_us(),
@@ -309,7 +312,7 @@ impl SimulatedPx4 {
         }
     }
 
-    pub fn battery_status(&self) -> BatteryStatus {
+    pub(crate) fn battery_status(&self) -> BatteryStatus {
         BatteryStatus {
             timestamp: self.timestamp_us(),
             connected: true,

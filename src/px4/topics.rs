@@ -3,7 +3,6 @@
 //! (PX4 reads best effort, volatile). A reliable reader would never match PX4's writers.
 
 use crate::interfaces::topics::TopicDef;
-use crate::px4::messages::Px4Message;
 
 const fn px4_topic(base_name: &'static str, type_name: &'static str) -> TopicDef {
     TopicDef {
@@ -17,21 +16,23 @@ const fn px4_topic(base_name: &'static str, type_name: &'static str) -> TopicDef
 }
 
 /// Out of PX4 (`<namespace>/fmu/out/...`).
-pub const VEHICLE_LOCAL_POSITION: TopicDef =
+pub(crate) const VEHICLE_LOCAL_POSITION: TopicDef =
     px4_topic("vehicle_local_position_v1", "VehicleLocalPosition");
-pub const VEHICLE_STATUS: TopicDef = px4_topic("vehicle_status_v4", "VehicleStatus");
-pub const BATTERY_STATUS: TopicDef = px4_topic("battery_status_v1", "BatteryStatus");
-pub const VEHICLE_LAND_DETECTED: TopicDef =
+pub(crate) const VEHICLE_STATUS: TopicDef = px4_topic("vehicle_status_v4", "VehicleStatus");
+pub(crate) const BATTERY_STATUS: TopicDef = px4_topic("battery_status_v1", "BatteryStatus");
+pub(crate) const VEHICLE_LAND_DETECTED: TopicDef =
     px4_topic("vehicle_land_detected", "VehicleLandDetected");
-pub const VEHICLE_COMMAND_ACK: TopicDef = px4_topic("vehicle_command_ack_v1", "VehicleCommandAck");
+pub(crate) const VEHICLE_COMMAND_ACK: TopicDef =
+    px4_topic("vehicle_command_ack_v1", "VehicleCommandAck");
 /// Into PX4 (`<namespace>/fmu/in/...`).
-pub const OFFBOARD_CONTROL_MODE: TopicDef =
+pub(crate) const OFFBOARD_CONTROL_MODE: TopicDef =
     px4_topic("offboard_control_mode", "OffboardControlMode");
-pub const TRAJECTORY_SETPOINT: TopicDef = px4_topic("trajectory_setpoint", "TrajectorySetpoint");
-pub const VEHICLE_COMMAND: TopicDef = px4_topic("vehicle_command", "VehicleCommand");
+pub(crate) const TRAJECTORY_SETPOINT: TopicDef =
+    px4_topic("trajectory_setpoint", "TrajectorySetpoint");
+pub(crate) const VEHICLE_COMMAND: TopicDef = px4_topic("vehicle_command", "VehicleCommand");
 
 /// The telemetry topics, in the order the bridge opens them.
-pub const TELEMETRY: [TopicDef; 5] = [
+pub(crate) const TELEMETRY: [TopicDef; 5] = [
     VEHICLE_LOCAL_POSITION,
     VEHICLE_STATUS,
     BATTERY_STATUS,
@@ -40,14 +41,15 @@ pub const TELEMETRY: [TopicDef; 5] = [
 ];
 
 /// The topics the bridge writes.
-pub const ORDERS: [TopicDef; 3] = [OFFBOARD_CONTROL_MODE, TRAJECTORY_SETPOINT, VEHICLE_COMMAND];
+pub(crate) const ORDERS: [TopicDef; 3] =
+    [OFFBOARD_CONTROL_MODE, TRAJECTORY_SETPOINT, VEHICLE_COMMAND];
 
 /// `<px4_namespace>/fmu/out` and `.../fmu/in` of one vehicle.
-pub fn out_namespace(px4_namespace: &str) -> String {
+pub(crate) fn out_namespace(px4_namespace: &str) -> String {
     format!("{}/fmu/out", vehicle_namespace(px4_namespace))
 }
 
-pub fn in_namespace(px4_namespace: &str) -> String {
+pub(crate) fn in_namespace(px4_namespace: &str) -> String {
     format!("{}/fmu/in", vehicle_namespace(px4_namespace))
 }
 
@@ -60,7 +62,7 @@ fn vehicle_namespace(px4_namespace: &str) -> String {
 
 /// The PX4 namespace of each of the node's UAVs: `px4_namespace` for the node's own, else
 /// `<px4_namespace>/<name>` for each fleet UAV (PX4's `PX4_UXRCE_DDS_NS` per vehicle).
-pub fn vehicle_namespaces(px4_namespace: &str, fleet: &[String]) -> Vec<String> {
+pub(crate) fn vehicle_namespaces(px4_namespace: &str, fleet: &[String]) -> Vec<String> {
     let base = px4_namespace.trim_matches('/');
     match fleet.is_empty() {
         true => vec![base.to_owned()],
@@ -74,7 +76,7 @@ pub fn vehicle_namespaces(px4_namespace: &str, fleet: &[String]) -> Vec<String> 
 }
 
 /// What a WARN says when no telemetry came: the topics and QoS the bridge listens to.
-pub fn expected_telemetry(px4_namespace: &str) -> String {
+pub(crate) fn expected_telemetry(px4_namespace: &str) -> String {
     let names: Vec<String> = (TELEMETRY.iter())
         .map(|topic| topic.full_name(&out_namespace(px4_namespace)))
         .collect();
@@ -90,7 +92,10 @@ pub fn expected_telemetry(px4_namespace: &str) -> String {
 /// for the vehicle in `px4_namespace`: a telemetry message published under another version
 /// (an older or newer PX4: `vehicle_status`, `vehicle_status_v3`), or the expected topic with
 /// another type. One line per fault, naming what was found and what the bridge reads.
-pub fn discovered_mismatches(px4_namespace: &str, discovered: &[(String, String)]) -> Vec<String> {
+pub(crate) fn discovered_mismatches(
+    px4_namespace: &str,
+    discovered: &[(String, String)],
+) -> Vec<String> {
     let out = out_namespace(px4_namespace);
     let mut faults = Vec::new();
     for def in TELEMETRY {
@@ -128,7 +133,8 @@ pub fn discovered_mismatches(px4_namespace: &str, discovered: &[(String, String)
 }
 
 /// Whether a topic def's name is its message's (a test checks every one).
-pub fn named_as_px4_names<M: Px4Message>(topic: &TopicDef) -> bool {
+#[cfg(test)]
+fn named_as_px4_names<M: crate::px4::messages::Px4Message>(topic: &TopicDef) -> bool {
     topic.base_name == M::topic_name() && topic.type_name == M::NAME
 }
 

@@ -146,18 +146,13 @@ impl Vehicle {
     }
 
     /// The next stop to fly to, in the route's order.
-    pub fn next_waypoint(&self) -> Option<&Waypoint> {
+    pub(crate) fn next_waypoint(&self) -> Option<&Waypoint> {
         self.route.waypoints.first()
     }
 
     /// Where to land when the route is flown.
-    pub fn landing_point(&self) -> Option<(f64, f64)> {
+    pub(crate) fn landing_point(&self) -> Option<(f64, f64)> {
         self.route.landing
-    }
-
-    /// Whether the vehicle hovers at its next stop now.
-    pub fn hovering(&self) -> bool {
-        self.hover.is_some()
     }
 
     pub fn armed(&self) -> bool {
@@ -331,7 +326,7 @@ impl Vehicle {
     }
 
     /// PX4's clock (us since its boot) at `now`, from the newest fix.
-    pub fn px4_time_us(&self, now: Instant) -> u64 {
+    pub(crate) fn px4_time_us(&self, now: Instant) -> u64 {
         self.fix.map_or(0, |fix| {
             let since = now.saturating_duration_since(fix.at);
             fix.message.timestamp + since.as_micros() as u64
@@ -339,12 +334,12 @@ impl Vehicle {
     }
 
     /// How long since the last fix (`None`: none yet).
-    pub fn fix_age(&self, now: Instant) -> Option<Duration> {
+    pub(crate) fn fix_age(&self, now: Instant) -> Option<Duration> {
         self.fix.map(|fix| now.saturating_duration_since(fix.at))
     }
 
     /// PX4's NED of the planner's `position` about the newest fix's origin.
-    pub fn ned_of(&self, position: PlannerPosition) -> Option<[f32; 3]> {
+    pub(crate) fn ned_of(&self, position: PlannerPosition) -> Option<[f32; 3]> {
         let fix = self.fix?;
         let ned = frames::to_ned(&self.datum?, &fix.origin, position).ok()?;
         Some(ned.map(|v| v as f32))

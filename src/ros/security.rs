@@ -12,7 +12,7 @@
 use std::path::{Path, PathBuf};
 
 /// The files of an enclave folder, as sros2 writes them and rmw reads them.
-pub const ENCLAVE_FILES: [&str; 6] = [
+const ENCLAVE_FILES: [&str; 6] = [
     "identity_ca.cert.pem",
     "cert.pem",
     "key.pem",
@@ -22,7 +22,7 @@ pub const ENCLAVE_FILES: [&str; 6] = [
 ];
 
 /// The enclave a process uses when neither `--enclave` nor the override names one.
-pub const DEFAULT_ENCLAVE: &str = "/";
+const DEFAULT_ENCLAVE: &str = "/";
 
 /// What to do when the credentials are not there.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -160,7 +160,7 @@ impl Security {
 }
 
 /// `<keystore>/enclaves/<enclave>`, as rcl resolves it (`/` is the `enclaves` folder itself).
-pub fn enclave_dir(keystore: &Path, enclave: &str) -> PathBuf {
+fn enclave_dir(keystore: &Path, enclave: &str) -> PathBuf {
     enclave
         .split('/')
         .filter(|part| !part.is_empty())

@@ -131,32 +131,20 @@ impl SimulatedUav {
         self.states.publish(state).map_err(dds_error)?;
         Ok(self.last_stamp)
     }
-}
 
-/// Flies `instance` (whose `start` is every UAV's base) with the fleet of `config`.
-pub fn fly_fleet(
-    instance: &Instance,
-    config: &FleetFlightConfig,
-) -> Result<FleetFlightReport, FleetFlightError> {
-    let mut node = simulator_node("fleet", &config.security)?;
-    let reports_topic = topics::CLUSTER_REPORTS.create(&node, &config.namespace)?;
-    let reports: ros2_client::Publisher<ClusterReport> = node
-        .create_publisher(&reports_topic, None)
-        .map_err(dds_error)?;
-    let base = Point2::new(instance.start.x, instance.start.y);
-    let mut uavs = Vec::new();
-    for name in &config.uavs {
+    /// The UAV `name` at `base`, with its state publisher and plan subscription in `/<name>`.
+    fn new(
+        node: &mut ros2_client::Node,
+        name: &str,
+        base: Point2<f64>,
+    ) -> Result<Self, FleetFlightError> {
         let namespace = format!("/{name}");
-        let states_topic = topics::UAV_STATE.create(&node, &namespace)?;
-        let plans_topic = topics::PLAN.create(&node, &namespace)?;
-        uavs.push(SimulatedUav {
-            name: name.clone(),
-            states: node
-                .create_publisher(&states_topic, None)
-                .map_err(dds_error)?,
-            plans: node
-                .create_subscription(&plans_topic, None)
-                .map_err(dds_error)?,
+        let states_topic = topics::UAV_STATE.create(node, &namespace)?;
+        let plans_topic = topics::PLAN.create(node, &namespace)?;
+        Ok(Self {
+            name: name.to_owned(),
+            states: (node.create_publisher(&states_topic, None)).map_err(dds_error)?,
+            plans: (node.create_subscription(&plans_topic, None)).map_err(dds_error)?,
             newest: None,
             position: base,
             hovering: None,
@@ -167,17 +155,136 @@ pub fn fly_fleet(
             last_stamp: Time::default(),
             landed_at: Some(0.0),
             silent: false,
-        });
+        })
     }
+
+    /// Takes the plans that arrived; true when one is newer than its newest. A plan that
+    /// answers the state it waits for (stamped at or after it) ends the wait.
+    fn take_plans(&mut self) -> bool {
+        let mut newer = false;
+        while let Ok(Some((plan, _))) = self.plans.take() {
+            if (self.newest.as_ref()).is_none_or(|n| plan.plan_seq > n.plan_seq) {
+                self.newest = Some(plan);
+                newer = true;
+            }
+        }
+        if let (Some(stamp), Some(plan)) = (self.waiting_for, &self.newest) {
+            let answer = plan.uav_state_stamp;
+            if (answer.sec, answer.nanosec) >= (stamp.sec, stamp.nanosec) {
+                self.waiting_for = None;
+            }
+        }
+        newer
+    }
+
+    /// Seconds until its next event (its hover ends, or it reaches `target`), if it has one.
+    fn next_event_s(
+        &self,
+        target: &Option<(Point2<f64>, Option<Waypoint>)>,
+        clock_s: f64,
+        speed_mps: f64,
+    ) -> Option<f64> {
+        match (&self.hovering, target) {
+            (Some((_, until)), _) => Some(until - clock_s),
+            (None, Some((point, _))) => Some((point - self.position).norm() / speed_mps),
+            (None, None) => None,
+        }
+    }
+
+    /// Moves it `step_s` towards `target` (its hover ending, an arrival starting one, or a
+    /// landing) now that the clock reads `clock_s`; `uav` is its index in the fleet (for
+    /// `silent_after`).
+    fn advance(
+        &mut self,
+        uav: usize,
+        target: Option<(Point2<f64>, Option<Waypoint>)>,
+        clock_s: f64,
+        step_s: f64,
+        config: &FleetFlightConfig,
+    ) -> Result<(), NodeError> {
+        if let Some((waypoint, until)) = self.hovering.clone() {
+            if until <= clock_s + 1e-9 {
+                self.hovering = None;
+                self.collected.push(waypoint.cluster_id);
+                let stamp = self.publish_state(clock_s, &config.frame_id)?;
+                self.waiting_for = Some(stamp);
+                if config.silent_after == Some((uav, self.collected.len())) {
+                    self.silent = true;
+                    self.waiting_for = None;
+                }
+            }
+            return Ok(());
+        }
+        let Some((point, waypoint)) = target else {
+            return Ok(());
+        };
+        self.landed_at = None;
+        let to_go = point - self.position;
+        let reach_m = config.speed_mps * step_s;
+        if to_go.norm() > reach_m + 1e-9 {
+            self.position += to_go * (reach_m / to_go.norm());
+            return Ok(());
+        }
+        self.position = point;
+        match waypoint {
+            None => self.landed_at = Some(clock_s),
+            Some(waypoint) => {
+                let hover_s = waypoint.hover_duration.as_secs_f64();
+                (self.on_board).collect(
+                    waypoint.node_count,
+                    clock_s,
+                    config.node_collection_time_s,
+                );
+                self.visits.push(FlownVisit {
+                    cluster_id: waypoint.cluster_id,
+                    x: point.x,
+                    y: point.y,
+                    node_count: waypoint.node_count,
+                    hover_s,
+                    arrival_s: clock_s,
+                    plan_seq: self.newest.as_ref().map_or(0, |p| p.plan_seq),
+                });
+                self.hovering = Some((waypoint, clock_s + hover_s));
+            }
+        }
+        Ok(())
+    }
+
+    /// What it did, with the simulation ended at `clock_s`.
+    fn flight(&self, clock_s: f64) -> UavFlight {
+        let end_s = self.landed_at.unwrap_or(clock_s);
+        UavFlight {
+            uav: self.name.clone(),
+            visits: self.visits.clone(),
+            total_aoi_s: self.on_board.age_sum_s(end_s),
+            mission_time_s: if self.visits.is_empty() { 0.0 } else { end_s },
+            landed: self.landed_at.is_some(),
+            silent: self.silent,
+        }
+    }
+}
+
+/// Flies `instance` (whose `start` is every UAV's base) with the fleet of `config`.
+// Long: the fleet's event loop in the order the fleet lives it (reports until covered, plans,
+// states, the standing clock, the next event, each UAV's step); the steps are methods.
+pub fn fly_fleet(
+    instance: &Instance,
+    config: &FleetFlightConfig,
+) -> Result<FleetFlightReport, FleetFlightError> {
+    let mut node = simulator_node("fleet", &config.security)?;
+    let reports_topic = topics::CLUSTER_REPORTS.create(&node, &config.namespace)?;
+    let reports: ros2_client::Publisher<ClusterReport> = node
+        .create_publisher(&reports_topic, None)
+        .map_err(dds_error)?;
+    let base = Point2::new(instance.start.x, instance.start.y);
+    let mut uavs = (config.uavs.iter())
+        .map(|name| SimulatedUav::new(&mut node, name, base))
+        .collect::<Result<Vec<_>, _>>()?;
     let all: BTreeSet<u32> = instance.clusters.iter().map(|c| c.id).collect();
     let mut clock_s = 0.0;
     let mut reported_at: Option<Instant> = None;
     let mut states_at = Instant::now();
     let mut progress_at = Instant::now();
-    let stalled = |waiting_for: &str| FleetFlightError::Stalled {
-        waiting_for: waiting_for.to_owned(),
-        timeout: config.timeout,
-    };
     loop {
         // Before the first hover the plans must cover every cluster; reports sent before
         // discovery completes are lost, so they go out again every half second until then.
@@ -198,21 +305,8 @@ pub fn fly_fleet(
             reported_at = Some(Instant::now());
         }
         for uav in &mut uavs {
-            while let Ok(Some((plan, _))) = uav.plans.take() {
-                if uav
-                    .newest
-                    .as_ref()
-                    .is_none_or(|n| plan.plan_seq > n.plan_seq)
-                {
-                    uav.newest = Some(plan);
-                    progress_at = Instant::now();
-                }
-            }
-            if let (Some(stamp), Some(plan)) = (uav.waiting_for, &uav.newest) {
-                let answer = plan.uav_state_stamp;
-                if (answer.sec, answer.nanosec) >= (stamp.sec, stamp.nanosec) {
-                    uav.waiting_for = None;
-                }
+            if uav.take_plans() {
+                progress_at = Instant::now();
             }
         }
         if states_at.elapsed() >= STATE_PERIOD {
@@ -222,20 +316,12 @@ pub fn fly_fleet(
             }
         }
         if progress_at.elapsed() > config.timeout {
-            return Err(stalled(
-                "a plan that answers the last state, or the last clusters",
-            ));
+            return Err(FleetFlightError::Stalled {
+                waiting_for: "a plan that answers the last state, or the last clusters".into(),
+                timeout: config.timeout,
+            });
         }
-        // The clock stands while a plan is on its way: until every UAV has the newest one.
-        let newest_seq = uavs
-            .iter()
-            .filter_map(|uav| uav.newest.as_ref().map(|p| p.plan_seq))
-            .max();
-        let behind = uavs
-            .iter()
-            .any(|uav| !uav.silent && uav.newest.as_ref().map(|p| p.plan_seq) != newest_seq);
-        let waiting = uavs.iter().any(|uav| uav.waiting_for.is_some());
-        if newest_seq.is_none() || behind || waiting || awaiting_first_plans {
+        if plan_on_its_way(&uavs) || awaiting_first_plans {
             std::thread::sleep(Duration::from_millis(2));
             continue;
         }
@@ -249,14 +335,8 @@ pub fn fly_fleet(
         }
         // The next event: a hover ends or a UAV arrives.
         let targets: Vec<_> = uavs.iter().map(|uav| uav.target(base)).collect();
-        let step_s = uavs
-            .iter()
-            .zip(&targets)
-            .filter_map(|(uav, target)| match (&uav.hovering, target) {
-                (Some((_, until)), _) => Some(until - clock_s),
-                (None, Some((point, _))) => Some((point - uav.position).norm() / config.speed_mps),
-                (None, None) => None,
-            })
+        let step_s = (uavs.iter().zip(&targets))
+            .filter_map(|(uav, target)| uav.next_event_s(target, clock_s, config.speed_mps))
             .reduce(f64::min);
         let Some(step_s) = step_s.map(|s| s.max(0.0)) else {
             // Everyone is home or silent with clusters left: wait for a replan.
@@ -267,74 +347,30 @@ pub fn fly_fleet(
         clock_s += step_s;
         progress_at = Instant::now();
         for (k, (uav, target)) in uavs.iter_mut().zip(targets).enumerate() {
-            if let Some((waypoint, until)) = uav.hovering.clone() {
-                if until <= clock_s + 1e-9 {
-                    uav.hovering = None;
-                    uav.collected.push(waypoint.cluster_id);
-                    let stamp = uav.publish_state(clock_s, &config.frame_id)?;
-                    uav.waiting_for = Some(stamp);
-                    if config.silent_after == Some((k, uav.collected.len())) {
-                        uav.silent = true;
-                        uav.waiting_for = None;
-                    }
-                }
-                continue;
-            }
-            let Some((point, waypoint)) = target else {
-                continue;
-            };
-            uav.landed_at = None;
-            let to_go = point - uav.position;
-            let reach_m = config.speed_mps * step_s;
-            if to_go.norm() > reach_m + 1e-9 {
-                uav.position += to_go * (reach_m / to_go.norm());
-                continue;
-            }
-            uav.position = point;
-            match waypoint {
-                None => uav.landed_at = Some(clock_s),
-                Some(waypoint) => {
-                    let hover_s = waypoint.hover_duration.as_secs_f64();
-                    uav.on_board.collect(
-                        waypoint.node_count,
-                        clock_s,
-                        config.node_collection_time_s,
-                    );
-                    uav.visits.push(FlownVisit {
-                        cluster_id: waypoint.cluster_id,
-                        x: point.x,
-                        y: point.y,
-                        node_count: waypoint.node_count,
-                        hover_s,
-                        arrival_s: clock_s,
-                        plan_seq: uav.newest.as_ref().map_or(0, |p| p.plan_seq),
-                    });
-                    uav.hovering = Some((waypoint, clock_s + hover_s));
-                }
-            }
+            uav.advance(k, target, clock_s, step_s, config)?;
         }
     }
-    let flights: Vec<UavFlight> = uavs
-        .iter()
-        .map(|uav| {
-            let end_s = uav.landed_at.unwrap_or(clock_s);
-            UavFlight {
-                uav: uav.name.clone(),
-                visits: uav.visits.clone(),
-                total_aoi_s: uav.on_board.age_sum_s(end_s),
-                mission_time_s: if uav.visits.is_empty() { 0.0 } else { end_s },
-                landed: uav.landed_at.is_some(),
-                silent: uav.silent,
-            }
-        })
-        .collect();
+    let flights: Vec<UavFlight> = uavs.iter().map(|uav| uav.flight(clock_s)).collect();
     Ok(FleetFlightReport {
         total_aoi_s: flights.iter().map(|f| f.total_aoi_s).sum(),
-        last_plan_seq: uavs
-            .iter()
-            .filter_map(|uav| uav.newest.as_ref().map(|p| p.plan_seq))
-            .max()
-            .unwrap_or(0),
+        last_plan_seq: newest_plan_seq(&uavs).unwrap_or(0),
         uavs: flights,
     })
+}
+
+/// The newest plan_seq any UAV has.
+fn newest_plan_seq(uavs: &[SimulatedUav]) -> Option<u32> {
+    (uavs.iter())
+        .filter_map(|uav| uav.newest.as_ref().map(|p| p.plan_seq))
+        .max()
+}
+
+/// Whether the clock must stand because a plan is on its way: no plan yet, a UAV that is not
+/// silent without the newest one, or a state that no plan has answered yet.
+fn plan_on_its_way(uavs: &[SimulatedUav]) -> bool {
+    let newest_seq = newest_plan_seq(uavs);
+    let behind = (uavs.iter())
+        .any(|uav| !uav.silent && uav.newest.as_ref().map(|p| p.plan_seq) != newest_seq);
+    let waiting = uavs.iter().any(|uav| uav.waiting_for.is_some());
+    newest_seq.is_none() || behind || waiting
 }

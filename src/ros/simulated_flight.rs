@@ -250,6 +250,8 @@ impl<'a> Link<'a> {
 }
 
 /// Flies `instance` (whose `start` is the base) against the node in `config.namespace`.
+// Long: the flight's event loop (wait for a plan, fly a leg, hover, report) in the order a
+// UAV lives it; each step is a call to `Link` or the on-board bookkeeping.
 pub fn fly(instance: &Instance, config: &FlightConfig) -> Result<FlightReport, FlightError> {
     let mut node = simulator_node("uav", &config.security)?;
     let mut link = Link::open(&mut node, config)?;

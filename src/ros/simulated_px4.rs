@@ -49,6 +49,9 @@ fn px4_writer(def: TopicDef, unversioned: bool) -> TopicDef {
 
 /// Runs the vehicle `config` describes in `namespace` (PX4's `PX4_UXRCE_DDS_NS`) until it has
 /// flown and landed, or `timeout`; `unversioned`: on the topic names of a PX4 before v1.16.
+// Long: one loop of PX4's own order, per period: read the orders (modes, setpoints,
+// commands), step the vehicle, publish each of its topics with its QoS; the topics' setup
+// before it is one line each.
 pub fn fly(
     config: SimulatedConfig,
     namespace: &str,

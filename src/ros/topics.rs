@@ -12,7 +12,7 @@ use crate::interfaces::messages::{
 pub use crate::interfaces::topics::*;
 
 /// How long a reader or a service that failed to read waits before it tries again.
-pub const READ_RETRY: std::time::Duration = std::time::Duration::from_millis(100);
+pub(crate) const READ_RETRY: std::time::Duration = std::time::Duration::from_millis(100);
 
 /// A `TopicDef` as DDS sees it.
 pub trait DdsTopic {

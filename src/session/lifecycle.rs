@@ -68,7 +68,7 @@ impl Transition {
     /// The transition a `lifecycle_msgs/Transition` names: by its label when it has one (as
     /// `rclcpp_lifecycle` does: `ros2 service call` leaves the id 0), else by its id, any of
     /// the three shutdown ids meaning shutdown; `None` for one that is no request.
-    pub fn requested(id: u8, label: &str) -> Option<Transition> {
+    pub(crate) fn requested(id: u8, label: &str) -> Option<Transition> {
         use Transition::*;
         match (label, id) {
             ("configure", _) | ("", 1) => Some(Configure),
@@ -109,7 +109,7 @@ impl Transition {
     }
 
     /// The primary state it ends in when it succeeds.
-    pub fn goal(self) -> LifecycleState {
+    pub(crate) fn goal(self) -> LifecycleState {
         match self {
             Transition::Configure | Transition::Deactivate => LifecycleState::Inactive,
             Transition::Cleanup => LifecycleState::Unconfigured,
@@ -153,7 +153,7 @@ impl Transition {
     }
 
     /// The transition a recorded letter stands for (`letter`'s inverse).
-    pub fn of_letter(letter: char) -> Option<Option<Transition>> {
+    pub(crate) fn of_letter(letter: char) -> Option<Option<Transition>> {
         use Transition::*;
         [Configure, Cleanup, Activate, Deactivate, Shutdown]
             .into_iter()

@@ -7,6 +7,7 @@
 //! make the same decisions. It is a managed node's session (`lifecycle`): only an `active`
 //! one takes reports and plans.
 
+mod io;
 pub mod lifecycle;
 mod persist;
 mod transitions;
@@ -16,10 +17,11 @@ pub mod world_state;
 #[cfg(test)]
 mod tests;
 
-use std::sync::Arc;
+pub use io::{Counts, Effect, Input, Level, Planned};
+
 use std::time::{Duration, Instant};
 
-use self::lifecycle::{LifecycleEvent, LifecycleState, Transition};
+use self::lifecycle::LifecycleState;
 use self::persist::PersistSchedule;
 use self::uav::UavMission;
 use self::world_state::{UavSnapshot, WorldState};
@@ -27,115 +29,9 @@ use crate::instance::{Instance, PlanarPoint};
 use crate::interfaces::cluster_set::ClusterSet;
 use crate::interfaces::messages::{BatteryState, ClusterReport, TriggerResponse, UavState};
 use crate::interfaces::mission::{Battery, StateChange};
-use crate::interfaces::plan_input::{LostUav, Outcome, PlanInput};
+use crate::interfaces::plan_input::{LostUav, PlanInput};
 use crate::params::Params;
 use crate::plan::PlanStatus;
-
-/// A plan the planner finished for a job the session asked for.
-#[derive(Debug)]
-pub struct Planned {
-    pub job: Arc<PlanInput>,
-    pub outcome: Outcome,
-    /// `Some(i)`: the job's improving plan number `i` (0: the first, before the search);
-    /// `None`: its final plan.
-    pub improving: Option<u32>,
-}
-
-/// What the session hears. `R` names a service request, for its response.
-#[derive(Debug)]
-#[non_exhaustive]
-pub enum Input<R> {
-    Report(ClusterReport),
-    /// A state of the session's UAV number `uav`.
-    State {
-        uav: usize,
-        state: UavState,
-    },
-    /// A battery report of the session's UAV number `uav`.
-    Battery {
-        uav: usize,
-        battery: BatteryState,
-    },
-    /// `~/replan`: plan now.
-    Replan(R),
-    /// `~/clear`: forget the mission.
-    Clear(R),
-    /// Parameters were set at run time: the next plan uses them, the world state keeps them.
-    ParamsSet,
-    Planned(Planned),
-    /// `~/change_state`, asking for this transition (`None`: one that names none).
-    ChangeState(R, Option<Transition>),
-}
-
-impl<R> Input<R> {
-    /// Its letter in a recorded turn (`SessionTurn::inputs`).
-    pub fn letter(&self) -> char {
-        match self {
-            Input::Report(_) | Input::State { .. } | Input::Battery { .. } => 'm',
-            Input::ParamsSet => 's',
-            Input::Replan(_) => 'r',
-            Input::Clear(_) => 'c',
-            Input::Planned(_) => 'p',
-            Input::ChangeState(_, requested) => Transition::letter(*requested),
-        }
-    }
-}
-
-/// How much a log line matters (ROS's levels that the session uses).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[non_exhaustive]
-pub enum Level {
-    Info,
-    Warn,
-    Error,
-}
-
-/// What the session asks the node to do, in order.
-#[derive(Debug)]
-#[non_exhaustive]
-pub enum Effect<R> {
-    Log(Level, String),
-    /// Answer the service request `R`.
-    Respond(R, TriggerResponse),
-    /// Plan this job (it replaces any job the planner has not started).
-    Plan(Box<PlanInput>),
-    /// Write the world state (`Session::world_state`) before carrying out what follows.
-    Persist,
-    /// Publish (and record) `planned` as plan number `plan_seq`.
-    Publish {
-        planned: Box<Planned>,
-        plan_seq: u32,
-    },
-    /// Publish a step of a lifecycle transition on `~/transition_event`.
-    Lifecycle(LifecycleEvent),
-}
-
-impl<R> Effect<R> {
-    /// Its letter in a recorded turn (`SessionTurn::effects`); a log line has none.
-    pub fn letter(&self) -> Option<char> {
-        match self {
-            Effect::Log(..) => None,
-            Effect::Respond(..) => Some('a'),
-            Effect::Plan(_) => Some('j'),
-            Effect::Persist => Some('w'),
-            Effect::Publish { .. } => Some('p'),
-            Effect::Lifecycle(_) => Some('l'),
-        }
-    }
-}
-
-/// How many messages the session took and refused, for `/diagnostics`.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct Counts {
-    pub reports_accepted: u64,
-    pub reports_dropped: u64,
-    pub states_accepted: u64,
-    pub states_dropped: u64,
-    pub batteries_accepted: u64,
-    pub batteries_dropped: u64,
-    /// Reports, UAV states and battery states that arrived while the node was not active.
-    pub ignored_inactive: u64,
-}
 
 /// One mission: the node's clusters and UAVs, and when to plan and persist them.
 pub struct Session {
@@ -283,7 +179,7 @@ impl Session {
 
     /// When the node must call `turn` again at the latest, inputs or not: a debounced replan,
     /// a fleet UAV's state timeout, a moved state to write.
-    pub fn next_turn(&self, params: &Params, now: Instant) -> Option<Instant> {
+    pub(crate) fn next_turn(&self, params: &Params, now: Instant) -> Option<Instant> {
         if self.lifecycle != LifecycleState::Active {
             return self.persist.moved_due(now, params);
         }
@@ -300,23 +196,23 @@ impl Session {
     }
 
     /// The write the node asked for (`Effect::Persist`) failed: try again at the next turn.
-    pub fn persist_failed(&mut self) {
+    pub(crate) fn persist_failed(&mut self) {
         self.persist.urgent = true;
     }
 
     /// Whether something accepted is not written yet (a clean stop writes it).
-    pub fn persist_pending(&self) -> bool {
+    pub(crate) fn persist_pending(&self) -> bool {
         self.persist.enabled && (self.persist.urgent || self.persist.moved)
     }
 
     /// Whether a mission is under way: clusters reported or a UAV state taken (the datum may
     /// change only when none is).
-    pub fn holds_mission(&self) -> bool {
+    pub(crate) fn holds_mission(&self) -> bool {
         !self.clusters.is_empty() || self.uavs.iter().any(|uav| uav.mission.accepted() > 0)
     }
 
     /// The primary state the session is in.
-    pub fn lifecycle_state(&self) -> LifecycleState {
+    pub(crate) fn lifecycle_state(&self) -> LifecycleState {
         self.lifecycle
     }
 

@@ -29,7 +29,7 @@ impl PersistSchedule {
 
     /// When what only moved is to be written (the loop wakes up for it); `None`: nothing only
     /// moved, or nothing is kept.
-    pub fn moved_due(&self, now: Instant, params: &Params) -> Option<Instant> {
+    pub(crate) fn moved_due(&self, now: Instant, params: &Params) -> Option<Instant> {
         if !self.enabled || !self.moved {
             return None;
         }
@@ -40,7 +40,7 @@ impl PersistSchedule {
     }
 
     /// Whether the state is to be written at `now`.
-    pub fn due(&self, now: Instant, params: &Params) -> bool {
+    pub(crate) fn due(&self, now: Instant, params: &Params) -> bool {
         self.enabled && (self.urgent || self.moved_due(now, params).is_some_and(|at| at <= now))
     }
 

@@ -1,6 +1,7 @@
 //! The session's rules with a made-up clock: no DDS, no threads, no sleeping.
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 use proptest::prelude::*;
 
@@ -8,6 +9,7 @@ use super::*;
 use crate::fleet::FleetPlan;
 use crate::instance::Cluster;
 use crate::interfaces::messages::{Header, Point, Time};
+use crate::interfaces::plan_input::Outcome;
 use crate::plan::Plan;
 
 /// Service requests are numbered in these tests.

@@ -38,14 +38,14 @@ impl UavMission {
     }
 
     /// When it counts as lost with `timeout` (`None`: it cannot be).
-    pub fn lost_at(&self, timeout: Option<Duration>) -> Option<Instant> {
+    pub(crate) fn lost_at(&self, timeout: Option<Duration>) -> Option<Instant> {
         Some(self.last_state? + timeout?)
     }
 
     /// Whether its newest energy calls for a replan: budgets are on (`battery_capacity_j`),
     /// and the energy is its first, or moved by `battery_replan_fraction` of the capacity since
     /// the last plan (a UAV that spends faster than planned, in wind, drops clusters early).
-    pub fn energy_replan_due(&self, params: &Params) -> bool {
+    pub(crate) fn energy_replan_due(&self, params: &Params) -> bool {
         let capacity_j = params.battery_capacity_j;
         match (
             self.planned_with_energy_j,

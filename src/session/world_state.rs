@@ -19,7 +19,7 @@ use crate::interfaces::mission::MissionSnapshot;
 
 /// The first word of every state file, then the format version.
 const MAGIC: &str = "uav_aoi_planner-world-state";
-pub const FORMAT_VERSION: u32 = 1;
+const FORMAT_VERSION: u32 = 1;
 
 /// What one UAV's part of the state holds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -87,7 +87,7 @@ pub enum WorldStateError {
 
 impl WorldState {
     /// The file's bytes: the header line, then the JSON body.
-    pub fn to_bytes(&self) -> Vec<u8> {
+    fn to_bytes(&self) -> Vec<u8> {
         let body = serde_json::to_vec(self).expect("a world state always serialises");
         let mut bytes = format!(
             "{MAGIC} {FORMAT_VERSION} {} {:08x}\n",
@@ -166,7 +166,7 @@ impl WorldState {
 
     /// How old the state is at `now_unix_ns` (s; 0 for a state from the future, whose clock
     /// was ahead).
-    pub fn age_s(&self, now_unix_ns: u64) -> f64 {
+    pub(crate) fn age_s(&self, now_unix_ns: u64) -> f64 {
         now_unix_ns.saturating_sub(self.written_unix_ns) as f64 * 1e-9
     }
 }
@@ -174,7 +174,7 @@ impl WorldState {
 /// Moves a state file that cannot be read out of the way, to `<path>.corrupt-<unix ns>`
 /// beside it, so that the node starts empty and the file stays for a post-mortem; where it
 /// went.
-pub fn move_aside(path: &Path, now_unix_ns: u64) -> std::io::Result<PathBuf> {
+pub(crate) fn move_aside(path: &Path, now_unix_ns: u64) -> std::io::Result<PathBuf> {
     let mut name = path.file_name().unwrap_or_default().to_os_string();
     name.push(format!(".corrupt-{now_unix_ns}"));
     let aside = path.with_file_name(name);

@@ -31,7 +31,7 @@ use crate::model::Problem;
 
 /// Up to this many clusters, step 2 finds the most packets exactly: 2^M M K states, each
 /// extended to M K others (M = 12: 370 million steps, about half a second).
-pub const EXACT_SUBSETS_MAX_CLUSTERS: usize = 12;
+pub(crate) const EXACT_SUBSETS_MAX_CLUSTERS: usize = 12;
 
 /// The share of the iteration budget (`rc_replans`) the kept clusters are planned again with.
 const KEPT_REPLAN_SHARE: f64 = 0.25;
@@ -41,7 +41,7 @@ const KEPT_REPLAN_SHARE: f64 = 0.25;
 const TIED_SUBSETS_PLANNED: usize = 8;
 
 /// A tour within `problem.energy_budget_j` from `solver`'s own (see the module's steps).
-pub fn fit<S: Solver + ?Sized>(
+pub(crate) fn fit<S: Solver + ?Sized>(
     solver: &S,
     problem: &Problem,
     context: &mut SolveContext,
@@ -164,7 +164,7 @@ fn descend_within_budget(problem: &Problem, tour: Tour, budget_j: f64) -> Tour {
 /// How many of `visits`, flown in order, the battery allows before it would not bring the UAV
 /// home from the next: every visit is kept while the energy spent, that visit and the flight
 /// home from it fit `budget_j`; then it flies home.
-pub fn visits_before_the_cut(problem: &Problem, visits: &[Visit], budget_j: f64) -> usize {
+pub(crate) fn visits_before_the_cut(problem: &Problem, visits: &[Visit], budget_j: f64) -> usize {
     (1..=visits.len())
         .take_while(|&n| evaluate(problem, visits[..n].iter().copied()).energy_j <= budget_j)
         .last()
@@ -342,7 +342,7 @@ fn add_back_skipped(
 /// Held-Karp programme over (visited set, last hover point). Infinite where even that exceeds
 /// `budget_j`. For M <= `EXACT_SUBSETS_MAX_CLUSTERS`; the fleet uses it to split clusters
 /// among budgets.
-pub fn least_energy_of_subsets(problem: &Problem, budget_j: f64) -> Vec<f64> {
+pub(crate) fn least_energy_of_subsets(problem: &Problem, budget_j: f64) -> Vec<f64> {
     least_energy_programme(problem, budget_j).0
 }
 

@@ -54,7 +54,7 @@ impl Solver for ExactSolver {
 
 /// The largest M the budgeted programme takes: its states carry fronts of labels, each
 /// extended to every unvisited candidate (M = 10 plans in 0.2 s here, M = 12 in 5 s).
-pub const MAX_CLUSTERS_WITHIN_BUDGET: usize = 12;
+pub(crate) const MAX_CLUSTERS_WITHIN_BUDGET: usize = 12;
 
 /// One way of having visited a set, ending at a hover point: the weighted leg times so far
 /// (the hover there included) and the energy spent, and where it came from.
@@ -86,6 +86,8 @@ fn insert_into_front(front: &mut Vec<Label>, label: Label) {
 /// so a label beaten in both can never finish better. A label that cannot even fly home from
 /// its point within the budget is dropped (any way home is at least as long). Every set is a
 /// candidate answer, so skipped clusters fall out of the same programme.
+// Long: one labelling programme; its label fronts, the budget test and the read-back share
+// the per-set arrays, which split functions would pass around six at a time.
 pub(super) fn labels_within_budget(
     problem: &Problem,
     budget_j: f64,
@@ -180,13 +182,13 @@ pub(super) fn labels_within_budget(
 }
 
 /// The clusters of the bit mask `set` over `m` clusters, in index order.
-pub fn members_of_set(set: usize, m: usize) -> Vec<usize> {
+pub(crate) fn members_of_set(set: usize, m: usize) -> Vec<usize> {
     (0..m).filter(|&c| set & (1 << c) != 0).collect()
 }
 
 /// The packets of every subset of `problem`'s clusters, indexed by bit mask (those on board
 /// left out).
-pub fn packets_of_every_set(problem: &Problem) -> Vec<f64> {
+pub(crate) fn packets_of_every_set(problem: &Problem) -> Vec<f64> {
     let m = problem.cluster_count();
     (0..1usize << m)
         .map(|set| {

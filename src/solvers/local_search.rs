@@ -117,7 +117,7 @@ impl LocalSearchSolver {
 
 /// One descent from `points`, a tour over any subset of the problem's clusters: a local optimum
 /// of the order moves, hover points re-chosen by the DP (the fleet search orders routes so).
-pub fn descend(problem: &Problem, points: Vec<usize>) -> Vec<usize> {
+pub(crate) fn descend(problem: &Problem, points: Vec<usize>) -> Vec<usize> {
     Descent::new(points.len())
         .run(problem, points, Windows::All, false)
         .0
@@ -127,7 +127,7 @@ pub fn descend(problem: &Problem, points: Vec<usize>) -> Vec<usize> {
 /// each pass tries only the windows that join near heads, O(M) instead of O(M^2), so the optimum
 /// is a little weaker and found faster (from a kicked local optimum, 1.6x / 3x / 6x at M = 45 /
 /// 100 / 200 here): what `reconstruct`'s kicks use.
-pub fn descend_near(problem: &Problem, points: Vec<usize>) -> Vec<usize> {
+pub(crate) fn descend_near(problem: &Problem, points: Vec<usize>) -> Vec<usize> {
     Descent::new(points.len())
         .run(problem, points, Windows::NearHeads, false)
         .0
@@ -141,7 +141,7 @@ pub fn nearest_neighbour_order(problem: &Problem) -> Vec<usize> {
 
 /// The clusters of `share` nearest head first from where the UAV is (the fleet orders one
 /// UAV's share so).
-pub fn nearest_neighbour_order_among(problem: &Problem, share: &[usize]) -> Vec<usize> {
+pub(crate) fn nearest_neighbour_order_among(problem: &Problem, share: &[usize]) -> Vec<usize> {
     let mut left = share.to_vec();
     let mut position = problem.departure_in_map;
     let mut order = Vec::with_capacity(left.len());

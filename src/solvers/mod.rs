@@ -10,12 +10,13 @@ mod local_search;
 mod simulated_annealing;
 pub mod tour_moves;
 
-pub use exact::{members_of_set, packets_of_every_set, ExactSolver, MAX_CLUSTERS_WITHIN_BUDGET};
+pub use exact::ExactSolver;
+pub(crate) use exact::{members_of_set, MAX_CLUSTERS_WITHIN_BUDGET};
 pub use genetic::GeneticSolver;
-pub use local_search::{
-    descend, descend_near, nearest_neighbour_order, nearest_neighbour_order_among,
-    IteratedLocalSearchSolver, LocalSearchSolver,
-};
+#[cfg(feature = "learned")]
+pub(crate) use local_search::descend_near;
+pub(crate) use local_search::{descend, nearest_neighbour_order_among};
+pub use local_search::{nearest_neighbour_order, IteratedLocalSearchSolver, LocalSearchSolver};
 pub use simulated_annealing::SimulatedAnnealingSolver;
 
 use std::ops::ControlFlow;
@@ -108,7 +109,7 @@ impl<'a> SolveContext<'a> {
 
     /// `budget` iterations scaled by `budget_share`, rounded up (so at least one of a budget
     /// that has any).
-    pub fn share_of(&self, budget: usize) -> usize {
+    pub(crate) fn share_of(&self, budget: usize) -> usize {
         ((budget as f64 * self.budget_share).ceil() as usize).min(budget)
     }
 }
@@ -131,7 +132,7 @@ pub trait Solver: Send + Sync {
 }
 
 /// The local search that `ls` runs, and that `sampling-ls` polishes its best sample with.
-pub fn local_search(params: &Params) -> LocalSearchSolver {
+pub(crate) fn local_search(params: &Params) -> LocalSearchSolver {
     LocalSearchSolver {
         // Validated to lie in (0, limits::MAX_TIME_LIMIT_S]; the fallback only keeps a
         // hand-built `Params` from panicking here.
@@ -144,7 +145,7 @@ pub fn local_search(params: &Params) -> LocalSearchSolver {
 
 /// The solver of a classical strategy with its knobs from `params`; `None` for the learned
 /// strategies, which `policy` builds.
-pub fn build_classical(strategy: Strategy, params: &Params) -> Option<Box<dyn Solver>> {
+pub(crate) fn build_classical(strategy: Strategy, params: &Params) -> Option<Box<dyn Solver>> {
     match strategy {
         Strategy::Exact => Some(Box::new(ExactSolver {
             max_clusters: params.exact_max_clusters,

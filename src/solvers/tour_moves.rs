@@ -7,7 +7,7 @@ use rand::Rng;
 use crate::model::Problem;
 
 /// A uniformly random order with a uniformly random candidate in every cluster.
-pub fn random_tour(problem: &Problem, rng: &mut impl Rng) -> Vec<usize> {
+pub(crate) fn random_tour(problem: &Problem, rng: &mut impl Rng) -> Vec<usize> {
     let k = problem.candidates_per_cluster;
     let mut tour: Vec<usize> = (0..problem.cluster_count())
         .map(|c| c * k + rng.gen_range(0..k))
@@ -17,7 +17,7 @@ pub fn random_tour(problem: &Problem, rng: &mut impl Rng) -> Vec<usize> {
 }
 
 /// One random change: swap two visits, reverse a stretch, or move one visit's hover point.
-pub fn random_neighbour(problem: &Problem, tour: &mut [usize], rng: &mut impl Rng) {
+pub(crate) fn random_neighbour(problem: &Problem, tour: &mut [usize], rng: &mut impl Rng) {
     let n = tour.len();
     match rng.gen_range(0..3) {
         0 if n >= 2 => {
@@ -38,7 +38,7 @@ pub fn random_neighbour(problem: &Problem, tour: &mut [usize], rng: &mut impl Rn
 
 /// Order crossover (OX): a stretch of `first` in place, the other clusters in `second`'s order,
 /// each visit keeping the hover point of the parent it comes from.
-pub fn order_crossover(
+pub(crate) fn order_crossover(
     problem: &Problem,
     first: &[usize],
     second: &[usize],
@@ -66,7 +66,7 @@ pub fn order_crossover(
 
 /// The double-bridge kick of iterated local search: cut into four stretches A B C D and
 /// reconnect as A C B D, a change that 2-opt and relocate cannot undo in one move.
-pub fn double_bridge(tour: &mut Vec<usize>, rng: &mut impl Rng) {
+pub(crate) fn double_bridge(tour: &mut Vec<usize>, rng: &mut impl Rng) {
     let n = tour.len();
     if n < 4 {
         tour.shuffle(rng);
@@ -90,7 +90,7 @@ pub fn double_bridge(tour: &mut Vec<usize>, rng: &mut impl Rng) {
 /// A local double bridge: two adjacent stretches of at most `max_stretch` visits each, at a
 /// random place, swapped (A B -> B A), in place. Returns where the first begins, where the
 /// second begins now and where both end (exclusive). A tour of one visit stays as it is.
-pub fn swap_adjacent_stretches(
+pub(crate) fn swap_adjacent_stretches(
     tour: &mut [usize],
     max_stretch: usize,
     rng: &mut impl Rng,

@@ -112,11 +112,11 @@ pub struct Marker {
 }
 
 impl Marker {
-    pub const LINE_STRIP: i32 = 4;
-    pub const CYLINDER: i32 = 3;
-    pub const SPHERE_LIST: i32 = 7;
-    pub const ADD: i32 = 0;
-    pub const DELETEALL: i32 = 3;
+    pub(crate) const LINE_STRIP: i32 = 4;
+    pub(crate) const CYLINDER: i32 = 3;
+    pub(crate) const SPHERE_LIST: i32 = 7;
+    pub(crate) const ADD: i32 = 0;
+    pub(crate) const DELETEALL: i32 = 3;
 }
 
 /// `visualization_msgs/MarkerArray`.

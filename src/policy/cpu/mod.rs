@@ -104,12 +104,12 @@ impl CpuPolicy {
         }
     }
 
-    pub fn from_trained(trained: &TrainedPolicy) -> Self {
+    pub(crate) fn from_trained(trained: &TrainedPolicy) -> Self {
         Self::new(&trained.network, trained.config.feature_scales())
     }
 
     /// Encodes each instance of `features`: its tokens, and what the decoder reads of them.
-    pub fn encode_features(&self, features: &HostFeatures) -> CpuEncoded {
+    fn encode_features(&self, features: &HostFeatures) -> CpuEncoded {
         let d = self.d_model;
         let cluster_rows = features.clusters * features.cluster_features;
         let instances = (0..features.instances)

@@ -65,7 +65,7 @@ use crate::solvers::{ExactSolver, SolveContext, Solver};
 use crate::statistics::paired_t_test_less;
 
 /// First seed of the validation set (`gen --seed 900000 + i`), far from the benchmarks' seeds.
-pub const VALIDATION_SEED: u64 = 900_000;
+pub(crate) const VALIDATION_SEED: u64 = 900_000;
 
 /// Training instances of step `s` use ChaCha8 stream `TRAINING_STREAM + s`.
 const TRAINING_STREAM: u64 = 1 << 32;
@@ -259,6 +259,8 @@ impl<C: NetworkConfig> Setup<'_, C> {
     }
 }
 
+// Long: the training loop as burn's examples write it, in one place: resume or start,
+// then per epoch train, validate, checkpoint and report; the steps it calls are functions.
 fn train_with<C: NetworkConfig, B: Baseline<C>>(
     config: &TrainingConfig,
     network: &C,

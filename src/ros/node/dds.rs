@@ -382,7 +382,7 @@ pub(crate) fn participant(security: &Security) -> Result<rustdds::DomainParticip
 }
 
 /// `value` of the parameter `name` as ROS 2 types it.
-pub fn parameter_value(name: &str, value: &serde_json::Value) -> ParameterValue {
+fn parameter_value(name: &str, value: &serde_json::Value) -> ParameterValue {
     match value {
         serde_json::Value::Bool(b) => ParameterValue::Boolean(*b),
         serde_json::Value::Number(n) if n.is_f64() => {
@@ -449,7 +449,7 @@ fn trigger_server(
 /// What a `ros_distro` that this build's discovery layout does not match leaves out. Only the
 /// discovery layout is fixed at build time (ros2-client's features); the marker layout follows
 /// the parameter.
-pub fn distro_mismatch(wanted: crate::params::RosDistro) -> Option<String> {
+pub(crate) fn distro_mismatch(wanted: crate::params::RosDistro) -> Option<String> {
     use ros2_client::RosDistro as Built;
     let built = ros2_client::COMPILED_ROS_DISTRO;
     let humble_layout = built <= Built::Humble;

@@ -44,7 +44,7 @@ impl Restored {
 
 /// `<state_dir or log_dir>/<namespace>.<node>.state`: one file per node of the graph, so nodes
 /// sharing a folder keep apart.
-pub fn state_path(setup: &NodeSetup) -> PathBuf {
+pub(crate) fn state_path(setup: &NodeSetup) -> PathBuf {
     let params = &setup.params;
     let dir = match params.state_dir.is_empty() {
         true => &params.log_dir,

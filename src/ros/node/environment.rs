@@ -92,7 +92,9 @@ fn resolve_peer(peer: &str) -> Result<IpAddr, NodeError> {
 /// Connext relate a reply to its request in the sample's metadata (the RPC over DDS spec's
 /// enhanced mapping), Cyclone DDS in a header before the payload. An RMW that this DDS node
 /// cannot serve is an error naming the variable.
-pub fn service_mapping(rmw_implementation: Option<&str>) -> Result<ServiceMapping, NodeError> {
+pub(crate) fn service_mapping(
+    rmw_implementation: Option<&str>,
+) -> Result<ServiceMapping, NodeError> {
     match rmw_implementation.map(str::trim).unwrap_or_default() {
         "" | "rmw_fastrtps_cpp" | "rmw_fastrtps_dynamic_cpp" | "rmw_connextdds" => {
             Ok(ServiceMapping::Enhanced)

@@ -10,7 +10,7 @@ use crate::plan::PlanStatus;
 use crate::session::Session;
 
 /// How often the node publishes its health (`diagnostic_updater`'s 1 Hz).
-pub const DIAGNOSTICS_PERIOD: Duration = Duration::from_secs(1);
+pub(crate) const DIAGNOSTICS_PERIOD: Duration = Duration::from_secs(1);
 
 /// What `/diagnostics` reports about the node.
 pub struct Health {
@@ -40,7 +40,7 @@ impl Health {
 
     /// Counts a sample of `topic` that failed to decode as `type_name`; whether it is the
     /// topic's first (the node logs that one).
-    pub fn undecodable(&mut self, topic: &str, type_name: &str) -> bool {
+    pub(crate) fn undecodable(&mut self, topic: &str, type_name: &str) -> bool {
         let (count, _) = (self.undecodable)
             .entry(topic.to_owned())
             .or_insert_with(|| (0, type_name.to_owned()));
@@ -59,7 +59,7 @@ impl Health {
         }
     }
 
-    pub fn plan_published(&mut self, status: PlanStatus, reason: Option<&str>) {
+    pub(crate) fn plan_published(&mut self, status: PlanStatus, reason: Option<&str>) {
         self.plans_published += 1;
         if status == PlanStatus::Failed {
             self.plans_failed += 1;

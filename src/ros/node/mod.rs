@@ -18,6 +18,7 @@ mod durable;
 mod environment;
 mod events;
 mod health;
+mod inputs;
 mod lifecycle;
 mod outputs;
 mod planner;
@@ -34,11 +35,10 @@ use ros2_client::service::RmwRequestId;
 
 use self::dds::{distro_mismatch, Dds};
 use self::durable::{Durable, Restored};
-use self::events::{drain, next_event, Event};
+use self::events::{next_event, Event};
 use self::health::{Health, DIAGNOSTICS_PERIOD};
-use self::lifecycle::LifecycleCall;
-use self::outputs::{now_ns, open_recorder, Outputs, RecordedTopics, Recording};
-use self::planner::{finished_plans, planner_gone, Mailbox};
+use self::outputs::{now_ns, open_recorder, Outputs, Recording};
+use self::planner::{finished_plans, Mailbox};
 use super::args::RosArgs;
 use super::error::yaml_error;
 pub use super::error::NodeError;
@@ -52,7 +52,7 @@ use crate::session::{Effect, Input, Level, Planned, Session};
 pub(crate) use dds::participant;
 
 /// The namespace the node runs in unless `-r __ns:=` says otherwise.
-pub const DEFAULT_NAMESPACE: &str = "/uav";
+const DEFAULT_NAMESPACE: &str = "/uav";
 
 /// The longest the loop sleeps without looking at the shutdown flag (set by a signal handler).
 const SHUTDOWN_CHECK: Duration = Duration::from_secs(1);
@@ -101,7 +101,7 @@ impl NodeSetup {
 
     /// `<namespace>/<node>`: the node's name on the graph, the namespace of its private
     /// services, and whose world state a state file is.
-    pub fn qualified_name(&self) -> String {
+    pub(crate) fn qualified_name(&self) -> String {
         format!(
             "{}/{}",
             self.namespace.trim_end_matches('/'),
@@ -137,87 +137,85 @@ struct Serving {
 }
 
 impl Serving {
-    /// Records `message`, an input, on the recorded topic `topic` picks (`what` names it if
-    /// that fails).
-    fn record_input<M: serde::Serialize>(
-        &mut self,
-        topic: impl Fn(&RecordedTopics) -> usize,
-        what: &str,
-        message: &M,
-    ) {
-        if let Some(recording) = self.recording.as_mut() {
-            let channel = topic(&recording.topics);
-            let recorded = cdr::encode(message)
-                .map_err(RecorderError::from)
-                .and_then(|cdr| recording.recorder.record(channel, now_ns(), &cdr));
-            recording.note(&self.dds.node, what, recorded);
+    /// Stops after the loop ended with `outcome`: the newest state written, the recording
+    /// finished, the planner and DDS spinner threads joined (how one ended badly said on
+    /// stderr); the loop's error first, then the recording's.
+    fn shut_down(
+        mut self,
+        mailbox: &Mailbox,
+        planner_thread: std::thread::JoinHandle<()>,
+        spinner_thread: std::thread::JoinHandle<ros2_client::CreateResult<()>>,
+        outcome: Result<(), NodeError>,
+    ) -> Result<(), NodeError> {
+        rosout!(
+            self.dds.node,
+            LogLevel::Info,
+            "uav_aoi_planner shutting down"
+        );
+        // The newest position waits for its period; a clean stop writes it now.
+        if self.session.persist_pending() {
+            self.write_world_state(Instant::now());
         }
+        let finished = self.recording.take().map(|r| r.recorder.finish());
+        mailbox.close();
+        let planner_ended = planner_thread.join().err().map(panicked);
+        self.dds.node.stop_spinner();
+        let spinner_ended = match spinner_thread.join() {
+            Ok(Ok(())) => None,
+            Ok(Err(e)) => Some(format!("ended with an error: {e:?}")),
+            Err(payload) => Some(panicked(payload)),
+        };
+        // The node is gone from the graph by now: stderr is what is left to say it on.
+        for (thread, ended) in [("planner", planner_ended), ("DDS spinner", spinner_ended)] {
+            if let Some(how) = ended {
+                eprintln!("uav_aoi_planner: the {thread} thread {how}");
+            }
+        }
+        outcome?;
+        if let Some(finished) = finished {
+            finished?;
+        }
+        Ok(())
     }
 
-    /// Records what `event` brought and turns it into the session's input (a tick brings
-    /// none).
-    fn input(&mut self, event: Event) -> Result<Option<Input<Request>>, NodeError> {
-        Ok(Some(match event {
-            Event::Report(report) => {
-                self.record_input(|t| t.reports, "a report", &report);
-                Input::Report(report)
-            }
-            Event::State(uav, state) => {
-                self.record_input(|t| t.uavs[uav].state, "a UAV state", &state);
-                Input::State { uav, state }
-            }
-            Event::Battery(uav, battery) => {
-                self.record_input(|t| t.uavs[uav].battery, "a battery state", &battery);
-                Input::Battery { uav, battery }
-            }
-            Event::Undecodable(skipped) => {
-                self.skipped(skipped);
-                return Ok(None);
-            }
-            Event::Replan(id) => Input::Replan(Request::Replan(id)),
-            Event::Clear(id) => Input::Clear(Request::Clear(id)),
-            Event::Lifecycle(call) => return Ok(self.lifecycle_call(call)),
-            Event::Planned(planned) => Input::Planned(*planned),
-            // Taken by the bridge in `handle` before the session's turn.
-            #[cfg(feature = "px4")]
-            Event::Px4(_) => return Ok(None),
-            Event::PlannerGone => return Err(planner_gone()),
-            Event::Tick => return Ok(None),
-        }))
-    }
-
-    /// A `~/change_state` request as the session's input; a query answered at once.
-    fn lifecycle_call(&self, call: LifecycleCall) -> Option<Input<Request>> {
-        match call {
-            LifecycleCall::ChangeState(id, requested) => {
-                Some(Input::ChangeState(Request::ChangeState(id), requested))
-            }
-            LifecycleCall::Query(query, id) => {
-                let state = self.session.lifecycle_state();
-                if let Err(e) = self.dds.lifecycle.answer(query, id, state) {
-                    rosout!(
-                        self.dds.node,
-                        LogLevel::Warn,
-                        "cannot answer a lifecycle {query:?} request: {e}"
-                    );
-                }
-                None
+    /// Hands the session the world state restored at start-up (saying what it could not take),
+    /// and the PX4 bridges the missions they go on from (the vehicle keeps its position).
+    fn resume(&mut self, state: WorldState, now: Instant) {
+        for warning in self.session.restore(state, now) {
+            rosout!(self.dds.node, LogLevel::Warn, "{warning}");
+        }
+        #[cfg(feature = "px4")]
+        for (vehicle, uav) in (self.px4.vehicles.iter_mut()).zip(self.session.world_state(now).uavs)
+        {
+            if let Some(vehicle) = vehicle {
+                vehicle.bridge.resume(&uav.mission, now);
             }
         }
     }
 
-    /// Counts a sample that failed to decode on `/diagnostics`, and says the first of each
-    /// topic.
-    fn skipped(&mut self, skipped: events::Undecodable) {
-        if self.health.undecodable(&skipped.topic, &skipped.type_name) {
+    /// Publishes `/diagnostics` (and says what the PX4 discovery found wrong) once a period.
+    fn publish_health_if_due(&mut self, now: Instant) {
+        if now < self.next_diagnostics {
+            return;
+        }
+        self.next_diagnostics = now + DIAGNOSTICS_PERIOD;
+        #[cfg(feature = "px4")]
+        for fault in self.px4.check_discovered(&self.dds.participant) {
+            rosout!(self.dds.node, LogLevel::Error, "{fault}");
+        }
+        #[allow(unused_mut)]
+        let mut array =
+            self.health
+                .diagnostics(&self.session, self.recording.as_ref(), &self.durable);
+        #[cfg(feature = "px4")]
+        array
+            .status
+            .extend(self.px4.diagnostics(&self.dds.private_namespace, now));
+        if let Err(e) = self.dds.diagnostics.publish(array) {
             rosout!(
                 self.dds.node,
                 LogLevel::Warn,
-                "a sample on {} could not be decoded as {} and was skipped: {}; further ones \
-                 are counted on /diagnostics (undecodable_samples)",
-                skipped.topic,
-                skipped.type_name,
-                skipped.reason
+                "cannot publish diagnostics: {e:?}"
             );
         }
     }
@@ -251,34 +249,7 @@ impl Serving {
         inputs.extend(bridged);
         inputs.extend(self.input(first)?);
         inputs.extend(finished_plans(plans)?.into_iter().map(Input::Planned));
-        let mut skipped = Vec::new();
-        let mut waiting: Vec<Event> = drain(&self.dds.reports, |u| skipped.push(u))
-            .into_iter()
-            .map(Event::Report)
-            .collect();
-        for (k, uav) in self.dds.uavs.iter().enumerate() {
-            let states = drain(&uav.states, |u| skipped.push(u));
-            waiting.extend(states.into_iter().map(|state| Event::State(k, state)));
-            let batteries = drain(&uav.batteries, |u| skipped.push(u));
-            waiting.extend(
-                batteries
-                    .into_iter()
-                    .map(|battery| Event::Battery(k, battery)),
-            );
-        }
-        waiting.extend(skipped.into_iter().map(Event::Undecodable));
-        for event in waiting {
-            inputs.extend(self.input(event)?);
-        }
-        while let Ok(Some((id, _))) = self.dds.replan.receive_request() {
-            inputs.push(Input::Replan(Request::Replan(id)));
-        }
-        while let Ok(Some((id, _))) = self.dds.clear.receive_request() {
-            inputs.push(Input::Clear(Request::Clear(id)));
-        }
-        for call in self.dds.lifecycle.waiting_calls() {
-            inputs.extend(self.lifecycle_call(call));
-        }
+        self.waiting_inputs(&mut inputs)?;
         #[cfg(feature = "px4")]
         if inputs.iter().any(|input| matches!(input, Input::Clear(_))) {
             for vehicle in self.px4.vehicles.iter_mut().flatten() {
@@ -295,28 +266,7 @@ impl Serving {
             .params
             .mission_held
             .store(self.session.holds_mission(), Ordering::SeqCst);
-        if now >= self.next_diagnostics {
-            self.next_diagnostics = now + DIAGNOSTICS_PERIOD;
-            #[cfg(feature = "px4")]
-            for fault in self.px4.check_discovered(&self.dds.participant) {
-                rosout!(self.dds.node, LogLevel::Error, "{fault}");
-            }
-            #[allow(unused_mut)]
-            let mut array =
-                self.health
-                    .diagnostics(&self.session, self.recording.as_ref(), &self.durable);
-            #[cfg(feature = "px4")]
-            array
-                .status
-                .extend(self.px4.diagnostics(&self.dds.private_namespace, now));
-            if let Err(e) = self.dds.diagnostics.publish(array) {
-                rosout!(
-                    self.dds.node,
-                    LogLevel::Warn,
-                    "cannot publish diagnostics: {e:?}"
-                );
-            }
-        }
+        self.publish_health_if_due(now);
         Ok(())
     }
 
@@ -482,6 +432,11 @@ impl Serving {
     }
 }
 
+/// How a thread that panicked ended, from its panic's payload.
+fn panicked(payload: Box<dyn std::any::Any + Send>) -> String {
+    format!("panicked: {}", crate::plan::panic_message(payload.as_ref()))
+}
+
 /// Runs the node until `shutdown` is set (by SIGINT or SIGTERM in the binary).
 pub fn run(mut setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeError> {
     let state_path = durable::state_path(&setup);
@@ -536,18 +491,7 @@ pub fn run(mut setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeEr
     restored.log(&serving.dds.node);
     let Restored { state, .. } = restored;
     if let Some(state) = state {
-        for warning in serving.session.restore(state, started) {
-            rosout!(serving.dds.node, LogLevel::Warn, "{warning}");
-        }
-        // The bridges go on from what the session restored (the vehicle keeps its position).
-        #[cfg(feature = "px4")]
-        for (vehicle, uav) in
-            (serving.px4.vehicles.iter_mut()).zip(serving.session.world_state(started).uavs)
-        {
-            if let Some(vehicle) = vehicle {
-                vehicle.bridge.resume(&uav.mission, started);
-            }
-        }
+        serving.resume(state, started);
     }
     let mut now = started;
     let outcome = loop {
@@ -564,36 +508,5 @@ pub fn run(mut setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeEr
             break Err(e);
         }
     };
-    rosout!(
-        serving.dds.node,
-        LogLevel::Info,
-        "uav_aoi_planner shutting down"
-    );
-    // The newest position waits for its period; a clean stop writes it now.
-    if serving.session.persist_pending() {
-        serving.write_world_state(Instant::now());
-    }
-    let finished = serving.recording.take().map(|r| r.recorder.finish());
-    mailbox.close();
-    let panicked = |payload: Box<dyn std::any::Any + Send>| {
-        format!("panicked: {}", crate::plan::panic_message(payload.as_ref()))
-    };
-    let planner_ended = planner_thread.join().err().map(panicked);
-    serving.dds.node.stop_spinner();
-    let spinner_ended = match spinner_thread.join() {
-        Ok(Ok(())) => None,
-        Ok(Err(e)) => Some(format!("ended with an error: {e:?}")),
-        Err(payload) => Some(panicked(payload)),
-    };
-    // The node is gone from the graph by now: stderr is what is left to say it on.
-    for (thread, ended) in [("planner", planner_ended), ("DDS spinner", spinner_ended)] {
-        if let Some(how) = ended {
-            eprintln!("uav_aoi_planner: the {thread} thread {how}");
-        }
-    }
-    outcome?;
-    if let Some(finished) = finished {
-        finished?;
-    }
-    Ok(())
+    serving.shut_down(&mailbox, planner_thread, spinner_thread, outcome)
 }

@@ -121,7 +121,7 @@ impl Outputs {
 
     /// Each UAV's plan message, by the UAV's number.
     #[cfg(feature = "px4")]
-    pub fn uav_plans(&self) -> impl Iterator<Item = (usize, &PlanMessage)> {
+    pub(crate) fn uav_plans(&self) -> impl Iterator<Item = (usize, &PlanMessage)> {
         self.uavs.iter().map(|uav| (uav.k, &uav.plan))
     }
 
@@ -185,7 +185,7 @@ impl Outputs {
 /// Writes the mission files of `job`'s final plan `outcome` in every one of `export_formats`
 /// into `folder` (`mission.plan`, ...; a fleet's: `mission.<uav>.plan`, ...), each replaced
 /// atomically; a UAV whose plan failed keeps its last file. Returns the files written.
-pub fn export_missions(
+pub(crate) fn export_missions(
     job: &Job,
     outcome: &Outcome,
     folder: &Path,
@@ -221,14 +221,14 @@ pub fn export_missions(
     Ok(written)
 }
 
-pub fn now_ns() -> u64 {
+pub(crate) fn now_ns() -> u64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64)
 }
 
 /// A new recording folder `log_dir/<node>_<unix seconds>_<pid>` for this run.
-pub fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Recording, NodeError> {
+pub(crate) fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Recording, NodeError> {
     let spec = |topic: TopicDef, schema: String| TopicSpec {
         name: topic.full_name(namespace),
         type_name: topic.ros_type(),

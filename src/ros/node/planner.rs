@@ -24,7 +24,7 @@ pub struct Mailbox {
 
 impl Mailbox {
     /// Replaces any job not yet taken.
-    pub fn post(&self, job: Job) {
+    pub(crate) fn post(&self, job: Job) {
         self.slot.lock().expect("mailbox lock").0 = Some(job);
         self.wake.notify_one();
     }
@@ -114,7 +114,9 @@ pub fn spawn(
 
 /// Every plan the planner thread has finished; an error once that thread is gone (after the
 /// plans it sent before it went), so that the node exits and a launcher can restart it.
-pub fn finished_plans(plans: &smol::channel::Receiver<Planned>) -> Result<Vec<Planned>, NodeError> {
+pub(crate) fn finished_plans(
+    plans: &smol::channel::Receiver<Planned>,
+) -> Result<Vec<Planned>, NodeError> {
     let mut finished = Vec::new();
     loop {
         match plans.try_recv() {
@@ -129,7 +131,7 @@ pub fn finished_plans(plans: &smol::channel::Receiver<Planned>) -> Result<Vec<Pl
 }
 
 /// The error that ends the node when the planner thread has ended.
-pub fn planner_gone() -> NodeError {
+pub(crate) fn planner_gone() -> NodeError {
     NodeError::PlannerStopped(
         "it ended unexpectedly; exiting so that a launcher can restart the node".to_owned(),
     )

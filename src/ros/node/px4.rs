@@ -23,7 +23,7 @@ use crate::session::Level;
 use crate::session::{Effect, Input};
 
 /// With no telemetry for this long after start, a WARN names what the bridge listens to.
-pub const SILENT_WARNING_AFTER: Duration = Duration::from_secs(5);
+const SILENT_WARNING_AFTER: Duration = Duration::from_secs(5);
 /// A problem stays on `/diagnostics` this long after it was last said.
 const PROBLEM_SHOWN_FOR: Duration = Duration::from_secs(10);
 
@@ -79,7 +79,7 @@ impl Px4Link {
     }
 
     /// Logs that PX4 has said nothing, once per vehicle, `SILENT_WARNING_AFTER` after start.
-    pub fn silent_warnings(&mut self, now: Instant) -> Vec<String> {
+    fn silent_warnings(&mut self, now: Instant) -> Vec<String> {
         let due = now >= self.started + SILENT_WARNING_AFTER;
         let mut warnings = Vec::new();
         for vehicle in self.vehicles.iter_mut().flatten() {
@@ -101,7 +101,10 @@ impl Px4Link {
 
     /// Checks the writers `participant` discovered against what each bridge reads; the
     /// faults found that were not there at the last check, to log as ERROR.
-    pub fn check_discovered(&mut self, participant: &rustdds::DomainParticipant) -> Vec<String> {
+    pub(crate) fn check_discovered(
+        &mut self,
+        participant: &rustdds::DomainParticipant,
+    ) -> Vec<String> {
         if self.vehicles.iter().all(Option::is_none) {
             return Vec::new();
         }
