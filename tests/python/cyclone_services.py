@@ -21,14 +21,11 @@ import time
 from dataclasses import dataclass
 
 import loopback  # noqa: E402 (the folder of this script is on the path)
+from loopback import check  # noqa: E402
 
 loopback.reenter(__file__)
 
-os.environ["CYCLONEDDS_URI"] = (
-    "<CycloneDDS><Domain id='any'><General><Interfaces><NetworkInterface name='lo'/></Interfaces>"
-    "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
-    "<Peers><Peer address='127.0.0.1'/></Peers></Discovery></Domain></CycloneDDS>"
-)
+os.environ["CYCLONEDDS_URI"] = loopback.CYCLONE_ON_LOOPBACK
 
 from cyclonedds.core import Qos, Policy  # noqa: E402
 from cyclonedds.domain import DomainParticipant  # noqa: E402
@@ -41,13 +38,6 @@ from cyclonedds.util import duration  # noqa: E402
 
 NODE = "uav/uav_aoi_planner"  # the node in its default namespace, /uav
 CLIENT_ID = 0x0123456789ABCDEF
-
-
-def check(condition, message):
-    if not condition:
-        print(f"FAIL: {message}", file=sys.stderr)
-        sys.exit(1)
-    print(f"ok: {message}")
 
 
 # Each request and reply begins with rmw_cyclonedds_cpp's header (cdds_request_header_t).

@@ -26,15 +26,11 @@ import tempfile
 import time
 
 import loopback  # noqa: E402 (the folder of this script is on the path)
+from loopback import check  # noqa: E402
 
 loopback.reenter(__file__)
 
-# Cyclone on loopback only, unicast discovery to 127.0.0.1 (no multicast needed).
-os.environ["CYCLONEDDS_URI"] = (
-    "<CycloneDDS><Domain id='any'><General><Interfaces><NetworkInterface name='lo'/></Interfaces>"
-    "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
-    "<Peers><Peer address='127.0.0.1'/></Peers></Discovery></Domain></CycloneDDS>"
-)
+os.environ["CYCLONEDDS_URI"] = loopback.CYCLONE_ON_LOOPBACK
 
 from cyclonedds.core import Qos, Policy  # noqa: E402
 from cyclonedds.domain import DomainParticipant  # noqa: E402
@@ -57,13 +53,6 @@ from ros_types import (  # noqa: E402
 
 HEADS = {3: (1000.0, 0.0, 10), 8: (1000.0, 1000.0, 20), 5: (0.0, 1000.0, 30)}
 POISON_ID = 99
-
-
-def check(condition, message):
-    if not condition:
-        print(f"FAIL: {message}", file=sys.stderr)
-        sys.exit(1)
-    print(f"ok: {message}")
 
 
 def exchange_with_cyclone():

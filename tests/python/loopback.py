@@ -1,6 +1,7 @@
 """A network namespace whose only interface is loopback, for the DDS checks that run on one
-host (interop.py, state_flood_cpu.py): the calling script re-runs itself inside one, with
-multicast routed to `lo`, so no DDS traffic can leave the machine.
+host (interop.py, cyclone_services.py, state_flood_cpu.py): the calling script re-runs itself
+inside one, with multicast routed to `lo`, so no DDS traffic can leave the machine; Cyclone
+DDS's configuration for it, and the checks' one way to say ok or fail.
 """
 import os
 import subprocess
@@ -21,3 +22,20 @@ def reenter(script):
     )
     env = dict(os.environ, **{INSIDE: "1"})
     sys.exit(subprocess.call(["unshare", "-rn", "sh", "-c", command, script, *sys.argv[1:]], env=env))
+
+
+# Cyclone DDS on loopback only, unicast discovery to 127.0.0.1 (no multicast needed): set as
+# CYCLONEDDS_URI before cyclonedds is imported.
+CYCLONE_ON_LOOPBACK = (
+    "<CycloneDDS><Domain id='any'><General><Interfaces><NetworkInterface name='lo'/></Interfaces>"
+    "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
+    "<Peers><Peer address='127.0.0.1'/></Peers></Discovery></Domain></CycloneDDS>"
+)
+
+
+def check(condition, message):
+    """Says `ok: message`, or `FAIL: message` on stderr and exits with status 1."""
+    if not condition:
+        print(f"FAIL: {message}", file=sys.stderr)
+        sys.exit(1)
+    print(f"ok: {message}")
