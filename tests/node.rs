@@ -1314,3 +1314,45 @@ fn a_managed_node_plans_only_once_configured_and_activated() {
     assert_eq!(state().label, "finalized");
     node.stop().unwrap();
 }
+
+/// Not a `std_srvs/Trigger` request at all: no bytes.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct NoBytes {}
+impl ros2_client::Message for NoBytes {}
+
+/// A request that cannot be decoded is counted on `/diagnostics` as a sample of its service,
+/// said on `/rosout` and skipped; the service goes on answering the requests after it.
+#[test]
+fn an_undecodable_service_request_is_counted_said_and_skipped() {
+    if !support::in_loopback_namespace() {
+        return;
+    }
+    let node = InProcessNode::start("/uav", node_params());
+    let mut peer = Peer::new("peer", "/uav");
+    let rosout = peer.subscribe_rosout();
+    let diagnostics = peer.subscribe_diagnostics();
+    let clear =
+        peer.service_client::<TriggerRequest, TriggerResponse>("clear", "std_srvs", "Trigger");
+    let junk = peer.service_client::<NoBytes, TriggerResponse>("clear", "std_srvs", "Trigger");
+    peer.spin();
+    assert!(call(&clear, TriggerRequest::default()).success);
+    // The junk client's writer may be discovered later than the valid one's.
+    for _ in 0..10 {
+        junk.send_request(NoBytes {}).unwrap();
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let status = support::diagnostics_where(&diagnostics, |_, values| {
+        values["undecodable_samples"].starts_with("~/clear: ")
+    });
+    assert_eq!(status.level, DiagnosticStatus::WARN, "{status:?}");
+    let said = "a sample on ~/clear could not be decoded as std_srvs/srv/Trigger";
+    let logged: Vec<_> = std::iter::from_fn(|| rosout.take().ok().flatten()).collect();
+    assert!(
+        logged.iter().any(|(log, _)| log.msg.contains(said)),
+        "{:?}",
+        logged.iter().map(|(log, _)| &log.msg).collect::<Vec<_>>()
+    );
+    let cleared = call(&clear, TriggerRequest::default());
+    assert!(cleared.success, "{cleared:?}");
+    node.stop().unwrap();
+}

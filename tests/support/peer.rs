@@ -17,6 +17,7 @@ pub struct Peer {
     pub node: Node,
     pub reports: Publisher<ClusterReport>,
     pub plans: Subscription<Plan>,
+    context: Context,
     namespace: String,
 }
 
@@ -34,6 +35,7 @@ impl Peer {
             node,
             reports,
             plans,
+            context,
             namespace: namespace.to_owned(),
         }
     }
@@ -53,6 +55,12 @@ impl Peer {
     /// A subscription of `/diagnostics`.
     pub fn subscribe_diagnostics(&mut self) -> Subscription<DiagnosticArray> {
         let topic = topics::DIAGNOSTICS.create(&self.node, "/").unwrap();
+        self.node.create_subscription(&topic, None).unwrap()
+    }
+
+    /// A subscription of `/rosout`, where the node logs.
+    pub fn subscribe_rosout(&mut self) -> Subscription<ros2_client::log::Log> {
+        let topic = self.context.get_rosout_topic();
         self.node.create_subscription(&topic, None).unwrap()
     }
 

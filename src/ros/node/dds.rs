@@ -6,15 +6,14 @@ use std::net::{IpAddr, Ipv4Addr};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
-use ros2_client::{
-    Context, Name, Node, NodeName, NodeOptions, ParameterValue, QosProfile, ServiceMapping,
-    ServiceTypeName,
-};
+use ros2_client::{Context, Node, NodeName, NodeOptions, ParameterValue};
 use rustdds::dds::CreateError;
 use rustdds::{DomainParticipantBuilder, DomainParticipantSecurityConfigFiles};
 
 use super::environment::{self, Discovery, DiscoveryRange};
 use super::lifecycle::LifecycleServer;
+use super::services::{Service, ServiceSite};
+use super::undecodable::Undecodable;
 use super::{NodeError, NodeSetup};
 use crate::interfaces::messages::{
     BatteryState, ClusterReport, DiagnosticArray, DistroMarkerArray, FleetPlan as FleetPlanMessage,
@@ -129,6 +128,17 @@ pub struct Inbox<M: 'static> {
     pub topic: String,
     /// The ROS type it decodes, e.g. `uav_aoi_planner/msg/UavState`.
     pub type_name: String,
+}
+
+impl<M> Inbox<M> {
+    /// A sample of this inbox that failed to decode, for `reason`.
+    pub(super) fn undecodable(&self, reason: String) -> Undecodable {
+        Undecodable {
+            topic: self.topic.clone(),
+            type_name: self.type_name.clone(),
+            reason,
+        }
+    }
 }
 
 impl<M: serde::de::DeserializeOwned + 'static> Inbox<M> {
@@ -246,9 +256,13 @@ impl Dds {
             false => Some(publisher(&mut node, topics::FLEET_PLAN, "")?),
         };
         let private_namespace = setup.qualified_name();
+        let site = ServiceSite {
+            mapping: services,
+            namespace: &private_namespace,
+        };
         Ok(Self {
-            replan: trigger_server(&mut node, services, &private_namespace, "replan")?,
-            clear: trigger_server(&mut node, services, &private_namespace, "clear")?,
+            replan: site.serve(&mut node, "replan", TRIGGER)?,
+            clear: site.serve(&mut node, "clear", TRIGGER)?,
             lifecycle: LifecycleServer::open(&mut node, services, &private_namespace)?,
             diagnostics: publisher(&mut node, topics::DIAGNOSTICS, "/")?,
             node,
@@ -424,27 +438,10 @@ fn json_value(value: &ParameterValue) -> Option<serde_json::Value> {
     })
 }
 
-pub type TriggerServer = ros2_client::Server<TriggerRequest, TriggerResponse>;
+pub type TriggerServer = Service<TriggerRequest, TriggerResponse>;
 
-/// A `std_srvs/Trigger` service named `namespace/base` (a `~/base` private service), served
-/// in the request/reply `mapping` of the peers' RMW.
-fn trigger_server(
-    node: &mut Node,
-    mapping: ServiceMapping,
-    namespace: &str,
-    base: &str,
-) -> Result<TriggerServer, NodeError> {
-    let name =
-        Name::new(namespace, base).map_err(|e| NodeError::Name(format!("~/{base}: {e:?}")))?;
-    node.create_server(
-        mapping,
-        &name,
-        &ServiceTypeName::new("std_srvs", "Trigger"),
-        QosProfile::publisher_default(),
-        QosProfile::publisher_default(),
-    )
-    .map_err(dds_error)
-}
+/// `std_srvs/srv/Trigger`, the type of `~/replan` and `~/clear`.
+const TRIGGER: (&str, &str) = ("std_srvs", "Trigger");
 
 /// What a `ros_distro` that this build's discovery layout does not match leaves out. Only the
 /// discovery layout is fixed at build time (ros2-client's features); the marker layout follows

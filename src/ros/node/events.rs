@@ -11,6 +11,7 @@ use ros2_client::service::RmwRequestId;
 
 use super::dds::{self, Dds, Inbox};
 use super::lifecycle::LifecycleCall;
+pub(super) use super::undecodable::Undecodable;
 use crate::interfaces::messages::{BatteryState, ClusterReport, UavState};
 use crate::session::Planned;
 #[cfg(feature = "px4")]
@@ -37,23 +38,6 @@ pub(super) enum Event {
     Tick,
 }
 
-/// A sample of `topic` that failed to decode as `type_name`, and why.
-pub(super) struct Undecodable {
-    pub(super) topic: String,
-    pub(super) type_name: String,
-    pub(super) reason: String,
-}
-
-impl Undecodable {
-    pub(super) fn on<M>(inbox: &Inbox<M>, reason: String) -> Self {
-        Self {
-            topic: inbox.topic.clone(),
-            type_name: inbox.type_name.clone(),
-            reason,
-        }
-    }
-}
-
 /// The next event, or `Tick` at `deadline`. Each source is awaited without taking anything
 /// from the others, so whatever is not returned stays queued for the next call.
 pub(super) async fn next_event(
@@ -65,24 +49,39 @@ pub(super) async fn next_event(
     let report = async {
         match dds.reports.next().await {
             Ok(report) => Event::Report(report),
-            Err(reason) => Event::Undecodable(Undecodable::on(&dds.reports, reason)),
+            Err(reason) => Event::Undecodable(dds.reports.undecodable(reason)),
         }
     };
     let state = async {
         match next_from_uavs(&dds.uavs, |uav| &uav.states).await {
             (k, Ok(state)) => Event::State(k, state),
-            (k, Err(reason)) => Event::Undecodable(Undecodable::on(&dds.uavs[k].states, reason)),
+            (k, Err(reason)) => Event::Undecodable(dds.uavs[k].states.undecodable(reason)),
         }
     };
     let battery = async {
         match next_from_uavs(&dds.uavs, |uav| &uav.batteries).await {
             (k, Ok(battery)) => Event::Battery(k, battery),
-            (k, Err(reason)) => Event::Undecodable(Undecodable::on(&dds.uavs[k].batteries, reason)),
+            (k, Err(reason)) => Event::Undecodable(dds.uavs[k].batteries.undecodable(reason)),
         }
     };
-    let replan = async { Event::Replan(next_request(&dds.replan).await) };
-    let clear = async { Event::Clear(next_request(&dds.clear).await) };
-    let lifecycle = async { Event::Lifecycle(dds.lifecycle.next_call().await) };
+    let replan = async {
+        match dds.replan.next_request().await {
+            Ok((id, _)) => Event::Replan(id),
+            Err(unreadable) => Event::Undecodable(unreadable),
+        }
+    };
+    let clear = async {
+        match dds.clear.next_request().await {
+            Ok((id, _)) => Event::Clear(id),
+            Err(unreadable) => Event::Undecodable(unreadable),
+        }
+    };
+    let lifecycle = async {
+        match dds.lifecycle.next_call().await {
+            Ok(call) => Event::Lifecycle(call),
+            Err(unreadable) => Event::Undecodable(unreadable),
+        }
+    };
     let planned = async {
         match plans.recv().await {
             Ok(planned) => Event::Planned(Box::new(planned)),
@@ -152,19 +151,8 @@ where
         match inbox.take() {
             Ok(Some(sample)) => samples.push(sample),
             Ok(None) => return samples,
-            Err(reason) => skipped(Undecodable::on(inbox, reason)),
+            Err(reason) => skipped(inbox.undecodable(reason)),
         }
-    }
-}
-
-/// The id of the next request `server` receives.
-async fn next_request(server: &dds::TriggerServer) -> RmwRequestId {
-    loop {
-        match server.async_receive_request().await {
-            Ok((id, _)) => return id,
-            // A request that cannot be read: not a reason to spin on the next one.
-            Err(_) => smol::Timer::after(crate::ros::topics::READ_RETRY).await,
-        };
     }
 }
 
@@ -181,7 +169,7 @@ fn heard<M>(
 ) -> Heard {
     match sample {
         Ok(message) => (k, Ok(wrap(message))),
-        Err(reason) => (k, Err(Undecodable::on(inbox, reason))),
+        Err(reason) => (k, Err(inbox.undecodable(reason))),
     }
 }
 

@@ -125,14 +125,24 @@ impl Serving {
         for event in waiting {
             inputs.extend(self.input(event)?);
         }
-        while let Ok(Some((id, _))) = self.dds.replan.receive_request() {
-            inputs.push(Input::Replan(Request::Replan(id)));
-        }
-        while let Ok(Some((id, _))) = self.dds.clear.receive_request() {
-            inputs.push(Input::Clear(Request::Clear(id)));
-        }
-        for call in self.dds.lifecycle.waiting_calls() {
+        let mut unreadable = Vec::new();
+        let replans = self.dds.replan.waiting(|u| unreadable.push(u));
+        inputs.extend(
+            replans
+                .into_iter()
+                .map(|(id, _)| Input::Replan(Request::Replan(id))),
+        );
+        let clears = self.dds.clear.waiting(|u| unreadable.push(u));
+        inputs.extend(
+            clears
+                .into_iter()
+                .map(|(id, _)| Input::Clear(Request::Clear(id))),
+        );
+        for call in self.dds.lifecycle.waiting_calls(|u| unreadable.push(u)) {
             inputs.extend(self.lifecycle_call(call));
+        }
+        for request in unreadable {
+            self.skipped(request);
         }
         Ok(())
     }

@@ -5,8 +5,10 @@
 //! change.
 
 use ros2_client::service::RmwRequestId;
-use ros2_client::{Name, Node, QosProfile, Server, ServiceMapping, ServiceTypeName};
+use ros2_client::{Node, ServiceMapping};
 
+use super::services::{Service, ServiceSite};
+use super::undecodable::Undecodable;
 use super::NodeError;
 use crate::interfaces::messages::lifecycle::{
     ChangeStateRequest, ChangeStateResponse, EmptyRequest, GetAvailableStatesResponse,
@@ -14,8 +16,11 @@ use crate::interfaces::messages::lifecycle::{
     TransitionDescription, TransitionEvent,
 };
 use crate::ros::error::dds_error;
-use crate::ros::topics::{self, DdsTopic, READ_RETRY};
+use crate::ros::topics::{self, DdsTopic};
 use crate::session::lifecycle::{LifecycleEvent, LifecycleState, Named, Transition};
+
+/// The package of the lifecycle services' types.
+const LIFECYCLE: &str = "lifecycle_msgs";
 
 /// A call on one of the lifecycle services.
 #[derive(Debug)]
@@ -38,31 +43,12 @@ pub(super) enum Query {
 
 /// The lifecycle services and `~/transition_event` of the node.
 pub(super) struct LifecycleServer {
-    change_state: Server<ChangeStateRequest, ChangeStateResponse>,
-    get_state: Server<EmptyRequest, GetStateResponse>,
-    get_available_states: Server<EmptyRequest, GetAvailableStatesResponse>,
-    get_available_transitions: Server<EmptyRequest, GetAvailableTransitionsResponse>,
-    get_transition_graph: Server<EmptyRequest, GetAvailableTransitionsResponse>,
+    change_state: Service<ChangeStateRequest, ChangeStateResponse>,
+    get_state: Service<EmptyRequest, GetStateResponse>,
+    get_available_states: Service<EmptyRequest, GetAvailableStatesResponse>,
+    get_available_transitions: Service<EmptyRequest, GetAvailableTransitionsResponse>,
+    get_transition_graph: Service<EmptyRequest, GetAvailableTransitionsResponse>,
     transition_event: ros2_client::Publisher<TransitionEvent>,
-}
-
-fn server<Q: ros2_client::Message + Clone + 'static, A: ros2_client::Message + 'static>(
-    node: &mut Node,
-    mapping: ServiceMapping,
-    namespace: &str,
-    base: &str,
-    type_name: &str,
-) -> Result<Server<Q, A>, NodeError> {
-    let name =
-        Name::new(namespace, base).map_err(|e| NodeError::Name(format!("~/{base}: {e:?}")))?;
-    node.create_server(
-        mapping,
-        &name,
-        &ServiceTypeName::new("lifecycle_msgs", type_name),
-        QosProfile::publisher_default(),
-        QosProfile::publisher_default(),
-    )
-    .map_err(dds_error)
 }
 
 impl LifecycleServer {
@@ -73,44 +59,32 @@ impl LifecycleServer {
         namespace: &str,
     ) -> Result<Self, NodeError> {
         let topic = topics::TRANSITION_EVENT.create(node, namespace)?;
+        let site = ServiceSite { mapping, namespace };
+        let transitions = (LIFECYCLE, "GetAvailableTransitions");
         Ok(Self {
-            change_state: server(node, mapping, namespace, "change_state", "ChangeState")?,
-            get_state: server(node, mapping, namespace, "get_state", "GetState")?,
-            get_available_states: server(
+            change_state: site.serve(node, "change_state", (LIFECYCLE, "ChangeState"))?,
+            get_state: site.serve(node, "get_state", (LIFECYCLE, "GetState"))?,
+            get_available_states: site.serve(
                 node,
-                mapping,
-                namespace,
                 "get_available_states",
-                "GetAvailableStates",
+                (LIFECYCLE, "GetAvailableStates"),
             )?,
-            get_available_transitions: server(
+            get_available_transitions: site.serve(
                 node,
-                mapping,
-                namespace,
                 "get_available_transitions",
-                "GetAvailableTransitions",
+                transitions,
             )?,
-            get_transition_graph: server(
-                node,
-                mapping,
-                namespace,
-                "get_transition_graph",
-                "GetAvailableTransitions",
-            )?,
+            get_transition_graph: site.serve(node, "get_transition_graph", transitions)?,
             transition_event: node.create_publisher(&topic, None).map_err(dds_error)?,
         })
     }
 
-    /// The next call on any of the services.
-    pub(super) async fn next_call(&self) -> LifecycleCall {
+    /// The next call on any of the services; `Err` for a request that could not be decoded.
+    pub(super) async fn next_call(&self) -> Result<LifecycleCall, Undecodable> {
         use smol::future::race;
         let change = async {
-            loop {
-                match self.change_state.async_receive_request().await {
-                    Ok((id, request)) => return change_call(id, &request),
-                    Err(_) => smol::Timer::after(READ_RETRY).await,
-                };
-            }
+            let (id, request) = self.change_state.next_request().await?;
+            Ok(change_call(id, &request))
         };
         race(
             change,
@@ -128,19 +102,19 @@ impl LifecycleServer {
         .await
     }
 
-    /// Every call already waiting.
-    pub(super) fn waiting_calls(&self) -> Vec<LifecycleCall> {
-        let mut calls = Vec::new();
-        while let Ok(Some((id, request))) = self.change_state.receive_request() {
-            calls.push(change_call(id, &request));
-        }
-        waiting_queries(&self.get_state, Query::State, &mut calls);
-        let states = &self.get_available_states;
-        waiting_queries(states, Query::AvailableStates, &mut calls);
-        let transitions = &self.get_available_transitions;
-        waiting_queries(transitions, Query::AvailableTransitions, &mut calls);
-        let graph = &self.get_transition_graph;
-        waiting_queries(graph, Query::TransitionGraph, &mut calls);
+    /// Every call already waiting; a request that could not be decoded goes to `skipped`.
+    pub(super) fn waiting_calls(&self, mut skipped: impl FnMut(Undecodable)) -> Vec<LifecycleCall> {
+        let change = self.change_state.waiting(&mut skipped);
+        let mut calls: Vec<LifecycleCall> = (change.iter())
+            .map(|(id, request)| change_call(*id, request))
+            .collect();
+        let mut queries = |service: &dyn WaitingQueries, query| {
+            calls.extend(service.waiting_queries(query, &mut skipped));
+        };
+        queries(&self.get_state, Query::State);
+        queries(&self.get_available_states, Query::AvailableStates);
+        queries(&self.get_available_transitions, Query::AvailableTransitions);
+        queries(&self.get_transition_graph, Query::TransitionGraph);
         calls
     }
 
@@ -196,28 +170,36 @@ impl LifecycleServer {
     }
 }
 
-/// The next request to `server`, the service of `query`.
-async fn next_query<A: ros2_client::Message + 'static>(
-    server: &Server<EmptyRequest, A>,
-    query: Query,
-) -> LifecycleCall {
-    loop {
-        match server.async_receive_request().await {
-            Ok((id, _)) => return LifecycleCall::Query(query, id),
-            Err(_) => smol::Timer::after(READ_RETRY).await,
-        };
+/// A query service's requests waiting, whatever its response type.
+trait WaitingQueries {
+    /// Every request waiting, as calls of `query`; one that could not be decoded goes to
+    /// `skipped`.
+    fn waiting_queries(
+        &self,
+        query: Query,
+        skipped: &mut dyn FnMut(Undecodable),
+    ) -> Vec<LifecycleCall>;
+}
+
+impl<A: ros2_client::Message + 'static> WaitingQueries for Service<EmptyRequest, A> {
+    fn waiting_queries(
+        &self,
+        query: Query,
+        skipped: &mut dyn FnMut(Undecodable),
+    ) -> Vec<LifecycleCall> {
+        (self.waiting(skipped).into_iter())
+            .map(|(id, _)| LifecycleCall::Query(query, id))
+            .collect()
     }
 }
 
-/// Every request waiting at `server`, the service of `query`, onto `calls`.
-fn waiting_queries<A: ros2_client::Message + 'static>(
-    server: &Server<EmptyRequest, A>,
+/// The next call on `service`, the service of `query`.
+async fn next_query<A: ros2_client::Message + 'static>(
+    service: &Service<EmptyRequest, A>,
     query: Query,
-    calls: &mut Vec<LifecycleCall>,
-) {
-    while let Ok(Some((id, _))) = server.receive_request() {
-        calls.push(LifecycleCall::Query(query, id));
-    }
+) -> Result<LifecycleCall, Undecodable> {
+    let (id, _) = service.next_request().await?;
+    Ok(LifecycleCall::Query(query, id))
 }
 
 fn change_call(id: RmwRequestId, request: &ChangeStateRequest) -> LifecycleCall {

@@ -24,6 +24,8 @@ mod outputs;
 mod planner;
 #[cfg(feature = "px4")]
 mod px4;
+mod services;
+mod undecodable;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
