@@ -64,15 +64,22 @@ pub struct EnergyRow {
 }
 
 impl EnergyRow {
-    /// The row of `plan` for `instance` under the budget `budget_fraction` of the energy of
-    /// `free`, the plan without a budget; its seed, method and strategy left for the caller.
-    fn of(instance: &Instance, plan: &Plan, free: &Plan, budget_fraction: f64) -> Self {
+    /// The row of `plan`, planned by `method` with `strategy`, for instance `instance_seed`
+    /// under the budget `budget_fraction` of the energy of `free`, the plan without a budget.
+    fn of(
+        (instance, instance_seed): (&Instance, u64),
+        method: EnergyMethod,
+        strategy: Strategy,
+        plan: &Plan,
+        free: &Plan,
+        budget_fraction: f64,
+    ) -> Self {
         Self {
             clusters: instance.clusters.len(),
-            instance_seed: 0,
+            instance_seed,
             budget_fraction,
-            method: EnergyMethod::Budgeted,
-            strategy: Strategy::Exact,
+            method,
+            strategy,
             packets: plan.packets_collected(),
             all_packets: (instance.clusters.iter())
                 .map(|c| f64::from(c.node_count))
@@ -146,11 +153,9 @@ pub fn run(config: &EnergyBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<En
             for &fraction in &config.budget_fractions {
                 let budget_j = fraction * free.energy;
                 let budgeted = with_budget(&instance, budget_j);
-                let row = |method, plan: &Plan| EnergyRow {
-                    instance_seed,
-                    method,
-                    strategy: config.strategy,
-                    ..EnergyRow::of(&instance, plan, &free, fraction)
+                let seeded = (&instance, instance_seed);
+                let row = |method, plan: &Plan| {
+                    EnergyRow::of(seeded, method, config.strategy, plan, &free, fraction)
                 };
                 let mut new_rows = Vec::new();
                 if pending(fraction, EnergyMethod::Budgeted) {
