@@ -1,5 +1,6 @@
 //! Plans a flight from Rust: an instance (a JSON file, or 12 seeded clusters), the default
-//! parameters but a classical strategy, and the plan printed as the CLI writes it.
+//! parameters but a classical strategy, and the plan printed: one per UAV (an instance that
+//! lists `uavs` is a fleet; one without is a fleet of one).
 //!
 //! `cargo run --release --example plan -- [INSTANCE.json]`
 
@@ -18,13 +19,21 @@ fn main() -> anyhow::Result<()> {
         strategy: Strategy::LocalSearch,
         ..Params::default()
     };
+    // One entry point for one UAV and a fleet: a fleet plan, with one plan per UAV.
     let plan = Planner::new(params)?.plan(&instance, &Progress::hidden())?;
     println!("{}", serde_json::to_string_pretty(&plan)?);
-    eprintln!(
-        "{} hover points, total AoI {:.1} s, mission time {:.1} s",
-        plan.waypoints.len(),
-        plan.total_aoi,
-        plan.mission_time
-    );
+    for uav in &plan.plans {
+        eprintln!(
+            "{}: {} hover points, mission time {:.1} s",
+            if uav.uav.is_empty() {
+                "the UAV"
+            } else {
+                &uav.uav
+            },
+            uav.plan.waypoints.len(),
+            uav.plan.mission_time
+        );
+    }
+    eprintln!("total AoI {:.1} s", plan.total_aoi);
     Ok(())
 }

@@ -5,14 +5,16 @@
 //! per module in `docs/ARCHITECTURE.md`):
 //!
 //! `limits, atomic_file, progress, statistics, parallel, geo -> params, instance -> model ->
-//! evaluation -> hover_selection -> solvers (classical) -> policy (learned) -> plan -> fleet ->
-//! interfaces, benchmark, export -> session -> px4 -> logging -> ros -> bin`.
+//! evaluation -> hover_selection -> solvers (classical) -> policy (learned) -> plan -> interfaces,
+//! benchmark, export -> session -> px4 -> logging -> ros -> bin`.
 //!
 //! `policy` needs the `learned` feature (burn), `ros` the `ros` feature (DDS), `px4` the `px4`
 //! feature (the PX4 bridge, with `ros` its DDS side), and
 //! `benchmark::{plots, suite}` the `plots` feature; the rest is the planning core.
 //!
-//! Planning from Rust (`examples/plan.rs` is the same as a program):
+//! Planning from Rust (`examples/plan.rs` is the same as a program). One entry point for one UAV
+//! and a fleet: the plan has one `Plan` per UAV, and an instance without `uavs` is a fleet of
+//! one:
 //!
 //! ```
 //! use uav_aoi_planner::instance::InstanceDistribution;
@@ -26,8 +28,9 @@
 //! };
 //! let plan = Planner::new(exact)?.plan(&instance, &Progress::hidden())?;
 //! assert_eq!(plan.status, PlanStatus::Ok);
-//! assert_eq!(plan.waypoints.len(), instance.clusters.len(), "one hover point per cluster");
-//! assert!(plan.total_aoi > 0.0);
+//! let [uav] = &plan.plans[..] else { panic!("a fleet of one") };
+//! assert_eq!(uav.plan.waypoints.len(), instance.clusters.len(), "one hover point per cluster");
+//! assert_eq!(plan.total_aoi, uav.plan.total_aoi);
 //! # Ok::<(), uav_aoi_planner::plan::PlanError>(())
 //! ```
 
@@ -53,7 +56,6 @@ pub(crate) mod atomic_file;
 pub mod benchmark;
 pub mod evaluation;
 pub mod export;
-pub mod fleet;
 pub mod geo;
 pub mod hover_selection;
 pub mod instance;
@@ -78,4 +80,4 @@ pub(crate) mod statistics;
 pub use instance::Instance;
 pub use params::Params;
 pub use params::Strategy;
-pub use plan::{Plan, PlanStatus, Planner};
+pub use plan::{FleetPlan, Plan, PlanStatus, Planner};

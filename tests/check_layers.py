@@ -25,7 +25,6 @@ LAYERS = [
     ["solvers"],
     ["policy"],
     ["plan"],
-    ["fleet"],
     ["interfaces", "benchmark", "export"],
     ["session"],
     ["px4"],

@@ -4,8 +4,8 @@
 
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
-use uav_aoi_planner::fleet::{Allocation, FleetPlan, FleetPlanner};
 use uav_aoi_planner::instance::{FleetUav, Instance, InstanceDistribution, UavState};
+use uav_aoi_planner::plan::fleet::{Allocation, FleetPlan};
 use uav_aoi_planner::plan::{Plan, PlanStatus, Planner};
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::{Params, Strategy};
@@ -55,6 +55,8 @@ fn plan(strategy: Strategy, instance: &Instance) -> Plan {
     Planner::new(params(strategy))
         .unwrap()
         .plan(instance, &Progress::hidden())
+        .unwrap()
+        .into_single()
         .unwrap()
 }
 
@@ -270,6 +272,8 @@ proptest! {
             let default = Planner::new(default_params(Strategy::LocalSearch))
                 .unwrap()
                 .plan(&instance, &Progress::hidden())
+                .unwrap()
+                .into_single()
                 .unwrap();
             prop_assert_eq!(default.total_aoi, optimum_aoi);
             prop_assert_eq!(default.packets_collected(), optimum_packets);
@@ -294,10 +298,9 @@ fn fleet_instance(clusters: usize, seed: u64, budgets_j: [f64; 2]) -> Instance {
 }
 
 fn fleet_plan(instance: &Instance, allocation: Allocation) -> FleetPlan {
-    FleetPlanner::new(params(Strategy::LocalSearch))
-        .unwrap()
-        .plan(instance, allocation, &Progress::hidden())
-        .unwrap()
+    let mut planner = Planner::new(params(Strategy::LocalSearch)).unwrap();
+    planner.set_allocation(allocation);
+    planner.plan(instance, &Progress::hidden()).unwrap()
 }
 
 proptest! {
@@ -322,7 +325,7 @@ proptest! {
             prop_assert!(skipped_by_uavs.clone().all(|id| fleet.skipped_cluster_ids.contains(id)));
             for (k, uav) in fleet.plans.iter().enumerate() {
                 let share: Vec<u32> = ids(&uav.plan).into_iter().chain(uav.plan.skipped_cluster_ids.iter().copied()).collect();
-                let mut own = uav_aoi_planner::fleet::share_instance(&instance, k, &[]);
+                let mut own = uav_aoi_planner::plan::fleet::share_instance(&instance, k, &[]);
                 own.clusters = instance.clusters.iter().filter(|c| share.contains(&c.id)).copied().collect();
                 uav.plan.check_against(&own, &params(Strategy::LocalSearch)).unwrap();
                 prop_assert!(uav.plan.energy <= budgets[k]);

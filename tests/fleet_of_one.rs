@@ -103,6 +103,26 @@ const BEFORE: &[(&str, &str, u64)] = &[
     ("reconstruct", "budgeted", 0x002474ca5b18631c),
 ];
 
+/// The same instance with its UAV as the one entry of `uavs`, named `name`.
+fn as_fleet_of_one(instance: &Instance, name: &str) -> Instance {
+    let state = instance.uav.unwrap_or_default();
+    let uav = FleetUav {
+        id: name.to_owned(),
+        x: instance.uav.map(|s| s.x),
+        y: instance.uav.map(|s| s.y),
+        base: None,
+        packets_on_board: state.packets_on_board,
+        age_on_board_s: state.age_on_board_s,
+        oldest_age_on_board_s: state.oldest_age_on_board_s,
+        energy_budget_j: state.energy_budget_j,
+    };
+    Instance {
+        uav: None,
+        uavs: Some(vec![uav]),
+        ..instance.clone()
+    }
+}
+
 #[test]
 fn single_uav_plans_are_those_of_before() {
     let print = std::env::var("FINGERPRINTS").is_ok_and(|v| v == "print");
@@ -112,7 +132,11 @@ fn single_uav_plans_are_those_of_before() {
             continue; // not in this build
         };
         for (case, instance) in instances() {
-            let plan = planner.plan(&instance, &Progress::hidden()).unwrap();
+            let planned = planner.plan(&instance, &Progress::hidden()).unwrap();
+            assert_eq!(planned.plans.len(), 1, "{planned:?}");
+            assert_eq!(planned.plans[0].uav, "");
+            assert_eq!(planned.total_aoi, planned.plans[0].plan.total_aoi);
+            let plan = planned.into_single().unwrap();
             let got = fingerprint(&plan);
             if print {
                 println!("    (\"{}\", \"{case}\", {got:#018x}),", strategy.name());
@@ -124,6 +148,13 @@ fn single_uav_plans_are_those_of_before() {
             let (_, _, expected) = before.expect("a fingerprint for every strategy and case");
             assert_eq!(got, *expected, "{} on {case}: {plan:?}", strategy.name());
             compared += 1;
+
+            // The same UAV as a fleet of one: the same plan, under its name.
+            let fleet = as_fleet_of_one(&instance, "uav7");
+            let planned = planner.plan(&fleet, &Progress::hidden()).unwrap();
+            assert_eq!(planned.plans[0].uav, "uav7");
+            let alike = planned.into_single().unwrap();
+            assert_eq!(fingerprint(&alike), got, "{} on {case}", strategy.name());
         }
     }
     assert!(print || compared >= 12, "only {compared} plans compared");

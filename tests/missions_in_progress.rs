@@ -96,7 +96,9 @@ proptest! {
         let instance = InstanceDistribution::default().generate_mid_mission(clusters, max_packets, seed);
         let mut optimum = None;
         for planner in planners() {
-            let plan = planner.plan(&instance, &Progress::hidden()).unwrap();
+            let plan = planner.plan(&instance, &Progress::hidden()).unwrap()
+            .into_single()
+            .unwrap();
             let name = planner.strategy().name();
             prop_assert_eq!(plan.status, PlanStatus::Ok, "{}", name);
             plan.check_against(&instance, &params).map_err(|e| TestCaseError::fail(e.to_string()))?;
@@ -120,8 +122,16 @@ fn without_a_state_the_plan_is_the_paper_plan() {
             uav: Some(UavState::empty_at(instance.start)),
             ..instance.clone()
         };
-        let before = planner.plan(&instance, &Progress::hidden()).unwrap();
-        let from_base = planner.plan(&at_base, &Progress::hidden()).unwrap();
+        let before = planner
+            .plan(&instance, &Progress::hidden())
+            .unwrap()
+            .into_single()
+            .unwrap();
+        let from_base = planner
+            .plan(&at_base, &Progress::hidden())
+            .unwrap()
+            .into_single()
+            .unwrap();
         assert_eq!(
             before.waypoints,
             from_base.waypoints,

@@ -83,7 +83,10 @@ fn assert_sane(plan: &Plan, instance: &Instance, params: &Params) {
 
 fn plan_with_every_strategy(instance: &Instance) {
     for planner in planners() {
-        let plan = planner.plan_or_failure(instance, &Progress::hidden());
+        let plan = planner
+            .plan_or_failure(instance, &Progress::hidden(), None)
+            .into_single()
+            .unwrap();
         assert_ne!(
             plan.status,
             PlanStatus::Failed,
@@ -191,7 +194,9 @@ proptest! {
         match Instance::from_json_str(&text) {
             Ok(instance) => {
                 for planner in planners() {
-                    let plan = planner.plan_or_failure(&instance, &Progress::hidden());
+                    let plan = planner.plan_or_failure(&instance, &Progress::hidden(), None)
+            .into_single()
+            .unwrap();
                     // Outside the map is refused by name; anything else plans.
                     match plan.status {
                         PlanStatus::Failed => prop_assert!(
@@ -237,7 +242,9 @@ proptest! {
         };
         let valid = (0.0..=limits::MAX_ENERGY_BUDGET_J).contains(&budget_j);
         for planner in planners() {
-            let plan = planner.plan_or_failure(&instance, &Progress::hidden());
+            let plan = planner.plan_or_failure(&instance, &Progress::hidden(), None)
+            .into_single()
+            .unwrap();
             if !valid {
                 prop_assert_eq!(plan.status, PlanStatus::Failed);
                 prop_assert!(plan.reason.as_deref().unwrap_or_default().contains("uav.energy_budget_j"));
@@ -269,7 +276,9 @@ proptest! {
                 // Usable: a planner builds (or refuses by name) and plans a small instance.
                 if let Ok(planner) = Planner::new(Params { ls_time_limit_s: 0.05, ga_iterations: 20, ..params }) {
                     let instance = small_instance();
-                    let plan = planner.plan_or_failure(&instance, &Progress::hidden());
+                    let plan = planner.plan_or_failure(&instance, &Progress::hidden(), None)
+            .into_single()
+            .unwrap();
                     prop_assert_ne!(plan.status, PlanStatus::Failed, "{}: {:?}", key, plan.reason);
                     assert_sane(&plan, &instance, planner.params());
                 }
@@ -304,7 +313,9 @@ proptest! {
         prop_assert!(params.is_ok(), "{} = {}: {:?}", key, json, params.err());
         let instance = small_instance();
         let planner = Planner::new(params.unwrap()).unwrap();
-        let plan = planner.plan_or_failure(&instance, &Progress::hidden());
+        let plan = planner.plan_or_failure(&instance, &Progress::hidden(), None)
+            .into_single()
+            .unwrap();
         // A map smaller than the instance refuses it by name.
         let refused_by_the_map = key == "map_extent_m"
             && plan.reason.as_deref().is_some_and(|r| r.contains("outside the map"));
@@ -332,7 +343,9 @@ proptest! {
         let params = Params { strategy: PlanningStrategy::LocalSearch, ls_time_limit_s: 0.05, map_extent_m: 1e6, ..params };
         let instance = small_instance();
         let planner = Planner::new(params).unwrap();
-        let plan = planner.plan_or_failure(&instance, &Progress::hidden());
+        let plan = planner.plan_or_failure(&instance, &Progress::hidden(), None)
+            .into_single()
+            .unwrap();
         prop_assert_ne!(plan.status, PlanStatus::Failed, "{:?}", plan.reason);
         assert_sane(&plan, &instance, planner.params());
     }
@@ -465,7 +478,11 @@ fn the_extremes_the_bounds_allow_plan_with_every_strategy() {
         uavs: None,
     };
     let planner = Planner::new(params).unwrap();
-    let plan = planner.plan(&far, &Progress::hidden()).unwrap();
+    let plan = planner
+        .plan(&far, &Progress::hidden())
+        .unwrap()
+        .into_single()
+        .unwrap();
     assert_sane(&plan, &far, planner.params());
 }
 

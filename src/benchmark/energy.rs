@@ -9,7 +9,7 @@ use std::path::Path;
 
 use nalgebra::Point2;
 
-use super::{append_csv, read_csv};
+use super::{append_csv, plan_single, read_csv};
 use crate::evaluation::{evaluate_some, Visit};
 use crate::instance::{Instance, InstanceDistribution, UavState};
 use crate::model::Problem;
@@ -148,7 +148,7 @@ pub fn run(config: &EnergyBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<En
                 continue;
             }
             progress.set_message(format!("M={clusters} seed {instance_seed}"));
-            let free = tested.plan(&instance, &Progress::hidden())?;
+            let free = plan_single(&tested, &instance)?;
             anyhow::ensure!(free.status == PlanStatus::Ok, "{:?}", free.reason);
             for &fraction in &config.budget_fractions {
                 let budget_j = fraction * free.energy;
@@ -159,7 +159,7 @@ pub fn run(config: &EnergyBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<En
                 };
                 let mut new_rows = Vec::new();
                 if pending(fraction, EnergyMethod::Budgeted) {
-                    let plan = tested.plan(&budgeted, &Progress::hidden())?;
+                    let plan = plan_single(&tested, &budgeted)?;
                     new_rows.push(row(EnergyMethod::Budgeted, &plan));
                 }
                 if pending(fraction, EnergyMethod::CutTheTour) {
@@ -167,7 +167,7 @@ pub fn run(config: &EnergyBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<En
                     new_rows.push(row(EnergyMethod::CutTheTour, &cut));
                 }
                 if exact_runs && pending(fraction, EnergyMethod::Exact) {
-                    let plan = exact.plan(&budgeted, &Progress::hidden())?;
+                    let plan = plan_single(&exact, &budgeted)?;
                     new_rows.push(row(EnergyMethod::Exact, &plan));
                 }
                 for new_row in new_rows {

@@ -9,11 +9,12 @@
 use std::collections::{BTreeMap, HashSet};
 use std::path::Path;
 
-use crate::fleet::exact::MAX_EXACT_FLEET_CLUSTERS;
-use crate::fleet::{Allocation, FleetPlanner};
 use crate::instance::{FleetUav, Instance, InstanceDistribution};
 use crate::params::{Params, Strategy};
+use crate::plan::fleet::exact::MAX_EXACT_FLEET_CLUSTERS;
+use crate::plan::fleet::Allocation;
 use crate::plan::PlanStatus;
+use crate::plan::Planner;
 use crate::progress::Progress;
 
 #[derive(Debug, Clone)]
@@ -83,7 +84,7 @@ fn fleet_instance(uavs: usize, clusters: usize, seed: u64) -> Instance {
 /// `instance` with every UAV's budget `fraction` of what a UAV spends on average without
 /// budgets (`mean_energy_j`, planned at the first call for the instance).
 fn with_budgets(
-    planner: &FleetPlanner,
+    planner: &mut Planner,
     instance: &Instance,
     fraction: f64,
     mean_energy_j: &mut Option<f64>,
@@ -91,7 +92,8 @@ fn with_budgets(
     let mean_j = match *mean_energy_j {
         Some(mean_j) => mean_j,
         None => {
-            let free = planner.plan(instance, Allocation::Search, &Progress::hidden())?;
+            planner.set_allocation(Allocation::Search);
+            let free = planner.plan(instance, &Progress::hidden())?;
             let uavs = instance.uavs.as_ref().map_or(1, Vec::len);
             *mean_energy_j.insert(free.energy / uavs as f64)
         }
@@ -108,7 +110,7 @@ pub fn run(config: &FleetBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<Fle
     let mut rows: Vec<FleetBenchRow> = super::read_csv(csv_path)?;
     let done: HashSet<RowKey> = rows.iter().map(key_of).collect();
     let mut csv = super::append_csv(csv_path)?;
-    let planner = FleetPlanner::new(config.params.clone())?;
+    let mut planner = Planner::new(config.params.clone())?;
     let budgets: Vec<Option<f64>> = match config.budget_fractions.is_empty() {
         true => vec![None],
         false => config.budget_fractions.iter().copied().map(Some).collect(),
@@ -147,12 +149,13 @@ pub fn run(config: &FleetBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<Fle
                         }
                         let planned = match budget_fraction {
                             Some(fraction) => {
-                                with_budgets(&planner, &instance, fraction, &mut mean_energy_j)?
+                                with_budgets(&mut planner, &instance, fraction, &mut mean_energy_j)?
                             }
                             None => instance.clone(),
                         };
                         progress.set_message(format!("K={uavs} M={clusters} {name}"));
-                        let plan = planner.plan(&planned, allocation, &Progress::hidden())?;
+                        planner.set_allocation(allocation);
+                        let plan = planner.plan(&planned, &Progress::hidden())?;
                         anyhow::ensure!(
                             matches!(plan.status, PlanStatus::Ok | PlanStatus::Partial),
                             "K={uavs} M={clusters} seed {instance_seed}: {:?}",

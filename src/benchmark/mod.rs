@@ -17,9 +17,11 @@ pub mod suite;
 use std::collections::{BTreeMap, HashSet};
 use std::path::Path;
 
-use crate::instance::InstanceDistribution;
+use anyhow::Context;
+
+use crate::instance::{Instance, InstanceDistribution};
 use crate::params::{Params, Strategy};
-use crate::plan::{PlanStatus, Planner};
+use crate::plan::{Plan, PlanStatus, Planner};
 use crate::progress::Progress;
 
 #[derive(Debug, Clone)]
@@ -115,7 +117,7 @@ pub fn run(config: &BenchConfig, csv_path: &Path) -> anyhow::Result<Vec<BenchRow
                     continue;
                 }
                 progress.set_message(format!("M={clusters} {}", planner.strategy()));
-                let plan = planner.plan(&instance, &Progress::hidden())?;
+                let plan = plan_single(planner, &instance)?;
                 anyhow::ensure!(
                     plan.status == PlanStatus::Ok,
                     "M={clusters} seed {instance_seed}: {:?}",
@@ -142,6 +144,12 @@ pub fn run(config: &BenchConfig, csv_path: &Path) -> anyhow::Result<Vec<BenchRow
 }
 
 /// A CSV writer that appends to `csv_path`; the header goes into a new (empty) file only.
+/// `planner`'s plan of `instance`, which has one UAV, as every instance a benchmark draws.
+pub(crate) fn plan_single(planner: &Planner, instance: &Instance) -> anyhow::Result<Plan> {
+    let plan = planner.plan(instance, &Progress::hidden())?;
+    plan.into_single().context("a drawn instance has one UAV")
+}
+
 fn append_csv(csv_path: &Path) -> anyhow::Result<csv::Writer<std::fs::File>> {
     let file = std::fs::OpenOptions::new()
         .create(true)

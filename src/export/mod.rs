@@ -10,9 +10,9 @@ mod wpl;
 
 use std::path::{Path, PathBuf};
 
-use crate::fleet::FleetPlan;
 use crate::geo::{Datum, GeoError, GeoPoint};
 pub use crate::params::MissionFormat;
+use crate::plan::fleet::FleetPlan;
 use crate::plan::{Plan, PlanStatus};
 
 /// Files in each format, as the tools that read them expect.

@@ -18,6 +18,8 @@ fn plan_of(instance: &Instance) -> Plan {
         .unwrap()
         .plan(instance, &Progress::hidden())
         .unwrap()
+        .into_single()
+        .unwrap()
 }
 
 fn located(mut instance: Instance) -> Instance {

@@ -4,9 +4,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::fleet::FleetPlan as FleetPlanJson;
 use crate::geo::{Datum, GeoPoint};
 use crate::params::RosDistro;
+use crate::plan::fleet::FleetPlan as FleetPlanJson;
 use crate::plan::{Plan as PlanJson, PlanStatus};
 
 /// `builtin_interfaces/Time`.

@@ -1,15 +1,15 @@
 //! What the node plans from and what it announces, for one UAV or a fleet: a `PlanInput` (the
 //! instance, the parameters, the state each UAV is planned from, the fleet UAVs left out),
-//! planned by `Planners` into an `Outcome`, and each UAV's part of it (`UavPart`: the plan, the
+//! planned by the `KeptPlanner` into an `Outcome`, and each UAV's part of it (`UavPart`: the plan, the
 //! clusters it flies over, its state), which the node publishes and `replay` compares. Both
 //! use these, so a replay checks exactly what the node sent.
 
 use serde::{Deserialize, Serialize};
 
 use super::messages::{FleetPlan as FleetPlanMessage, Header, StateRef};
-use crate::fleet::{plan_fleet_reusing, FleetPlan, FleetPlanner};
 use crate::instance::{FleetUav, Instance};
 use crate::params::Params;
+use crate::plan::fleet::FleetPlan;
 use crate::plan::{plan_reusing, OnImproving, Plan, PlanStatus, Planner};
 use crate::progress::Progress;
 
@@ -71,15 +71,14 @@ pub struct UavPart {
     pub state: Option<StateRef>,
 }
 
-/// The single-UAV and the fleet planner, kept while the parameters stay the same (a learned
-/// strategy then loads its model once).
+/// The planner, kept while the parameters stay the same (a learned strategy then loads its
+/// model once).
 #[derive(Default)]
-pub struct Planners {
-    single: Option<Planner>,
-    fleet: Option<FleetPlanner>,
+pub struct KeptPlanner {
+    kept: Option<Planner>,
 }
 
-impl Planners {
+impl KeptPlanner {
     /// Plans `input`; every failure, a solver's panic included, is a `failed` plan.
     pub fn plan(&mut self, input: &PlanInput) -> Outcome {
         self.plan_anytime(input, None)
@@ -93,21 +92,18 @@ impl Planners {
         input: &PlanInput,
         on_improving: Option<OnImproving<'_>>,
     ) -> Outcome {
-        let hidden = Progress::hidden();
+        let planned = plan_reusing(
+            &mut self.kept,
+            &input.params,
+            &input.instance,
+            &Progress::hidden(),
+            on_improving.filter(|_| input.params.anytime_checkpoints > 0),
+        );
         match input.instance.uavs {
-            Some(_) => Outcome::Fleet(plan_fleet_reusing(
-                &mut self.fleet,
-                &input.params,
-                &input.instance,
-                &hidden,
-            )),
-            None => Outcome::Single(plan_reusing(
-                &mut self.single,
-                &input.params,
-                &input.instance,
-                &hidden,
-                on_improving.filter(|_| input.params.anytime_checkpoints > 0),
-            )),
+            Some(_) => Outcome::Fleet(planned),
+            None => Outcome::Single(
+                (planned.into_single()).expect("an instance without `uavs` is a fleet of one"),
+            ),
         }
     }
 }
@@ -143,7 +139,7 @@ impl PlanInput {
             UavPart {
                 uav: uav.uav.clone(),
                 plan: uav.plan.clone(),
-                instance: crate::fleet::share_instance(&self.instance, k, &share),
+                instance: crate::plan::fleet::share_instance(&self.instance, k, &share),
                 state: self.uav_states.get(k).copied().flatten(),
             }
         });

@@ -145,6 +145,8 @@ mod tests {
         let plan = Planner::new(Params::default())
             .unwrap()
             .plan(&instance, &Progress::hidden())
+            .unwrap()
+            .into_single()
             .unwrap();
         let header = Header::default();
         let path = path(&plan, &header);
@@ -165,7 +167,11 @@ mod tests {
     fn in_flight_the_path_starts_at_the_uav_and_lands_at_the_base() {
         let planner = Planner::new(Params::default()).unwrap();
         let mut instance = worked_example_in_flight();
-        let plan = planner.plan(&instance, &Progress::hidden()).unwrap();
+        let plan = planner
+            .plan(&instance, &Progress::hidden())
+            .unwrap()
+            .into_single()
+            .unwrap();
         let poses = path(&plan, &Header::default()).poses;
         assert_eq!(poses.len(), plan.waypoints.len() + 2);
         assert_eq!(
@@ -176,7 +182,11 @@ mod tests {
         assert_eq!((last.x, last.y), (0.0, 0.0));
         // Nothing left to collect: the way home.
         instance.clusters.clear();
-        let home = planner.plan(&instance, &Progress::hidden()).unwrap();
+        let home = planner
+            .plan(&instance, &Progress::hidden())
+            .unwrap()
+            .into_single()
+            .unwrap();
         assert_eq!(path(&home, &Header::default()).poses.len(), 2);
     }
 }

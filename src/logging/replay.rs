@@ -20,7 +20,7 @@ use crate::interfaces::messages::{
     BatteryState, ClusterReport, FleetPlan as FleetPlanMessage, Plan as PlanMessage, SessionTurn,
     UavState,
 };
-use crate::interfaces::plan_input::{Outcome, PlanInput, Planners};
+use crate::interfaces::plan_input::{KeptPlanner, Outcome, PlanInput};
 use crate::params::Params;
 use crate::plan::Plan;
 
@@ -191,13 +191,13 @@ struct Replanned {
 
 impl Replanned {
     /// Plans `input` the way the node's planner thread does, every improving plan kept.
-    fn new(planners: &mut Planners, input: &PlanInput) -> Self {
+    fn new(planner: &mut KeptPlanner, input: &PlanInput) -> Self {
         let mut improving = Vec::new();
         let mut keep = |plan: Option<Plan>| {
             improving.extend(plan.map(Outcome::Single));
             std::ops::ControlFlow::Continue(())
         };
-        let last = planners.plan_anytime(input, Some(&mut keep));
+        let last = planner.plan_anytime(input, Some(&mut keep));
         Self {
             input: input.clone(),
             improving,
@@ -338,7 +338,7 @@ pub fn replay_each(
         report.px4_orders_checked = bridges.orders_checked;
         report.differences.extend(bridges.differences);
     }
-    let mut planners = Planners::default();
+    let mut planner = KeptPlanner::default();
     // The job last planned again: the plans that follow it in the recording are mostly its own.
     let mut job: Option<Replanned> = None;
     for (plan_seq, logged) in &recorded.plans {
@@ -361,7 +361,7 @@ pub fn replay_each(
         // reason to stop.
         let replanned = match job.take() {
             Some(same) if same.input == *input => same,
-            _ => Replanned::new(&mut planners, input),
+            _ => Replanned::new(&mut planner, input),
         };
         let replanned = job.insert(replanned);
         let Some(outcome) = replanned.plan(improving) else {

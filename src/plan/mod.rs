@@ -1,7 +1,9 @@
 //! A plan as users receive it (JSON from the CLI, a message from the node): its types here;
-//! `planner`: the `Planner` that makes plans from instances (and plans again with a cached
-//! one); `registry`: the solver of each strategy, and how a failure or a panic becomes a
-//! reason; `check`: the check that a plan is valid for its instance.
+//! `planner`: the `Planner`, the one entry point that makes plans from instances of one UAV or
+//! a fleet (and plans again with a cached one); `route`: one UAV's route by the strategy's
+//! solver; `fleet`: the split of a fleet's clusters among its UAVs; `registry`: the solver of
+//! each strategy, and how a failure or a panic becomes a reason; `check`: the check that a plan
+//! is valid for its instance.
 
 use serde::{Deserialize, Serialize};
 
@@ -13,15 +15,21 @@ use crate::solvers::SolveError;
 mod check;
 pub use check::Discrepancy;
 pub(crate) use check::Precision;
+pub mod fleet;
 mod planner;
 mod registry;
+mod route;
 #[cfg(test)]
 mod tests;
 
-pub(crate) use planner::{kept_or_built, plan_reusing};
-pub use planner::{OnImproving, Planner};
+pub use fleet::{Allocation, FleetPlan, UavPlan};
+#[cfg(test)]
+use planner::kept_or_built;
+pub(crate) use planner::plan_reusing;
+pub use planner::Planner;
 pub use registry::build_solver;
-pub(crate) use registry::caught;
+pub use route::OnImproving;
+
 #[cfg(feature = "ros")]
 pub(crate) use registry::{check_model_folders, panic_message};
 
@@ -123,8 +131,11 @@ pub enum PlanError {
     Instance(#[from] InstanceError),
     #[error("the planner produced a non-finite {what}: refusing the plan")]
     NonFinite { what: &'static str },
-    #[error("the instance lists `uavs` (a fleet): plan it with the fleet planner (`fleet::FleetPlanner`)")]
-    FleetInstance,
+    #[error(
+        "the exact fleet optimum takes at most {max} clusters (it plans 2^M subsets per UAV); \
+         this instance has {clusters}"
+    )]
+    TooLargeForExactFleet { clusters: usize, max: usize },
 }
 
 impl Plan {

@@ -1,241 +1,121 @@
-//! The `Planner`: one strategy's solver behind a `Problem`, on the planning threads, with
-//! anytime plans; and planning again with a cached planner.
+//! The `Planner`: the one entry point that plans any instance. One UAV (an instance's `uav`,
+//! or neither `uav` nor `uavs`) is a fleet of one, planned whole by the route planner; a fleet
+//! (`uavs`) has its clusters split among its UAVs (`fleet`). Either way the result is a
+//! `FleetPlan`. And planning again with a cached planner, as the node and `replay` do.
 
-use std::ops::ControlFlow;
-use std::time::Instant;
-
-use crate::evaluation::{arrival_times_s, evaluate_some, skipped_clusters, Metrics, Tour, Visit};
 use crate::instance::Instance;
-use crate::model::{Problem, ProblemError};
-use crate::parallel::with_threads;
 use crate::params::{Params, Strategy};
 use crate::progress::Progress;
-use crate::solvers::{Anytime, SolveContext, Solver};
 
-use super::registry::*;
-use super::*;
-
-const NO_CLUSTERS: &str = "no clusters to visit: the flight goes straight to the base";
+use super::fleet::{share_instance, Allocation, FleetPlan, FleetPlanning};
+use super::registry::caught;
+use super::route::{OnImproving, RoutePlanner};
+use super::PlanError;
 
 /// A configured strategy, built once and used for any number of instances.
 pub struct Planner {
-    pub(super) params: Params,
-    pub(super) solver: Box<dyn Solver>,
+    route: RoutePlanner,
+    allocation: Allocation,
 }
 
 impl Planner {
+    /// The strategy of `params`, splitting fleets by the default allocation (`Search`).
     pub fn new(params: Params) -> Result<Self, PlanError> {
-        params.validate()?;
-        check_model_folders(&params)?;
         Ok(Self {
-            solver: build_solver(params.strategy, &params)?,
-            params,
+            route: RoutePlanner::new(params)?,
+            allocation: Allocation::Search,
         })
     }
 
+    /// From now on, split fleets by `allocation`.
+    pub fn set_allocation(&mut self, allocation: Allocation) {
+        self.allocation = allocation;
+    }
+
+    /// This planner with `solver` in place of its strategy's (a test's misbehaving solver).
+    #[cfg(test)]
+    pub(crate) fn with_solver(mut self, solver: Box<dyn crate::solvers::Solver>) -> Self {
+        self.route.solver = solver;
+        self
+    }
+
     pub fn params(&self) -> &Params {
-        &self.params
+        self.route.params()
     }
 
     /// Whether this planner plans with `params` as one built from them would (their
     /// `planning_part`s are equal); if so it takes `params` as its own.
     pub fn adopt(&mut self, params: &Params) -> bool {
-        let alike = self.params.planning_part() == params.planning_part();
-        if alike {
-            self.params = params.clone();
-        }
-        alike
+        self.route.adopt(params)
     }
 
     pub fn strategy(&self) -> Strategy {
-        self.solver.strategy()
+        self.route.strategy()
     }
 
-    /// Plans a flight over every cluster of `instance` (from its UAV state, if it has one),
-    /// seeded by `params.seed`.
-    pub fn plan(&self, instance: &Instance, progress: &Progress) -> Result<Plan, PlanError> {
-        self.plan_with_budget_share(instance, progress, 1.0)
+    /// Plans a flight over every cluster of `instance` for each of its UAVs (from their
+    /// states), seeded by `params.seed`.
+    pub fn plan(&self, instance: &Instance, progress: &Progress) -> Result<FleetPlan, PlanError> {
+        self.plan_maybe_anytime(instance, progress, None)
     }
 
-    /// `plan`, spending `budget_share` (in (0, 1]) of the iteration budget (`rc_replans`): a
-    /// fleet plan divides one plan's budget among its UAVs.
-    pub(crate) fn plan_with_budget_share(
-        &self,
-        instance: &Instance,
-        progress: &Progress,
-        budget_share: f64,
-    ) -> Result<Plan, PlanError> {
-        with_threads(self.params.planning_threads as usize, || {
-            self.plan_on_planning_threads(instance, progress, budget_share, None)
-        })
-    }
-
-    /// `plan`, calling `on_improving` at each checkpoint of the search with the better plan if
-    /// there is one: the first tour at once, then the best at each of `anytime_checkpoints`
-    /// checkpoints of the iteration budget, if it improved (strategies that search in
-    /// iterations: `reconstruct`; the others only return their final plan). Under an energy
-    /// budget, only tours of every cluster that fit it are handed out. `Break` from
-    /// `on_improving` stops the search; the plan returned then is of no use. The final plan is
-    /// the one `plan` returns.
+    /// `plan`, calling `on_improving` at each checkpoint of a fleet of one's search with the
+    /// better plan if there is one: the first tour at once, then the best at each of
+    /// `anytime_checkpoints` checkpoints of the iteration budget, if it improved (strategies
+    /// that search in iterations: `reconstruct`; the others, and fleets of several, only
+    /// return their final plan). Under an energy budget, only tours of every cluster that fit
+    /// it are handed out. `Break` from `on_improving` stops the search; the plan returned then
+    /// is of no use. The final plan is the one `plan` returns.
     pub fn plan_anytime(
         &self,
         instance: &Instance,
         progress: &Progress,
         on_improving: OnImproving<'_>,
-    ) -> Result<Plan, PlanError> {
-        with_threads(self.params.planning_threads as usize, || {
-            self.plan_on_planning_threads(instance, progress, 1.0, Some(on_improving))
-        })
+    ) -> Result<FleetPlan, PlanError> {
+        self.plan_maybe_anytime(instance, progress, Some(on_improving))
     }
 
-    /// `plan_with_budget_share` (or `plan_anytime`, with `on_improving`) within this thread's
-    /// cap on planning threads.
-    // Long: a plan's status decided in order (the instance valid, the problem feasible, an
-    // empty set flown home, the anytime checkpoints, the solver within or without the budget,
-    // partial or ok); each step is a few lines or a call.
-    fn plan_on_planning_threads(
-        &self,
-        instance: &Instance,
-        progress: &Progress,
-        budget_share: f64,
-        mut on_improving: Option<OnImproving<'_>>,
-    ) -> Result<Plan, PlanError> {
-        let started = Instant::now();
-        let empty = |status, reason: Option<String>| Plan {
-            planning_time: started.elapsed().as_secs_f64(),
-            ..Plan::without_flight(
-                status,
-                self.strategy().name(),
-                instance,
-                &self.params,
-                reason,
-            )
-        };
-        instance.validate()?;
-        instance.validate_extent(self.params.map_extent_m)?;
-        if instance.uavs.is_some() {
-            return Err(PlanError::FleetInstance);
-        }
-        let problem = match Problem::new(instance, &self.params) {
-            Ok(problem) => problem,
-            Err(err @ ProblemError::Infeasible { .. }) if !instance.clusters.is_empty() => {
-                return Ok(empty(PlanStatus::Infeasible, Some(err.to_string())))
-            }
-            Err(ProblemError::Infeasible { .. }) => {
-                return Ok(empty(PlanStatus::NoClusters, Some(NO_CLUSTERS.to_owned())))
-            }
-        };
-        let budget_j = problem.energy_budget_j;
-        let way_home_j = problem.way_home_energy_j();
-        if budget_j.is_some_and(|budget_j| way_home_j > budget_j) || instance.clusters.is_empty() {
-            // In flight, the plan is the way home: its figures are the packets on board's.
-            let (status, reason) = match budget_j {
-                Some(budget_j) if way_home_j > budget_j => (
-                    PlanStatus::Infeasible,
-                    format!(
-                        "energy_budget_j = {budget_j} J is short of even the flight home, which \
-                         needs {way_home_j:.2} J: no plan fits"
-                    ),
-                ),
-                _ => (PlanStatus::NoClusters, NO_CLUSTERS.to_owned()),
-            };
-            let landing = self.finished(&problem, empty(status, Some(reason)), &[], started);
-            landing.check_finite()?;
-            return Ok(landing);
-        }
-        let anytime_wanted = on_improving.is_some();
-        // An improving plan visits every cluster; one that does not fit the budget is no plan.
-        let mut hand_out = |tour: Option<&Tour>| {
-            let plan = tour.map(|tour| {
-                self.finished(
-                    &problem,
-                    empty(PlanStatus::Ok, None),
-                    &visits_of(&problem, tour),
-                    started,
-                )
-            });
-            let fits = |plan: &Plan| {
-                plan.energy_margin_j.is_none_or(|margin_j| margin_j >= 0.0)
-                    && plan.check_finite().is_ok()
-            };
-            match on_improving.as_mut() {
-                Some(on_improving) => on_improving(plan.filter(fits)),
-                None => ControlFlow::Continue(()),
-            }
-        };
-        let anytime = anytime_wanted.then_some(Anytime {
-            checkpoints: self.params.anytime_checkpoints as usize,
-            checkpoint: &mut hand_out,
-        });
-        let mut context = SolveContext {
-            budget_share,
-            anytime,
-            ..SolveContext::new(&self.params, progress)
-        };
-        let tour = match budget_j {
-            None => self.solver.solve(&problem, &mut context)?,
-            Some(_) => self.solver.solve_within_budget(&problem, &mut context)?,
-        };
-        progress.finish();
-        let visits = visits_of(&problem, &tour);
-        let status = match visits.len() < problem.cluster_count() {
-            true => PlanStatus::Partial,
-            false => PlanStatus::Ok,
-        };
-        let plan = self.finished(&problem, empty(status, None), &visits, started);
-        plan.check_finite()?;
-        Ok(plan)
-    }
-
-    /// `plan` with the waypoints and figures of `visits` and, under a budget, the budget, the
-    /// margin and the clusters left out (a partial plan's reason counts them).
-    fn finished(&self, problem: &Problem, plan: Plan, visits: &[Visit], started: Instant) -> Plan {
-        let metrics = evaluate_some(problem, visits);
-        let mut plan = Plan {
-            waypoints: waypoints_of(problem, visits),
-            ..with_metrics(plan, metrics, started)
-        }
-        .located();
-        if let Some(budget_j) = problem.energy_budget_j {
-            let skipped = skipped_clusters(problem, visits);
-            plan.skipped_cluster_ids = skipped.iter().map(|&c| problem.clusters[c].id).collect();
-            plan.energy_budget_j = Some(budget_j);
-            plan.energy_margin_j = Some(budget_j - metrics.energy_j);
-            if plan.status == PlanStatus::Partial {
-                let skipped_packets: u32 = skipped
-                    .iter()
-                    .map(|&c| problem.clusters[c].node_count)
-                    .sum();
-                plan.reason = Some(format!(
-                    "energy_budget_j = {budget_j} J: {} of the clusters ({skipped_packets} packets) \
-                     skipped, no plan within the budget collects them",
-                    plan.skipped_cluster_ids.len()
-                ));
-            }
-        }
-        plan
-    }
-
-    /// Like `plan`, but every failure, a panic inside a solver included, becomes a plan with
-    /// status `failed` and the reason: what a node must publish rather than go silent.
-    pub fn plan_or_failure(&self, instance: &Instance, progress: &Progress) -> Plan {
-        self.plan_or_failure_anytime(instance, progress, None)
-    }
-
-    /// `plan_or_failure`, and with `on_improving`, `plan_anytime`.
-    fn plan_or_failure_anytime(
+    fn plan_maybe_anytime(
         &self,
         instance: &Instance,
         progress: &Progress,
         on_improving: Option<OnImproving<'_>>,
-    ) -> Plan {
-        caught("the planner panicked", || match on_improving {
-            Some(on_improving) => self.plan_anytime(instance, progress, on_improving),
-            None => self.plan(instance, progress),
+    ) -> Result<FleetPlan, PlanError> {
+        match instance.uavs.as_deref() {
+            None => {
+                let plan = self.route.plan(instance, progress, 1.0, on_improving)?;
+                Ok(FleetPlan::of_one(String::new(), plan))
+            }
+            // A fleet of one has nothing to split: its UAV flies every cluster.
+            Some([uav]) => {
+                // Checked as given, so that errors name its `uavs`.
+                instance.validate()?;
+                instance.validate_extent(self.params().map_extent_m)?;
+                let all: Vec<usize> = (0..instance.clusters.len()).collect();
+                let whole = share_instance(instance, 0, &all);
+                let plan = self.route.plan(&whole, progress, 1.0, on_improving)?;
+                Ok(FleetPlan::of_one(uav.id.clone(), plan))
+            }
+            Some(_) => {
+                let fleet = FleetPlanning { route: &self.route };
+                fleet.plan(instance, self.allocation, progress)
+            }
+        }
+    }
+
+    /// `plan_anytime` (with `on_improving`) or `plan`, but every failure, a panic inside a
+    /// solver included, becomes a plan with status `failed` and the reason: what a node must
+    /// publish rather than go silent.
+    pub fn plan_or_failure(
+        &self,
+        instance: &Instance,
+        progress: &Progress,
+        on_improving: Option<OnImproving<'_>>,
+    ) -> FleetPlan {
+        caught("the planner panicked", || {
+            self.plan_maybe_anytime(instance, progress, on_improving)
         })
-        .unwrap_or_else(|reason| {
-            Plan::failed(self.strategy().name(), instance, &self.params, reason)
-        })
+        .unwrap_or_else(|reason| FleetPlan::failed(self.params(), instance, reason))
     }
 }
 
@@ -250,72 +130,27 @@ pub(crate) fn plan_reusing(
     instance: &Instance,
     progress: &Progress,
     on_improving: Option<OnImproving<'_>>,
-) -> Plan {
-    match kept_or_built(cached.take(), params, Planner::adopt, Planner::new) {
+) -> FleetPlan {
+    let ready = kept_or_built(cached.take(), params, Planner::new);
+    match ready {
         Ok(ready) => {
-            let plan = ready.plan_or_failure_anytime(instance, progress, on_improving);
+            let plan = ready.plan_or_failure(instance, progress, on_improving);
             *cached = Some(ready);
             plan
         }
-        Err(reason) => Plan::failed(params.strategy.name(), instance, params, reason),
+        Err(reason) => FleetPlan::failed(params, instance, reason),
     }
 }
 
-/// `cached` while it plans `params` as a new one would (`adopt`), else a new one from `build`;
-/// a failure to build, a panic included, is its reason. Shared by the single-UAV and the fleet
-/// planner.
-pub(crate) fn kept_or_built<P>(
-    cached: Option<P>,
+/// `cached` while it plans `params` as a new one would (`Planner::adopt`), else a new one from
+/// `build`; a failure to build, a panic included, is its reason.
+pub(crate) fn kept_or_built(
+    cached: Option<Planner>,
     params: &Params,
-    adopt: fn(&mut P, &Params) -> bool,
-    build: fn(Params) -> Result<P, PlanError>,
-) -> Result<P, String> {
-    if let Some(kept) = cached.and_then(|mut p| adopt(&mut p, params).then_some(p)) {
+    build: fn(Params) -> Result<Planner, PlanError>,
+) -> Result<Planner, String> {
+    if let Some(kept) = cached.and_then(|mut p| p.adopt(params).then_some(p)) {
         return Ok(kept);
     }
     caught("building the planner panicked", || build(params.clone()))
-}
-
-/// What `Planner::plan_anytime` calls at each checkpoint of the search: with the improving
-/// plan, or `None` where the plan did not improve; `Break` stops the search.
-pub type OnImproving<'a> = &'a mut dyn FnMut(Option<Plan>) -> ControlFlow<()>;
-
-/// The visits of `tour`, each at its candidate point as it lies in the map.
-fn visits_of(problem: &Problem, tour: &Tour) -> Vec<Visit> {
-    tour.points
-        .iter()
-        .map(|&p| Visit::at_point(problem, problem.cluster_of(p), problem.candidate_in_map(p)))
-        .collect()
-}
-
-fn waypoints_of(problem: &Problem, visits: &[Visit]) -> Vec<Waypoint> {
-    visits
-        .iter()
-        .zip(arrival_times_s(problem, visits))
-        .map(|(visit, arrival_s)| {
-            let site = &problem.clusters[visit.cluster];
-            Waypoint {
-                cluster_id: site.id,
-                x: visit.point_in_map.x,
-                y: visit.point_in_map.y,
-                z: problem.height_m,
-                geographic: None,
-                hover_duration: visit.hover_s,
-                time_from_start: arrival_s,
-                node_count: site.node_count,
-            }
-        })
-        .collect()
-}
-
-fn with_metrics(plan: Plan, metrics: Metrics, started: Instant) -> Plan {
-    Plan {
-        total_aoi: metrics.total_aoi_s,
-        oldest_aoi: metrics.oldest_aoi_s,
-        mission_time: metrics.mission_time_s,
-        energy: metrics.energy_j,
-        effective_energy: metrics.effective_energy_j,
-        planning_time: started.elapsed().as_secs_f64(),
-        ..plan
-    }
 }

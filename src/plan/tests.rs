@@ -12,6 +12,8 @@ fn plan_with(params: Params, instance: &Instance) -> Plan {
         .unwrap()
         .plan(instance, &Progress::hidden())
         .unwrap()
+        .into_single()
+        .unwrap()
 }
 
 /// Anytime plans need a strategy that searches in iterations: `reconstruct`.
@@ -35,6 +37,8 @@ mod anytime {
         let planner = Planner::new(params.clone()).unwrap();
         let last = planner
             .plan_anytime(instance, &Progress::hidden(), &mut keep)
+            .unwrap()
+            .into_single()
             .unwrap();
         (improving, last)
     }
@@ -175,13 +179,12 @@ impl Solver for PanickingSolver {
 
 #[test]
 fn a_panicking_solver_gives_a_failed_plan() {
-    let planner = Planner {
-        params: Params::default(),
-        solver: Box::new(PanickingSolver),
-    };
-    let plan = planner.plan_or_failure(&worked_example(), &Progress::hidden());
+    let planner = Planner::new(Params::default())
+        .unwrap()
+        .with_solver(Box::new(PanickingSolver));
+    let plan = planner.plan_or_failure(&worked_example(), &Progress::hidden(), None);
     assert_eq!(plan.status, PlanStatus::Failed);
-    assert!(plan.waypoints.is_empty());
+    assert!(plan.plans[0].plan.waypoints.is_empty());
     let reason = plan.reason.unwrap();
     assert!(reason.contains("panicked: index out of bounds"), "{reason}");
 }
@@ -246,11 +249,11 @@ fn a_node_only_parameter_keeps_the_planner_and_a_planning_one_rebuilds_it() {
         battery_capacity_j: 1.0e5,
         ..base.clone()
     };
-    let planner = kept_or_built(None, &base, Planner::adopt, counted).unwrap();
+    let planner = kept_or_built(None, &base, counted).unwrap();
     let first = planner
         .plan(&worked_example(), &Progress::hidden())
         .unwrap();
-    let planner = kept_or_built(Some(planner), &node_only, Planner::adopt, counted).unwrap();
+    let planner = kept_or_built(Some(planner), &node_only, counted).unwrap();
     assert_eq!(builds(), 1, "a node-only change builds nothing");
     assert_eq!(
         planner.params(),
@@ -260,15 +263,15 @@ fn a_node_only_parameter_keeps_the_planner_and_a_planning_one_rebuilds_it() {
     let fresh = Planner::new(node_only.clone()).unwrap();
     let again = fresh.plan(&worked_example(), &Progress::hidden()).unwrap();
     assert_eq!(
-        (&first.waypoints, first.total_aoi),
-        (&again.waypoints, again.total_aoi),
+        (&first.plans[0].plan.waypoints, first.total_aoi),
+        (&again.plans[0].plan.waypoints, again.total_aoi),
         "node-only parameters do not change a plan"
     );
     let reseeded = Params {
         seed: 7,
         ..node_only
     };
-    let planner = kept_or_built(Some(planner), &reseeded, Planner::adopt, counted).unwrap();
+    let planner = kept_or_built(Some(planner), &reseeded, counted).unwrap();
     assert_eq!(builds(), 2, "a planning parameter builds a new planner");
     assert_eq!(planner.params(), &reseeded);
 }

@@ -38,7 +38,7 @@ pub struct Session {
     clusters: ClusterSet,
     /// One per UAV the node plans for, in its order.
     uavs: Vec<UavMission>,
-    /// Whether the UAVs are a fleet (`fleet` is set): its plans go to `FleetPlanner`.
+    /// Whether the UAVs are a fleet (`fleet` is set): its plans are published as a fleet's.
     fleet: bool,
     /// When the debounced replan is due, if one is.
     replan_due: Option<Instant>,

@@ -6,10 +6,10 @@ use std::sync::Arc;
 use proptest::prelude::*;
 
 use super::*;
-use crate::fleet::FleetPlan;
 use crate::instance::Cluster;
 use crate::interfaces::messages::{Header, Point, Time};
 use crate::interfaces::plan_input::Outcome;
+use crate::plan::fleet::FleetPlan;
 use crate::plan::Plan;
 
 /// Service requests are numbered in these tests.

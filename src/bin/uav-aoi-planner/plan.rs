@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 #[cfg(feature = "plots")]
 use uav_aoi_planner::benchmark::plan_map::{write_plan_map, MapRoute};
-use uav_aoi_planner::fleet::{Allocation, FleetPlanner};
+use uav_aoi_planner::plan::fleet::Allocation;
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::{Instance, PlanStatus, Planner, Strategy};
 
@@ -111,7 +111,7 @@ pub(crate) fn draw_single(
 pub(crate) fn draw_fleet(
     svg: Option<&std::path::Path>,
     instance: &Instance,
-    plan: &uav_aoi_planner::fleet::FleetPlan,
+    plan: &uav_aoi_planner::plan::fleet::FleetPlan,
     params: &uav_aoi_planner::Params,
     title: &str,
 ) -> anyhow::Result<()> {
@@ -179,37 +179,36 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
         true => Progress::hidden(),
         false => Progress::stderr(params.strategy.name(), 1),
     };
-    let (json, status, reason) = if instance.uavs.is_some() {
-        let allocation = match args.allocation {
-            AllocationArg::Search => Allocation::Search,
-            AllocationArg::Sweep => Allocation::Sweep,
-            AllocationArg::Exact => Allocation::Exact,
-        };
-        let plan = FleetPlanner::new(params.clone())?.plan(&instance, allocation, &progress)?;
-        #[cfg(feature = "plots")]
-        {
+    let mut planner = Planner::new(params.clone())?;
+    planner.set_allocation(match args.allocation {
+        AllocationArg::Search => Allocation::Search,
+        AllocationArg::Sweep => Allocation::Sweep,
+        AllocationArg::Exact => Allocation::Exact,
+    });
+    let plan = match args.anytime {
+        true => planner.plan_anytime(&instance, &progress, &mut print_improving())?,
+        false => planner.plan(&instance, &progress)?,
+    };
+    if args.anytime {
+        eprintln!(
+            "final plan: total AoI {:.3} s after {:.3} s",
+            plan.total_aoi, plan.planning_time
+        );
+    }
+    let (status, reason) = (plan.status, plan.reason.clone());
+    // One UAV's plan is written as a plan, a fleet's as a fleet plan.
+    let json = match instance.uavs {
+        Some(_) => {
+            #[cfg(feature = "plots")]
             draw_fleet(args.svg.as_deref(), &instance, &plan, &params, "")?;
+            serde_json::to_string_pretty(&plan)?
         }
-        let json = serde_json::to_string_pretty(&plan)?;
-        (json, plan.status, plan.reason)
-    } else {
-        let planner = Planner::new(params.clone())?;
-        let plan = match args.anytime {
-            true => planner.plan_anytime(&instance, &progress, &mut print_improving())?,
-            false => planner.plan(&instance, &progress)?,
-        };
-        if args.anytime {
-            eprintln!(
-                "final plan: total AoI {:.3} s after {:.3} s",
-                plan.total_aoi, plan.planning_time
-            );
-        }
-        #[cfg(feature = "plots")]
-        {
+        None => {
+            let plan = plan.into_single().context("one UAV, one plan")?;
+            #[cfg(feature = "plots")]
             draw_single(args.svg.as_deref(), &instance, &plan, &params, "")?;
+            serde_json::to_string_pretty(&plan)?
         }
-        let json = serde_json::to_string_pretty(&plan)?;
-        (json, plan.status, plan.reason)
     };
     write_output(args.out.as_deref(), &json)?;
     if status == PlanStatus::Infeasible {

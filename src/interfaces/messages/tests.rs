@@ -265,7 +265,11 @@ fn a_plan_message_is_checked_as_its_plan() {
     let distribution = InstanceDistribution::default();
     // A budget that leaves clusters out: a partial plan, with skipped clusters and a margin.
     let mut budgeted = distribution.generate_mid_mission(12, 200, 4);
-    let free = planner.plan(&budgeted, &Progress::hidden()).unwrap();
+    let free = planner
+        .plan(&budgeted, &Progress::hidden())
+        .unwrap()
+        .into_single()
+        .unwrap();
     let uav = budgeted.uav.unwrap_or(UavState::empty_at(budgeted.start));
     budgeted.uav = Some(UavState {
         energy_budget_j: Some(0.6 * free.energy),
@@ -281,7 +285,11 @@ fn a_plan_message_is_checked_as_its_plan() {
         (budgeted, Some(state)),
     ];
     for (instance, state) in cases {
-        let plan = planner.plan(&instance, &Progress::hidden()).unwrap();
+        let plan = planner
+            .plan(&instance, &Progress::hidden())
+            .unwrap()
+            .into_single()
+            .unwrap();
         let budgeted = instance.uav.is_some_and(|u| u.energy_budget_j.is_some());
         assert!(!plan.waypoints.is_empty(), "{plan:?}");
         assert_eq!(budgeted, !plan.skipped_cluster_ids.is_empty(), "{plan:?}");

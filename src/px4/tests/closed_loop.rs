@@ -15,13 +15,13 @@ struct ClosedLoop {
 }
 
 fn closed_loop(params: &Params, instance: &Instance, sim: SimulatedConfig) -> ClosedLoop {
-    use crate::interfaces::plan_input::Planners;
+    use crate::interfaces::plan_input::KeptPlanner;
     use crate::session::{Effect, Input, Planned, Session};
     use std::sync::Arc;
 
     let mut flight = Flight::new(params, sim, Some(ORIGIN.datum().unwrap()));
     let mut session = Session::new(params, flight.now);
-    let mut planners = Planners::default();
+    let mut planner = KeptPlanner::default();
     let mut inputs: Vec<Input<()>> = (instance.clusters.iter())
         .map(|c| Input::Report(ClusterReport::upsert(c, &params.frame_id)))
         .collect();
@@ -38,7 +38,7 @@ fn closed_loop(params: &Params, instance: &Instance, sim: SimulatedConfig) -> Cl
         for effect in session.turn(std::mem::take(&mut inputs), params, flight.now) {
             match effect {
                 Effect::Plan(job) => {
-                    let outcome = planners.plan(&job);
+                    let outcome = planner.plan(&job);
                     finished.push(Input::Planned(Planned {
                         job: Arc::from(job),
                         outcome,

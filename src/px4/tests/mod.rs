@@ -42,6 +42,8 @@ pub(super) fn plan_of(instance: &Instance, params: &Params) -> PlanMessage {
     let plan = Planner::new(params.clone())
         .unwrap()
         .plan(instance, &Progress::hidden())
+        .unwrap()
+        .into_single()
         .unwrap();
     PlanMessage::from_plan(&plan, Header::default(), 1, None, false)
 }

@@ -8,7 +8,7 @@ use std::ops::ControlFlow;
 use std::sync::{Arc, Condvar, Mutex};
 
 use super::NodeError;
-use crate::interfaces::plan_input::{Outcome, PlanInput, Planners};
+use crate::interfaces::plan_input::{KeptPlanner, Outcome, PlanInput};
 use crate::plan::Plan;
 pub use crate::session::Planned;
 
@@ -70,7 +70,7 @@ pub fn spawn(
     let thread = std::thread::Builder::new()
         .name("planner".into())
         .spawn(move || {
-            let mut planners = Planners::default();
+            let mut planner = KeptPlanner::default();
             while let Some(job) = mailbox.take() {
                 let job = Arc::new(job);
                 let mut improving = 0;
@@ -94,7 +94,7 @@ pub fn spawn(
                     }
                 };
                 // Every failure, a solver's panic included, comes back as a `failed` plan.
-                let outcome = planners.plan_anytime(&job, Some(&mut on_improving));
+                let outcome = planner.plan_anytime(&job, Some(&mut on_improving));
                 if stopped {
                     continue;
                 }

@@ -1,6 +1,7 @@
 use super::*;
 use crate::evaluation::tests::worked_example;
 use crate::instance::{FleetUav, InstanceDistribution, PlanarPoint};
+use crate::plan::Planner;
 
 fn fleet_of(instance: Instance, ids: &[&str]) -> Instance {
     Instance {
@@ -17,12 +18,19 @@ fn fleet_of(instance: Instance, ids: &[&str]) -> Instance {
     }
 }
 
-fn planner(strategy: Strategy) -> FleetPlanner {
-    FleetPlanner::new(Params {
+/// `strategy`'s plan of `instance`, a fleet split by `allocation`.
+fn plan_by(
+    strategy: Strategy,
+    allocation: Allocation,
+    instance: &Instance,
+) -> Result<FleetPlan, PlanError> {
+    let mut planner = Planner::new(Params {
         strategy,
         ..Params::default()
     })
-    .unwrap()
+    .unwrap();
+    planner.set_allocation(allocation);
+    planner.plan(instance, &Progress::hidden())
 }
 
 /// Every cluster on exactly one UAV; every UAV's plan checks out against its own share.
@@ -63,9 +71,7 @@ fn assert_valid(plan: &FleetPlan, instance: &Instance) {
 fn worked_example_two_uavs() {
     let instance = fleet_of(worked_example(), &["uav1", "uav2"]);
     for allocation in [Allocation::Exact, Allocation::Search] {
-        let plan = planner(Strategy::Exact)
-            .plan(&instance, allocation, &Progress::hidden())
-            .unwrap();
+        let plan = plan_by(Strategy::Exact, allocation, &instance).unwrap();
         assert_valid(&plan, &instance);
         // The spec rounds to 4541.71 s.
         assert!(
@@ -85,13 +91,8 @@ fn worked_example_two_uavs() {
         shares.sort();
         assert_eq!(shares, vec![vec![0, 1], vec![2]], "{allocation:?}");
     }
-    let alone = planner(Strategy::Exact)
-        .plan(
-            &fleet_of(worked_example(), &["solo"]),
-            Allocation::Search,
-            &Progress::hidden(),
-        )
-        .unwrap();
+    let solo = fleet_of(worked_example(), &["solo"]);
+    let alone = plan_by(Strategy::Exact, Allocation::Search, &solo).unwrap();
     assert!(
         (alone.total_aoi - 6021.54).abs() < 0.01,
         "{}",
@@ -102,15 +103,10 @@ fn worked_example_two_uavs() {
 #[test]
 fn search_is_near_the_optimum_and_beats_the_sweep() {
     let distribution = InstanceDistribution::default();
-    let exact = planner(Strategy::Exact);
     for seed in 0..3 {
         let instance = fleet_of(distribution.generate(7, 50 + seed), &["a", "b"]);
-        let optimum = exact
-            .plan(&instance, Allocation::Exact, &Progress::hidden())
-            .unwrap();
-        let searched = exact
-            .plan(&instance, Allocation::Search, &Progress::hidden())
-            .unwrap();
+        let optimum = plan_by(Strategy::Exact, Allocation::Exact, &instance).unwrap();
+        let searched = plan_by(Strategy::Exact, Allocation::Search, &instance).unwrap();
         assert_valid(&searched, &instance);
         assert!(searched.total_aoi >= optimum.total_aoi * (1.0 - 1e-12));
         assert!(
@@ -118,14 +114,9 @@ fn search_is_near_the_optimum_and_beats_the_sweep() {
             "seed {seed}"
         );
     }
-    let ls = planner(Strategy::LocalSearch);
     let instance = fleet_of(distribution.generate(30, 7), &["a", "b", "c"]);
-    let sweep = ls
-        .plan(&instance, Allocation::Sweep, &Progress::hidden())
-        .unwrap();
-    let searched = ls
-        .plan(&instance, Allocation::Search, &Progress::hidden())
-        .unwrap();
+    let sweep = plan_by(Strategy::LocalSearch, Allocation::Sweep, &instance).unwrap();
+    let searched = plan_by(Strategy::LocalSearch, Allocation::Search, &instance).unwrap();
     assert_valid(&sweep, &instance);
     assert_valid(&searched, &instance);
     assert!(
@@ -134,9 +125,7 @@ fn search_is_near_the_optimum_and_beats_the_sweep() {
         searched.total_aoi,
         sweep.total_aoi
     );
-    let again = ls
-        .plan(&instance, Allocation::Search, &Progress::hidden())
-        .unwrap();
+    let again = plan_by(Strategy::LocalSearch, Allocation::Search, &instance).unwrap();
     assert_eq!(
         again
             .plans
@@ -164,9 +153,7 @@ fn uavs_in_flight_and_idle_ones() {
         x: 5000.0,
         y: 5000.0,
     });
-    let plan = planner(Strategy::Exact)
-        .plan(&instance, Allocation::Exact, &Progress::hidden())
-        .unwrap();
+    let plan = plan_by(Strategy::Exact, Allocation::Exact, &instance).unwrap();
     assert_valid(&plan, &instance);
     // The idle UAV's base is far away: the busy one collects everything, from its state.
     assert_eq!(plan.plans[1].plan.waypoints.len(), 0);
@@ -176,9 +163,7 @@ fn uavs_in_flight_and_idle_ones() {
 
     // No clusters at all: the busy UAV flies home with what it carries.
     instance.clusters.clear();
-    let home = planner(Strategy::LocalSearch)
-        .plan(&instance, Allocation::Search, &Progress::hidden())
-        .unwrap();
+    let home = plan_by(Strategy::LocalSearch, Allocation::Search, &instance).unwrap();
     assert_eq!(home.status, PlanStatus::NoClusters);
     let home_s = (1500.0f64.powi(2) + 500.0f64.powi(2)).sqrt() / 15.0;
     assert!((home.total_aoi - (3000.0 + 15.0 * home_s)).abs() < 1e-9);
@@ -211,17 +196,8 @@ fn bad_fleets_are_refused_by_name() {
         r#"{{{base}, "uavs": [{{"id": "a", "base": {{"x": 5e6, "y": 0}}}}]}}"#
     ))
     .unwrap();
-    let refused = planner(Strategy::LocalSearch)
-        .plan(&far, Allocation::Search, &Progress::hidden())
-        .unwrap_err();
+    let refused = plan_by(Strategy::LocalSearch, Allocation::Search, &far).unwrap_err();
     assert!(refused.to_string().contains("uavs[0].base.x"), "{refused}");
-    // A fleet instance given to the single-UAV planner is refused, not half planned.
-    let single = Planner::new(Params::default()).unwrap();
-    let fleet = fleet_of(worked_example(), &["a"]);
-    assert!(matches!(
-        single.plan(&fleet, &Progress::hidden()),
-        Err(PlanError::FleetInstance)
-    ));
 }
 
 #[cfg(feature = "learned")]
@@ -235,10 +211,9 @@ fn a_fleet_plan_divides_one_plans_budget_among_its_uavs() {
         ..Params::default()
     };
     let instance = fleet_of(InstanceDistribution::default().generate(80, 3), &["a", "b"]);
-    let fleet = FleetPlanner::new(params.clone())
-        .unwrap()
-        .plan(&instance, Allocation::Sweep, &Progress::hidden())
-        .unwrap();
+    let mut sweeping = Planner::new(params.clone()).unwrap();
+    sweeping.set_allocation(Allocation::Sweep);
+    let fleet = sweeping.plan(&instance, &Progress::hidden()).unwrap();
     assert_valid(&fleet, &instance);
     let shares = allocation::sweep_shares(
         &instance
@@ -263,6 +238,9 @@ fn a_fleet_plan_divides_one_plans_budget_among_its_uavs() {
             .unwrap()
             .plan(&own, &Progress::hidden())
             .unwrap()
+            .plans
+            .remove(0)
+            .plan
             .waypoints
         };
         // 16 replans and the finish's kicks, times 40 of 80 clusters.
@@ -295,17 +273,12 @@ fn plans_are_the_same_with_every_thread_count() {
     };
     let plans = |planning_threads| {
         let params = params_with(planning_threads);
-        let alone = Planner::new(params.clone())
-            .unwrap()
-            .plan(&single, &Progress::hidden())
-            .unwrap();
-        let shares = FleetPlanner::new(params)
-            .unwrap()
-            .plan(&fleet, Allocation::Search, &Progress::hidden())
-            .unwrap();
+        let planner = Planner::new(params).unwrap();
+        let alone = planner.plan(&single, &Progress::hidden()).unwrap();
+        let shares = planner.plan(&fleet, &Progress::hidden()).unwrap();
         assert_valid(&shares, &fleet);
         let waypoints: Vec<_> = shares.plans.into_iter().map(|p| p.plan.waypoints).collect();
-        (alone.waypoints, waypoints)
+        (alone.plans[0].plan.waypoints.clone(), waypoints)
     };
     let one = plans(1);
     assert_eq!(one.0.len(), 90);
@@ -321,18 +294,13 @@ fn plans_are_the_same_with_every_thread_count() {
 #[test]
 fn the_search_gives_the_uav_with_energy_to_spare_more_at_forty_clusters() {
     // `ils` counts kicks, not seconds: the same plans on a loaded machine.
-    let planner = planner(Strategy::IteratedLocalSearch);
     let mut instance = fleet_of(InstanceDistribution::default().generate(40, 5), &["a", "b"]);
-    let free = planner
-        .plan(&instance, Allocation::Search, &Progress::hidden())
-        .unwrap();
+    let free = plan_by(Strategy::IteratedLocalSearch, Allocation::Search, &instance).unwrap();
     let mean_j = free.energy / 2.0;
     for (uav, fraction) in instance.uavs.iter_mut().flatten().zip([0.7, 1.3]) {
         uav.energy_budget_j = Some(fraction * mean_j);
     }
-    let plan = planner
-        .plan(&instance, Allocation::Search, &Progress::hidden())
-        .unwrap();
+    let plan = plan_by(Strategy::IteratedLocalSearch, Allocation::Search, &instance).unwrap();
     for uav_plan in &plan.plans {
         let budget_j = uav_plan.plan.energy_budget_j.unwrap();
         assert!(uav_plan.plan.energy <= budget_j * (1.0 + 1e-9));

@@ -2,7 +2,7 @@
 //! flies from its own state to its own base, and the fleet minimises the sum of the UAVs' total
 //! AoI. `allocation` splits the clusters (the sweep baseline, and the search that is the
 //! default), `exact` is the optimum for small fleets, `routes` the cost of one UAV's share;
-//! then each share is planned by the configured single-UAV strategy (`plan::Planner`), so a
+//! then each share is planned by the configured strategy's route planner (`plan::route`), so a
 //! fleet plan is K ordinary plans. `docs/FLEET.md` explains the choices.
 
 pub mod allocation;
@@ -16,11 +16,12 @@ use serde::{Deserialize, Serialize};
 
 use self::exact::MAX_EXACT_FLEET_CLUSTERS;
 use self::routes::UavProblem;
-use crate::instance::{Instance, InstanceError};
+use super::route::RoutePlanner;
+use super::{Plan, PlanError, PlanStatus};
+use crate::instance::Instance;
 use crate::model::{Problem, ProblemError};
 use crate::parallel::{map_in_parallel, with_threads};
 use crate::params::{Params, Strategy};
-use crate::plan::{caught, kept_or_built, Plan, PlanError, PlanStatus, Planner};
 use crate::progress::Progress;
 use crate::solvers::budget::{least_energy_of_subsets, EXACT_SUBSETS_MAX_CLUSTERS};
 use crate::solvers::members_of_set;
@@ -36,22 +37,6 @@ pub enum Allocation {
     /// The optimum over every split (M <= `MAX_EXACT_FLEET_CLUSTERS`), each share planned by
     /// the exact single-UAV DP when comparing splits.
     Exact,
-}
-
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum FleetError {
-    #[error(transparent)]
-    Instance(#[from] InstanceError),
-    #[error(transparent)]
-    Plan(#[from] PlanError),
-    #[error("the instance has no `uavs`: plan it with the single-UAV planner")]
-    NotAFleet,
-    #[error(
-        "the exact fleet optimum takes at most {MAX_EXACT_FLEET_CLUSTERS} clusters (it plans \
-         2^M subsets per UAV); this instance has {0}"
-    )]
-    TooLargeForExact(usize),
 }
 
 /// One UAV's plan within a fleet plan.
@@ -82,35 +67,25 @@ pub struct FleetPlan {
     pub skipped_cluster_ids: Vec<u32>,
 }
 
-/// A configured single-UAV strategy that plans fleets.
-pub struct FleetPlanner {
-    planner: Planner,
+/// A fleet's plan: the clusters split among its UAVs, each share planned by one strategy's
+/// route planner.
+pub(crate) struct FleetPlanning<'a> {
+    pub(crate) route: &'a RoutePlanner,
 }
 
-impl FleetPlanner {
-    pub fn new(params: Params) -> Result<Self, PlanError> {
-        Ok(Self {
-            planner: Planner::new(params)?,
-        })
-    }
-
-    pub fn params(&self) -> &Params {
-        self.planner.params()
-    }
-
-    /// `Planner::adopt`.
-    pub fn adopt(&mut self, params: &Params) -> bool {
-        self.planner.adopt(params)
+impl FleetPlanning<'_> {
+    fn params(&self) -> &Params {
+        self.route.params()
     }
 
     /// Splits the clusters of `instance` (which lists `uavs`) by `allocation` and plans every
     /// UAV's share.
-    pub fn plan(
+    pub(crate) fn plan(
         &self,
         instance: &Instance,
         allocation: Allocation,
         progress: &Progress,
-    ) -> Result<FleetPlan, FleetError> {
+    ) -> Result<FleetPlan, PlanError> {
         with_threads(self.params().planning_threads as usize, || {
             self.plan_on_planning_threads(instance, allocation, progress)
         })
@@ -122,9 +97,9 @@ impl FleetPlanner {
         instance: &Instance,
         allocation: Allocation,
         progress: &Progress,
-    ) -> Result<FleetPlan, FleetError> {
+    ) -> Result<FleetPlan, PlanError> {
         let started = Instant::now();
-        let params = self.planner.params();
+        let params = self.params();
         instance.validate()?;
         instance.validate_extent(params.map_extent_m)?;
         let candidates = self.candidate_splits(instance, allocation)?;
@@ -168,7 +143,7 @@ impl FleetPlanner {
         let plans = self.move_skipped_clusters(instance, shares, plans)?;
         progress.finish();
         let mut fleet = fleet_plan(
-            self.planner.strategy(),
+            self.route.strategy(),
             plans,
             started.elapsed().as_secs_f64(),
         );
@@ -181,8 +156,8 @@ impl FleetPlanner {
         &self,
         instance: &Instance,
         allocation: Allocation,
-    ) -> Result<Vec<Vec<Vec<usize>>>, FleetError> {
-        let uavs = instance.uavs.as_ref().ok_or(FleetError::NotAFleet)?;
+    ) -> Result<Vec<Vec<Vec<usize>>>, PlanError> {
+        let uavs = instance.uavs.as_deref().unwrap_or_default();
         let center = Point2::new(instance.start.x, instance.start.y);
         let heads: Vec<Point2<f64>> = instance
             .clusters
@@ -223,15 +198,6 @@ impl FleetPlanner {
         })
     }
 
-    /// Like `plan` with the default allocation, but every failure, a panic inside a solver
-    /// included, becomes a fleet plan with status `failed` and the reason, as the node needs.
-    pub fn plan_or_failure(&self, instance: &Instance, progress: &Progress) -> FleetPlan {
-        caught("the planner panicked", || {
-            self.plan(instance, Allocation::Search, progress)
-        })
-        .unwrap_or_else(|reason| FleetPlan::failed(self.params(), instance, reason))
-    }
-
     /// Every UAV's plan of its share, the shares planned side by side on the planning threads,
     /// each with its share of one plan's iteration budget.
     fn plan_shares(
@@ -263,11 +229,8 @@ impl FleetPlanner {
         share: &[usize],
     ) -> Result<Plan, PlanError> {
         let budget_share = share.len() as f64 / instance.clusters.len().max(1) as f64;
-        self.planner.plan_with_budget_share(
-            &share_instance(instance, k, share),
-            &Progress::hidden(),
-            budget_share,
-        )
+        let share = share_instance(instance, k, share);
+        (self.route).plan(&share, &Progress::hidden(), budget_share, None)
     }
 
     /// Each cluster an energy budget made its UAV skip, most packets first, given to the first
@@ -348,12 +311,15 @@ impl FleetPlanner {
     }
 
     /// The optimal split: every UAV's exact optimum for every subset, then the best partition.
-    fn exact_shares(&self, instance: &Instance) -> Result<Vec<Vec<usize>>, FleetError> {
+    fn exact_shares(&self, instance: &Instance) -> Result<Vec<Vec<usize>>, PlanError> {
         let m = instance.clusters.len();
         if m > MAX_EXACT_FLEET_CLUSTERS {
-            return Err(FleetError::TooLargeForExact(m));
+            return Err(PlanError::TooLargeForExactFleet {
+                clusters: m,
+                max: MAX_EXACT_FLEET_CLUSTERS,
+            });
         }
-        let exact = Planner::new(Params {
+        let exact = RoutePlanner::new(Params {
             strategy: Strategy::Exact,
             exact_max_clusters: m as u32,
             ..self.params().clone()
@@ -366,7 +332,7 @@ impl FleetPlanner {
         // partition then covers the subset of the most packets the fleet can collect.
         let (parts, _) = exact::best_partition(uavs.len(), m, packets_of, |k, set| {
             let share = share_instance(instance, k, &members(set));
-            match exact.plan(&share, &Progress::hidden()) {
+            match exact.plan(&share, &Progress::hidden(), 1.0, None) {
                 Ok(plan) if plan.skipped_cluster_ids.is_empty() => plan.total_aoi,
                 Ok(_) => f64::INFINITY,
                 Err(e) => {
@@ -376,19 +342,45 @@ impl FleetPlanner {
             }
         });
         if let Some(e) = failure {
-            return Err(e.into());
+            return Err(e);
         }
         Ok(parts.into_iter().map(members).collect())
     }
 }
 
 impl FleetPlan {
-    /// A fleet plan with status `failed`: every UAV of `instance` gets a failed plan, `reason`
-    /// says why.
+    /// The plan of a fleet of one: the UAV `uav` (empty for an instance's `uav`) and its plan,
+    /// whose figures, status and reason are the fleet's.
+    pub(crate) fn of_one(uav: String, plan: Plan) -> Self {
+        Self {
+            status: plan.status,
+            strategy: plan.strategy.clone(),
+            total_aoi: plan.total_aoi,
+            oldest_aoi: plan.oldest_aoi,
+            mission_time: plan.mission_time,
+            energy: plan.energy,
+            planning_time: plan.planning_time,
+            reason: plan.reason.clone(),
+            skipped_cluster_ids: plan.skipped_cluster_ids.clone(),
+            plans: vec![UavPlan { uav, plan }],
+        }
+    }
+
+    /// The plan of the only UAV of a fleet of one; `None` for a fleet of several.
+    pub fn into_single(self) -> Option<Plan> {
+        let [only]: [UavPlan; 1] = self.plans.try_into().ok()?;
+        Some(only.plan)
+    }
+
+    /// A plan with status `failed` for every UAV of `instance` (one for an instance without
+    /// `uavs`); `reason` says why.
     pub fn failed(params: &Params, instance: &Instance, reason: impl std::fmt::Display) -> Self {
         let reason = reason.to_string();
         let strategy = params.strategy.name();
-        let uavs = instance.uavs.as_deref().unwrap_or_default();
+        let Some(uavs) = instance.uavs.as_deref() else {
+            let plan = Plan::failed(strategy, instance, params, &reason);
+            return Self::of_one(String::new(), plan);
+        };
         let plans = uavs
             .iter()
             .enumerate()
@@ -401,29 +393,6 @@ impl FleetPlan {
             reason: Some(reason),
             ..fleet_plan(params.strategy, plans, 0.0)
         }
-    }
-}
-
-/// Plans the fleet `instance` with `params` the way the node and `replay` do, reusing `cached`
-/// while its parameters are the same; every failure is a `failed` fleet plan.
-pub(crate) fn plan_fleet_reusing(
-    cached: &mut Option<FleetPlanner>,
-    params: &Params,
-    instance: &Instance,
-    progress: &Progress,
-) -> FleetPlan {
-    match kept_or_built(
-        cached.take(),
-        params,
-        FleetPlanner::adopt,
-        FleetPlanner::new,
-    ) {
-        Ok(ready) => {
-            let plan = ready.plan_or_failure(instance, progress);
-            *cached = Some(ready);
-            plan
-        }
-        Err(reason) => FleetPlan::failed(params, instance, reason),
     }
 }
 
