@@ -1,6 +1,6 @@
 //! What the node plans from and what it announces, for one UAV or a fleet: a `PlanInput` (the
 //! instance, the parameters, the state each UAV is planned from, the fleet UAVs left out),
-//! planned by the `KeptPlanner` into an `Outcome`, and each UAV's part of it (`UavPart`: the plan, the
+//! planned by the `KeptPlanner` into a `FleetPlan` (one UAV's too), and each UAV's part of it (`UavPart`: the plan, the
 //! clusters it flies over, its state), which the node publishes and `replay` compares. Both
 //! use these, so a replay checks exactly what the node sent.
 
@@ -9,8 +9,8 @@ use serde::{Deserialize, Serialize};
 use super::messages::{FleetPlan as FleetPlanMessage, Header, StateRef};
 use crate::instance::{FleetUav, Instance};
 use crate::params::Params;
-use crate::plan::fleet::FleetPlan;
-use crate::plan::{plan_reusing, OnImproving, Plan, PlanStatus, Planner};
+use crate::plan::fleet::{FleetPlan, UavPlan};
+use crate::plan::{plan_reusing, OnImproving, Plan, Planner};
 use crate::progress::Progress;
 
 /// One plan's inputs.
@@ -33,34 +33,7 @@ pub struct LostUav {
     pub state: Option<StateRef>,
 }
 
-/// A planned input: one UAV's plan, or a fleet's.
-#[derive(Debug, Clone, PartialEq)]
-// Exhaustive on purpose: callers handle every case (single or fleet), and a new one should
-// make their matches fail to compile.
-pub enum Outcome {
-    Single(Plan),
-    Fleet(FleetPlan),
-}
-
-impl Outcome {
-    /// The plan's status (a fleet's: the worst of its UAVs').
-    pub fn status(&self) -> PlanStatus {
-        match self {
-            Outcome::Single(plan) => plan.status,
-            Outcome::Fleet(fleet) => fleet.status,
-        }
-    }
-
-    /// Why, when the status is not `ok`.
-    pub fn reason(&self) -> Option<&str> {
-        match self {
-            Outcome::Single(plan) => plan.reason.as_deref(),
-            Outcome::Fleet(fleet) => fleet.reason.as_deref(),
-        }
-    }
-}
-
-/// One UAV's part of an outcome.
+/// One UAV's part of a plan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UavPart {
     /// Its fleet name; empty for the single UAV of a node without a fleet.
@@ -80,7 +53,7 @@ pub struct KeptPlanner {
 
 impl KeptPlanner {
     /// Plans `input`; every failure, a solver's panic included, is a `failed` plan.
-    pub fn plan(&mut self, input: &PlanInput) -> Outcome {
+    pub fn plan(&mut self, input: &PlanInput) -> FleetPlan {
         self.plan_anytime(input, None)
     }
 
@@ -91,20 +64,14 @@ impl KeptPlanner {
         &mut self,
         input: &PlanInput,
         on_improving: Option<OnImproving<'_>>,
-    ) -> Outcome {
-        let planned = plan_reusing(
+    ) -> FleetPlan {
+        plan_reusing(
             &mut self.kept,
             &input.params,
             &input.instance,
             &Progress::hidden(),
             on_improving.filter(|_| input.params.anytime_checkpoints > 0),
-        );
-        match input.instance.uavs {
-            Some(_) => Outcome::Fleet(planned),
-            None => Outcome::Single(
-                (planned.into_single()).expect("an instance without `uavs` is a fleet of one"),
-            ),
-        }
+        )
     }
 }
 
@@ -117,20 +84,19 @@ fn lost_reason(timeout_s: f64) -> String {
 }
 
 impl PlanInput {
-    /// Every UAV's part of `outcome`: the planned ones in order, then the lost ones, each with
-    /// a plan without waypoints that says why.
-    pub(crate) fn parts(&self, outcome: &Outcome) -> Vec<UavPart> {
-        let fleet = match outcome {
-            Outcome::Single(plan) => {
-                return vec![UavPart {
-                    uav: String::new(),
-                    plan: plan.clone(),
-                    instance: self.instance.clone(),
-                    state: self.uav_states.first().copied().flatten(),
-                }]
-            }
-            Outcome::Fleet(fleet) => fleet,
-        };
+    /// Every UAV's part of `fleet`, this input's plan: the planned ones in order, then the lost
+    /// ones, each with a plan without waypoints that says why. A single UAV's part is the
+    /// whole instance.
+    pub(crate) fn parts(&self, fleet: &FleetPlan) -> Vec<UavPart> {
+        if self.instance.uavs.is_none() {
+            let single = |uav: &UavPlan| UavPart {
+                uav: uav.uav.clone(),
+                plan: uav.plan.clone(),
+                instance: self.instance.clone(),
+                state: self.uav_states.first().copied().flatten(),
+            };
+            return fleet.plans.iter().map(single).collect();
+        }
         let planned = fleet.plans.iter().enumerate().map(|(k, uav)| {
             let visited = |id: u32| uav.plan.waypoints.iter().any(|w| w.cluster_id == id);
             let share: Vec<usize> = (0..self.instance.clusters.len())
@@ -162,16 +128,14 @@ impl PlanInput {
         planned.chain(lost).collect()
     }
 
-    /// The `FleetPlan` summary of a fleet outcome.
+    /// The `FleetPlan` message of `fleet`, this input's plan, when the input is a fleet's.
     pub(crate) fn fleet_summary(
         &self,
-        outcome: &Outcome,
+        fleet: &FleetPlan,
         header: Header,
         plan_seq: u32,
     ) -> Option<FleetPlanMessage> {
-        let Outcome::Fleet(fleet) = outcome else {
-            return None;
-        };
+        self.instance.uavs.as_ref()?;
         let lost: Vec<String> = self.lost.iter().map(|l| l.uav.id.clone()).collect();
         Some(FleetPlanMessage::from_fleet_plan(
             fleet,

@@ -9,9 +9,9 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crate::interfaces::messages::{BatteryState, ClusterReport, SessionTurn, UavState};
-use crate::interfaces::plan_input::{Outcome, PlanInput};
+use crate::interfaces::plan_input::PlanInput;
 use crate::params::Params;
-use crate::plan::Plan;
+use crate::plan::FleetPlan;
 use crate::session::lifecycle::Transition;
 use crate::session::world_state::WorldState;
 use crate::session::{Effect, Input, Planned, Session};
@@ -205,10 +205,10 @@ impl Replay {
                 ))
             }
         };
-        let stand_in = Plan::failed("replay", &job.instance, &job.params, "replayed");
+        let stand_in = FleetPlan::failed(&job.params, &job.instance, "replayed");
         Ok(Input::Planned(Planned {
             job: Arc::new(job),
-            outcome: Outcome::Single(stand_in),
+            outcome: stand_in,
             improving,
         }))
     }
@@ -274,7 +274,7 @@ mod tests {
             };
             turn_inputs.extend(change_state.map(|requested| Input::ChangeState((), requested)));
             if let Some(job) = posted.take() {
-                let outcome = Outcome::Single(Plan::failed("ls", &job.instance, &job.params, "-"));
+                let outcome = FleetPlan::failed(&job.params, &job.instance, "-");
                 inputs.insert(session.plan_seq() + 1, Ok((job.clone(), None)));
                 turn_inputs.push(Input::Planned(Planned {
                     job: Arc::new(job),

@@ -20,9 +20,9 @@ use crate::interfaces::messages::{
     BatteryState, ClusterReport, FleetPlan as FleetPlanMessage, Plan as PlanMessage, SessionTurn,
     UavState,
 };
-use crate::interfaces::plan_input::{KeptPlanner, Outcome, PlanInput};
+use crate::interfaces::plan_input::{KeptPlanner, PlanInput};
 use crate::params::Params;
-use crate::plan::Plan;
+use crate::plan::{FleetPlan, Plan};
 
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -50,7 +50,7 @@ pub struct ReplayReport {
 pub struct ReplayedPlan<'a> {
     pub plan_seq: u32,
     pub input: &'a PlanInput,
-    pub outcome: &'a Outcome,
+    pub outcome: &'a FleetPlan,
 }
 
 /// Replays `path`; an `Err` means the file itself could not be used.
@@ -185,8 +185,8 @@ fn logged_input(
 /// The plans of one job as its replay makes them: the improving ones in order, then the final.
 struct Replanned {
     input: PlanInput,
-    improving: Vec<Outcome>,
-    last: Outcome,
+    improving: Vec<FleetPlan>,
+    last: FleetPlan,
 }
 
 impl Replanned {
@@ -194,7 +194,7 @@ impl Replanned {
     fn new(planner: &mut KeptPlanner, input: &PlanInput) -> Self {
         let mut improving = Vec::new();
         let mut keep = |plan: Option<Plan>| {
-            improving.extend(plan.map(Outcome::Single));
+            improving.extend(plan.map(|plan| FleetPlan::of_one(String::new(), plan)));
             std::ops::ControlFlow::Continue(())
         };
         let last = planner.plan_anytime(input, Some(&mut keep));
@@ -206,7 +206,7 @@ impl Replanned {
     }
 
     /// Its improving plan `i`, or its final plan (`None`).
-    fn plan(&self, improving: Option<u32>) -> Option<&Outcome> {
+    fn plan(&self, improving: Option<u32>) -> Option<&FleetPlan> {
         match improving {
             Some(i) => self.improving.get(i as usize),
             None => Some(&self.last),
@@ -401,7 +401,7 @@ pub fn replay_each(
 fn compare_messages(
     plan_seq: u32,
     input: &PlanInput,
-    outcome: &Outcome,
+    outcome: &FleetPlan,
     improving: Option<u32>,
     (logged_plans, logged_fleet): (&BTreeMap<String, PlanMessage>, Option<&FleetPlanMessage>),
     differences: &mut Vec<String>,

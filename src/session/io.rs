@@ -5,13 +5,14 @@ use std::sync::Arc;
 
 use super::lifecycle::{LifecycleEvent, Transition};
 use crate::interfaces::messages::{BatteryState, ClusterReport, TriggerResponse, UavState};
-use crate::interfaces::plan_input::{Outcome, PlanInput};
+use crate::interfaces::plan_input::PlanInput;
+use crate::plan::FleetPlan;
 
 /// A plan the planner finished for a job the session asked for.
 #[derive(Debug)]
 pub struct Planned {
     pub job: Arc<PlanInput>,
-    pub outcome: Outcome,
+    pub outcome: FleetPlan,
     /// `Some(i)`: the job's improving plan number `i` (0: the first, before the search);
     /// `None`: its final plan.
     pub improving: Option<u32>,

@@ -437,8 +437,8 @@ impl Session {
             self.persist.written(now);
             effects.push(Effect::Persist);
         }
-        if planned.outcome.status() == PlanStatus::Failed {
-            let reason = planned.outcome.reason().unwrap_or_default();
+        if planned.outcome.status == PlanStatus::Failed {
+            let reason = planned.outcome.reason.as_deref().unwrap_or_default();
             effects.push(Effect::Log(
                 Level::Error,
                 format!("plan {plan_seq} failed: {reason}"),

@@ -8,9 +8,7 @@ use proptest::prelude::*;
 use super::*;
 use crate::instance::Cluster;
 use crate::interfaces::messages::{Header, Point, Time};
-use crate::interfaces::plan_input::Outcome;
 use crate::plan::fleet::FleetPlan;
-use crate::plan::Plan;
 
 /// Service requests are numbered in these tests.
 type Effects = Vec<Effect<u32>>;
@@ -88,10 +86,7 @@ fn cluster_ids(job: &PlanInput) -> Vec<u32> {
 /// The planner's answer to `job` (a failed plan: these tests look at the session, not the
 /// plan).
 fn finished(job: &PlanInput) -> Input<u32> {
-    let outcome = match job.instance.uavs {
-        Some(_) => Outcome::Fleet(FleetPlan::failed(&job.params, &job.instance, "test")),
-        None => Outcome::Single(Plan::failed("ls", &job.instance, &job.params, "test")),
-    };
+    let outcome = FleetPlan::failed(&job.params, &job.instance, "test");
     Input::Planned(Planned {
         job: Arc::new(job.clone()),
         outcome,

@@ -202,12 +202,7 @@ mod tests {
         let deactivated = session.turn([change(6, Transition::Deactivate)], &params, at(300));
         assert_eq!(events(&deactivated), [(4, 3, 14), (40, 14, 2)]);
         let late: Input<u32> = Input::Planned(Planned {
-            outcome: crate::interfaces::plan_input::Outcome::Single(crate::plan::Plan::failed(
-                "ls",
-                &job.instance,
-                &job.params,
-                "test",
-            )),
+            outcome: crate::plan::FleetPlan::failed(&job.params, &job.instance, "test"),
             job: std::sync::Arc::new(*job),
             improving: None,
         });

@@ -10,8 +10,6 @@ use crate::common::emit;
 use crate::plan::{draw_fleet, draw_single};
 #[cfg(feature = "plots")]
 use anyhow::Context;
-#[cfg(feature = "plots")]
-use uav_aoi_planner::interfaces::plan_input::Outcome;
 
 /// Exit status of `replay` when a plan differs from its replay (or there was none to replay).
 const EXIT_REPLAY_MISMATCH: u8 = 4;
@@ -82,9 +80,10 @@ fn replay_drawing(
         let svg = dir.join(format!("plan_{:05}.svg", replayed.plan_seq));
         let title = format!("plan {}: ", replayed.plan_seq);
         let (instance, params) = (&replayed.input.instance, &replayed.input.params);
-        let drawn = match replayed.outcome {
-            Outcome::Single(plan) => draw_single(Some(&svg), instance, plan, params, &title),
-            Outcome::Fleet(plan) => draw_fleet(Some(&svg), instance, plan, params, &title),
+        let planned = replayed.outcome;
+        let drawn = match (&instance.uavs, &planned.plans[..]) {
+            (None, [single]) => draw_single(Some(&svg), instance, &single.plan, params, &title),
+            _ => draw_fleet(Some(&svg), instance, planned, params, &title),
         };
         if let Err(e) = drawn {
             drawing_error = Some(e);

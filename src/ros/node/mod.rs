@@ -366,7 +366,7 @@ impl Serving {
             improving,
         } = planned;
         self.health
-            .plan_published(outcome.status(), outcome.reason());
+            .plan_published(outcome.status, outcome.reason.as_deref());
         let names: Vec<&str> = self.dds.uavs.iter().map(|uav| uav.name.as_str()).collect();
         let outputs = Outputs::of(&job, &outcome, plan_seq, improving, &names);
         if let Some(recording) = self.recording.as_mut() {

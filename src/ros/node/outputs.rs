@@ -16,11 +16,11 @@ use crate::interfaces::messages::{
     DistroMarkerArray, FleetPlan as FleetPlanMessage, Header, Path as PathMessage,
     Plan as PlanMessage, Time,
 };
-use crate::interfaces::plan_input::Outcome;
 use crate::interfaces::topics::{self, TopicDef};
 use crate::interfaces::{schemas, visualization};
 use crate::logging::recorder::{offered_qos_yaml, Recorder, RecorderError, TopicSpec};
 use crate::model::channel::Channel;
+use crate::plan::FleetPlan;
 use crate::plan::PlanStatus;
 
 /// Where each recorded topic is among the recorder's channels, as `open_recorder` laid them
@@ -82,7 +82,7 @@ impl Outputs {
     /// `improving`: the job's improving plan of that number (`Planned::improving`).
     pub fn of(
         job: &Job,
-        outcome: &Outcome,
+        outcome: &FleetPlan,
         plan_seq: u32,
         improving: Option<u32>,
         names: &[&str],
@@ -187,7 +187,7 @@ impl Outputs {
 /// atomically; a UAV whose plan failed keeps its last file. Returns the files written.
 pub(crate) fn export_missions(
     job: &Job,
-    outcome: &Outcome,
+    outcome: &FleetPlan,
     folder: &Path,
 ) -> Result<Vec<PathBuf>, String> {
     let fleet = !job.params.fleet.is_empty();

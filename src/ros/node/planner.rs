@@ -8,8 +8,8 @@ use std::ops::ControlFlow;
 use std::sync::{Arc, Condvar, Mutex};
 
 use super::NodeError;
-use crate::interfaces::plan_input::{KeptPlanner, Outcome, PlanInput};
-use crate::plan::Plan;
+use crate::interfaces::plan_input::{KeptPlanner, PlanInput};
+use crate::plan::{FleetPlan, Plan};
 pub use crate::session::Planned;
 
 /// A planning job: what to plan (for one UAV or a fleet) and with which parameters.
@@ -81,7 +81,7 @@ pub fn spawn(
                     if let Some(plan) = plan {
                         let planned = Planned {
                             job: Arc::clone(&job),
-                            outcome: Outcome::Single(plan),
+                            outcome: FleetPlan::of_one(String::new(), plan),
                             improving: Some(improving),
                         };
                         improving += 1;
@@ -163,7 +163,7 @@ mod tests {
                     uav_states: vec![None],
                     lost: Vec::new(),
                 }),
-                outcome: Outcome::Single(plan),
+                outcome: FleetPlan::of_one(String::new(), plan),
                 improving: None,
             })
             .unwrap();
