@@ -7,6 +7,7 @@
 use std::path::Path;
 
 use uav_aoi_planner::instance::InstanceDistribution;
+use uav_aoi_planner::params::PlannerParams;
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::{Instance, Params, Planner, Strategy};
 
@@ -16,7 +17,10 @@ fn main() -> anyhow::Result<()> {
         None => InstanceDistribution::default().generate(12, 7),
     };
     let params = Params {
-        strategy: Strategy::LocalSearch,
+        planner: PlannerParams {
+            strategy: Strategy::LocalSearch,
+            ..PlannerParams::default()
+        },
         ..Params::default()
     };
     // One entry point for one UAV and a fleet: a fleet plan, with one plan per UAV.

@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use uav_aoi_planner::params::PlannerParams;
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::{Instance, Params, Plan, PlanStatus, Planner};
 
@@ -98,7 +99,10 @@ fn every_strategy_plans_a_valid_flight() {
         assert_eq!(plan.status, PlanStatus::Ok);
         assert_eq!(plan.strategy, strategy);
         let params = Params {
-            ga_iterations: 500,
+            planner: PlannerParams {
+                ga_iterations: 500,
+                ..PlannerParams::default()
+            },
             ..Params::default()
         };
         plan.check_against(&instance, &params)
@@ -203,7 +207,10 @@ fn energy_budgets_from_gen_to_plan_and_bench() {
     plan.check_against(
         &instance,
         &Params {
-            strategy: uav_aoi_planner::Strategy::LocalSearch,
+            planner: PlannerParams {
+                strategy: uav_aoi_planner::Strategy::LocalSearch,
+                ..PlannerParams::default()
+            },
             ..Params::default()
         },
     )

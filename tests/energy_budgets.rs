@@ -5,6 +5,7 @@
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use uav_aoi_planner::instance::{FleetUav, Instance, InstanceDistribution, UavState};
+use uav_aoi_planner::params::PlannerParams;
 use uav_aoi_planner::plan::fleet::{Allocation, FleetPlan};
 use uav_aoi_planner::plan::{Plan, PlanStatus, Planner};
 use uav_aoi_planner::progress::Progress;
@@ -37,16 +38,22 @@ fn strategies() -> Vec<Strategy> {
 /// handed to the exact programme (`default_params` keeps the default, 10).
 fn params(strategy: Strategy) -> Params {
     Params {
-        budget_exact_max_clusters: 0,
+        planner: PlannerParams {
+            budget_exact_max_clusters: 0,
+            ..(default_params(strategy)).planner
+        },
         ..default_params(strategy)
     }
 }
 
 fn default_params(strategy: Strategy) -> Params {
     Params {
-        strategy,
-        ga_iterations: 100,
-        sampling_width: 16,
+        planner: PlannerParams {
+            strategy,
+            ga_iterations: 100,
+            sampling_width: 16,
+            ..PlannerParams::default()
+        },
         ..Params::default()
     }
 }
@@ -85,7 +92,7 @@ fn the_spec_worked_examples_with_exact_and_the_default() {
     assert!((unconstrained.energy - 28117.82).abs() < 0.01);
     let mut defaults = vec![Strategy::Exact, Strategy::LocalSearch];
     if cfg!(feature = "learned") {
-        defaults.push(Params::default().strategy);
+        defaults.push(Params::default().planner.strategy);
     }
     for strategy in defaults {
         let instance = worked_example(Some(27700.0));

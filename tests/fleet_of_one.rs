@@ -6,6 +6,7 @@
 //! `FINGERPRINTS=print cargo test --release --test fleet_of_one` prints the table anew.
 
 use uav_aoi_planner::instance::{FleetUav, Instance, InstanceDistribution, UavState};
+use uav_aoi_planner::params::PlannerParams;
 use uav_aoi_planner::plan::Plan;
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::{Params, Planner, Strategy};
@@ -40,15 +41,18 @@ fn instances() -> Vec<(&'static str, Instance)> {
 
 fn params(strategy: Strategy) -> Params {
     Params {
-        strategy,
-        seed: 5,
-        ga_iterations: 300,
-        sampling_width: 32,
-        beam_width: 8,
-        rc_replans: 40,
-        ils_kicks: 200,
-        // The local search stops on a stall long before this, never on the clock.
-        ls_time_limit_s: 60.0,
+        planner: PlannerParams {
+            strategy,
+            seed: 5,
+            ga_iterations: 300,
+            sampling_width: 32,
+            beam_width: 8,
+            rc_replans: 40,
+            ils_kicks: 200,
+            // The local search stops on a stall long before this: never on the clock.
+            ls_time_limit_s: 60.0,
+            ..PlannerParams::default()
+        },
         ..Params::default()
     }
 }

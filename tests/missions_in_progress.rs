@@ -4,6 +4,7 @@
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use uav_aoi_planner::instance::{Instance, InstanceDistribution, UavState};
+use uav_aoi_planner::params::PlannerParams;
 use uav_aoi_planner::plan::{Plan, PlanStatus, Planner};
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::Params;
@@ -28,12 +29,15 @@ fn planners() -> Vec<Planner> {
         .chain(learned)
         .map(|strategy| {
             Planner::new(Params {
-                strategy: strategy.parse().unwrap(),
-                ls_time_limit_s: 0.05,
-                ga_iterations: 30,
-                sampling_width: 16,
-                beam_width: 4,
-                rc_replans: 8,
+                planner: PlannerParams {
+                    strategy: strategy.parse().unwrap(),
+                    ls_time_limit_s: 0.05,
+                    ga_iterations: 30,
+                    sampling_width: 16,
+                    beam_width: 4,
+                    rc_replans: 8,
+                    ..PlannerParams::default()
+                },
                 ..Params::default()
             })
             .unwrap()
@@ -48,7 +52,7 @@ fn planners() -> Vec<Planner> {
 /// while packets are on board.
 fn spec_figures(plan: &Plan, instance: &Instance, params: &Params) -> (f64, f64, f64) {
     let uav = instance.uav.unwrap_or_default();
-    let fly = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1) / params.speed_mps;
+    let fly = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1) / params.model.speed_mps;
     let base = (instance.start.x, instance.start.y);
     let mut points: Vec<(f64, f64)> = plan.waypoints.iter().map(|w| (w.x, w.y)).collect();
     points.push(base);
@@ -61,7 +65,7 @@ fn spec_figures(plan: &Plan, instance: &Instance, params: &Params) -> (f64, f64,
     for (g, w) in plan.waypoints.iter().enumerate() {
         let n = f64::from(w.node_count);
         collected += n;
-        offset += params.node_collection_time_s * n * (n - 1.0) / 2.0;
+        offset += params.model.node_collection_time_s * n * (n - 1.0) / 2.0;
         let leg_s = w.hover_duration + fly(points[g], points[g + 1]);
         total += (on_board + collected) * leg_s;
         remaining_s += leg_s;

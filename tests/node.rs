@@ -23,6 +23,7 @@ use uav_aoi_planner::interfaces::messages::{
 use uav_aoi_planner::logging::{recover, replay};
 use uav_aoi_planner::model::Problem;
 use uav_aoi_planner::params::RosDistro;
+use uav_aoi_planner::params::{NodeParams, PlannerParams};
 use uav_aoi_planner::ros::node::NodeError;
 use uav_aoi_planner::ros::security::Security;
 use uav_aoi_planner::ros::simulated_fleet::{self, FleetFlightConfig};
@@ -35,11 +36,16 @@ const PROCESS_PARAMS_LS: &[&str] = &["strategy:=ls", "replan_debounce_ms:=20"];
 
 fn node_params() -> Params {
     Params {
-        strategy: Strategy::Exact,
-        replan_debounce_ms: 50,
-        log_enabled: false,
-        // In-process nodes share the default log_dir: none restores another test's mission.
-        state_enabled: false,
+        planner: PlannerParams {
+            strategy: Strategy::Exact,
+            ..PlannerParams::default()
+        },
+        node: NodeParams {
+            replan_debounce_ms: 50,
+            log_enabled: false,
+            state_enabled: false,
+            ..NodeParams::default()
+        },
         ..Params::default()
     }
 }
@@ -95,8 +101,11 @@ fn reports_in_plans_out() {
     let node = InProcessNode::start(
         "/uav",
         Params {
-            log_enabled: true,
-            log_dir: log_dir.path().to_string_lossy().into_owned(),
+            node: NodeParams {
+                log_enabled: true,
+                log_dir: log_dir.path().to_string_lossy().into_owned(),
+                ..(node_params()).node
+            },
             ..node_params()
         },
     );
@@ -195,12 +204,18 @@ fn anytime_plans_come_first_improve_and_replay() {
     }
     let log_dir = tempfile::tempdir().unwrap();
     let params = Params {
-        strategy: Strategy::Reconstruct,
-        log_enabled: true,
-        log_dir: log_dir.path().to_string_lossy().into_owned(),
+        planner: PlannerParams {
+            strategy: Strategy::Reconstruct,
+            ..(node_params()).planner
+        },
+        node: NodeParams {
+            log_enabled: true,
+            log_dir: log_dir.path().to_string_lossy().into_owned(),
+            ..(node_params()).node
+        },
         ..node_params()
     };
-    let checkpoints = params.anytime_checkpoints as usize;
+    let checkpoints = params.planner.anytime_checkpoints as usize;
     let node = InProcessNode::start("/uav", params);
     let mut peer = Peer::new("peer", "/uav");
     peer.spin();
@@ -323,8 +338,11 @@ fn fly_against_node(
     let node = InProcessNode::start(
         "/uav",
         Params {
-            log_enabled: true,
-            log_dir: log_dir.to_string_lossy().into_owned(),
+            node: NodeParams {
+                log_enabled: true,
+                log_dir: log_dir.to_string_lossy().into_owned(),
+                ..params.node.clone()
+            },
             ..params.clone()
         },
     );
@@ -342,8 +360,8 @@ fn fly_against_node(
     let config = FlightConfig {
         namespace: "/uav".into(),
         frame_id: "map".into(),
-        speed_mps: params.speed_mps,
-        node_collection_time_s: params.node_collection_time_s,
+        speed_mps: params.model.speed_mps,
+        node_collection_time_s: params.model.node_collection_time_s,
         time_scale,
         new_heads: new_heads.clone(),
         new_heads_after: 3,
@@ -368,7 +386,10 @@ fn a_simulated_flight_replans_from_uav_state() {
         return;
     }
     let params = Params {
-        strategy: Strategy::LocalSearch,
+        planner: PlannerParams {
+            strategy: Strategy::LocalSearch,
+            ..(node_params()).planner
+        },
         ..node_params()
     };
     let log_dir = tempfile::tempdir().unwrap();
@@ -414,8 +435,11 @@ fn a_simulated_flight_replans_from_uav_state() {
     // With replan_period_s, a state that only moved on replans too (flown slowly enough that
     // the debounce does not merge it with the next collection).
     let periodic = Params {
-        replan_period_s: 1e-3,
-        replan_debounce_ms: 5,
+        node: NodeParams {
+            replan_period_s: 1e-3,
+            replan_debounce_ms: 5,
+            ..params.node
+        },
         ..params
     };
     let log_dir = tempfile::tempdir().unwrap();
@@ -439,8 +463,11 @@ fn a_battery_running_low_mid_flight_skips_clusters_and_lands() {
     }
     let instance = uav_aoi_planner::instance::InstanceDistribution::default().generate(8, 1);
     let unconstrained = Params {
-        strategy: Strategy::LocalSearch,
-        ls_time_limit_s: 0.2,
+        planner: PlannerParams {
+            strategy: Strategy::LocalSearch,
+            ls_time_limit_s: 0.2,
+            ..(node_params()).planner
+        },
         ..node_params()
     };
     let free = uav_aoi_planner::plan::Planner::new(unconstrained.clone())
@@ -449,25 +476,31 @@ fn a_battery_running_low_mid_flight_skips_clusters_and_lands() {
         .unwrap();
     // A budget of 1.1 x the plan's energy after the 20 % reserve: it fits in still air.
     let params = Params {
-        battery_capacity_j: 1.1 * free.energy / (1.0 - 0.2),
+        node: NodeParams {
+            battery_capacity_j: 1.1 * free.energy / (1.0 - 0.2),
+            ..unconstrained.node
+        },
         ..unconstrained
     };
     let spend_factor = 1.5;
-    assert!(spend_factor * free.energy > params.battery_capacity_j);
+    assert!(spend_factor * free.energy > params.node.battery_capacity_j);
     let log_dir = tempfile::tempdir().unwrap();
     let node = InProcessNode::start(
         "/uav",
         Params {
-            log_enabled: true,
-            log_dir: log_dir.path().to_string_lossy().into_owned(),
+            node: NodeParams {
+                log_enabled: true,
+                log_dir: log_dir.path().to_string_lossy().into_owned(),
+                ..params.node.clone()
+            },
             ..params.clone()
         },
     );
     let config = FlightConfig {
         namespace: "/uav".into(),
         frame_id: "map".into(),
-        speed_mps: params.speed_mps,
-        node_collection_time_s: params.node_collection_time_s,
+        speed_mps: params.model.speed_mps,
+        node_collection_time_s: params.model.node_collection_time_s,
         time_scale: 1e4,
         new_heads: Vec::new(),
         new_heads_after: 0,
@@ -530,10 +563,16 @@ fn poison_reports_and_failed_plans_never_stop_planning() {
     let node = InProcessNode::start(
         "/uav",
         Params {
-            log_enabled: true,
-            log_dir: log_dir.path().to_string_lossy().into_owned(),
-            exact_max_clusters: 3,
-            ros_distro: RosDistro::Humble,
+            planner: PlannerParams {
+                exact_max_clusters: 3,
+                ..(node_params()).planner
+            },
+            node: NodeParams {
+                log_enabled: true,
+                log_dir: log_dir.path().to_string_lossy().into_owned(),
+                ros_distro: RosDistro::Humble,
+                ..(node_params()).node
+            },
             ..node_params()
         },
     );
@@ -607,9 +646,12 @@ fn a_full_disk_stops_the_recording_not_the_planning() {
     let node = InProcessNode::start(
         "/uav",
         Params {
-            log_enabled: true,
-            log_dir: disk.to_string_lossy().into_owned(),
-            replan_debounce_ms: 5,
+            node: NodeParams {
+                log_enabled: true,
+                log_dir: disk.to_string_lossy().into_owned(),
+                replan_debounce_ms: 5,
+                ..(node_params()).node
+            },
             ..node_params()
         },
     );
@@ -883,11 +925,17 @@ fn a_fleet_node_splits_the_clusters_and_reassigns_a_silent_uav() {
     let fleet: Vec<String> = ["uav1", "uav2", "uav3"].map(String::from).to_vec();
     let log_dir = tempfile::tempdir().unwrap();
     let params = Params {
-        strategy: Strategy::LocalSearch,
-        fleet: fleet.clone(),
-        fleet_state_timeout_s: 1.5,
-        log_enabled: true,
-        log_dir: log_dir.path().to_string_lossy().into_owned(),
+        planner: PlannerParams {
+            strategy: Strategy::LocalSearch,
+            ..(node_params()).planner
+        },
+        node: NodeParams {
+            fleet: fleet.clone(),
+            fleet_state_timeout_s: 1.5,
+            log_enabled: true,
+            log_dir: log_dir.path().to_string_lossy().into_owned(),
+            ..(node_params()).node
+        },
         ..node_params()
     };
     let node = InProcessNode::start("/fleet", params.clone());
@@ -896,8 +944,8 @@ fn a_fleet_node_splits_the_clusters_and_reassigns_a_silent_uav() {
         namespace: "/fleet".into(),
         uavs: fleet.clone(),
         frame_id: "map".into(),
-        speed_mps: params.speed_mps,
-        node_collection_time_s: params.node_collection_time_s,
+        speed_mps: params.model.speed_mps,
+        node_collection_time_s: params.model.node_collection_time_s,
         time_scale: 1000.0,
         // uav2 falls silent after its first collection.
         silent_after: Some((1, 1)),
@@ -1007,13 +1055,16 @@ fn a_node_with_a_datum_takes_and_gives_latitude_longitude_and_writes_mission_fil
     let node = InProcessNode::start(
         "/uav",
         Params {
-            log_enabled: true,
-            log_dir: log_dir.path().to_string_lossy().into_owned(),
-            datum_latitude_deg: Some(datum.latitude_deg),
-            datum_longitude_deg: Some(datum.longitude_deg),
-            datum_altitude_m: Some(datum.altitude_m),
-            geodesy: datum.geodesy,
-            export_formats: vec![MissionFormat::QgcPlan, MissionFormat::MavlinkWpl],
+            node: NodeParams {
+                log_enabled: true,
+                log_dir: log_dir.path().to_string_lossy().into_owned(),
+                datum_latitude_deg: Some(datum.latitude_deg),
+                datum_longitude_deg: Some(datum.longitude_deg),
+                datum_altitude_m: Some(datum.altitude_m),
+                geodesy: datum.geodesy,
+                export_formats: vec![MissionFormat::QgcPlan, MissionFormat::MavlinkWpl],
+                ..(node_params()).node
+            },
             ..node_params()
         },
     );
@@ -1233,7 +1284,10 @@ fn a_managed_node_plans_only_once_configured_and_activated() {
     let node = InProcessNode::start(
         "/uav",
         Params {
-            autostart: false,
+            node: NodeParams {
+                autostart: false,
+                ..(node_params()).node
+            },
             ..node_params()
         },
     );

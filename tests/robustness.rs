@@ -11,6 +11,7 @@ use uav_aoi_planner::instance::{Cluster, Instance, PlanarPoint};
 use uav_aoi_planner::interfaces::cluster_set::ClusterSet;
 use uav_aoi_planner::interfaces::messages::{ClusterReport, Header, Point};
 use uav_aoi_planner::limits;
+use uav_aoi_planner::params::{ModelParams, PlannerParams};
 use uav_aoi_planner::plan::{Plan, PlanStatus, Planner};
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::{Params, Strategy as PlanningStrategy};
@@ -47,10 +48,13 @@ fn planners() -> &'static Vec<Planner> {
             .chain(learned)
             .map(|strategy| {
                 Planner::new(Params {
-                    strategy: strategy.parse().unwrap(),
-                    ls_time_limit_s: 0.05,
-                    ga_iterations: 20,
-                    beam_width: 4,
+                    planner: PlannerParams {
+                        strategy: strategy.parse().unwrap(),
+                        ls_time_limit_s: 0.05,
+                        ga_iterations: 20,
+                        beam_width: 4,
+                        ..PlannerParams::default()
+                    },
                     ..Params::default()
                 })
                 .unwrap()
@@ -274,7 +278,14 @@ proptest! {
         match Params::from_yaml_str(&text, Path::new("fuzz.yaml")) {
             Ok(params) => {
                 // Usable: a planner builds (or refuses by name) and plans a small instance.
-                if let Ok(planner) = Planner::new(Params { ls_time_limit_s: 0.05, ga_iterations: 20, ..params }) {
+                if let Ok(planner) = Planner::new(Params {
+                    planner: PlannerParams {
+                        ls_time_limit_s: 0.05,
+                        ga_iterations: 20,
+                        ..params.planner
+                    },
+                    ..params
+                }) {
                     let instance = small_instance();
                     let plan = planner.plan_or_failure(&instance, &Progress::hidden(), None)
             .into_single()
@@ -299,8 +310,11 @@ proptest! {
         // `exact` refuses instances above its limit by design.
         let strategy = if key == "exact_max_clusters" { "ls" } else { strategy };
         let base = Params {
-            strategy: strategy.parse().unwrap(),
-            ls_time_limit_s: 0.05,
+            planner: PlannerParams {
+                strategy: strategy.parse().unwrap(),
+                ls_time_limit_s: 0.05,
+                ..PlannerParams::default()
+            },
             ..Params::default()
         };
         let value = min + at * (max - min);
@@ -340,7 +354,18 @@ proptest! {
                 params = changed;
             }
         }
-        let params = Params { strategy: PlanningStrategy::LocalSearch, ls_time_limit_s: 0.05, map_extent_m: 1e6, ..params };
+        let params = Params {
+            model: ModelParams {
+                map_extent_m: 1e6,
+                ..params.model
+            },
+            planner: PlannerParams {
+                strategy: PlanningStrategy::LocalSearch,
+                ls_time_limit_s: 0.05,
+                ..params.planner
+            },
+            ..params
+        };
         let instance = small_instance();
         let planner = Planner::new(params).unwrap();
         let plan = planner.plan_or_failure(&instance, &Progress::hidden(), None)
@@ -448,10 +473,16 @@ fn the_extremes_the_bounds_allow_plan_with_every_strategy() {
 
     let widest = limits::MAX_MAP_EXTENT_M;
     let params = Params {
-        map_extent_m: widest,
-        speed_mps: limits::parameter_range("speed_mps").unwrap().0,
-        strategy: PlanningStrategy::LocalSearch,
-        ls_time_limit_s: 0.05,
+        model: ModelParams {
+            map_extent_m: widest,
+            speed_mps: limits::parameter_range("speed_mps").unwrap().0,
+            ..ModelParams::default()
+        },
+        planner: PlannerParams {
+            strategy: PlanningStrategy::LocalSearch,
+            ls_time_limit_s: 0.05,
+            ..PlannerParams::default()
+        },
         ..Params::default()
     };
     let far = Instance {

@@ -13,6 +13,7 @@ use super::{append_csv, plan_single, read_csv};
 use crate::evaluation::{evaluate_some, Visit};
 use crate::instance::{Instance, InstanceDistribution, UavState};
 use crate::model::Problem;
+use crate::params::PlannerParams;
 use crate::params::{Params, Strategy};
 use crate::plan::{Plan, PlanStatus, Planner};
 use crate::progress::Progress;
@@ -117,8 +118,11 @@ pub fn run(config: &EnergyBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<En
     let mut csv = append_csv(csv_path)?;
     let planner = |strategy| {
         Planner::new(Params {
-            strategy,
-            exact_max_clusters: crate::limits::MAX_EXACT_CLUSTERS,
+            planner: PlannerParams {
+                strategy,
+                exact_max_clusters: crate::limits::MAX_EXACT_CLUSTERS,
+                ..config.params.planner.clone()
+            },
             ..config.params.clone()
         })
     };
@@ -378,7 +382,10 @@ mod tests {
             budget_fractions: vec![0.5, 0.8],
             strategy: Strategy::LocalSearch,
             params: Params {
-                ls_max_stall: 30,
+                planner: PlannerParams {
+                    ls_max_stall: 30,
+                    ..PlannerParams::default()
+                },
                 ..Params::default()
             },
         };

@@ -165,7 +165,7 @@ pub fn run(config: &FleetBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<Fle
                             plan.plans.iter().map(|p| p.plan.packets_collected()).sum();
                         let row = FleetBenchRow {
                             allocation: name.to_owned(),
-                            strategy: config.params.strategy,
+                            strategy: config.params.planner.strategy,
                             total_aoi_s: plan.total_aoi,
                             planning_time_s: plan.planning_time,
                             budget_fraction,
@@ -279,6 +279,7 @@ pub fn summary_table(summaries: &[FleetSummary]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::PlannerParams;
 
     #[test]
     fn fleet_runs_resume_and_the_optimum_bounds_the_search() {
@@ -290,7 +291,10 @@ mod tests {
             instances: 2,
             seed: 60,
             params: Params {
-                strategy: Strategy::Exact,
+                planner: PlannerParams {
+                    strategy: Strategy::Exact,
+                    ..PlannerParams::default()
+                },
                 ..Params::default()
             },
             budget_fractions: Vec::new(),

@@ -20,6 +20,7 @@ use std::path::Path;
 use anyhow::Context;
 
 use crate::instance::{Instance, InstanceDistribution};
+use crate::params::PlannerParams;
 use crate::params::{Params, Strategy};
 use crate::plan::{Plan, PlanStatus, Planner};
 use crate::progress::Progress;
@@ -89,7 +90,10 @@ pub fn run(config: &BenchConfig, csv_path: &Path) -> anyhow::Result<Vec<BenchRow
         .iter()
         .map(|strategy| {
             Planner::new(Params {
-                strategy: *strategy,
+                planner: PlannerParams {
+                    strategy: *strategy,
+                    ..config.params.planner.clone()
+                },
                 ..config.params.clone()
             })
         })
@@ -112,7 +116,7 @@ pub fn run(config: &BenchConfig, csv_path: &Path) -> anyhow::Result<Vec<BenchRow
             for planner in &planners {
                 progress.inc(1);
                 let refused = planner.strategy() == Strategy::Exact
-                    && clusters > config.params.exact_max_clusters as usize;
+                    && clusters > config.params.planner.exact_max_clusters as usize;
                 if refused || done.contains(&(clusters, instance_seed, planner.strategy())) {
                     continue;
                 }
@@ -258,8 +262,11 @@ mod tests {
             seed: 40,
             strategies: Strategy::built(),
             params: Params {
-                ga_iterations: 300,
-                ls_max_stall: 30,
+                planner: PlannerParams {
+                    ga_iterations: 300,
+                    ls_max_stall: 30,
+                    ..PlannerParams::default()
+                },
                 ..Params::default()
             },
             node_count: None,

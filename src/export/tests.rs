@@ -2,6 +2,7 @@ use super::*;
 use crate::evaluation::tests::{worked_example, worked_example_in_flight};
 use crate::geo::Geodesy;
 use crate::params::Params;
+use crate::params::PlannerParams;
 use crate::progress::Progress;
 use crate::{Instance, Planner};
 
@@ -11,7 +12,10 @@ fn zurich() -> Datum {
 
 fn plan_of(instance: &Instance) -> Plan {
     let params = Params {
-        strategy: crate::Strategy::Exact,
+        planner: PlannerParams {
+            strategy: crate::Strategy::Exact,
+            ..PlannerParams::default()
+        },
         ..Params::default()
     };
     Planner::new(params)
@@ -28,7 +32,7 @@ fn located(mut instance: Instance) -> Instance {
 }
 
 fn mission_of(plan: &Plan) -> Mission {
-    Mission::of_plan("plan", None, plan, None, Params::default().speed_mps).unwrap()
+    Mission::of_plan("plan", None, plan, None, Params::default().model.speed_mps).unwrap()
 }
 
 #[test]
@@ -67,7 +71,7 @@ fn the_mission_takes_off_sets_the_speed_holds_at_each_hover_point_and_returns() 
     expected.extend(plan.waypoints.iter().map(|_| mavlink::NAV_WAYPOINT));
     expected.push(mavlink::NAV_RETURN_TO_LAUNCH);
     assert_eq!(commands, expected);
-    assert_eq!(items[1].params[1], Params::default().speed_mps);
+    assert_eq!(items[1].params[1], Params::default().model.speed_mps);
     for (item, waypoint) in items[2..].iter().zip(&plan.waypoints) {
         assert_eq!(item.params[0], waypoint.hover_duration);
         assert_eq!(item.params[6], waypoint.z);
@@ -128,7 +132,7 @@ fn every_format_carries_the_hover_points() {
 #[test]
 fn plans_that_cannot_become_missions_say_why() {
     let plan = plan_of(&worked_example());
-    let speed = Params::default().speed_mps;
+    let speed = Params::default().model.speed_mps;
     let other = Datum::new(47.0, 8.0, 400.0, Geodesy::Px4Aeqd).unwrap();
     let failed = Plan::failed("ls", &worked_example(), &Params::default(), "solver broke");
     let errors = [

@@ -41,9 +41,9 @@ pub struct SelectedTour {
 impl HoverSelection {
     /// The selection the parameters configure (`hover_selection`, `astar_weight`).
     pub fn from_params(params: &Params) -> Self {
-        match params.hover_selection {
+        match params.planner.hover_selection {
             HoverSelectionKind::Astar => HoverSelection::WeightedAStar {
-                weight: params.astar_weight,
+                weight: params.planner.astar_weight,
             },
             HoverSelectionKind::Dp => HoverSelection::LayeredDp,
         }

@@ -68,8 +68,8 @@ pub struct Battery {
 impl Battery {
     pub fn from_params(params: &Params) -> Self {
         Self {
-            capacity_j: params.battery_capacity_j,
-            reserve_fraction: params.battery_reserve_fraction,
+            capacity_j: params.node.battery_capacity_j,
+            reserve_fraction: params.node.battery_reserve_fraction,
         }
     }
 

@@ -70,7 +70,7 @@ impl KeptPlanner {
             &input.params,
             &input.instance,
             &Progress::hidden(),
-            on_improving.filter(|_| input.params.anytime_checkpoints > 0),
+            on_improving.filter(|_| input.params.planner.anytime_checkpoints > 0),
         )
     }
 }
@@ -109,7 +109,7 @@ impl PlanInput {
                 state: self.uav_states.get(k).copied().flatten(),
             }
         });
-        let reason = lost_reason(self.params.fleet_state_timeout_s);
+        let reason = lost_reason(self.params.node.fleet_state_timeout_s);
         let lost = self.lost.iter().map(|lost| {
             let instance = Instance {
                 datum: self.instance.datum,

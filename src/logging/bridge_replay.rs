@@ -64,15 +64,15 @@ pub(super) fn check(events: Vec<Recorded>) -> BridgeDecisions {
     let Ok(params) = serde_json::from_str::<Params>(&first.session_params) else {
         return decisions;
     };
-    if params.px4_bridge == Px4Bridge::Off {
+    if params.node.px4_bridge == Px4Bridge::Off {
         return decisions;
     }
     let started = Instant::now();
-    let names = match params.fleet.is_empty() {
+    let names = match params.node.fleet.is_empty() {
         true => vec![String::new()],
-        false => params.fleet.clone(),
+        false => params.node.fleet.clone(),
     };
-    let namespaces = topics::vehicle_namespaces(&params.px4_namespace, &params.fleet);
+    let namespaces = topics::vehicle_namespaces(&params.node.px4_namespace, &params.node.fleet);
     let mut vehicles: Vec<Replayed> = (names.into_iter().zip(namespaces))
         .filter_map(|(uav_name, px4_namespace)| {
             Some(Replayed {
@@ -201,6 +201,7 @@ mod tests {
     use super::*;
     use crate::geo::Geodesy;
     use crate::interfaces::messages::{Header, Point, Waypoint};
+    use crate::params::{ModelParams, NodeParams};
     use crate::px4::frames::Px4Origin;
     use crate::px4::simulated_vehicle::{SimulatedConfig, SimulatedPx4};
 
@@ -209,9 +210,15 @@ mod tests {
     // 20 ms turns): the recording it builds is what the replay tests read.
     fn recorded_flight() -> Vec<Recorded> {
         let params = Params {
-            px4_bridge: Px4Bridge::Offboard,
-            height_m: 10.0,
-            geodesy: Geodesy::Px4Aeqd,
+            model: ModelParams {
+                height_m: 10.0,
+                ..ModelParams::default()
+            },
+            node: NodeParams {
+                px4_bridge: Px4Bridge::Offboard,
+                geodesy: Geodesy::Px4Aeqd,
+                ..NodeParams::default()
+            },
             ..Params::default()
         };
         let origin = Px4Origin {
@@ -221,7 +228,7 @@ mod tests {
         };
         let started = Instant::now();
         let mut bridge = Bridge::from_params(&params, started).unwrap();
-        let mut px4 = SimulatedPx4::new(SimulatedConfig::new(origin, params.speed_mps));
+        let mut px4 = SimulatedPx4::new(SimulatedConfig::new(origin, params.model.speed_mps));
         let plan = PlanMessage {
             waypoints: vec![Waypoint {
                 cluster_id: 1,

@@ -116,7 +116,7 @@ impl Replay {
         Ok(Self {
             session,
             started,
-            uav_names: session_params.fleet.clone(),
+            uav_names: session_params.node.fleet.clone(),
             params: session_params,
             heard: VecDeque::new(),
             jobs: Vec::new(),

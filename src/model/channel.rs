@@ -28,17 +28,17 @@ const RADIUS_TOLERANCE_M: f64 = 1e-9;
 impl Channel {
     pub fn new(params: &Params) -> Self {
         Self {
-            height_m: params.height_m,
-            los_a: params.los_a,
-            los_b: params.los_b,
-            tx_power_dbm: 10.0 * (params.ch_tx_power_w * 1e3).log10(),
-            noise_power_dbm: params.noise_power_dbm,
-            excess_loss_los_db: params.excess_loss_los_db,
-            excess_loss_nlos_db: params.excess_loss_nlos_db,
-            free_space_factor_per_m: 4.0 * std::f64::consts::PI * params.carrier_frequency_hz
-                / params.speed_of_light_mps,
-            bandwidth_hz: params.bandwidth_hz,
-            snr_threshold_db: params.snr_threshold_db,
+            height_m: params.model.height_m,
+            los_a: params.model.los_a,
+            los_b: params.model.los_b,
+            tx_power_dbm: 10.0 * (params.model.ch_tx_power_w * 1e3).log10(),
+            noise_power_dbm: params.model.noise_power_dbm,
+            excess_loss_los_db: params.model.excess_loss_los_db,
+            excess_loss_nlos_db: params.model.excess_loss_nlos_db,
+            free_space_factor_per_m: 4.0 * std::f64::consts::PI * params.model.carrier_frequency_hz
+                / params.model.speed_of_light_mps,
+            bandwidth_hz: params.model.bandwidth_hz,
+            snr_threshold_db: params.model.snr_threshold_db,
         }
     }
 
@@ -98,10 +98,14 @@ impl Channel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::ModelParams;
 
     fn channel_with_threshold(snr_threshold_db: f64) -> Channel {
         Channel::new(&Params {
-            snr_threshold_db,
+            model: ModelParams {
+                snr_threshold_db,
+                ..ModelParams::default()
+            },
             ..Params::default()
         })
     }
@@ -110,7 +114,10 @@ mod tests {
     fn the_radius_search_ends_for_any_power() {
         for power_w in [1e6, 1e20, 1e300] {
             let channel = Channel::new(&Params {
-                ch_tx_power_w: power_w,
+                model: ModelParams {
+                    ch_tx_power_w: power_w,
+                    ..ModelParams::default()
+                },
                 ..Params::default()
             });
             let radius = channel.hover_radius_m().unwrap();

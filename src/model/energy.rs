@@ -19,15 +19,15 @@ pub struct PowerModel {
 impl PowerModel {
     pub fn new(params: &Params) -> Self {
         Self {
-            blade_profile_power_w: params.blade_profile_power_w,
-            induced_power_w: params.induced_power_w,
-            rotor_tip_speed_mps: params.rotor_tip_speed_mps,
-            mean_induced_velocity_mps: params.mean_induced_velocity_mps,
-            fuselage_drag_ratio: params.fuselage_drag_ratio,
-            air_density_kg_per_m3: params.air_density_kg_per_m3,
-            rotor_solidity: params.rotor_solidity,
-            rotor_disk_area_m2: params.rotor_disk_area_m2,
-            comm_power_w: params.comm_power_w,
+            blade_profile_power_w: params.model.blade_profile_power_w,
+            induced_power_w: params.model.induced_power_w,
+            rotor_tip_speed_mps: params.model.rotor_tip_speed_mps,
+            mean_induced_velocity_mps: params.model.mean_induced_velocity_mps,
+            fuselage_drag_ratio: params.model.fuselage_drag_ratio,
+            air_density_kg_per_m3: params.model.air_density_kg_per_m3,
+            rotor_solidity: params.model.rotor_solidity,
+            rotor_disk_area_m2: params.model.rotor_disk_area_m2,
+            comm_power_w: params.model.comm_power_w,
         }
     }
 

@@ -77,9 +77,9 @@ impl Problem {
         let channel = Channel::new(params);
         let hover_radius_m = channel.hover_radius_m().ok_or(ProblemError::Infeasible {
             snr_at_head_db: channel.snr_db(0.0),
-            threshold_db: params.snr_threshold_db,
+            threshold_db: params.model.snr_threshold_db,
         })?;
-        let offsets = candidate_offsets(hover_radius_m, params.grid_cells_per_side);
+        let offsets = candidate_offsets(hover_radius_m, params.model.grid_cells_per_side);
         let clusters: Vec<ClusterSite> = instance
             .clusters
             .iter()
@@ -96,8 +96,8 @@ impl Problem {
             packets_on_board: f64::from(uav.packets_on_board),
             age_on_board_s: uav.age_on_board_s,
             oldest_age_on_board_s: uav.oldest_age_on_board_s,
-            height_m: params.height_m,
-            speed_mps: params.speed_mps,
+            height_m: params.model.height_m,
+            speed_mps: params.model.speed_mps,
             hover_radius_m,
             candidate_reach_m: offsets.iter().map(|o| o.norm()).fold(0.0, f64::max),
             candidates_per_cluster: offsets.len(),
@@ -105,13 +105,13 @@ impl Problem {
             candidate_y_m: Vec::with_capacity(clusters.len() * offsets.len()),
             candidate_hover_s: Vec::with_capacity(clusters.len() * offsets.len()),
             candidate_energy_j: Vec::with_capacity(clusters.len() * offsets.len()),
-            flight_power_w: PowerModel::new(params).flight_power_w(params.speed_mps),
+            flight_power_w: PowerModel::new(params).flight_power_w(params.model.speed_mps),
             energy_budget_j: uav.energy_budget_j,
             aoi_offset_s: 0.0,
             channel,
             power: PowerModel::new(params),
-            node_collection_time_s: params.node_collection_time_s,
-            packet_size_bit: params.packet_size_bit,
+            node_collection_time_s: params.model.node_collection_time_s,
+            packet_size_bit: params.model.packet_size_bit,
             clusters,
         };
         for site in &problem.clusters {
@@ -299,6 +299,7 @@ impl Problem {
 mod tests {
     use super::*;
     use crate::instance::{Cluster, PlanarPoint};
+    use crate::params::ModelParams;
 
     #[test]
     fn infeasible_threshold_is_reported() {
@@ -315,7 +316,10 @@ mod tests {
             uavs: None,
         };
         let params = Params {
-            snr_threshold_db: 60.0,
+            model: ModelParams {
+                snr_threshold_db: 60.0,
+                ..ModelParams::default()
+            },
             ..Params::default()
         };
         let err = Problem::new(&instance, &params).unwrap_err();

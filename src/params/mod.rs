@@ -23,20 +23,30 @@ pub use choices::{
 /// The node name under which the parameter file holds its `ros__parameters`.
 pub(crate) const NODE_NAME: &str = "uav_aoi_planner";
 
-/// All parameters. Field names carry their unit; the defaults are the paper's Table I.
+/// Every parameter, in three groups by who reads them: the physical model (`model`), how
+/// plans are made (`planner`), and what only the node (or the CLI, building instances) reads
+/// (`node`). Field names carry their unit; the defaults are the paper's Table I. In files and
+/// on ROS 2 the groups are one flat set of names (`uav_aoi_planner.ros__parameters.speed_mps`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct Params {
+    #[serde(flatten)]
+    pub model: ModelParams,
+    #[serde(flatten)]
+    pub planner: PlannerParams,
+    #[serde(flatten)]
+    pub node: NodeParams,
+}
+
+/// The physical model (spec, eqs. 1-12): the scene, the channel, data collection, the UAV
+/// and its energy. Every plan depends on these.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct Params {
+pub struct ModelParams {
     // --- Scene ---
     /// Flight height H of the UAV above ground (m).
     pub height_m: f64,
-    /// Base station / start and end point, x in the map frame (m).
-    pub start_x_m: f64,
-    /// Base station / start and end point, y in the map frame (m).
-    pub start_y_m: f64,
     /// Half-width of the map: every position (base, heads, UAV) must satisfy |x|, |y| <= this (m).
     pub map_extent_m: f64,
-
     // --- Channel (eqs. 1-5) ---
     /// Environment constant a (beta) of the Al-Hourani LoS model.
     pub los_a: f64,
@@ -58,7 +68,6 @@ pub struct Params {
     pub bandwidth_hz: f64,
     /// Speed of light c (m/s).
     pub speed_of_light_mps: f64,
-
     // --- Data collection ---
     /// Size L_data of one sensor node's packet (bit).
     pub packet_size_bit: f64,
@@ -66,7 +75,6 @@ pub struct Params {
     pub node_collection_time_s: f64,
     /// L_sub: the disk's bounding square is cut into L_sub x L_sub cells, one candidate each.
     pub grid_cells_per_side: u32,
-
     // --- UAV and energy (eqs. 6-12) ---
     /// Horizontal flight speed v_UAV (m/s).
     pub speed_mps: f64,
@@ -88,7 +96,45 @@ pub struct Params {
     pub rotor_solidity: f64,
     /// Rotor disk area delta (m^2).
     pub rotor_disk_area_m2: f64,
+}
 
+impl Default for ModelParams {
+    fn default() -> Self {
+        Self {
+            height_m: 100.0,
+            map_extent_m: limits::DEFAULT_MAP_EXTENT_M,
+            los_a: 12.08,
+            los_b: 0.11,
+            ch_tx_power_w: 0.1,
+            snr_threshold_db: 20.0,
+            excess_loss_los_db: 1.0,
+            excess_loss_nlos_db: 20.0,
+            noise_power_dbm: -110.0,
+            carrier_frequency_hz: 2e9,
+            bandwidth_hz: 1e6,
+            speed_of_light_mps: 3e8,
+            packet_size_bit: 5e6,
+            node_collection_time_s: 0.1,
+            grid_cells_per_side: 5,
+            speed_mps: 15.0,
+            comm_power_w: 0.1,
+            blade_profile_power_w: 99.66,
+            induced_power_w: 120.16,
+            rotor_tip_speed_mps: 120.0,
+            mean_induced_velocity_mps: 0.002,
+            fuselage_drag_ratio: 0.48,
+            air_density_kg_per_m3: 1.225,
+            rotor_solidity: 0.0001,
+            rotor_disk_area_m2: 0.5,
+        }
+    }
+}
+
+/// How plans are made: the strategy, its knobs, its models and threads. Every plan depends on
+/// these.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlannerParams {
     // --- Planning ---
     /// Planning strategy, by name (`ls`, `sampling`, ...).
     pub strategy: Strategy,
@@ -164,132 +210,16 @@ pub struct Params {
     /// Threads one plan uses at most (a fleet plan's UAVs share them); 0: every core the
     /// process is given. A plan is the same for every count (`parallel`); only its time changes.
     pub planning_threads: u32,
-
-    // --- ROS 2 node ---
-    /// Frame of cluster reports and plans (reports with an empty frame_id are taken as in it).
-    pub frame_id: String,
-    /// The datum: where `frame_id`'s origin lies on the ground, latitude (degrees, WGS-84);
-    /// with `datum_longitude_deg` and `datum_altitude_m`, all three or none (NaN in ROS 2, `.nan`
-    /// or `null` in the file, is none). With a datum,
-    /// plans carry latitude/longitude and reports may give theirs (frame_id `wgs84`).
-    pub datum_latitude_deg: Option<f64>,
-    /// The datum's longitude (degrees, WGS-84); NaN: none.
-    pub datum_longitude_deg: Option<f64>,
-    /// The datum's altitude above mean sea level (m); NaN: none. The UAV flies at it plus H.
-    pub datum_altitude_m: Option<f64>,
-    /// The map frame's projection: `wgs84-enu` (the WGS-84 tangent plane at the datum) or
-    /// `px4-aeqd` (PX4's local frame with the datum as its origin).
-    pub geodesy: Geodesy,
-    /// Mission files the node writes beside its recording for every final plan (`qgc-plan`,
-    /// `mavlink-wpl`, `geojson`, `kml`); needs a datum. Empty: none.
-    pub export_formats: Vec<MissionFormat>,
-    /// After a change of the cluster set, wait this long for more reports before planning (ms).
-    pub replan_debounce_ms: u64,
-    /// While a UAV reports its state: replan from a state that only moved on (same clusters
-    /// collected) once this long has passed since the last plan (s); 0: only when the set of
-    /// collected clusters or of clusters changes.
-    pub replan_period_s: f64,
     /// Anytime plans: the node publishes a first plan at once and then each better one the
     /// search finds, at up to this many checkpoints of its iteration budget (`reconstruct`;
     /// other strategies publish only their final plan), each flagged `improving` in `Plan`;
     /// the final plan follows, and a new job stops the search. 0: only final plans.
     pub anytime_checkpoints: u32,
-    /// The most clusters the node keeps; reports of further new clusters are dropped, so that
-    /// a flood of ids cannot exhaust memory.
-    pub max_clusters: u32,
-    /// Whether the node, a managed (lifecycle) node, configures and activates itself at
-    /// start-up; false: it starts unconfigured and waits for `~/change_state` (as Nav2's
-    /// `lifecycle_manager` drives its nodes).
-    pub autostart: bool,
-    /// Whether the node records its inputs and outputs to MCAP.
-    pub log_enabled: bool,
-    /// Folder that receives one MCAP recording folder per run.
-    pub log_dir: String,
-    /// A recording starts a new MCAP file when the current one reaches this size (MiB).
-    pub log_max_file_mib: u64,
-    /// The ROS 2 distribution whose `visualization_msgs/Marker` layout `plan_markers` uses.
-    pub ros_distro: RosDistro,
-    /// Whether the node keeps a durable world state, so that a restart goes on where it stopped.
-    pub state_enabled: bool,
-    /// Folder of the node's durable world state (`<namespace>.<node>.state`, rewritten as it
-    /// accepts reports and states); empty: `log_dir`.
-    pub state_dir: String,
-    /// Whether a starting node restores the world state a previous run of it left.
-    pub state_restore: bool,
-    /// A world state older than this is not restored (s): an old mission is not resumed by
-    /// surprise.
-    pub state_max_age_s: f64,
-    /// A UAV or battery state that only moved on (no cluster collected) is written to the world
-    /// state at most this often (s), so a 100 Hz state stream does not write and sync the file
-    /// 100 times a second; what a restart needs at once (reports, collected clusters,
-    /// parameters, `plan_seq`) is written at once. 0: every state at once.
-    pub state_position_period_s: f64,
-
-    // --- Fleet (node only; the CLI reads a fleet from the instance's `uavs`) ---
-    /// The UAVs one node plans for, by name: each reports on `/<name>/uav_state` and gets its
-    /// share on `/<name>/plan`. Empty: one UAV, the node's own namespace. Fixed at start-up.
-    pub fleet: Vec<String>,
-    /// Where each fleet UAV lands, in `fleet`'s order: x0, y0, x1, y1, ... in the map frame
-    /// (m). Empty: every UAV lands at `start_x_m`, `start_y_m`.
-    pub fleet_bases_m: Vec<f64>,
-    /// A fleet UAV whose `uav_state` has not arrived for this long is left out of the next plan
-    /// and its clusters go to the others, until its state arrives again (s); 0: never.
-    pub fleet_state_timeout_s: f64,
-
-    // --- Battery (node only; the CLI reads budgets from the instance) ---
-    /// The usable energy of a full battery (J); 0: no limit, plans ignore energy. Every UAV of
-    /// a fleet has this battery.
-    pub battery_capacity_j: f64,
-    /// The share of `battery_capacity_j` kept back on landing: a plan's budget is the energy
-    /// remaining less this reserve.
-    pub battery_reserve_fraction: f64,
-    /// A UAV's newest energy replans once it differs from the energy of the last plan by this
-    /// share of `battery_capacity_j`; 0: every report replans.
-    pub battery_replan_fraction: f64,
-
-    // --- PX4 bridge (node only) ---
-    /// `off`: UAV states come on `uav_state` / `battery_state`; `monitor`: from PX4's
-    /// telemetry (`/fmu/out/*`); `offboard`: and the node flies the plan in offboard mode.
-    pub px4_bridge: Px4Bridge,
-    /// The namespace of PX4's topics (`PX4_UXRCE_DDS_NS`); in fleet mode each UAV's PX4 is in
-    /// `<px4_namespace>/<name>`. Empty: `/fmu/...` (fleet: `/<name>/fmu/...`).
-    pub px4_namespace: String,
-    /// Within this distance of a hover point (3-D, m) the vehicle hovers there: its hover
-    /// time counts, and after the planned duration the cluster is collected.
-    pub px4_acceptance_radius_m: f64,
 }
 
-impl Default for Params {
-    // One line per parameter: every default in one place, next to the paper's Table I.
+impl Default for PlannerParams {
     fn default() -> Self {
         Self {
-            height_m: 100.0,
-            start_x_m: 0.0,
-            start_y_m: 0.0,
-            map_extent_m: limits::DEFAULT_MAP_EXTENT_M,
-            los_a: 12.08,
-            los_b: 0.11,
-            ch_tx_power_w: 0.1,
-            snr_threshold_db: 20.0,
-            excess_loss_los_db: 1.0,
-            excess_loss_nlos_db: 20.0,
-            noise_power_dbm: -110.0,
-            carrier_frequency_hz: 2e9,
-            bandwidth_hz: 1e6,
-            speed_of_light_mps: 3e8,
-            packet_size_bit: 5e6,
-            node_collection_time_s: 0.1,
-            grid_cells_per_side: 5,
-            speed_mps: 15.0,
-            comm_power_w: 0.1,
-            blade_profile_power_w: 99.66,
-            induced_power_w: 120.16,
-            rotor_tip_speed_mps: 120.0,
-            mean_induced_velocity_mps: 0.002,
-            fuselage_drag_ratio: 0.48,
-            air_density_kg_per_m3: 1.225,
-            rotor_solidity: 0.0001,
-            rotor_disk_area_m2: 0.5,
             strategy: Strategy::DEFAULT,
             seed: 0,
             hover_selection: HoverSelectionKind::Astar,
@@ -321,6 +251,114 @@ impl Default for Params {
             pointer_model_path: String::new(),
             policy_device: PolicyDevice::Cpu,
             planning_threads: 0,
+            anytime_checkpoints: 8,
+        }
+    }
+}
+
+/// What only the node reads (and the CLI, where it builds an instance: the start): frames and
+/// the datum, timers, recording, durable state, the fleet roster, batteries, the PX4 bridge and
+/// mission export. No plan depends on these beyond what reaches it through the instance, so
+/// a change of one rebuilds no planner and loads no model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NodeParams {
+    // --- The base, where the instances the node and the CLI build start and end ---
+    /// Base station / start and end point, x in the map frame (m).
+    pub start_x_m: f64,
+    /// Base station / start and end point, y in the map frame (m).
+    pub start_y_m: f64,
+    // --- ROS 2 node ---
+    /// Frame of cluster reports and plans (reports with an empty frame_id are taken as in it).
+    pub frame_id: String,
+    /// The datum: where `frame_id`'s origin lies on the ground, latitude (degrees, WGS-84);
+    /// with `datum_longitude_deg` and `datum_altitude_m`, all three or none (NaN in ROS 2, `.nan`
+    /// or `null` in the file, is none). With a datum,
+    /// plans carry latitude/longitude and reports may give theirs (frame_id `wgs84`).
+    pub datum_latitude_deg: Option<f64>,
+    /// The datum's longitude (degrees, WGS-84); NaN: none.
+    pub datum_longitude_deg: Option<f64>,
+    /// The datum's altitude above mean sea level (m); NaN: none. The UAV flies at it plus H.
+    pub datum_altitude_m: Option<f64>,
+    /// The map frame's projection: `wgs84-enu` (the WGS-84 tangent plane at the datum) or
+    /// `px4-aeqd` (PX4's local frame with the datum as its origin).
+    pub geodesy: Geodesy,
+    /// Mission files the node writes beside its recording for every final plan (`qgc-plan`,
+    /// `mavlink-wpl`, `geojson`, `kml`); needs a datum. Empty: none.
+    pub export_formats: Vec<MissionFormat>,
+    /// After a change of the cluster set, wait this long for more reports before planning (ms).
+    pub replan_debounce_ms: u64,
+    /// While a UAV reports its state: replan from a state that only moved on (same clusters
+    /// collected) once this long has passed since the last plan (s); 0: only when the set of
+    /// collected clusters or of clusters changes.
+    pub replan_period_s: f64,
+    /// The most clusters the node keeps; reports of further new clusters are dropped, so that
+    /// a flood of ids cannot exhaust memory.
+    pub max_clusters: u32,
+    /// Whether the node, a managed (lifecycle) node, configures and activates itself at
+    /// start-up; false: it starts unconfigured and waits for `~/change_state` (as Nav2's
+    /// `lifecycle_manager` drives its nodes).
+    pub autostart: bool,
+    /// Whether the node records its inputs and outputs to MCAP.
+    pub log_enabled: bool,
+    /// Folder that receives one MCAP recording folder per run.
+    pub log_dir: String,
+    /// A recording starts a new MCAP file when the current one reaches this size (MiB).
+    pub log_max_file_mib: u64,
+    /// The ROS 2 distribution whose `visualization_msgs/Marker` layout `plan_markers` uses.
+    pub ros_distro: RosDistro,
+    /// Whether the node keeps a durable world state, so that a restart goes on where it stopped.
+    pub state_enabled: bool,
+    /// Folder of the node's durable world state (`<namespace>.<node>.state`, rewritten as it
+    /// accepts reports and states); empty: `log_dir`.
+    pub state_dir: String,
+    /// Whether a starting node restores the world state a previous run of it left.
+    pub state_restore: bool,
+    /// A world state older than this is not restored (s): an old mission is not resumed by
+    /// surprise.
+    pub state_max_age_s: f64,
+    /// A UAV or battery state that only moved on (no cluster collected) is written to the world
+    /// state at most this often (s), so a 100 Hz state stream does not write and sync the file
+    /// 100 times a second; what a restart needs at once (reports, collected clusters,
+    /// parameters, `plan_seq`) is written at once. 0: every state at once.
+    pub state_position_period_s: f64,
+    // --- Fleet (node only; the CLI reads a fleet from the instance's `uavs`) ---
+    /// The UAVs one node plans for, by name: each reports on `/<name>/uav_state` and gets its
+    /// share on `/<name>/plan`. Empty: one UAV, the node's own namespace. Fixed at start-up.
+    pub fleet: Vec<String>,
+    /// Where each fleet UAV lands, in `fleet`'s order: x0, y0, x1, y1, ... in the map frame
+    /// (m). Empty: every UAV lands at `start_x_m`, `start_y_m`.
+    pub fleet_bases_m: Vec<f64>,
+    /// A fleet UAV whose `uav_state` has not arrived for this long is left out of the next plan
+    /// and its clusters go to the others, until its state arrives again (s); 0: never.
+    pub fleet_state_timeout_s: f64,
+    // --- Battery (node only; the CLI reads budgets from the instance) ---
+    /// The usable energy of a full battery (J); 0: no limit, plans ignore energy. Every UAV of
+    /// a fleet has this battery.
+    pub battery_capacity_j: f64,
+    /// The share of `battery_capacity_j` kept back on landing: a plan's budget is the energy
+    /// remaining less this reserve.
+    pub battery_reserve_fraction: f64,
+    /// A UAV's newest energy replans once it differs from the energy of the last plan by this
+    /// share of `battery_capacity_j`; 0: every report replans.
+    pub battery_replan_fraction: f64,
+    // --- PX4 bridge (node only) ---
+    /// `off`: UAV states come on `uav_state` / `battery_state`; `monitor`: from PX4's
+    /// telemetry (`/fmu/out/*`); `offboard`: and the node flies the plan in offboard mode.
+    pub px4_bridge: Px4Bridge,
+    /// The namespace of PX4's topics (`PX4_UXRCE_DDS_NS`); in fleet mode each UAV's PX4 is in
+    /// `<px4_namespace>/<name>`. Empty: `/fmu/...` (fleet: `/<name>/fmu/...`).
+    pub px4_namespace: String,
+    /// Within this distance of a hover point (3-D, m) the vehicle hovers there: its hover
+    /// time counts, and after the planned duration the cluster is collected.
+    pub px4_acceptance_radius_m: f64,
+}
+
+impl Default for NodeParams {
+    fn default() -> Self {
+        Self {
+            start_x_m: 0.0,
+            start_y_m: 0.0,
             frame_id: "map".to_owned(),
             datum_latitude_deg: None,
             datum_longitude_deg: None,
@@ -329,8 +367,8 @@ impl Default for Params {
             export_formats: Vec::new(),
             replan_debounce_ms: 200,
             replan_period_s: 0.0,
-            anytime_checkpoints: 8,
             max_clusters: 1000,
+            autostart: true,
             log_enabled: true,
             log_dir: "uav_aoi_logs".to_owned(),
             log_max_file_mib: 256,
@@ -338,7 +376,6 @@ impl Default for Params {
             state_enabled: true,
             state_dir: String::new(),
             state_restore: true,
-            autostart: true,
             state_max_age_s: 3600.0,
             state_position_period_s: 1.0,
             fleet: Vec::new(),
@@ -346,10 +383,10 @@ impl Default for Params {
             fleet_state_timeout_s: 10.0,
             battery_capacity_j: 0.0,
             battery_reserve_fraction: 0.2,
+            battery_replan_fraction: 0.02,
             px4_bridge: Px4Bridge::Off,
             px4_namespace: String::new(),
             px4_acceptance_radius_m: 2.0,
-            battery_replan_fraction: 0.02,
         }
     }
 }
@@ -387,8 +424,13 @@ pub enum ParamsError {
         key: String,
         cause: serde_json::Error,
     },
-    #[error("<parameter>: unknown parameter `{key}`")]
-    UnknownKey { key: String },
+    #[error("{path}: {section}unknown parameter `{key}`")]
+    UnknownKey {
+        path: PathBuf,
+        /// `"ros__parameters: "` for a file, empty for one parameter.
+        section: &'static str,
+        key: String,
+    },
     #[error("parameter `{key}` = {value}: must lie in [{min}, {max}]")]
     OutOfRange {
         key: &'static str,
@@ -407,49 +449,6 @@ pub enum ParamsError {
 }
 
 impl Params {
-    /// These parameters with every one that only the node or the CLI reads set to its default:
-    /// the start and datum (they reach the planner through the instance), the frame, timers,
-    /// recording, durable state, fleet roster, battery accounting and mission export. Two sets
-    /// with the same planning part plan every instance alike, so a planner built for one
-    /// serves the other: `ros2 param set replan_debounce_ms` rebuilds no solver and loads no
-    /// model.
-    pub(crate) fn planning_part(&self) -> Params {
-        let unread = Params::default();
-        Params {
-            start_x_m: unread.start_x_m,
-            start_y_m: unread.start_y_m,
-            frame_id: unread.frame_id,
-            datum_latitude_deg: unread.datum_latitude_deg,
-            datum_longitude_deg: unread.datum_longitude_deg,
-            datum_altitude_m: unread.datum_altitude_m,
-            geodesy: unread.geodesy,
-            export_formats: unread.export_formats,
-            replan_debounce_ms: unread.replan_debounce_ms,
-            replan_period_s: unread.replan_period_s,
-            max_clusters: unread.max_clusters,
-            autostart: unread.autostart,
-            log_enabled: unread.log_enabled,
-            log_dir: unread.log_dir,
-            log_max_file_mib: unread.log_max_file_mib,
-            ros_distro: unread.ros_distro,
-            state_enabled: unread.state_enabled,
-            state_dir: unread.state_dir,
-            state_restore: unread.state_restore,
-            state_max_age_s: unread.state_max_age_s,
-            state_position_period_s: unread.state_position_period_s,
-            fleet: unread.fleet,
-            fleet_bases_m: unread.fleet_bases_m,
-            fleet_state_timeout_s: unread.fleet_state_timeout_s,
-            battery_capacity_j: unread.battery_capacity_j,
-            battery_reserve_fraction: unread.battery_reserve_fraction,
-            battery_replan_fraction: unread.battery_replan_fraction,
-            px4_bridge: unread.px4_bridge,
-            px4_namespace: unread.px4_namespace,
-            px4_acceptance_radius_m: unread.px4_acceptance_radius_m,
-            ..self.clone()
-        }
-    }
-
     /// Reads a ROS 2 parameter file; keys it does not set keep their defaults.
     pub fn from_yaml_file(path: &Path) -> Result<Self, ParamsError> {
         let text = std::fs::read_to_string(path).map_err(|source| ParamsError::Io {
@@ -496,7 +495,7 @@ impl Params {
             .ok_or_else(|| ParamsError::MissingSection {
                 path: origin.to_owned(),
             })?;
-        let mut merged = serde_json::to_value(self).expect("parameters always serialise");
+        let mut merged = self.to_json_map();
         if let Some(keys) = section.as_mapping() {
             for (key, value) in keys {
                 let key = key.as_str().unwrap_or_default().to_owned();
@@ -505,15 +504,10 @@ impl Params {
                     key: key.clone(),
                     cause,
                 })?;
-                merged[key] = value;
+                merged.insert(key, value);
             }
         }
-        let params: Params =
-            serde_path_to_error::deserialize(merged).map_err(|cause| ParamsError::Field {
-                path: origin.to_owned(),
-                section: "ros__parameters: ",
-                cause: Box::new(cause),
-            })?;
+        let params = Params::from_flat(merged, origin, "ros__parameters: ")?;
         params.validate()?;
         Ok(params)
     }
@@ -521,32 +515,61 @@ impl Params {
     /// These parameters with `key` set to `value` (JSON, as from `-p key:=value` or
     /// `ros2 param set`), validated; the error names the key.
     pub fn with_value(&self, key: &str, value: serde_json::Value) -> Result<Self, ParamsError> {
-        let mut merged = serde_json::to_value(self).expect("parameters always serialise");
-        let slot = merged.get_mut(key).ok_or_else(|| ParamsError::UnknownKey {
-            key: key.to_owned(),
-        })?;
-        *slot = value;
-        let params: Params =
-            serde_path_to_error::deserialize(merged).map_err(|cause| ParamsError::Field {
-                path: PathBuf::from("<parameter>"),
-                section: "",
-                cause: Box::new(cause),
-            })?;
+        let mut merged = self.to_json_map();
+        merged.insert(key.to_owned(), value);
+        let params = Params::from_flat(merged, Path::new("<parameter>"), "")?;
         params.validate()?;
         Ok(params)
+    }
+
+    /// The parameters of a flat map of every name to its value (as `to_json_map` gives them),
+    /// each group read from its own names, so that a wrong value is named by its key; a name
+    /// of no group is an unknown key. `origin` and `section` lead the errors.
+    fn from_flat(
+        flat: serde_json::Map<String, serde_json::Value>,
+        origin: &Path,
+        section: &'static str,
+    ) -> Result<Params, ParamsError> {
+        let names = [
+            names_of(&ModelParams::default()),
+            names_of(&PlannerParams::default()),
+            names_of(&NodeParams::default()),
+        ];
+        let mut groups: [serde_json::Map<String, serde_json::Value>; 3] = Default::default();
+        for (key, value) in flat {
+            let Some(group) = names.iter().position(|names| names.contains(&key)) else {
+                return Err(ParamsError::UnknownKey {
+                    path: origin.to_owned(),
+                    section,
+                    key,
+                });
+            };
+            groups[group].insert(key, value);
+        }
+        let field = |cause| ParamsError::Field {
+            path: origin.to_owned(),
+            section,
+            cause: Box::new(cause),
+        };
+        let [model, planner, node] = groups.map(serde_json::Value::Object);
+        Ok(Params {
+            model: serde_path_to_error::deserialize(model).map_err(field)?,
+            planner: serde_path_to_error::deserialize(planner).map_err(field)?,
+            node: serde_path_to_error::deserialize(node).map_err(field)?,
+        })
     }
 
     /// The datum of `datum_latitude_deg`, `datum_longitude_deg`, `datum_altitude_m` and
     /// `geodesy`; `None` when none is set.
     pub fn datum(&self) -> Result<Option<Datum>, ParamsError> {
         match (
-            self.datum_latitude_deg,
-            self.datum_longitude_deg,
-            self.datum_altitude_m,
+            self.node.datum_latitude_deg,
+            self.node.datum_longitude_deg,
+            self.node.datum_altitude_m,
         ) {
             (None, None, None) => Ok(None),
             (Some(latitude_deg), Some(longitude_deg), Some(altitude_m)) => {
-                Datum::new(latitude_deg, longitude_deg, altitude_m, self.geodesy)
+                Datum::new(latitude_deg, longitude_deg, altitude_m, self.node.geodesy)
                     .map(Some)
                     .map_err(|e| ParamsError::Datum(e.to_string()))
             }
@@ -562,16 +585,37 @@ impl Params {
 
     /// Every parameter by name, as JSON values (for declaring them on a node and logging).
     pub fn to_json_map(&self) -> serde_json::Map<String, serde_json::Value> {
-        match serde_json::to_value(self).expect("parameters always serialise") {
-            serde_json::Value::Object(map) => map,
-            _ => unreachable!("a struct serialises to an object"),
-        }
+        names_and_values(self)
     }
 
     /// Where fleet UAV `k` lands (`None`: at the start).
     pub(crate) fn fleet_base(&self, k: usize) -> Option<(f64, f64)> {
-        let xy = self.fleet_bases_m.get(2 * k..2 * k + 2)?;
+        let xy = self.node.fleet_bases_m.get(2 * k..2 * k + 2)?;
         Some((xy[0], xy[1]))
+    }
+}
+
+/// The fields of `group` (a struct) by name, with their values.
+fn names_and_values(group: &impl Serialize) -> serde_json::Map<String, serde_json::Value> {
+    match serde_json::to_value(group).expect("parameters always serialise") {
+        serde_json::Value::Object(map) => map,
+        _ => unreachable!("a struct serialises to an object"),
+    }
+}
+
+fn names_of(group: &impl Serialize) -> std::collections::HashSet<String> {
+    names_and_values(group)
+        .into_iter()
+        .map(|(name, _)| name)
+        .collect()
+}
+
+/// A flat map of every name, as in files and recordings, read group by group
+/// (`Params::from_flat`).
+impl<'de> Deserialize<'de> for Params {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let flat = serde_json::Map::deserialize(deserializer)?;
+        Params::from_flat(flat, Path::new("<parameters>"), "").map_err(serde::de::Error::custom)
     }
 }
 

@@ -9,14 +9,17 @@ fn shipped_config_equals_built_in_defaults() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/uav_aoi_planner.yaml");
     let shipped = Params::from_yaml_file(&path).unwrap();
     // The file names the full build's default; a build without `learned` defaults to `ls`.
-    assert_eq!(shipped.strategy, Strategy::Reconstruct);
+    assert_eq!(shipped.planner.strategy, Strategy::Reconstruct);
     let expected = Params {
-        strategy: shipped.strategy,
+        planner: PlannerParams {
+            strategy: shipped.planner.strategy,
+            ..PlannerParams::default()
+        },
         ..Params::default()
     };
     assert_eq!(shipped, expected);
     assert_eq!(
-        Params::default().strategy.is_learned(),
+        Params::default().planner.strategy.is_learned(),
         cfg!(feature = "learned")
     );
 }
@@ -34,7 +37,7 @@ fn a_datum_is_all_three_parameters_or_none() {
         Some(Datum::new(47.5, 8.25, 400.0, Geodesy::Px4Aeqd).unwrap())
     );
     assert_eq!(
-        located.export_formats,
+        located.node.export_formats,
         [MissionFormat::QgcPlan, MissionFormat::Kml]
     );
     // NaN, as ROS 2 users give "none", arrives as JSON null.
@@ -68,8 +71,8 @@ fn a_datum_is_all_three_parameters_or_none() {
 #[test]
 fn wildcard_section_and_partial_keys() {
     let params = parse("/**:\n  ros__parameters:\n    speed_mps: 20.0\n").unwrap();
-    assert_eq!(params.speed_mps, 20.0);
-    assert_eq!(params.height_m, 100.0);
+    assert_eq!(params.model.speed_mps, 20.0);
+    assert_eq!(params.model.height_m, 100.0);
 }
 
 #[test]
@@ -105,7 +108,10 @@ fn fleet_names_must_be_distinct_ros_name_tokens() {
         let value = serde_json::json!(names);
         Params::default().with_value("fleet", value)
     };
-    assert_eq!(fleet(&["uav1", "uav_2"]).unwrap().fleet, ["uav1", "uav_2"]);
+    assert_eq!(
+        fleet(&["uav1", "uav_2"]).unwrap().node.fleet,
+        ["uav1", "uav_2"]
+    );
     for (names, reason) in [
         (&["uav1", "uav1"][..], "twice"),
         (&["1uav"][..], "name token"),
@@ -139,7 +145,7 @@ fn fleet_bases_give_x_and_y_per_uav_in_the_map() {
     assert_eq!(based.fleet_base(1), Some((-3.0, 4.5)));
     assert_eq!(based.fleet_base(2), None);
     assert_eq!(fleet.fleet_base(0), None, "empty: the start");
-    let far = 2.0 * fleet.map_extent_m;
+    let far = 2.0 * fleet.model.map_extent_m;
     for (bases, reason) in [
         (serde_json::json!([1.0, 2.0]), "for each UAV"),
         (
@@ -163,15 +169,18 @@ fn overlays_and_single_values() {
     let path = dir.path().join("p.yaml");
     std::fs::write(&path, "planner_3:\n  ros__parameters:\n    seed: 9\n").unwrap();
     let base = Params {
-        speed_mps: 20.0,
+        model: ModelParams {
+            speed_mps: 20.0,
+            ..ModelParams::default()
+        },
         ..Params::default()
     };
     let overlaid = base.overlay_yaml_file(&path, &["planner_3"]).unwrap();
-    assert_eq!((overlaid.seed, overlaid.speed_mps), (9, 20.0));
+    assert_eq!((overlaid.planner.seed, overlaid.model.speed_mps), (9, 20.0));
     let set = overlaid
         .with_value("speed_mps", serde_json::json!(12))
         .unwrap();
-    assert_eq!(set.speed_mps, 12.0);
+    assert_eq!(set.model.speed_mps, 12.0);
     for (key, value) in [
         ("speed_mps", serde_json::json!(-1.0)),
         ("nope", serde_json::json!(1)),
@@ -190,4 +199,39 @@ fn overlays_and_single_values() {
 fn missing_section_is_an_error() {
     let err = parse("other_node:\n  ros__parameters: {}\n").unwrap_err();
     assert!(matches!(err, ParamsError::MissingSection { .. }), "{err}");
+}
+
+#[test]
+fn the_groups_are_one_flat_set_of_names_each_in_one_group() {
+    let flat = Params::default().to_json_map();
+    let groups = [
+        names_of(&ModelParams::default()),
+        names_of(&PlannerParams::default()),
+        names_of(&NodeParams::default()),
+    ];
+    assert_eq!(groups.iter().map(|g| g.len()).sum::<usize>(), flat.len());
+    assert!(flat
+        .keys()
+        .all(|key| groups.iter().filter(|g| g.contains(key)).count() == 1));
+    // A value of each group survives JSON, as recordings and the durable state keep them.
+    let params = Params::default()
+        .with_value("speed_mps", serde_json::json!(12.5))
+        .and_then(|p| p.with_value("strategy", serde_json::json!("ils")))
+        .and_then(|p| p.with_value("replan_debounce_ms", serde_json::json!(50)))
+        .unwrap();
+    assert_eq!(params.model.speed_mps, 12.5);
+    assert_eq!(params.planner.strategy, Strategy::IteratedLocalSearch);
+    assert_eq!(params.node.replan_debounce_ms, 50);
+    let text = serde_json::to_string(&params).unwrap();
+    assert_eq!(serde_json::from_str::<Params>(&text).unwrap(), params);
+    let unknown = serde_json::from_str::<Params>(r#"{"spede_mps": 3}"#).unwrap_err();
+    assert!(
+        unknown
+            .to_string()
+            .contains("unknown parameter `spede_mps`"),
+        "{unknown}"
+    );
+    let wrong = Params::default().with_value("replan_debounce_ms", serde_json::json!("soon"));
+    let wrong = wrong.unwrap_err().to_string();
+    assert!(wrong.contains("replan_debounce_ms"), "{wrong}");
 }

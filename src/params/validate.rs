@@ -8,10 +8,10 @@ impl Params {
     // parameter's check is found where its neighbours' are.
     pub fn validate(&self) -> Result<(), ParamsError> {
         self.datum()?;
-        if !self.export_formats.is_empty() && self.datum()?.is_none() {
+        if !self.node.export_formats.is_empty() && self.datum()?.is_none() {
             return Err(ParamsError::Invalid {
                 key: "export_formats",
-                value: format!("{:?}", self.export_formats),
+                value: format!("{:?}", self.node.export_formats),
                 reason: "mission files need a datum: set datum_latitude_deg, \
                          datum_longitude_deg and datum_altitude_m",
             });
@@ -19,17 +19,17 @@ impl Params {
         // Every numeric parameter's range (`limits::PARAMETER_RANGES`, checked below) also
         // says whether it must be positive or non-negative.
         let finite = [
-            ("start_x_m", self.start_x_m),
-            ("start_y_m", self.start_y_m),
-            ("snr_threshold_db", self.snr_threshold_db),
-            ("noise_power_dbm", self.noise_power_dbm),
+            ("start_x_m", self.node.start_x_m),
+            ("start_y_m", self.node.start_y_m),
+            ("snr_threshold_db", self.model.snr_threshold_db),
+            ("noise_power_dbm", self.model.noise_power_dbm),
         ];
         for (key, value) in finite {
             check(key, value, value.is_finite(), "must be finite")?;
         }
         let probabilities = [
-            ("ga_crossover_rate", self.ga_crossover_rate),
-            ("ga_mutation_rate", self.ga_mutation_rate),
+            ("ga_crossover_rate", self.planner.ga_crossover_rate),
+            ("ga_mutation_rate", self.planner.ga_mutation_rate),
         ];
         for (key, value) in probabilities {
             check(
@@ -41,17 +41,17 @@ impl Params {
         }
         check(
             "sa_cooling",
-            self.sa_cooling,
-            self.sa_cooling > 0.0 && self.sa_cooling < 1.0,
+            self.planner.sa_cooling,
+            self.planner.sa_cooling > 0.0 && self.planner.sa_cooling < 1.0,
             "must lie in (0, 1)",
         )?;
         check(
             "astar_weight",
-            self.astar_weight,
-            self.astar_weight >= 1.0,
+            self.planner.astar_weight,
+            self.planner.astar_weight >= 1.0,
             "must be >= 1 (w < 1 only slows the search down)",
         )?;
-        let cells = self.grid_cells_per_side;
+        let cells = self.model.grid_cells_per_side;
         check(
             "grid_cells_per_side",
             cells,
@@ -60,8 +60,8 @@ impl Params {
         )?;
         check(
             "exact_max_clusters",
-            self.exact_max_clusters,
-            self.exact_max_clusters <= limits::MAX_EXACT_CLUSTERS,
+            self.planner.exact_max_clusters,
+            self.planner.exact_max_clusters <= limits::MAX_EXACT_CLUSTERS,
             "must be <= 20 (the exact DP needs 2^M M K states)",
         )?;
         // Bounds that keep the model's numbers finite and a request's cost bounded.
@@ -78,29 +78,35 @@ impl Params {
                 });
             }
         }
-        for (key, value) in [("start_x_m", self.start_x_m), ("start_y_m", self.start_y_m)] {
-            if value.abs() > self.map_extent_m {
+        for (key, value) in [
+            ("start_x_m", self.node.start_x_m),
+            ("start_y_m", self.node.start_y_m),
+        ] {
+            if value.abs() > self.model.map_extent_m {
                 return Err(ParamsError::OutOfRange {
                     key,
                     value,
-                    min: -self.map_extent_m,
-                    max: self.map_extent_m,
+                    min: -self.model.map_extent_m,
+                    max: self.model.map_extent_m,
                 });
             }
         }
         check(
             "px4_bridge",
-            format!("{:?}", self.px4_bridge),
-            self.px4_bridge == Px4Bridge::Off || cfg!(feature = "px4"),
+            format!("{:?}", self.node.px4_bridge),
+            self.node.px4_bridge == Px4Bridge::Off || cfg!(feature = "px4"),
             "needs a build with the px4 feature",
         )?;
         check(
             "policy_device",
             "\"gpu\"",
-            self.policy_device == PolicyDevice::Cpu || cfg!(feature = "gpu"),
+            self.planner.policy_device == PolicyDevice::Cpu || cfg!(feature = "gpu"),
             "`gpu` needs a build with --features gpu",
         )?;
-        for (key, value) in [("frame_id", &self.frame_id), ("log_dir", &self.log_dir)] {
+        for (key, value) in [
+            ("frame_id", &self.node.frame_id),
+            ("log_dir", &self.node.log_dir),
+        ] {
             check(
                 key,
                 format!("{value:?}"),
@@ -108,8 +114,12 @@ impl Params {
                 "must not be empty",
             )?;
         }
-        check_fleet(&self.fleet)?;
-        check_fleet_bases(&self.fleet_bases_m, self.fleet.len(), self.map_extent_m)
+        check_fleet(&self.node.fleet)?;
+        check_fleet_bases(
+            &self.node.fleet_bases_m,
+            self.node.fleet.len(),
+            self.model.map_extent_m,
+        )
     }
 }
 

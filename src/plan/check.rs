@@ -56,7 +56,9 @@ impl Plan {
         params: &Params,
     ) -> Result<(), Discrepancy> {
         let problem = Problem::new(instance, params)?;
-        let departure = instance.uav.map(|uav| (uav.x, uav.y, params.height_m));
+        let departure = instance
+            .uav
+            .map(|uav| (uav.x, uav.y, params.model.height_m));
         if self.departure.map(|d| (d.x, d.y, d.z)) != departure {
             return Err(Discrepancy::Departure {
                 plan: self.departure.map(|d| (d.x, d.y, d.z)),
@@ -141,7 +143,7 @@ impl Plan {
             if !problem.is_in_disk(cluster, point_in_map) {
                 return Err(Discrepancy::OutsideDisk { waypoint: g });
             }
-            if waypoint.z != params.height_m
+            if waypoint.z != params.model.height_m
                 || waypoint.node_count != problem.clusters[cluster].node_count
             {
                 return Err(Discrepancy::HeightOrNodeCount { waypoint: g });

@@ -188,7 +188,7 @@ impl Plan {
         let at_height = |x, y| Position {
             x,
             y,
-            z: params.height_m,
+            z: params.model.height_m,
             geographic: None,
         };
         Plan {

@@ -43,8 +43,8 @@ impl Planner {
         self.route.params()
     }
 
-    /// Whether this planner plans with `params` as one built from them would (their
-    /// `planning_part`s are equal); if so it takes `params` as its own.
+    /// Whether this planner plans with `params` as one built from them would (their `model`
+    /// and `planner` groups are equal); if so it takes `params` as its own.
     pub fn adopt(&mut self, params: &Params) -> bool {
         self.route.adopt(params)
     }
@@ -90,7 +90,7 @@ impl Planner {
             Some([uav]) => {
                 // Checked as given, so that errors name its `uavs`.
                 instance.validate()?;
-                instance.validate_extent(self.params().map_extent_m)?;
+                instance.validate_extent(self.params().model.map_extent_m)?;
                 let all: Vec<usize> = (0..instance.clusters.len()).collect();
                 let whole = share_instance(instance, 0, &all);
                 let plan = self.route.plan(&whole, progress, 1.0, on_improving)?;

@@ -42,8 +42,8 @@ pub(crate) fn check_model_folders(params: &Params) -> Result<(), ParamsError> {
     // Without the learned strategies there is no model to find.
     #[cfg(feature = "learned")]
     for (key, path) in [
-        ("model_path", &params.model_path),
-        ("pointer_model_path", &params.pointer_model_path),
+        ("model_path", &params.planner.model_path),
+        ("pointer_model_path", &params.planner.pointer_model_path),
     ] {
         let holds_a_model = path.is_empty()
             || std::path::Path::new(path)

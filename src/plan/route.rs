@@ -29,7 +29,7 @@ impl RoutePlanner {
         params.validate()?;
         check_model_folders(&params)?;
         Ok(Self {
-            solver: build_solver(params.strategy, &params)?,
+            solver: build_solver(params.planner.strategy, &params)?,
             params,
         })
     }
@@ -38,10 +38,11 @@ impl RoutePlanner {
         &self.params
     }
 
-    /// Whether this planner plans with `params` as one built from them would (their
-    /// `planning_part`s are equal); if so it takes `params` as its own.
+    /// Whether this planner plans with `params` as one built from them would (their `model`
+    /// and `planner` groups are equal; the `node` group never reaches a plan); if so it takes
+    /// `params` as its own.
     pub(crate) fn adopt(&mut self, params: &Params) -> bool {
-        let alike = self.params.planning_part() == params.planning_part();
+        let alike = self.params.model == params.model && self.params.planner == params.planner;
         if alike {
             self.params = params.clone();
         }
@@ -68,7 +69,7 @@ impl RoutePlanner {
         budget_share: f64,
         on_improving: Option<OnImproving<'_>>,
     ) -> Result<Plan, PlanError> {
-        with_threads(self.params.planning_threads as usize, || {
+        with_threads(self.params.planner.planning_threads as usize, || {
             self.plan_on_planning_threads(instance, progress, budget_share, on_improving)
         })
     }
@@ -96,7 +97,7 @@ impl RoutePlanner {
             )
         };
         instance.validate()?;
-        instance.validate_extent(self.params.map_extent_m)?;
+        instance.validate_extent(self.params.model.map_extent_m)?;
         debug_assert!(instance.uavs.is_none(), "a route is one UAV's");
         let problem = match Problem::new(instance, &self.params) {
             Ok(problem) => problem,
@@ -146,7 +147,7 @@ impl RoutePlanner {
             }
         };
         let anytime = anytime_wanted.then_some(Anytime {
-            checkpoints: self.params.anytime_checkpoints as usize,
+            checkpoints: self.params.planner.anytime_checkpoints as usize,
             checkpoint: &mut hand_out,
         });
         let mut context = SolveContext {

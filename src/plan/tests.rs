@@ -4,6 +4,7 @@ use super::*;
 use crate::evaluation::tests::worked_example;
 use crate::evaluation::Tour;
 use crate::model::Problem;
+use crate::params::{ModelParams, NodeParams, PlannerParams};
 use crate::progress::Progress;
 use crate::solvers::{SolveContext, SolveError, Solver};
 
@@ -57,14 +58,17 @@ mod anytime {
         for (clusters, seed) in [(60, 5), (150, 6)] {
             let instance = InstanceDistribution::default().generate(clusters, seed);
             let params = Params {
-                rc_replans: 120,
+                planner: PlannerParams {
+                    rc_replans: 120,
+                    ..PlannerParams::default()
+                },
                 ..Params::default()
             };
             let (improving, last) = anytime_plans(&params, &instance, usize::MAX);
             let plain = plan_with(params.clone(), &instance);
             assert_eq!(untimed(&last), untimed(&plain), "M = {clusters}");
             assert!(improving.len() >= 2, "M = {clusters}: {}", improving.len());
-            assert!(improving.len() <= 1 + params.anytime_checkpoints as usize);
+            assert!(improving.len() <= 1 + params.planner.anytime_checkpoints as usize);
             let figures: Vec<f64> = improving.iter().map(|p| p.total_aoi).collect();
             assert!(
                 figures.windows(2).all(|w| w[1] < w[0]),
@@ -78,7 +82,10 @@ mod anytime {
             // The same sequence again, and with another thread count.
             for threads in [1, 2] {
                 let params = Params {
-                    planning_threads: threads,
+                    planner: PlannerParams {
+                        planning_threads: threads,
+                        ..params.planner.clone()
+                    },
                     ..params.clone()
                 };
                 let (again, again_last) = anytime_plans(&params, &instance, usize::MAX);
@@ -137,8 +144,11 @@ fn plans_survive_json_and_check_out() {
         Strategy::SimulatedAnnealing,
     ] {
         let params = Params {
-            strategy,
-            ga_iterations: 100,
+            planner: PlannerParams {
+                strategy,
+                ga_iterations: 100,
+                ..PlannerParams::default()
+            },
             ..Params::default()
         };
         let plan = plan_with(params.clone(), &worked_example());
@@ -151,7 +161,10 @@ fn plans_survive_json_and_check_out() {
 #[test]
 fn tampered_plans_fail_the_check() {
     let params = Params {
-        strategy: Strategy::Exact,
+        planner: PlannerParams {
+            strategy: Strategy::Exact,
+            ..PlannerParams::default()
+        },
         ..Params::default()
     };
     let plan = plan_with(params.clone(), &worked_example());
@@ -193,8 +206,11 @@ fn a_panicking_solver_gives_a_failed_plan() {
 fn plan_reusing_keeps_the_planner_and_turns_errors_into_failed_plans() {
     let mut cached = None;
     let exact = Params {
-        strategy: Strategy::Exact,
-        exact_max_clusters: 2,
+        planner: PlannerParams {
+            strategy: Strategy::Exact,
+            exact_max_clusters: 2,
+            ..PlannerParams::default()
+        },
         ..Params::default()
     };
     let plan = plan_reusing(
@@ -208,7 +224,10 @@ fn plan_reusing_keeps_the_planner_and_turns_errors_into_failed_plans() {
     assert!(plan.reason.unwrap().contains("exact_max_clusters"));
     assert!(cached.is_some(), "the planner is kept for the next job");
     let roomy = Params {
-        exact_max_clusters: 13,
+        planner: PlannerParams {
+            exact_max_clusters: 13,
+            ..exact.planner
+        },
         ..exact
     };
     let plan = plan_reusing(
@@ -231,22 +250,28 @@ fn a_node_only_parameter_keeps_the_planner_and_a_planning_one_rebuilds_it() {
     }
     let builds = || BUILDS.load(std::sync::atomic::Ordering::SeqCst);
     let base = Params {
-        strategy: Strategy::SimulatedAnnealing,
+        planner: PlannerParams {
+            strategy: Strategy::SimulatedAnnealing,
+            ..PlannerParams::default()
+        },
         ..Params::default()
     };
     let node_only = Params {
-        start_x_m: 100.0,
-        frame_id: "odom".into(),
-        datum_latitude_deg: Some(47.0),
-        datum_longitude_deg: Some(8.0),
-        datum_altitude_m: Some(400.0),
-        replan_debounce_ms: 5_000,
-        replan_period_s: 3.0,
-        log_dir: "elsewhere".into(),
-        state_position_period_s: 0.0,
-        fleet: vec!["uav_1".into(), "uav_2".into()],
-        fleet_state_timeout_s: 3.0,
-        battery_capacity_j: 1.0e5,
+        node: NodeParams {
+            start_x_m: 100.0,
+            frame_id: "odom".into(),
+            datum_latitude_deg: Some(47.0),
+            datum_longitude_deg: Some(8.0),
+            datum_altitude_m: Some(400.0),
+            replan_debounce_ms: 5_000,
+            replan_period_s: 3.0,
+            log_dir: "elsewhere".into(),
+            state_position_period_s: 0.0,
+            fleet: vec!["uav_1".into(), "uav_2".into()],
+            fleet_state_timeout_s: 3.0,
+            battery_capacity_j: 1.0e5,
+            ..base.node.clone()
+        },
         ..base.clone()
     };
     let planner = kept_or_built(None, &base, counted).unwrap();
@@ -268,7 +293,10 @@ fn a_node_only_parameter_keeps_the_planner_and_a_planning_one_rebuilds_it() {
         "node-only parameters do not change a plan"
     );
     let reseeded = Params {
-        seed: 7,
+        planner: PlannerParams {
+            seed: 7,
+            ..node_only.planner
+        },
         ..node_only
     };
     let planner = kept_or_built(Some(planner), &reseeded, counted).unwrap();
@@ -352,7 +380,10 @@ fn empty_and_infeasible_instances() {
         }
     );
     let params = Params {
-        snr_threshold_db: 60.0,
+        model: ModelParams {
+            snr_threshold_db: 60.0,
+            ..ModelParams::default()
+        },
         ..Params::default()
     };
     let plan = plan_with(params, &worked_example());

@@ -161,7 +161,7 @@ pub(crate) fn build_learned(
             Decoding::Greedy | Decoding::Beam { .. } => &DECODING_TRANSFORMERS_BY_SIZE,
         };
         let models = transformers_by_size(params, shipped)?;
-        Ok(match params.policy_device {
+        Ok(match params.planner.policy_device {
             PolicyDevice::Cpu => {
                 let models = models.map(CpuPolicy::from_trained);
                 learned_solver(strategy, models, decoding, polish)
@@ -170,7 +170,7 @@ pub(crate) fn build_learned(
         })
     };
     let pointer = |decoding| {
-        let model = load_model::<PointerConfig>(params, &params.pointer_model_path)?;
+        let model = load_model::<PointerConfig>(params, &params.planner.pointer_model_path)?;
         Ok(learned_solver(
             strategy,
             ModelsBySize::one(model),
@@ -179,25 +179,30 @@ pub(crate) fn build_learned(
         ))
     };
     let sampling = Decoding::Sampling {
-        width: params.sampling_width as usize,
+        width: params.planner.sampling_width as usize,
     };
     Some(match strategy {
         Strategy::Greedy => transformer(Decoding::Greedy, None),
         Strategy::Sampling => transformer(sampling, None),
         Strategy::Beam => transformer(
             Decoding::Beam {
-                width: params.beam_width as usize,
+                width: params.planner.beam_width as usize,
             },
             None,
         ),
         Strategy::SamplingLocalSearch => transformer(sampling, Some(local_search(params))),
         Strategy::PointerGreedy => pointer(Decoding::Greedy),
         Strategy::PointerSampling => pointer(sampling),
-        Strategy::Reconstruct => load_model_or(params, &params.model_path, &RECONSTRUCTION_MODEL)
-            .map(|model| match params.policy_device {
-                PolicyDevice::Cpu => reconstruction_solver(CpuPolicy::from_trained(&model), params),
-                PolicyDevice::Gpu => reconstruction_solver(model, params),
-            }),
+        Strategy::Reconstruct => {
+            load_model_or(params, &params.planner.model_path, &RECONSTRUCTION_MODEL).map(|model| {
+                match params.planner.policy_device {
+                    PolicyDevice::Cpu => {
+                        reconstruction_solver(CpuPolicy::from_trained(&model), params)
+                    }
+                    PolicyDevice::Gpu => reconstruction_solver(model, params),
+                }
+            })
+        }
         Strategy::Exact
         | Strategy::LocalSearch
         | Strategy::IteratedLocalSearch
@@ -226,8 +231,11 @@ fn transformers_by_size(
     params: &Params,
     shipped: &[(usize, EmbeddedModel)],
 ) -> Result<ModelsBySize<TrainedPolicy>, PolicyError> {
-    if !params.model_path.is_empty() {
-        return Ok(ModelsBySize::one(load_model(params, &params.model_path)?));
+    if !params.planner.model_path.is_empty() {
+        return Ok(ModelsBySize::one(load_model(
+            params,
+            &params.planner.model_path,
+        )?));
     }
     let by_max_clusters = shipped
         .iter()
@@ -239,22 +247,22 @@ fn transformers_by_size(
 fn reconstruction_solver<I: Inference + 'static>(model: I, params: &Params) -> Box<dyn Solver> {
     Box::new(ReconstructionSolver {
         model: Arc::new(model),
-        replans: params.rc_replans as usize,
-        max_stall: params.rc_max_stall as usize,
-        segment_clusters: params.rc_segment_clusters as usize,
-        samples: params.rc_samples as usize,
-        kicks: params.rc_kicks as usize,
-        proposals: params.rc_proposals,
+        replans: params.planner.rc_replans as usize,
+        max_stall: params.planner.rc_max_stall as usize,
+        segment_clusters: params.planner.rc_segment_clusters as usize,
+        samples: params.planner.rc_samples as usize,
+        kicks: params.planner.rc_kicks as usize,
+        proposals: params.planner.rc_proposals,
         exact: crate::solvers::ExactSolver {
-            max_clusters: params.rc_exact_max_clusters,
+            max_clusters: params.planner.rc_exact_max_clusters,
         },
         finish: IteratedLocalSearchSolver {
-            kicks: params.rc_finish_kicks as usize,
-            chains: params.ils_chains as usize,
+            kicks: params.planner.rc_finish_kicks as usize,
+            chains: params.planner.ils_chains as usize,
         },
         beyond_rounds: IteratedLocalSearchSolver {
-            kicks: params.ils_kicks as usize,
-            chains: params.ils_chains as usize,
+            kicks: params.planner.ils_kicks as usize,
+            chains: params.planner.ils_chains as usize,
         },
     })
 }
@@ -272,13 +280,13 @@ fn load_model_or<C: NetworkConfig>(
     path: &str,
     shipped: &EmbeddedModel,
 ) -> Result<Trained<C>, PolicyError> {
-    let device = device(params.policy_device)?;
+    let device = device(params.planner.policy_device)?;
     let model = if path.is_empty() {
         Trained::<C>::from_embedded(shipped, &device)?
     } else {
         Trained::<C>::load(Path::new(path), &device)?
     };
-    let candidates = (params.grid_cells_per_side * params.grid_cells_per_side) as usize;
+    let candidates = (params.model.grid_cells_per_side * params.model.grid_cells_per_side) as usize;
     let model_reads = model.config.feature_scales().candidates_per_cluster;
     if model_reads != candidates {
         return Err(PolicyError::CandidateCountMismatch {
@@ -293,6 +301,7 @@ fn load_model_or<C: NetworkConfig>(
 mod tests {
     use super::*;
     use crate::instance::InstanceDistribution;
+    use crate::params::PlannerParams;
     use crate::progress::Progress;
 
     #[test]
@@ -326,8 +335,11 @@ mod tests {
         for (strategy, table) in tables {
             let plan = |model_path: &str, clusters: usize| {
                 let params = Params {
-                    model_path: model_path.to_owned(),
-                    sampling_width: 16,
+                    planner: PlannerParams {
+                        model_path: model_path.to_owned(),
+                        sampling_width: 16,
+                        ..PlannerParams::default()
+                    },
                     ..Params::default()
                 };
                 let instance = InstanceDistribution::default().generate(clusters, 5);

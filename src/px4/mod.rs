@@ -78,13 +78,13 @@ impl Bridge {
         let datum = params.datum().ok().flatten();
         let config = VehicleConfig {
             datum,
-            geodesy: params.geodesy,
-            frame_id: params.frame_id.clone(),
-            height_m: params.height_m,
-            acceptance_radius_m: params.px4_acceptance_radius_m,
-            node_collection_time_s: params.node_collection_time_s,
+            geodesy: params.node.geodesy,
+            frame_id: params.node.frame_id.clone(),
+            height_m: params.model.height_m,
+            acceptance_radius_m: params.node.px4_acceptance_radius_m,
+            node_collection_time_s: params.model.node_collection_time_s,
         };
-        match params.px4_bridge {
+        match params.node.px4_bridge {
             Px4Bridge::Off => None,
             mode => Some(Self::new(mode, config, now)),
         }

@@ -63,11 +63,11 @@ impl SimulatedBattery {
     /// The battery `params` configure (`None` without one, `battery_capacity_j` = 0).
     pub fn from_params(params: &Params, spend_factor: f64) -> Option<Self> {
         let power = PowerModel::new(params);
-        (params.battery_capacity_j > 0.0).then_some(Self {
-            flight_power_w: power.flight_power_w(params.speed_mps),
+        (params.node.battery_capacity_j > 0.0).then_some(Self {
+            flight_power_w: power.flight_power_w(params.model.speed_mps),
             hover_power_w: power.hover_power_w(),
             comm_power_w: power.comm_power_w,
-            capacity_j: params.battery_capacity_j,
+            capacity_j: params.node.battery_capacity_j,
             spend_factor,
         })
     }

@@ -55,26 +55,26 @@ impl Session {
     /// `autostart`): with `autostart`, active and planning at once, so that late joiners learn
     /// the (empty) state; without, unconfigured until `~/change_state` says otherwise.
     pub fn new(params: &Params, now: Instant) -> Self {
-        let names = match params.fleet.is_empty() {
+        let names = match params.node.fleet.is_empty() {
             true => vec![String::new()],
-            false => params.fleet.clone(),
+            false => params.node.fleet.clone(),
         };
         Self {
             clusters: ClusterSet::new(
-                &params.frame_id,
-                params.max_clusters as usize,
-                params.map_extent_m,
+                &params.node.frame_id,
+                params.node.max_clusters as usize,
+                params.model.map_extent_m,
             ),
             uavs: (names.into_iter())
                 .map(|name| UavMission::new(name, params))
                 .collect(),
-            fleet: !params.fleet.is_empty(),
-            replan_due: params.autostart.then_some(now),
+            fleet: !params.node.fleet.is_empty(),
+            replan_due: params.node.autostart.then_some(now),
             last_post: now,
             plan_seq: 0,
-            persist: PersistSchedule::new(params.state_enabled),
+            persist: PersistSchedule::new(params.node.state_enabled),
             counts: Counts::default(),
-            lifecycle: match params.autostart {
+            lifecycle: match params.node.autostart {
                 true => LifecycleState::Active,
                 false => LifecycleState::Unconfigured,
             },
@@ -139,7 +139,7 @@ impl Session {
         }
         changed |= self.find_lost(params, now, &mut effects);
         if changed && self.replan_due.is_none() {
-            self.replan_due = Some(now + Duration::from_millis(params.replan_debounce_ms));
+            self.replan_due = Some(now + Duration::from_millis(params.node.replan_debounce_ms));
         }
         if replan_now || self.replan_due.is_some_and(|due| now >= due) {
             self.replan_due = None;
@@ -347,9 +347,9 @@ impl Session {
         let restart_needs_it = change == StateChange::Collected || back;
         self.persist.urgent |= restart_needs_it;
         self.persist.moved |= !restart_needs_it;
-        let period_passed = params.replan_period_s > 0.0
+        let period_passed = params.node.replan_period_s > 0.0
             && now.saturating_duration_since(self.last_post).as_secs_f64()
-                >= params.replan_period_s;
+                >= params.node.replan_period_s;
         restart_needs_it || period_passed || uav.energy_replan_due(params)
     }
 
@@ -407,7 +407,7 @@ impl Session {
                     Level::Warn,
                     format!(
                         "no uav_state from {} for {} s: its clusters go to the other UAVs",
-                        uav.name, params.fleet_state_timeout_s
+                        uav.name, params.node.fleet_state_timeout_s
                     ),
                 ));
             }
@@ -453,8 +453,8 @@ impl Session {
     /// The clusters still to visit and the newest UAV states, to plan with `params`.
     fn job(&mut self, params: &Params, now: Instant) -> PlanInput {
         let start = PlanarPoint {
-            x: params.start_x_m,
-            y: params.start_y_m,
+            x: params.node.start_x_m,
+            y: params.node.start_y_m,
         };
         let battery = Battery::from_params(params);
         for uav in &mut self.uavs {
@@ -517,8 +517,8 @@ impl Session {
 /// How long a fleet UAV may go without a state before it is lost (`None`: never, or not a
 /// fleet).
 fn state_timeout(params: &Params) -> Option<Duration> {
-    let timeout = Duration::try_from_secs_f64(params.fleet_state_timeout_s).ok()?;
-    (!params.fleet.is_empty() && !timeout.is_zero()).then_some(timeout)
+    let timeout = Duration::try_from_secs_f64(params.node.fleet_state_timeout_s).ok()?;
+    (!params.node.fleet.is_empty() && !timeout.is_zero()).then_some(timeout)
 }
 
 fn respond<R>(request: R, message: String) -> Effect<R> {

@@ -55,17 +55,18 @@ impl PersistSchedule {
 /// How often a state that only moved is written (`state_position_period_s`, validated to a
 /// finite range).
 fn position_period(params: &Params) -> Duration {
-    Duration::try_from_secs_f64(params.state_position_period_s).unwrap_or(Duration::ZERO)
+    Duration::try_from_secs_f64(params.node.state_position_period_s).unwrap_or(Duration::ZERO)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::NodeParams;
 
     #[test]
     fn positions_wait_for_their_period_and_what_a_restart_needs_does_not() {
         let params = Params::default();
-        let period = Duration::from_secs_f64(params.state_position_period_s);
+        let period = Duration::from_secs_f64(params.node.state_position_period_s);
         let half = period / 2;
         let mut schedule = PersistSchedule::new(true);
         let t0 = Instant::now();
@@ -88,7 +89,10 @@ mod tests {
         assert_eq!(schedule.moved_due(t0 + half, &params), Some(t0 + period));
         assert!(schedule.due(t0 + period, &params));
         let every_state = Params {
-            state_position_period_s: 0.0,
+            node: NodeParams {
+                state_position_period_s: 0.0,
+                ..NodeParams::default()
+            },
             ..Params::default()
         };
         assert!(

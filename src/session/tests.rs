@@ -8,6 +8,7 @@ use proptest::prelude::*;
 use super::*;
 use crate::instance::Cluster;
 use crate::interfaces::messages::{Header, Point, Time};
+use crate::params::{NodeParams, PlannerParams};
 use crate::plan::fleet::FleetPlan;
 
 /// Service requests are numbered in these tests.
@@ -142,7 +143,10 @@ fn the_first_turn_plans_at_once_and_a_burst_of_reports_waits_for_the_debounce() 
     assert_eq!(idle, None, "nothing left to wake for");
 
     let sampling = Params {
-        strategy: crate::params::Strategy::Sampling,
+        planner: PlannerParams {
+            strategy: crate::params::Strategy::Sampling,
+            ..PlannerParams::default()
+        },
         ..Params::default()
     };
     let set = session.turn([Input::ParamsSet], &sampling, t0 + ms(300));
@@ -153,7 +157,10 @@ fn the_first_turn_plans_at_once_and_a_burst_of_reports_waits_for_the_debounce() 
     );
     assert!(jobs(&set).is_empty(), "and planned after the debounce");
     let replanned = session.turn(NOTHING, &sampling, t0 + ms(500));
-    assert_eq!(jobs(&replanned)[0].params.strategy, sampling.strategy);
+    assert_eq!(
+        jobs(&replanned)[0].params.planner.strategy,
+        sampling.planner.strategy
+    );
 }
 
 #[test]
@@ -213,7 +220,10 @@ fn plan_seq_rises_and_the_world_state_is_written_before_each_plan_is_published()
     assert_eq!(seqs, [1, 2, 3]);
 
     let off = Params {
-        state_enabled: false,
+        node: NodeParams {
+            state_enabled: false,
+            ..NodeParams::default()
+        },
         ..Params::default()
     };
     let mut session = Session::new(&off, t0);
@@ -262,8 +272,11 @@ fn a_moving_state_stream_is_written_once_a_period_and_a_collection_at_once() {
 #[test]
 fn a_silent_fleet_uav_is_lost_after_the_timeout_and_planned_again_when_it_reports() {
     let params = Params {
-        fleet: vec!["uav_1".into(), "uav_2".into()],
-        fleet_state_timeout_s: 2.0,
+        node: NodeParams {
+            fleet: vec!["uav_1".into(), "uav_2".into()],
+            fleet_state_timeout_s: 2.0,
+            ..NodeParams::default()
+        },
         ..Params::default()
     };
     let t0 = Instant::now();
@@ -318,14 +331,17 @@ fn a_silent_fleet_uav_is_lost_after_the_timeout_and_planned_again_when_it_report
 #[test]
 fn a_battery_replans_on_its_first_level_and_once_it_moved_by_the_fraction() {
     let params = Params {
-        battery_capacity_j: 100_000.0,
-        battery_replan_fraction: 0.05,
+        node: NodeParams {
+            battery_capacity_j: 100_000.0,
+            battery_replan_fraction: 0.05,
+            ..NodeParams::default()
+        },
         ..Params::default()
     };
     let t0 = Instant::now();
     let mut session = Session::new(&params, t0);
     session.turn(NOTHING, &params, t0);
-    let debounce = ms(params.replan_debounce_ms);
+    let debounce = ms(params.node.replan_debounce_ms);
     let mut replans_at = |percentage: f32, at: Instant| {
         session.turn([battery(0, percentage)], &params, at);
         !jobs(&session.turn(NOTHING, &params, at + debounce)).is_empty()
@@ -419,7 +435,7 @@ proptest! {
     #[test]
     fn every_job_holds_what_was_accepted_and_plan_seq_rises(steps in prop::collection::vec(step(), 1..80)) {
         let params = Params::default();
-        let debounce = ms(params.replan_debounce_ms);
+        let debounce = ms(params.node.replan_debounce_ms);
         let t0 = Instant::now();
         let mut now = t0;
         let mut session = Session::new(&params, now);

@@ -106,6 +106,7 @@ mod tests {
     use super::*;
     use crate::instance::Cluster;
     use crate::interfaces::messages::ClusterReport;
+    use crate::params::{ModelParams, NodeParams};
     use crate::session::lifecycle::{LifecycleState, Named};
     use crate::session::{Input, Planned};
 
@@ -154,7 +155,10 @@ mod tests {
     #[test]
     fn a_managed_session_takes_reports_and_plans_only_while_active() {
         let params = Params {
-            autostart: false,
+            node: NodeParams {
+                autostart: false,
+                ..NodeParams::default()
+            },
             ..Params::default()
         };
         let t0 = Instant::now();
@@ -191,7 +195,7 @@ mod tests {
         session.turn([report(3)], &params, at(7));
         assert_eq!(session.cluster_count(), 1, "an active node takes reports");
         let nothing: Option<Input<u32>> = None;
-        let debounced = session.turn(nothing, &params, at(7 + params.replan_debounce_ms));
+        let debounced = session.turn(nothing, &params, at(7 + params.node.replan_debounce_ms));
         let job = (debounced.into_iter())
             .find_map(|effect| match effect {
                 Effect::Plan(job) => Some(job),
@@ -227,8 +231,14 @@ mod tests {
     #[test]
     fn configuring_with_a_bad_parameter_fails_by_name_and_cleanup_forgets_the_mission() {
         let bad = Params {
-            autostart: false,
-            speed_mps: -1.0,
+            model: ModelParams {
+                speed_mps: -1.0,
+                ..ModelParams::default()
+            },
+            node: NodeParams {
+                autostart: false,
+                ..NodeParams::default()
+            },
             ..Params::default()
         };
         let t0 = Instant::now();

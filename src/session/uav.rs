@@ -22,7 +22,7 @@ impl UavMission {
     pub fn new(name: String, params: &Params) -> Self {
         Self {
             name,
-            mission: Mission::new(&params.frame_id, params.map_extent_m),
+            mission: Mission::new(&params.node.frame_id, params.model.map_extent_m),
             last_state: None,
             lost: false,
             planned_with_energy_j: None,
@@ -46,7 +46,7 @@ impl UavMission {
     /// and the energy is its first, or moved by `battery_replan_fraction` of the capacity since
     /// the last plan (a UAV that spends faster than planned, in wind, drops clusters early).
     pub(crate) fn energy_replan_due(&self, params: &Params) -> bool {
-        let capacity_j = params.battery_capacity_j;
+        let capacity_j = params.node.battery_capacity_j;
         match (
             self.planned_with_energy_j,
             self.mission.energy_remaining_j(),
@@ -55,7 +55,7 @@ impl UavMission {
             (_, None) => false,
             (None, Some(_)) => true,
             (Some(planned_j), Some(now_j)) => {
-                (planned_j - now_j).abs() >= params.battery_replan_fraction * capacity_j
+                (planned_j - now_j).abs() >= params.node.battery_replan_fraction * capacity_j
             }
         }
     }

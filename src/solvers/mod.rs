@@ -97,11 +97,11 @@ pub struct Anytime<'a> {
 impl<'a> SolveContext<'a> {
     pub fn new(params: &Params, progress: &'a Progress) -> Self {
         Self {
-            rng: ChaCha8Rng::seed_from_u64(params.seed),
+            rng: ChaCha8Rng::seed_from_u64(params.planner.seed),
             hover_selection: HoverSelection::from_params(params),
             progress,
             budget_share: 1.0,
-            budget_exact_max_clusters: (params.budget_exact_max_clusters as usize)
+            budget_exact_max_clusters: (params.planner.budget_exact_max_clusters as usize)
                 .min(MAX_CLUSTERS_WITHIN_BUDGET),
             anytime: None,
         }
@@ -136,10 +136,11 @@ pub(crate) fn local_search(params: &Params) -> LocalSearchSolver {
     LocalSearchSolver {
         // Validated to lie in (0, limits::MAX_TIME_LIMIT_S]; the fallback only keeps a
         // hand-built `Params` from panicking here.
-        time_limit: std::time::Duration::try_from_secs_f64(params.ls_time_limit_s).unwrap_or(
-            std::time::Duration::from_secs_f64(crate::limits::MAX_TIME_LIMIT_S),
-        ),
-        max_stall: params.ls_max_stall,
+        time_limit: std::time::Duration::try_from_secs_f64(params.planner.ls_time_limit_s)
+            .unwrap_or(std::time::Duration::from_secs_f64(
+                crate::limits::MAX_TIME_LIMIT_S,
+            )),
+        max_stall: params.planner.ls_max_stall,
     }
 }
 
@@ -148,23 +149,23 @@ pub(crate) fn local_search(params: &Params) -> LocalSearchSolver {
 pub(crate) fn build_classical(strategy: Strategy, params: &Params) -> Option<Box<dyn Solver>> {
     match strategy {
         Strategy::Exact => Some(Box::new(ExactSolver {
-            max_clusters: params.exact_max_clusters,
+            max_clusters: params.planner.exact_max_clusters,
         })),
         Strategy::LocalSearch => Some(Box::new(local_search(params))),
         Strategy::IteratedLocalSearch => Some(Box::new(IteratedLocalSearchSolver {
-            kicks: params.ils_kicks as usize,
-            chains: params.ils_chains as usize,
+            kicks: params.planner.ils_kicks as usize,
+            chains: params.planner.ils_chains as usize,
         })),
         Strategy::Genetic => Some(Box::new(GeneticSolver {
-            population: params.ga_population,
-            generations: params.ga_iterations,
-            crossover_rate: params.ga_crossover_rate,
-            mutation_rate: params.ga_mutation_rate,
+            population: params.planner.ga_population,
+            generations: params.planner.ga_iterations,
+            crossover_rate: params.planner.ga_crossover_rate,
+            mutation_rate: params.planner.ga_mutation_rate,
         })),
         Strategy::SimulatedAnnealing => Some(Box::new(SimulatedAnnealingSolver {
-            initial_temperature: params.sa_initial_temperature,
-            cooling: params.sa_cooling,
-            iterations: params.sa_iterations,
+            initial_temperature: params.planner.sa_initial_temperature,
+            cooling: params.planner.sa_cooling,
+            iterations: params.planner.sa_iterations,
         })),
         _ => None,
     }
@@ -174,6 +175,7 @@ pub(crate) fn build_classical(strategy: Strategy, params: &Params) -> Option<Box
 pub(crate) mod tests {
     use super::*;
     use crate::instance::InstanceDistribution;
+    use crate::params::PlannerParams;
 
     #[test]
     fn a_share_of_the_budget_rounds_up_and_keeps_an_empty_budget_empty() {
@@ -212,7 +214,10 @@ pub(crate) mod tests {
     #[test]
     fn every_classical_strategy_is_valid_and_seeded() {
         let params = Params {
-            ga_iterations: 200,
+            planner: PlannerParams {
+                ga_iterations: 200,
+                ..PlannerParams::default()
+            },
             ..Params::default()
         };
         let instance = InstanceDistribution::default().generate(8, 11);
@@ -230,7 +235,10 @@ pub(crate) mod tests {
     #[test]
     fn every_classical_strategy_plans_a_mission_in_progress() {
         let params = Params {
-            ga_iterations: 200,
+            planner: PlannerParams {
+                ga_iterations: 200,
+                ..PlannerParams::default()
+            },
             ..Params::default()
         };
         let instance = InstanceDistribution::default().generate_mid_mission(8, 400, 12);

@@ -42,6 +42,7 @@ use super::energy::{self as energy_bench, EnergyBenchConfig, EnergyMethod, Energ
 use super::fleet::{FleetBenchConfig, FleetBenchRow};
 use super::plots::{write_chart, Chart, Series, SeriesPoint};
 use super::{run, BenchConfig, BenchRow};
+use crate::params::{ModelParams, PlannerParams};
 use crate::params::{Params, Strategy};
 
 pub struct SuiteConfig {
@@ -184,7 +185,10 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
     let mut by_snr = Vec::new();
     for threshold in SNR_THRESHOLDS_DB {
         let params = Params {
-            snr_threshold_db: threshold,
+            model: ModelParams {
+                snr_threshold_db: threshold,
+                ..suite.params.model.clone()
+            },
             ..suite.params.clone()
         };
         let rows = bench(
@@ -223,8 +227,11 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
     )?;
     check_exact_is_never_beaten(main.iter().chain(&small))?;
     let reference_params = Params {
-        ls_time_limit_s: sizes.scale_reference_time_limit_s,
-        ls_max_stall: SCALE_REFERENCE_MAX_STALL,
+        planner: PlannerParams {
+            ls_time_limit_s: sizes.scale_reference_time_limit_s,
+            ls_max_stall: SCALE_REFERENCE_MAX_STALL,
+            ..suite.params.planner.clone()
+        },
         ..suite.params.clone()
     };
     let (mut scale, mut scale_reference) = (Vec::new(), Vec::new());
@@ -254,7 +261,10 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
         instances: suite.instances.min(sizes.fleet_instances),
         seed: suite.seed,
         params: Params {
-            strategy: Strategy::LocalSearch,
+            planner: PlannerParams {
+                strategy: Strategy::LocalSearch,
+                ..suite.params.planner.clone()
+            },
             ..suite.params.clone()
         },
         budget_fractions: Vec::new(),
@@ -269,7 +279,7 @@ pub fn run_suite(suite: &SuiteConfig) -> anyhow::Result<()> {
         instances: suite.instances.min(sizes.energy_instances),
         seed: suite.seed,
         budget_fractions: sizes.energy_budget_fractions.clone(),
-        strategy: suite.params.strategy,
+        strategy: suite.params.planner.strategy,
         params: suite.params.clone(),
     };
     let energy_csv = suite.out.join("energy.csv");

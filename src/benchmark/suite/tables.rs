@@ -88,7 +88,7 @@ pub(super) fn tables(
     let with_exact: Vec<BenchRow> = small
         .iter()
         .chain(main.iter())
-        .filter(|r| r.clusters <= suite.params.exact_max_clusters as usize)
+        .filter(|r| r.clusters <= suite.params.planner.exact_max_clusters as usize)
         .cloned()
         .collect();
     let optimum: BTreeMap<(usize, u64), f64> = with_exact

@@ -200,7 +200,7 @@ fn bench_energy(
 pub fn bench_fleet(args: BenchFleetArgs) -> anyhow::Result<ExitCode> {
     let mut params = load_params(args.params_file.as_deref())?;
     args.model.apply(&mut params);
-    params.strategy = args.strategy;
+    params.planner.strategy = args.strategy;
     params.validate()?;
     anyhow::ensure!(
         !args.uavs.contains(&0),

@@ -25,13 +25,13 @@ pub struct ModelArgs {
 impl ModelArgs {
     pub fn apply(self, params: &mut Params) {
         if let Some(model) = self.model {
-            params.model_path = model.display().to_string();
+            params.planner.model_path = model.display().to_string();
         }
         if let Some(model) = self.pointer_model {
-            params.pointer_model_path = model.display().to_string();
+            params.planner.pointer_model_path = model.display().to_string();
         }
         if let Some(device) = self.device {
-            params.policy_device = device;
+            params.planner.policy_device = device;
         }
     }
 }

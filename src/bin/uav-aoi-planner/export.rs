@@ -40,7 +40,7 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
     let what = || args.plan.display().to_string();
     let plan = PlanFile::from_json_str(&text).with_context(what)?;
     let missions = plan
-        .missions(args.datum.datum()?, params.speed_mps)
+        .missions(args.datum.datum()?, params.model.speed_mps)
         .with_context(what)?;
     let written = write_missions(&args.out, &missions, args.format)
         .with_context(|| format!("{}: cannot write", args.out.display()))?;

@@ -222,8 +222,8 @@ pub fn simulate_flight(args: SimulateFlightArgs) -> anyhow::Result<ExitCode> {
     let config = FlightConfig {
         namespace: args.namespace,
         frame_id: args.frame_id,
-        speed_mps: params.speed_mps,
-        node_collection_time_s: params.node_collection_time_s,
+        speed_mps: params.model.speed_mps,
+        node_collection_time_s: params.model.node_collection_time_s,
         time_scale: args.time_scale,
         new_heads,
         new_heads_after: args
@@ -269,8 +269,8 @@ pub fn simulate_fleet(args: SimulateFleetArgs) -> anyhow::Result<ExitCode> {
         namespace: args.namespace,
         uavs: args.uavs,
         frame_id: args.frame_id,
-        speed_mps: params.speed_mps,
-        node_collection_time_s: params.node_collection_time_s,
+        speed_mps: params.model.speed_mps,
+        node_collection_time_s: params.model.node_collection_time_s,
         time_scale: args.time_scale,
         silent_after,
         timeout: duration_arg("--timeout-s", args.timeout_s)?,

@@ -151,19 +151,19 @@ fn print_improving() -> impl FnMut(Option<uav_aoi_planner::Plan>) -> std::ops::C
 pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
     let mut params = load_params(args.params_file.as_deref())?;
     if let Some(strategy) = args.strategy {
-        params.strategy = strategy;
+        params.planner.strategy = strategy;
     }
     if let Some(seed) = args.seed {
-        params.seed = seed;
+        params.planner.seed = seed;
     }
     if let Some(width) = args.width {
-        match params.strategy {
-            Strategy::Beam => params.beam_width = width,
-            _ => params.sampling_width = width,
+        match params.planner.strategy {
+            Strategy::Beam => params.planner.beam_width = width,
+            _ => params.planner.sampling_width = width,
         }
     }
     if let Some(threads) = args.threads {
-        params.planning_threads = threads;
+        params.planner.planning_threads = threads;
     }
     args.model.apply(&mut params);
     params.validate()?;
@@ -173,11 +173,11 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
     };
     let instance = Instance::from_json_file_with_datum(&args.instance, datum)?;
     instance
-        .validate_extent(params.map_extent_m)
+        .validate_extent(params.model.map_extent_m)
         .with_context(|| args.instance.display().to_string())?;
     let progress = match args.anytime {
         true => Progress::hidden(),
-        false => Progress::stderr(params.strategy.name(), 1),
+        false => Progress::stderr(params.planner.strategy.name(), 1),
     };
     let mut planner = Planner::new(params.clone())?;
     planner.set_allocation(match args.allocation {

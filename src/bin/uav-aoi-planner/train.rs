@@ -171,7 +171,8 @@ impl TrainingArgs {
     }
 
     fn config(&self, params: &Params) -> TrainingConfig {
-        let candidates = (params.grid_cells_per_side * params.grid_cells_per_side) as usize;
+        let candidates =
+            (params.model.grid_cells_per_side * params.model.grid_cells_per_side) as usize;
         let policy = match self.architecture {
             ArchitectureArg::Transformer => {
                 let mut policy = PolicyConfig::new().with_candidates_per_cluster(candidates);

@@ -4,6 +4,7 @@ use serde_reflection::{ContainerFormat, Format, Named, Samples, Tracer, TracerCo
 
 use super::*;
 use crate::interfaces::schemas;
+use crate::params::PlannerParams;
 
 /// A `.msg` file: fields as (name, type) in order, constants as (name, type, value).
 struct MsgFile {
@@ -258,7 +259,10 @@ fn a_plan_message_is_checked_as_its_plan() {
     use crate::plan::Planner;
     use crate::progress::Progress;
     let params = crate::Params {
-        strategy: crate::Strategy::LocalSearch,
+        planner: PlannerParams {
+            strategy: crate::Strategy::LocalSearch,
+            ..(crate::Params::default()).planner
+        },
         ..crate::Params::default()
     };
     let planner = Planner::new(params.clone()).unwrap();

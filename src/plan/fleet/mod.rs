@@ -21,6 +21,7 @@ use super::{Plan, PlanError, PlanStatus};
 use crate::instance::Instance;
 use crate::model::{Problem, ProblemError};
 use crate::parallel::{map_in_parallel, with_threads};
+use crate::params::PlannerParams;
 use crate::params::{Params, Strategy};
 use crate::progress::Progress;
 use crate::solvers::budget::{least_energy_of_subsets, EXACT_SUBSETS_MAX_CLUSTERS};
@@ -86,7 +87,7 @@ impl FleetPlanning<'_> {
         allocation: Allocation,
         progress: &Progress,
     ) -> Result<FleetPlan, PlanError> {
-        with_threads(self.params().planning_threads as usize, || {
+        with_threads(self.params().planner.planning_threads as usize, || {
             self.plan_on_planning_threads(instance, allocation, progress)
         })
     }
@@ -101,7 +102,7 @@ impl FleetPlanning<'_> {
         let started = Instant::now();
         let params = self.params();
         instance.validate()?;
-        instance.validate_extent(params.map_extent_m)?;
+        instance.validate_extent(params.model.map_extent_m)?;
         let candidates = self.candidate_splits(instance, allocation)?;
         // The spec's order: the most packets collected by the fleet, then the least total AoI
         // (without budgets every split collects every packet).
@@ -320,8 +321,11 @@ impl FleetPlanning<'_> {
             });
         }
         let exact = RoutePlanner::new(Params {
-            strategy: Strategy::Exact,
-            exact_max_clusters: m as u32,
+            planner: PlannerParams {
+                strategy: Strategy::Exact,
+                exact_max_clusters: m as u32,
+                ..(self.params().clone()).planner
+            },
             ..self.params().clone()
         })?;
         let uavs = instance.uavs.as_deref().unwrap_or_default();
@@ -376,7 +380,7 @@ impl FleetPlan {
     /// `uavs`); `reason` says why.
     pub fn failed(params: &Params, instance: &Instance, reason: impl std::fmt::Display) -> Self {
         let reason = reason.to_string();
-        let strategy = params.strategy.name();
+        let strategy = params.planner.strategy.name();
         let Some(uavs) = instance.uavs.as_deref() else {
             let plan = Plan::failed(strategy, instance, params, &reason);
             return Self::of_one(String::new(), plan);
@@ -391,7 +395,7 @@ impl FleetPlan {
             .collect();
         Self {
             reason: Some(reason),
-            ..fleet_plan(params.strategy, plans, 0.0)
+            ..fleet_plan(params.planner.strategy, plans, 0.0)
         }
     }
 }

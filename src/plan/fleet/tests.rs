@@ -1,6 +1,7 @@
 use super::*;
 use crate::evaluation::tests::worked_example;
 use crate::instance::{FleetUav, InstanceDistribution, PlanarPoint};
+use crate::params::PlannerParams;
 use crate::plan::Planner;
 
 fn fleet_of(instance: Instance, ids: &[&str]) -> Instance {
@@ -25,7 +26,10 @@ fn plan_by(
     instance: &Instance,
 ) -> Result<FleetPlan, PlanError> {
     let mut planner = Planner::new(Params {
-        strategy,
+        planner: PlannerParams {
+            strategy,
+            ..PlannerParams::default()
+        },
         ..Params::default()
     })
     .unwrap();
@@ -205,9 +209,12 @@ fn bad_fleets_are_refused_by_name() {
 fn a_fleet_plan_divides_one_plans_budget_among_its_uavs() {
     // A budget that binds (no stall ends the searches first) and shares above the exact size.
     let params = Params {
-        strategy: Strategy::Reconstruct,
-        rc_replans: 16,
-        rc_max_stall: 1000,
+        planner: PlannerParams {
+            strategy: Strategy::Reconstruct,
+            rc_replans: 16,
+            rc_max_stall: 1000,
+            ..PlannerParams::default()
+        },
         ..Params::default()
     };
     let instance = fleet_of(InstanceDistribution::default().generate(80, 3), &["a", "b"]);
@@ -227,12 +234,15 @@ fn a_fleet_plan_divides_one_plans_budget_among_its_uavs() {
     );
     let mut full_budget_differs = false;
     for (k, share) in shares.iter().enumerate() {
-        assert!(share.len() > params.rc_exact_max_clusters as usize);
+        assert!(share.len() > params.planner.rc_exact_max_clusters as usize);
         let own = share_instance(&instance, k, share);
         let alone = |rc_replans, rc_finish_kicks| {
             Planner::new(Params {
-                rc_replans,
-                rc_finish_kicks,
+                planner: PlannerParams {
+                    rc_replans,
+                    rc_finish_kicks,
+                    ..params.planner.clone()
+                },
                 ..params.clone()
             })
             .unwrap()
@@ -244,13 +254,13 @@ fn a_fleet_plan_divides_one_plans_budget_among_its_uavs() {
             .waypoints
         };
         // 16 replans and the finish's kicks, times 40 of 80 clusters.
-        let finish_kicks = params.rc_finish_kicks / 2;
+        let finish_kicks = params.planner.rc_finish_kicks / 2;
         assert_eq!(
             fleet.plans[k].plan.waypoints,
             alone(8, finish_kicks),
             "uav {k}"
         );
-        full_budget_differs |= alone(16, params.rc_finish_kicks) != alone(8, finish_kicks);
+        full_budget_differs |= alone(16, params.planner.rc_finish_kicks) != alone(8, finish_kicks);
     }
     assert!(full_budget_differs, "the test must see the budget matter");
 }
@@ -266,9 +276,12 @@ fn plans_are_the_same_with_every_thread_count() {
         &["a", "b", "c"],
     );
     let params_with = |planning_threads| Params {
-        strategy: Strategy::Reconstruct,
-        rc_replans: 60,
-        planning_threads,
+        planner: PlannerParams {
+            strategy: Strategy::Reconstruct,
+            rc_replans: 60,
+            planning_threads,
+            ..PlannerParams::default()
+        },
         ..Params::default()
     };
     let plans = |planning_threads| {

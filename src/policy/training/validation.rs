@@ -44,7 +44,7 @@ pub(super) fn exact_reference(
         return None;
     }
     let solver = ExactSolver {
-        max_clusters: params.exact_max_clusters,
+        max_clusters: params.planner.exact_max_clusters,
     };
     let hidden = Progress::hidden();
     progress.reset("exact reference", validation.len() as u64);

@@ -3,6 +3,7 @@
 use super::*;
 use crate::instance::InstanceDistribution;
 use crate::interfaces::messages::{ClusterReport, Header, Plan as PlanMessage};
+use crate::params::NodeParams;
 use crate::px4::offboard::Phase;
 use crate::px4::simulated_vehicle::SimulatedConfig;
 
@@ -23,7 +24,7 @@ fn closed_loop(params: &Params, instance: &Instance, sim: SimulatedConfig) -> Cl
     let mut session = Session::new(params, flight.now);
     let mut planner = KeptPlanner::default();
     let mut inputs: Vec<Input<()>> = (instance.clusters.iter())
-        .map(|c| Input::Report(ClusterReport::upsert(c, &params.frame_id)))
+        .map(|c| Input::Report(ClusterReport::upsert(c, &params.node.frame_id)))
         .collect();
     let mut plans = Vec::new();
     while flight.phase() != Phase::Landed {
@@ -78,12 +79,15 @@ fn a_battery_draining_faster_than_modelled_replans_skips_clusters_and_lands_with
     // (the simulated vehicle draws the model's flight power, times 3.5, whenever armed).
     let capacity_j = 3.0 * planned.energy;
     let params = Params {
-        battery_capacity_j: capacity_j,
+        node: NodeParams {
+            battery_capacity_j: capacity_j,
+            ..(params()).node
+        },
         ..params()
     };
     let sim = SimulatedConfig {
         battery_drain_per_s: 3.5 * flight_power_w / capacity_j,
-        ..SimulatedConfig::new(ORIGIN, params.speed_mps)
+        ..SimulatedConfig::new(ORIGIN, params.model.speed_mps)
     };
     let run = closed_loop(&params, &instance, sim);
     let flight = &run.flight;
@@ -106,7 +110,7 @@ fn a_battery_draining_faster_than_modelled_replans_skips_clusters_and_lands_with
     assert!(flight.px4.landed && !flight.px4.armed);
     let off_m = flight.px4.position[0].hypot(flight.px4.position[1]);
     assert!(
-        off_m < params.px4_acceptance_radius_m,
+        off_m < params.node.px4_acceptance_radius_m,
         "landed {off_m} m from the base"
     );
     assert!(

@@ -22,7 +22,7 @@ fn a_refused_arm_is_said_and_retried_with_back_off_until_accepted() {
     let plan = small_plan(&params);
     let sim = SimulatedConfig {
         arm_refusals: 2,
-        ..SimulatedConfig::new(ORIGIN, params.speed_mps)
+        ..SimulatedConfig::new(ORIGIN, params.model.speed_mps)
     };
     let mut flight = Flight::new(&params, sim, None);
     flight.bridge.plan(&plan);
@@ -44,7 +44,7 @@ fn an_unanswered_command_is_said_and_sent_again_no_faster_than_the_back_off() {
     let plan = small_plan(&params);
     let sim = SimulatedConfig {
         answers_commands: false,
-        ..SimulatedConfig::new(ORIGIN, params.speed_mps)
+        ..SimulatedConfig::new(ORIGIN, params.model.speed_mps)
     };
     let mut flight = Flight::new(&params, sim, None);
     flight.bridge.plan(&plan);
@@ -113,7 +113,7 @@ fn an_ekf_origin_reset_mid_flight_leaves_the_mission_where_it_was() {
     let plan = plan_of(&five_heads_over_a_kilometre(), &params);
     let mut flight = Flight::new(
         &params,
-        SimulatedConfig::new(ORIGIN, params.speed_mps),
+        SimulatedConfig::new(ORIGIN, params.model.speed_mps),
         None,
     );
     flight.bridge.plan(&plan);
@@ -140,7 +140,7 @@ fn an_ekf_origin_reset_mid_flight_leaves_the_mission_where_it_was() {
     let base_ned = [-35.0, 20.0];
     let off_m = (flight.px4.position[0] - base_ned[0]).hypot(flight.px4.position[1] - base_ned[1]);
     assert!(
-        off_m < params.px4_acceptance_radius_m,
+        off_m < params.node.px4_acceptance_radius_m,
         "landed {off_m} m from the base"
     );
     assert!(flown > 0.0);
@@ -187,7 +187,7 @@ fn bad_telemetry_is_refused_with_the_reason_and_the_last_good_values_kept() {
     let params = params();
     let mut flight = Flight::new(
         &params,
-        SimulatedConfig::new(ORIGIN, params.speed_mps),
+        SimulatedConfig::new(ORIGIN, params.model.speed_mps),
         None,
     );
     flight.step();
@@ -255,7 +255,7 @@ fn without_a_datum_px4_s_origin_becomes_it() {
     let params = params();
     let mut flight = Flight::new(
         &params,
-        SimulatedConfig::new(ORIGIN, params.speed_mps),
+        SimulatedConfig::new(ORIGIN, params.model.speed_mps),
         None,
     );
     let outputs = flight

@@ -14,6 +14,7 @@ use crate::geo::{Datum, Geodesy};
 use crate::instance::Instance;
 use crate::interfaces::messages::{Header, Plan as PlanMessage, UavState};
 use crate::interfaces::on_board::OnBoard;
+use crate::params::{ModelParams, PlannerParams};
 use crate::params::{Params, Px4Bridge, Strategy};
 use crate::plan::Planner;
 use crate::progress::Progress;
@@ -32,8 +33,14 @@ pub(super) const STEP: Duration = Duration::from_millis(20);
 
 pub(super) fn params() -> Params {
     Params {
-        strategy: Strategy::Exact,
-        height_m: 30.0,
+        model: ModelParams {
+            height_m: 30.0,
+            ..ModelParams::default()
+        },
+        planner: PlannerParams {
+            strategy: Strategy::Exact,
+            ..PlannerParams::default()
+        },
         ..Params::default()
     }
 }
@@ -61,10 +68,10 @@ pub(super) fn config(params: &Params, datum: Option<Datum>) -> VehicleConfig {
     VehicleConfig {
         datum,
         geodesy: Geodesy::Px4Aeqd,
-        frame_id: params.frame_id.clone(),
-        height_m: params.height_m,
-        acceptance_radius_m: params.px4_acceptance_radius_m,
-        node_collection_time_s: params.node_collection_time_s,
+        frame_id: params.node.frame_id.clone(),
+        height_m: params.model.height_m,
+        acceptance_radius_m: params.node.px4_acceptance_radius_m,
+        node_collection_time_s: params.model.node_collection_time_s,
     }
 }
 
@@ -105,7 +112,7 @@ impl Flight {
 
     /// On the ground at the origin, the bridge following `plan`, with no datum set.
     pub(super) fn following(params: &Params, plan: &PlanMessage) -> Self {
-        let sim = SimulatedConfig::new(ORIGIN, params.speed_mps);
+        let sim = SimulatedConfig::new(ORIGIN, params.model.speed_mps);
         let mut flight = Self::new(params, sim, None);
         flight.bridge.plan(plan);
         flight
@@ -189,9 +196,9 @@ pub(super) fn flown_total_aoi(
     plan: &PlanMessage,
     params: &Params,
 ) -> f64 {
-    let radius_m = params.px4_acceptance_radius_m;
+    let radius_m = params.node.px4_acceptance_radius_m;
     let near = |p: [f64; 3], x: f64, y: f64| {
-        let (dx, dy, dz) = (p[0] - x, p[1] - y, p[2] - params.height_m);
+        let (dx, dy, dz) = (p[0] - x, p[1] - y, p[2] - params.model.height_m);
         (dx * dx + dy * dy + dz * dz).sqrt() <= radius_m
     };
     let mut on_board = OnBoard::default();
@@ -204,7 +211,7 @@ pub(super) fn flown_total_aoi(
         on_board.collect(
             waypoint.node_count,
             track[arrival].0,
-            params.node_collection_time_s,
+            params.model.node_collection_time_s,
         );
         from = arrival;
     }

@@ -17,7 +17,7 @@ fn fly_whole_plan(params: &Params, plan: &PlanMessage, sim: SimulatedConfig) -> 
 fn the_bridge_flies_a_whole_plan_and_its_aoi_is_the_plan_s_less_what_braking_costs() {
     let params = params();
     let plan = plan_of(&five_heads_over_a_kilometre(), &params);
-    let sim = SimulatedConfig::new(ORIGIN, params.speed_mps);
+    let sim = SimulatedConfig::new(ORIGIN, params.model.speed_mps);
     let acceleration = sim.max_acceleration_mps2;
     let (flight, flown) = fly_whole_plan(&params, &plan, sim.clone());
 
@@ -42,7 +42,7 @@ fn the_bridge_flies_a_whole_plan_and_its_aoi_is_the_plan_s_less_what_braking_cos
     assert!(!flight.px4.armed && flight.px4.landed);
     let landed_m = flight.px4.position[0].hypot(flight.px4.position[1]);
     assert!(
-        landed_m < params.px4_acceptance_radius_m,
+        landed_m < params.node.px4_acceptance_radius_m,
         "landed {landed_m} m from the base"
     );
     // Every hover at its point for at least its duration.
@@ -53,7 +53,8 @@ fn the_bridge_flies_a_whole_plan_and_its_aoi_is_the_plan_s_less_what_braking_cos
             .filter(|pair| {
                 let p = pair[1].1;
                 let (dx, dy) = (p[0] - waypoint.position.x, p[1] - waypoint.position.y);
-                dx.hypot(dy).hypot(p[2] - params.height_m) <= params.px4_acceptance_radius_m
+                dx.hypot(dy).hypot(p[2] - params.model.height_m)
+                    <= params.node.px4_acceptance_radius_m
             })
             .map(|pair| pair[1].0 - pair[0].0)
             .sum();
@@ -66,7 +67,7 @@ fn the_bridge_flies_a_whole_plan_and_its_aoi_is_the_plan_s_less_what_braking_cos
     // The model flies at v from the first instant; a vehicle that accelerates at a loses up
     // to v / a on every leg (starting and stopping), so each packet ages by that for every
     // leg after its hover.
-    let braking_s = params.speed_mps / acceleration;
+    let braking_s = params.model.speed_mps / acceleration;
     let legs = plan.waypoints.len() + 1;
     let braking_aoi: f64 = (plan.waypoints.iter().enumerate())
         .map(|(i, w)| f64::from(w.node_count) * (legs - 1 - i) as f64 * braking_s)

@@ -242,7 +242,7 @@ impl Dds {
         // own, `/<uav>/...`); /diagnostics is global.
         let own = setup.namespace.as_str();
         let reports = Inbox::open(&mut node, topics::CLUSTER_REPORTS, "", own)?;
-        let fleet = &setup.params.fleet;
+        let fleet = &setup.params.node.fleet;
         let px4_namespaces = px4_namespaces(&setup.params);
         let px4 = |k: usize| px4_namespaces.as_ref().map(|names| names[k].as_str());
         let uavs = match fleet.is_empty() {
@@ -288,10 +288,10 @@ fn publisher<M: serde::Serialize>(
 /// Each UAV's PX4 namespace, with the bridge on (a build without it has none).
 fn px4_namespaces(params: &Params) -> Option<Vec<String>> {
     #[cfg(feature = "px4")]
-    if params.px4_bridge != crate::params::Px4Bridge::Off {
+    if params.node.px4_bridge != crate::params::Px4Bridge::Off {
         return Some(crate::px4::topics::vehicle_namespaces(
-            &params.px4_namespace,
-            &params.fleet,
+            &params.node.px4_namespace,
+            &params.node.fleet,
         ));
     }
     let _no_bridge = params;
@@ -312,7 +312,7 @@ fn parameter_options(initial: &Params, shared: &SharedParams) -> NodeOptions {
             json_value(value).ok_or_else(|| format!("{name}: unsupported parameter type"))?;
         let current = validated.lock().expect("params lock").clone();
         let changed = current.with_value(name, value).map_err(|e| e.to_string())?;
-        if changed.fleet != current.fleet {
+        if changed.node.fleet != current.node.fleet {
             return Err(
                 "fleet is fixed when the node starts: restart the node to change it".into(),
             );

@@ -46,9 +46,9 @@ impl Restored {
 /// sharing a folder keep apart.
 pub(crate) fn state_path(setup: &NodeSetup) -> PathBuf {
     let params = &setup.params;
-    let dir = match params.state_dir.is_empty() {
-        true => &params.log_dir,
-        false => &params.state_dir,
+    let dir = match params.node.state_dir.is_empty() {
+        true => &params.node.log_dir,
+        false => &params.node.state_dir,
     };
     let namespace = setup.namespace.trim_matches('/').replace('/', ".");
     let stem = match namespace.is_empty() {
@@ -63,10 +63,10 @@ pub(crate) fn state_path(setup: &NodeSetup) -> PathBuf {
 /// An unreadable file is moved aside (and named), so that a bad file never stops a start.
 pub fn restore(setup: &mut NodeSetup, path: &Path, now_ns: u64) -> Restored {
     let shown = path.display();
-    if !setup.params.state_enabled {
+    if !setup.params.node.state_enabled {
         return Restored::nothing("no world state kept (state_enabled is false)".to_owned());
     }
-    if !setup.params.state_restore {
+    if !setup.params.node.state_restore {
         return Restored::nothing(format!(
             "world state not restored (state_restore is false); {shown} is rewritten from now on"
         ));
@@ -90,11 +90,11 @@ pub fn restore(setup: &mut NodeSetup, path: &Path, now_ns: u64) -> Restored {
         }
     };
     let age_s = state.age_s(now_ns);
-    if age_s > setup.params.state_max_age_s {
+    if age_s > setup.params.node.state_max_age_s {
         return Restored::nothing(format!(
             "world state at {shown} not restored: written {age_s:.0} s ago, more than \
              state_max_age_s = {} s; starting empty",
-            setup.params.state_max_age_s
+            setup.params.node.state_max_age_s
         ));
     }
     let qualified_name = setup.qualified_name();
@@ -108,7 +108,7 @@ pub fn restore(setup: &mut NodeSetup, path: &Path, now_ns: u64) -> Restored {
     let mut runtime_params = BTreeMap::new();
     for (name, value) in &state.runtime_params {
         match setup.params.with_value(name, value.clone()) {
-            Ok(params) if params.fleet == setup.params.fleet => {
+            Ok(params) if params.node.fleet == setup.params.node.fleet => {
                 setup.params = params;
                 runtime_params.insert(name.clone(), value.clone());
             }

@@ -386,11 +386,11 @@ impl Serving {
                 "cannot publish plan {plan_seq}: {e}"
             );
         }
-        if improving.is_none() && !job.params.export_formats.is_empty() {
+        if improving.is_none() && !job.params.node.export_formats.is_empty() {
             // Beside the recording: the mission files of the plan that recording holds.
             let folder = match &self.recording {
                 Some(recording) => recording.recorder.folder().join("missions"),
-                None => std::path::Path::new(&job.params.log_dir).join("missions"),
+                None => std::path::Path::new(&job.params.node.log_dir).join("missions"),
             };
             if let Err(e) = outputs::export_missions(&job, &outcome, &folder) {
                 rosout!(
@@ -463,11 +463,11 @@ pub fn run(mut setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeEr
         "uav_aoi_planner ready in {}",
         dds.private_namespace
     );
-    if let Some(warning) = distro_mismatch(setup.params.ros_distro) {
+    if let Some(warning) = distro_mismatch(setup.params.node.ros_distro) {
         rosout!(dds.node, LogLevel::Warn, "{warning}");
     }
     let namespace = setup.namespace.trim_end_matches('/');
-    let recording = match setup.params.log_enabled {
+    let recording = match setup.params.node.log_enabled {
         true => Some(open_recorder(&setup, namespace)?),
         false => None,
     };
@@ -485,7 +485,7 @@ pub fn run(mut setup: NodeSetup, shutdown: Arc<AtomicBool>) -> Result<(), NodeEr
         health: Health::new(setup.qualified_name(), restored.summary.clone()),
         mailbox: Arc::clone(&mailbox),
         next_diagnostics: started,
-        durable: Durable::new(state_path, setup.params.state_enabled),
+        durable: Durable::new(state_path, setup.params.node.state_enabled),
         #[cfg(feature = "px4")]
         px4: px4::Px4Link::new(&setup.params, &dds.uavs, started),
         dds,

@@ -89,7 +89,7 @@ impl Outputs {
     ) -> Self {
         let header = Header {
             stamp: Time::now(),
-            frame_id: job.params.frame_id.clone(),
+            frame_id: job.params.node.frame_id.clone(),
         };
         let hover_radius_m = Channel::new(&job.params).hover_radius_m();
         let uavs = job
@@ -109,7 +109,7 @@ impl Outputs {
                         improving.is_some(),
                     ),
                     path: visualization::path(&part.plan, &header),
-                    markers: DistroMarkerArray::new(markers, job.params.ros_distro),
+                    markers: DistroMarkerArray::new(markers, job.params.node.ros_distro),
                 })
             })
             .collect();
@@ -190,7 +190,7 @@ pub(crate) fn export_missions(
     outcome: &FleetPlan,
     folder: &Path,
 ) -> Result<Vec<PathBuf>, String> {
-    let fleet = !job.params.fleet.is_empty();
+    let fleet = !job.params.node.fleet.is_empty();
     let missions = job
         .parts(outcome)
         .iter()
@@ -203,7 +203,7 @@ pub(crate) fn export_missions(
         .map(|part| {
             let uav = fleet.then_some(part.uav.as_str());
             let what = uav.map_or("plan".to_owned(), |uav| format!("UAV {uav}"));
-            Mission::of_plan(&what, uav, &part.plan, None, job.params.speed_mps)
+            Mission::of_plan(&what, uav, &part.plan, None, job.params.model.speed_mps)
         })
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
@@ -212,7 +212,7 @@ pub(crate) fn export_missions(
     }
     std::fs::create_dir_all(folder).map_err(|e| format!("{}: {e}", folder.display()))?;
     let mut written = Vec::new();
-    for &format in &job.params.export_formats {
+    for &format in &job.params.node.export_formats {
         let out = folder.join(format!("mission.{}", format.extension()));
         let paths = write_missions(&out, &missions, format)
             .map_err(|e| format!("{}: {e}", out.display()))?;
@@ -242,10 +242,11 @@ pub(crate) fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Record
         specs.len() - 1
     };
     let reports = add(spec(topics::CLUSTER_REPORTS, schemas::cluster_report()));
-    let uav_namespaces: Vec<String> = match setup.params.fleet.is_empty() {
+    let uav_namespaces: Vec<String> = match setup.params.node.fleet.is_empty() {
         true => vec![namespace.to_owned()],
         false => setup
             .params
+            .node
             .fleet
             .iter()
             .map(|uav| format!("/{uav}"))
@@ -253,15 +254,19 @@ pub(crate) fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Record
     };
     let mut uavs = Vec::new();
     #[cfg(feature = "px4")]
-    let px4_namespaces = (setup.params.px4_bridge != crate::params::Px4Bridge::Off).then(|| {
-        crate::px4::topics::vehicle_namespaces(&setup.params.px4_namespace, &setup.params.fleet)
-    });
+    let px4_namespaces =
+        (setup.params.node.px4_bridge != crate::params::Px4Bridge::Off).then(|| {
+            crate::px4::topics::vehicle_namespaces(
+                &setup.params.node.px4_namespace,
+                &setup.params.node.fleet,
+            )
+        });
     for (_k, uav_namespace) in uav_namespaces.iter().enumerate() {
         let uav_spec = |topic: TopicDef, schema: String| TopicSpec {
             name: topic.full_name(uav_namespace),
             ..spec(topic, schema)
         };
-        let markers = schemas::marker_array(setup.params.ros_distro);
+        let markers = schemas::marker_array(setup.params.node.ros_distro);
         uavs.push(UavChannels {
             plan: add(uav_spec(topics::PLAN, schemas::plan())),
             path: add(uav_spec(topics::PLAN_PATH, schemas::path())),
@@ -274,7 +279,7 @@ pub(crate) fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Record
                 .map(|names| px4_channels(&names[_k], &mut add)),
         });
     }
-    let fleet_plan = (!setup.params.fleet.is_empty())
+    let fleet_plan = (!setup.params.node.fleet.is_empty())
         .then(|| add(spec(topics::FLEET_PLAN, schemas::fleet_plan())));
     // Recorded only: what the session decided in each turn, for `replay`.
     let session_turns = add(TopicSpec {
@@ -289,8 +294,13 @@ pub(crate) fn open_recorder(setup: &NodeSetup, namespace: &str) -> Result<Record
         now_ns() / 1_000_000_000,
         std::process::id()
     );
-    let max_bytes = setup.params.log_max_file_mib.saturating_mul(1 << 20);
-    let recorder = Recorder::create(Path::new(&setup.params.log_dir), &stem, specs, max_bytes)?;
+    let max_bytes = setup.params.node.log_max_file_mib.saturating_mul(1 << 20);
+    let recorder = Recorder::create(
+        Path::new(&setup.params.node.log_dir),
+        &stem,
+        specs,
+        max_bytes,
+    )?;
     Ok(Recording {
         recorder,
         topics: RecordedTopics {

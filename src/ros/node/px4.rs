@@ -307,9 +307,9 @@ impl super::Serving {
         ];
         {
             let mut current = self.dds.params.current.lock().expect("params lock");
-            current.datum_latitude_deg = Some(datum.latitude_deg);
-            current.datum_longitude_deg = Some(datum.longitude_deg);
-            current.datum_altitude_m = Some(datum.altitude_m);
+            current.node.datum_latitude_deg = Some(datum.latitude_deg);
+            current.node.datum_longitude_deg = Some(datum.longitude_deg);
+            current.node.datum_altitude_m = Some(datum.altitude_m);
             let mut set = self.dds.params.set_at_run_time.lock().expect("params lock");
             for (name, value) in values {
                 set.insert(name.to_owned(), serde_json::json!(value));
