@@ -16,7 +16,7 @@ use crate::model::Problem;
 use crate::params::PlannerParams;
 use crate::params::{Params, Strategy};
 use crate::plan::{Plan, PlanStatus, Planner};
-use crate::progress::Progress;
+use crate::progress::{Observer, Progress};
 use crate::solvers::budget::visits_before_the_cut;
 use crate::solvers::MAX_CLUSTERS_WITHIN_BUDGET;
 

@@ -15,7 +15,7 @@ use crate::plan::fleet::exact::MAX_EXACT_FLEET_CLUSTERS;
 use crate::plan::fleet::Allocation;
 use crate::plan::PlanStatus;
 use crate::plan::Planner;
-use crate::progress::Progress;
+use crate::progress::{Observer, Progress};
 
 #[derive(Debug, Clone)]
 pub struct FleetBenchConfig {

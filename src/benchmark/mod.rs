@@ -23,7 +23,7 @@ use crate::instance::{Instance, InstanceDistribution};
 use crate::params::PlannerParams;
 use crate::params::{Params, Strategy};
 use crate::plan::{Plan, PlanStatus, Planner};
-use crate::progress::Progress;
+use crate::progress::{Observer, Progress};
 
 #[derive(Debug, Clone)]
 pub struct BenchConfig {

@@ -5,7 +5,7 @@
 
 use crate::instance::Instance;
 use crate::params::{Params, Strategy};
-use crate::progress::Progress;
+use crate::progress::Observer;
 
 use super::fleet::{share_instance, Allocation, FleetPlan, FleetPlanning};
 use super::registry::caught;
@@ -55,7 +55,11 @@ impl Planner {
 
     /// Plans a flight over every cluster of `instance` for each of its UAVs (from their
     /// states), seeded by `params.seed`.
-    pub fn plan(&self, instance: &Instance, progress: &Progress) -> Result<FleetPlan, PlanError> {
+    pub fn plan(
+        &self,
+        instance: &Instance,
+        progress: &dyn Observer,
+    ) -> Result<FleetPlan, PlanError> {
         self.plan_maybe_anytime(instance, progress, None)
     }
 
@@ -69,7 +73,7 @@ impl Planner {
     pub fn plan_anytime(
         &self,
         instance: &Instance,
-        progress: &Progress,
+        progress: &dyn Observer,
         on_improving: OnImproving<'_>,
     ) -> Result<FleetPlan, PlanError> {
         self.plan_maybe_anytime(instance, progress, Some(on_improving))
@@ -78,7 +82,7 @@ impl Planner {
     fn plan_maybe_anytime(
         &self,
         instance: &Instance,
-        progress: &Progress,
+        progress: &dyn Observer,
         on_improving: Option<OnImproving<'_>>,
     ) -> Result<FleetPlan, PlanError> {
         match instance.uavs.as_deref() {
@@ -109,7 +113,7 @@ impl Planner {
     pub fn plan_or_failure(
         &self,
         instance: &Instance,
-        progress: &Progress,
+        progress: &dyn Observer,
         on_improving: Option<OnImproving<'_>>,
     ) -> FleetPlan {
         caught("the planner panicked", || {
@@ -128,7 +132,7 @@ pub(crate) fn plan_reusing(
     cached: &mut Option<Planner>,
     params: &Params,
     instance: &Instance,
-    progress: &Progress,
+    progress: &dyn Observer,
     on_improving: Option<OnImproving<'_>>,
 ) -> FleetPlan {
     let ready = kept_or_built(cached.take(), params, Planner::new);

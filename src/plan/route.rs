@@ -9,7 +9,7 @@ use crate::instance::Instance;
 use crate::model::{Problem, ProblemError};
 use crate::parallel::with_threads;
 use crate::params::{Params, Strategy};
-use crate::progress::Progress;
+use crate::progress::Observer;
 use crate::solvers::{Anytime, SolveContext, Solver};
 
 use super::registry::*;
@@ -65,7 +65,7 @@ impl RoutePlanner {
     pub(crate) fn plan(
         &self,
         instance: &Instance,
-        progress: &Progress,
+        progress: &dyn Observer,
         budget_share: f64,
         on_improving: Option<OnImproving<'_>>,
     ) -> Result<Plan, PlanError> {
@@ -81,7 +81,7 @@ impl RoutePlanner {
     fn plan_on_planning_threads(
         &self,
         instance: &Instance,
-        progress: &Progress,
+        progress: &dyn Observer,
         budget_share: f64,
         mut on_improving: Option<OnImproving<'_>>,
     ) -> Result<Plan, PlanError> {

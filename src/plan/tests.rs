@@ -391,3 +391,47 @@ fn empty_and_infeasible_instances() {
     assert!(plan.waypoints.is_empty());
     assert!(plan.reason.unwrap().contains("snr_threshold_db"));
 }
+
+#[test]
+fn an_observer_hears_the_search_s_phase_steps_and_end() {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    #[derive(Default)]
+    struct Counting {
+        total: AtomicU64,
+        last_position: AtomicU64,
+        finished: AtomicU64,
+    }
+    impl crate::progress::Observer for Counting {
+        fn reset(&self, _label: &str, total: u64) {
+            self.total.store(total, Ordering::SeqCst);
+        }
+        fn set_position(&self, position: u64) {
+            self.last_position.store(position, Ordering::SeqCst);
+        }
+        fn finish(&self) {
+            self.finished.fetch_add(1, Ordering::SeqCst);
+        }
+    }
+    let params = Params {
+        planner: PlannerParams {
+            strategy: Strategy::Genetic,
+            ga_iterations: 200,
+            ..PlannerParams::default()
+        },
+        ..Params::default()
+    };
+    let heard = Counting::default();
+    let plan = Planner::new(params)
+        .unwrap()
+        .plan(&worked_example(), &heard)
+        .unwrap();
+    assert_eq!(plan.status, PlanStatus::Ok);
+    assert_eq!(
+        heard.total.load(Ordering::SeqCst),
+        200,
+        "one step per generation"
+    );
+    // The GA says where it is every 64 generations.
+    assert_eq!(heard.last_position.load(Ordering::SeqCst), 192);
+    assert_eq!(heard.finished.load(Ordering::SeqCst), 1);
+}

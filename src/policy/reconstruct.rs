@@ -28,7 +28,7 @@ use crate::hover_selection::{select_layered_dp, SelectedTour};
 use crate::model::Problem;
 use crate::parallel::map_in_parallel;
 use crate::params::{ReconstructionProposals, Strategy};
-use crate::progress::Progress;
+use crate::progress::Observer;
 use crate::solvers::tour_moves::double_bridge;
 use crate::solvers::{
     descend, descend_near, nearest_neighbour_order, ExactSolver, IteratedLocalSearchSolver,
@@ -200,7 +200,7 @@ impl Search {
         solver: &ReconstructionSolver<I>,
         problem: &Problem,
         replans: usize,
-        progress: &Progress,
+        progress: &dyn Observer,
     ) {
         let small = solver.is_small(problem);
         while self.replanned < replans && self.fruitless < solver.max_stall {

@@ -29,7 +29,7 @@ use crate::hover_selection::HoverSelection;
 use crate::model::Problem;
 use crate::params::Params;
 use crate::params::Strategy;
-use crate::progress::Progress;
+use crate::progress::Observer;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -68,7 +68,7 @@ fn approximately(count: f64) -> String {
 pub struct SolveContext<'a> {
     pub rng: ChaCha8Rng,
     pub hover_selection: HoverSelection,
-    pub progress: &'a Progress,
+    pub progress: &'a dyn Observer,
     /// The share of the plan's iteration budget (`rc_replans`) this solve may spend, in
     /// (0, 1]: 1 for a plan, a UAV's share of the clusters when a fleet plan is divided.
     pub budget_share: f64,
@@ -95,7 +95,7 @@ pub struct Anytime<'a> {
 }
 
 impl<'a> SolveContext<'a> {
-    pub fn new(params: &Params, progress: &'a Progress) -> Self {
+    pub fn new(params: &Params, progress: &'a dyn Observer) -> Self {
         Self {
             rng: ChaCha8Rng::seed_from_u64(params.planner.seed),
             hover_selection: HoverSelection::from_params(params),
@@ -176,6 +176,7 @@ pub(crate) mod tests {
     use super::*;
     use crate::instance::InstanceDistribution;
     use crate::params::PlannerParams;
+    use crate::progress::Progress;
 
     #[test]
     fn a_share_of_the_budget_rounds_up_and_keeps_an_empty_budget_empty() {

@@ -23,7 +23,7 @@ use crate::model::{Problem, ProblemError};
 use crate::parallel::{map_in_parallel, with_threads};
 use crate::params::PlannerParams;
 use crate::params::{Params, Strategy};
-use crate::progress::Progress;
+use crate::progress::{Observer, Progress};
 use crate::solvers::budget::{least_energy_of_subsets, EXACT_SUBSETS_MAX_CLUSTERS};
 use crate::solvers::members_of_set;
 
@@ -85,7 +85,7 @@ impl FleetPlanning<'_> {
         &self,
         instance: &Instance,
         allocation: Allocation,
-        progress: &Progress,
+        progress: &dyn Observer,
     ) -> Result<FleetPlan, PlanError> {
         with_threads(self.params().planner.planning_threads as usize, || {
             self.plan_on_planning_threads(instance, allocation, progress)
@@ -97,7 +97,7 @@ impl FleetPlanning<'_> {
         &self,
         instance: &Instance,
         allocation: Allocation,
-        progress: &Progress,
+        progress: &dyn Observer,
     ) -> Result<FleetPlan, PlanError> {
         let started = Instant::now();
         let params = self.params();

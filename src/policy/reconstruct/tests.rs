@@ -3,6 +3,7 @@ use crate::instance::InstanceDistribution;
 use crate::params::Params;
 use crate::policy::cpu::CpuPolicy;
 use crate::policy::TrainedPolicy;
+use crate::progress::Progress;
 
 fn solver(proposals: ReconstructionProposals, replans: usize) -> ReconstructionSolver<CpuPolicy> {
     let device = crate::policy::device(crate::params::PolicyDevice::Cpu).unwrap();

@@ -60,7 +60,7 @@ use crate::policy::network::{EncodedRows, NetworkConfig, TourNetwork};
 use crate::policy::pointer::{PointerConfig, PointerNetwork};
 use crate::policy::weights::{save_network, Trained};
 use crate::policy::PolicyError;
-use crate::progress::Progress;
+use crate::progress::{Observer, Progress};
 use crate::solvers::{ExactSolver, SolveContext, Solver};
 use crate::statistics::paired_t_test_less;
 
@@ -216,7 +216,7 @@ pub struct TrainingRun<'a> {
     pub resume: bool,
     /// Stop after the epoch during which this much wall time (of this invocation) has passed.
     pub time_limit: Option<Duration>,
-    pub progress: &'a Progress,
+    pub progress: &'a dyn Observer,
 }
 
 /// Trains (or, with `resume`, continues training) and returns the reports of this invocation.

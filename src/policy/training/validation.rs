@@ -38,7 +38,7 @@ pub(super) fn exact_reference(
     config: &TrainingConfig,
     validation: &[&Problem],
     params: &Params,
-    progress: &Progress,
+    progress: &dyn Observer,
 ) -> Option<Vec<f64>> {
     if config.validation_clusters > 12 {
         return None;
