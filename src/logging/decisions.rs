@@ -51,11 +51,17 @@ pub struct Decisions {
 /// decisions to check.
 pub(super) fn check(events: Vec<Recorded>, inputs: &LoggedInputs) -> Decisions {
     let mut decisions = Decisions::default();
-    let mut events = events.into_iter().skip_while(
-        |event| !matches!(event, Recorded::Turn(turn) if !turn.session_params.is_empty()),
-    );
-    let Some(Recorded::Turn(first)) = events.next() else {
-        return decisions;
+    let mut events = events.into_iter();
+    // A turn records its input messages as it reads them, before the turn itself: what the
+    // first turn heard comes before it (a message already waiting when the node started).
+    let mut heard_first = VecDeque::new();
+    let first = loop {
+        match events.next() {
+            None => return decisions,
+            Some(Recorded::Heard(heard)) => heard_first.push_back(heard),
+            Some(Recorded::Turn(turn)) if !turn.session_params.is_empty() => break turn,
+            Some(Recorded::Turn(_)) => heard_first.clear(),
+        }
     };
     let mut replay = match Replay::start(&first) {
         Ok(replay) => replay,
@@ -66,6 +72,7 @@ pub(super) fn check(events: Vec<Recorded>, inputs: &LoggedInputs) -> Decisions {
             return decisions;
         }
     };
+    replay.heard = heard_first;
     for event in std::iter::once(Recorded::Turn(first)).chain(events) {
         match event {
             Recorded::Heard(heard) => replay.heard.push_back(heard),
@@ -252,8 +259,9 @@ mod tests {
 
     /// A session driven as the node drives it, recorded as the node records it: reports in
     /// some turns, timer turns between, each job's plan finished in the next turn, and a
-    /// stretch with the node deactivated (a request naming no transition in it).
-    fn recorded_session() -> (Vec<Recorded>, LoggedInputs) {
+    /// stretch with the node deactivated (a request naming no transition in it). With
+    /// `first_turn_hears`, the first turn takes a report too (one waiting at start-up).
+    fn recorded_session_hearing(first_turn_hears: bool) -> (Vec<Recorded>, LoggedInputs) {
         let params = Params::default();
         let started = Instant::now();
         let mut session = Session::new(&params, started);
@@ -261,7 +269,7 @@ mod tests {
         let mut posted: Option<PlanInput> = None;
         for step in 0u64..40 {
             let mut turn_inputs: Vec<Input<()>> = Vec::new();
-            if step % 7 == 3 {
+            if step % 7 == 3 || (first_turn_hears && step == 0) {
                 let heard = report(step as u32 % 5, 100.0 * step as f64);
                 events.push(Recorded::Heard(Heard::Report(heard.clone())));
                 turn_inputs.push(Input::Report(heard));
@@ -308,6 +316,26 @@ mod tests {
             }
         }
         (events, inputs)
+    }
+
+    fn recorded_session() -> (Vec<Recorded>, LoggedInputs) {
+        recorded_session_hearing(false)
+    }
+
+    #[test]
+    fn a_message_the_first_turn_heard_is_replayed_with_it() {
+        let (events, inputs) = recorded_session_hearing(true);
+        assert!(
+            matches!(events[0], Recorded::Heard(_)),
+            "recorded before its turn"
+        );
+        let decisions = check(events, &inputs);
+        assert!(decisions.turns_checked > 0);
+        assert!(
+            decisions.differences.is_empty(),
+            "{:?}",
+            decisions.differences
+        );
     }
 
     #[test]
