@@ -146,7 +146,7 @@ pub fn evaluate(problem: &Problem, visits: impl IntoIterator<Item = Visit>) -> M
 /// `evaluate` for a trajectory that may leave clusters of `problem` out (an energy budget
 /// skipped them): their packets are not part of the mission, so neither is their sampling
 /// offset. Over every cluster it is `evaluate`, to the bit.
-pub(crate) fn evaluate_some(problem: &Problem, visits: &[Visit]) -> Metrics {
+pub fn evaluate_some(problem: &Problem, visits: &[Visit]) -> Metrics {
     let mut metrics = evaluate(problem, visits.iter().copied());
     if visits.len() < problem.cluster_count() {
         metrics.total_aoi_s += problem.sampling_offset_s(&skipped_clusters(problem, visits));

@@ -176,7 +176,7 @@ impl Datum {
 
     /// The geographic position of the planar point `(x, y)` at `height_m` above the datum
     /// (its altitude: the datum's plus `height_m`); `what` names it in errors.
-    pub(crate) fn to_geographic(
+    pub fn to_geographic(
         self,
         what: &str,
         x: f64,

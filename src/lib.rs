@@ -6,11 +6,10 @@
 //!
 //! `limits, atomic_file, progress, statistics, parallel, geo -> params, instance -> model ->
 //! evaluation -> hover_selection -> solvers (classical) -> policy (learned) -> plan -> interfaces,
-//! benchmark, export -> session -> px4 -> logging -> ros -> bin`.
+//! export -> session -> px4 -> logging -> ros -> bin` (the benchmarks are the binary's).
 //!
 //! `policy` needs the `learned` feature (burn), `ros` the `ros` feature (DDS), `px4` the `px4`
-//! feature (the PX4 bridge, with `ros` its DDS side), and
-//! `benchmark::{plots, suite}` the `plots` feature; the rest is the planning core.
+//! feature (the PX4 bridge, with `ros` its DDS side); the rest is the planning core.
 //!
 //! Planning from Rust (`examples/plan.rs` is the same as a program). One entry point for one UAV
 //! and a fleet: the plan has one `Plan` per UAV, and an instance without `uavs` is a fleet of
@@ -37,12 +36,7 @@
 // Crate-internal items used only by the modules behind features (the node, the PX4 bridge,
 // the learned planners) look unused in a build without them; the full build checks dead code.
 #![cfg_attr(
-    not(all(
-        feature = "ros",
-        feature = "px4",
-        feature = "learned",
-        feature = "plots"
-    )),
+    not(all(feature = "ros", feature = "px4", feature = "learned")),
     allow(dead_code)
 )]
 
@@ -53,7 +47,6 @@ compile_error!(
 );
 
 pub(crate) mod atomic_file;
-pub mod benchmark;
 pub mod evaluation;
 pub mod export;
 pub mod geo;

@@ -26,7 +26,7 @@ pub const MAX_ENERGY_BUDGET_J: f64 = 1.0e12;
 /// `cells^2` candidates (the corner cell's inner corner lies at sqrt(2) (1 - 2/L) R < R).
 pub(crate) const MAX_GRID_CELLS_PER_SIDE: u32 = 6;
 /// The largest `exact_max_clusters`: the exact DP needs 2^M M K states.
-pub(crate) const MAX_EXACT_CLUSTERS: u32 = 20;
+pub const MAX_EXACT_CLUSTERS: u32 = 20;
 
 /// The inclusive range of every numeric parameter: wide enough for any real UAV and network,
 /// narrow enough that the model's times, energies and AoI stay finite for every instance the

@@ -25,7 +25,7 @@ LAYERS = [
     ["solvers"],
     ["policy"],
     ["plan"],
-    ["interfaces", "benchmark", "export"],
+    ["interfaces", "export"],
     ["session"],
     ["px4"],
     ["logging"],

@@ -908,7 +908,7 @@ fn evaluate_quick_writes_every_result_file() {
         "scale_reference",
     ];
     for name in csvs {
-        let rows = uav_aoi_planner::benchmark::read_rows(&out.join(format!("{name}.csv"))).unwrap();
+        let rows = bench_rows(&out.join(format!("{name}.csv")));
         assert!(!rows.is_empty(), "{name}.csv is empty");
         assert!(rows.iter().all(|r| r
             .hover_time_s
@@ -955,7 +955,7 @@ fn evaluate_quick_writes_every_result_file() {
         "K = 1, 2 x search, sweep, exact: {fleet}"
     );
     // The scale experiment: every strategy on every quick size, once (one instance each).
-    let scale = uav_aoi_planner::benchmark::read_rows(&out.join("scale.csv")).unwrap();
+    let scale = bench_rows(&out.join("scale.csv"));
     assert_eq!(scale.len(), 2 * 7, "M = 8, 10 x 7 strategies");
     assert!(tables.contains("| 10 | reconstruct | 1 |"), "{tables}");
     // Exact runs on every quick size, so the gap table has a row per size with exact at 0.
@@ -1066,4 +1066,16 @@ fn an_outside_solver_gets_the_candidates_and_its_tour_is_scored_by_the_planner()
         "{}",
         stderr_of(&refused)
     );
+}
+
+/// A row of a `bench` CSV, the columns these tests read.
+#[derive(serde::Deserialize)]
+struct BenchRow {
+    oldest_aoi_s: f64,
+    hover_time_s: Option<f64>,
+}
+
+fn bench_rows(path: &Path) -> Vec<BenchRow> {
+    let mut csv = csv::Reader::from_path(path).unwrap();
+    csv.deserialize().map(|row| row.unwrap()).collect()
 }

@@ -164,7 +164,7 @@ fn descend_within_budget(problem: &Problem, tour: Tour, budget_j: f64) -> Tour {
 /// How many of `visits`, flown in order, the battery allows before it would not bring the UAV
 /// home from the next: every visit is kept while the energy spent, that visit and the flight
 /// home from it fit `budget_j`; then it flies home.
-pub(crate) fn visits_before_the_cut(problem: &Problem, visits: &[Visit], budget_j: f64) -> usize {
+pub fn visits_before_the_cut(problem: &Problem, visits: &[Visit], budget_j: f64) -> usize {
     (1..=visits.len())
         .take_while(|&n| evaluate(problem, visits[..n].iter().copied()).energy_j <= budget_j)
         .last()

@@ -54,7 +54,7 @@ impl Solver for ExactSolver {
 
 /// The largest M the budgeted programme takes: its states carry fronts of labels, each
 /// extended to every unvisited candidate (M = 10 plans in 0.2 s here, M = 12 in 5 s).
-pub(crate) const MAX_CLUSTERS_WITHIN_BUDGET: usize = 12;
+pub const MAX_CLUSTERS_WITHIN_BUDGET: usize = 12;
 
 /// One way of having visited a set, ending at a hover point: the weighted leg times so far
 /// (the hover there included) and the energy spent, and where it came from.

@@ -10,8 +10,9 @@ mod local_search;
 mod simulated_annealing;
 pub mod tour_moves;
 
+pub(crate) use exact::members_of_set;
 pub use exact::ExactSolver;
-pub(crate) use exact::{members_of_set, MAX_CLUSTERS_WITHIN_BUDGET};
+pub use exact::MAX_CLUSTERS_WITHIN_BUDGET;
 pub use genetic::GeneticSolver;
 #[cfg(feature = "learned")]
 pub(crate) use local_search::descend_near;

@@ -4,12 +4,12 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::Context;
-use uav_aoi_planner::benchmark::energy as energy_bench;
-use uav_aoi_planner::benchmark::fleet::{self as fleet_bench, FleetBenchConfig};
+use crate::benchmark::energy as energy_bench;
+use crate::benchmark::fleet::{self as fleet_bench, FleetBenchConfig};
 #[cfg(feature = "plots")]
-use uav_aoi_planner::benchmark::suite::{run_suite, SuiteConfig};
-use uav_aoi_planner::benchmark::{self, BenchConfig};
+use crate::benchmark::suite::{run_suite, SuiteConfig};
+use crate::benchmark::{self, BenchConfig};
+use anyhow::Context;
 use uav_aoi_planner::Strategy;
 
 use crate::common::{emit, load_params, ModelArgs};

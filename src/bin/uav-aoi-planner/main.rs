@@ -3,6 +3,7 @@
 //! parses the command line and dispatches.
 
 mod bench;
+mod benchmark;
 mod common;
 mod export;
 mod gen;

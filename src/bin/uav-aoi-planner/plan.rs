@@ -3,9 +3,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::Context;
 #[cfg(feature = "plots")]
-use uav_aoi_planner::benchmark::plan_map::{write_plan_map, MapRoute};
+use crate::benchmark::plan_map::{write_plan_map, MapRoute};
+use anyhow::Context;
 use uav_aoi_planner::plan::fleet::Allocation;
 use uav_aoi_planner::progress::Progress;
 use uav_aoi_planner::{Instance, PlanStatus, Planner, Strategy};

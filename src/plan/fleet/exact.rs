@@ -3,7 +3,7 @@
 //! a dynamic programme over subsets, UAV by UAV (K 3^M steps).
 
 /// The largest instance the yardstick takes: 2^M subsets per UAV, each an exact DP.
-pub(crate) const MAX_EXACT_FLEET_CLUSTERS: usize = 12;
+pub const MAX_EXACT_FLEET_CLUSTERS: usize = 12;
 
 /// The best split among `uavs` UAVs of the subset of clusters `0..m` with the greatest
 /// `value_of(subset)` that some split covers at a finite cost, given `cost_of(uav, subset)` (a

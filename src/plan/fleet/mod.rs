@@ -40,6 +40,17 @@ pub enum Allocation {
     Exact,
 }
 
+impl Allocation {
+    /// Its name, as `--allocation` and `bench-fleet`'s rows spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Allocation::Search => "search",
+            Allocation::Sweep => "sweep",
+            Allocation::Exact => "exact",
+        }
+    }
+}
+
 /// One UAV's plan within a fleet plan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UavPlan {

@@ -9,13 +9,13 @@
 use std::collections::{BTreeMap, HashSet};
 use std::path::Path;
 
-use crate::instance::{FleetUav, Instance, InstanceDistribution};
-use crate::params::{Params, Strategy};
-use crate::plan::fleet::exact::MAX_EXACT_FLEET_CLUSTERS;
-use crate::plan::fleet::Allocation;
-use crate::plan::PlanStatus;
-use crate::plan::Planner;
-use crate::progress::{Observer, Progress};
+use uav_aoi_planner::instance::{FleetUav, Instance, InstanceDistribution};
+use uav_aoi_planner::params::{Params, Strategy};
+use uav_aoi_planner::plan::fleet::exact::MAX_EXACT_FLEET_CLUSTERS;
+use uav_aoi_planner::plan::fleet::Allocation;
+use uav_aoi_planner::plan::PlanStatus;
+use uav_aoi_planner::plan::Planner;
+use uav_aoi_planner::progress::{Observer, Progress};
 
 #[derive(Debug, Clone)]
 pub struct FleetBenchConfig {
@@ -59,14 +59,6 @@ fn key_of(row: &FleetBenchRow) -> RowKey {
         row.budget_fraction.map(f64::to_bits),
         row.allocation.clone(),
     )
-}
-
-fn allocation_name(allocation: Allocation) -> &'static str {
-    match allocation {
-        Allocation::Search => "search",
-        Allocation::Sweep => "sweep",
-        Allocation::Exact => "exact",
-    }
 }
 
 /// Instance `seed` of `clusters` clusters (the default distribution) for a fleet of `uavs`
@@ -134,7 +126,7 @@ pub fn run(config: &FleetBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<Fle
                 for &budget_fraction in &budgets {
                     for allocation in [Allocation::Search, Allocation::Sweep, Allocation::Exact] {
                         progress.inc(1);
-                        let name = allocation_name(allocation);
+                        let name = allocation.name();
                         let too_large =
                             allocation == Allocation::Exact && clusters > MAX_EXACT_FLEET_CLUSTERS;
                         let key = (
@@ -279,7 +271,7 @@ pub fn summary_table(summaries: &[FleetSummary]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::PlannerParams;
+    use uav_aoi_planner::params::PlannerParams;
 
     #[test]
     fn fleet_runs_resume_and_the_optimum_bounds_the_search() {

@@ -42,8 +42,8 @@ use super::energy::{self as energy_bench, EnergyBenchConfig, EnergyMethod, Energ
 use super::fleet::{FleetBenchConfig, FleetBenchRow};
 use super::plots::{write_chart, Chart, Series, SeriesPoint};
 use super::{run, BenchConfig, BenchRow};
-use crate::params::{ModelParams, PlannerParams};
-use crate::params::{Params, Strategy};
+use uav_aoi_planner::params::{ModelParams, PlannerParams};
+use uav_aoi_planner::params::{Params, Strategy};
 
 pub struct SuiteConfig {
     pub out: PathBuf,

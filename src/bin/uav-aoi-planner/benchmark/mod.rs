@@ -19,11 +19,11 @@ use std::path::Path;
 
 use anyhow::Context;
 
-use crate::instance::{Instance, InstanceDistribution};
-use crate::params::PlannerParams;
-use crate::params::{Params, Strategy};
-use crate::plan::{Plan, PlanStatus, Planner};
-use crate::progress::{Observer, Progress};
+use uav_aoi_planner::instance::{Instance, InstanceDistribution};
+use uav_aoi_planner::params::PlannerParams;
+use uav_aoi_planner::params::{Params, Strategy};
+use uav_aoi_planner::plan::{Plan, PlanStatus, Planner};
+use uav_aoi_planner::progress::{Observer, Progress};
 
 #[derive(Debug, Clone)]
 pub struct BenchConfig {

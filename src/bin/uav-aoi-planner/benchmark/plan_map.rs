@@ -8,8 +8,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::plots::register_font;
-use crate::instance::Instance;
-use crate::plan::Plan;
+use uav_aoi_planner::instance::Instance;
+use uav_aoi_planner::plan::Plan;
 
 const SIZE: (u32, u32) = (820, 820);
 

@@ -10,15 +10,15 @@ use std::path::Path;
 use nalgebra::Point2;
 
 use super::{append_csv, plan_single, read_csv};
-use crate::evaluation::{evaluate_some, Visit};
-use crate::instance::{Instance, InstanceDistribution, UavState};
-use crate::model::Problem;
-use crate::params::PlannerParams;
-use crate::params::{Params, Strategy};
-use crate::plan::{Plan, PlanStatus, Planner};
-use crate::progress::{Observer, Progress};
-use crate::solvers::budget::visits_before_the_cut;
-use crate::solvers::MAX_CLUSTERS_WITHIN_BUDGET;
+use uav_aoi_planner::evaluation::{evaluate_some, Visit};
+use uav_aoi_planner::instance::{Instance, InstanceDistribution, UavState};
+use uav_aoi_planner::model::Problem;
+use uav_aoi_planner::params::PlannerParams;
+use uav_aoi_planner::params::{Params, Strategy};
+use uav_aoi_planner::plan::{Plan, PlanStatus, Planner};
+use uav_aoi_planner::progress::{Observer, Progress};
+use uav_aoi_planner::solvers::budget::visits_before_the_cut;
+use uav_aoi_planner::solvers::MAX_CLUSTERS_WITHIN_BUDGET;
 
 pub struct EnergyBenchConfig {
     pub cluster_counts: Vec<usize>,
@@ -120,7 +120,7 @@ pub fn run(config: &EnergyBenchConfig, csv_path: &Path) -> anyhow::Result<Vec<En
         Planner::new(Params {
             planner: PlannerParams {
                 strategy,
-                exact_max_clusters: crate::limits::MAX_EXACT_CLUSTERS,
+                exact_max_clusters: uav_aoi_planner::limits::MAX_EXACT_CLUSTERS,
                 ..config.params.planner.clone()
             },
             ..config.params.clone()
