@@ -18,11 +18,15 @@
 //! ```
 //! use uav_aoi_planner::instance::InstanceDistribution;
 //! use uav_aoi_planner::progress::Progress;
+//! use uav_aoi_planner::params::PlannerParams;
 //! use uav_aoi_planner::{Params, PlanStatus, Planner, Strategy};
 //!
 //! let instance = InstanceDistribution::default().generate(6, 1);
 //! let exact = Params {
-//!     strategy: Strategy::Exact,
+//!     planner: PlannerParams {
+//!         strategy: Strategy::Exact,
+//!         ..PlannerParams::default()
+//!     },
 //!     ..Params::default()
 //! };
 //! let plan = Planner::new(exact)?.plan(&instance, &Progress::hidden())?;
