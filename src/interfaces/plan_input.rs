@@ -1,8 +1,8 @@
 //! What the node plans from and what it announces, for one UAV or a fleet: a `PlanInput` (the
 //! instance, the parameters, the state each UAV is planned from, the fleet UAVs left out),
-//! planned by the `KeptPlanner` into a `FleetPlan` (one UAV's too), and each UAV's part of it (`UavPart`: the plan, the
-//! clusters it flies over, its state), which the node publishes and `replay` compares. Both
-//! use these, so a replay checks exactly what the node sent.
+//! planned by the `KeptPlanner` into a `FleetPlan` (one UAV's too), and each UAV's part of it
+//! (`UavPart`: the plan, the clusters it flies over, its state), which the node publishes and
+//! `replay` compares. Both use these, so a replay checks exactly what the node sent.
 
 use serde::{Deserialize, Serialize};
 
