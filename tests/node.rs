@@ -22,8 +22,7 @@ use uav_aoi_planner::interfaces::messages::{
 };
 use uav_aoi_planner::logging::{recover, replay};
 use uav_aoi_planner::model::Problem;
-use uav_aoi_planner::params::RosDistro;
-use uav_aoi_planner::params::{NodeParams, PlannerParams};
+use uav_aoi_planner::params::{NodeParams, PlannerParams, RosDistro};
 use uav_aoi_planner::ros::node::NodeError;
 use uav_aoi_planner::ros::security::Security;
 use uav_aoi_planner::ros::simulated_fleet::{self, FleetFlightConfig};

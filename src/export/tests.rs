@@ -1,8 +1,7 @@
 use super::*;
 use crate::evaluation::tests::{worked_example, worked_example_in_flight};
 use crate::geo::Geodesy;
-use crate::params::Params;
-use crate::params::PlannerParams;
+use crate::params::{Params, PlannerParams};
 use crate::progress::Progress;
 use crate::{Instance, Planner};
 

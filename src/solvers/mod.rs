@@ -28,8 +28,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::evaluation::Tour;
 use crate::hover_selection::HoverSelection;
 use crate::model::Problem;
-use crate::params::Params;
-use crate::params::Strategy;
+use crate::params::{Params, Strategy};
 use crate::progress::Observer;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -20,8 +20,7 @@ use std::path::Path;
 use anyhow::Context;
 
 use uav_aoi_planner::instance::{Instance, InstanceDistribution};
-use uav_aoi_planner::params::PlannerParams;
-use uav_aoi_planner::params::{Params, Strategy};
+use uav_aoi_planner::params::{Params, PlannerParams, Strategy};
 use uav_aoi_planner::plan::{Plan, PlanStatus, Planner};
 use uav_aoi_planner::progress::{Observer, Progress};
 

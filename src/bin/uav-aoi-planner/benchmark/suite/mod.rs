@@ -42,8 +42,7 @@ use super::energy::{self as energy_bench, EnergyBenchConfig, EnergyMethod, Energ
 use super::fleet::{FleetBenchConfig, FleetBenchRow};
 use super::plots::{write_chart, Chart, Series, SeriesPoint};
 use super::{run, BenchConfig, BenchRow};
-use uav_aoi_planner::params::{ModelParams, PlannerParams};
-use uav_aoi_planner::params::{Params, Strategy};
+use uav_aoi_planner::params::{ModelParams, Params, PlannerParams, Strategy};
 
 pub struct SuiteConfig {
     pub out: PathBuf,
